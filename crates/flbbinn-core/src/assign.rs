@@ -1,0 +1,111 @@
+//! Task assignment: the paper's activity comparison, equations (9)-(11), and the
+//! optimal (Hungarian) assignment on path distances that is reported beside it.
+
+use pathfinding::kuhn_munkres::kuhn_munkres_min;
+use pathfinding::matrix::Matrix;
+
+use crate::field::ActivityKey;
+
+/// Assigns each target to the robot with the strictly highest activity in that target's
+/// field (equation (11)). `activity[c][i]` is robot `i`'s activity in target `c`'s field,
+/// `None` where robot `i` is unavailable. A tie for the maximum, or no robot with
+/// positive activity yet, leaves the target unassigned (`None`).
+pub fn by_activity(activity: &[Vec<Option<ActivityKey>>]) -> Vec<Option<usize>> {
+    activity
+        .iter()
+        .map(|row| {
+            let mut best: Option<(ActivityKey, usize)> = None;
+            let mut tie = false;
+            for (i, k) in row.iter().enumerate() {
+                let Some(k) = *k else { continue };
+                if k.ln_positive().is_none() {
+                    continue;
+                }
+                match best {
+                    None => best = Some((k, i)),
+                    Some((b, _)) if k > b => {
+                        best = Some((k, i));
+                        tie = false;
+                    }
+                    Some((b, _)) if k == b => tie = true,
+                    _ => {}
+                }
+            }
+            if tie {
+                None
+            } else {
+                best.map(|(_, i)| i)
+            }
+        })
+        .collect()
+}
+
+/// The minimum-total-distance assignment of targets to robots, each robot taking at most
+/// `ceil(targets / robots)` targets. `dist[c][i]` is the path distance from robot `i` to
+/// target `c` (`inf` when unreachable). Returns the robot of each target (`None` when no
+/// robot can reach it) and the total distance.
+pub fn optimal(dist: &[Vec<f64>]) -> (Vec<Option<usize>>, f64) {
+    let q = dist.len();
+    if q == 0 {
+        return (Vec::new(), 0.0);
+    }
+    let m = dist[0].len();
+    if m == 0 {
+        return (vec![None; q], 0.0);
+    }
+    let slots = q.div_ceil(m);
+    let finite_max = dist
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|d| d.is_finite())
+        .fold(0.0_f64, f64::max);
+    // Scaled to integers (1e-6 cell) for the exact integer Hungarian method; an
+    // unreachable pair costs more than any feasible assignment.
+    let scale = 1e6;
+    let big = ((finite_max + 1.0) * scale * (q as f64 + 1.0)).min(1e15) as i64;
+    let cols = m * slots;
+    let mut mat = Matrix::new(q, cols, 0i64);
+    for (c, row) in dist.iter().enumerate() {
+        for col in 0..cols {
+            let d = row[col % m];
+            mat[(c, col)] = if d.is_finite() { (d * scale).round() as i64 } else { big };
+        }
+    }
+    let (_, cols_of) = kuhn_munkres_min(&mat);
+    let mut total = 0.0;
+    let out = cols_of
+        .iter()
+        .enumerate()
+        .map(|(c, &col)| {
+            let i = col % m;
+            let d = dist[c][i];
+            if d.is_finite() {
+                total += d;
+                Some(i)
+            } else {
+                None
+            }
+        })
+        .collect();
+    (out, total)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn optimal_balances_and_minimises() {
+        // two robots, two targets: crossing is worse than straight
+        let d = vec![vec![1.0, 10.0], vec![10.0, 1.0]];
+        let (a, t) = optimal(&d);
+        assert_eq!(a, vec![Some(0), Some(1)]);
+        assert!((t - 2.0).abs() < 1e-9);
+        // unreachable target stays unassigned
+        let d = vec![vec![f64::INFINITY, f64::INFINITY], vec![3.0, 1.0]];
+        let (a, _) = optimal(&d);
+        assert_eq!(a[0], None);
+        assert_eq!(a[1], Some(1));
+    }
+}

@@ -1,0 +1,480 @@
+//! The bio-inspired neural field: one shunting neuron per grid cell, equation (7).
+//!
+//! * Exact exponential step: inputs are frozen over a step, so each neuron relaxes
+//!   toward its equilibrium `zeta*` as `zeta* + (zeta - zeta*) exp(-(A+Se+Si) dt)`,
+//!   stable for every `dt` (explicit Euler diverges above about 0.024 s).
+//! * Synchronous (Jacobi) updates, parallel over rows with rayon: every neuron reads
+//!   the previous state, so results never depend on cell order or thread count.
+//! * Mixed linear/log arithmetic (see [`kernel`]) keeps the order of activity exact
+//!   where plain f64 would flush it to zero (A = 10 falls by 1e-65 across 70 cells).
+//! * A separate steady-state solve: Gauss-Seidel sweeps of `zeta <- zeta*` in order of
+//!   path distance from the targets, from a cold (zero) start.
+
+pub mod kernel;
+pub mod params;
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::grid::{Cell, Grid, NEIGHBORS8};
+use kernel::{Consts, INPUT_FREE, INPUT_INHIBIT, INPUT_TARGET, TINY};
+pub use params::FieldParams;
+
+/// Bytes the field needs per neuron (two state arrays, double-buffered, plus inputs).
+pub const BYTES_PER_NEURON: u64 = 8 * 4 + 2 + 1;
+
+/// A totally ordered view of one neuron's activity: positive activity compares by its
+/// logarithm, so values far below f64's range still order correctly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActivityKey {
+    positive: bool,
+    value: f64,
+}
+
+impl ActivityKey {
+    /// ln(zeta) for positive activity, `None` otherwise.
+    pub fn ln_positive(&self) -> Option<f64> {
+        self.positive.then_some(self.value)
+    }
+}
+
+impl PartialOrd for ActivityKey {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(
+            self.positive
+                .cmp(&other.positive)
+                .then(self.value.total_cmp(&other.value)),
+        )
+    }
+}
+
+/// What a steady-state solve did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SteadyReport {
+    pub sweeps: usize,
+    /// Largest change in the last sweep (absolute for |zeta| >= 1e-250, in ln otherwise).
+    pub max_change: f64,
+    pub converged: bool,
+}
+
+/// The neural field over a grid.
+#[derive(Debug, Clone)]
+pub struct Field {
+    width: usize,
+    height: usize,
+    pw: usize,
+    params: FieldParams,
+    consts: Consts,
+    /// Static input per neuron (obstacle / target / free), padded.
+    base: Vec<i8>,
+    /// Input in force: `base` overridden by the extra inhibitory cells.
+    input: Vec<i8>,
+    extra: Vec<usize>,
+    z: Vec<f64>,
+    lz: Vec<f64>,
+    z_next: Vec<f64>,
+    lz_next: Vec<f64>,
+    time_s: f64,
+    updates: u64,
+}
+
+fn alloc<T: Clone>(n: usize, v: T, what: &str) -> Result<Vec<T>> {
+    let mut out = Vec::new();
+    out.try_reserve_exact(n).map_err(|_| Error::OutOfMemory {
+        what: what.to_string(),
+        bytes: (n * std::mem::size_of::<T>()) as u64,
+    })?;
+    out.resize(n, v);
+    Ok(out)
+}
+
+impl Field {
+    /// A field at rest (activity 0) whose obstacles are the grid's blocked cells.
+    pub fn new(grid: &Grid, params: FieldParams) -> Result<Self> {
+        params.validate()?;
+        let (w, h) = (grid.width(), grid.height());
+        let pw = w + 2;
+        let n = pw * (h + 2);
+        let what = format!("a {w}x{h} neural field");
+        let mut base = alloc(n, INPUT_FREE, &what)?;
+        for j in 0..h {
+            for i in 0..w {
+                if grid.is_blocked((i, j)) {
+                    base[(j + 1) * pw + i + 1] = INPUT_INHIBIT;
+                }
+            }
+        }
+        Ok(Self {
+            width: w,
+            height: h,
+            pw,
+            params,
+            consts: Consts::new(&params),
+            input: base.clone(),
+            base,
+            extra: Vec::new(),
+            z: alloc(n, 0.0, &what)?,
+            lz: alloc(n, f64::NEG_INFINITY, &what)?,
+            z_next: alloc(n, 0.0, &what)?,
+            lz_next: alloc(n, f64::NEG_INFINITY, &what)?,
+            time_s: 0.0,
+            updates: 0,
+        })
+    }
+
+    /// Memory the field of a `width x height` grid needs, in bytes.
+    pub fn memory_estimate(width: usize, height: usize) -> u64 {
+        ((width as u64 + 2) * (height as u64 + 2)).saturating_mul(BYTES_PER_NEURON)
+    }
+
+    pub fn params(&self) -> &FieldParams {
+        &self.params
+    }
+    pub fn width(&self) -> usize {
+        self.width
+    }
+    pub fn height(&self) -> usize {
+        self.height
+    }
+    pub fn neurons(&self) -> usize {
+        self.width * self.height
+    }
+    /// Neural time simulated so far (s).
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+    /// Number of synchronous updates done so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    #[inline]
+    fn pidx(&self, c: Cell) -> usize {
+        (c.1 + 1) * self.pw + c.0 + 1
+    }
+
+    fn check(&self, c: Cell) -> Result<()> {
+        if c.0 >= self.width || c.1 >= self.height {
+            return Err(Error::OutOfBounds {
+                what: "cell".into(),
+                x: c.0 as i64,
+                y: c.1 as i64,
+                width: self.width,
+                height: self.height,
+            });
+        }
+        Ok(())
+    }
+
+    /// Makes a cell an obstacle (inhibitory input -E) or frees it.
+    pub fn set_obstacle(&mut self, c: Cell, blocked: bool) -> Result<()> {
+        self.check(c)?;
+        let k = self.pidx(c);
+        self.base[k] = if blocked { INPUT_INHIBIT } else { INPUT_FREE };
+        if !self.extra.contains(&k) {
+            self.input[k] = self.base[k];
+        }
+        Ok(())
+    }
+
+    /// Replaces the targets (excitatory input +E). Target cells that are obstacles win.
+    pub fn set_targets(&mut self, targets: &[Cell]) -> Result<()> {
+        for &t in targets {
+            self.check(t)?;
+        }
+        for v in self.base.iter_mut() {
+            if *v == INPUT_TARGET {
+                *v = INPUT_FREE;
+            }
+        }
+        for &t in targets {
+            let k = self.pidx(t);
+            if self.base[k] == INPUT_FREE {
+                self.base[k] = INPUT_TARGET;
+            }
+        }
+        self.rebuild_input();
+        Ok(())
+    }
+
+    /// Replaces the extra inhibitory cells (other robots), on top of the static input.
+    pub fn set_inhibitory(&mut self, cells: &[Cell]) -> Result<()> {
+        for &c in cells {
+            self.check(c)?;
+        }
+        for &k in &self.extra {
+            self.input[k] = self.base[k];
+        }
+        self.extra = cells.iter().map(|&c| self.pidx(c)).collect();
+        for &k in &self.extra {
+            self.input[k] = INPUT_INHIBIT;
+        }
+        Ok(())
+    }
+
+    fn rebuild_input(&mut self) {
+        self.input.copy_from_slice(&self.base);
+        for &k in &self.extra {
+            self.input[k] = INPUT_INHIBIT;
+        }
+    }
+
+    /// Input code in force at a cell: 1 target, -1 inhibitory, 0 none.
+    pub fn input(&self, c: Cell) -> i8 {
+        self.input[self.pidx(c)]
+    }
+
+    /// Sets every neuron back to rest.
+    pub fn reset(&mut self) {
+        self.z.fill(0.0);
+        self.lz.fill(f64::NEG_INFINITY);
+        self.time_s = 0.0;
+        self.updates = 0;
+    }
+
+    /// One synchronous exact step of `dt_s` seconds over the whole field.
+    pub fn step(&mut self, dt_s: f64) -> Result<()> {
+        crate::error::check_range("dt_s", dt_s, 0.0, 1e9)?;
+        self.jacobi(dt_s);
+        self.time_s += dt_s;
+        self.updates += 1;
+        Ok(())
+    }
+
+    /// `n` synchronous steps that together advance the field by `duration_s`.
+    pub fn advance(&mut self, duration_s: f64, n: usize) -> Result<()> {
+        if n == 0 {
+            return Ok(());
+        }
+        let dt = duration_s / n as f64;
+        for _ in 0..n {
+            self.step(dt)?;
+        }
+        Ok(())
+    }
+
+    fn jacobi(&mut self, dt: f64) {
+        let (pw, h, w) = (self.pw, self.height, self.width);
+        let c = self.consts;
+        let (z, lz, input) = (&self.z, &self.lz, &self.input);
+        let rows = &mut self.z_next[pw..(h + 1) * pw];
+        let lrows = &mut self.lz_next[pw..(h + 1) * pw];
+        rows.par_chunks_mut(pw)
+            .zip(lrows.par_chunks_mut(pw))
+            .enumerate()
+            .for_each(|(r, (zr, lr))| {
+                let base = (r + 1) * pw;
+                for i in 1..=w {
+                    let k = base + i;
+                    let (zn, l) = kernel::update(&c, z, lz, k, pw, input[k], dt);
+                    zr[i] = zn;
+                    if let Some(l) = l {
+                        lr[i] = l;
+                    }
+                }
+            });
+        std::mem::swap(&mut self.z, &mut self.z_next);
+        std::mem::swap(&mut self.lz, &mut self.lz_next);
+    }
+
+    /// Solves for the steady state (d zeta / dt = 0) of the current inputs from a cold
+    /// start, by Gauss-Seidel sweeps of `zeta <- zeta*` in order of 8-connected path
+    /// distance from the targets. Stops when no neuron changes by more than `tol`
+    /// (absolute, or in ln for activity below 1e-250) or after `max_sweeps`.
+    pub fn solve_steady(&mut self, tol: f64, max_sweeps: usize) -> Result<SteadyReport> {
+        crate::error::check_range("tol", tol, 0.0, 1.0)?;
+        self.reset();
+        let order = self.sweep_order();
+        let (pw, c) = (self.pw, self.consts);
+        let mut report = SteadyReport { sweeps: 0, max_change: f64::INFINITY, converged: false };
+        while report.sweeps < max_sweeps {
+            let mut change: f64 = 0.0;
+            for &k in &order {
+                let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
+                let old = self.z[k];
+                let d = if zn.abs() >= TINY || old.abs() >= TINY {
+                    (zn - old).abs()
+                } else {
+                    let lo = self.lz[k];
+                    let ln = l.unwrap_or(f64::NEG_INFINITY);
+                    if lo == ln {
+                        0.0
+                    } else {
+                        (ln - lo).abs()
+                    }
+                };
+                change = change.max(d);
+                self.z[k] = zn;
+                if let Some(l) = l {
+                    self.lz[k] = l;
+                }
+            }
+            report.sweeps += 1;
+            report.max_change = change;
+            if change <= tol {
+                report.converged = true;
+                break;
+            }
+        }
+        Ok(report)
+    }
+
+    /// Neurons in order of path distance from the targets (then every other neuron).
+    fn sweep_order(&self) -> Vec<usize> {
+        let (w, h, pw) = (self.width, self.height, self.pw);
+        let mut dist = vec![f64::INFINITY; self.z.len()];
+        let mut heap = std::collections::BinaryHeap::new();
+        for j in 0..h {
+            for i in 0..w {
+                let k = (j + 1) * pw + i + 1;
+                if self.input[k] == INPUT_TARGET {
+                    dist[k] = 0.0;
+                    heap.push(HeapItem(0.0, k));
+                }
+            }
+        }
+        let mut order = Vec::with_capacity(w * h);
+        let mut seen = vec![false; self.z.len()];
+        while let Some(HeapItem(d, k)) = heap.pop() {
+            if seen[k] || d > dist[k] {
+                continue;
+            }
+            seen[k] = true;
+            order.push(k);
+            if self.input[k] == INPUT_INHIBIT {
+                continue;
+            }
+            let (i, j) = ((k % pw) as i64, (k / pw) as i64);
+            for &(dx, dy) in &NEIGHBORS8 {
+                let (ni, nj) = (i + dx, j + dy);
+                if ni < 1 || nj < 1 || ni > w as i64 || nj > h as i64 {
+                    continue;
+                }
+                let nk = nj as usize * pw + ni as usize;
+                let nd = d + if dx != 0 && dy != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+                if nd < dist[nk] {
+                    dist[nk] = nd;
+                    heap.push(HeapItem(nd, nk));
+                }
+            }
+        }
+        for j in 0..h {
+            for i in 0..w {
+                let k = (j + 1) * pw + i + 1;
+                if !seen[k] {
+                    order.push(k);
+                }
+            }
+        }
+        order
+    }
+
+    /// The activity of a neuron (plain f64; may be 0 where the true value is below 1e-308).
+    pub fn activity(&self, c: Cell) -> f64 {
+        self.z[self.pidx(c)]
+    }
+
+    /// ln of the positive part of the activity (`-inf` where activity <= 0).
+    pub fn ln_positive(&self, c: Cell) -> f64 {
+        let k = self.pidx(c);
+        if self.z[k] <= 0.0 && self.lz[k] == f64::NEG_INFINITY {
+            return f64::NEG_INFINITY;
+        }
+        kernel::ln_pos(&self.z, &self.lz, k)
+    }
+
+    /// The exactly ordered key of a neuron's activity.
+    pub fn key(&self, c: Cell) -> ActivityKey {
+        let k = self.pidx(c);
+        let l = self.ln_positive(c);
+        if l > f64::NEG_INFINITY {
+            ActivityKey { positive: true, value: l }
+        } else {
+            ActivityKey { positive: false, value: self.z[k] }
+        }
+    }
+
+    /// Activity of every neuron, row-major from the bottom row.
+    pub fn activity_grid(&self) -> Vec<f64> {
+        self.collect(|f, c| f.activity(c))
+    }
+
+    /// ln of the positive part of every neuron, row-major from the bottom row.
+    pub fn ln_positive_grid(&self) -> Vec<f64> {
+        self.collect(|f, c| f.ln_positive(c))
+    }
+
+    fn collect(&self, g: impl Fn(&Self, Cell) -> f64) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.neurons());
+        for j in 0..self.height {
+            for i in 0..self.width {
+                out.push(g(self, (i, j)));
+            }
+        }
+        out
+    }
+
+    /// Steady-state residual of every neuron: `|zeta - zeta*|` where either is at least
+    /// 1e-250, else `|ln zeta - ln zeta*|` (relative, for the log-domain tail).
+    pub fn residual(&self) -> f64 {
+        let (pw, c) = (self.pw, self.consts);
+        let mut worst: f64 = 0.0;
+        for j in 1..=self.height {
+            for i in 1..=self.width {
+                let k = j * pw + i;
+                let (zs, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
+                let z = self.z[k];
+                let d = if zs.abs() >= TINY || z.abs() >= TINY {
+                    (zs - z).abs()
+                } else {
+                    let a = l.unwrap_or(f64::NEG_INFINITY);
+                    let b = kernel::ln_pos(&self.z, &self.lz, k);
+                    if a == b {
+                        0.0
+                    } else {
+                        (a - b).abs()
+                    }
+                };
+                worst = worst.max(d);
+            }
+        }
+        worst
+    }
+
+    /// The neighbour a robot climbing the field moves to (the command neuron of (12)):
+    /// among the neighbours `allowed` accepts, the one with the highest activity, if it
+    /// beats the current cell. Ties go to the first in [`NEIGHBORS8`] order.
+    pub fn command_neuron(&self, from: Cell, allowed: impl Fn(Cell, i64, i64) -> bool) -> Option<Cell> {
+        let mut best: Option<(ActivityKey, Cell)> = None;
+        let here = self.key(from);
+        for &(dx, dy) in &NEIGHBORS8 {
+            let (x, y) = (from.0 as i64 + dx, from.1 as i64 + dy);
+            if x < 0 || y < 0 || x >= self.width as i64 || y >= self.height as i64 {
+                continue;
+            }
+            let n = (x as usize, y as usize);
+            if !allowed(n, dx, dy) {
+                continue;
+            }
+            let key = self.key(n);
+            if key > here && best.is_none_or(|(b, _)| key > b) {
+                best = Some((key, n));
+            }
+        }
+        best.map(|(_, c)| c)
+    }
+}
+
+#[derive(PartialEq)]
+struct HeapItem(f64, usize);
+impl Eq for HeapItem {}
+impl PartialOrd for HeapItem {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for HeapItem {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}

@@ -1,0 +1,21 @@
+//! flbbinn-core: the compute of flbbinn in pure Rust.
+//!
+//! * [`grid`]: occupancy grids and the world/cell convention (ROS `map_server`).
+//! * [`field`]: the bio-inspired neural field (shunting equation (7)), exact steps,
+//!   steady state, ordering-preserving arithmetic.
+//! * [`search`]: exact 8-connected shortest paths.
+//! * [`assign`]: activity-based task assignment and the Hungarian optimum.
+//! * [`sim`]: the multi-robot rescue simulation and its collision checker.
+//!
+//! The core never opens files, draws or imports Python.
+
+pub mod assign;
+pub mod error;
+pub mod field;
+pub mod grid;
+pub mod search;
+pub mod sim;
+
+pub use error::{Error, Result};
+pub use field::{ActivityKey, Field, FieldParams, SteadyReport};
+pub use grid::{Cell, Grid};

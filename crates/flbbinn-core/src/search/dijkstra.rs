@@ -1,0 +1,107 @@
+//! Exact 8-connected shortest paths on a grid: unit orthogonal steps, sqrt 2 diagonal
+//! steps, no corner cutting (the metric of the MovingAI `.scen` optimal lengths).
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use crate::grid::{Cell, Grid, NEIGHBORS8};
+
+#[derive(PartialEq)]
+struct Item(f64, usize);
+impl Eq for Item {}
+impl PartialOrd for Item {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Item {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+/// Path distance (in cells) from the nearest source to every cell; `inf` where
+/// unreachable or blocked.
+pub fn distances(grid: &Grid, sources: &[Cell]) -> Vec<f64> {
+    let mut dist = vec![f64::INFINITY; grid.len()];
+    let mut heap = BinaryHeap::new();
+    for &s in sources {
+        if !grid.is_blocked(s) {
+            let k = grid.index(s);
+            dist[k] = 0.0;
+            heap.push(Item(0.0, k));
+        }
+    }
+    while let Some(Item(d, k)) = heap.pop() {
+        if d > dist[k] {
+            continue;
+        }
+        let c = grid.cell_of(k);
+        for &(dx, dy) in &NEIGHBORS8 {
+            if !grid.step_allowed(c, dx, dy) {
+                continue;
+            }
+            let n = grid.index(((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize));
+            let nd = d + if dx != 0 && dy != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+            if nd < dist[n] {
+                dist[n] = nd;
+                heap.push(Item(nd, n));
+            }
+        }
+    }
+    dist
+}
+
+/// Shortest 8-connected path between two cells (inclusive), with its length in cells.
+pub fn shortest_path(grid: &Grid, start: Cell, goal: Cell) -> Option<(Vec<Cell>, f64)> {
+    let dist = distances(grid, &[goal]);
+    let d0 = dist[grid.index(start)];
+    if !d0.is_finite() {
+        return None;
+    }
+    let mut path = vec![start];
+    let mut c = start;
+    while c != goal {
+        let mut best = (f64::INFINITY, c);
+        for &(dx, dy) in &NEIGHBORS8 {
+            if !grid.step_allowed(c, dx, dy) {
+                continue;
+            }
+            let n = ((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize);
+            let step = if dx != 0 && dy != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+            let v = dist[grid.index(n)] + step;
+            if v < best.0 {
+                best = (v, n);
+            }
+        }
+        c = best.1;
+        path.push(c);
+    }
+    Some((path, d0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn open_grid_octile_distance() {
+        let g = Grid::new(10, 10, 1.0, (0.0, 0.0)).unwrap();
+        let d = distances(&g, &[(0, 0)]);
+        let k = g.index((7, 3));
+        assert!((d[k] - (4.0 + 3.0 * std::f64::consts::SQRT_2)).abs() < 1e-12);
+        let (p, len) = shortest_path(&g, (7, 3), (0, 0)).unwrap();
+        assert_eq!(p.first(), Some(&(7, 3)));
+        assert_eq!(p.last(), Some(&(0, 0)));
+        assert!((len - d[k]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn wall_blocks_and_no_corner_cutting() {
+        let mut g = Grid::new(3, 3, 1.0, (0.0, 0.0)).unwrap();
+        g.set_blocked((1, 0), true);
+        g.set_blocked((0, 1), true);
+        let d = distances(&g, &[(0, 0)]);
+        assert!(d[g.index((1, 1))].is_infinite());
+    }
+}

@@ -1,0 +1,3 @@
+//! Graph search on grids.
+
+pub mod dijkstra;
