@@ -19,3 +19,5 @@ pub mod sim;
 pub use error::{Error, Result};
 pub use field::{ActivityKey, Field, FieldParams, SteadyReport};
 pub use grid::{Cell, Grid};
+/// Re-exported so that callers can size thread pools for the parallel kernels.
+pub use rayon;

@@ -1,1 +1,340 @@
+//! Thin PyO3 bindings of `flbbinn-core`: convert arrays, call the core, map errors.
+//! Arrays are `(height, width)` with row 0 the bottom row of the map (y up).
 
+use numpy::{PyArray2, PyReadonlyArray2, PyArrayMethods};
+use pyo3::exceptions::PyKeyError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use flbbinn_core as core;
+use flbbinn_core::sim::{ComputeModel, RobotSpec, SimConfig, TimeModel};
+use flbbinn_core::{Error, FieldParams, Grid};
+
+/// The one place where core errors become Python exceptions (classes in `flbbinn.errors`).
+fn to_py(py: Python<'_>, e: Error) -> PyErr {
+    let class = match &e {
+        Error::InvalidParameter { .. } => "ParameterError",
+        Error::InvalidGrid(_) => "MapError",
+        Error::OutOfBounds { .. } => "OutOfMapError",
+        Error::Occupied { .. } => "OccupiedError",
+        Error::Unreachable { .. } => "UnreachableError",
+        Error::OutOfMemory { .. } => "MapTooLargeError",
+        Error::Cancelled => "CancelledError",
+        Error::InvalidScenario(_) => "ScenarioError",
+    };
+    match py.import("flbbinn.errors").and_then(|m| m.getattr(class)) {
+        Ok(cls) => match cls.call1((e.to_string(),)) {
+            Ok(inst) => PyErr::from_value(inst),
+            Err(err) => err,
+        },
+        Err(err) => err,
+    }
+}
+
+fn grid_from(blocked: PyReadonlyArray2<'_, bool>, resolution_m: f64, origin_m: (f64, f64)) -> Result<Grid, Error> {
+    let a = blocked.as_array();
+    let (h, w) = (a.shape()[0], a.shape()[1]);
+    let mask: Vec<bool> = a.iter().copied().collect();
+    Grid::from_blocked(w, h, resolution_m, origin_m, mask)
+}
+
+fn params_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<FieldParams> {
+    let mut p = FieldParams::default();
+    if let Some(d) = d {
+        for (k, v) in d.iter() {
+            let key: String = k.extract()?;
+            let v: f64 = v.extract()?;
+            match key.as_str() {
+                "A" | "a" => p.a = v,
+                "B" | "b" => p.b = v,
+                "D" | "d" => p.d = v,
+                "mu" => p.mu = v,
+                "E" | "e" => p.e = v,
+                "sigma" => p.sigma = v,
+                "beta" => p.beta = v,
+                other => return Err(PyKeyError::new_err(format!("unknown field parameter {other:?}"))),
+            }
+        }
+    }
+    Ok(p)
+}
+
+fn to_2d<'py>(py: Python<'py>, v: Vec<f64>, w: usize, h: usize) -> Bound<'py, PyArray2<f64>> {
+    let rows: Vec<Vec<f64>> = v.chunks(w).map(|r| r.to_vec()).collect();
+    debug_assert_eq!(rows.len(), h);
+    PyArray2::from_vec2(py, &rows).expect("rectangular")
+}
+
+/// The neural field over a grid (equation (7); beta = 0 is plain BINN).
+#[pyclass(module = "flbbinn._core")]
+struct Field {
+    inner: core::Field,
+}
+
+#[pymethods]
+impl Field {
+    #[new]
+    #[pyo3(signature = (blocked, params=None))]
+    fn new(py: Python<'_>, blocked: PyReadonlyArray2<'_, bool>, params: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let p = params_from(params)?;
+        let g = grid_from(blocked, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
+        let inner = core::Field::new(&g, p).map_err(|e| to_py(py, e))?;
+        Ok(Self { inner })
+    }
+
+    /// Targets as (i, j) cells.
+    fn set_targets(&mut self, py: Python<'_>, cells: Vec<(usize, usize)>) -> PyResult<()> {
+        self.inner.set_targets(&cells).map_err(|e| to_py(py, e))
+    }
+
+    /// Extra inhibitory cells (other robots).
+    fn set_inhibitory(&mut self, py: Python<'_>, cells: Vec<(usize, usize)>) -> PyResult<()> {
+        self.inner.set_inhibitory(&cells).map_err(|e| to_py(py, e))
+    }
+
+    fn set_obstacle(&mut self, py: Python<'_>, cell: (usize, usize), blocked: bool) -> PyResult<()> {
+        self.inner.set_obstacle(cell, blocked).map_err(|e| to_py(py, e))
+    }
+
+    /// One synchronous exact step of dt_s seconds (releases the GIL).
+    fn step(&mut self, py: Python<'_>, dt_s: f64) -> PyResult<()> {
+        let inner = &mut self.inner;
+        py.detach(|| inner.step(dt_s)).map_err(|e| to_py(py, e))
+    }
+
+    /// n synchronous steps that together advance the field by duration_s.
+    fn advance(&mut self, py: Python<'_>, duration_s: f64, n: usize) -> PyResult<()> {
+        let inner = &mut self.inner;
+        py.detach(|| inner.advance(duration_s, n)).map_err(|e| to_py(py, e))
+    }
+
+    /// Steady state from a cold start; returns {"sweeps", "max_change", "converged"}.
+    #[pyo3(signature = (tol=1e-12, max_sweeps=100_000))]
+    fn solve_steady<'py>(&mut self, py: Python<'py>, tol: f64, max_sweeps: usize) -> PyResult<Bound<'py, PyDict>> {
+        let inner = &mut self.inner;
+        let r = py.detach(|| inner.solve_steady(tol, max_sweeps)).map_err(|e| to_py(py, e))?;
+        let d = PyDict::new(py);
+        d.set_item("sweeps", r.sweeps)?;
+        d.set_item("max_change", r.max_change)?;
+        d.set_item("converged", r.converged)?;
+        Ok(d)
+    }
+
+    /// Largest steady-state residual over all neurons.
+    fn residual(&self) -> f64 {
+        self.inner.residual()
+    }
+
+    /// Activity (height, width); may read 0 where the true value is below 1e-308.
+    fn activity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_2d(py, self.inner.activity_grid(), self.inner.width(), self.inner.height())
+    }
+
+    /// ln of the positive part of the activity (height, width); -inf where <= 0.
+    fn ln_positive<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_2d(py, self.inner.ln_positive_grid(), self.inner.width(), self.inner.height())
+    }
+
+    #[getter]
+    fn neurons(&self) -> usize {
+        self.inner.neurons()
+    }
+    #[getter]
+    fn time_s(&self) -> f64 {
+        self.inner.time_s()
+    }
+    #[getter]
+    fn updates(&self) -> u64 {
+        self.inner.updates()
+    }
+}
+
+/// Bytes a field over a width x height grid needs.
+#[pyfunction]
+fn field_memory_estimate(width: usize, height: usize) -> u64 {
+    core::Field::memory_estimate(width, height)
+}
+
+/// 8-connected path distances (cells) from the sources; inf where unreachable.
+#[pyfunction]
+fn grid_distances<'py>(py: Python<'py>, blocked: PyReadonlyArray2<'_, bool>, sources: Vec<(usize, usize)>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let g = grid_from(blocked, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
+    for &s in &sources {
+        g.check_cell("source", s.0 as i64, s.1 as i64).map_err(|e| to_py(py, e))?;
+    }
+    let d = py.detach(|| core::search::dijkstra::distances(&g, &sources));
+    Ok(to_2d(py, d, g.width(), g.height()))
+}
+
+/// Runs a rescue simulation. `robots` is a list of dicts with start_m, speed_mps,
+/// radius_m; `targets` a list of (x, y) in metres; `time` a dict with
+/// control_period_s, max_time_s and updates_per_s or neuron_updates_per_s.
+#[pyfunction]
+#[pyo3(signature = (blocked, resolution_m, origin_m, robots, targets, params=None, time=None, stall_timeout_s=5.0, robot_margin_m=0.05, progress=None))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    blocked: PyReadonlyArray2<'_, bool>,
+    resolution_m: f64,
+    origin_m: (f64, f64),
+    robots: Vec<Bound<'py, PyDict>>,
+    targets: Vec<(f64, f64)>,
+    params: Option<&Bound<'py, PyDict>>,
+    time: Option<&Bound<'py, PyDict>>,
+    stall_timeout_s: f64,
+    robot_margin_m: f64,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let grid = grid_from(blocked, resolution_m, origin_m).map_err(|e| to_py(py, e))?;
+    let mut specs = Vec::new();
+    for r in &robots {
+        let get = |k: &str| -> PyResult<Bound<'py, PyAny>> {
+            r.get_item(k)?.ok_or_else(|| PyKeyError::new_err(format!("robot needs {k:?}")))
+        };
+        specs.push(RobotSpec {
+            start_m: get("start_m")?.extract()?,
+            speed_mps: get("speed_mps")?.extract()?,
+            radius_m: get("radius_m")?.extract()?,
+        });
+    }
+    let mut tm = TimeModel::default();
+    if let Some(t) = time {
+        if let Some(v) = t.get_item("control_period_s")? {
+            tm.control_period_s = v.extract()?;
+        }
+        if let Some(v) = t.get_item("max_time_s")? {
+            tm.max_time_s = v.extract()?;
+        }
+        if let Some(v) = t.get_item("updates_per_s")? {
+            tm.compute = ComputeModel::UpdatesPerSecond(v.extract()?);
+        }
+        if let Some(v) = t.get_item("neuron_updates_per_s")? {
+            tm.compute = ComputeModel::NeuronUpdatesPerSecond(v.extract()?);
+        }
+    }
+    let config = SimConfig { field: params_from(params)?, time: tm, stall_timeout_s, robot_margin_m };
+    let mut py_err: Option<PyErr> = None;
+    let mut last_report = -1.0;
+    let result = core::sim::run(&grid, &specs, &targets, &config, |p| {
+        let Some(cb) = &progress else { return true };
+        // report about once a simulated second, and let Ctrl-C through
+        if p.time_s - last_report < 1.0 && p.rescued < p.targets {
+            return true;
+        }
+        last_report = p.time_s;
+        if let Err(e) = py.check_signals() {
+            py_err = Some(e);
+            return false;
+        }
+        match cb.call1((p.time_s, p.max_time_s, p.rescued, p.targets)) {
+            Ok(v) => v.is_none() || v.extract::<bool>().unwrap_or(true),
+            Err(e) => {
+                py_err = Some(e);
+                false
+            }
+        }
+    });
+    if let Some(e) = py_err {
+        return Err(e);
+    }
+    let o = result.map_err(|e| to_py(py, e))?;
+    outcome_to_dict(py, &o)
+}
+
+fn outcome_to_dict<'py>(py: Python<'py>, o: &core::sim::Outcome) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let robots = PyList::empty(py);
+    for r in &o.robots {
+        let rd = PyDict::new(py);
+        rd.set_item("trajectory", r.trajectory.iter().map(|&(t, x, y)| vec![t, x, y]).collect::<Vec<_>>())?;
+        rd.set_item("rescued", r.rescued.clone())?;
+        rd.set_item("path_length_m", r.path_length_m)?;
+        rd.set_item("mission_time_s", r.mission_time_s)?;
+        rd.set_item("idle_time_s", r.idle_time_s)?;
+        rd.set_item("stalls", r.stalls)?;
+        robots.append(rd)?;
+    }
+    d.set_item("robots", robots)?;
+    let targets = PyList::empty(py);
+    for t in &o.targets {
+        let td = PyDict::new(py);
+        td.set_item("position_m", t.position_m)?;
+        td.set_item("rescued_by", t.rescued_by)?;
+        td.set_item("time_s", t.time_s)?;
+        td.set_item("first_assigned_to", t.first_assigned_to)?;
+        targets.append(td)?;
+    }
+    d.set_item("targets", targets)?;
+    let cols = PyList::empty(py);
+    for c in &o.collisions {
+        let cd = PyDict::new(py);
+        cd.set_item("time_s", c.time_s)?;
+        cd.set_item("robot", c.robot)?;
+        cd.set_item("other", c.other)?;
+        cd.set_item("distance_m", c.distance_m)?;
+        cols.append(cd)?;
+    }
+    d.set_item("collisions", cols)?;
+    let evs = PyList::empty(py);
+    for e in &o.events {
+        let ed = PyDict::new(py);
+        ed.set_item("time_s", e.time_s)?;
+        ed.set_item("kind", format!("{:?}", e.kind).to_lowercase())?;
+        ed.set_item("robot", e.robot)?;
+        ed.set_item("target", e.target)?;
+        ed.set_item("detail", &e.detail)?;
+        evs.append(ed)?;
+    }
+    d.set_item("events", evs)?;
+    d.set_item("success", o.success)?;
+    d.set_item("end_time_s", o.end_time_s)?;
+    d.set_item("min_clearance_m", o.min_clearance_m)?;
+    d.set_item("neurons", o.neurons)?;
+    d.set_item("fields", o.fields)?;
+    d.set_item("neuron_updates", o.neuron_updates)?;
+    d.set_item("compute_time_s", o.compute_time_s)?;
+    d.set_item("distance_m", o.distance_m.clone())?;
+    d.set_item("optimal_assignment", o.optimal_assignment.clone())?;
+    d.set_item("optimal_cost_m", o.optimal_cost_m)?;
+    d.set_item("activity_cost_m", o.activity_cost_m)?;
+    Ok(d)
+}
+
+/// Runs one field update benchmark: `repeats` synchronous steps on a free
+/// width x height field seeded with a target; returns seconds per update.
+#[pyfunction]
+fn bench_field_update(py: Python<'_>, width: usize, height: usize, repeats: usize, threads: usize) -> PyResult<f64> {
+    let g = Grid::new(width, height, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
+    let mut f = core::Field::new(&g, FieldParams::default()).map_err(|e| to_py(py, e))?;
+    f.set_targets(&[(width / 2, height / 2)]).map_err(|e| to_py(py, e))?;
+    let pool = rayon_pool(threads)?;
+    let secs = py.detach(|| {
+        pool.install(|| {
+            f.step(0.1).ok();
+            let t = std::time::Instant::now();
+            for _ in 0..repeats {
+                f.step(0.1).ok();
+            }
+            t.elapsed().as_secs_f64() / repeats as f64
+        })
+    });
+    Ok(secs)
+}
+
+fn rayon_pool(threads: usize) -> PyResult<core::rayon::ThreadPool> {
+    core::rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Field>()?;
+    m.add_function(wrap_pyfunction!(field_memory_estimate, m)?)?;
+    m.add_function(wrap_pyfunction!(grid_distances, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_field_update, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

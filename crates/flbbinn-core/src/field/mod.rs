@@ -52,7 +52,8 @@ impl PartialOrd for ActivityKey {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SteadyReport {
     pub sweeps: usize,
-    /// Largest change in the last sweep (absolute for |zeta| >= 1e-250, in ln otherwise).
+    /// Largest change in the last sweep (absolute for |zeta| >= 1e-250; below that the
+    /// change of ln zeta relative to |ln zeta|).
     pub max_change: f64,
     pub converged: bool,
 }
@@ -285,31 +286,67 @@ impl Field {
         crate::error::check_range("tol", tol, 0.0, 1.0)?;
         self.reset();
         let order = self.sweep_order();
+        let mut rank = vec![usize::MAX; self.z.len()];
+        for (p, &k) in order.iter().enumerate() {
+            rank[k] = p;
+        }
+        // padding cells keep rank MAX and are never scaled
+        let mut stamp = vec![usize::MAX; self.z.len()];
+        let mut pre = vec![0.0; self.z.len()];
+        let mut predict = true;
         let (pw, c) = (self.pw, self.consts);
         let mut report = SteadyReport { sweeps: 0, max_change: f64::INFINITY, converged: false };
         while report.sweeps < max_sweeps {
             let mut change: f64 = 0.0;
-            for &k in &order {
-                let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
-                let old = self.z[k];
-                let d = if zn.abs() >= TINY || old.abs() >= TINY {
-                    (zn - old).abs()
-                } else {
-                    let lo = self.lz[k];
-                    let ln = l.unwrap_or(f64::NEG_INFINITY);
-                    if lo == ln {
-                        0.0
-                    } else {
-                        (ln - lo).abs()
+            // Activity far from a target is a product of ratios along the path to it,
+            // and each ratio depends on the neurons beyond it. Plain forward sweeps read
+            // those from the previous sweep, scaled to an upstream that has since
+            // changed, and need about as many sweeps as the longest path has cells. So
+            // each neuron's later neighbours are first scaled by the change its own
+            // upstream went through (a prediction the sweep then corrects).
+            // The prediction is not guaranteed to help (strong inhibition near
+            // obstacles can make it overshoot); once a sweep fails to shrink the change,
+            // plain Gauss-Seidel, which converges monotonically, takes over.
+            let sweep = if predict { report.sweeps } else { usize::MAX - 1 };
+            for (p, &k) in order.iter().enumerate() {
+                let pre_k = if predict && stamp[k] == sweep { pre[k] } else { 0.0 };
+                let nbs = [k + 1, k - 1, k + pw, k - pw, k + pw + 1, k + pw - 1, k - pw + 1, k - pw - 1];
+                let input = &self.input;
+                let later: [bool; 8] = nbs.map(|nb| rank[nb] > p && rank[nb] != usize::MAX && input[nb] == INPUT_FREE);
+                if pre_k != 0.0 {
+                    for (nb, later) in nbs.into_iter().zip(later) {
+                        if later && stamp[nb] != sweep {
+                            self.scale_ln_positive(nb, pre_k);
+                            pre[nb] = pre_k;
+                            stamp[nb] = sweep;
+                        }
                     }
-                };
+                }
+                let l_old = kernel::ln_pos(&self.z, &self.lz, k);
+                let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
+                let d = difference(self.z[k], l_old - pre_k, zn, l);
                 change = change.max(d);
                 self.z[k] = zn;
                 if let Some(l) = l {
                     self.lz[k] = l;
                 }
+                let g = kernel::ln_pos(&self.z, &self.lz, k) - (l_old - pre_k);
+                if !predict || !g.is_finite() {
+                    continue;
+                }
+                for (nb, later) in nbs.into_iter().zip(later) {
+                    if later {
+                        let before = if stamp[nb] == sweep { pre[nb] } else { 0.0 };
+                        self.scale_ln_positive(nb, g - before);
+                        pre[nb] = g;
+                        stamp[nb] = sweep;
+                    }
+                }
             }
             report.sweeps += 1;
+            if change >= report.max_change {
+                predict = false;
+            }
             report.max_change = change;
             if change <= tol {
                 report.converged = true;
@@ -317,6 +354,20 @@ impl Field {
             }
         }
         Ok(report)
+    }
+
+    /// Multiplies a positive activity by `exp(g)`, keeping the z/lz invariant.
+    fn scale_ln_positive(&mut self, k: usize, g: f64) {
+        let l = kernel::ln_pos(&self.z, &self.lz, k);
+        if !l.is_finite() || g == 0.0 {
+            return;
+        }
+        let l = (l + g).min(self.params.b.ln());
+        let z = l.exp();
+        self.z[k] = z;
+        if z < TINY {
+            self.lz[k] = l;
+        }
     }
 
     /// Neurons in order of path distance from the targets (then every other neuron).
@@ -415,7 +466,7 @@ impl Field {
     }
 
     /// Steady-state residual of every neuron: `|zeta - zeta*|` where either is at least
-    /// 1e-250, else `|ln zeta - ln zeta*|` (relative, for the log-domain tail).
+    /// 1e-250, else `|ln zeta - ln zeta*| / |ln zeta|` (for the log-domain tail).
     pub fn residual(&self) -> f64 {
         let (pw, c) = (self.pw, self.consts);
         let mut worst: f64 = 0.0;
@@ -423,18 +474,7 @@ impl Field {
             for i in 1..=self.width {
                 let k = j * pw + i;
                 let (zs, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
-                let z = self.z[k];
-                let d = if zs.abs() >= TINY || z.abs() >= TINY {
-                    (zs - z).abs()
-                } else {
-                    let a = l.unwrap_or(f64::NEG_INFINITY);
-                    let b = kernel::ln_pos(&self.z, &self.lz, k);
-                    if a == b {
-                        0.0
-                    } else {
-                        (a - b).abs()
-                    }
-                };
+                let d = difference(self.z[k], kernel::ln_pos(&self.z, &self.lz, k), zs, l);
                 worst = worst.max(d);
             }
         }
@@ -463,6 +503,24 @@ impl Field {
         }
         best.map(|(_, c)| c)
     }
+}
+
+/// How far apart two activities are: absolute where either is at least 1e-250,
+/// otherwise the difference of their logarithms relative to their size (a log value of
+/// magnitude L carries only about L * 2.2e-16 of precision).
+fn difference(z0: f64, l0: f64, z1: f64, l1: Option<f64>) -> f64 {
+    if z0.abs() >= TINY || z1.abs() >= TINY {
+        return (z1 - z0).abs();
+    }
+    let l1 = l1.unwrap_or(f64::NEG_INFINITY);
+    if l0 == l1 {
+        return 0.0;
+    }
+    if l0 == f64::NEG_INFINITY || l1 == f64::NEG_INFINITY {
+        // one side is zero or negative: compare the plain values
+        return (z1 - z0).abs().max(f64::MIN_POSITIVE);
+    }
+    (l1 - l0).abs() / l0.abs().max(1.0)
 }
 
 #[derive(PartialEq)]

@@ -1,0 +1,317 @@
+//! Invariants of the neural field.
+
+use flbbinn_core::field::{Field, FieldParams};
+use flbbinn_core::grid::{Cell, Grid, NEIGHBORS8};
+use flbbinn_core::search::dijkstra;
+use proptest::prelude::*;
+
+fn room(w: usize, h: usize) -> Grid {
+    Grid::new(w, h, 1.0, (0.0, 0.0)).unwrap()
+}
+
+fn binn(a: f64) -> FieldParams {
+    FieldParams { a, ..FieldParams::default() }
+}
+
+/// A serpentine of corridors `width` cells wide separated by one-cell walls, with
+/// the turn alternating between the right and left ends. Returns the grid, the
+/// target (start of the serpentine) and the far end.
+fn serpentine(n: usize, width: usize) -> (Grid, Cell, Cell) {
+    let mut g = room(n, n);
+    let period = width + 1;
+    let mut j = width;
+    let mut k = 0;
+    while j < n {
+        for i in 0..n {
+            g.set_blocked((i, j), true);
+        }
+        let gap = if k % 2 == 0 { n - 1 } else { 0 };
+        if j + 1 < n {
+            g.set_blocked((gap, j), false);
+        }
+        j += period;
+        k += 1;
+    }
+    // the last band may be cut off by the map edge: find the far end by distance
+    let target = (0, 0);
+    let d = dijkstra::distances(&g, &[target]);
+    let far = (0..g.len()).filter(|&k| d[k].is_finite()).max_by(|&a, &b| d[a].total_cmp(&d[b])).unwrap();
+    let far = g.cell_of(far);
+    (g, target, far)
+}
+
+/// Climbs the field from `from` by the command-neuron rule (no corner cutting) and
+/// returns where it stops and how many steps it took.
+fn climb(f: &Field, g: &Grid, from: Cell, max_steps: usize) -> (Cell, usize) {
+    let mut c = from;
+    for step in 0..max_steps {
+        match f.command_neuron(c, |_, dx, dy| g.step_allowed(c, dx, dy)) {
+            Some(n) => c = n,
+            None => return (c, step),
+        }
+    }
+    (c, max_steps)
+}
+
+/// Every free cell connected to the target except the target itself has an allowed
+/// neighbour with strictly higher activity: climbing from anywhere ends at the target.
+fn assert_no_stall(f: &Field, g: &Grid, target: Cell) -> usize {
+    let d = dijkstra::distances(g, &[target]);
+    let mut checked = 0;
+    for k in 0..g.len() {
+        let c = g.cell_of(k);
+        if !d[k].is_finite() || c == target {
+            continue;
+        }
+        let n = f.command_neuron(c, |_, dx, dy| g.step_allowed(c, dx, dy));
+        assert!(n.is_some(), "stall at {c:?}, {} cells of path from the target", d[k]);
+        checked += 1;
+    }
+    checked
+}
+
+#[test]
+fn steady_state_matches_closed_form_everywhere() {
+    for a in [5.0, 10.0] {
+        let mut g = room(40, 30);
+        for j in 5..25 {
+            g.set_blocked((20, j), true);
+        }
+        let mut f = Field::new(&g, FieldParams { a, beta: 1.0, ..FieldParams::default() }).unwrap();
+        f.set_targets(&[(3, 4)]).unwrap();
+        let rep = f.solve_steady(1e-13, 10_000).unwrap();
+        assert!(rep.converged, "{rep:?}");
+        let r = f.residual();
+        assert!(r < 1e-9, "residual {r} at A = {a}");
+    }
+}
+
+#[test]
+fn transient_converges_to_the_steady_state() {
+    let mut g = room(20, 20);
+    g.set_blocked((10, 10), true);
+    let mut f = Field::new(&g, binn(10.0)).unwrap();
+    f.set_targets(&[(2, 3)]).unwrap();
+    let mut s = f.clone();
+    s.solve_steady(1e-14, 10_000).unwrap();
+    for _ in 0..400 {
+        f.step(0.5).unwrap();
+    }
+    for j in 0..20 {
+        for i in 0..20 {
+            let (a, b) = (f.activity((i, j)), s.activity((i, j)));
+            assert!((a - b).abs() <= 1e-12 + 1e-9 * b.abs(), "({i},{j}): {a} vs {b}");
+        }
+    }
+}
+
+/// Explicit Euler of the same equation, for comparison (test only).
+fn euler_step(g: &Grid, p: &FieldParams, z: &[f64], target: Cell, dt: f64) -> Vec<f64> {
+    let (w, h) = (g.width(), g.height());
+    let mut out = z.to_vec();
+    for j in 0..h {
+        for i in 0..w {
+            let k = j * w + i;
+            let mut se = 0.0;
+            for &(dx, dy) in &NEIGHBORS8 {
+                let (x, y) = (i as i64 + dx, j as i64 + dy);
+                if g.contains(x, y) {
+                    let wgt = p.mu / ((dx * dx + dy * dy) as f64).sqrt();
+                    se += wgt * z[y as usize * w + x as usize].max(0.0);
+                }
+            }
+            let mut si = 0.0;
+            if (i, j) == target {
+                se += p.e;
+            }
+            if g.is_blocked((i, j)) {
+                si += p.e;
+            }
+            out[k] = z[k] + dt * (-p.a * z[k] + (p.b - z[k]) * se - (p.d + z[k]) * si);
+        }
+    }
+    out
+}
+
+#[test]
+fn exact_step_is_stable_where_euler_diverges() {
+    let mut g = room(15, 15);
+    g.set_blocked((7, 7), true);
+    let p = binn(5.0);
+    let target = (2, 2);
+    let mut f = Field::new(&g, p).unwrap();
+    f.set_targets(&[target]).unwrap();
+    let mut z = vec![0.0; g.len()];
+    for _ in 0..30 {
+        f.step(1.0).unwrap();
+        z = euler_step(&g, &p, &z, target, 1.0);
+    }
+    for _ in 0..300 {
+        f.step(1.0).unwrap();
+    }
+    for j in 0..15 {
+        for i in 0..15 {
+            let v = f.activity((i, j));
+            assert!((-p.d..=p.b).contains(&v), "exact step left [-D, B]: {v}");
+        }
+    }
+    let diverged = z.iter().any(|v| !v.is_finite() || v.abs() > 1e6);
+    assert!(diverged, "explicit Euler should diverge at dt = 1 s");
+    // and the exact step at dt = 1 s lands on the steady state
+    let mut s = f.clone();
+    s.solve_steady(1e-14, 10_000).unwrap();
+    assert!((f.activity((5, 5)) - s.activity((5, 5))).abs() < 1e-9);
+}
+
+#[test]
+fn obstacle_free_activity_falls_strictly_with_path_distance() {
+    let p = FieldParams { a: 6.83 * 1.0 * 1.0 + 0.01, ..FieldParams::default() };
+    assert!(p.decays());
+    // (A, width of the edge band left out): the map edge depresses activity over a
+    // band that widens with the decay length, which diverges as A -> 6.83 mu B.
+    for (a, band) in [(30.0, 1), (10.0, 2), (7.5, 5), (p.a, 14)] {
+        let g = room(61, 53);
+        let target = (23, 19);
+        let mut f = Field::new(&g, binn(a)).unwrap();
+        f.set_targets(&[target]).unwrap();
+        f.solve_steady(1e-15, 20_000).unwrap();
+        // in free space the path distance is the Euclidean distance
+        let d: Vec<f64> = (0..g.len())
+            .map(|k| {
+                let c = g.cell_of(k);
+                ((c.0 as f64 - target.0 as f64).powi(2) + (c.1 as f64 - target.1 as f64).powi(2)).sqrt()
+            })
+            .collect();
+        // Every step toward the target between neighbouring cells climbs strictly. The
+        // map edge is the one exception: an edge neuron has 5 neighbours, not 8, so
+        // near the edge a step toward the target can lose activity. And the lattice is
+        // not perfectly isotropic: a step that brings a robot only a few hundredths of
+        // a cell nearer (moving sideways far from the target) is not compared.
+        let min_drop = 0.1;
+        let edge = |c: Cell| c.0 < band || c.1 < band || c.0 + band >= g.width() || c.1 + band >= g.height();
+        let mut bad = Vec::new();
+        for k in 0..g.len() {
+            let c = g.cell_of(k);
+            for &(dx, dy) in &NEIGHBORS8 {
+                let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
+                if !g.contains(x, y) {
+                    continue;
+                }
+                let n = (x as usize, y as usize);
+                if !edge(n) && d[g.index(n)] < d[k] - min_drop && !(f.key(n) > f.key(c)) {
+                    bad.push((c, n));
+                }
+            }
+        }
+        assert!(bad.is_empty(), "A = {a}: {} steps toward the target do not climb, e.g. {:?}", bad.len(), &bad[..bad.len().min(5)]);
+    }
+}
+
+#[test]
+fn log_domain_keeps_order_where_f64_underflows() {
+    let (g, target, far) = serpentine(96, 2);
+    let mut f = Field::new(&g, binn(10.0)).unwrap();
+    f.set_targets(&[target]).unwrap();
+    f.solve_steady(1e-12, 100_000).unwrap();
+    // plain f64 has flushed the far end to zero, the log part has not
+    assert_eq!(f.activity(far), 0.0);
+    assert!(f.ln_positive(far) < -1000.0 && f.ln_positive(far).is_finite());
+    assert_no_stall(&f, &g, target);
+}
+
+/// The acceptance case: 512 x 512, the start more than 2000 cells of path from
+/// the target, a robot climbing the steady field from any connected free cell arrives.
+#[test]
+fn climbing_reaches_the_target_from_everywhere_on_512() {
+    let (g, target, far) = serpentine(512, 2);
+    let d = dijkstra::distances(&g, &[target]);
+    assert!(d[g.index(far)] > 2000.0, "far end only {} cells away", d[g.index(far)]);
+    for a in [5.0, 10.0] {
+        let mut f = Field::new(&g, binn(a)).unwrap();
+        f.set_targets(&[target]).unwrap();
+        let rep = f.solve_steady(1e-12, 100_000).unwrap();
+        assert!(rep.converged, "A = {a}: {rep:?}");
+        let checked = assert_no_stall(&f, &g, target);
+        assert!(checked > 100_000);
+        let (end, steps) = climb(&f, &g, far, 1_000_000);
+        assert_eq!(end, target, "A = {a}: stopped after {steps} steps");
+    }
+}
+
+/// SPEC section 1: a 70 x 70 walled room with a long inner wall. At A = 5 free space
+/// settles on a plateau and the exact model itself has strict local maxima far from
+/// the target (they persist in 80-bit arithmetic, so they are not rounding); a robot
+/// climbing there stalls and the simulator reports it. At A = 10 there is none.
+#[test]
+fn paper_parameters_have_true_local_maxima_in_a_plateau_room() {
+    let mut g = room(70, 70);
+    for i in 0..70 {
+        for j in [0, 69] {
+            g.set_blocked((i, j), true);
+            g.set_blocked((j, i), true);
+        }
+    }
+    for i in 1..60 {
+        g.set_blocked((i, 35), true);
+    }
+    let target = (3, 17);
+    let maxima = |a: f64| {
+        let mut f = Field::new(&g, binn(a)).unwrap();
+        f.set_targets(&[target]).unwrap();
+        f.solve_steady(1e-15, 50_000).unwrap();
+        let d = dijkstra::distances(&g, &[target]);
+        (0..g.len())
+            .filter(|&k| d[k].is_finite() && g.cell_of(k) != target)
+            .filter(|&k| {
+                let c = g.cell_of(k);
+                f.command_neuron(c, |_, dx, dy| g.step_allowed(c, dx, dy)).is_none()
+            })
+            .map(|k| g.cell_of(k))
+            .collect::<Vec<_>>()
+    };
+    let at5 = maxima(5.0);
+    assert!(!at5.is_empty(), "expected the plateau maxima at A = 5");
+    assert!(at5.iter().all(|c| c.0 > 30), "maxima far from the target: {at5:?}");
+    assert!(maxima(10.0).is_empty());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn activity_stays_in_bounds_and_order_free(
+        w in 3usize..24, h in 3usize..24, seed in 0u64..1000, density in 0.0f64..0.4,
+        a in 1.0f64..40.0, beta in 0.0f64..1.0, sigma in -1.5f64..0.0, dt in 0.001f64..5.0,
+    ) {
+        let mut g = room(w, h);
+        let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        for k in 0..w * h {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            if ((s >> 33) as f64 / (1u64 << 31) as f64) < density {
+                let c = g.cell_of(k);
+                g.set_blocked(c, true);
+            }
+        }
+        let target = ((seed as usize) % w, (seed as usize / 7) % h);
+        g.set_blocked(target, false);
+        let p = FieldParams { a, beta, sigma, ..FieldParams::default() };
+        let mut f = Field::new(&g, p).unwrap();
+        f.set_targets(&[target]).unwrap();
+        for _ in 0..20 {
+            f.step(dt).unwrap();
+            for v in f.activity_grid() {
+                prop_assert!(v >= -p.d - 1e-12 && v <= p.b + 1e-12, "{v}");
+            }
+        }
+        // the same inputs give the same state on one thread as on many
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let mut one = Field::new(&g, p).unwrap();
+        one.set_targets(&[target]).unwrap();
+        pool.install(|| { for _ in 0..20 { one.step(dt).unwrap(); } });
+        prop_assert_eq!(one.activity_grid(), f.activity_grid());
+        let mut st = f.clone();
+        let rep = st.solve_steady(1e-13, 20_000).unwrap();
+        prop_assert!(rep.converged);
+        prop_assert!(st.residual() < 1e-9);
+    }
+}

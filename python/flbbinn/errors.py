@@ -1,0 +1,64 @@
+"""The exceptions of flbbinn: one base class, one subclass per kind of failure.
+
+The Rust core's error enum is mapped to these classes in one place
+(``crates/flbbinn-py/src/lib.rs``, ``to_py``)."""
+
+from __future__ import annotations
+
+
+class FlbbinnError(Exception):
+    """Base class of every error flbbinn raises on purpose."""
+
+
+class ParameterError(FlbbinnError, ValueError):
+    """A parameter is NaN, negative where it must not be, or absurd."""
+
+
+class MapError(FlbbinnError, ValueError):
+    """A map file or grid is malformed."""
+
+
+class MapFormatError(MapError):
+    """A map file is not in a format flbbinn reads, or is malformed (names file and line)."""
+
+
+class MapTooLargeError(MapError, MemoryError):
+    """A map would need more memory than this machine has."""
+
+
+class ScenarioError(FlbbinnError, ValueError):
+    """A scenario file is invalid; ``problems`` lists every problem with its place."""
+
+    def __init__(self, message: str, problems: list[str] | None = None):
+        self.problems = problems or [message]
+        super().__init__(message)
+
+
+class OutOfMapError(ScenarioError):
+    """A position lies outside the map."""
+
+
+class OccupiedError(ScenarioError):
+    """A robot or target stands inside an obstacle."""
+
+
+class UnreachableError(ScenarioError):
+    """No robot can reach a target."""
+
+
+class CancelledError(FlbbinnError):
+    """A long computation was cancelled."""
+
+
+__all__ = [
+    "CancelledError",
+    "FlbbinnError",
+    "MapError",
+    "MapFormatError",
+    "MapTooLargeError",
+    "OccupiedError",
+    "OutOfMapError",
+    "ParameterError",
+    "ScenarioError",
+    "UnreachableError",
+]

@@ -1,0 +1,335 @@
+"""Occupancy maps and their file formats: ROS ``map_server`` (yaml + pgm/png) and
+MovingAI (``.map``, ``.scen``).
+
+Convention: ``OccupancyMap.occupancy[j, i]`` is cell ``(i, j)``, column ``i`` (x to the
+right) and row ``j`` counted **from the bottom** (y up), as in ROS; ``origin_m`` is the
+world position of the lower-left corner of cell ``(0, 0)``. Image files store the top
+row first; the readers and writers flip them.
+
+Occupancy values follow ``nav_msgs/OccupancyGrid``: 0 free, 100 occupied, -1 unknown.
+Unknown cells are never silently free: ``blocked`` counts them as obstacles unless the
+map was loaded with ``unknown="free"``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import yaml
+
+from .errors import MapFormatError
+
+FREE, OCCUPIED, UNKNOWN = 0, 100, -1
+UnknownPolicy = Literal["obstacle", "free"]
+
+MOVINGAI_PASSABLE = frozenset(".GS")
+MOVINGAI_BLOCKED = frozenset("@OTW")
+
+
+@dataclass
+class OccupancyMap:
+    """A 2-D occupancy grid with its resolution and origin."""
+
+    occupancy: np.ndarray
+    resolution_m: float = 1.0
+    origin_m: tuple[float, float] = (0.0, 0.0)
+    unknown: UnknownPolicy = "obstacle"
+    source: str = "<memory>"
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.occupancy = np.asarray(self.occupancy, dtype=np.int8)
+        if self.occupancy.ndim != 2 or 0 in self.occupancy.shape:
+            raise MapFormatError(f"{self.source}: occupancy must be a non-empty 2-D array")
+        if not (math.isfinite(self.resolution_m) and self.resolution_m > 0):
+            raise MapFormatError(f"{self.source}: resolution {self.resolution_m!r} must be a positive number")
+        if self.unknown not in ("obstacle", "free"):
+            raise MapFormatError(f"{self.source}: unknown={self.unknown!r} must be 'obstacle' or 'free'")
+
+    @classmethod
+    def from_blocked(cls, blocked: np.ndarray, resolution_m: float = 1.0, origin_m=(0.0, 0.0), source="<memory>"):
+        occ = np.where(np.asarray(blocked, dtype=bool), OCCUPIED, FREE).astype(np.int8)
+        return cls(occ, resolution_m, tuple(origin_m), source=source)
+
+    @property
+    def width(self) -> int:
+        return int(self.occupancy.shape[1])
+
+    @property
+    def height(self) -> int:
+        return int(self.occupancy.shape[0])
+
+    @property
+    def blocked(self) -> np.ndarray:
+        """Boolean (height, width), bottom row first; unknown cells per the map's policy."""
+        b = self.occupancy == OCCUPIED
+        if self.unknown == "obstacle":
+            b = b | (self.occupancy == UNKNOWN)
+        return b
+
+    def free_count(self) -> int:
+        return int((~self.blocked).sum())
+
+    # the one world <-> cell conversion on the Python side; the core mirrors it
+    def cell_center(self, i: float, j: float) -> tuple[float, float]:
+        return (self.origin_m[0] + (i + 0.5) * self.resolution_m, self.origin_m[1] + (j + 0.5) * self.resolution_m)
+
+    def world_to_cell(self, x: float, y: float) -> tuple[int, int]:
+        return (
+            math.floor((x - self.origin_m[0]) / self.resolution_m),
+            math.floor((y - self.origin_m[1]) / self.resolution_m),
+        )
+
+    def contains_cell(self, i: int, j: int) -> bool:
+        return 0 <= i < self.width and 0 <= j < self.height
+
+    def extent_m(self) -> tuple[float, float, float, float]:
+        """(xmin, xmax, ymin, ymax) in world metres, for plots."""
+        x0, y0 = self.origin_m
+        return (x0, x0 + self.width * self.resolution_m, y0, y0 + self.height * self.resolution_m)
+
+
+def _mark(path: Path, line: int | None) -> str:
+    return f"{path}:{line}" if line else str(path)
+
+
+# ---------------------------------------------------------------- ROS map_server
+
+
+def read_ros(path: str | os.PathLike, unknown: UnknownPolicy = "obstacle") -> OccupancyMap:
+    """Reads a ROS ``map_server`` map: the yaml and the image it names.
+
+    Honours ``negate``, ``occupied_thresh``, ``free_thresh``, ``mode`` (trinary, scale,
+    raw) and ``origin`` exactly as ``map_server`` does. In ``scale`` mode the
+    intermediate band (costs 1-99) and in ``raw`` mode values other than 0..100 are
+    treated like unknown cells, since the planner's grid is binary."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise MapFormatError(f"{path}: cannot read: {e.strerror}") from e
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        line = getattr(getattr(e, "problem_mark", None), "line", None)
+        raise MapFormatError(f"{_mark(path, None if line is None else line + 1)}: malformed yaml: {getattr(e, 'problem', e)}") from e
+    if not isinstance(doc, dict):
+        raise MapFormatError(f"{path}: a map_server yaml must be a mapping with image, resolution, origin")
+    lines = {k: n + 1 for n, l in enumerate(text.splitlines()) for k in [l.split(":", 1)[0].strip()] if ":" in l}
+
+    def req(key):
+        if key not in doc:
+            raise MapFormatError(f"{path}: missing field {key!r}")
+        return doc[key]
+
+    def num(key, default=None, lo=-math.inf, hi=math.inf):
+        v = doc.get(key, default) if default is not None else req(key)
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            raise MapFormatError(f"{_mark(path, lines.get(key))}: {key} = {doc.get(key)!r} is not a number") from None
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise MapFormatError(f"{_mark(path, lines.get(key))}: {key} = {v!r} must lie in [{lo}, {hi}]")
+        return v
+
+    res = num("resolution", lo=1e-9)
+    if res <= 0:
+        raise MapFormatError(f"{_mark(path, lines.get('resolution'))}: resolution = {res!r} must be positive")
+    origin = req("origin")
+    if not (isinstance(origin, list) and len(origin) in (2, 3) and all(isinstance(v, (int, float)) for v in origin)):
+        raise MapFormatError(f"{_mark(path, lines.get('origin'))}: origin = {origin!r} must be [x, y, yaw]")
+    if len(origin) == 3 and origin[2] != 0:
+        raise MapFormatError(f"{_mark(path, lines.get('origin'))}: origin yaw {origin[2]} is not supported (only 0)")
+    occ_t = num("occupied_thresh", 0.65, 0.0, 1.0)
+    free_t = num("free_thresh", 0.196, 0.0, 1.0)
+    if free_t > occ_t:
+        raise MapFormatError(f"{path}: free_thresh {free_t} exceeds occupied_thresh {occ_t}")
+    negate = int(num("negate", 0, 0, 1))
+    mode = doc.get("mode", "trinary")
+    if mode not in ("trinary", "scale", "raw"):
+        raise MapFormatError(f"{_mark(path, lines.get('mode'))}: mode {mode!r} must be trinary, scale or raw")
+    image = req("image")
+    if not isinstance(image, str):
+        raise MapFormatError(f"{_mark(path, lines.get('image'))}: image must be a file name")
+    img_path = (path.parent / image) if not os.path.isabs(image) else Path(image)
+    pixels = _read_image(img_path)
+    occ = _classify(pixels, mode, negate, occ_t, free_t)
+    meta = {"image": image, "mode": mode, "negate": negate, "occupied_thresh": occ_t, "free_thresh": free_t}
+    return OccupancyMap(occ[::-1].copy(), res, (float(origin[0]), float(origin[1])), unknown, str(path), meta)
+
+
+def _read_image(path: Path) -> np.ndarray:
+    from PIL import Image, UnidentifiedImageError
+
+    if not path.exists():
+        raise MapFormatError(f"{path}: image file not found")
+    try:
+        with Image.open(path) as im:
+            im.load()
+            if im.mode in ("RGB", "RGBA", "LA", "P", "PA"):
+                # map_server averages the colour channels and ignores alpha
+                arr = np.asarray(im.convert("RGB"), dtype=np.float64).mean(axis=2)
+            elif im.mode in ("L", "1"):
+                arr = np.asarray(im.convert("L"), dtype=np.float64)
+            elif im.mode.startswith("I"):
+                arr = np.asarray(im, dtype=np.float64)
+                arr = arr * (255.0 / max(arr.max(), 1.0))
+            else:
+                raise MapFormatError(f"{path}: unsupported image mode {im.mode}")
+    except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as e:
+        raise MapFormatError(f"{path}: malformed or unsupported image: {e}") from e
+    return arr
+
+
+def _classify(pixels: np.ndarray, mode: str, negate: int, occ_t: float, free_t: float) -> np.ndarray:
+    out = np.full(pixels.shape, UNKNOWN, dtype=np.int8)
+    if mode == "raw":
+        v = np.rint(pixels).astype(np.int64)
+        ok = (v >= 0) & (v <= 100)
+        out[ok & (v >= occ_t * 100)] = OCCUPIED
+        out[ok & (v <= free_t * 100)] = FREE
+        return out
+    p = pixels / 255.0 if negate else (255.0 - pixels) / 255.0
+    out[p > occ_t] = OCCUPIED
+    out[p < free_t] = FREE
+    return out
+
+
+def write_ros(m: OccupancyMap, yaml_path: str | os.PathLike, image_name: str | None = None) -> Path:
+    """Writes a map as ``map_saver`` does: trinary PGM (free 254, occupied 0, unknown
+    205) with occupied_thresh 0.65 and free_thresh 0.196. Files appear whole or not at all."""
+    from PIL import Image
+
+    yaml_path = Path(yaml_path)
+    image_name = image_name or yaml_path.with_suffix(".pgm").name
+    pix = np.full(m.occupancy.shape, 205, dtype=np.uint8)
+    pix[m.occupancy == FREE] = 254
+    pix[m.occupancy == OCCUPIED] = 0
+    doc = {
+        "image": image_name,
+        "mode": "trinary",
+        "resolution": float(m.resolution_m),
+        "origin": [float(m.origin_m[0]), float(m.origin_m[1]), 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+    }
+    img_path = yaml_path.parent / image_name
+    _atomic_write(img_path, lambda f: Image.fromarray(pix[::-1]).save(f, format="PPM"))
+    _atomic_write(yaml_path, lambda f: f.write(yaml.safe_dump(doc, sort_keys=False).encode()))
+    return yaml_path
+
+
+def _atomic_write(path: Path, writer) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            writer(f)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+# ---------------------------------------------------------------- MovingAI
+
+
+def read_movingai(path: str | os.PathLike) -> OccupancyMap:
+    """Reads a MovingAI ``.map`` (``type octile``). Passable: ``. G S``; blocked:
+    ``@ O T W``. Cells are 1 m; MovingAI cell (x, y) with y counted from the top is
+    our cell (x, height - 1 - y)."""
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as e:
+        raise MapFormatError(f"{path}: cannot read: {e}") from e
+    header: dict[str, str] = {}
+    n = 0
+    while n < len(lines) and lines[n].strip() != "map":
+        parts = lines[n].split()
+        if len(parts) != 2 or parts[0] not in ("type", "height", "width"):
+            raise MapFormatError(f"{path}:{n + 1}: expected 'type', 'height', 'width' or 'map', got {lines[n]!r}")
+        header[parts[0]] = parts[1]
+        n += 1
+    for key in ("type", "height", "width"):
+        if key not in header:
+            raise MapFormatError(f"{path}: header lacks {key!r}")
+    if n == len(lines):
+        raise MapFormatError(f"{path}: no 'map' line")
+    try:
+        h, w = int(header["height"]), int(header["width"])
+    except ValueError:
+        raise MapFormatError(f"{path}: height and width must be integers") from None
+    if h <= 0 or w <= 0:
+        raise MapFormatError(f"{path}: size {w}x{h} has no cells")
+    rows = lines[n + 1 : n + 1 + h]
+    if len(rows) != h:
+        raise MapFormatError(f"{path}: header says height {h} but {len(rows)} rows follow")
+    occ = np.empty((h, w), dtype=np.int8)
+    for r, row in enumerate(rows):
+        line_no = n + 2 + r
+        if len(row) != w:
+            raise MapFormatError(f"{path}:{line_no}: row has {len(row)} cells, header says width {w}")
+        bad = set(row) - MOVINGAI_PASSABLE - MOVINGAI_BLOCKED
+        if bad:
+            raise MapFormatError(f"{path}:{line_no}: unknown terrain {''.join(sorted(bad))!r}")
+        occ[h - 1 - r] = [FREE if ch in MOVINGAI_PASSABLE else OCCUPIED for ch in row]
+    return OccupancyMap(occ, 1.0, (0.0, 0.0), "obstacle", str(path), {"format": "movingai", "type": header["type"]})
+
+
+@dataclass(frozen=True)
+class ScenQuery:
+    """One ``.scen`` line; start/goal in MovingAI cells (x = column, y = row from the top)."""
+
+    bucket: int
+    map_name: str
+    width: int
+    height: int
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    optimal_length: float
+
+
+def read_scen(path: str | os.PathLike) -> list[ScenQuery]:
+    """Reads a MovingAI ``.scen`` file (``version 1`` and the older headerless form)."""
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as e:
+        raise MapFormatError(f"{path}: cannot read: {e}") from e
+    out = []
+    for n, line in enumerate(lines, 1):
+        if not line.strip() or (n == 1 and line.startswith("version")):
+            continue
+        parts = line.split("\t") if "\t" in line else line.split()
+        if len(parts) != 9:
+            raise MapFormatError(f"{path}:{n}: expected 9 fields, got {len(parts)}")
+        try:
+            b, w, h, sx, sy, gx, gy = (int(parts[i]) for i in (0, 2, 3, 4, 5, 6, 7))
+            opt = float(parts[8])
+        except ValueError:
+            raise MapFormatError(f"{path}:{n}: malformed numbers in {line!r}") from None
+        out.append(ScenQuery(b, parts[1], w, h, (sx, sy), (gx, gy), opt))
+    return out
+
+
+# ---------------------------------------------------------------- dispatch
+
+
+def load_map(path: str | os.PathLike, unknown: UnknownPolicy = "obstacle") -> OccupancyMap:
+    """Loads a map file by its extension: ``.yaml``/``.yml`` (ROS) or ``.map`` (MovingAI)."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        return read_ros(path, unknown)
+    if suffix == ".map":
+        return read_movingai(path)
+    raise MapFormatError(f"{path}: unknown map format {suffix or '(no extension)'!r}; expected .yaml (ROS map_server) or .map (MovingAI)")
