@@ -149,6 +149,15 @@ impl Field {
     }
 }
 
+/// The blocked mask inflated for a robot of radius_m (the core's one inflation rule).
+#[pyfunction]
+fn inflate<'py>(py: Python<'py>, blocked: PyReadonlyArray2<'_, bool>, resolution_m: f64, radius_m: f64) -> PyResult<Bound<'py, PyArray2<bool>>> {
+    let g = grid_from(blocked, resolution_m, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
+    let f = g.inflated(radius_m);
+    let rows: Vec<Vec<bool>> = f.blocked_mask().chunks(f.width()).map(|r| r.to_vec()).collect();
+    Ok(PyArray2::from_vec2(py, &rows).expect("rectangular"))
+}
+
 /// Bytes a field over a width x height grid needs.
 #[pyfunction]
 fn field_memory_estimate(width: usize, height: usize) -> u64 {
@@ -333,6 +342,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Field>()?;
     m.add_function(wrap_pyfunction!(field_memory_estimate, m)?)?;
     m.add_function(wrap_pyfunction!(grid_distances, m)?)?;
+    m.add_function(wrap_pyfunction!(inflate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(bench_field_update, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -1,0 +1,131 @@
+"""The ``flbbinn`` command line."""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from .errors import FlbbinnError
+
+app = typer.Typer(
+    help="flbbinn: bio-inspired neural network planning for multi-robot rescue (Li & Yang, IEEE TIE 2024).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+console = Console(stderr=True)
+out = Console()
+
+
+def _fail(e: Exception, code: int = 2) -> None:
+    console.print(f"error: {e}", style="red", highlight=False, markup=False)
+    raise typer.Exit(code)
+
+
+@app.command()
+def validate(scenario: Path = typer.Argument(..., help="Scenario YAML file to check.")) -> None:
+    """Check a scenario file and report every problem with its place. Exit 0 when valid."""
+    from .scenario import load_scenario
+
+    try:
+        sc = load_scenario(scenario)
+    except FlbbinnError as e:
+        _fail(e)
+    out.print(
+        f"{scenario}: valid: {sc.map.width}x{sc.map.height} map ({sc.map.free_count()} free cells), "
+        f"{len(sc.robots_m)} robots, {len(sc.targets_m)} targets; {sc.spec.time.describe()}",
+        highlight=False,
+    )
+
+
+@app.command()
+def run(
+    scenario: Path = typer.Argument(..., help="Scenario YAML file to run."),
+    out_dir: Path = typer.Option(Path("out"), "--out", "-o", help="Directory for results.json and the figures."),
+    figures: bool = typer.Option(True, help="Write the figures (trajectories, activity heat map and 3-D surface)."),
+) -> None:
+    """Run a scenario: progress, a summary table, DIR/results.json and figures.
+
+    Exit code 0 only when every target was rescued with no collision, 1 when the run
+    completed without that, 2 on invalid input."""
+    from . import results as res
+    from . import sim
+    from .scenario import load_scenario
+
+    try:
+        sc = load_scenario(scenario)
+    except FlbbinnError as e:
+        _fail(e)
+    console.print(f"{sc.name}: {sc.map.width}x{sc.map.height} map, {len(sc.robots_m)} robots, {len(sc.targets_m)} targets; {sc.spec.time.describe()}", highlight=False)
+    with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"), TimeElapsedColumn(), console=console, transient=False) as bar:
+        task = bar.add_task("simulating", total=sc.spec.time.max_time_s, info="")
+
+        def progress(t, tmax, rescued, total):
+            bar.update(task, completed=t, info=f"t={t:6.1f} s  rescued {rescued}/{total}")
+
+        try:
+            raw = sim.simulate(sc, progress)
+        except FlbbinnError as e:
+            _fail(e)
+        except KeyboardInterrupt:
+            console.print("cancelled; nothing written", style="yellow")
+            raise typer.Exit(130)
+        bar.update(task, completed=sc.spec.time.max_time_s)
+    doc = res.build(sc, raw)
+    # everything goes to a scratch folder first, then moves in: no half-written output
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=out_dir, prefix=".flbbinn-"))
+    try:
+        res.write(tmp / "results.json", doc)
+        if figures:
+            from . import plots
+
+            plots.trajectories(sc, doc, tmp / "trajectories.png")
+            act, _ = sim.landscape(sc)
+            plots.landscape_heatmap(sc, act, tmp / "landscape.png")
+            plots.landscape_surface(sc, act, tmp / "landscape3d.png")
+        for f in tmp.iterdir():
+            f.replace(out_dir / f.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    _summary(doc)
+    out.print(f"wrote {out_dir / 'results.json'}" + (" and figures" if figures else ""), highlight=False)
+    raise typer.Exit(0 if doc["totals"]["success"] else 1)
+
+
+def _summary(doc: dict) -> None:
+    t = Table(title=f"{doc['scenario']['name']}: {'SUCCESS' if doc['totals']['success'] else 'FAILED'}")
+    for col in ("robot", "rescued", "path (m)", "mission time (s)", "idle (s)", "stalls"):
+        t.add_column(col, justify="right")
+    for r in doc["robots"]:
+        t.add_row(r["name"], str(len(r["rescued"])), f"{r['path_length_m']:.1f}", f"{r['mission_time_s']:.1f}", f"{r['idle_time_s']:.1f}", str(r["stalls"]))
+    out.print(t)
+    tot = doc["totals"]
+    clr = tot["min_clearance_m"]
+    a = doc["assignment"]
+    out.print(
+        f"rescued {tot['rescued']}/{tot['targets']}, collisions {tot['collisions']}, min clearance "
+        f"{'n/a' if clr is None else f'{clr:.2f} m'}, neurons {tot['neurons']} x {tot['fields']} fields, "
+        f"compute {tot['compute_time_s']:.2f} s (wall {tot['wall_time_s']:.2f} s)\n"
+        f"assignment cost: activity {a['activity_cost_m']:.1f} m, optimal (Hungarian) {a['optimal_cost_m']:.1f} m",
+        highlight=False,
+    )
+
+
+def main() -> None:
+    try:
+        app()
+    except FlbbinnError as e:  # pragma: no cover - commands handle their own
+        console.print(f"error: {e}", style="red", markup=False)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,105 @@
+"""Figures: the map with trajectories, and the activity landscape as a heat map and a
+3-D surface, like the paper's figures. matplotlib is imported here only."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .scenario import Scenario
+
+ROBOT_COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown", "tab:pink", "tab:cyan"]
+
+
+def _mpl():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _draw_map(ax, scenario: Scenario) -> None:
+    m = scenario.map
+    ax.imshow(
+        np.where(m.blocked, 0.15, 1.0),
+        origin="lower",
+        extent=m.extent_m(),
+        cmap="gray",
+        vmin=0,
+        vmax=1,
+        interpolation="nearest",
+    )
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+
+
+def trajectories(scenario: Scenario, results: dict, path: Path) -> Path:
+    """The map, each robot's trajectory with its start, and the numbered targets."""
+    plt = _mpl()
+    fig, ax = plt.subplots(figsize=(6.4, 6.4 * scenario.map.height / max(scenario.map.width, 1) + 0.6))
+    _draw_map(ax, scenario)
+    for r in results["robots"]:
+        color = ROBOT_COLORS[r["index"] % len(ROBOT_COLORS)]
+        tr = np.array(r["trajectory"])
+        ax.plot(tr[:, 1], tr[:, 2], "-", color=color, lw=1.6, label=f"{r['name']}: {r['path_length_m']:.1f} m")
+        ax.plot(tr[0, 1], tr[0, 2], "s", color=color, ms=8, mec="k")
+    for t in results["targets"]:
+        x, y = t["position_m"]
+        ok = t["rescued_by"] is not None
+        ax.plot(x, y, "*", ms=13, color="gold" if ok else "white", mec="k")
+        ax.annotate(str(t["index"] + 1), (x, y), xytext=(4, 4), textcoords="offset points", fontsize=8)
+    tot = results["totals"]
+    status = "success" if tot["success"] else "FAILED"
+    ax.set_title(
+        f"{scenario.name}: {tot['rescued']}/{tot['targets']} rescued, {tot['collisions']} collisions ({status})",
+        fontsize=10,
+    )
+    ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def landscape_heatmap(scenario: Scenario, activity: np.ndarray, path: Path, title: str | None = None) -> Path:
+    plt = _mpl()
+    m = scenario.map
+    fig, ax = plt.subplots(figsize=(6.6, 6.0 * m.height / max(m.width, 1) + 0.6))
+    im = ax.imshow(activity, origin="lower", extent=m.extent_m(), cmap="viridis", interpolation="nearest")
+    fig.colorbar(im, ax=ax, label="neural activity ζ")
+    for t in scenario.targets_m:
+        ax.plot(*t, "*", ms=10, color="gold", mec="k")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    p = scenario.spec.parameters
+    ax.set_title(title or f"{scenario.name}: steady activity landscape (A={p.A:g}, μ={p.mu:g}, β={p.beta:g}, σ={p.sigma:g})", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def landscape_surface(scenario: Scenario, activity: np.ndarray, path: Path) -> Path:
+    plt = _mpl()
+    m = scenario.map
+    x0, x1, y0, y1 = m.extent_m()
+    xs = np.linspace(x0, x1, m.width, endpoint=False) + m.resolution_m / 2
+    ys = np.linspace(y0, y1, m.height, endpoint=False) + m.resolution_m / 2
+    X, Y = np.meshgrid(xs, ys)
+    fig = plt.figure(figsize=(7.5, 5.5))
+    ax = fig.add_subplot(projection="3d")
+    step = max(1, max(m.width, m.height) // 150)
+    ax.plot_surface(X[::step, ::step], Y[::step, ::step], activity[::step, ::step], cmap="viridis", linewidth=0, antialiased=False, rstride=1, cstride=1)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("ζ")
+    ax.view_init(elev=40, azim=-120)
+    ax.set_title(f"{scenario.name}: activity landscape", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

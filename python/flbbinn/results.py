@@ -1,0 +1,122 @@
+"""results.json: schema ``flbbinn/results`` version 1, written by this one serializer.
+
+Layout (all lengths in metres, times in seconds, positions in world metres):
+
+``schema``, ``version``, ``flbbinn_version``, ``scenario`` (the scenario echoed),
+``time_model`` (how field updates were budgeted), ``robots[]`` (``trajectory`` as
+[t, x, y] per control period, ``rescued`` [{target, time_s}], ``path_length_m``,
+``mission_time_s``, ``idle_time_s``, ``stalls``), ``targets[]`` (``position_m``,
+``rescued_by``, ``time_s``, ``first_assigned_to``), ``totals`` (``success``,
+``collisions``, ``min_clearance_m``, ``neurons``, ``fields``, ``neuron_updates``,
+``compute_time_s``, ``wall_time_s``, ``mission_time_s``, ``path_length_m``),
+``assignment`` (``activity`` and ``optimal`` robot per target, their costs on the
+path-distance matrix ``distance_m[target][robot]``), ``collisions[]``, ``events[]``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+from . import __version__
+from .scenario import Scenario
+
+SCHEMA = "flbbinn/results"
+VERSION = 1
+
+
+def _clean(v):
+    """JSON has no inf/NaN: they become null."""
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    return v
+
+
+def build(scenario: Scenario, out: dict) -> dict:
+    robots = []
+    for i, r in enumerate(out["robots"]):
+        robots.append(
+            {
+                "index": i,
+                "name": scenario.spec.robots[i].name or f"R{i + 1}",
+                "trajectory": [[round(t, 6), round(x, 6), round(y, 6)] for t, x, y in r["trajectory"]],
+                "rescued": [{"target": c, "time_s": t} for c, t in r["rescued"]],
+                "path_length_m": r["path_length_m"],
+                "mission_time_s": r["mission_time_s"],
+                "idle_time_s": r["idle_time_s"],
+                "stalls": r["stalls"],
+            }
+        )
+    rescued_times = [t["time_s"] for t in out["targets"] if t["time_s"] is not None]
+    totals = {
+        "success": bool(out["success"]),
+        "rescued": sum(t["rescued_by"] is not None for t in out["targets"]),
+        "targets": len(out["targets"]),
+        "collisions": len(out["collisions"]),
+        "stalls": sum(r["stalls"] for r in out["robots"]),
+        "min_clearance_m": out["min_clearance_m"],
+        "neurons": out["neurons"],
+        "fields": out["fields"],
+        "neuron_updates": out["neuron_updates"],
+        "compute_time_s": out["compute_time_s"],
+        "wall_time_s": out["wall_time_s"],
+        "end_time_s": out["end_time_s"],
+        "mission_time_s": max(rescued_times) if rescued_times else None,
+        "path_length_m": sum(r["path_length_m"] for r in out["robots"]),
+    }
+    return _clean(
+        {
+            "schema": SCHEMA,
+            "version": VERSION,
+            "flbbinn_version": __version__,
+            "scenario": scenario.to_dict(),
+            "time_model": scenario.spec.time.describe(),
+            "robots": robots,
+            "targets": [dict(index=c, **t) for c, t in enumerate(out["targets"])],
+            "totals": totals,
+            "assignment": {
+                "activity": [t["first_assigned_to"] for t in out["targets"]],
+                "activity_cost_m": out["activity_cost_m"],
+                "optimal": out["optimal_assignment"],
+                "optimal_cost_m": out["optimal_cost_m"],
+                "distance_m": out["distance_m"],
+                "note": "optimal: Hungarian on path distances from the robots' starts, each robot taking at most ceil(targets/robots)",
+            },
+            "collisions": out["collisions"],
+            "events": out["events"],
+        }
+    )
+
+
+def write(path: str | os.PathLike, results: dict) -> Path:
+    """Writes results.json whole or not at all."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".results.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(results, f, indent=1, allow_nan=False)
+            f.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def read(path: str | os.PathLike) -> dict:
+    with open(path) as f:
+        doc = json.load(f)
+    if doc.get("schema") != SCHEMA or doc.get("version") != VERSION:
+        from .errors import FlbbinnError
+
+        raise FlbbinnError(f"{path}: not a {SCHEMA} v{VERSION} file")
+    return doc

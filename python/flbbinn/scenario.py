@@ -1,0 +1,468 @@
+"""Scenario files: YAML, schema ``flbbinn/scenario`` version 1, read and checked once.
+
+Every problem is reported with its place (``robots[1].start: (80, 3) is outside the
+70x70 map``) and, where the file is known, its line. Positions are read in the frame
+named by ``coordinates``:
+
+* ``world``: metres in the map frame (ROS convention, origin = lower-left corner);
+* ``cell``: 0-based cell indices (i, j), j counted up from the bottom row, meaning the
+  cell's centre;
+* ``cell1``: the paper's 1-based cells, (1, 1) the lower-left cell.
+
+Rectangles in cell frames are inclusive cell ranges; in ``world`` they cover the cells
+whose centres lie inside. Polygons cover the cells whose centres lie inside.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from . import _core
+from .errors import MapError, MapTooLargeError, ScenarioError
+from .maps import OCCUPIED, OccupancyMap, load_map
+
+SCHEMA = "flbbinn/scenario"
+VERSION = 1
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Point = tuple[Finite, Finite]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class GeneratorSpec(_Strict):
+    """A seeded map of random axis-aligned rectangles inside a walled border."""
+
+    kind: Literal["random_rectangles"] = "random_rectangles"
+    size: tuple[Annotated[int, Field(gt=0)], Annotated[int, Field(gt=0)]]
+    count: Annotated[int, Field(ge=0, le=100_000)] = 10
+    min_side: Annotated[int, Field(ge=1)] = 2
+    max_side: Annotated[int, Field(ge=1)] = 8
+    border: bool = True
+    seed: int | None = None
+
+
+class MapSpec(_Strict):
+    """Exactly one of: ``size`` (an empty map), ``rows`` (inline, top row first, MovingAI
+    characters), ``file`` (ROS yaml or MovingAI .map, relative to the scenario), or
+    ``generator``."""
+
+    size: tuple[Annotated[int, Field(gt=0)], Annotated[int, Field(gt=0)]] | None = None
+    rows: list[str] | None = None
+    file: str | None = None
+    generator: GeneratorSpec | None = None
+    resolution_m: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 1.0
+    origin_m: Point = (0.0, 0.0)
+    unknown: Literal["obstacle", "free"] = "obstacle"
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        given = [k for k in ("size", "rows", "file", "generator") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of size, rows, file, generator (got {given or 'none'})")
+        return self
+
+
+class RectObstacle(_Strict):
+    rect: tuple[Point, Point]
+
+
+class PolygonObstacle(_Strict):
+    polygon: list[Point]
+
+    @field_validator("polygon")
+    @classmethod
+    def _three(cls, v):
+        if len(v) < 3:
+            raise ValueError("a polygon needs at least 3 vertices")
+        return v
+
+
+class CellsObstacle(_Strict):
+    cells: list[Point]
+
+
+Obstacle = Union[RectObstacle, PolygonObstacle, CellsObstacle]
+
+
+class RobotSpec(_Strict):
+    start: Point
+    speed_mps: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] = 1.0
+    radius_m: Annotated[float, Field(ge=0, le=100, allow_inf_nan=False)] = 0.3
+    name: str | None = None
+
+
+class Parameters(_Strict):
+    """Equation (7); defaults are the paper's (beta = 0 is plain BINN)."""
+
+    A: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 5.0
+    B: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 1.0
+    D: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 1.0
+    mu: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 1.0
+    E: Annotated[float, Field(ge=0, le=1e9, allow_inf_nan=False)] = 70.0
+    sigma: Annotated[float, Field(le=0, ge=-1e6, allow_inf_nan=False)] = -0.5
+    beta: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 0.0
+
+
+class TimeSpec(_Strict):
+    """The control period and the compute model: ``updates_per_s`` (a fixed update rate
+    of every field) or ``neuron_updates_per_s`` (a budget shared by all fields)."""
+
+    control_period_s: Annotated[float, Field(gt=0, le=60, allow_inf_nan=False)] = 0.1
+    updates_per_s: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] | None = None
+    neuron_updates_per_s: Annotated[float, Field(gt=0, le=1e13, allow_inf_nan=False)] | None = None
+    max_time_s: Annotated[float, Field(gt=0, le=1e7, allow_inf_nan=False)] = 600.0
+
+    @model_validator(mode="after")
+    def _one_model(self):
+        if self.updates_per_s is not None and self.neuron_updates_per_s is not None:
+            raise ValueError("give updates_per_s or neuron_updates_per_s, not both")
+        return self
+
+    def core_dict(self) -> dict:
+        d: dict[str, float] = {"control_period_s": self.control_period_s, "max_time_s": self.max_time_s}
+        if self.neuron_updates_per_s is not None:
+            d["neuron_updates_per_s"] = self.neuron_updates_per_s
+        else:
+            d["updates_per_s"] = self.updates_per_s if self.updates_per_s is not None else 20.0
+        return d
+
+    def describe(self) -> str:
+        d = self.core_dict()
+        if "neuron_updates_per_s" in d:
+            return f"period {self.control_period_s} s, compute budget {d['neuron_updates_per_s']:.3g} neuron-updates/s shared by all fields"
+        return f"period {self.control_period_s} s, {d['updates_per_s']:g} field updates/s"
+
+
+class DynamicSpec(_Strict):
+    """Reserved for moving and sudden obstacles and doors (a later version); must be empty."""
+
+    moving_obstacles: list[dict[str, Any]] = []
+    sudden_obstacles: list[dict[str, Any]] = []
+    doors: list[dict[str, Any]] = []
+
+    @model_validator(mode="after")
+    def _empty(self):
+        for k in ("moving_obstacles", "sudden_obstacles", "doors"):
+            if getattr(self, k):
+                raise ValueError(f"{k} are not supported by schema version {VERSION} yet")
+        return self
+
+
+class ScenarioSpec(_Strict):
+    schema_: Literal["flbbinn/scenario"] = Field(SCHEMA, alias="schema")
+    version: Literal[1] = 1
+    name: str = "scenario"
+    description: str = ""
+    seed: int = 0
+    coordinates: Literal["world", "cell", "cell1"] = "world"
+    map: MapSpec
+    obstacles: list[Obstacle] = []
+    robots: Annotated[list[RobotSpec], Field(min_length=1)]
+    targets: list[Point] = []
+    parameters: Parameters = Parameters()
+    time: TimeSpec = TimeSpec()
+    planner: Literal["binn"] = "binn"
+    stall_timeout_s: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 5.0
+    robot_margin_m: Annotated[float, Field(ge=0, le=100, allow_inf_nan=False)] = 0.05
+    dynamic: DynamicSpec = DynamicSpec()
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+
+class Scenario:
+    """A validated scenario: the spec, the built map and every position in world metres."""
+
+    def __init__(self, spec: ScenarioSpec, grid: OccupancyMap, robots_m, targets_m, path: Path | None):
+        self.spec = spec
+        self.map = grid
+        self.robots_m: list[tuple[float, float]] = robots_m
+        self.targets_m: list[tuple[float, float]] = targets_m
+        self.path = path
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    def to_dict(self) -> dict:
+        """The scenario as written (its echo in results.json)."""
+        return self.spec.model_dump(mode="json", by_alias=True)
+
+
+# ---------------------------------------------------------------- errors with places
+
+
+def _loc(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part in ("RectObstacle", "PolygonObstacle", "CellsObstacle") or str(part).startswith(("function-", "tuple[")):
+            continue
+        else:
+            out += ("." if out else "") + str(part)
+    return out or "(top level)"
+
+
+def _line_of(root, loc: tuple) -> int | None:
+    """Line (1-based) of the yaml node at a location, or of its nearest parent."""
+    node, line = root, getattr(root, "start_mark", None)
+    line = line.line + 1 if line else None
+    for part in loc:
+        if isinstance(node, yaml.MappingNode):
+            nxt = next((v for k, v in node.value if k.value == part), None)
+        elif isinstance(node, yaml.SequenceNode) and isinstance(part, int) and part < len(node.value):
+            nxt = node.value[part]
+        else:
+            nxt = None
+        if nxt is None:
+            break
+        node, line = nxt, nxt.start_mark.line + 1
+    return line
+
+
+class _Problems:
+    def __init__(self, path: Path | None, root):
+        self.path, self.root, self.items = path, root, []
+
+    def add(self, loc: tuple, msg: str) -> None:
+        where = _loc(loc)
+        line = _line_of(self.root, loc) if self.root is not None else None
+        prefix = f"{self.path}:{line}: " if self.path and line else (f"{self.path}: " if self.path else "")
+        self.items.append(f"{prefix}{where}: {msg}")
+
+    def raise_if_any(self, cls=ScenarioError) -> None:
+        if self.items:
+            n = len(self.items)
+            head = f"{n} problem{'s' if n > 1 else ''} in scenario"
+            raise cls(head + ":\n  " + "\n  ".join(self.items), self.items)
+
+
+# ---------------------------------------------------------------- loading
+
+
+def load_scenario(path: str | os.PathLike) -> Scenario:
+    """Reads, validates and builds a scenario file. Raises ScenarioError listing every problem."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot read: {e.strerror}") from e
+    try:
+        root = yaml.compose(text)
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
+        raise ScenarioError(f"{where}: malformed yaml: {getattr(e, 'problem', None) or e}") from e
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path}: a scenario must be a YAML mapping")
+    return build_scenario(data, path, root)
+
+
+def build_scenario(data: dict, path: Path | None = None, root=None) -> Scenario:
+    probs = _Problems(path, root)
+    schema = data.get("schema", SCHEMA)
+    if schema != SCHEMA:
+        probs.add(("schema",), f"{schema!r} is not {SCHEMA!r}")
+    version = data.get("version", VERSION)
+    if version != VERSION:
+        probs.add(("version",), f"version {version!r} is not supported (this flbbinn reads version {VERSION})")
+    probs.raise_if_any()
+    try:
+        spec = ScenarioSpec.model_validate(data)
+    except ValidationError as e:
+        for err in e.errors():
+            probs.add(tuple(err["loc"]), err["msg"].removeprefix("Value error, "))
+        probs.raise_if_any()
+        raise  # pragma: no cover
+    base = path.parent if path else Path.cwd()
+    grid = _build_map(spec, base, probs)
+    probs.raise_if_any()
+    _apply_obstacles(spec, grid, probs)
+    robots_m = [_place(spec, grid, r.start, ("robots", i, "start"), probs) for i, r in enumerate(spec.robots)]
+    targets_m = [_place(spec, grid, t, ("targets", c), probs) for c, t in enumerate(spec.targets)]
+    probs.raise_if_any()
+    _check_memory(grid, max(1, len(targets_m)))
+    _check_reachable(spec, grid, robots_m, targets_m, probs)
+    probs.raise_if_any()
+    return Scenario(spec, grid, robots_m, targets_m, path)
+
+
+def _build_map(spec: ScenarioSpec, base: Path, probs: _Problems) -> OccupancyMap | None:
+    m = spec.map
+    if m.size is not None:
+        w, h = m.size
+        _check_size(w, h, ("map", "size"), probs)
+        if probs.items:
+            return None
+        return OccupancyMap(np.zeros((h, w), np.int8), m.resolution_m, m.origin_m, m.unknown, "<size>")
+    if m.rows is not None:
+        if not m.rows or len({len(r) for r in m.rows}) != 1:
+            probs.add(("map", "rows"), "rows must be non-empty and all of the same length")
+            return None
+        bad = {ch for r in m.rows for ch in r} - set(".GS@OTW")
+        if bad:
+            probs.add(("map", "rows"), f"unknown characters {''.join(sorted(bad))!r} (use . for free, @ for blocked)")
+            return None
+        blocked = np.array([[ch in "@OTW" for ch in r] for r in m.rows[::-1]])
+        return OccupancyMap.from_blocked(blocked, m.resolution_m, m.origin_m, "<rows>")
+    if m.file is not None:
+        f = Path(m.file)
+        f = f if f.is_absolute() else base / f
+        try:
+            grid = load_map(f, m.unknown)
+        except MapError as e:
+            probs.add(("map", "file"), str(e))
+            return None
+        return grid
+    g = m.generator
+    _check_size(g.size[0], g.size[1], ("map", "generator", "size"), probs)
+    if g.min_side > g.max_side:
+        probs.add(("map", "generator"), f"min_side {g.min_side} exceeds max_side {g.max_side}")
+    if probs.items:
+        return None
+    return generate_rectangles(g, spec.seed, m.resolution_m, m.origin_m)
+
+
+def _check_size(w: int, h: int, loc, probs: _Problems) -> None:
+    if w * h > (1 << 30):
+        probs.add(loc, f"{w}x{h} = {w * h} cells is more than the 2^30 flbbinn handles")
+
+
+def generate_rectangles(g: GeneratorSpec, scenario_seed: int, resolution_m: float, origin_m) -> OccupancyMap:
+    """Random rectangles from a seeded numpy Generator; the same seed gives the same map."""
+    rng = np.random.default_rng(g.seed if g.seed is not None else scenario_seed)
+    w, h = g.size
+    blocked = np.zeros((h, w), dtype=bool)
+    if g.border:
+        blocked[0, :] = blocked[-1, :] = blocked[:, 0] = blocked[:, -1] = True
+    for _ in range(g.count):
+        rw, rh = rng.integers(g.min_side, g.max_side + 1, size=2)
+        x0 = rng.integers(0, max(1, w - rw + 1))
+        y0 = rng.integers(0, max(1, h - rh + 1))
+        blocked[y0 : y0 + rh, x0 : x0 + rw] = True
+    return OccupancyMap.from_blocked(blocked, resolution_m, origin_m, f"<random_rectangles seed {g.seed if g.seed is not None else scenario_seed}>")
+
+
+def _to_grid(spec: ScenarioSpec, grid: OccupancyMap, p) -> tuple[float, float]:
+    """Continuous cell coordinates (cell (i, j) spans [i, i+1)) of a position."""
+    if spec.coordinates == "world":
+        return ((p[0] - grid.origin_m[0]) / grid.resolution_m, (p[1] - grid.origin_m[1]) / grid.resolution_m)
+    off = 1.0 if spec.coordinates == "cell1" else 0.0
+    return (p[0] - off + 0.5, p[1] - off + 0.5)
+
+
+def _fmt(p) -> str:
+    return "(" + ", ".join(f"{v:g}" for v in p) + ")"
+
+
+def _place(spec, grid: OccupancyMap, p, loc, probs: _Problems):
+    gx, gy = _to_grid(spec, grid, p)
+    i, j = math.floor(gx), math.floor(gy)
+    if not grid.contains_cell(i, j):
+        probs.add(loc, f"{_fmt(p)} is outside the {grid.width}x{grid.height} map")
+        return None
+    if grid.blocked[j, i]:
+        probs.add(loc, f"{_fmt(p)} is inside an obstacle")
+        return None
+    return (grid.origin_m[0] + gx * grid.resolution_m, grid.origin_m[1] + gy * grid.resolution_m)
+
+
+def _cells_in_rect(spec, grid: OccupancyMap, a, b):
+    if spec.coordinates == "world":
+        (x0, y0), (x1, y1) = _to_grid(spec, grid, a), _to_grid(spec, grid, b)
+        i0, i1 = math.ceil(min(x0, x1) - 0.5), math.floor(max(x0, x1) - 0.5)
+        j0, j1 = math.ceil(min(y0, y1) - 0.5), math.floor(max(y0, y1) - 0.5)
+    else:
+        off = 1 if spec.coordinates == "cell1" else 0
+        i0, i1 = sorted((round(a[0]) - off, round(b[0]) - off))
+        j0, j1 = sorted((round(a[1]) - off, round(b[1]) - off))
+    return i0, i1, j0, j1
+
+
+def _apply_obstacles(spec: ScenarioSpec, grid: OccupancyMap, probs: _Problems) -> None:
+    occ = grid.occupancy
+    for n, ob in enumerate(spec.obstacles):
+        loc = ("obstacles", n)
+        if isinstance(ob, RectObstacle):
+            i0, i1, j0, j1 = _cells_in_rect(spec, grid, *ob.rect)
+            if i1 < 0 or j1 < 0 or i0 >= grid.width or j0 >= grid.height:
+                probs.add(loc + ("rect",), f"{_fmt(ob.rect[0])}-{_fmt(ob.rect[1])} lies outside the {grid.width}x{grid.height} map")
+                continue
+            occ[max(j0, 0) : min(j1, grid.height - 1) + 1, max(i0, 0) : min(i1, grid.width - 1) + 1] = OCCUPIED
+        elif isinstance(ob, PolygonObstacle):
+            poly = np.array([_to_grid(spec, grid, p) for p in ob.polygon])
+            jj, ii = np.mgrid[0 : grid.height, 0 : grid.width]
+            inside = _points_in_polygon(ii + 0.5, jj + 0.5, poly)
+            if not inside.any():
+                probs.add(loc + ("polygon",), "covers no cell centre of the map")
+            occ[inside] = OCCUPIED
+        else:
+            for k, p in enumerate(ob.cells):
+                gx, gy = _to_grid(spec, grid, p)
+                i, j = math.floor(gx), math.floor(gy)
+                if not grid.contains_cell(i, j):
+                    probs.add(loc + ("cells", k), f"{_fmt(p)} is outside the {grid.width}x{grid.height} map")
+                    continue
+                occ[j, i] = OCCUPIED
+
+
+def _points_in_polygon(x: np.ndarray, y: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Even-odd rule, vectorised over the query points."""
+    inside = np.zeros(x.shape, dtype=bool)
+    n = len(poly)
+    for k in range(n):
+        (x0, y0), (x1, y1) = poly[k], poly[(k + 1) % n]
+        crosses = (y0 > y) != (y1 > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xi = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+        inside ^= crosses & (x < xi)
+    return inside
+
+
+def available_memory_bytes() -> int:
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")
+
+
+def _check_memory(grid: OccupancyMap, fields: int) -> None:
+    need = fields * _core.field_memory_estimate(grid.width, grid.height) + grid.width * grid.height * 24
+    have = available_memory_bytes()
+    if need > 0.8 * have:
+        raise MapTooLargeError(
+            f"a {grid.width}x{grid.height} map with {fields} target field(s) needs about {need / 2**30:.1f} GiB; "
+            f"this machine has {have / 2**30:.1f} GiB available"
+        )
+
+
+def _check_reachable(spec, grid: OccupancyMap, robots_m, targets_m, probs: _Problems) -> None:
+    """A target no robot can reach is reported at load time, never waited for."""
+    if not targets_m:
+        return
+    from .sim import planning_blocked
+
+    blocked = planning_blocked(grid, max(r.radius_m for r in spec.robots))
+    starts = [grid.world_to_cell(*p) for p in robots_m]
+    dist = _core.grid_distances(blocked, [tuple(s) for s in starts])
+    for c, p in enumerate(targets_m):
+        i, j = grid.world_to_cell(*p)
+        if blocked[j, i]:
+            probs.add(("targets", c), f"{_fmt(spec.targets[c])} is too close to an obstacle for a robot of radius {max(r.radius_m for r in spec.robots)} m")
+        elif not math.isfinite(dist[j, i]):
+            probs.add(("targets", c), f"{_fmt(spec.targets[c])} is unreachable: no robot is in its connected free region")
