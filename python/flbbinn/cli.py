@@ -88,9 +88,9 @@ def run(
             from . import plots
 
             plots.trajectories(sc, doc, tmp / "trajectories.png")
-            act, _ = sim.landscape(sc)
-            plots.landscape_heatmap(sc, act, tmp / "landscape.png")
-            plots.landscape_surface(sc, act, tmp / "landscape3d.png")
+            act, ln_pos = sim.landscape(sc)
+            plots.landscape_heatmap(sc, act, ln_pos, tmp / "landscape.png")
+            plots.landscape_surface(sc, ln_pos, tmp / "landscape3d.png")
         for f in tmp.iterdir():
             f.replace(out_dir / f.name)
     finally:

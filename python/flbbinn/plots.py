@@ -65,40 +65,57 @@ def trajectories(scenario: Scenario, results: dict, path: Path) -> Path:
     return path
 
 
-def landscape_heatmap(scenario: Scenario, activity: np.ndarray, path: Path, title: str | None = None) -> Path:
+def _log10_positive(ln_pos: np.ndarray) -> tuple[np.ndarray, float]:
+    """log10 of the positive activity with non-positive cells set to a floor below it."""
+    lg = ln_pos / np.log(10.0)
+    finite = lg[np.isfinite(lg)]
+    floor = float(np.floor(finite.min())) - 1 if finite.size else -1.0
+    return np.where(np.isfinite(lg), lg, floor), floor
+
+
+def landscape_heatmap(scenario: Scenario, activity: np.ndarray, ln_pos: np.ndarray, path: Path) -> Path:
+    """Two panels: the activity itself, and log10 of its positive part (the structure the
+    robots climb, which spans hundreds of orders of magnitude far from the targets)."""
     plt = _mpl()
     m = scenario.map
-    fig, ax = plt.subplots(figsize=(6.6, 6.0 * m.height / max(m.width, 1) + 0.6))
-    im = ax.imshow(activity, origin="lower", extent=m.extent_m(), cmap="viridis", interpolation="nearest")
-    fig.colorbar(im, ax=ax, label="neural activity ζ")
-    for t in scenario.targets_m:
-        ax.plot(*t, "*", ms=10, color="gold", mec="k")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    aspect = m.height / max(m.width, 1)
+    fig, axes = plt.subplots(1, 2, figsize=(12.5, 5.6 * aspect + 0.9))
+    lg, floor = _log10_positive(ln_pos)
+    panels = [(activity, "neural activity ζ", "viridis"), (lg, "log10 ζ (ζ > 0; obstacles at the floor)", "magma")]
+    for ax, (img, label, cmap) in zip(axes, panels):
+        im = ax.imshow(img, origin="lower", extent=m.extent_m(), cmap=cmap, interpolation="nearest")
+        fig.colorbar(im, ax=ax, label=label, shrink=0.85)
+        for t in scenario.targets_m:
+            ax.plot(*t, "*", ms=9, color="cyan", mec="k")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_aspect("equal")
     p = scenario.spec.parameters
-    ax.set_title(title or f"{scenario.name}: steady activity landscape (A={p.A:g}, μ={p.mu:g}, β={p.beta:g}, σ={p.sigma:g})", fontsize=9)
+    fig.suptitle(f"{scenario.name}: steady activity landscape, all targets (A={p.A:g}, μ={p.mu:g}, β={p.beta:g}, σ={p.sigma:g})", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def landscape_surface(scenario: Scenario, activity: np.ndarray, path: Path) -> Path:
+def landscape_surface(scenario: Scenario, ln_pos: np.ndarray, path: Path) -> Path:
+    """3-D surface of log10 of the positive activity: a cone rises at every target."""
     plt = _mpl()
     m = scenario.map
     x0, x1, y0, y1 = m.extent_m()
     xs = np.linspace(x0, x1, m.width, endpoint=False) + m.resolution_m / 2
     ys = np.linspace(y0, y1, m.height, endpoint=False) + m.resolution_m / 2
     X, Y = np.meshgrid(xs, ys)
+    lg, _ = _log10_positive(ln_pos)
     fig = plt.figure(figsize=(7.5, 5.5))
     ax = fig.add_subplot(projection="3d")
     step = max(1, max(m.width, m.height) // 150)
-    ax.plot_surface(X[::step, ::step], Y[::step, ::step], activity[::step, ::step], cmap="viridis", linewidth=0, antialiased=False, rstride=1, cstride=1)
+    ax.plot_surface(X[::step, ::step], Y[::step, ::step], lg[::step, ::step], cmap="magma", linewidth=0, antialiased=False, rstride=1, cstride=1)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_zlabel("ζ")
-    ax.view_init(elev=40, azim=-120)
-    ax.set_title(f"{scenario.name}: activity landscape", fontsize=10)
+    ax.set_zlabel("log10 ζ")
+    ax.view_init(elev=35, azim=-120)
+    ax.set_title(f"{scenario.name}: activity landscape (log10 of positive activity)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -1,0 +1,45 @@
+"""The Python API over the core: the field, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import flbbinn
+from conftest import SCENARIOS
+from flbbinn.errors import OutOfMapError, ParameterError
+
+
+def test_field_from_python_bounds_and_steady_state():
+    blocked = np.zeros((20, 30), dtype=bool)
+    blocked[5:15, 12] = True
+    f = flbbinn.Field(blocked, {"A": 10.0, "beta": 1.0})
+    f.set_targets([(3, 4)])
+    for _ in range(50):
+        f.step(0.5)
+        a = f.activity()
+        assert a.shape == (20, 30) and a.min() >= -1 and a.max() <= 1
+    rep = f.solve_steady(1e-13, 10_000)
+    assert rep["converged"] and f.residual() < 1e-9
+    a = f.activity()
+    assert a[4, 3] == a.max() and (a[blocked] < 0).all()
+    lp = f.ln_positive()
+    assert np.isneginf(lp[blocked]).all()
+
+
+def test_core_errors_become_typed_exceptions():
+    with pytest.raises(ParameterError, match="A = -1"):
+        flbbinn.Field(np.zeros((3, 3), dtype=bool), {"A": -1.0})
+    f = flbbinn.Field(np.zeros((3, 3), dtype=bool))
+    with pytest.raises(OutOfMapError, match=r"\(5, 1\) is outside the 3x3 map"):
+        f.set_targets([(5, 1)])
+    assert issubclass(OutOfMapError, flbbinn.FlbbinnError)
+
+
+def test_same_scenario_same_result():
+    sc = flbbinn.load_scenario(SCENARIOS / "paper" / "static.yaml")
+    a, b = flbbinn.run(sc), flbbinn.run(sc)
+    for doc in (a, b):
+        for k in ("compute_time_s", "wall_time_s"):
+            doc["totals"].pop(k)
+    assert a == b

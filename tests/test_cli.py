@@ -1,0 +1,59 @@
+"""The command line: run, validate, exit codes, no half-written output."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from conftest import SCENARIOS
+
+
+def cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "flbbinn.cli", *map(str, args)], capture_output=True, text=True, cwd=cwd)
+
+
+def test_run_static_scenario(tmp_path):
+    r = cli("run", SCENARIOS / "paper" / "static.yaml", "--out", tmp_path / "o")
+    assert r.returncode == 0, r.stderr + r.stdout
+    doc = json.loads((tmp_path / "o" / "results.json").read_text())
+    assert doc["schema"] == "flbbinn/results" and doc["version"] == 1
+    tot = doc["totals"]
+    assert tot["success"] and tot["collisions"] == 0 and tot["rescued"] == 10
+    assert tot["min_clearance_m"] > 0
+    assert all(t["rescued_by"] in (0, 1) for t in doc["targets"])
+    # both robots rescue targets, and every trajectory starts at its robot's start
+    assert all(r["rescued"] for r in doc["robots"])
+    assert doc["robots"][0]["trajectory"][0][1:] == [0.5, 34.5]
+    assert sorted(doc["assignment"]["optimal"]) == sorted(doc["assignment"]["optimal"])
+    assert doc["assignment"]["optimal_cost_m"] <= doc["assignment"]["activity_cost_m"] + 1e-9
+    for f in ("trajectories.png", "landscape.png", "landscape3d.png"):
+        assert (tmp_path / "o" / f).stat().st_size > 10_000
+    assert "SUCCESS" in r.stdout
+
+
+def test_the_a5_variant_fails_with_stalls(tmp_path):
+    r = cli("run", SCENARIOS / "paper" / "static-a5.yaml", "--out", tmp_path / "o", "--no-figures")
+    assert r.returncode == 1
+    doc = json.loads((tmp_path / "o" / "results.json").read_text())
+    assert not doc["totals"]["success"] and doc["totals"]["stalls"] > 0
+    assert any(e["kind"] == "stall" for e in doc["events"])
+
+
+def test_invalid_scenario_exit_code_and_no_output(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((SCENARIOS / "paper" / "static.yaml").read_text().replace("[70, 35]", "[80, 3]"))
+    r = cli("run", bad, "--out", tmp_path / "o")
+    assert r.returncode == 2
+    assert "robots[1].start: (80, 3) is outside the 70x70 map" in r.stderr
+    assert not (tmp_path / "o").exists()
+    r = cli("validate", bad)
+    assert r.returncode == 2 and "outside the 70x70 map" in r.stderr
+    r = cli("validate", SCENARIOS / "paper" / "static.yaml")
+    assert r.returncode == 0 and "valid" in r.stdout
+
+
+def test_help_on_every_command():
+    for args in ([], ["run"], ["validate"]):
+        r = cli(*args, "--help")
+        assert r.returncode == 0 and "Usage" in r.stdout

@@ -1,0 +1,122 @@
+"""Scenario validation: every problem named with its place."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from conftest import SCENARIOS
+from flbbinn.errors import MapTooLargeError, ScenarioError
+from flbbinn.scenario import load_scenario
+
+BASE = """schema: flbbinn/scenario
+version: 1
+coordinates: cell1
+map: {size: [70, 70]}
+obstacles:
+  - rect: [[10, 10], [20, 20]]
+robots:
+  - start: [1, 1]
+  - start: [5, 5]
+targets:
+  - [60, 60]
+"""
+
+
+def write(tmp_path, text, name="s.yaml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_static_scenario_is_valid():
+    sc = load_scenario(SCENARIOS / "paper" / "static.yaml")
+    assert (sc.map.width, sc.map.height) == (70, 70)
+    assert len(sc.robots_m) == 2 and len(sc.targets_m) == 10
+    # paper cell (1, 35) is our cell (0, 34), centre (0.5, 34.5) m
+    assert sc.robots_m[0] == (0.5, 34.5)
+
+
+def test_position_outside_the_map_is_named(tmp_path):
+    p = write(tmp_path, BASE.replace("start: [5, 5]", "start: [81, 4]"))
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(p)
+    assert "robots[1].start: (81, 4) is outside the 70x70 map" in str(e.value)
+    assert f"{p}:9:" in str(e.value)
+
+
+def test_every_problem_is_reported_at_once(tmp_path):
+    text = BASE.replace("start: [5, 5]", "start: [15, 15]").replace("- [60, 60]", "- [60, 60]\n  - [12, 12]\n  - [0, 90]")
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(write(tmp_path, text))
+    probs = e.value.problems
+    assert any("robots[1].start: (15, 15) is inside an obstacle" in m for m in probs)
+    assert any("targets[1]: (12, 12) is inside an obstacle" in m for m in probs)
+    assert any("targets[2]: (0, 90) is outside the 70x70 map" in m for m in probs)
+
+
+@pytest.mark.parametrize(
+    "params,needle",
+    [
+        ("{A: .nan}", "parameters.A"),
+        ("{A: -5}", "parameters.A"),
+        ("{beta: 3}", "parameters.beta"),
+        ("{sigma: 0.5}", "parameters.sigma"),
+        ("{E: 1e30}", "parameters.E"),
+        ("{gamma: 1}", "parameters.gamma"),
+    ],
+)
+def test_bad_parameters(tmp_path, params, needle):
+    with pytest.raises(ScenarioError, match=needle):
+        load_scenario(write(tmp_path, BASE + f"parameters: {params}\n"))
+
+
+def test_malformed_yaml_names_the_line(tmp_path):
+    with pytest.raises(ScenarioError, match=r"s.yaml:6:\d+: malformed yaml"):
+        load_scenario(write(tmp_path, BASE.replace("obstacles:", "obstacles: [")))
+
+
+def test_unreachable_target_is_reported_fast(tmp_path):
+    # a target sealed inside a box of obstacles on a 400x400 map
+    text = BASE.replace("size: [70, 70]", "size: [400, 400]").replace(
+        "  - rect: [[10, 10], [20, 20]]",
+        "  - rect: [[100, 100], [120, 100]]\n  - rect: [[100, 120], [120, 120]]\n  - rect: [[100, 100], [100, 120]]\n  - rect: [[120, 100], [120, 120]]",
+    ).replace("- [60, 60]", "- [110, 110]")
+    t = time.perf_counter()
+    with pytest.raises(ScenarioError, match=r"targets\[0\]: \(110, 110\) is unreachable"):
+        load_scenario(write(tmp_path, text))
+    assert time.perf_counter() - t < 10
+
+
+def test_map_too_large_is_refused_with_an_estimate(tmp_path):
+    with pytest.raises(MapTooLargeError, match=r"30000x30000 map .* needs about [\d.]+ GiB"):
+        load_scenario(write(tmp_path, BASE.replace("size: [70, 70]", "size: [30000, 30000]")))
+
+
+def test_map_sources_and_reserved_dynamic(tmp_path):
+    rows = BASE.replace("map: {size: [70, 70]}", "map:\n  rows: ['.....', '.@@..', '.....']").replace(
+        "obstacles:\n  - rect: [[10, 10], [20, 20]]\n", ""
+    ).replace("[5, 5]", "[5, 3]").replace("[60, 60]", "[3, 1]")
+    sc = load_scenario(write(tmp_path, rows))
+    assert sc.map.blocked[1, 1] and sc.map.blocked[1, 2] and not sc.map.blocked[0, 1]
+    with pytest.raises(ScenarioError, match="moving_obstacles are not supported"):
+        load_scenario(write(tmp_path, BASE + "dynamic: {moving_obstacles: [{}]}\n"))
+    with pytest.raises(ScenarioError, match="map.file"):
+        load_scenario(write(tmp_path, BASE.replace("map: {size: [70, 70]}", "map: {file: nowhere.map}")))
+    with pytest.raises(ScenarioError, match="exactly one of"):
+        load_scenario(write(tmp_path, BASE.replace("map: {size: [70, 70]}", "map: {size: [70, 70], file: a.map}")))
+
+
+def test_generator_is_seeded(tmp_path):
+    g = BASE.replace("map: {size: [70, 70]}", "map: {generator: {size: [70, 70], count: 25}}").replace(
+        "obstacles:\n  - rect: [[10, 10], [20, 20]]\n", ""
+    ).replace("[1, 1]", "[2, 2]").replace("[5, 5]", "[3, 2]")
+    a = b = c = None
+    try:
+        a = load_scenario(write(tmp_path, g.replace("version: 1", "version: 1\nseed: 4"), "a.yaml")).map.blocked
+        b = load_scenario(write(tmp_path, g.replace("version: 1", "version: 1\nseed: 4"), "b.yaml")).map.blocked
+        c = load_scenario(write(tmp_path, g.replace("version: 1", "version: 1\nseed: 5"), "c.yaml")).map.blocked
+    except ScenarioError:
+        pytest.skip("the random map happened to block a robot or target")
+    assert (a == b).all() and not (a == c).all()
