@@ -316,6 +316,8 @@ fn bench_field_update(py: Python<'_>, width: usize, height: usize, repeats: usiz
     let g = Grid::new(width, height, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
     let mut f = core::Field::new(&g, FieldParams::default()).map_err(|e| to_py(py, e))?;
     f.set_targets(&[(width / 2, height / 2)]).map_err(|e| to_py(py, e))?;
+    // start from a settled field so every neuron takes the regular (linear) path
+    f.solve_steady(0.0, 2).map_err(|e| to_py(py, e))?;
     let pool = rayon_pool(threads)?;
     let secs = py.detach(|| {
         pool.install(|| {
@@ -328,6 +330,33 @@ fn bench_field_update(py: Python<'_>, width: usize, height: usize, repeats: usiz
         })
     });
     Ok(secs)
+}
+
+/// Memory bandwidth of this machine: copies a `bytes`-sized f64 buffer `repeats` times
+/// on `threads` threads; returns bytes moved (read + written) per second.
+#[pyfunction]
+fn bench_memory_bandwidth(py: Python<'_>, bytes: usize, repeats: usize, threads: usize) -> PyResult<f64> {
+    use core::rayon::prelude::*;
+    let n = bytes / 8;
+    let src: Vec<f64> = (0..n).map(|i| i as f64).collect();
+    let mut dst = vec![0.0f64; n];
+    let pool = rayon_pool(threads)?;
+    let chunk = n.div_ceil(threads.max(1) * 8).max(1);
+    let secs = py.detach(|| {
+        pool.install(|| {
+            let run = |dst: &mut Vec<f64>| {
+                dst.par_chunks_mut(chunk).zip(src.par_chunks(chunk)).for_each(|(d, s)| d.copy_from_slice(s));
+            };
+            run(&mut dst);
+            let t = std::time::Instant::now();
+            for _ in 0..repeats {
+                run(&mut dst);
+            }
+            t.elapsed().as_secs_f64()
+        })
+    });
+    std::hint::black_box(&dst);
+    Ok((2 * n * 8 * repeats) as f64 / secs)
 }
 
 fn rayon_pool(threads: usize) -> PyResult<core::rayon::ThreadPool> {
@@ -345,6 +374,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(inflate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(bench_field_update, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_memory_bandwidth, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
