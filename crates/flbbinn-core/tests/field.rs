@@ -232,6 +232,7 @@ fn climbing_reaches_the_target_from_everywhere_on_512() {
         let rep = f.solve_steady(1e-12, 100_000).unwrap();
         assert!(rep.converged, "A = {a}: {rep:?}");
         let checked = assert_no_stall(&f, &g, target);
+        eprintln!("A = {a}: {} sweeps, {checked} cells climb, far end {:.0} cells of path away", rep.sweeps, d[g.index(far)]);
         assert!(checked > 100_000);
         let (end, steps) = climb(&f, &g, far, 1_000_000);
         assert_eq!(end, target, "A = {a}: stopped after {steps} steps");
