@@ -182,3 +182,138 @@ pub(crate) fn log_sum_exp(xs: &[f64]) -> f64 {
     }
     m + xs.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
 }
+
+/// `exp(x)` for `x <= 0`, branch-free so that rows vectorise: range reduction by ln 2
+/// and a degree-13 Taylor polynomial in fused multiply-adds (correctly rounded, so the
+/// result is the same bit for bit with or without FMA hardware), relative error below
+/// 4e-16 against `f64::exp` (tested). Arguments below -708 are clamped (the result, < 3.4e-308, only ever
+/// multiplies a difference of activities).
+#[inline(always)]
+pub(crate) fn exp_neg(x: f64) -> f64 {
+    const MAGIC: f64 = 6755399441055744.0; // 2^52 + 2^51: adding it rounds to an integer
+    const LN2_HI: f64 = 0.693_147_180_369_123_8;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    let x = x.max(-708.0);
+    let t = x * std::f64::consts::LOG2_E + MAGIC;
+    let k = t - MAGIC;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let mut p: f64 = 1.0 / 6_227_020_800.0;
+    p = p.mul_add(r, 1.0 / 479_001_600.0);
+    p = p.mul_add(r, 1.0 / 39_916_800.0);
+    p = p.mul_add(r, 1.0 / 3_628_800.0);
+    p = p.mul_add(r, 1.0 / 362_880.0);
+    p = p.mul_add(r, 1.0 / 40_320.0);
+    p = p.mul_add(r, 1.0 / 5_040.0);
+    p = p.mul_add(r, 1.0 / 720.0);
+    p = p.mul_add(r, 1.0 / 120.0);
+    p = p.mul_add(r, 1.0 / 24.0);
+    p = p.mul_add(r, 1.0 / 6.0);
+    p = p.mul_add(r, 0.5);
+    p = p.mul_add(r, 1.0);
+    p = p.mul_add(r, 1.0);
+    let ki = t.to_bits().wrapping_sub(MAGIC.to_bits());
+    p * f64::from_bits(ki.wrapping_add(1023) << 52)
+}
+
+/// Marks a neuron the vectorised row pass leaves to the exact scalar [`update`].
+const SLOW: f64 = f64::NAN;
+
+/// One row of a synchronous step, written branch-free so that it vectorises. `up`,
+/// `mid`, `dn` are the padded rows around the output row, `inp` its inputs, `out` the
+/// padded output row. Neurons whose excitatory sum is too small for plain f64 get
+/// [`SLOW`] and are finished by the caller with [`update`].
+#[inline(always)]
+fn row_pass<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64], inp: &[i8], out: &mut [f64], dt: f64) {
+    let n = out.len() - 2;
+    let (l, cc, r) = (&mid[..n], &mid[1..n + 1], &mid[2..n + 2]);
+    let (ul, u, ur) = (&up[..n], &up[1..n + 1], &up[2..n + 2]);
+    let (dl, d, dr) = (&dn[..n], &dn[1..n + 1], &dn[2..n + 2]);
+    let inp = &inp[1..n + 1];
+    let out = &mut out[1..n + 1];
+    for i in 0..n {
+        let po = l[i].max(0.0) + r[i].max(0.0) + u[i].max(0.0) + d[i].max(0.0);
+        let pd = ul[i].max(0.0) + ur[i].max(0.0) + dl[i].max(0.0) + dr[i].max(0.0);
+        let code = inp[i];
+        let se = c.wo * po + c.wd * pd + if code == INPUT_TARGET { c.e } else { 0.0 };
+        let mut si = if code == INPUT_INHIBIT { c.e } else { 0.0 };
+        if SAFETY {
+            let g = |v: f64| (c.sigma - v).max(0.0);
+            si += c.vo * (g(l[i]) + g(r[i]) + g(u[i]) + g(d[i])) + c.vd * (g(ul[i]) + g(ur[i]) + g(dl[i]) + g(dr[i]));
+        }
+        let rate = c.a + se + si;
+        let zs = (c.b * se - c.d * si) / rate;
+        let zn = zs + (cc[i] - zs) * exp_neg(-rate * dt);
+        out[i] = if se < SE_FAST && si <= 0.0 { SLOW } else { zn };
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn row_pass_avx2<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64], inp: &[i8], out: &mut [f64], dt: f64) {
+    row_pass::<SAFETY>(c, up, mid, dn, inp, out, dt)
+}
+
+/// Computes padded row `row` of the next state: the vectorised pass, then the exact
+/// scalar path for the few neurons it left, and the log part of tiny activity.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn step_row(c: &Consts, z: &[f64], lz: &[f64], input: &[i8], pw: usize, row: usize, out: &mut [f64], lout: &mut [f64], dt: f64) {
+    let base = row * pw;
+    let (up, mid, dn) = (&z[base - pw..base], &z[base..base + pw], &z[base + pw..base + 2 * pw]);
+    let inp = &input[base..base + pw];
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports AVX2 and FMA, checked just above.
+            unsafe {
+                if c.safety {
+                    row_pass_avx2::<true>(c, up, mid, dn, inp, out, dt)
+                } else {
+                    row_pass_avx2::<false>(c, up, mid, dn, inp, out, dt)
+                }
+            }
+        } else if c.safety {
+            row_pass::<true>(c, up, mid, dn, inp, out, dt)
+        } else {
+            row_pass::<false>(c, up, mid, dn, inp, out, dt)
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        if c.safety {
+            row_pass::<true>(c, up, mid, dn, inp, out, dt)
+        } else {
+            row_pass::<false>(c, up, mid, dn, inp, out, dt)
+        }
+    }
+    for i in 1..pw - 1 {
+        let v = out[i];
+        if v.is_nan() {
+            let (zn, l) = update(c, z, lz, base + i, pw, input[base + i], dt);
+            out[i] = zn;
+            if let Some(l) = l {
+                lout[i] = l;
+            }
+        } else if v < TINY {
+            lout[i] = if v > 0.0 { v.ln() } else { f64::NEG_INFINITY };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_exp_matches_std() {
+        let mut worst: f64 = 0.0;
+        let mut x = 0.0;
+        while x > -708.0 {
+            let (a, b) = (exp_neg(x), x.exp());
+            worst = worst.max(((a - b) / b).abs());
+            x -= 0.0137;
+        }
+        assert!(worst < 4e-16, "relative error {worst}");
+        assert_eq!(exp_neg(0.0), 1.0);
+        assert!(exp_neg(f64::NEG_INFINITY) < 1e-307);
+    }
+}

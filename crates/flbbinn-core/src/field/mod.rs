@@ -255,7 +255,7 @@ impl Field {
     }
 
     fn jacobi(&mut self, dt: f64) {
-        let (pw, h, w) = (self.pw, self.height, self.width);
+        let (pw, h) = (self.pw, self.height);
         let c = self.consts;
         let (z, lz, input) = (&self.z, &self.lz, &self.input);
         let rows = &mut self.z_next[pw..(h + 1) * pw];
@@ -263,17 +263,7 @@ impl Field {
         rows.par_chunks_mut(pw)
             .zip(lrows.par_chunks_mut(pw))
             .enumerate()
-            .for_each(|(r, (zr, lr))| {
-                let base = (r + 1) * pw;
-                for i in 1..=w {
-                    let k = base + i;
-                    let (zn, l) = kernel::update(&c, z, lz, k, pw, input[k], dt);
-                    zr[i] = zn;
-                    if let Some(l) = l {
-                        lr[i] = l;
-                    }
-                }
-            });
+            .for_each(|(r, (zr, lr))| kernel::step_row(&c, z, lz, input, pw, r + 1, zr, lr, dt));
         std::mem::swap(&mut self.z, &mut self.z_next);
         std::mem::swap(&mut self.lz, &mut self.lz_next);
     }
