@@ -43,3 +43,26 @@ def test_same_scenario_same_result():
         for k in ("compute_time_s", "wall_time_s"):
             doc["totals"].pop(k)
     assert a == b
+
+
+def test_a_robot_breakdown_is_reassigned(tmp_path):
+    p = tmp_path / "f.yaml"
+    p.write_text(
+        """schema: flbbinn/scenario
+version: 1
+coordinates: cell
+map: {size: [25, 9]}
+parameters: {A: 10}
+robots:
+  - {start: [2, 4], fail_at_s: 1.0}
+  - {start: [22, 4]}
+targets:
+  - [5, 4]
+  - [19, 4]
+"""
+    )
+    doc = flbbinn.run(flbbinn.load_scenario(p))
+    assert doc["robots"][0]["failed_at_s"] == pytest.approx(1.0)
+    assert doc["targets"][0]["rescued_by"] == 1
+    assert doc["totals"]["success"]
+    assert any(e["kind"] == "failure" for e in doc["events"])

@@ -25,8 +25,9 @@ def test_run_static_scenario(tmp_path):
     # both robots rescue targets, and every trajectory starts at its robot's start
     assert all(r["rescued"] for r in doc["robots"])
     assert doc["robots"][0]["trajectory"][0][1:] == [0.5, 34.5]
-    assert sorted(doc["assignment"]["optimal"]) == sorted(doc["assignment"]["optimal"])
-    assert doc["assignment"]["optimal_cost_m"] <= doc["assignment"]["activity_cost_m"] + 1e-9
+    a = doc["assignment"]
+    assert len(a["optimal"]) == 10 and all(i in (0, 1) for i in a["optimal"])
+    assert max(a["optimal"].count(0), a["optimal"].count(1)) <= 5
     for f in ("trajectories.png", "landscape.png", "landscape3d.png"):
         assert (tmp_path / "o" / f).stat().st_size > 10_000
     assert "SUCCESS" in r.stdout

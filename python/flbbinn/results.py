@@ -5,7 +5,7 @@ Layout (all lengths in metres, times in seconds, positions in world metres):
 ``schema``, ``version``, ``flbbinn_version``, ``scenario`` (the scenario echoed),
 ``time_model`` (how field updates were budgeted), ``robots[]`` (``trajectory`` as
 [t, x, y] per control period, ``rescued`` [{target, time_s}], ``path_length_m``,
-``mission_time_s``, ``idle_time_s``, ``stalls``), ``targets[]`` (``position_m``,
+``mission_time_s``, ``idle_time_s``, ``stalls``, ``failed_at_s``), ``targets[]`` (``position_m``,
 ``rescued_by``, ``time_s``, ``first_assigned_to``), ``totals`` (``success``,
 ``collisions``, ``min_clearance_m``, ``neurons``, ``fields``, ``neuron_updates``,
 ``compute_time_s``, ``wall_time_s``, ``mission_time_s``, ``path_length_m``),
@@ -52,6 +52,7 @@ def build(scenario: Scenario, out: dict) -> dict:
                 "mission_time_s": r["mission_time_s"],
                 "idle_time_s": r["idle_time_s"],
                 "stalls": r["stalls"],
+                "failed_at_s": r["failed_at_s"],
             }
         )
     rescued_times = [t["time_s"] for t in out["targets"] if t["time_s"] is not None]

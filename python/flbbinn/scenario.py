@@ -99,6 +99,8 @@ class RobotSpec(_Strict):
     speed_mps: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] = 1.0
     radius_m: Annotated[float, Field(ge=0, le=100, allow_inf_nan=False)] = 0.3
     name: str | None = None
+    fail_at_s: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
+    """The robot breaks down at this time (its targets are then reassigned)."""
 
 
 class Parameters(_Strict):

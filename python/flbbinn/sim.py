@@ -23,7 +23,7 @@ def simulate(scenario: Scenario, progress: Progress | None = None) -> dict:
     """Runs the scenario in the core and returns its raw outcome (a dict)."""
     spec = scenario.spec
     robots = [
-        {"start_m": p, "speed_mps": r.speed_mps, "radius_m": r.radius_m}
+        {"start_m": p, "speed_mps": r.speed_mps, "radius_m": r.radius_m, "fail_at_s": r.fail_at_s}
         for p, r in zip(scenario.robots_m, spec.robots)
     ]
     t0 = time.perf_counter()

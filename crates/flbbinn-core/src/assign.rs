@@ -108,4 +108,36 @@ mod tests {
         assert_eq!(a[0], None);
         assert_eq!(a[1], Some(1));
     }
+
+    #[test]
+    fn optimal_matches_brute_force_with_balanced_loads() {
+        let mut s: u64 = 7;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 33) as f64 / (1u64 << 31) as f64 * 50.0
+        };
+        for q in 1usize..=6 {
+            for m in 1usize..=3 {
+                let d: Vec<Vec<f64>> = (0..q).map(|_| (0..m).map(|_| rnd()).collect()).collect();
+                let cap = q.div_ceil(m);
+                // every assignment of q targets to m robots with at most cap each
+                let mut best = f64::INFINITY;
+                for code in 0..m.pow(q as u32) {
+                    let (mut c, mut load, mut cost) = (code, vec![0; m], 0.0);
+                    for row in &d {
+                        let i = c % m;
+                        c /= m;
+                        load[i] += 1;
+                        cost += row[i];
+                    }
+                    if load.iter().all(|&l| l <= cap) {
+                        best = best.min(cost);
+                    }
+                }
+                let (a, total) = optimal(&d);
+                assert!((total - best).abs() < 1e-4, "q {q} m {m}: {total} vs {best}");
+                assert!(a.iter().all(|x| x.is_some()));
+            }
+        }
+    }
 }

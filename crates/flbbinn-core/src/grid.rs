@@ -53,7 +53,7 @@ impl Grid {
         if width == 0 || height == 0 {
             return Err(Error::InvalidGrid(format!("size {width}x{height} has no cells")));
         }
-        let cells = width.checked_mul(height).unwrap_or(usize::MAX);
+        let cells = width.saturating_mul(height);
         if cells > MAX_CELLS {
             return Err(Error::OutOfMemory {
                 what: format!("a {width}x{height} grid"),

@@ -58,13 +58,13 @@ fn climb(f: &Field, g: &Grid, from: Cell, max_steps: usize) -> (Cell, usize) {
 fn assert_no_stall(f: &Field, g: &Grid, target: Cell) -> usize {
     let d = dijkstra::distances(g, &[target]);
     let mut checked = 0;
-    for k in 0..g.len() {
+    for (k, dk) in d.iter().enumerate() {
         let c = g.cell_of(k);
-        if !d[k].is_finite() || c == target {
+        if !dk.is_finite() || c == target {
             continue;
         }
         let n = f.command_neuron(c, |_, dx, dy| g.step_allowed(c, dx, dy));
-        assert!(n.is_some(), "stall at {c:?}, {} cells of path from the target", d[k]);
+        assert!(n.is_some(), "stall at {c:?}, {dk} cells of path from the target");
         checked += 1;
     }
     checked
@@ -198,7 +198,7 @@ fn obstacle_free_activity_falls_strictly_with_path_distance() {
                     continue;
                 }
                 let n = (x as usize, y as usize);
-                if !edge(n) && d[g.index(n)] < d[k] - min_drop && !(f.key(n) > f.key(c)) {
+                if !edge(n) && d[g.index(n)] < d[k] - min_drop && f.key(n) <= f.key(c) {
                     bad.push((c, n));
                 }
             }

@@ -1,7 +1,7 @@
 //! Thin PyO3 bindings of `flbbinn-core`: convert arrays, call the core, map errors.
 //! Arrays are `(height, width)` with row 0 the bottom row of the map (y up).
 
-use numpy::{PyArray2, PyReadonlyArray2, PyArrayMethods};
+use numpy::{PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -176,7 +176,7 @@ fn grid_distances<'py>(py: Python<'py>, blocked: PyReadonlyArray2<'_, bool>, sou
 }
 
 /// Runs a rescue simulation. `robots` is a list of dicts with start_m, speed_mps,
-/// radius_m; `targets` a list of (x, y) in metres; `time` a dict with
+/// radius_m and optionally fail_at_s; `targets` a list of (x, y) in metres; `time` a dict with
 /// control_period_s, max_time_s and updates_per_s or neuron_updates_per_s.
 #[pyfunction]
 #[pyo3(signature = (blocked, resolution_m, origin_m, robots, targets, params=None, time=None, stall_timeout_s=5.0, robot_margin_m=0.05, progress=None))]
@@ -204,6 +204,10 @@ fn simulate<'py>(
             start_m: get("start_m")?.extract()?,
             speed_mps: get("speed_mps")?.extract()?,
             radius_m: get("radius_m")?.extract()?,
+            fail_at_s: match r.get_item("fail_at_s")? {
+                Some(v) if !v.is_none() => Some(v.extract()?),
+                _ => None,
+            },
         });
     }
     let mut tm = TimeModel::default();
@@ -261,6 +265,7 @@ fn outcome_to_dict<'py>(py: Python<'py>, o: &core::sim::Outcome) -> PyResult<Bou
         rd.set_item("mission_time_s", r.mission_time_s)?;
         rd.set_item("idle_time_s", r.idle_time_s)?;
         rd.set_item("stalls", r.stalls)?;
+        rd.set_item("failed_at_s", r.failed_at_s)?;
         robots.append(rd)?;
     }
     d.set_item("robots", robots)?;

@@ -25,7 +25,7 @@ pub const BYTES_PER_NEURON: u64 = 8 * 4 + 2 + 1;
 
 /// A totally ordered view of one neuron's activity: positive activity compares by its
 /// logarithm, so values far below f64's range still order correctly.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct ActivityKey {
     positive: bool,
     value: f64,
@@ -38,15 +38,22 @@ impl ActivityKey {
     }
 }
 
-impl PartialOrd for ActivityKey {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(
-            self.positive
-                .cmp(&other.positive)
-                .then(self.value.total_cmp(&other.value)),
-        )
+impl Ord for ActivityKey {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.positive.cmp(&other.positive).then(self.value.total_cmp(&other.value))
     }
 }
+impl PartialOrd for ActivityKey {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl PartialEq for ActivityKey {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other).is_eq()
+    }
+}
+impl Eq for ActivityKey {}
 
 /// What a steady-state solve did.
 #[derive(Debug, Clone, Copy, PartialEq)]

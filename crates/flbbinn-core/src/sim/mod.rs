@@ -31,6 +31,9 @@ pub struct RobotSpec {
     pub start_m: P2,
     pub speed_mps: f64,
     pub radius_m: f64,
+    /// When set, the robot breaks down at this time: it stops where it is (an
+    /// obstacle to the others) and its targets are assigned again.
+    pub fail_at_s: Option<f64>,
 }
 
 /// How many field updates fit in a control period.
@@ -95,6 +98,7 @@ pub enum EventKind {
     Pursue,
     Rescued,
     Stall,
+    Failure,
     Collision,
 }
 
@@ -119,6 +123,8 @@ pub struct RobotOutcome {
     /// Time this robot stood still while targets remained.
     pub idle_time_s: f64,
     pub stalls: usize,
+    /// When the robot broke down, if it did.
+    pub failed_at_s: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -196,8 +202,10 @@ pub fn run(
     for (i, r) in robots.iter().enumerate() {
         check_range("speed_mps", r.speed_mps, 1e-6, 1e3)?;
         check_range("radius_m", r.radius_m, 0.0, 1e3)?;
+        if let Some(f) = r.fail_at_s {
+            check_range("fail_at_s", f, 0.0, 1e9).map_err(|_| Error::InvalidScenario(format!("robots[{i}].fail_at_s = {f} must be a time >= 0")))?;
+        }
         max_r = max_r.max(r.radius_m);
-        let _ = i;
     }
     // One consistent inflation for the robot footprint: the field and the moves use it.
     let plan = grid.inflated(max_r);
@@ -253,6 +261,7 @@ pub fn run(
                     mission_time_s: 0.0,
                     idle_time_s: 0.0,
                     stalls: 0,
+                    failed_at_s: None,
                 },
             }
         })
@@ -274,13 +283,28 @@ pub fn run(
     let dt = config.time.control_period_s;
     let neurons = plan.len();
     let mut t = 0.0;
+    let mut periods: u64 = 0;
     let mut rescued_count = 0;
 
     // A robot starting on a target rescues it at once.
     rescue_at(&plan, &target_cells, &mut states, &mut outcome_targets, &mut events, &mut rescued_count, 0.0);
 
     while rescued_count < q && t < config.time.max_time_s - 1e-9 {
-        let period_end = t + dt;
+        let period_end = (periods + 1) as f64 * dt;
+        // Breakdowns: the robot stops for good and gives its targets back.
+        for i in 0..robots.len() {
+            if states[i].out.failed_at_s.is_none() && robots[i].fail_at_s.is_some_and(|f| f <= t + 1e-9) {
+                states[i].out.failed_at_s = Some(t);
+                states[i].pursuit = None;
+                states[i].waypoint = None;
+                for a in assigned.iter_mut() {
+                    if *a == Some(i) {
+                        *a = None;
+                    }
+                }
+                events.push(Event { time_s: t, kind: EventKind::Failure, robot: Some(i), target: None, detail: "robot broke down; its targets are reassigned".into() });
+            }
+        }
         let clock = Instant::now();
         // 1. Field inputs and compute.
         let active: Vec<usize> = (0..q).filter(|&c| outcome_targets[c].rescued_by.is_none()).collect();
@@ -314,7 +338,11 @@ pub fn run(
         if !open.is_empty() {
             let act: Vec<Vec<_>> = open
                 .iter()
-                .map(|&c| (0..robots.len()).map(|i| (!banned[c][i]).then(|| fields[c].key(robot_cells[i]))).collect())
+                .map(|&c| {
+                    (0..robots.len())
+                        .map(|i| (!banned[c][i] && states[i].out.failed_at_s.is_none()).then(|| fields[c].key(robot_cells[i])))
+                        .collect()
+                })
                 .collect();
             for (&c, a) in open.iter().zip(assign::by_activity(&act)) {
                 if let Some(i) = a {
@@ -337,14 +365,18 @@ pub fn run(
             let full = budget;
             let mut motion: Motion = vec![(t, states[i].pos.0, states[i].pos.1)];
             let mut waiting_with_activity = false;
+            let failed = states[i].out.failed_at_s.is_some();
             loop {
+                if failed {
+                    break;
+                }
                 if states[i].waypoint.is_none() {
                     let cell = robot_cells_now(&plan, states[i].pos);
                     if states[i].pursuit.is_none() {
                         // take its assigned targets one by one: highest activity first
                         let best = (0..q)
                             .filter(|&c| assigned[c] == Some(i) && outcome_targets[c].rescued_by.is_none())
-                            .max_by(|&a, &b| fields[a].key(cell).partial_cmp(&fields[b].key(cell)).unwrap());
+                            .max_by_key(|&c| fields[c].key(cell));
                         if let Some(c) = best {
                             states[i].pursuit = Some(c);
                             states[i].waited_s = 0.0;
@@ -405,7 +437,7 @@ pub fn run(
             }
             let moved = full - budget;
             states[i].out.path_length_m += moved;
-            if rescued_count < q {
+            if rescued_count < q && !failed {
                 states[i].out.idle_time_s += budget / spec.speed_mps;
             }
             if waiting_with_activity {
@@ -447,7 +479,7 @@ pub fn run(
             for w in m.windows(2) {
                 let d = obstacle_distance(grid, (w[0].1, w[0].2), (w[1].1, w[1].2), r + 2.0 * res);
                 min_clearance = min_clearance.min(d - r);
-                if d < r - 1e-9 || (r == 0.0 && d == 0.0 && false) {
+                if d < r - 1e-9 || (r == 0.0 && d == 0.0) {
                     collisions.push(Collision { time_s: w[1].0, robot: i, other: None, distance_m: d });
                     events.push(Event { time_s: w[1].0, kind: EventKind::Collision, robot: Some(i), target: None, detail: format!("{d:.3} m from an obstacle") });
                 }
@@ -460,7 +492,8 @@ pub fn run(
                 }
             }
         }
-        t = period_end;
+        periods += 1;
+        t = periods as f64 * dt;
         for s in states.iter_mut() {
             s.out.trajectory.push((t, s.pos.0, s.pos.1));
         }

@@ -1,0 +1,133 @@
+//! Outcomes of the rescue simulation.
+
+use flbbinn_core::field::FieldParams;
+use flbbinn_core::grid::Grid;
+use flbbinn_core::sim::{run, ComputeModel, EventKind, RobotSpec, SimConfig, TimeModel};
+use flbbinn_core::{Error, Field};
+
+fn robot(x: f64, y: f64) -> RobotSpec {
+    RobotSpec { start_m: (x, y), speed_mps: 1.0, radius_m: 0.3, fail_at_s: None }
+}
+
+fn config(a: f64, max_time_s: f64) -> SimConfig {
+    SimConfig {
+        field: FieldParams { a, ..FieldParams::default() },
+        time: TimeModel { control_period_s: 0.1, compute: ComputeModel::UpdatesPerSecond(20.0), max_time_s },
+        ..SimConfig::default()
+    }
+}
+
+fn walled(w: usize, h: usize) -> Grid {
+    let mut g = Grid::new(w, h, 1.0, (0.0, 0.0)).unwrap();
+    for i in 0..w {
+        g.set_blocked((i, 0), true);
+        g.set_blocked((i, h - 1), true);
+    }
+    for j in 0..h {
+        g.set_blocked((0, j), true);
+        g.set_blocked((w - 1, j), true);
+    }
+    g
+}
+
+#[test]
+fn two_robots_rescue_everything_deterministically() {
+    let mut g = walled(30, 30);
+    for j in 5..22 {
+        g.set_blocked((15, j), true);
+    }
+    let robots = [robot(2.5, 2.5), robot(27.5, 27.5)];
+    let targets = [(5.5, 25.5), (25.5, 5.5), (20.5, 15.5), (10.5, 10.5)];
+    let cfg = config(10.0, 300.0);
+    let a = run(&g, &robots, &targets, &cfg, |_| true).unwrap();
+    assert!(a.success, "{:?}", a.events);
+    assert!(a.collisions.is_empty());
+    assert!(a.targets.iter().all(|t| t.rescued_by.is_some()));
+    assert!(a.min_clearance_m > 0.0);
+    let b = run(&g, &robots, &targets, &cfg, |_| true).unwrap();
+    assert_eq!(a.robots, b.robots);
+    assert_eq!(a.targets, b.targets);
+    assert_eq!(a.events, b.events);
+}
+
+#[test]
+fn robots_swapping_places_never_collide() {
+    let g = walled(12, 7);
+    // each robot's target is the other's start
+    let robots = [robot(2.5, 3.5), robot(9.5, 3.5)];
+    let targets = [(9.5, 3.5), (2.5, 3.5)];
+    let out = run(&g, &robots, &targets, &config(10.0, 120.0), |_| true).unwrap();
+    assert!(out.collisions.is_empty(), "{:?}", out.collisions);
+    assert!(out.success, "{:?}", out.events);
+}
+
+#[test]
+fn a_failed_robot_gives_its_target_to_another() {
+    let g = walled(25, 10);
+    let mut r0 = robot(3.5, 5.5);
+    r0.fail_at_s = Some(1.0);
+    let robots = [r0, robot(21.5, 5.5)];
+    let targets = [(6.5, 5.5), (19.5, 5.5)];
+    let out = run(&g, &robots, &targets, &config(10.0, 200.0), |_| true).unwrap();
+    assert!((out.robots[0].failed_at_s.unwrap() - 1.0).abs() < 1e-9);
+    assert!(out.events.iter().any(|e| e.kind == EventKind::Failure && e.robot == Some(0)));
+    assert_eq!(out.targets[0].rescued_by, Some(1), "{:?}", out.events);
+    assert!(out.success);
+}
+
+#[test]
+fn a_robot_at_a_true_local_maximum_reports_a_stall() {
+    // SPEC's plateau room at A = 5: find a strict local maximum of the settled field
+    let mut g = walled(70, 70);
+    for i in 1..60 {
+        g.set_blocked((i, 35), true);
+    }
+    let target = (3usize, 17usize);
+    let mut f = Field::new(&g, FieldParams::default()).unwrap();
+    f.set_targets(&[target]).unwrap();
+    f.solve_steady(1e-15, 50_000).unwrap();
+    let max = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .find(|&c| c != target && !g.is_blocked(c) && f.command_neuron(c, |_, dx, dy| g.step_allowed(c, dx, dy)).is_none())
+        .expect("a local maximum");
+    let start = g.cell_center(max);
+    // A slow robot, so that the field settles (a few seconds of neural time) before it
+    // has gone anywhere. A robot at walking speed instead follows the spreading front,
+    // which comes from the target, and gets there before the plateau forms.
+    let mut slow = robot(start.0, start.1);
+    slow.speed_mps = 0.02;
+    let out = run(&g, &[slow], &[g.cell_center(target)], &config(5.0, 200.0), |_| true).unwrap();
+    assert!(!out.success);
+    assert!(out.robots[0].stalls >= 1);
+    assert!(out.events.iter().any(|e| e.kind == EventKind::Stall));
+    // it waited at the maximum (as plain BINN does) instead of wandering off
+    let far = out.robots[0].trajectory.iter().map(|p| ((p.1 - start.0).powi(2) + (p.2 - start.1).powi(2)).sqrt()).fold(0.0, f64::max);
+    assert!(far < 3.0, "wandered {far} m");
+}
+
+#[test]
+fn unreachable_and_occupied_are_errors_before_anything_runs() {
+    let mut g = walled(20, 20);
+    for i in 1..19 {
+        g.set_blocked((i, 10), true);
+    }
+    let e = run(&g, &[robot(5.5, 5.5)], &[(5.5, 15.5)], &config(10.0, 1e6), |_| true).unwrap_err();
+    assert!(matches!(e, Error::Unreachable { index: 0, .. }), "{e}");
+    let e = run(&g, &[robot(0.5, 5.5)], &[(5.5, 3.5)], &config(10.0, 10.0), |_| true).unwrap_err();
+    assert_eq!(e.to_string(), "robots[0].start (0, 5) is inside an obstacle");
+    let e = run(&g, &[robot(5.5, 5.5)], &[(55.5, 3.5)], &config(10.0, 10.0), |_| true).unwrap_err();
+    assert_eq!(e.to_string(), "targets[0] (55, 3) is outside the 20x20 map");
+}
+
+#[test]
+fn a_progress_callback_can_cancel() {
+    let g = walled(20, 20);
+    let mut calls = 0;
+    let e = run(&g, &[robot(2.5, 2.5)], &[(17.5, 17.5)], &config(10.0, 100.0), |_| {
+        calls += 1;
+        calls < 5
+    })
+    .unwrap_err();
+    assert_eq!(e, Error::Cancelled);
+    assert_eq!(calls, 5);
+}
