@@ -23,6 +23,7 @@ from typing import Literal
 import numpy as np
 import yaml
 
+from ._io import read_yaml
 from .errors import MapFormatError
 
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1
@@ -110,15 +111,7 @@ def read_ros(path: str | os.PathLike, unknown: UnknownPolicy = "obstacle") -> Oc
     intermediate band (costs 1-99) and in ``raw`` mode values other than 0..100 are
     treated like unknown cells, since the planner's grid is binary."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise MapFormatError(f"{path}: cannot read: {e.strerror}") from e
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        line = getattr(getattr(e, "problem_mark", None), "line", None)
-        raise MapFormatError(f"{_mark(path, None if line is None else line + 1)}: malformed yaml: {getattr(e, 'problem', e)}") from e
+    text, doc, _ = read_yaml(path, MapFormatError)
     if not isinstance(doc, dict):
         raise MapFormatError(f"{path}: a map_server yaml must be a mapping with image, resolution, origin")
     lines = {k: n + 1 for n, l in enumerate(text.splitlines()) for k in [l.split(":", 1)[0].strip()] if ":" in l}

@@ -25,6 +25,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from . import _core
+from ._io import read_yaml
 from .errors import MapError, MapTooLargeError, ScenarioError
 from .maps import OCCUPIED, OccupancyMap, load_map
 
@@ -255,17 +256,7 @@ class _Problems:
 def load_scenario(path: str | os.PathLike) -> Scenario:
     """Reads, validates and builds a scenario file. Raises ScenarioError listing every problem."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise ScenarioError(f"{path}: cannot read: {e.strerror}") from e
-    try:
-        root = yaml.compose(text)
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
-        raise ScenarioError(f"{where}: malformed yaml: {getattr(e, 'problem', None) or e}") from e
+    _, data, root = read_yaml(path, ScenarioError)
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: a scenario must be a YAML mapping")
     return build_scenario(data, path, root)
