@@ -10,7 +10,7 @@ from hypothesis.extra.numpy import arrays
 
 from conftest import needs_shared
 from flbbinn.errors import MapFormatError
-from flbbinn.maps import FREE, OCCUPIED, UNKNOWN, OccupancyMap, load_map, read_movingai, read_ros, read_scen, write_ros
+from flbbinn.maps import FREE, OCCUPIED, UNKNOWN, OccupancyMap, load_map, read_movingai, read_ros, read_scen, write_movingai, write_ros
 
 # (file, width, height, passable) from maps/SOURCES.md
 MOVINGAI = [
@@ -85,6 +85,13 @@ def test_every_ros_map_loads_with_its_thresholds(maps_dir, name, w, h, free_pct,
     assert (occ > meta["occupied_thresh"]).sum() == (m.occupancy == OCCUPIED).sum()
     # image row 0 is the top of the map: our row 0 is the bottom
     assert np.array_equal(m.occupancy[-1] == FREE, occ[0] < meta["free_thresh"])
+
+
+@needs_shared
+def test_movingai_round_trip(maps_dir, tmp_path):
+    m = read_movingai(maps_dir / "movingai" / "den312d.map")
+    write_movingai(m, tmp_path / "d.map")
+    assert np.array_equal(read_movingai(tmp_path / "d.map").blocked, m.blocked)
 
 
 @needs_shared

@@ -18,7 +18,7 @@ except PackageNotFoundError:  # pragma: no cover
 from . import errors
 from ._core import Field
 from .errors import FlbbinnError
-from .maps import OccupancyMap, load_map, read_movingai, read_ros, read_scen, write_ros
+from .maps import OccupancyMap, load_map, read_movingai, read_ros, read_scen, write_movingai, write_ros
 from .scenario import Scenario, load_scenario
 
 
@@ -41,5 +41,6 @@ __all__ = [
     "read_ros",
     "read_scen",
     "run",
+    "write_movingai",
     "write_ros",
 ]

@@ -278,6 +278,15 @@ def read_movingai(path: str | os.PathLike) -> OccupancyMap:
     return OccupancyMap(occ, 1.0, (0.0, 0.0), "obstacle", str(path), {"format": "movingai", "type": header["type"]})
 
 
+def write_movingai(m: OccupancyMap, path: str | os.PathLike) -> Path:
+    """Writes a MovingAI ``.map``: ``.`` free, ``@`` blocked (unknown per the map's policy)."""
+    path = Path(path)
+    rows = ["".join("@" if b else "." for b in row) for row in m.blocked[::-1]]
+    text = f"type octile\nheight {m.height}\nwidth {m.width}\nmap\n" + "\n".join(rows) + "\n"
+    _atomic_write(path, lambda f: f.write(text.encode()))
+    return path
+
+
 @dataclass(frozen=True)
 class ScenQuery:
     """One ``.scen`` line; start/goal in MovingAI cells (x = column, y = row from the top)."""
