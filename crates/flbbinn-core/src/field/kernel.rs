@@ -184,7 +184,8 @@ pub(crate) fn log_sum_exp(xs: &[f64]) -> f64 {
 }
 
 /// `exp(x)` for `x <= 0`, branch-free so that rows vectorise: range reduction by ln 2
-/// and a degree-13 Taylor polynomial in fused multiply-adds (correctly rounded, so the
+/// and a degree-11 polynomial (interpolating exp at the Chebyshev nodes of
+/// [-ln2/2, ln2/2]) in fused multiply-adds (correctly rounded, so the
 /// result is the same bit for bit with or without FMA hardware), relative error below
 /// 4e-16 against `f64::exp` (tested). Arguments below -708 are clamped (the result, < 3.4e-308, only ever
 /// multiplies a difference of activities).
@@ -197,18 +198,16 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
     let t = x * std::f64::consts::LOG2_E + MAGIC;
     let k = t - MAGIC;
     let r = (x - k * LN2_HI) - k * LN2_LO;
-    let mut p: f64 = 1.0 / 6_227_020_800.0;
-    p = p.mul_add(r, 1.0 / 479_001_600.0);
-    p = p.mul_add(r, 1.0 / 39_916_800.0);
-    p = p.mul_add(r, 1.0 / 3_628_800.0);
-    p = p.mul_add(r, 1.0 / 362_880.0);
-    p = p.mul_add(r, 1.0 / 40_320.0);
-    p = p.mul_add(r, 1.0 / 5_040.0);
-    p = p.mul_add(r, 1.0 / 720.0);
-    p = p.mul_add(r, 1.0 / 120.0);
-    p = p.mul_add(r, 1.0 / 24.0);
-    p = p.mul_add(r, 1.0 / 6.0);
-    p = p.mul_add(r, 0.5);
+    let mut p: f64 = 2.5110037605963777e-08;
+    p = p.mul_add(r, 2.763263963904103e-07);
+    p = p.mul_add(r, 2.755724091857897e-06);
+    p = p.mul_add(r, 2.4801485482328494e-05);
+    p = p.mul_add(r, 0.00019841269890047113);
+    p = p.mul_add(r, 0.0013888888952314775);
+    p = p.mul_add(r, 0.008333333333319601);
+    p = p.mul_add(r, 0.0416666666664881);
+    p = p.mul_add(r, 0.1666666666666668);
+    p = p.mul_add(r, 0.5000000000000019);
     p = p.mul_add(r, 1.0);
     p = p.mul_add(r, 1.0);
     let ki = t.to_bits().wrapping_sub(MAGIC.to_bits());
@@ -248,6 +247,12 @@ fn row_pass<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64],
 }
 
 #[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,fma")]
+unsafe fn row_pass_avx512<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64], inp: &[i8], out: &mut [f64], dt: f64) {
+    row_pass::<SAFETY>(c, up, mid, dn, inp, out, dt)
+}
+
+#[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn row_pass_avx2<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64], inp: &[i8], out: &mut [f64], dt: f64) {
     row_pass::<SAFETY>(c, up, mid, dn, inp, out, dt)
@@ -262,7 +267,21 @@ pub(crate) fn step_row(c: &Consts, z: &[f64], lz: &[f64], input: &[i8], pw: usiz
     let inp = &input[base..base + pw];
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+        let avx512 = std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512dq")
+            && std::is_x86_feature_detected!("avx512vl")
+            && std::is_x86_feature_detected!("avx512bw")
+            && std::is_x86_feature_detected!("fma");
+        if avx512 {
+            // SAFETY: the CPU supports these features, checked just above.
+            unsafe {
+                if c.safety {
+                    row_pass_avx512::<true>(c, up, mid, dn, inp, out, dt)
+                } else {
+                    row_pass_avx512::<false>(c, up, mid, dn, inp, out, dt)
+                }
+            }
+        } else if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports AVX2 and FMA, checked just above.
             unsafe {
                 if c.safety {
@@ -284,6 +303,10 @@ pub(crate) fn step_row(c: &Consts, z: &[f64], lz: &[f64], input: &[i8], pw: usiz
         } else {
             row_pass::<false>(c, up, mid, dn, inp, out, dt)
         }
+    }
+    // a vectorised look first: most rows need no second pass at all
+    if !out[1..pw - 1].iter().fold(false, |any, &v| any | !(v >= TINY)) {
+        return;
     }
     for i in 1..pw - 1 {
         let v = out[i];
