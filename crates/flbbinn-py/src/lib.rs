@@ -314,27 +314,29 @@ fn outcome_to_dict<'py>(py: Python<'py>, o: &core::sim::Outcome) -> PyResult<Bou
     Ok(d)
 }
 
-/// Runs one field update benchmark: `repeats` synchronous steps on a free
-/// width x height field seeded with a target; returns seconds per update.
+/// Field update benchmark: `repeats` synchronous steps on a free width x height field
+/// that has settled around one target; returns the seconds of each update.
 #[pyfunction]
-fn bench_field_update(py: Python<'_>, width: usize, height: usize, repeats: usize, threads: usize) -> PyResult<f64> {
+fn bench_field_update(py: Python<'_>, width: usize, height: usize, repeats: usize, threads: usize) -> PyResult<Vec<f64>> {
     let g = Grid::new(width, height, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
     let mut f = core::Field::new(&g, FieldParams::default()).map_err(|e| to_py(py, e))?;
     f.set_targets(&[(width / 2, height / 2)]).map_err(|e| to_py(py, e))?;
     // start from a settled field so every neuron takes the regular (linear) path
     f.solve_steady(0.0, 2).map_err(|e| to_py(py, e))?;
     let pool = rayon_pool(threads)?;
-    let secs = py.detach(|| {
+    let times = py.detach(|| {
         pool.install(|| {
             f.step(0.1).ok();
-            let t = std::time::Instant::now();
-            for _ in 0..repeats {
-                f.step(0.1).ok();
-            }
-            t.elapsed().as_secs_f64() / repeats as f64
+            (0..repeats)
+                .map(|_| {
+                    let t = std::time::Instant::now();
+                    f.step(0.1).ok();
+                    t.elapsed().as_secs_f64()
+                })
+                .collect()
         })
     });
-    Ok(secs)
+    Ok(times)
 }
 
 /// Memory bandwidth of this machine: copies a `bytes`-sized f64 buffer `repeats` times

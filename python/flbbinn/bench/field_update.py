@@ -34,36 +34,39 @@ def numpy_step(z: np.ndarray, inp: np.ndarray, dt: float, A=5.0, B=1.0, D=1.0, m
     return out
 
 
-def time_numpy(n: int, repeats: int) -> float:
+def time_numpy(n: int, repeats: int) -> list[float]:
     z = np.zeros((n + 2, n + 2))
     inp = np.zeros((n, n), dtype=np.int8)
     inp[n // 2, n // 2] = 1
     for _ in range(3):
         z = numpy_step(z, inp, 0.1)
-    t = time.perf_counter()
+    times = []
     for _ in range(repeats):
+        t = time.perf_counter()
         z = numpy_step(z, inp, 0.1)
-    return (time.perf_counter() - t) / repeats
+        times.append(time.perf_counter() - t)
+    return times
 
 
 def run(sizes=(70, 512, 2048), threads: int | None = None) -> dict:
+    """Median time of one update over many (each timed alone), for every contender."""
     threads = threads or os.cpu_count() or 1
-    bw = max(_core.bench_memory_bandwidth(256 << 20, 5, threads) for _ in range(3))
+    bw = float(np.median([_core.bench_memory_bandwidth(256 << 20, 3, threads) for _ in range(5)]))
     bound = bw / BYTES_PER_NEURON
     rows = []
     for n in sizes:
-        reps = max(3, int(2e7 / (n * n)))
+        reps = max(30, int(1e8 / (n * n)))
         cells = n * n
-        t1 = min(_core.bench_field_update(n, n, reps, 1) for _ in range(3))
-        tn = min(_core.bench_field_update(n, n, reps, threads) for _ in range(3))
-        tnp = min(time_numpy(n, max(2, reps // 10)) for _ in range(3))
+        t1 = float(np.median(_core.bench_field_update(n, n, reps, 1)))
+        tn = float(np.median(_core.bench_field_update(n, n, reps, threads)))
+        tnp = float(np.median(time_numpy(n, max(10, reps // 10))))
         rows.append(
             {
                 "size": f"{n}x{n}",
                 "numpy_Mups": cells / tnp / 1e6,
                 "rust_1t_Mups": cells / t1 / 1e6,
                 "rust_nt_Mups": cells / tn / 1e6,
-                "speedup_per_core": (cells / t1) / (cells / tnp),
+                "speedup_per_core": tnp / t1,
                 "fraction_of_bound": (cells / tn) / bound,
             }
         )
@@ -75,7 +78,8 @@ def to_markdown(r: dict) -> str:
         "# Field update benchmark",
         "",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores, numpy {np.__version__}. "
-        f"Memory bandwidth (parallel copy, {r['threads']} threads): **{r['bandwidth_GBps']:.1f} GB/s**, so one pass "
+        f"Memory bandwidth (parallel copy of 256 MiB, read + written bytes, median of 5, {r['threads']} threads): "
+        f"**{r['bandwidth_GBps']:.1f} GB/s**, so one pass "
         f"over {BYTES_PER_NEURON} B per neuron (read activity 8 B and input 1 B, write activity 8 B) is bounded "
         f"by **{r['bound_Mups']:.0f} M neuron-updates/s**.",
         "",
@@ -89,9 +93,14 @@ def to_markdown(r: dict) -> str:
         )
     lines += [
         "",
-        "One update is one synchronous exact step (equation (7), beta = 0, A = 5) of every neuron, from a settled "
-        "field so that every neuron takes the regular linear-arithmetic path. numpy is the same step written with "
-        "array slicing (`flbbinn.bench.field_update.numpy_step`), single-threaded. M/s = million neuron-updates per second.",
+        "One update is one synchronous exact step (equation (7), beta = 0, A = 5) of every neuron of an "
+        "obstacle-free map, from a settled field so that every neuron takes the regular linear-arithmetic path; "
+        "each figure is the median over many updates timed one by one. numpy is the same step written with array "
+        "slicing (`flbbinn.bench.field_update.numpy_step`), single-threaded. M/s = million neuron-updates per second. "
+        "The copy that sets the bound uses `memcpy`, whose non-temporal stores skip the read-for-ownership that the "
+        "field update's stores pay, so the bound is on the strict side.",
+        "",
+        "Regenerate with `python -m flbbinn.bench.field_update --out docs/benchmarks/field_update.md`.",
     ]
     return "\n".join(lines) + "\n"
 

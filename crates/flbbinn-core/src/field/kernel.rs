@@ -195,9 +195,9 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
     const LN2_HI: f64 = 0.693_147_180_369_123_8;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     let x = x.max(-708.0);
-    let t = x * std::f64::consts::LOG2_E + MAGIC;
+    let t = x.mul_add(std::f64::consts::LOG2_E, MAGIC);
     let k = t - MAGIC;
-    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let r = (-k).mul_add(LN2_LO, (-k).mul_add(LN2_HI, x));
     let mut p: f64 = 2.5110037605963777e-08;
     p = p.mul_add(r, 2.763263963904103e-07);
     p = p.mul_add(r, 2.755724091857897e-06);
@@ -217,7 +217,9 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
 /// Marks a neuron the vectorised row pass leaves to the exact scalar [`update`].
 const SLOW: f64 = f64::NAN;
 
-/// One row of a synchronous step, written branch-free so that it vectorises. `up`,
+/// One row of a synchronous step, written branch-free so that it vectorises. Fused
+/// multiply-adds are correctly rounded, so results are the same bit for bit on machines
+/// with and without FMA hardware (only slower on the latter). `up`,
 /// `mid`, `dn` are the padded rows around the output row, `inp` its inputs, `out` the
 /// padded output row. Neurons whose excitatory sum is too small for plain f64 get
 /// [`SLOW`] and are finished by the caller with [`update`].
@@ -233,15 +235,15 @@ fn row_pass<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64],
         let po = l[i].max(0.0) + r[i].max(0.0) + u[i].max(0.0) + d[i].max(0.0);
         let pd = ul[i].max(0.0) + ur[i].max(0.0) + dl[i].max(0.0) + dr[i].max(0.0);
         let code = inp[i];
-        let se = c.wo * po + c.wd * pd + if code == INPUT_TARGET { c.e } else { 0.0 };
+        let se = c.wo.mul_add(po, c.wd * pd) + if code == INPUT_TARGET { c.e } else { 0.0 };
         let mut si = if code == INPUT_INHIBIT { c.e } else { 0.0 };
         if SAFETY {
             let g = |v: f64| (c.sigma - v).max(0.0);
             si += c.vo * (g(l[i]) + g(r[i]) + g(u[i]) + g(d[i])) + c.vd * (g(ul[i]) + g(ur[i]) + g(dl[i]) + g(dr[i]));
         }
         let rate = c.a + se + si;
-        let zs = (c.b * se - c.d * si) / rate;
-        let zn = zs + (cc[i] - zs) * exp_neg(-rate * dt);
+        let zs = c.b.mul_add(se, -c.d * si) / rate;
+        let zn = (cc[i] - zs).mul_add(exp_neg(-rate * dt), zs);
         out[i] = if se < SE_FAST && si <= 0.0 { SLOW } else { zn };
     }
 }
@@ -304,8 +306,11 @@ pub(crate) fn step_row(c: &Consts, z: &[f64], lz: &[f64], input: &[i8], pw: usiz
             row_pass::<false>(c, up, mid, dn, inp, out, dt)
         }
     }
-    // a vectorised look first: most rows need no second pass at all
-    if !out[1..pw - 1].iter().fold(false, |any, &v| any | !(v >= TINY)) {
+    // A vectorised look first: most rows need no second pass at all. `!(v >= TINY)`
+    // is one unordered compare that is true both for SLOW (NaN) and below TINY.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let needed = out[1..pw - 1].iter().fold(false, |any, &v| any | !(v >= TINY));
+    if !needed {
         return;
     }
     for i in 1..pw - 1 {
