@@ -6,6 +6,8 @@
 //! * [`search`]: exact 8-connected shortest paths.
 //! * [`assign`]: activity-based task assignment and the Hungarian optimum.
 //! * [`sim`]: the multi-robot rescue simulation and its collision checker.
+//! * [`visibility`]: which cells a segment touches; straight-line checks through the
+//!   activity landscape.
 //!
 //! The core never opens files, draws or imports Python.
 
@@ -15,6 +17,7 @@ pub mod field;
 pub mod grid;
 pub mod search;
 pub mod sim;
+pub mod visibility;
 
 pub use error::{Error, Result};
 pub use field::{ActivityKey, Field, FieldParams, SteadyReport};

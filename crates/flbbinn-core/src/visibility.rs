@@ -1,0 +1,165 @@
+//! Straight-line visibility on a grid: which cells a segment touches, and whether a
+//! segment is collision-free through the activity landscape (every touched cell has
+//! activity >= 0). One routine serves every caller that asks "can I go straight?".
+//!
+//! Points are in continuous cell coordinates: cell `(i, j)` spans `[i, i+1) x [j, j+1)`,
+//! its centre is `(i + 0.5, j + 0.5)`. The walk is a supercover: every cell whose
+//! closed square the segment meets is visited, including both cells beside a segment
+//! that runs along a grid line and all cells around a grid vertex it passes through.
+
+use crate::field::Field;
+use crate::grid::Cell;
+
+/// Visits every cell the segment `a -> b` touches, in order from `a`, until `visit`
+/// returns `false`; cells outside `[0, width) x [0, height)` are passed to `outside`
+/// instead. Returns `false` when a visit stopped the walk.
+pub fn supercover(
+    a: (f64, f64),
+    b: (f64, f64),
+    width: usize,
+    height: usize,
+    mut visit: impl FnMut(Cell) -> bool,
+    mut outside: impl FnMut(i64, i64) -> bool,
+) -> bool {
+    let mut call = |x: i64, y: i64| -> bool {
+        if x >= 0 && y >= 0 && (x as usize) < width && (y as usize) < height {
+            visit((x as usize, y as usize))
+        } else {
+            outside(x, y)
+        }
+    };
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    // every cell whose closed square contains the point p
+    let around = |p: (f64, f64), call: &mut dyn FnMut(i64, i64) -> bool| -> bool {
+        let (fx, fy) = (p.0.floor(), p.1.floor());
+        let xs: &[i64] = if p.0 == fx { &[fx as i64 - 1, fx as i64] } else { &[fx as i64] };
+        let ys: &[i64] = if p.1 == fy { &[fy as i64 - 1, fy as i64] } else { &[fy as i64] };
+        for &y in ys {
+            for &x in xs {
+                if !call(x, y) {
+                    return false;
+                }
+            }
+        }
+        true
+    };
+    if dx == 0.0 && dy == 0.0 {
+        return around(a, &mut call);
+    }
+    // Parameters t in [0, 1] where the segment crosses a vertical or horizontal grid
+    // line; between two consecutive crossings it stays inside one cell, at a crossing
+    // it touches the cells around the crossing point.
+    let mut ts = vec![0.0, 1.0];
+    for (d, s0, s1) in [(dx, a.0, b.0), (dy, a.1, b.1)] {
+        if d != 0.0 {
+            let (lo, hi) = (s0.min(s1), s0.max(s1));
+            let mut g = lo.ceil();
+            while g <= hi {
+                ts.push((g - s0) / d);
+                g += 1.0;
+            }
+        }
+    }
+    ts.sort_by(f64::total_cmp);
+    ts.dedup();
+    let at = |t: f64| (a.0 + t * dx, a.1 + t * dy);
+    for w in ts.windows(2) {
+        if !around(at(w[0]), &mut call) {
+            return false;
+        }
+        let mid = at(0.5 * (w[0] + w[1]));
+        if !around(mid, &mut call) {
+            return false;
+        }
+    }
+    around(b, &mut call)
+}
+
+/// Whether the segment `a -> b` (continuous cell coordinates) is collision-free through
+/// the landscape: every cell it touches is on the map and has activity >= 0.
+pub fn segment_clear(field: &Field, a: (f64, f64), b: (f64, f64)) -> bool {
+    supercover(a, b, field.width(), field.height(), |c| field.activity(c) >= 0.0, |_, _| false)
+}
+
+/// The same test between two cell centres.
+pub fn cells_see_each_other(field: &Field, a: Cell, b: Cell) -> bool {
+    segment_clear(field, (a.0 as f64 + 0.5, a.1 as f64 + 0.5), (b.0 as f64 + 0.5, b.1 as f64 + 0.5))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Grid;
+    use crate::sim::collision::segment_box;
+    use proptest::prelude::*;
+    use std::collections::BTreeSet;
+
+    fn cells(a: (f64, f64), b: (f64, f64)) -> BTreeSet<(i64, i64)> {
+        let (mut inside, mut outside) = (BTreeSet::new(), BTreeSet::new());
+        supercover(
+            a,
+            b,
+            1000,
+            1000,
+            |c| {
+                inside.insert((c.0 as i64, c.1 as i64));
+                true
+            },
+            |x, y| {
+                outside.insert((x, y));
+                true
+            },
+        );
+        inside.extend(outside);
+        inside
+    }
+
+    #[test]
+    fn axis_aligned_and_vertex_cases() {
+        // along a grid line: both rows beside it
+        let c = cells((0.5, 2.0), (2.5, 2.0));
+        assert!(c.contains(&(1, 1)) && c.contains(&(1, 2)));
+        // through a vertex: all four cells around it
+        let c = cells((0.5, 0.5), (1.5, 1.5));
+        assert_eq!(c, [(0, 0), (0, 1), (1, 0), (1, 1)].into_iter().collect());
+        // a short segment inside one cell
+        assert_eq!(cells((3.2, 4.1), (3.7, 4.9)), [(3, 4)].into_iter().collect());
+    }
+
+    #[test]
+    fn landscape_check_sees_negative_cells() {
+        let mut g = Grid::new(10, 10, 1.0, (0.0, 0.0)).unwrap();
+        g.set_blocked((5, 5), true);
+        let mut f = Field::new(&g, crate::FieldParams { a: 10.0, ..Default::default() }).unwrap();
+        f.set_targets(&[(1, 1)]).unwrap();
+        f.solve_steady(1e-12, 10_000).unwrap();
+        assert!(!cells_see_each_other(&f, (5, 0), (5, 9)));
+        assert!(cells_see_each_other(&f, (4, 0), (4, 9)));
+        // grazing the blocked cell's corner is not clear
+        assert!(!cells_see_each_other(&f, (4, 4), (6, 6)));
+        // off the map is never clear
+        assert!(!segment_clear(&f, (0.5, 0.5), (-0.5, 0.5)));
+    }
+
+    proptest! {
+        #[test]
+        fn supercover_is_exactly_the_touched_cells(ax in 0.0f64..20.0, ay in 0.0f64..20.0, bx in 0.0f64..20.0, by in 0.0f64..20.0, snap in 0u8..4) {
+            // snapping to cell centres or grid lines exercises the degenerate cases
+            let s = |v: f64| match snap { 1 => v.floor() + 0.5, 2 => v.round(), _ => v };
+            let (a, b) = ((s(ax), s(ay)), (s(bx), s(by)));
+            let got = cells(a, b);
+            // every visited cell's closed square meets the segment
+            for &(x, y) in &got {
+                let d = segment_box(a, b, (x as f64, y as f64), (x as f64 + 1.0, y as f64 + 1.0));
+                prop_assert!(d <= 1e-9, "cell ({x}, {y}) is {d} from the segment");
+            }
+            // and every cell that a dense sample of the segment falls in is visited
+            for k in 0..=2000 {
+                let t = k as f64 / 2000.0;
+                let p = (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+                let c = (p.0.floor() as i64, p.1.floor() as i64);
+                prop_assert!(got.contains(&c), "missed {c:?}");
+            }
+        }
+    }
+}
