@@ -3,6 +3,8 @@
 //! * [`grid`]: occupancy grids and the world/cell convention (ROS `map_server`).
 //! * [`field`]: the bio-inspired neural field (shunting equation (7)), exact steps,
 //!   steady state, ordering-preserving arithmetic.
+//! * [`features`]: feature learning (Algorithm 2): feature neurons, the feature
+//!   matrix, representativeness.
 //! * [`search`]: exact 8-connected shortest paths.
 //! * [`assign`]: activity-based task assignment and the Hungarian optimum.
 //! * [`sim`]: the multi-robot rescue simulation and its collision checker.
@@ -13,6 +15,7 @@
 
 pub mod assign;
 pub mod error;
+pub mod features;
 pub mod field;
 pub mod grid;
 pub mod search;

@@ -1,0 +1,300 @@
+//! Feature learning, Algorithm 2 of Li & Yang (2024): the robots' poses are distilled
+//! into a few feature neurons and a feature matrix `L(g, h)`.
+//!
+//! Learning is incremental: each cell a robot enters is offered with its heading
+//! before and after ([`FeatureSet::offer`]); nothing rescans the grid per step except
+//! the representation of the cells a change touches. All collision checks go through
+//! [`crate::visibility::cells_see_each_other`] on the landscape the caller passes.
+
+use std::collections::BTreeMap;
+
+use crate::error::{check_range, Result};
+use crate::field::Field;
+use crate::grid::Cell;
+use crate::visibility::cells_see_each_other;
+
+/// Thresholds of the channels. Distances in cells, angles in radians.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeatureParams {
+    /// Turning-angle channel threshold Th_theta (the paper leaves it open; 30 degrees).
+    pub th_theta_rad: f64,
+    /// Euclidean distance channel Th1 (paper: 3).
+    pub th1: f64,
+    /// Secondary distance fusion Th2 (paper: 5).
+    pub th2: f64,
+    /// Neurons with more than this many connections take part in the fusion (paper: 3).
+    pub fusion_degree: usize,
+}
+
+impl Default for FeatureParams {
+    fn default() -> Self {
+        Self { th_theta_rad: std::f64::consts::PI / 6.0, th1: 3.0, th2: 5.0, fusion_degree: 3 }
+    }
+}
+
+impl FeatureParams {
+    pub fn validate(&self) -> Result<()> {
+        check_range("th_theta_rad", self.th_theta_rad, 0.0, std::f64::consts::PI)?;
+        check_range("th1", self.th1, 0.0, 1e9)?;
+        check_range("th2", self.th2, 0.0, 1e9)?;
+        Ok(())
+    }
+}
+
+/// What an offered pose did to the set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct OfferOutcome {
+    pub candidate: bool,
+    pub added: bool,
+    pub replaced: bool,
+    pub removed: usize,
+}
+
+const NONE: u32 = u32::MAX;
+
+/// The learned feature neurons, their connections and the cells they represent.
+#[derive(Debug, Clone)]
+pub struct FeatureSet {
+    params: FeatureParams,
+    width: usize,
+    height: usize,
+    /// Feature neurons by id; removed ones leave `None` so ids stay stable.
+    slots: Vec<Option<Cell>>,
+    /// Sparse symmetric feature matrix: `adj[g][h] = |N_g - N_h|` when connected.
+    adj: Vec<BTreeMap<usize, f64>>,
+    /// Representing feature neuron of every cell (`NONE` when unrepresented).
+    rep: Vec<u32>,
+    represented: usize,
+}
+
+fn dist(a: Cell, b: Cell) -> f64 {
+    ((a.0 as f64 - b.0 as f64).powi(2) + (a.1 as f64 - b.1 as f64).powi(2)).sqrt()
+}
+
+/// |a - b| wrapped to [0, pi].
+pub fn turning_angle(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(2.0 * std::f64::consts::PI);
+    d.min(2.0 * std::f64::consts::PI - d)
+}
+
+impl FeatureSet {
+    pub fn new(width: usize, height: usize, params: FeatureParams) -> Result<Self> {
+        params.validate()?;
+        Ok(Self { params, width, height, slots: Vec::new(), adj: Vec::new(), rep: vec![NONE; width * height], represented: 0 })
+    }
+
+    pub fn params(&self) -> &FeatureParams {
+        &self.params
+    }
+
+    /// Live feature neurons as (id, cell), in id order.
+    pub fn neurons(&self) -> Vec<(usize, Cell)> {
+        self.slots.iter().enumerate().filter_map(|(i, s)| s.map(|c| (i, c))).collect()
+    }
+
+    pub fn len(&self) -> usize {
+        self.slots.iter().filter(|s| s.is_some()).count()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    pub fn cell(&self, id: usize) -> Option<Cell> {
+        self.slots.get(id).copied().flatten()
+    }
+
+    /// Connections of a feature neuron: (other id, distance in cells).
+    pub fn edges(&self, id: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        self.adj.get(id).into_iter().flat_map(|m| m.iter().map(|(&h, &d)| (h, d)))
+    }
+
+    /// The feature matrix as a dense row-major `n x n` array over the live neurons in id
+    /// order: `L(g, h)` is their distance when connected, else 0.
+    pub fn matrix(&self) -> (Vec<usize>, Vec<f64>) {
+        let ids: Vec<usize> = self.neurons().into_iter().map(|(i, _)| i).collect();
+        let pos: BTreeMap<usize, usize> = ids.iter().enumerate().map(|(k, &i)| (i, k)).collect();
+        let n = ids.len();
+        let mut m = vec![0.0; n * n];
+        for (g, &i) in ids.iter().enumerate() {
+            for (h, d) in self.edges(i) {
+                m[g * n + pos[&h]] = d;
+            }
+        }
+        (ids, m)
+    }
+
+    /// The feature neuron representing a cell, if any.
+    pub fn representative(&self, c: Cell) -> Option<usize> {
+        let r = self.rep[c.1 * self.width + c.0];
+        (r != NONE).then_some(r as usize)
+    }
+
+    /// Cells represented by a feature neuron.
+    pub fn represented_by(&self, id: usize) -> Vec<Cell> {
+        (0..self.rep.len()).filter(|&k| self.rep[k] == id as u32).map(|k| (k % self.width, k / self.width)).collect()
+    }
+
+    /// R_rep = represented / neurons with activity >= 0 in `field`.
+    pub fn representativeness(&self, field: &Field) -> f64 {
+        let free = (0..self.rep.len()).filter(|&k| field.activity((k % self.width, k / self.width)) >= 0.0).count();
+        if free == 0 {
+            return 0.0;
+        }
+        self.represented as f64 / free as f64
+    }
+
+    fn all_represented(&self, field: &Field) -> bool {
+        self.representativeness(field) >= 1.0
+    }
+
+    /// Offers the cell a robot has just entered, with its heading on the step into it
+    /// (`theta_prev`) and on the step out of it (`theta_cur`). Runs the channels of
+    /// Algorithm 2 against the landscape `field`.
+    pub fn offer(&mut self, field: &Field, cell: Cell, theta_prev: f64, theta_cur: f64) -> OfferOutcome {
+        let mut out = OfferOutcome::default();
+        // turning-angle channel
+        if turning_angle(theta_cur, theta_prev) <= self.params.th_theta_rad || field.activity(cell) < 0.0 {
+            return out;
+        }
+        out.candidate = true;
+        if !self.all_represented(field) {
+            // Euclidean distance channel
+            if self.neurons().iter().all(|&(_, c)| dist(c, cell) > self.params.th1) {
+                self.add(field, cell);
+                out.added = true;
+            }
+        } else {
+            out.replaced = self.optimise(field, cell);
+        }
+        // neural activity channel
+        out.removed += self.drop_negative(field);
+        // CheckNeighbor and the secondary distance fusion
+        out.removed += self.fuse(field);
+        out
+    }
+
+    fn add(&mut self, field: &Field, cell: Cell) -> usize {
+        let id = self.slots.len();
+        self.slots.push(Some(cell));
+        self.adj.push(BTreeMap::new());
+        for (h, c) in self.neurons() {
+            if h != id && cells_see_each_other(field, cell, c) {
+                let d = dist(cell, c);
+                self.adj[id].insert(h, d);
+                self.adj[h].insert(id, d);
+            }
+        }
+        // cells for which the new neuron is nearer than their representative, and visible
+        for k in 0..self.rep.len() {
+            let c = (k % self.width, k / self.width);
+            if field.activity(c) < 0.0 {
+                continue;
+            }
+            let d_new = dist(c, cell);
+            let nearer = match self.rep[k] {
+                NONE => true,
+                r => d_new < dist(c, self.slots[r as usize].expect("live representative")),
+            };
+            if nearer && cells_see_each_other(field, c, cell) {
+                if self.rep[k] == NONE {
+                    self.represented += 1;
+                }
+                self.rep[k] = id as u32;
+            }
+        }
+        id
+    }
+
+    fn remove(&mut self, field: &Field, id: usize) {
+        self.slots[id] = None;
+        for h in std::mem::take(&mut self.adj[id]).into_keys() {
+            self.adj[h].remove(&id);
+        }
+        let live = self.neurons();
+        for k in 0..self.rep.len() {
+            if self.rep[k] != id as u32 {
+                continue;
+            }
+            let c = (k % self.width, k / self.width);
+            let mut cands: Vec<(f64, usize, Cell)> = live.iter().map(|&(i, f)| (dist(c, f), i, f)).collect();
+            cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            match cands.into_iter().find(|&(_, _, f)| field.activity(c) >= 0.0 && cells_see_each_other(field, c, f)) {
+                Some((_, i, _)) => self.rep[k] = i as u32,
+                None => {
+                    self.rep[k] = NONE;
+                    self.represented -= 1;
+                }
+            }
+        }
+    }
+
+    fn drop_negative(&mut self, field: &Field) -> usize {
+        let bad: Vec<usize> = self.neurons().into_iter().filter(|&(_, c)| field.activity(c) < 0.0).map(|(i, _)| i).collect();
+        for &i in &bad {
+            self.remove(field, i);
+        }
+        bad.len()
+    }
+
+    /// Secondary distance fusion: for every neuron with more than `fusion_degree`
+    /// connections (N_D), its connected neighbours closer than Th2 are removed. Our
+    /// guard: a neighbour goes only if every cell it represents still sees another
+    /// feature neuron, so fusion never lowers R_rep (the paper is silent on this).
+    fn fuse(&mut self, field: &Field) -> usize {
+        let mut removed = 0;
+        for i in 0..self.slots.len() {
+            if self.slots[i].is_none() || self.adj[i].len() <= self.params.fusion_degree {
+                continue;
+            }
+            let close: Vec<usize> = self.adj[i].iter().filter(|&(_, &d)| d < self.params.th2).map(|(&h, _)| h).collect();
+            for h in close {
+                if self.slots[h].is_some() && self.slots[i].is_some() && self.replaceable(field, h) {
+                    self.remove(field, h);
+                    removed += 1;
+                }
+            }
+        }
+        removed
+    }
+
+    /// Whether every cell `id` represents sees some other feature neuron.
+    fn replaceable(&self, field: &Field, id: usize) -> bool {
+        let others: Vec<Cell> = self.neurons().into_iter().filter(|&(i, _)| i != id).map(|(_, c)| c).collect();
+        self.represented_by(id).into_iter().all(|c| others.iter().any(|&f| cells_see_each_other(field, c, f)))
+    }
+
+    /// Mean distance from a cell to a set of cells, d(N) of equation (20).
+    fn mean_distance(c: Cell, cells: &[Cell]) -> f64 {
+        cells.iter().map(|&n| dist(c, n)).sum::<f64>() / cells.len().max(1) as f64
+    }
+
+    /// Optimisation once R_rep = 1: `cell` replaces its nearest feature neuron when it
+    /// sees every cell that neuron represents and is nearer to them on average.
+    fn optimise(&mut self, field: &Field, cell: Cell) -> bool {
+        let Some((imin, cmin)) = self
+            .neurons()
+            .into_iter()
+            .min_by(|a, b| dist(a.1, cell).total_cmp(&dist(b.1, cell)).then(a.0.cmp(&b.0)))
+        else {
+            return false;
+        };
+        if cmin == cell {
+            return false;
+        }
+        let set = self.represented_by(imin);
+        if set.is_empty() || !set.iter().all(|&n| cells_see_each_other(field, cell, n)) {
+            return false;
+        }
+        if Self::mean_distance(cell, &set) >= Self::mean_distance(cmin, &set) {
+            return false;
+        }
+        // the old neuron's cells all see the new one, so none loses its representative
+        self.add(field, cell);
+        self.remove(field, imin);
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests;

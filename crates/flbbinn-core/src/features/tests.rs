@@ -1,0 +1,135 @@
+use super::*;
+use crate::field::FieldParams;
+use crate::grid::Grid;
+use crate::search::dijkstra;
+use proptest::prelude::*;
+
+fn world(seed: u64) -> (Grid, Field) {
+    let mut g = Grid::new(40, 30, 1.0, (0.0, 0.0)).unwrap();
+    let mut s = seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
+    let mut rnd = |n: usize| {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((s >> 33) as usize) % n
+    };
+    for _ in 0..6 {
+        let (x, y, w, h) = (rnd(34) + 3, rnd(24) + 3, rnd(6) + 1, rnd(6) + 1);
+        for j in y..(y + h).min(29) {
+            for i in x..(x + w).min(39) {
+                g.set_blocked((i, j), true);
+            }
+        }
+    }
+    let mut f = Field::new(&g, FieldParams { a: 10.0, beta: 1.0, sigma: -0.5, ..FieldParams::default() }).unwrap();
+    // a landscape of many targets, so that free space is positive nearly everywhere
+    let targets: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|c| !g.is_blocked(*c) && c.0 % 6 == 1 && c.1 % 6 == 1).collect();
+    f.set_targets(&targets).unwrap();
+    f.solve_steady(1e-12, 10_000).unwrap();
+    (g, f)
+}
+
+/// Walks shortest paths between pseudo-random free cells and offers every pose.
+fn learn(g: &Grid, f: &Field, set: &mut FeatureSet, seed: u64, missions: usize, mut after: impl FnMut(&FeatureSet)) {
+    let free: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0 && !g.is_blocked(c)).collect();
+    let mut s = seed;
+    let mut pick = || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        free[((s >> 33) as usize) % free.len()]
+    };
+    for _ in 0..missions {
+        let (a, b) = (pick(), pick());
+        let Some((path, _)) = dijkstra::shortest_path(g, a, b) else { continue };
+        for w in path.windows(3) {
+            let h = |p: Cell, q: Cell| ((q.1 as f64 - p.1 as f64).atan2(q.0 as f64 - p.0 as f64));
+            set.offer(f, w[1], h(w[0], w[1]), h(w[1], w[2]));
+            after(set);
+        }
+    }
+}
+
+#[test]
+fn turning_angle_wraps() {
+    use std::f64::consts::PI;
+    assert!((turning_angle(PI - 0.1, -PI + 0.1) - 0.2).abs() < 1e-12);
+    assert!((turning_angle(0.0, PI / 2.0) - PI / 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn learning_keeps_every_invariant() {
+    for seed in 0..4 {
+        let (g, f) = world(seed);
+        let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+        let mut last = 0.0;
+        learn(&g, &f, &mut set, seed + 11, 25, |s| {
+            let r = s.representativeness(&f);
+            assert!((0.0..=1.0).contains(&r));
+            assert!(r >= last - 1e-12, "R_rep fell from {last} to {r}");
+            last = r;
+        });
+        let ns = set.neurons();
+        eprintln!("seed {seed}: {} feature neurons, R_rep {:.3}", ns.len(), set.representativeness(&f));
+        assert!(ns.len() >= 3, "seed {seed}: {} feature neurons", ns.len());
+        for &(i, c) in &ns {
+            assert!(f.activity(c) >= 0.0);
+            for &(j, d) in &ns {
+                if i < j {
+                    assert!(dist(c, d) > set.params().th1, "{c:?} and {d:?} closer than Th1");
+                }
+            }
+        }
+        // L is symmetric, zero on the diagonal, the distance where non-zero, and non-zero
+        // exactly where the two neurons see each other through the landscape
+        let (ids, m) = set.matrix();
+        let n = ids.len();
+        for g_ in 0..n {
+            assert_eq!(m[g_ * n + g_], 0.0);
+            for h in 0..n {
+                assert_eq!(m[g_ * n + h], m[h * n + g_]);
+                let (a, b) = (set.cell(ids[g_]).unwrap(), set.cell(ids[h]).unwrap());
+                if g_ != h {
+                    let sees = cells_see_each_other(&f, a, b);
+                    assert_eq!(m[g_ * n + h] != 0.0, sees);
+                    if sees {
+                        assert!((m[g_ * n + h] - dist(a, b)).abs() < 1e-12);
+                    }
+                }
+            }
+        }
+        // every represented cell has the nearest feature neuron it can see
+        for k in 0..g.len() {
+            let c = g.cell_of(k);
+            let best = ns.iter().filter(|&&(_, fc)| f.activity(c) >= 0.0 && cells_see_each_other(&f, c, fc)).map(|&(_, fc)| dist(c, fc)).fold(f64::INFINITY, f64::min);
+            match set.representative(c) {
+                Some(r) => assert!((dist(c, set.cell(r).unwrap()) - best).abs() < 1e-12),
+                None => assert!(best.is_infinite(), "{c:?} sees a feature neuron but is unrepresented"),
+            }
+        }
+    }
+}
+
+#[test]
+fn learning_is_deterministic() {
+    let (g, f) = world(3);
+    let run = || {
+        let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+        learn(&g, &f, &mut set, 5, 15, |_| {});
+        (set.neurons(), set.matrix())
+    };
+    assert_eq!(run(), run());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(8))]
+    #[test]
+    fn feature_neurons_stay_apart_and_non_negative(seed in 0u64..10_000) {
+        let (g, f) = world(seed);
+        let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+        learn(&g, &f, &mut set, seed, 8, |_| {});
+        let ns = set.neurons();
+        for (a, &(_, c)) in ns.iter().enumerate() {
+            prop_assert!(f.activity(c) >= 0.0);
+            for &(_, d) in &ns[a + 1..] {
+                prop_assert!(dist(c, d) > set.params().th1);
+            }
+        }
+    }
+}
