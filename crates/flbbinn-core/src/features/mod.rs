@@ -296,5 +296,63 @@ impl FeatureSet {
     }
 }
 
+/// Why a feature-matrix plan failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanFailure {
+    /// The start is off the map or has negative activity.
+    StartBlocked,
+    /// The goal is off the map or has negative activity.
+    GoalBlocked,
+    /// No chain of collision-free segments through the feature graph joins them.
+    NoPath,
+}
+
+/// A plan over the feature matrix: waypoints (cells, start and goal included), the
+/// feature neurons it uses (ids) and its length in cells.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    pub waypoints: Vec<Cell>,
+    pub via: Vec<usize>,
+    pub length: f64,
+}
+
+impl FeatureSet {
+    /// Algorithm 3: straight when start and goal see each other; otherwise each joins the
+    /// feature neurons it sees and Dijkstra searches the feature graph. Every segment of
+    /// the result is collision-free through `field`.
+    pub fn plan(&self, field: &Field, start: Cell, goal: Cell) -> std::result::Result<Plan, PlanFailure> {
+        let on = |c: Cell| c.0 < self.width && c.1 < self.height && field.activity(c) >= 0.0;
+        if !on(start) {
+            return Err(PlanFailure::StartBlocked);
+        }
+        if !on(goal) {
+            return Err(PlanFailure::GoalBlocked);
+        }
+        if cells_see_each_other(field, start, goal) {
+            return Ok(Plan { waypoints: vec![start, goal], via: Vec::new(), length: dist(start, goal) });
+        }
+        // vertices: feature ids, then start (= n) and goal (= n + 1)
+        let n = self.slots.len();
+        let mut adj: Vec<Vec<(usize, f64)>> = self.adj.iter().map(|m| m.iter().map(|(&h, &d)| (h, d)).collect()).collect();
+        adj.push(Vec::new());
+        adj.push(Vec::new());
+        for (id, c) in self.neurons() {
+            for (v, p) in [(n, start), (n + 1, goal)] {
+                if cells_see_each_other(field, p, c) {
+                    let d = dist(p, c);
+                    adj[v].push((id, d));
+                    adj[id].push((v, d));
+                }
+            }
+        }
+        let (path, length) = crate::search::graph::dijkstra(&adj, n, n + 1).ok_or(PlanFailure::NoPath)?;
+        let via: Vec<usize> = path[1..path.len() - 1].to_vec();
+        let mut waypoints = vec![start];
+        waypoints.extend(via.iter().map(|&i| self.slots[i].expect("live feature neuron")));
+        waypoints.push(goal);
+        Ok(Plan { waypoints, via, length })
+    }
+}
+
 #[cfg(test)]
 mod tests;

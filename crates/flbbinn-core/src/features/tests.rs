@@ -39,7 +39,7 @@ fn learn(g: &Grid, f: &Field, set: &mut FeatureSet, seed: u64, missions: usize, 
         let (a, b) = (pick(), pick());
         let Some((path, _)) = dijkstra::shortest_path(g, a, b) else { continue };
         for w in path.windows(3) {
-            let h = |p: Cell, q: Cell| ((q.1 as f64 - p.1 as f64).atan2(q.0 as f64 - p.0 as f64));
+            let h = |p: Cell, q: Cell| (q.1 as f64 - p.1 as f64).atan2(q.0 as f64 - p.0 as f64);
             set.offer(f, w[1], h(w[0], w[1]), h(w[1], w[2]));
             after(set);
         }
@@ -132,4 +132,39 @@ proptest! {
             }
         }
     }
+}
+
+#[test]
+fn plans_are_chains_of_clear_segments() {
+    let (g, f) = world(1);
+    let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+    learn(&g, &f, &mut set, 17, 30, |_| {});
+    let free: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0).collect();
+    let (mut ok, mut straight) = (0, 0);
+    for k in 0..200 {
+        let (a, b) = (free[(k * 7919) % free.len()], free[(k * 104_729 + 13) % free.len()]);
+        match set.plan(&f, a, b) {
+            Ok(p) => {
+                ok += 1;
+                straight += (p.waypoints.len() == 2) as usize;
+                assert_eq!(p.waypoints[0], a);
+                assert_eq!(*p.waypoints.last().unwrap(), b);
+                let mut len = 0.0;
+                for w in p.waypoints.windows(2) {
+                    assert!(cells_see_each_other(&f, w[0], w[1]), "segment {:?} -> {:?} is blocked", w[0], w[1]);
+                    len += dist(w[0], w[1]);
+                }
+                assert!((len - p.length).abs() < 1e-9);
+                // never shorter than the straight line
+                assert!(p.length >= dist(a, b) - 1e-9);
+            }
+            Err(e) => assert_eq!(e, PlanFailure::NoPath),
+        }
+    }
+    eprintln!("{ok}/200 planned ({straight} straight)");
+    assert!(ok > 150, "only {ok} of 200 queries planned");
+    // a blocked start or goal is a typed failure
+    let blocked = (0..g.len()).map(|k| g.cell_of(k)).find(|&c| f.activity(c) < 0.0).unwrap();
+    assert_eq!(set.plan(&f, blocked, free[0]), Err(PlanFailure::StartBlocked));
+    assert_eq!(set.plan(&f, free[0], blocked), Err(PlanFailure::GoalBlocked));
 }
