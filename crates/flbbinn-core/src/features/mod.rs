@@ -52,6 +52,18 @@ pub struct OfferOutcome {
 
 const NONE: u32 = u32::MAX;
 
+/// The landscape every feature check reads: the steady state of equation (7) with the
+/// obstacles as its only inputs (no target). Free space away from obstacles reads
+/// exactly 0 (collision-free), and the negative ring around obstacles is set by sigma
+/// and beta alone, so the learned set does not depend on where the targets were and
+/// can be reused for new ones. (The sign of a target field near a wall depends on how
+/// much excitation reaches it, SPEC section 4.)
+pub fn safety_field(grid: &crate::grid::Grid, params: crate::field::FieldParams) -> Result<Field> {
+    let mut f = Field::new(grid, params)?;
+    f.solve_steady(1e-12, 10_000)?;
+    Ok(f)
+}
+
 /// The learned feature neurons, their connections and the cells they represent.
 #[derive(Debug, Clone)]
 pub struct FeatureSet {

@@ -168,3 +168,22 @@ fn plans_are_chains_of_clear_segments() {
     assert_eq!(set.plan(&f, blocked, free[0]), Err(PlanFailure::StartBlocked));
     assert_eq!(set.plan(&f, free[0], blocked), Err(PlanFailure::GoalBlocked));
 }
+
+/// The clearance the safety landscape gives beside a straight wall (beta = 1): the width
+/// of the negative ring is 0 cells at sigma = -1.5 (plain BINN: the safety term never
+/// fires), 1 cell at -0.5 and, at -0.1, 2 cells at A = 10 but 3 at A = 5, where the
+/// second ring cell (-0.1009) falls just below sigma and makes the third barely
+/// negative (-4.6e-4). SPEC measured 0 / 1 / 2 with a target in the field.
+#[test]
+fn safety_ring_width_follows_sigma() {
+    for (a, sigma, width) in [(5.0, -1.5, 0usize), (5.0, -0.5, 1), (5.0, -0.1, 3), (10.0, -1.5, 0), (10.0, -0.5, 1), (10.0, -0.1, 2)] {
+        let mut g = Grid::new(20, 9, 1.0, (0.0, 0.0)).unwrap();
+        for i in 0..20 {
+            g.set_blocked((i, 0), true);
+        }
+        let f = safety_field(&g, FieldParams { a, beta: 1.0, sigma, ..FieldParams::default() }).unwrap();
+        let ring = (1..9).take_while(|&j| f.activity((10, j)) < 0.0).count();
+        assert_eq!(ring, width, "A = {a}, sigma = {sigma}: column {:?}", (1..9).map(|j| f.activity((10, j))).collect::<Vec<_>>());
+        assert_eq!(f.activity((10, 8)), 0.0);
+    }
+}
