@@ -5,7 +5,8 @@
 //! Points are in continuous cell coordinates: cell `(i, j)` spans `[i, i+1) x [j, j+1)`,
 //! its centre is `(i + 0.5, j + 0.5)`. The walk is a supercover: every cell whose
 //! closed square the segment meets is visited, including both cells beside a segment
-//! that runs along a grid line and all cells around a grid vertex it passes through.
+//! that runs along a grid line and all cells around a grid vertex it passes through
+//! (a point within 1e-9 of a grid line counts as on it). Visibility is symmetric.
 
 use crate::field::Field;
 use crate::grid::Cell;
@@ -30,10 +31,22 @@ pub fn supercover(
     };
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     // every cell whose closed square contains the point p
+    // A coordinate within ON_LINE of a grid line counts as on it, so that a segment
+    // through a grid vertex touches all four cells whichever way it is walked (the
+    // crossing points carry rounding error).
+    const ON_LINE: f64 = 1e-9;
+    let span = |v: f64| -> (i64, i64) {
+        let r = v.round();
+        if (v - r).abs() <= ON_LINE {
+            (r as i64 - 1, r as i64)
+        } else {
+            (v.floor() as i64, v.floor() as i64)
+        }
+    };
     let around = |p: (f64, f64), call: &mut dyn FnMut(i64, i64) -> bool| -> bool {
-        let (fx, fy) = (p.0.floor(), p.1.floor());
-        let xs: &[i64] = if p.0 == fx { &[fx as i64 - 1, fx as i64] } else { &[fx as i64] };
-        let ys: &[i64] = if p.1 == fy { &[fy as i64 - 1, fy as i64] } else { &[fy as i64] };
+        let ((x0, x1), (y0, y1)) = (span(p.0), span(p.1));
+        let xs: &[i64] = if x0 != x1 { &[x0, x1] } else { &[x0] };
+        let ys: &[i64] = if y0 != y1 { &[y0, y1] } else { &[y0] };
         for &y in ys {
             for &x in xs {
                 if !call(x, y) {
@@ -148,11 +161,13 @@ mod tests {
             let s = |v: f64| match snap { 1 => v.floor() + 0.5, 2 => v.round(), _ => v };
             let (a, b) = ((s(ax), s(ay)), (s(bx), s(by)));
             let got = cells(a, b);
-            // every visited cell's closed square meets the segment
+            // every visited cell's closed square meets the segment (to within 1e-9)
             for &(x, y) in &got {
                 let d = segment_box(a, b, (x as f64, y as f64), (x as f64 + 1.0, y as f64 + 1.0));
-                prop_assert!(d <= 1e-9, "cell ({x}, {y}) is {d} from the segment");
+                prop_assert!(d <= 2e-9, "cell ({x}, {y}) is {d} from the segment");
             }
+            // walking it backwards touches the same cells
+            prop_assert_eq!(&got, &cells(b, a));
             // and every cell that a dense sample of the segment falls in is visited
             for k in 0..=2000 {
                 let t = k as f64 / 2000.0;

@@ -19,11 +19,7 @@ fn world(seed: u64) -> (Grid, Field) {
             }
         }
     }
-    let mut f = Field::new(&g, FieldParams { a: 10.0, beta: 1.0, sigma: -0.5, ..FieldParams::default() }).unwrap();
-    // a landscape of many targets, so that free space is positive nearly everywhere
-    let targets: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|c| !g.is_blocked(*c) && c.0 % 6 == 1 && c.1 % 6 == 1).collect();
-    f.set_targets(&targets).unwrap();
-    f.solve_steady(1e-12, 10_000).unwrap();
+    let f = safety_field(&g, FieldParams { a: 10.0, beta: 1.0, sigma: -0.5, ..FieldParams::default() }).unwrap();
     (g, f)
 }
 
