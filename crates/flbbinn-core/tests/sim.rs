@@ -131,3 +131,32 @@ fn a_progress_callback_can_cancel() {
     assert_eq!(e, Error::Cancelled);
     assert_eq!(calls, 5);
 }
+
+#[test]
+fn robots_learn_feature_neurons_while_they_rescue() {
+    use flbbinn_core::features::{safety_field, FeatureParams, FeatureSet};
+    use flbbinn_core::sim::{run_learning, Learning};
+    let mut g = walled(50, 40);
+    for (x0, y0, x1, y1) in [(10, 8, 16, 20), (25, 22, 40, 25), (30, 5, 34, 15), (8, 28, 18, 32)] {
+        for j in y0..=y1 {
+            for i in x0..=x1 {
+                g.set_blocked((i, j), true);
+            }
+        }
+    }
+    let robots = [robot(2.5, 2.5), robot(47.5, 37.5)];
+    let targets = [(45.5, 3.5), (3.5, 36.5), (22.5, 15.5), (38.5, 30.5), (20.5, 35.5), (44.5, 18.5)];
+    let landscape = safety_field(&g, FieldParams { a: 10.0, beta: 1.0, ..FieldParams::default() }).unwrap();
+    let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+    let mut learning = Learning { set: &mut set, landscape: &landscape, history: Vec::new() };
+    let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut learning), |_| true).unwrap();
+    assert!(out.success);
+    let h = learning.history.clone();
+    assert!(!h.is_empty());
+    for w in h.windows(2) {
+        assert!(w[1].1 >= w[0].1 - 1e-12, "R_rep fell: {:?} -> {:?}", w[0], w[1]);
+    }
+    let n = set.len();
+    assert!((5..=80).contains(&n), "{n} feature neurons");
+    assert!(set.neurons().iter().all(|&(_, c)| landscape.activity(c) >= 0.0));
+}

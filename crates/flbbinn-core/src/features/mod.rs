@@ -77,6 +77,9 @@ pub struct FeatureSet {
     /// Representing feature neuron of every cell (`NONE` when unrepresented).
     rep: Vec<u32>,
     represented: usize,
+    /// Cached count of non-negative cells of the landscape (static landscapes; call
+    /// [`FeatureSet::landscape_changed`] when it changes).
+    free: std::cell::Cell<Option<usize>>,
 }
 
 fn dist(a: Cell, b: Cell) -> f64 {
@@ -92,7 +95,16 @@ pub fn turning_angle(a: f64, b: f64) -> f64 {
 impl FeatureSet {
     pub fn new(width: usize, height: usize, params: FeatureParams) -> Result<Self> {
         params.validate()?;
-        Ok(Self { params, width, height, slots: Vec::new(), adj: Vec::new(), rep: vec![NONE; width * height], represented: 0 })
+        Ok(Self {
+            params,
+            width,
+            height,
+            slots: Vec::new(),
+            adj: Vec::new(),
+            rep: vec![NONE; width * height],
+            represented: 0,
+            free: std::cell::Cell::new(None),
+        })
     }
 
     pub fn params(&self) -> &FeatureParams {
@@ -149,11 +161,30 @@ impl FeatureSet {
 
     /// R_rep = represented / neurons with activity >= 0 in `field`.
     pub fn representativeness(&self, field: &Field) -> f64 {
-        let free = (0..self.rep.len()).filter(|&k| field.activity((k % self.width, k / self.width)) >= 0.0).count();
+        let free = match self.free.get() {
+            Some(n) => n,
+            None => {
+                let n = (0..self.rep.len()).filter(|&k| field.activity((k % self.width, k / self.width)) >= 0.0).count();
+                self.free.set(Some(n));
+                n
+            }
+        };
         if free == 0 {
             return 0.0;
         }
         self.represented as f64 / free as f64
+    }
+
+    /// Forgets what was cached about the landscape (for when it changes).
+    pub fn landscape_changed(&mut self) {
+        self.free.set(None);
+    }
+
+    pub fn width(&self) -> usize {
+        self.width
+    }
+    pub fn height(&self) -> usize {
+        self.height
     }
 
     fn all_represented(&self, field: &Field) -> bool {

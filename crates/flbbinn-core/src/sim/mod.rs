@@ -20,6 +20,7 @@ use std::time::Instant;
 
 use crate::assign;
 use crate::error::{check_range, Error, Result};
+use crate::features::FeatureSet;
 use crate::field::{Field, FieldParams};
 use crate::grid::{Cell, Grid};
 use crate::search::dijkstra;
@@ -186,12 +187,28 @@ struct RobotState {
     out: RobotOutcome,
 }
 
+/// Feature learning during a run: every cell a robot enters is offered to `set`, whose
+/// checks read `landscape` (see [`crate::features::safety_field`]), on the same grid as
+/// the run's planning grid.
+pub struct Learning<'a> {
+    pub set: &'a mut FeatureSet,
+    pub landscape: &'a Field,
+    /// (time s, R_rep, feature neurons) after every period in which the set changed.
+    pub history: Vec<(f64, f64, usize)>,
+}
+
 /// Validates a problem and runs it to the end (all rescued, or `max_time_s`).
-pub fn run(
+pub fn run(grid: &Grid, robots: &[RobotSpec], targets: &[P2], config: &SimConfig, progress: impl FnMut(&Progress) -> bool) -> Result<Outcome> {
+    run_learning(grid, robots, targets, config, None, progress)
+}
+
+/// [`run`], learning feature neurons from the robots' poses as they go.
+pub fn run_learning(
     grid: &Grid,
     robots: &[RobotSpec],
     targets: &[P2],
     config: &SimConfig,
+    mut learning: Option<&mut Learning<'_>>,
     mut progress: impl FnMut(&Progress) -> bool,
 ) -> Result<Outcome> {
     config.validate()?;
@@ -209,6 +226,12 @@ pub fn run(
     }
     // One consistent inflation for the robot footprint: the field and the moves use it.
     let plan = grid.inflated(max_r);
+    if let Some(l) = &learning {
+        if (l.set.width(), l.set.height()) != (plan.width(), plan.height()) || (l.landscape.width(), l.landscape.height()) != (plan.width(), plan.height()) {
+            return Err(Error::InvalidScenario("the feature set and its landscape must have the map's size".into()));
+        }
+    }
+    let mut headings: Vec<Option<f64>> = vec![None; robots.len()];
     let mut target_cells = Vec::with_capacity(targets.len());
     for (c, &t) in targets.iter().enumerate() {
         let cell = plan.world_to_cell(&format!("targets[{c}]"), t)?;
@@ -356,7 +379,8 @@ pub fn run(
         }
         compute_time += clock.elapsed().as_secs_f64();
 
-        // 3. Motion.
+        // 3. Motion (and learning from the poses).
+        let mut learned = false;
         let mut motions: Vec<Motion> = Vec::with_capacity(robots.len());
         let mut reassign = false;
         for i in 0..robots.len() {
@@ -403,6 +427,12 @@ pub fn run(
                         Some(n) => {
                             states[i].waypoint = Some(n);
                             states[i].waited_s = 0.0;
+                            let theta = (n.1 as f64 - cell.1 as f64).atan2(n.0 as f64 - cell.0 as f64);
+                            if let (Some(l), Some(prev)) = (learning.as_deref_mut(), headings[i]) {
+                                let o = l.set.offer(l.landscape, cell, prev, theta);
+                                learned |= o.added || o.replaced || o.removed > 0;
+                            }
+                            headings[i] = Some(theta);
                         }
                         None => {
                             waiting_with_activity = fields[c].key(cell).ln_positive().is_some();
@@ -494,6 +524,12 @@ pub fn run(
         }
         periods += 1;
         t = periods as f64 * dt;
+        if let Some(l) = learning.as_deref_mut() {
+            if learned {
+                let r = l.set.representativeness(l.landscape);
+                l.history.push((t, r, l.set.len()));
+            }
+        }
         for s in states.iter_mut() {
             s.out.trajectory.push((t, s.pos.0, s.pos.1));
         }
