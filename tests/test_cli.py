@@ -28,7 +28,26 @@ def test_run_static_scenario(tmp_path):
     a = doc["assignment"]
     assert len(a["optimal"]) == 10 and all(i in (0, 1) for i in a["optimal"])
     assert max(a["optimal"].count(0), a["optimal"].count(1)) <= 5
-    for f in ("trajectories.png", "landscape.png", "landscape3d.png"):
+    # feature learning: tens of neurons, a symmetric matrix with distances, R_rep in [0, 1]
+    feats = doc["features"]
+    assert 5 <= len(feats["feature_neurons"]) <= 60
+    import numpy as np
+
+    L = np.array(feats["feature_matrix_m"])
+    assert (L == L.T).all() and (np.diag(L) == 0).all()
+    pos = np.array([n["position_m"] for n in feats["feature_neurons"]])
+    nz = L > 0
+    d = np.linalg.norm(pos[:, None] - pos[None], axis=2)
+    assert np.allclose(L[nz], d[nz])
+    rr = [h["r_rep"] for h in feats["representativeness"]]
+    assert all(0 <= x <= 1 for x in rr) and all(b >= a - 1e-12 for a, b in zip(rr, rr[1:]))
+    # the query: FLBBINN's path is no longer than BINN's and its mission is shorter
+    q = doc["query"]
+    assert q["flbbinn"]["success"] and q["binn"]["success"]
+    assert q["flbbinn"]["path_length_m"] <= q["binn"]["path_length_m"] + 1e-9
+    assert q["flbbinn"]["mission_time_s"] < q["binn"]["mission_time_s"]
+    assert q["flbbinn"]["path_m"][0] == q["start_m"] and q["flbbinn"]["path_m"][-1] == q["target_m"]
+    for f in ("trajectories.png", "landscape.png", "landscape3d.png", "features.png"):
         assert (tmp_path / "o" / f).stat().st_size > 10_000
     assert "SUCCESS" in r.stdout
 

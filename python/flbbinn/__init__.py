@@ -16,7 +16,7 @@ except PackageNotFoundError:  # pragma: no cover
     __version__ = "0.0.0"
 
 from . import errors
-from ._core import Field
+from ._core import FeatureMap, Field
 from .errors import FlbbinnError
 from .maps import OccupancyMap, load_map, read_movingai, read_ros, read_scen, write_movingai, write_ros
 from .scenario import Scenario, load_scenario
@@ -24,12 +24,23 @@ from .scenario import Scenario, load_scenario
 
 def run(scenario: Scenario, progress=None) -> dict:
     """Runs a scenario and returns its results document (see ``flbbinn.results``)."""
+    return run_with_features(scenario, progress)[0]
+
+
+def run_with_features(scenario: Scenario, progress=None):
+    """Runs a scenario; returns (results document, learned FeatureMap or None)."""
     from . import results, sim
 
-    return results.build(scenario, sim.simulate(scenario, progress))
+    fs = scenario.spec.features
+    fmap = sim.feature_map_for(scenario) if fs is not None and fs.enabled else None
+    raw = sim.simulate(scenario, progress, fmap)
+    feats = results.features_section(scenario, fmap, raw) if fmap is not None else None
+    q = sim.query(scenario, fmap) if fmap is not None and scenario.query_m is not None else None
+    return results.build(scenario, raw, feats, q), fmap
 
 
 __all__ = [
+    "FeatureMap",
     "Field",
     "FlbbinnError",
     "OccupancyMap",
@@ -41,6 +52,7 @@ __all__ = [
     "read_ros",
     "read_scen",
     "run",
+    "run_with_features",
     "write_movingai",
     "write_ros",
 ]

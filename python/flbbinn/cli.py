@@ -71,14 +71,15 @@ def run(
             bar.update(task, completed=t, info=f"t={t:6.1f} s  rescued {rescued}/{total}")
 
         try:
-            raw = sim.simulate(sc, progress)
+            from . import run_with_features
+
+            doc, fmap = run_with_features(sc, progress)
         except FlbbinnError as e:
             _fail(e)
         except KeyboardInterrupt:
             console.print("cancelled; nothing written", style="yellow")
             raise typer.Exit(130)
         bar.update(task, completed=sc.spec.time.max_time_s)
-    doc = res.build(sc, raw)
     # everything goes to a scratch folder first, then moves in: no half-written output
     out_dir.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=out_dir, prefix=".flbbinn-"))
@@ -88,6 +89,8 @@ def run(
             from . import plots
 
             plots.trajectories(sc, doc, tmp / "trajectories.png")
+            if fmap is not None:
+                plots.feature_neurons(sc, doc, fmap.landscape(), tmp / "features.png")
             act, ln_pos = sim.landscape(sc)
             plots.landscape_heatmap(sc, act, ln_pos, tmp / "landscape.png")
             plots.landscape_surface(sc, ln_pos, tmp / "landscape3d.png")
@@ -110,6 +113,17 @@ def _summary(doc: dict) -> None:
     tot = doc["totals"]
     clr = tot["min_clearance_m"]
     a = doc["assignment"]
+    if "features" in doc:
+        f = doc["features"]
+        out.print(f"feature neurons: {len(f['feature_neurons'])}, R_rep {f['final_representativeness']:.3f}", highlight=False)
+    if "query" in doc:
+        q = doc["query"]
+        for k in ("flbbinn", "binn"):
+            r = q[k]
+            if r.get("path_length_m") is not None and r.get("success"):
+                out.print(f"query {k}: {r['neurons']} neurons, path {r['path_length_m']:.1f} m, time {r['mission_time_s']:.1f} s", highlight=False)
+            else:
+                out.print(f"query {k}: failed ({r.get('failure', 'not reached')})", highlight=False)
     out.print(
         f"rescued {tot['rescued']}/{tot['targets']}, collisions {tot['collisions']}, min clearance "
         f"{'n/a' if clr is None else f'{clr:.2f} m'}, neurons {tot['neurons']} x {tot['fields']} fields, "

@@ -46,6 +46,22 @@ class UnreachableError(ScenarioError):
     """No robot can reach a target."""
 
 
+class PlanningError(FlbbinnError):
+    """A planner could not return a path (the subclass says why)."""
+
+
+class StartBlockedError(PlanningError):
+    """The start is off the map or in collision."""
+
+
+class GoalBlockedError(PlanningError):
+    """The goal is off the map or in collision."""
+
+
+class NoPathError(PlanningError):
+    """No collision-free path joins start and goal."""
+
+
 class CancelledError(FlbbinnError):
     """A long computation was cancelled."""
 
@@ -53,6 +69,10 @@ class CancelledError(FlbbinnError):
 __all__ = [
     "CancelledError",
     "FlbbinnError",
+    "GoalBlockedError",
+    "NoPathError",
+    "PlanningError",
+    "StartBlockedError",
     "MapError",
     "MapFormatError",
     "MapTooLargeError",

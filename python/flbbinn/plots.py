@@ -120,3 +120,48 @@ def landscape_surface(scenario: Scenario, ln_pos: np.ndarray, path: Path) -> Pat
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, path: Path) -> Path:
+    """Feature neurons numbered on the map with the edges of the feature matrix, the
+    safety ring they keep out of, the robots' trajectories, and the query's heuristic
+    (FLBBINN) path beside its BINN path, like the paper's figures."""
+    plt = _mpl()
+    m = scenario.map
+    fig, ax = plt.subplots(figsize=(6.8, 6.8 * m.height / max(m.width, 1) + 0.6))
+    _draw_map(ax, scenario)
+    ring = (landscape < 0) & ~m.blocked
+    ax.imshow(np.ma.masked_where(~ring, ring), origin="lower", extent=m.extent_m(), cmap="autumn", alpha=0.35, interpolation="nearest")
+    for r in results["robots"]:
+        tr = np.array(r["trajectory"])
+        ax.plot(tr[:, 1], tr[:, 2], "-", color="0.6", lw=0.8)
+    feats = results["features"]
+    pos = np.array([n["position_m"] for n in feats["feature_neurons"]]).reshape(-1, 2)
+    mat = np.array(feats["feature_matrix_m"])
+    for g in range(len(pos)):
+        for h in range(g + 1, len(pos)):
+            if mat.size and mat[g, h] > 0:
+                ax.plot(pos[[g, h], 0], pos[[g, h], 1], "-", color="tab:cyan", lw=0.5, alpha=0.6)
+    ax.plot(pos[:, 0], pos[:, 1], "o", ms=7, mfc="tab:red", mec="k")
+    for n in feats["feature_neurons"]:
+        ax.annotate(str(n["number"]), n["position_m"], xytext=(3, 3), textcoords="offset points", fontsize=7)
+    q = results.get("query")
+    if q:
+        if q["binn"].get("path_m"):
+            b = np.array(q["binn"]["path_m"])
+            ax.plot(b[:, 0], b[:, 1], "--", color="tab:purple", lw=1.5, label=f"BINN {q['binn']['path_length_m']:.1f} m")
+        if q["flbbinn"].get("success"):
+            f = np.array(q["flbbinn"]["path_m"])
+            ax.plot(f[:, 0], f[:, 1], "-", color="tab:green", lw=2.2, label=f"FLBBINN {q['flbbinn']['path_length_m']:.1f} m")
+        ax.plot(*q["start_m"], "s", ms=9, color="tab:green", mec="k")
+        ax.plot(*q["target_m"], "*", ms=14, color="gold", mec="k")
+        ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
+    ax.set_title(
+        f"{scenario.name}: {len(pos)} feature neurons, R_rep = {feats['final_representativeness']:.3f} "
+        "(shaded: the safety ring, activity < 0)",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path

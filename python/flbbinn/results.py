@@ -10,7 +10,11 @@ Layout (all lengths in metres, times in seconds, positions in world metres):
 ``collisions``, ``min_clearance_m``, ``neurons``, ``fields``, ``neuron_updates``,
 ``compute_time_s``, ``wall_time_s``, ``mission_time_s``, ``path_length_m``),
 ``assignment`` (``activity`` and ``optimal`` robot per target, their costs on the
-path-distance matrix ``distance_m[target][robot]``), ``collisions[]``, ``events[]``.
+path-distance matrix ``distance_m[target][robot]``), ``collisions[]``, ``events[]``;
+with feature learning, ``features`` (``feature_neurons`` [{number, id, cell,
+position_m}], ``feature_matrix_m``, ``representativeness`` over time) and, with a
+query, ``query`` (``flbbinn`` and ``binn``, each with ``neurons``, ``path_length_m``,
+``mission_time_s``, ``path_m``).
 """
 
 from __future__ import annotations
@@ -39,7 +43,23 @@ def _clean(v):
     return v
 
 
-def build(scenario: Scenario, out: dict) -> dict:
+def features_section(scenario: Scenario, fmap, raw: dict) -> dict:
+    """The learned feature set: neurons (id, cell, position), the feature matrix in
+    metres over the neurons in that order, and R_rep over time."""
+    m = scenario.map
+    neurons = [{"number": k + 1, "id": i, "cell": [a, b], "position_m": list(m.cell_center(a, b))} for k, (i, a, b) in enumerate(fmap.neurons)]
+    mat = (fmap.matrix() * m.resolution_m).tolist()
+    hist = raw.get("representativeness", [])
+    return {
+        "feature_neurons": neurons,
+        "feature_matrix_m": mat,
+        "representativeness": [{"time_s": t, "r_rep": r, "neurons": n} for t, r, n in hist],
+        "final_representativeness": fmap.representativeness(),
+        "landscape": "steady state of equation (7) with obstacles as the only inputs; collision-free = activity >= 0",
+    }
+
+
+def build(scenario: Scenario, out: dict, features: dict | None = None, query: dict | None = None) -> dict:
     robots = []
     for i, r in enumerate(out["robots"]):
         robots.append(
@@ -92,6 +112,8 @@ def build(scenario: Scenario, out: dict) -> dict:
             },
             "collisions": out["collisions"],
             "events": out["events"],
+            **({"features": features} if features is not None else {}),
+            **({"query": query} if query is not None else {}),
         }
     )
 

@@ -146,6 +146,29 @@ class TimeSpec(_Strict):
         return f"period {self.control_period_s} s, {d['updates_per_s']:g} field updates/s"
 
 
+class FeaturesSpec(_Strict):
+    """Feature learning (Algorithm 2) during the run, and an optional query planned
+    afterwards with the feature matrix and, for comparison, with plain BINN.
+    Thresholds are in cells. The checks read the safety landscape: equation (7) with the
+    obstacles as its only inputs, whose negative ring (the clearance) is set by
+    ``sigma`` and ``beta``."""
+
+    enabled: bool = True
+    th_theta_deg: Annotated[float, Field(ge=0, le=180, allow_inf_nan=False)] = 30.0
+    th1: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = 3.0
+    th2: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = 5.0
+    beta: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 1.0
+    sigma: Annotated[float, Field(le=0, ge=-1e6, allow_inf_nan=False)] | None = None
+    query_start: Point | None = None
+    query_target: Point | None = None
+
+    @model_validator(mode="after")
+    def _both(self):
+        if (self.query_start is None) != (self.query_target is None):
+            raise ValueError("give both query_start and query_target, or neither")
+        return self
+
+
 class DynamicSpec(_Strict):
     """Reserved for moving and sudden obstacles and doors (a later version); must be empty."""
 
@@ -177,6 +200,7 @@ class ScenarioSpec(_Strict):
     planner: Literal["binn"] = "binn"
     stall_timeout_s: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 5.0
     robot_margin_m: Annotated[float, Field(ge=0, le=100, allow_inf_nan=False)] = 0.05
+    features: FeaturesSpec | None = None
     dynamic: DynamicSpec = DynamicSpec()
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
@@ -185,12 +209,14 @@ class ScenarioSpec(_Strict):
 class Scenario:
     """A validated scenario: the spec, the built map and every position in world metres."""
 
-    def __init__(self, spec: ScenarioSpec, grid: OccupancyMap, robots_m, targets_m, path: Path | None):
+    def __init__(self, spec: ScenarioSpec, grid: OccupancyMap, robots_m, targets_m, path: Path | None, query_m=None):
         self.spec = spec
         self.map = grid
         self.robots_m: list[tuple[float, float]] = robots_m
         self.targets_m: list[tuple[float, float]] = targets_m
         self.path = path
+        #: (start, target) of the feature-matrix query in world metres, if any
+        self.query_m = query_m
 
     @property
     def name(self) -> str:
@@ -284,11 +310,18 @@ def build_scenario(data: dict, path: Path | None = None, root=None) -> Scenario:
     _apply_obstacles(spec, grid, probs)
     robots_m = [_place(spec, grid, r.start, ("robots", i, "start"), probs) for i, r in enumerate(spec.robots)]
     targets_m = [_place(spec, grid, t, ("targets", c), probs) for c, t in enumerate(spec.targets)]
+    query_m = None
+    fs = spec.features
+    if fs is not None and fs.query_start is not None:
+        query_m = (
+            _place(spec, grid, fs.query_start, ("features", "query_start"), probs),
+            _place(spec, grid, fs.query_target, ("features", "query_target"), probs),
+        )
     probs.raise_if_any()
     _check_memory(grid, max(1, len(targets_m)))
     _check_reachable(spec, grid, robots_m, targets_m, probs)
     probs.raise_if_any()
-    return Scenario(spec, grid, robots_m, targets_m, path)
+    return Scenario(spec, grid, robots_m, targets_m, path, query_m)
 
 
 def _build_map(spec: ScenarioSpec, base: Path, probs: _Problems) -> OccupancyMap | None:

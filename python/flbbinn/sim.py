@@ -19,8 +19,20 @@ def planning_blocked(grid: OccupancyMap, radius_m: float) -> np.ndarray:
     return _core.inflate(np.ascontiguousarray(grid.blocked), grid.resolution_m, float(radius_m))
 
 
-def simulate(scenario: Scenario, progress: Progress | None = None) -> dict:
-    """Runs the scenario in the core and returns its raw outcome (a dict)."""
+def feature_map_for(scenario: Scenario) -> _core.FeatureMap:
+    """An empty feature map over the scenario's planning grid and safety landscape."""
+    spec, fs = scenario.spec, scenario.spec.features
+    params = spec.parameters.model_dump()
+    params["beta"] = fs.beta
+    if fs.sigma is not None:
+        params["sigma"] = fs.sigma
+    blocked = planning_blocked(scenario.map, max(r.radius_m for r in spec.robots))
+    return _core.FeatureMap(blocked, params, {"th_theta_deg": fs.th_theta_deg, "th1": fs.th1, "th2": fs.th2})
+
+
+def simulate(scenario: Scenario, progress: Progress | None = None, feature_map=None) -> dict:
+    """Runs the scenario in the core and returns its raw outcome (a dict). With a
+    feature map, the robots learn into it as they go."""
     spec = scenario.spec
     robots = [
         {"start_m": p, "speed_mps": r.speed_mps, "radius_m": r.radius_m, "fail_at_s": r.fail_at_s}
@@ -38,6 +50,7 @@ def simulate(scenario: Scenario, progress: Progress | None = None) -> dict:
         stall_timeout_s=spec.stall_timeout_s,
         robot_margin_m=spec.robot_margin_m,
         progress=progress,
+        feature_map=feature_map,
     )
     out["wall_time_s"] = time.perf_counter() - t0
     return out
@@ -54,3 +67,49 @@ def landscape(scenario: Scenario, targets: list[int] | None = None) -> tuple[np.
     f.set_targets([tuple(scenario.map.world_to_cell(*scenario.targets_m[c])) for c in idx])
     f.solve_steady(1e-12, 100_000)
     return f.activity(), f.ln_positive()
+
+
+def query(scenario: Scenario, fmap) -> dict:
+    """The scenario's query planned once with the feature matrix (a robot following the
+    polyline at its speed) and once with plain BINN (a fresh single-robot run)."""
+    from .errors import PlanningError
+
+    m = scenario.map
+    (s, g) = scenario.query_m
+    sc, gc = m.world_to_cell(*s), m.world_to_cell(*g)
+    robot = scenario.spec.robots[0]
+    out: dict = {"start_m": list(s), "target_m": list(g)}
+    try:
+        waypoints, via, length = fmap.plan(tuple(sc), tuple(gc))
+        path_m = [list(m.cell_center(i, j)) for i, j in waypoints]
+        length_m = length * m.resolution_m
+        out["flbbinn"] = {
+            "success": True,
+            "neurons": len(fmap.neurons),
+            "via": via,
+            "path_m": path_m,
+            "path_length_m": length_m,
+            "mission_time_s": length_m / robot.speed_mps,
+        }
+    except PlanningError as e:
+        out["flbbinn"] = {"success": False, "failure": type(e).__name__, "message": str(e)}
+    raw = _core.simulate(
+        np.ascontiguousarray(m.blocked),
+        m.resolution_m,
+        tuple(m.origin_m),
+        [{"start_m": s, "speed_mps": robot.speed_mps, "radius_m": robot.radius_m}],
+        [tuple(g)],
+        params=scenario.spec.parameters.model_dump(),
+        time=scenario.spec.time.core_dict(),
+        stall_timeout_s=scenario.spec.stall_timeout_s,
+    )
+    r = raw["robots"][0]
+    out["binn"] = {
+        "success": bool(raw["success"]),
+        "neurons": raw["neurons"],
+        "path_m": [[x, y] for _, x, y in r["trajectory"]],
+        "path_length_m": r["path_length_m"],
+        "mission_time_s": r["mission_time_s"] if raw["success"] else None,
+        "idle_time_s": r["idle_time_s"],
+    }
+    return out

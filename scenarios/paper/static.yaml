@@ -56,3 +56,14 @@ time:
   updates_per_s: 20        # on-board compute: 20 synchronous updates of every field per second
   max_time_s: 400
 stall_timeout_s: 5
+# Feature learning while the two robots rescue (Algorithm 2), then the paper's query:
+# a new robot at (35, 2) and a new target at (60, 52), planned with the feature matrix
+# and, for comparison, with plain BINN. Checks read the safety landscape (beta = 1,
+# sigma = -0.5: a one-cell ring around obstacles).
+features:
+  th_theta_deg: 30
+  th1: 3
+  th2: 5
+  beta: 1.0
+  query_start: [35, 2]
+  query_target: [60, 52]

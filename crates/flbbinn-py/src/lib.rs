@@ -149,6 +149,102 @@ impl Field {
     }
 }
 
+/// A learned feature map: feature neurons, the feature matrix and representation,
+/// over the safety landscape of a grid (equation (7) with obstacles as the only inputs).
+#[pyclass(module = "flbbinn._core")]
+struct FeatureMap {
+    set: core::features::FeatureSet,
+    landscape: core::Field,
+}
+
+fn feature_params_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<core::features::FeatureParams> {
+    let mut p = core::features::FeatureParams::default();
+    if let Some(d) = d {
+        for (k, v) in d.iter() {
+            let key: String = k.extract()?;
+            match key.as_str() {
+                "th_theta_deg" => p.th_theta_rad = v.extract::<f64>()?.to_radians(),
+                "th1" => p.th1 = v.extract()?,
+                "th2" => p.th2 = v.extract()?,
+                "fusion_degree" => p.fusion_degree = v.extract()?,
+                other => return Err(PyKeyError::new_err(format!("unknown feature parameter {other:?}"))),
+            }
+        }
+    }
+    Ok(p)
+}
+
+#[pymethods]
+impl FeatureMap {
+    /// `blocked` is the planning grid (already inflated); `params` the field parameters
+    /// of the safety landscape (sigma and beta set its clearance); `features` the
+    /// channel thresholds (th_theta_deg, th1, th2 in cells).
+    #[new]
+    #[pyo3(signature = (blocked, params=None, features=None))]
+    fn new(py: Python<'_>, blocked: PyReadonlyArray2<'_, bool>, params: Option<&Bound<'_, PyDict>>, features: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let g = grid_from(blocked, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
+        let fp = params_from(params)?;
+        let landscape = py.detach(|| core::features::safety_field(&g, fp)).map_err(|e| to_py(py, e))?;
+        let set = core::features::FeatureSet::new(g.width(), g.height(), feature_params_from(features)?).map_err(|e| to_py(py, e))?;
+        Ok(Self { set, landscape })
+    }
+
+    /// Offers a pose: the cell entered and the headings (radians) into and out of it.
+    fn offer(&mut self, cell: (usize, usize), theta_prev: f64, theta_cur: f64) -> bool {
+        let o = self.set.offer(&self.landscape, cell, theta_prev, theta_cur);
+        o.added || o.replaced || o.removed > 0
+    }
+
+    /// Feature neurons as (id, i, j).
+    #[getter]
+    fn neurons(&self) -> Vec<(usize, usize, usize)> {
+        self.set.neurons().into_iter().map(|(id, c)| (id, c.0, c.1)).collect()
+    }
+
+    /// The dense feature matrix over the live neurons (in `neurons` order), in cells.
+    fn matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let (ids, m) = self.set.matrix();
+        let n = ids.len();
+        let rows: Vec<Vec<f64>> = if n == 0 { Vec::new() } else { m.chunks(n).map(|r| r.to_vec()).collect() };
+        if n == 0 {
+            return PyArray2::zeros(py, [0, 0], false);
+        }
+        PyArray2::from_vec2(py, &rows).expect("square")
+    }
+
+    fn representativeness(&self) -> f64 {
+        self.set.representativeness(&self.landscape)
+    }
+
+    /// Cells represented by a feature neuron.
+    fn represented_by(&self, id: usize) -> Vec<(usize, usize)> {
+        self.set.represented_by(id)
+    }
+
+    /// Safety-landscape activity (height, width).
+    fn landscape<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_2d(py, self.landscape.activity_grid(), self.landscape.width(), self.landscape.height())
+    }
+
+    /// Plans over the feature matrix between two cells; returns (waypoints, via ids,
+    /// length in cells) or raises PlanningError naming the failure.
+    fn plan(&self, py: Python<'_>, start: (usize, usize), goal: (usize, usize)) -> PyResult<(Vec<(usize, usize)>, Vec<usize>, f64)> {
+        use core::features::PlanFailure;
+        match self.set.plan(&self.landscape, start, goal) {
+            Ok(p) => Ok((p.waypoints, p.via, p.length)),
+            Err(f) => {
+                let (class, msg) = match f {
+                    PlanFailure::StartBlocked => ("StartBlockedError", format!("start {start:?} is off the map or inside the safety ring of an obstacle")),
+                    PlanFailure::GoalBlocked => ("GoalBlockedError", format!("goal {goal:?} is off the map or inside the safety ring of an obstacle")),
+                    PlanFailure::NoPath => ("NoPathError", format!("no collision-free chain of feature neurons joins {start:?} and {goal:?}")),
+                };
+                let cls = py.import("flbbinn.errors")?.getattr(class)?;
+                Err(PyErr::from_value(cls.call1((msg,))?))
+            }
+        }
+    }
+}
+
 /// The blocked mask inflated for a robot of radius_m (the core's one inflation rule).
 #[pyfunction]
 fn inflate<'py>(py: Python<'py>, blocked: PyReadonlyArray2<'_, bool>, resolution_m: f64, radius_m: f64) -> PyResult<Bound<'py, PyArray2<bool>>> {
@@ -179,7 +275,7 @@ fn grid_distances<'py>(py: Python<'py>, blocked: PyReadonlyArray2<'_, bool>, sou
 /// radius_m and optionally fail_at_s; `targets` a list of (x, y) in metres; `time` a dict with
 /// control_period_s, max_time_s and updates_per_s or neuron_updates_per_s.
 #[pyfunction]
-#[pyo3(signature = (blocked, resolution_m, origin_m, robots, targets, params=None, time=None, stall_timeout_s=5.0, robot_margin_m=0.05, progress=None))]
+#[pyo3(signature = (blocked, resolution_m, origin_m, robots, targets, params=None, time=None, stall_timeout_s=5.0, robot_margin_m=0.05, progress=None, feature_map=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -193,6 +289,7 @@ fn simulate<'py>(
     stall_timeout_s: f64,
     robot_margin_m: f64,
     progress: Option<Bound<'py, PyAny>>,
+    feature_map: Option<Bound<'py, FeatureMap>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let grid = grid_from(blocked, resolution_m, origin_m).map_err(|e| to_py(py, e))?;
     let mut specs = Vec::new();
@@ -228,7 +325,9 @@ fn simulate<'py>(
     let config = SimConfig { field: params_from(params)?, time: tm, stall_timeout_s, robot_margin_m };
     let mut py_err: Option<PyErr> = None;
     let mut last_report = -1.0;
-    let result = core::sim::run(&grid, &specs, &targets, &config, |p| {
+    let mut fm = feature_map.as_ref().map(|f| f.borrow_mut());
+    let mut learning = fm.as_deref_mut().map(|f| core::sim::Learning { set: &mut f.set, landscape: &f.landscape, history: Vec::new() });
+    let result = core::sim::run_learning(&grid, &specs, &targets, &config, learning.as_mut(), |p| {
         let Some(cb) = &progress else { return true };
         // report about once a simulated second, and let Ctrl-C through
         if p.time_s - last_report < 1.0 && p.rescued < p.targets {
@@ -251,7 +350,11 @@ fn simulate<'py>(
         return Err(e);
     }
     let o = result.map_err(|e| to_py(py, e))?;
-    outcome_to_dict(py, &o)
+    let d = outcome_to_dict(py, &o)?;
+    if let Some(l) = learning {
+        d.set_item("representativeness", l.history.iter().map(|&(t, r, n)| (t, r, n)).collect::<Vec<_>>())?;
+    }
+    Ok(d)
 }
 
 fn outcome_to_dict<'py>(py: Python<'py>, o: &core::sim::Outcome) -> PyResult<Bound<'py, PyDict>> {
@@ -376,6 +479,7 @@ fn rayon_pool(threads: usize) -> PyResult<core::rayon::ThreadPool> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Field>()?;
+    m.add_class::<FeatureMap>()?;
     m.add_function(wrap_pyfunction!(field_memory_estimate, m)?)?;
     m.add_function(wrap_pyfunction!(grid_distances, m)?)?;
     m.add_function(wrap_pyfunction!(inflate, m)?)?;

@@ -65,7 +65,7 @@ pub fn safety_field(grid: &crate::grid::Grid, params: crate::field::FieldParams)
 }
 
 /// The learned feature neurons, their connections and the cells they represent.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct FeatureSet {
     params: FeatureParams,
     width: usize,
@@ -79,7 +79,7 @@ pub struct FeatureSet {
     represented: usize,
     /// Cached count of non-negative cells of the landscape (static landscapes; call
     /// [`FeatureSet::landscape_changed`] when it changes).
-    free: std::cell::Cell<Option<usize>>,
+    free: std::sync::atomic::AtomicUsize,
 }
 
 fn dist(a: Cell, b: Cell) -> f64 {
@@ -103,7 +103,7 @@ impl FeatureSet {
             adj: Vec::new(),
             rep: vec![NONE; width * height],
             represented: 0,
-            free: std::cell::Cell::new(None),
+            free: std::sync::atomic::AtomicUsize::new(usize::MAX),
         })
     }
 
@@ -161,13 +161,14 @@ impl FeatureSet {
 
     /// R_rep = represented / neurons with activity >= 0 in `field`.
     pub fn representativeness(&self, field: &Field) -> f64 {
-        let free = match self.free.get() {
-            Some(n) => n,
-            None => {
+        use std::sync::atomic::Ordering::Relaxed;
+        let free = match self.free.load(Relaxed) {
+            usize::MAX => {
                 let n = (0..self.rep.len()).filter(|&k| field.activity((k % self.width, k / self.width)) >= 0.0).count();
-                self.free.set(Some(n));
+                self.free.store(n, Relaxed);
                 n
             }
+            n => n,
         };
         if free == 0 {
             return 0.0;
@@ -177,7 +178,7 @@ impl FeatureSet {
 
     /// Forgets what was cached about the landscape (for when it changes).
     pub fn landscape_changed(&mut self) {
-        self.free.set(None);
+        self.free.store(usize::MAX, std::sync::atomic::Ordering::Relaxed);
     }
 
     pub fn width(&self) -> usize {
@@ -336,6 +337,21 @@ impl FeatureSet {
         self.add(field, cell);
         self.remove(field, imin);
         true
+    }
+}
+
+impl Clone for FeatureSet {
+    fn clone(&self) -> Self {
+        Self {
+            params: self.params,
+            width: self.width,
+            height: self.height,
+            slots: self.slots.clone(),
+            adj: self.adj.clone(),
+            rep: self.rep.clone(),
+            represented: self.represented,
+            free: std::sync::atomic::AtomicUsize::new(self.free.load(std::sync::atomic::Ordering::Relaxed)),
+        }
     }
 }
 
