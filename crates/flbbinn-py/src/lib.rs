@@ -149,6 +149,9 @@ impl Field {
     }
 }
 
+/// (waypoint cells, feature-neuron ids used, length in cells).
+type PlanTuple = (Vec<(usize, usize)>, Vec<usize>, f64);
+
 /// A learned feature map: feature neurons, the feature matrix and representation,
 /// over the safety landscape of a grid (equation (7) with obstacles as the only inputs).
 #[pyclass(module = "flbbinn._core")]
@@ -228,7 +231,7 @@ impl FeatureMap {
 
     /// Plans over the feature matrix between two cells; returns (waypoints, via ids,
     /// length in cells) or raises PlanningError naming the failure.
-    fn plan(&self, py: Python<'_>, start: (usize, usize), goal: (usize, usize)) -> PyResult<(Vec<(usize, usize)>, Vec<usize>, f64)> {
+    fn plan(&self, py: Python<'_>, start: (usize, usize), goal: (usize, usize)) -> PyResult<PlanTuple> {
         use core::features::PlanFailure;
         match self.set.plan(&self.landscape, start, goal) {
             Ok(p) => Ok((p.waypoints, p.via, p.length)),
