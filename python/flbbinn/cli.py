@@ -103,6 +103,103 @@ def run(
     raise typer.Exit(0 if doc["totals"]["success"] else 1)
 
 
+@app.command()
+def learn(
+    scenario: Path = typer.Argument(..., help="Scenario YAML file; its robots learn while they rescue."),
+    out_file: Path = typer.Option(Path("feature-map.json"), "--out", "-o", help="Feature map file to write."),
+) -> None:
+    """Run a scenario with feature learning and write the learned feature map (JSON,
+    schema flbbinn/feature-map v1), which `flbbinn plan` and the API load back."""
+    from . import featuremap, run_with_features
+    from .scenario import FeaturesSpec, load_scenario
+
+    try:
+        sc = load_scenario(scenario)
+        if sc.spec.features is None or not sc.spec.features.enabled:
+            sc.spec = sc.spec.model_copy(update={"features": FeaturesSpec()})
+        with console.status("learning while the robots rescue"):
+            doc, fmap = run_with_features(sc)
+        fs = sc.spec.features
+        field = {**sc.spec.parameters.model_dump(), "beta": fs.beta}
+        if fs.sigma is not None:
+            field["sigma"] = fs.sigma
+        featuremap.save(out_file, fmap, sc.map, max(r.radius_m for r in sc.spec.robots), field, {"th_theta_deg": fs.th_theta_deg, "th1": fs.th1, "th2": fs.th2})
+    except FlbbinnError as e:
+        _fail(e)
+    out.print(f"{len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f}; wrote {out_file}", highlight=False)
+
+
+def _point(text: str, what: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.replace(" ", "").split(","))
+    except ValueError:
+        raise typer.BadParameter(f"{what} {text!r} must be 'x,y'") from None
+    return x, y
+
+
+@app.command()
+def plan(
+    map_file: Path = typer.Argument(..., metavar="MAP", help="Map file: ROS map_server .yaml or MovingAI .map."),
+    start: str = typer.Argument(..., help="Start 'x,y' (world metres, or cells with --cells)."),
+    goal: str = typer.Argument(..., help="Goal 'x,y' (world metres, or cells with --cells)."),
+    feature_map: Path = typer.Option(None, "--feature-map", "-f", help="Feature map file from `flbbinn learn` (default: learn one first)."),
+    json_out: bool = typer.Option(False, "--json", help='Print {"path": [[x, y], ...], "length_m": ...} only.'),
+    cells: bool = typer.Option(False, "--cells", help="START, GOAL and the path in the map file's own cells: (i, j) is the centre of cell (i, j); for MovingAI x = column, y = row from the top."),
+    radius_m: float = typer.Option(0.3, "--radius", help="Robot radius (m) when learning a feature map here."),
+    unknown: str = typer.Option("obstacle", help="Unknown cells of a ROS map: obstacle or free."),
+    seed: int = typer.Option(0, help="Seed of the random learning missions."),
+    missions: int = typer.Option(8, help="Random BINN missions to learn from when no feature map is given."),
+    sigma: float = typer.Option(-0.5, help="Safety threshold sigma of the landscape when learning here: -0.5 keeps a one-cell ring around obstacles, -1.5 none (point robot)."),
+) -> None:
+    """Plan a path with the feature matrix (Algorithm 3). Exit 0 with a path, 1 when no
+    path exists, 2 on invalid input."""
+    import json as _json
+
+    from . import featuremap
+    from .errors import PlanningError
+    from .maps import load_map
+
+    try:
+        grid = load_map(map_file, unknown)  # type: ignore[arg-type]
+        movingai = grid.meta.get("format") == "movingai"
+
+        def to_cell(p):
+            if cells:
+                i, j = round(p[0]), round(p[1])
+                return (i, grid.height - 1 - j) if movingai else (i, j)
+            return grid.world_to_cell(*p)
+
+        def from_cell(c):
+            i, j = c
+            if cells:
+                return [i, grid.height - 1 - j] if movingai else [i, j]
+            return list(grid.cell_center(i, j))
+
+        s, g = to_cell(_point(start, "START")), to_cell(_point(goal, "GOAL"))
+        for what, c in (("START", s), ("GOAL", g)):
+            if not grid.contains_cell(*c):
+                raise PlanningError(f"{what} {c} is outside the {grid.width}x{grid.height} map")
+        if feature_map is not None:
+            fmap, _ = featuremap.load(feature_map, grid)
+        else:
+            console.print(f"no feature map given: learning one from {missions} random BINN missions (seed {seed})", highlight=False)
+            fmap = featuremap.learn_random(grid, radius_m, missions, seed, field={"sigma": sigma})
+        try:
+            waypoints, via, length = fmap.plan(tuple(s), tuple(g))
+        except PlanningError as e:
+            raise type(e)(f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})") from None
+    except PlanningError as e:
+        _fail(e, 1)
+    except FlbbinnError as e:
+        _fail(e)
+    path = [from_cell(c) for c in waypoints]
+    length_m = length * grid.resolution_m
+    if json_out:
+        print(_json.dumps({"path": path, "length_m": length_m}))
+    else:
+        out.print(f"path of {len(path)} waypoints via {len(via)} feature neurons, {length_m:.2f} m: {path}", highlight=False)
+
+
 def _summary(doc: dict) -> None:
     t = Table(title=f"{doc['scenario']['name']}: {'SUCCESS' if doc['totals']['success'] else 'FAILED'}")
     for col in ("robot", "rescued", "path (m)", "mission time (s)", "idle (s)", "stalls"):

@@ -192,6 +192,17 @@ impl FeatureMap {
         Ok(Self { set, landscape })
     }
 
+    /// A feature map made of the given neuron cells, in order (loading a saved or edited
+    /// map): the matrix and the representation are rebuilt against the landscape.
+    #[staticmethod]
+    #[pyo3(signature = (blocked, cells, params=None, features=None))]
+    fn from_neurons(py: Python<'_>, blocked: PyReadonlyArray2<'_, bool>, cells: Vec<(usize, usize)>, params: Option<&Bound<'_, PyDict>>, features: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let g = grid_from(blocked, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
+        let landscape = core::features::safety_field(&g, params_from(params)?).map_err(|e| to_py(py, e))?;
+        let set = core::features::FeatureSet::from_neurons(g.width(), g.height(), feature_params_from(features)?, &landscape, &cells).map_err(|e| to_py(py, e))?;
+        Ok(Self { set, landscape })
+    }
+
     /// Offers a pose: the cell entered and the headings (radians) into and out of it.
     fn offer(&mut self, cell: (usize, usize), theta_prev: f64, theta_cur: f64) -> bool {
         let o = self.set.offer(&self.landscape, cell, theta_prev, theta_cur);

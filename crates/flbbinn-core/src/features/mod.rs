@@ -192,6 +192,24 @@ impl FeatureSet {
         self.representativeness(field) >= 1.0
     }
 
+    /// A feature set made of the given neurons, in order, without running the channels
+    /// (for loading a saved or edited feature map): the feature matrix and the
+    /// representation are rebuilt against `field`. Cells off the map or with negative
+    /// activity are refused with their index.
+    pub fn from_neurons(width: usize, height: usize, params: FeatureParams, field: &Field, cells: &[Cell]) -> Result<Self> {
+        let mut set = Self::new(width, height, params)?;
+        for (k, &c) in cells.iter().enumerate() {
+            if c.0 >= width || c.1 >= height {
+                return Err(crate::Error::OutOfBounds { what: format!("feature neuron {k}"), x: c.0 as i64, y: c.1 as i64, width, height });
+            }
+            if field.activity(c) < 0.0 {
+                return Err(crate::Error::Occupied { what: format!("feature neuron {k}"), x: c.0, y: c.1 });
+            }
+            set.add(field, c);
+        }
+        Ok(set)
+    }
+
     /// Offers the cell a robot has just entered, with its heading on the step into it
     /// (`theta_prev`) and on the step out of it (`theta_cur`). Runs the channels of
     /// Algorithm 2 against the landscape `field`.

@@ -183,3 +183,21 @@ fn safety_ring_width_follows_sigma() {
         assert_eq!(f.activity((10, 8)), 0.0);
     }
 }
+
+#[test]
+fn a_set_rebuilt_from_its_neurons_is_the_same() {
+    let (g, f) = world(2);
+    let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+    learn(&g, &f, &mut set, 9, 20, |_| {});
+    let cells: Vec<Cell> = set.neurons().into_iter().map(|(_, c)| c).collect();
+    let back = FeatureSet::from_neurons(g.width(), g.height(), FeatureParams::default(), &f, &cells).unwrap();
+    assert_eq!(back.matrix().1, set.matrix().1);
+    assert_eq!(back.representativeness(&f), set.representativeness(&f));
+    for k in 0..g.len() {
+        let c = g.cell_of(k);
+        let d = |s: &FeatureSet| s.representative(c).map(|r| dist(c, s.cell(r).unwrap()));
+        assert_eq!(d(&back), d(&set));
+    }
+    let blocked = (0..g.len()).map(|k| g.cell_of(k)).find(|&c| f.activity(c) < 0.0).unwrap();
+    assert!(FeatureSet::from_neurons(g.width(), g.height(), FeatureParams::default(), &f, &[blocked]).is_err());
+}

@@ -1,0 +1,126 @@
+"""Feature maps on disk: JSON, schema ``flbbinn/feature-map`` version 1.
+
+A file holds the map it was learned on (size, resolution, origin and a SHA-256 of the
+planning grid), the robot radius, the safety-landscape parameters, the channel
+thresholds, the feature neurons (cells and world positions) and, for reading, the
+feature matrix in metres and R_rep. Loading rebuilds the matrix and the representation
+from the neurons, so a file whose neuron list was edited by hand loads as edited.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from . import _core
+from .errors import FlbbinnError, MapError
+from .maps import OccupancyMap, _atomic_write
+from .sim import planning_blocked
+
+SCHEMA = "flbbinn/feature-map"
+VERSION = 1
+
+DEFAULT_FIELD = {"A": 10.0, "beta": 1.0, "sigma": -0.5}
+DEFAULT_FEATURES = {"th_theta_deg": 30.0, "th1": 3.0, "th2": 5.0}
+
+
+def fingerprint(blocked: np.ndarray) -> str:
+    b = np.ascontiguousarray(blocked, dtype=np.uint8)
+    return hashlib.sha256(f"{b.shape[1]}x{b.shape[0]}:".encode() + b.tobytes()).hexdigest()
+
+
+def empty(grid: OccupancyMap, radius_m: float, field: dict | None = None, features: dict | None = None):
+    """An empty feature map over a map's planning grid."""
+    return _core.FeatureMap(planning_blocked(grid, radius_m), {**DEFAULT_FIELD, **(field or {})}, {**DEFAULT_FEATURES, **(features or {})})
+
+
+def save(path: str | os.PathLike, fmap, grid: OccupancyMap, radius_m: float, field: dict, features: dict) -> Path:
+    path = Path(path)
+    blocked = planning_blocked(grid, radius_m)
+    doc = {
+        "schema": SCHEMA,
+        "version": VERSION,
+        "map": {
+            "source": grid.source,
+            "width": grid.width,
+            "height": grid.height,
+            "resolution_m": grid.resolution_m,
+            "origin_m": list(grid.origin_m),
+            "planning_grid_sha256": fingerprint(blocked),
+        },
+        "robot_radius_m": radius_m,
+        "landscape_parameters": field,
+        "feature_parameters": features,
+        "feature_neurons": [
+            {"number": k + 1, "cell": [i, j], "position_m": list(grid.cell_center(i, j))} for k, (_, i, j) in enumerate(fmap.neurons)
+        ],
+        "feature_matrix_m": (fmap.matrix() * grid.resolution_m).tolist(),
+        "representativeness": fmap.representativeness(),
+    }
+    _atomic_write(path, lambda f: f.write((json.dumps(doc, indent=1) + "\n").encode()))
+    return path
+
+
+def load(path: str | os.PathLike, grid: OccupancyMap):
+    """Loads a feature map for `grid`; returns (FeatureMap, the document)."""
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise FlbbinnError(f"{path}: cannot read a feature map: {e}") from e
+    if doc.get("schema") != SCHEMA or doc.get("version") != VERSION:
+        raise FlbbinnError(f"{path}: not a {SCHEMA} version {VERSION} file")
+    m = doc["map"]
+    radius = float(doc["robot_radius_m"])
+    blocked = planning_blocked(grid, radius)
+    if (m["width"], m["height"]) != (grid.width, grid.height) or m["planning_grid_sha256"] != fingerprint(blocked):
+        raise MapError(f"{path}: the feature map was learned on another map ({m['width']}x{m['height']} {m.get('source')}), not on {grid.source}")
+    try:
+        cells = [tuple(int(v) for v in n["cell"]) for n in doc["feature_neurons"]]
+    except (KeyError, TypeError, ValueError) as e:
+        raise FlbbinnError(f"{path}: malformed feature_neurons: {e}") from e
+    fmap = _core.FeatureMap.from_neurons(blocked, cells, doc["landscape_parameters"], doc["feature_parameters"])
+    return fmap, doc
+
+
+def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: int = 0, field: dict | None = None, features: dict | None = None, progress=None):
+    """Learns a feature map from `missions` seeded random plain-BINN missions: each puts
+    two robots and four targets at random free cells of the largest free region."""
+    rng = np.random.default_rng(seed)
+    fmap = empty(grid, radius_m, field, features)
+    blocked = planning_blocked(grid, radius_m)
+    free = np.argwhere(~blocked)
+    if len(free) == 0:
+        raise MapError(f"{grid.source}: no free cell for a robot of radius {radius_m} m")
+    # the largest connected free region
+    d = None
+    best = None
+    for _ in range(8):
+        j, i = free[rng.integers(len(free))]
+        d = _core.grid_distances(blocked, [(int(i), int(j))])
+        reach = np.isfinite(d)
+        if best is None or reach.sum() > best.sum():
+            best = reach
+        if best.sum() > 0.5 * len(free):
+            break
+    cells = np.argwhere(best)
+    for k in range(missions):
+        pick = cells[rng.choice(len(cells), size=6, replace=False)]
+        pts = [grid.cell_center(int(i), int(j)) for j, i in pick]
+        _core.simulate(
+            np.ascontiguousarray(grid.blocked),
+            grid.resolution_m,
+            tuple(grid.origin_m),
+            [{"start_m": p, "speed_mps": 1.0, "radius_m": radius_m} for p in pts[:2]],
+            pts[2:],
+            params={"A": 10.0},
+            time={"control_period_s": 0.1, "updates_per_s": 20.0, "max_time_s": 20.0 * (grid.width + grid.height) * grid.resolution_m},
+            feature_map=fmap,
+        )
+        if progress:
+            progress(k + 1, missions, len(fmap.neurons), fmap.representativeness())
+    return fmap

@@ -1,0 +1,108 @@
+"""Feature maps: learned, saved, loaded back whole, edited; `flbbinn learn` and `plan`."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import flbbinn
+from conftest import SCENARIOS, needs_shared
+from flbbinn import featuremap
+from flbbinn.errors import FlbbinnError, MapError, NoPathError, StartBlockedError
+
+
+@pytest.fixture(scope="module")
+def learned(tmp_path_factory):
+    sc = flbbinn.load_scenario(SCENARIOS / "paper" / "static.yaml")
+    doc, fmap = flbbinn.run_with_features(sc)
+    d = tmp_path_factory.mktemp("fm")
+    field = {**sc.spec.parameters.model_dump(), "beta": 1.0}
+    feats = {"th_theta_deg": 30.0, "th1": 3.0, "th2": 5.0}
+    featuremap.save(d / "fm.json", fmap, sc.map, 0.3, field, feats)
+    flbbinn.write_ros(sc.map, d / "map.yaml")
+    return sc, fmap, d
+
+
+def test_save_and_load_round_trip(learned):
+    sc, fmap, d = learned
+    back, doc = featuremap.load(d / "fm.json", sc.map)
+    assert [n[1:] for n in back.neurons] == [n[1:] for n in fmap.neurons]
+    assert np.array_equal(back.matrix(), fmap.matrix())
+    assert back.representativeness() == fmap.representativeness()
+    assert doc["schema"] == "flbbinn/feature-map" and len(doc["feature_neurons"]) == len(fmap.neurons)
+
+
+def test_an_edited_map_loads_as_edited_and_a_foreign_map_is_refused(learned, tmp_path):
+    sc, fmap, d = learned
+    doc = json.loads((d / "fm.json").read_text())
+    doc["feature_neurons"] = doc["feature_neurons"][:-1]
+    (tmp_path / "e.json").write_text(json.dumps(doc))
+    back, _ = featuremap.load(tmp_path / "e.json", sc.map)
+    assert len(back.neurons) == len(fmap.neurons) - 1
+    other = flbbinn.OccupancyMap.from_blocked(np.zeros((70, 70), bool))
+    with pytest.raises(MapError, match="learned on another map"):
+        featuremap.load(d / "fm.json", other)
+    doc["feature_neurons"].append({"cell": [20, 25]})  # inside block A
+    (tmp_path / "b.json").write_text(json.dumps(doc))
+    with pytest.raises(FlbbinnError, match="feature neuron .* is inside an obstacle"):
+        featuremap.load(tmp_path / "b.json", sc.map)
+
+
+def test_plans_are_clear_and_failures_typed(learned):
+    sc, fmap, _ = learned
+    land = fmap.landscape()
+    rng = np.random.default_rng(1)
+    free = np.argwhere(land >= 0)
+    planned = 0
+    for _ in range(60):
+        (j0, i0), (j1, i1) = free[rng.integers(len(free), size=2)]
+        try:
+            wps, via, length = fmap.plan((int(i0), int(j0)), (int(i1), int(j1)))
+        except NoPathError:
+            continue
+        planned += 1
+        assert wps[0] == (i0, j0) and wps[-1] == (i1, j1)
+        for (a, b), (c, e) in zip(wps, wps[1:]):
+            # an independent dense sample of each segment stays on non-negative cells
+            for t in np.linspace(0, 1, 400):
+                x, y = a + 0.5 + t * (c - a), b + 0.5 + t * (e - b)
+                assert land[int(np.floor(y)), int(np.floor(x))] >= 0
+        assert length >= np.hypot(i1 - i0, j1 - j0) - 1e-9
+    assert planned >= 50
+    with pytest.raises(StartBlockedError):
+        fmap.plan((20, 25), (1, 1))
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "flbbinn.cli", *map(str, args)], capture_output=True, text=True)
+
+
+def test_learn_and_plan_commands(learned, tmp_path):
+    sc, fmap, d = learned
+    r = cli("learn", SCENARIOS / "paper" / "static.yaml", "--out", tmp_path / "fm.json")
+    assert r.returncode == 0, r.stderr
+    r = cli("plan", d / "map.yaml", "34.5,1.5", "59.5,51.5", "--feature-map", tmp_path / "fm.json", "--json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["path"][0] == [34.5, 1.5] and doc["path"][-1] == [59.5, 51.5]
+    assert doc["length_m"] >= np.hypot(25, 50)
+    r = cli("plan", d / "map.yaml", "20.5,25.5", "59.5,51.5", "--feature-map", tmp_path / "fm.json")
+    assert r.returncode == 1 and "start" in r.stderr
+    r = cli("plan", d / "map.yaml", "1,2,3", "59.5,51.5")
+    assert r.returncode == 2
+
+
+@needs_shared
+def test_plan_on_a_movingai_map_in_its_own_cells(maps_dir):
+    r = cli("plan", maps_dir / "movingai" / "den312d.map", "51,59", "55,22", "--cells", "--json", "--sigma", "-1.5", "--missions", "12")
+    assert r.returncode == 0, r.stderr
+    assert "learning one from 12 random BINN missions" in r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["path"][0] == [51, 59] and doc["path"][-1] == [55, 22]
+    m = flbbinn.read_movingai(maps_dir / "movingai" / "den312d.map")
+    for x, y in doc["path"]:
+        assert not m.blocked[m.height - 1 - y, x]
