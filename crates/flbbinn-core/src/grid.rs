@@ -12,16 +12,7 @@ use crate::error::{check_range, Error, Result};
 pub type Cell = (usize, usize);
 
 /// The eight neighbour offsets, orthogonal first, then diagonal.
-pub const NEIGHBORS8: [(i64, i64); 8] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (-1, 1),
-    (1, -1),
-    (-1, -1),
-];
+pub const NEIGHBORS8: [(i64, i64); 8] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, 1), (1, -1), (-1, -1)];
 
 /// Largest grid the core accepts (cells); beyond this every structure needs gigabytes.
 pub const MAX_CELLS: usize = 1 << 30;
@@ -39,7 +30,13 @@ pub struct Grid {
 impl Grid {
     /// A grid of free cells.
     pub fn new(width: usize, height: usize, resolution_m: f64, origin_m: (f64, f64)) -> Result<Self> {
-        Self::from_blocked(width, height, resolution_m, origin_m, vec![false; width.saturating_mul(height)])
+        Self::from_blocked(
+            width,
+            height,
+            resolution_m,
+            origin_m,
+            vec![false; width.saturating_mul(height)],
+        )
     }
 
     /// A grid from a row-major (bottom row first) blocked mask.
@@ -76,7 +73,13 @@ impl Grid {
         }
         check_range("origin_x_m", origin_m.0, -1e9, 1e9)?;
         check_range("origin_y_m", origin_m.1, -1e9, 1e9)?;
-        Ok(Self { width, height, resolution_m, origin_m, blocked })
+        Ok(Self {
+            width,
+            height,
+            resolution_m,
+            origin_m,
+            blocked,
+        })
     }
 
     pub fn width(&self) -> usize {
@@ -157,7 +160,10 @@ impl Grid {
     /// Continuous cell coordinates of a world point (cell `(i, j)` spans `[i, i+1)`).
     #[inline]
     pub fn world_to_grid(&self, p: (f64, f64)) -> (f64, f64) {
-        ((p.0 - self.origin_m.0) / self.resolution_m, (p.1 - self.origin_m.1) / self.resolution_m)
+        (
+            (p.0 - self.origin_m.0) / self.resolution_m,
+            (p.1 - self.origin_m.1) / self.resolution_m,
+        )
     }
 
     /// The cell containing a world point, which may lie off the map.

@@ -91,12 +91,23 @@ pub fn supercover(
 /// Whether the segment `a -> b` (continuous cell coordinates) is collision-free through
 /// the landscape: every cell it touches is on the map and has activity >= 0.
 pub fn segment_clear(field: &Field, a: (f64, f64), b: (f64, f64)) -> bool {
-    supercover(a, b, field.width(), field.height(), |c| field.activity(c) >= 0.0, |_, _| false)
+    supercover(
+        a,
+        b,
+        field.width(),
+        field.height(),
+        |c| field.activity(c) >= 0.0,
+        |_, _| false,
+    )
 }
 
 /// The same test between two cell centres.
 pub fn cells_see_each_other(field: &Field, a: Cell, b: Cell) -> bool {
-    segment_clear(field, (a.0 as f64 + 0.5, a.1 as f64 + 0.5), (b.0 as f64 + 0.5, b.1 as f64 + 0.5))
+    segment_clear(
+        field,
+        (a.0 as f64 + 0.5, a.1 as f64 + 0.5),
+        (b.0 as f64 + 0.5, b.1 as f64 + 0.5),
+    )
 }
 
 #[cfg(test)]
@@ -143,7 +154,14 @@ mod tests {
     fn landscape_check_sees_negative_cells() {
         let mut g = Grid::new(10, 10, 1.0, (0.0, 0.0)).unwrap();
         g.set_blocked((5, 5), true);
-        let mut f = Field::new(&g, crate::FieldParams { a: 10.0, ..Default::default() }).unwrap();
+        let mut f = Field::new(
+            &g,
+            crate::FieldParams {
+                a: 10.0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         f.set_targets(&[(1, 1)]).unwrap();
         f.solve_steady(1e-12, 10_000).unwrap();
         assert!(!cells_see_each_other(&f, (5, 0), (5, 9)));

@@ -10,7 +10,10 @@ fn room(w: usize, h: usize) -> Grid {
 }
 
 fn binn(a: f64) -> FieldParams {
-    FieldParams { a, ..FieldParams::default() }
+    FieldParams {
+        a,
+        ..FieldParams::default()
+    }
 }
 
 /// A serpentine of corridors `width` cells wide separated by one-cell walls, with
@@ -35,7 +38,10 @@ fn serpentine(n: usize, width: usize) -> (Grid, Cell, Cell) {
     // the last band may be cut off by the map edge: find the far end by distance
     let target = (0, 0);
     let d = dijkstra::distances(&g, &[target]);
-    let far = (0..g.len()).filter(|&k| d[k].is_finite()).max_by(|&a, &b| d[a].total_cmp(&d[b])).unwrap();
+    let far = (0..g.len())
+        .filter(|&k| d[k].is_finite())
+        .max_by(|&a, &b| d[a].total_cmp(&d[b]))
+        .unwrap();
     let far = g.cell_of(far);
     (g, target, far)
 }
@@ -77,7 +83,15 @@ fn steady_state_matches_closed_form_everywhere() {
         for j in 5..25 {
             g.set_blocked((20, j), true);
         }
-        let mut f = Field::new(&g, FieldParams { a, beta: 1.0, ..FieldParams::default() }).unwrap();
+        let mut f = Field::new(
+            &g,
+            FieldParams {
+                a,
+                beta: 1.0,
+                ..FieldParams::default()
+            },
+        )
+        .unwrap();
         f.set_targets(&[(3, 4)]).unwrap();
         let rep = f.solve_steady(1e-13, 10_000).unwrap();
         assert!(rep.converged, "{rep:?}");
@@ -165,7 +179,10 @@ fn exact_step_is_stable_where_euler_diverges() {
 
 #[test]
 fn obstacle_free_activity_falls_strictly_with_path_distance() {
-    let p = FieldParams { a: 6.83 * 1.0 * 1.0 + 0.01, ..FieldParams::default() };
+    let p = FieldParams {
+        a: 6.83 * 1.0 * 1.0 + 0.01,
+        ..FieldParams::default()
+    };
     assert!(p.decays());
     // (A, width of the edge band left out): the map edge depresses activity over a
     // band that widens with the decay length, which diverges as A -> 6.83 mu B.
@@ -203,7 +220,12 @@ fn obstacle_free_activity_falls_strictly_with_path_distance() {
                 }
             }
         }
-        assert!(bad.is_empty(), "A = {a}: {} steps toward the target do not climb, e.g. {:?}", bad.len(), &bad[..bad.len().min(5)]);
+        assert!(
+            bad.is_empty(),
+            "A = {a}: {} steps toward the target do not climb, e.g. {:?}",
+            bad.len(),
+            &bad[..bad.len().min(5)]
+        );
     }
 }
 
@@ -232,7 +254,11 @@ fn climbing_reaches_the_target_from_everywhere_on_512() {
         let rep = f.solve_steady(1e-12, 100_000).unwrap();
         assert!(rep.converged, "A = {a}: {rep:?}");
         let checked = assert_no_stall(&f, &g, target);
-        eprintln!("A = {a}: {} sweeps, {checked} cells climb, far end {:.0} cells of path away", rep.sweeps, d[g.index(far)]);
+        eprintln!(
+            "A = {a}: {} sweeps, {checked} cells climb, far end {:.0} cells of path away",
+            rep.sweeps,
+            d[g.index(far)]
+        );
         assert!(checked > 100_000);
         let (end, steps) = climb(&f, &g, far, 1_000_000);
         assert_eq!(end, target, "A = {a}: stopped after {steps} steps");

@@ -6,13 +6,25 @@ use flbbinn_core::sim::{run, ComputeModel, EventKind, RobotSpec, SimConfig, Time
 use flbbinn_core::{Error, Field};
 
 fn robot(x: f64, y: f64) -> RobotSpec {
-    RobotSpec { start_m: (x, y), speed_mps: 1.0, radius_m: 0.3, fail_at_s: None }
+    RobotSpec {
+        start_m: (x, y),
+        speed_mps: 1.0,
+        radius_m: 0.3,
+        fail_at_s: None,
+    }
 }
 
 fn config(a: f64, max_time_s: f64) -> SimConfig {
     SimConfig {
-        field: FieldParams { a, ..FieldParams::default() },
-        time: TimeModel { control_period_s: 0.1, compute: ComputeModel::UpdatesPerSecond(20.0), max_time_s },
+        field: FieldParams {
+            a,
+            ..FieldParams::default()
+        },
+        time: TimeModel {
+            control_period_s: 0.1,
+            compute: ComputeModel::UpdatesPerSecond(20.0),
+            max_time_s,
+        },
         ..SimConfig::default()
     }
 }
@@ -70,7 +82,10 @@ fn a_failed_robot_gives_its_target_to_another() {
     let targets = [(6.5, 5.5), (19.5, 5.5)];
     let out = run(&g, &robots, &targets, &config(10.0, 200.0), |_| true).unwrap();
     assert!((out.robots[0].failed_at_s.unwrap() - 1.0).abs() < 1e-9);
-    assert!(out.events.iter().any(|e| e.kind == EventKind::Failure && e.robot == Some(0)));
+    assert!(out
+        .events
+        .iter()
+        .any(|e| e.kind == EventKind::Failure && e.robot == Some(0)));
     assert_eq!(out.targets[0].rescued_by, Some(1), "{:?}", out.events);
     assert!(out.success);
 }
@@ -88,7 +103,9 @@ fn a_robot_at_a_true_local_maximum_reports_a_stall() {
     f.solve_steady(1e-15, 50_000).unwrap();
     let max = (0..g.len())
         .map(|k| g.cell_of(k))
-        .find(|&c| c != target && !g.is_blocked(c) && f.command_neuron(c, |_, dx, dy| g.step_allowed(c, dx, dy)).is_none())
+        .find(|&c| {
+            c != target && !g.is_blocked(c) && f.command_neuron(c, |_, dx, dy| g.step_allowed(c, dx, dy)).is_none()
+        })
         .expect("a local maximum");
     let start = g.cell_center(max);
     // A slow robot, so that the field settles (a few seconds of neural time) before it
@@ -101,7 +118,11 @@ fn a_robot_at_a_true_local_maximum_reports_a_stall() {
     assert!(out.robots[0].stalls >= 1);
     assert!(out.events.iter().any(|e| e.kind == EventKind::Stall));
     // it waited at the maximum (as plain BINN does) instead of wandering off
-    let far = out.robots[0].trajectory.iter().map(|p| ((p.1 - start.0).powi(2) + (p.2 - start.1).powi(2)).sqrt()).fold(0.0, f64::max);
+    let far = out.robots[0]
+        .trajectory
+        .iter()
+        .map(|p| ((p.1 - start.0).powi(2) + (p.2 - start.1).powi(2)).sqrt())
+        .fold(0.0, f64::max);
     assert!(far < 3.0, "wandered {far} m");
 }
 
@@ -145,11 +166,33 @@ fn robots_learn_feature_neurons_while_they_rescue() {
         }
     }
     let robots = [robot(2.5, 2.5), robot(47.5, 37.5)];
-    let targets = [(45.5, 3.5), (3.5, 36.5), (22.5, 15.5), (38.5, 30.5), (20.5, 35.5), (44.5, 18.5)];
-    let landscape = safety_field(&g, FieldParams { a: 10.0, beta: 1.0, ..FieldParams::default() }).unwrap();
+    let targets = [
+        (45.5, 3.5),
+        (3.5, 36.5),
+        (22.5, 15.5),
+        (38.5, 30.5),
+        (20.5, 35.5),
+        (44.5, 18.5),
+    ];
+    let landscape = safety_field(
+        &g,
+        FieldParams {
+            a: 10.0,
+            beta: 1.0,
+            ..FieldParams::default()
+        },
+    )
+    .unwrap();
     let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
-    let mut learning = Learning { set: &mut set, landscape: &landscape, history: Vec::new() };
-    let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut learning), |_| true).unwrap();
+    let mut learning = Learning {
+        set: &mut set,
+        landscape: &landscape,
+        history: Vec::new(),
+    };
+    let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut learning), |_| {
+        true
+    })
+    .unwrap();
     assert!(out.success);
     let h = learning.history.clone();
     assert!(!h.is_empty());

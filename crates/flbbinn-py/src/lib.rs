@@ -112,7 +112,9 @@ impl Field {
     #[pyo3(signature = (tol=1e-12, max_sweeps=100_000))]
     fn solve_steady<'py>(&mut self, py: Python<'py>, tol: f64, max_sweeps: usize) -> PyResult<Bound<'py, PyDict>> {
         let inner = &mut self.inner;
-        let r = py.detach(|| inner.solve_steady(tol, max_sweeps)).map_err(|e| to_py(py, e))?;
+        let r = py
+            .detach(|| inner.solve_steady(tol, max_sweeps))
+            .map_err(|e| to_py(py, e))?;
         let d = PyDict::new(py);
         d.set_item("sweeps", r.sweeps)?;
         d.set_item("max_change", r.max_change)?;
@@ -132,7 +134,12 @@ impl Field {
 
     /// ln of the positive part of the activity (height, width); -inf where <= 0.
     fn ln_positive<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        to_2d(py, self.inner.ln_positive_grid(), self.inner.width(), self.inner.height())
+        to_2d(
+            py,
+            self.inner.ln_positive_grid(),
+            self.inner.width(),
+            self.inner.height(),
+        )
     }
 
     #[getter]
@@ -184,11 +191,19 @@ impl FeatureMap {
     /// channel thresholds (th_theta_deg, th1, th2 in cells).
     #[new]
     #[pyo3(signature = (blocked, params=None, features=None))]
-    fn new(py: Python<'_>, blocked: PyReadonlyArray2<'_, bool>, params: Option<&Bound<'_, PyDict>>, features: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        blocked: PyReadonlyArray2<'_, bool>,
+        params: Option<&Bound<'_, PyDict>>,
+        features: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
         let g = grid_from(blocked, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
         let fp = params_from(params)?;
-        let landscape = py.detach(|| core::features::safety_field(&g, fp)).map_err(|e| to_py(py, e))?;
-        let set = core::features::FeatureSet::new(g.width(), g.height(), feature_params_from(features)?).map_err(|e| to_py(py, e))?;
+        let landscape = py
+            .detach(|| core::features::safety_field(&g, fp))
+            .map_err(|e| to_py(py, e))?;
+        let set = core::features::FeatureSet::new(g.width(), g.height(), feature_params_from(features)?)
+            .map_err(|e| to_py(py, e))?;
         Ok(Self { set, landscape })
     }
 
@@ -196,10 +211,23 @@ impl FeatureMap {
     /// map): the matrix and the representation are rebuilt against the landscape.
     #[staticmethod]
     #[pyo3(signature = (blocked, cells, params=None, features=None))]
-    fn from_neurons(py: Python<'_>, blocked: PyReadonlyArray2<'_, bool>, cells: Vec<(usize, usize)>, params: Option<&Bound<'_, PyDict>>, features: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn from_neurons(
+        py: Python<'_>,
+        blocked: PyReadonlyArray2<'_, bool>,
+        cells: Vec<(usize, usize)>,
+        params: Option<&Bound<'_, PyDict>>,
+        features: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
         let g = grid_from(blocked, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
         let landscape = core::features::safety_field(&g, params_from(params)?).map_err(|e| to_py(py, e))?;
-        let set = core::features::FeatureSet::from_neurons(g.width(), g.height(), feature_params_from(features)?, &landscape, &cells).map_err(|e| to_py(py, e))?;
+        let set = core::features::FeatureSet::from_neurons(
+            g.width(),
+            g.height(),
+            feature_params_from(features)?,
+            &landscape,
+            &cells,
+        )
+        .map_err(|e| to_py(py, e))?;
         Ok(Self { set, landscape })
     }
 
@@ -219,7 +247,11 @@ impl FeatureMap {
     fn matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let (ids, m) = self.set.matrix();
         let n = ids.len();
-        let rows: Vec<Vec<f64>> = if n == 0 { Vec::new() } else { m.chunks(n).map(|r| r.to_vec()).collect() };
+        let rows: Vec<Vec<f64>> = if n == 0 {
+            Vec::new()
+        } else {
+            m.chunks(n).map(|r| r.to_vec()).collect()
+        };
         if n == 0 {
             return PyArray2::zeros(py, [0, 0], false);
         }
@@ -237,7 +269,12 @@ impl FeatureMap {
 
     /// Safety-landscape activity (height, width).
     fn landscape<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        to_2d(py, self.landscape.activity_grid(), self.landscape.width(), self.landscape.height())
+        to_2d(
+            py,
+            self.landscape.activity_grid(),
+            self.landscape.width(),
+            self.landscape.height(),
+        )
     }
 
     /// Plans over the feature matrix between two cells; returns (waypoints, via ids,
@@ -248,9 +285,18 @@ impl FeatureMap {
             Ok(p) => Ok((p.waypoints, p.via, p.length)),
             Err(f) => {
                 let (class, msg) = match f {
-                    PlanFailure::StartBlocked => ("StartBlockedError", format!("start {start:?} is off the map or inside the safety ring of an obstacle")),
-                    PlanFailure::GoalBlocked => ("GoalBlockedError", format!("goal {goal:?} is off the map or inside the safety ring of an obstacle")),
-                    PlanFailure::NoPath => ("NoPathError", format!("no collision-free chain of feature neurons joins {start:?} and {goal:?}")),
+                    PlanFailure::StartBlocked => (
+                        "StartBlockedError",
+                        format!("start {start:?} is off the map or inside the safety ring of an obstacle"),
+                    ),
+                    PlanFailure::GoalBlocked => (
+                        "GoalBlockedError",
+                        format!("goal {goal:?} is off the map or inside the safety ring of an obstacle"),
+                    ),
+                    PlanFailure::NoPath => (
+                        "NoPathError",
+                        format!("no collision-free chain of feature neurons joins {start:?} and {goal:?}"),
+                    ),
                 };
                 let cls = py.import("flbbinn.errors")?.getattr(class)?;
                 Err(PyErr::from_value(cls.call1((msg,))?))
@@ -261,7 +307,12 @@ impl FeatureMap {
 
 /// The blocked mask inflated for a robot of radius_m (the core's one inflation rule).
 #[pyfunction]
-fn inflate<'py>(py: Python<'py>, blocked: PyReadonlyArray2<'_, bool>, resolution_m: f64, radius_m: f64) -> PyResult<Bound<'py, PyArray2<bool>>> {
+fn inflate<'py>(
+    py: Python<'py>,
+    blocked: PyReadonlyArray2<'_, bool>,
+    resolution_m: f64,
+    radius_m: f64,
+) -> PyResult<Bound<'py, PyArray2<bool>>> {
     let g = grid_from(blocked, resolution_m, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
     let f = g.inflated(radius_m);
     let rows: Vec<Vec<bool>> = f.blocked_mask().chunks(f.width()).map(|r| r.to_vec()).collect();
@@ -276,10 +327,15 @@ fn field_memory_estimate(width: usize, height: usize) -> u64 {
 
 /// 8-connected path distances (cells) from the sources; inf where unreachable.
 #[pyfunction]
-fn grid_distances<'py>(py: Python<'py>, blocked: PyReadonlyArray2<'_, bool>, sources: Vec<(usize, usize)>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn grid_distances<'py>(
+    py: Python<'py>,
+    blocked: PyReadonlyArray2<'_, bool>,
+    sources: Vec<(usize, usize)>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let g = grid_from(blocked, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
     for &s in &sources {
-        g.check_cell("source", s.0 as i64, s.1 as i64).map_err(|e| to_py(py, e))?;
+        g.check_cell("source", s.0 as i64, s.1 as i64)
+            .map_err(|e| to_py(py, e))?;
     }
     let d = py.detach(|| core::search::dijkstra::distances(&g, &sources));
     Ok(to_2d(py, d, g.width(), g.height()))
@@ -309,7 +365,8 @@ fn simulate<'py>(
     let mut specs = Vec::new();
     for r in &robots {
         let get = |k: &str| -> PyResult<Bound<'py, PyAny>> {
-            r.get_item(k)?.ok_or_else(|| PyKeyError::new_err(format!("robot needs {k:?}")))
+            r.get_item(k)?
+                .ok_or_else(|| PyKeyError::new_err(format!("robot needs {k:?}")))
         };
         specs.push(RobotSpec {
             start_m: get("start_m")?.extract()?,
@@ -336,11 +393,20 @@ fn simulate<'py>(
             tm.compute = ComputeModel::NeuronUpdatesPerSecond(v.extract()?);
         }
     }
-    let config = SimConfig { field: params_from(params)?, time: tm, stall_timeout_s, robot_margin_m };
+    let config = SimConfig {
+        field: params_from(params)?,
+        time: tm,
+        stall_timeout_s,
+        robot_margin_m,
+    };
     let mut py_err: Option<PyErr> = None;
     let mut last_report = -1.0;
     let mut fm = feature_map.as_ref().map(|f| f.borrow_mut());
-    let mut learning = fm.as_deref_mut().map(|f| core::sim::Learning { set: &mut f.set, landscape: &f.landscape, history: Vec::new() });
+    let mut learning = fm.as_deref_mut().map(|f| core::sim::Learning {
+        set: &mut f.set,
+        landscape: &f.landscape,
+        history: Vec::new(),
+    });
     let result = core::sim::run_learning(&grid, &specs, &targets, &config, learning.as_mut(), |p| {
         let Some(cb) = &progress else { return true };
         // report about once a simulated second, and let Ctrl-C through
@@ -366,7 +432,10 @@ fn simulate<'py>(
     let o = result.map_err(|e| to_py(py, e))?;
     let d = outcome_to_dict(py, &o)?;
     if let Some(l) = learning {
-        d.set_item("representativeness", l.history.iter().map(|&(t, r, n)| (t, r, n)).collect::<Vec<_>>())?;
+        d.set_item(
+            "representativeness",
+            l.history.iter().map(|&(t, r, n)| (t, r, n)).collect::<Vec<_>>(),
+        )?;
     }
     Ok(d)
 }
@@ -376,7 +445,10 @@ fn outcome_to_dict<'py>(py: Python<'py>, o: &core::sim::Outcome) -> PyResult<Bou
     let robots = PyList::empty(py);
     for r in &o.robots {
         let rd = PyDict::new(py);
-        rd.set_item("trajectory", r.trajectory.iter().map(|&(t, x, y)| vec![t, x, y]).collect::<Vec<_>>())?;
+        rd.set_item(
+            "trajectory",
+            r.trajectory.iter().map(|&(t, x, y)| vec![t, x, y]).collect::<Vec<_>>(),
+        )?;
         rd.set_item("rescued", r.rescued.clone())?;
         rd.set_item("path_length_m", r.path_length_m)?;
         rd.set_item("mission_time_s", r.mission_time_s)?;
@@ -434,7 +506,13 @@ fn outcome_to_dict<'py>(py: Python<'py>, o: &core::sim::Outcome) -> PyResult<Bou
 /// Field update benchmark: `repeats` synchronous steps on a free width x height field
 /// that has settled around one target; returns the seconds of each update.
 #[pyfunction]
-fn bench_field_update(py: Python<'_>, width: usize, height: usize, repeats: usize, threads: usize) -> PyResult<Vec<f64>> {
+fn bench_field_update(
+    py: Python<'_>,
+    width: usize,
+    height: usize,
+    repeats: usize,
+    threads: usize,
+) -> PyResult<Vec<f64>> {
     let g = Grid::new(width, height, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
     let mut f = core::Field::new(&g, FieldParams::default()).map_err(|e| to_py(py, e))?;
     f.set_targets(&[(width / 2, height / 2)]).map_err(|e| to_py(py, e))?;
@@ -469,7 +547,9 @@ fn bench_memory_bandwidth(py: Python<'_>, bytes: usize, repeats: usize, threads:
     let secs = py.detach(|| {
         pool.install(|| {
             let run = |dst: &mut Vec<f64>| {
-                dst.par_chunks_mut(chunk).zip(src.par_chunks(chunk)).for_each(|(d, s)| d.copy_from_slice(s));
+                dst.par_chunks_mut(chunk)
+                    .zip(src.par_chunks(chunk))
+                    .for_each(|(d, s)| d.copy_from_slice(s));
             };
             run(&mut dst);
             let t = std::time::Instant::now();

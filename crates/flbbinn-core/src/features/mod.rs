@@ -28,7 +28,12 @@ pub struct FeatureParams {
 
 impl Default for FeatureParams {
     fn default() -> Self {
-        Self { th_theta_rad: std::f64::consts::PI / 6.0, th1: 3.0, th2: 5.0, fusion_degree: 3 }
+        Self {
+            th_theta_rad: std::f64::consts::PI / 6.0,
+            th1: 3.0,
+            th2: 5.0,
+            fusion_degree: 3,
+        }
     }
 }
 
@@ -113,7 +118,11 @@ impl FeatureSet {
 
     /// Live feature neurons as (id, cell), in id order.
     pub fn neurons(&self) -> Vec<(usize, Cell)> {
-        self.slots.iter().enumerate().filter_map(|(i, s)| s.map(|c| (i, c))).collect()
+        self.slots
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| s.map(|c| (i, c)))
+            .collect()
     }
 
     pub fn len(&self) -> usize {
@@ -130,7 +139,10 @@ impl FeatureSet {
 
     /// Connections of a feature neuron: (other id, distance in cells).
     pub fn edges(&self, id: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
-        self.adj.get(id).into_iter().flat_map(|m| m.iter().map(|(&h, &d)| (h, d)))
+        self.adj
+            .get(id)
+            .into_iter()
+            .flat_map(|m| m.iter().map(|(&h, &d)| (h, d)))
     }
 
     /// The feature matrix as a dense row-major `n x n` array over the live neurons in id
@@ -156,7 +168,10 @@ impl FeatureSet {
 
     /// Cells represented by a feature neuron.
     pub fn represented_by(&self, id: usize) -> Vec<Cell> {
-        (0..self.rep.len()).filter(|&k| self.rep[k] == id as u32).map(|k| (k % self.width, k / self.width)).collect()
+        (0..self.rep.len())
+            .filter(|&k| self.rep[k] == id as u32)
+            .map(|k| (k % self.width, k / self.width))
+            .collect()
     }
 
     /// R_rep = represented / neurons with activity >= 0 in `field`.
@@ -164,7 +179,9 @@ impl FeatureSet {
         use std::sync::atomic::Ordering::Relaxed;
         let free = match self.free.load(Relaxed) {
             usize::MAX => {
-                let n = (0..self.rep.len()).filter(|&k| field.activity((k % self.width, k / self.width)) >= 0.0).count();
+                let n = (0..self.rep.len())
+                    .filter(|&k| field.activity((k % self.width, k / self.width)) >= 0.0)
+                    .count();
                 self.free.store(n, Relaxed);
                 n
             }
@@ -196,14 +213,30 @@ impl FeatureSet {
     /// (for loading a saved or edited feature map): the feature matrix and the
     /// representation are rebuilt against `field`. Cells off the map or with negative
     /// activity are refused with their index.
-    pub fn from_neurons(width: usize, height: usize, params: FeatureParams, field: &Field, cells: &[Cell]) -> Result<Self> {
+    pub fn from_neurons(
+        width: usize,
+        height: usize,
+        params: FeatureParams,
+        field: &Field,
+        cells: &[Cell],
+    ) -> Result<Self> {
         let mut set = Self::new(width, height, params)?;
         for (k, &c) in cells.iter().enumerate() {
             if c.0 >= width || c.1 >= height {
-                return Err(crate::Error::OutOfBounds { what: format!("feature neuron {k}"), x: c.0 as i64, y: c.1 as i64, width, height });
+                return Err(crate::Error::OutOfBounds {
+                    what: format!("feature neuron {k}"),
+                    x: c.0 as i64,
+                    y: c.1 as i64,
+                    width,
+                    height,
+                });
             }
             if field.activity(c) < 0.0 {
-                return Err(crate::Error::Occupied { what: format!("feature neuron {k}"), x: c.0, y: c.1 });
+                return Err(crate::Error::Occupied {
+                    what: format!("feature neuron {k}"),
+                    x: c.0,
+                    y: c.1,
+                });
             }
             set.add(field, c);
         }
@@ -281,7 +314,10 @@ impl FeatureSet {
             let c = (k % self.width, k / self.width);
             let mut cands: Vec<(f64, usize, Cell)> = live.iter().map(|&(i, f)| (dist(c, f), i, f)).collect();
             cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            match cands.into_iter().find(|&(_, _, f)| field.activity(c) >= 0.0 && cells_see_each_other(field, c, f)) {
+            match cands
+                .into_iter()
+                .find(|&(_, _, f)| field.activity(c) >= 0.0 && cells_see_each_other(field, c, f))
+            {
                 Some((_, i, _)) => self.rep[k] = i as u32,
                 None => {
                     self.rep[k] = NONE;
@@ -292,7 +328,12 @@ impl FeatureSet {
     }
 
     fn drop_negative(&mut self, field: &Field) -> usize {
-        let bad: Vec<usize> = self.neurons().into_iter().filter(|&(_, c)| field.activity(c) < 0.0).map(|(i, _)| i).collect();
+        let bad: Vec<usize> = self
+            .neurons()
+            .into_iter()
+            .filter(|&(_, c)| field.activity(c) < 0.0)
+            .map(|(i, _)| i)
+            .collect();
         for &i in &bad {
             self.remove(field, i);
         }
@@ -309,7 +350,11 @@ impl FeatureSet {
             if self.slots[i].is_none() || self.adj[i].len() <= self.params.fusion_degree {
                 continue;
             }
-            let close: Vec<usize> = self.adj[i].iter().filter(|&(_, &d)| d < self.params.th2).map(|(&h, _)| h).collect();
+            let close: Vec<usize> = self.adj[i]
+                .iter()
+                .filter(|&(_, &d)| d < self.params.th2)
+                .map(|(&h, _)| h)
+                .collect();
             for h in close {
                 if self.slots[h].is_some() && self.slots[i].is_some() && self.replaceable(field, h) {
                     self.remove(field, h);
@@ -322,8 +367,15 @@ impl FeatureSet {
 
     /// Whether every cell `id` represents sees some other feature neuron.
     fn replaceable(&self, field: &Field, id: usize) -> bool {
-        let others: Vec<Cell> = self.neurons().into_iter().filter(|&(i, _)| i != id).map(|(_, c)| c).collect();
-        self.represented_by(id).into_iter().all(|c| others.iter().any(|&f| cells_see_each_other(field, c, f)))
+        let others: Vec<Cell> = self
+            .neurons()
+            .into_iter()
+            .filter(|&(i, _)| i != id)
+            .map(|(_, c)| c)
+            .collect();
+        self.represented_by(id)
+            .into_iter()
+            .all(|c| others.iter().any(|&f| cells_see_each_other(field, c, f)))
     }
 
     /// Mean distance from a cell to a set of cells, d(N) of equation (20).
@@ -406,11 +458,19 @@ impl FeatureSet {
             return Err(PlanFailure::GoalBlocked);
         }
         if cells_see_each_other(field, start, goal) {
-            return Ok(Plan { waypoints: vec![start, goal], via: Vec::new(), length: dist(start, goal) });
+            return Ok(Plan {
+                waypoints: vec![start, goal],
+                via: Vec::new(),
+                length: dist(start, goal),
+            });
         }
         // vertices: feature ids, then start (= n) and goal (= n + 1)
         let n = self.slots.len();
-        let mut adj: Vec<Vec<(usize, f64)>> = self.adj.iter().map(|m| m.iter().map(|(&h, &d)| (h, d)).collect()).collect();
+        let mut adj: Vec<Vec<(usize, f64)>> = self
+            .adj
+            .iter()
+            .map(|m| m.iter().map(|(&h, &d)| (h, d)).collect())
+            .collect();
         adj.push(Vec::new());
         adj.push(Vec::new());
         for (id, c) in self.neurons() {

@@ -19,13 +19,25 @@ fn world(seed: u64) -> (Grid, Field) {
             }
         }
     }
-    let f = safety_field(&g, FieldParams { a: 10.0, beta: 1.0, sigma: -0.5, ..FieldParams::default() }).unwrap();
+    let f = safety_field(
+        &g,
+        FieldParams {
+            a: 10.0,
+            beta: 1.0,
+            sigma: -0.5,
+            ..FieldParams::default()
+        },
+    )
+    .unwrap();
     (g, f)
 }
 
 /// Walks shortest paths between pseudo-random free cells and offers every pose.
 fn learn(g: &Grid, f: &Field, set: &mut FeatureSet, seed: u64, missions: usize, mut after: impl FnMut(&FeatureSet)) {
-    let free: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0 && !g.is_blocked(c)).collect();
+    let free: Vec<Cell> = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .filter(|&c| f.activity(c) >= 0.0 && !g.is_blocked(c))
+        .collect();
     let mut s = seed;
     let mut pick = || {
         s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -33,7 +45,9 @@ fn learn(g: &Grid, f: &Field, set: &mut FeatureSet, seed: u64, missions: usize, 
     };
     for _ in 0..missions {
         let (a, b) = (pick(), pick());
-        let Some((path, _)) = dijkstra::shortest_path(g, a, b) else { continue };
+        let Some((path, _)) = dijkstra::shortest_path(g, a, b) else {
+            continue;
+        };
         for w in path.windows(3) {
             let h = |p: Cell, q: Cell| (q.1 as f64 - p.1 as f64).atan2(q.0 as f64 - p.0 as f64);
             set.offer(f, w[1], h(w[0], w[1]), h(w[1], w[2]));
@@ -62,7 +76,11 @@ fn learning_keeps_every_invariant() {
             last = r;
         });
         let ns = set.neurons();
-        eprintln!("seed {seed}: {} feature neurons, R_rep {:.3}", ns.len(), set.representativeness(&f));
+        eprintln!(
+            "seed {seed}: {} feature neurons, R_rep {:.3}",
+            ns.len(),
+            set.representativeness(&f)
+        );
         assert!(ns.len() >= 3, "seed {seed}: {} feature neurons", ns.len());
         for &(i, c) in &ns {
             assert!(f.activity(c) >= 0.0);
@@ -93,7 +111,11 @@ fn learning_keeps_every_invariant() {
         // every represented cell has the nearest feature neuron it can see
         for k in 0..g.len() {
             let c = g.cell_of(k);
-            let best = ns.iter().filter(|&&(_, fc)| f.activity(c) >= 0.0 && cells_see_each_other(&f, c, fc)).map(|&(_, fc)| dist(c, fc)).fold(f64::INFINITY, f64::min);
+            let best = ns
+                .iter()
+                .filter(|&&(_, fc)| f.activity(c) >= 0.0 && cells_see_each_other(&f, c, fc))
+                .map(|&(_, fc)| dist(c, fc))
+                .fold(f64::INFINITY, f64::min);
             match set.representative(c) {
                 Some(r) => assert!((dist(c, set.cell(r).unwrap()) - best).abs() < 1e-12),
                 None => assert!(best.is_infinite(), "{c:?} sees a feature neuron but is unrepresented"),
@@ -135,7 +157,10 @@ fn plans_are_chains_of_clear_segments() {
     let (g, f) = world(1);
     let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
     learn(&g, &f, &mut set, 17, 30, |_| {});
-    let free: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0).collect();
+    let free: Vec<Cell> = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .filter(|&c| f.activity(c) >= 0.0)
+        .collect();
     let (mut ok, mut straight) = (0, 0);
     for k in 0..200 {
         let (a, b) = (free[(k * 7919) % free.len()], free[(k * 104_729 + 13) % free.len()]);
@@ -147,7 +172,12 @@ fn plans_are_chains_of_clear_segments() {
                 assert_eq!(*p.waypoints.last().unwrap(), b);
                 let mut len = 0.0;
                 for w in p.waypoints.windows(2) {
-                    assert!(cells_see_each_other(&f, w[0], w[1]), "segment {:?} -> {:?} is blocked", w[0], w[1]);
+                    assert!(
+                        cells_see_each_other(&f, w[0], w[1]),
+                        "segment {:?} -> {:?} is blocked",
+                        w[0],
+                        w[1]
+                    );
                     len += dist(w[0], w[1]);
                 }
                 assert!((len - p.length).abs() < 1e-9);
@@ -160,7 +190,10 @@ fn plans_are_chains_of_clear_segments() {
     eprintln!("{ok}/200 planned ({straight} straight)");
     assert!(ok > 150, "only {ok} of 200 queries planned");
     // a blocked start or goal is a typed failure
-    let blocked = (0..g.len()).map(|k| g.cell_of(k)).find(|&c| f.activity(c) < 0.0).unwrap();
+    let blocked = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .find(|&c| f.activity(c) < 0.0)
+        .unwrap();
     assert_eq!(set.plan(&f, blocked, free[0]), Err(PlanFailure::StartBlocked));
     assert_eq!(set.plan(&f, free[0], blocked), Err(PlanFailure::GoalBlocked));
 }
@@ -172,14 +205,35 @@ fn plans_are_chains_of_clear_segments() {
 /// negative (-4.6e-4). SPEC measured 0 / 1 / 2 with a target in the field.
 #[test]
 fn safety_ring_width_follows_sigma() {
-    for (a, sigma, width) in [(5.0, -1.5, 0usize), (5.0, -0.5, 1), (5.0, -0.1, 3), (10.0, -1.5, 0), (10.0, -0.5, 1), (10.0, -0.1, 2)] {
+    for (a, sigma, width) in [
+        (5.0, -1.5, 0usize),
+        (5.0, -0.5, 1),
+        (5.0, -0.1, 3),
+        (10.0, -1.5, 0),
+        (10.0, -0.5, 1),
+        (10.0, -0.1, 2),
+    ] {
         let mut g = Grid::new(20, 9, 1.0, (0.0, 0.0)).unwrap();
         for i in 0..20 {
             g.set_blocked((i, 0), true);
         }
-        let f = safety_field(&g, FieldParams { a, beta: 1.0, sigma, ..FieldParams::default() }).unwrap();
+        let f = safety_field(
+            &g,
+            FieldParams {
+                a,
+                beta: 1.0,
+                sigma,
+                ..FieldParams::default()
+            },
+        )
+        .unwrap();
         let ring = (1..9).take_while(|&j| f.activity((10, j)) < 0.0).count();
-        assert_eq!(ring, width, "A = {a}, sigma = {sigma}: column {:?}", (1..9).map(|j| f.activity((10, j))).collect::<Vec<_>>());
+        assert_eq!(
+            ring,
+            width,
+            "A = {a}, sigma = {sigma}: column {:?}",
+            (1..9).map(|j| f.activity((10, j))).collect::<Vec<_>>()
+        );
         assert_eq!(f.activity((10, 8)), 0.0);
     }
 }
@@ -198,6 +252,9 @@ fn a_set_rebuilt_from_its_neurons_is_the_same() {
         let d = |s: &FeatureSet| s.representative(c).map(|r| dist(c, s.cell(r).unwrap()));
         assert_eq!(d(&back), d(&set));
     }
-    let blocked = (0..g.len()).map(|k| g.cell_of(k)).find(|&c| f.activity(c) < 0.0).unwrap();
+    let blocked = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .find(|&c| f.activity(c) < 0.0)
+        .unwrap();
     assert!(FeatureSet::from_neurons(g.width(), g.height(), FeatureParams::default(), &f, &[blocked]).is_err());
 }

@@ -85,15 +85,7 @@ fn pos(v: f64) -> f64 {
 /// seconds (`f64::INFINITY` gives the steady-state value zeta*). Returns the new `z`
 /// and, when the new activity is below [`TINY`], its log positive part to store.
 #[inline(always)]
-pub(crate) fn update(
-    c: &Consts,
-    z: &[f64],
-    lz: &[f64],
-    k: usize,
-    pw: usize,
-    input: i8,
-    dt: f64,
-) -> (f64, Option<f64>) {
+pub(crate) fn update(c: &Consts, z: &[f64], lz: &[f64], k: usize, pw: usize, input: i8, dt: f64) -> (f64, Option<f64>) {
     let (n, s) = (k + pw, k - pw);
     let zo = [z[k + 1], z[k - 1], z[n], z[s]];
     let zd = [z[n + 1], z[n - 1], z[s + 1], z[s - 1]];
@@ -105,8 +97,7 @@ pub(crate) fn update(
     let mut si = 0.0;
     if c.safety {
         let g = |v: f64| pos(c.sigma - v);
-        si = c.vo * (g(zo[0]) + g(zo[1]) + g(zo[2]) + g(zo[3]))
-            + c.vd * (g(zd[0]) + g(zd[1]) + g(zd[2]) + g(zd[3]));
+        si = c.vo * (g(zo[0]) + g(zo[1]) + g(zo[2]) + g(zo[3])) + c.vd * (g(zd[0]) + g(zd[1]) + g(zd[2]) + g(zd[3]));
     }
     if input == INPUT_INHIBIT {
         si += c.e;
@@ -250,20 +241,46 @@ fn row_pass<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64],
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,fma")]
-unsafe fn row_pass_avx512<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64], inp: &[i8], out: &mut [f64], dt: f64) {
+unsafe fn row_pass_avx512<const SAFETY: bool>(
+    c: &Consts,
+    up: &[f64],
+    mid: &[f64],
+    dn: &[f64],
+    inp: &[i8],
+    out: &mut [f64],
+    dt: f64,
+) {
     row_pass::<SAFETY>(c, up, mid, dn, inp, out, dt)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn row_pass_avx2<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64], inp: &[i8], out: &mut [f64], dt: f64) {
+unsafe fn row_pass_avx2<const SAFETY: bool>(
+    c: &Consts,
+    up: &[f64],
+    mid: &[f64],
+    dn: &[f64],
+    inp: &[i8],
+    out: &mut [f64],
+    dt: f64,
+) {
     row_pass::<SAFETY>(c, up, mid, dn, inp, out, dt)
 }
 
 /// Computes padded row `row` of the next state: the vectorised pass, then the exact
 /// scalar path for the few neurons it left, and the log part of tiny activity.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn step_row(c: &Consts, z: &[f64], lz: &[f64], input: &[i8], pw: usize, row: usize, out: &mut [f64], lout: &mut [f64], dt: f64) {
+pub(crate) fn step_row(
+    c: &Consts,
+    z: &[f64],
+    lz: &[f64],
+    input: &[i8],
+    pw: usize,
+    row: usize,
+    out: &mut [f64],
+    lout: &mut [f64],
+    dt: f64,
+) {
     let base = row * pw;
     let (up, mid, dn) = (&z[base - pw..base], &z[base..base + pw], &z[base + pw..base + 2 * pw]);
     let inp = &input[base..base + pw];

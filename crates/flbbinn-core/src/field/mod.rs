@@ -17,6 +17,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::grid::{Cell, Grid, NEIGHBORS8};
+use crate::search::MinItem as HeapItem;
 use kernel::{Consts, INPUT_FREE, INPUT_INHIBIT, INPUT_TARGET, TINY};
 pub use params::FieldParams;
 
@@ -40,7 +41,9 @@ impl ActivityKey {
 
 impl Ord for ActivityKey {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.positive.cmp(&other.positive).then(self.value.total_cmp(&other.value))
+        self.positive
+            .cmp(&other.positive)
+            .then(self.value.total_cmp(&other.value))
     }
 }
 impl PartialOrd for ActivityKey {
@@ -292,7 +295,11 @@ impl Field {
         let mut pre = vec![0.0; self.z.len()];
         let mut predict = true;
         let (pw, c) = (self.pw, self.consts);
-        let mut report = SteadyReport { sweeps: 0, max_change: f64::INFINITY, converged: false };
+        let mut report = SteadyReport {
+            sweeps: 0,
+            max_change: f64::INFINITY,
+            converged: false,
+        };
         while report.sweeps < max_sweeps {
             let mut change: f64 = 0.0;
             // Activity far from a target is a product of ratios along the path to it,
@@ -307,7 +314,16 @@ impl Field {
             let sweep = if predict { report.sweeps } else { usize::MAX - 1 };
             for (p, &k) in order.iter().enumerate() {
                 let pre_k = if predict && stamp[k] == sweep { pre[k] } else { 0.0 };
-                let nbs = [k + 1, k - 1, k + pw, k - pw, k + pw + 1, k + pw - 1, k - pw + 1, k - pw - 1];
+                let nbs = [
+                    k + 1,
+                    k - 1,
+                    k + pw,
+                    k - pw,
+                    k + pw + 1,
+                    k + pw - 1,
+                    k - pw + 1,
+                    k - pw - 1,
+                ];
                 let input = &self.input;
                 let later: [bool; 8] = nbs.map(|nb| rank[nb] > p && rank[nb] != usize::MAX && input[nb] == INPUT_FREE);
                 if pre_k != 0.0 {
@@ -399,7 +415,11 @@ impl Field {
                     continue;
                 }
                 let nk = nj as usize * pw + ni as usize;
-                let nd = d + if dx != 0 && dy != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+                let nd = d + if dx != 0 && dy != 0 {
+                    std::f64::consts::SQRT_2
+                } else {
+                    1.0
+                };
                 if nd < dist[nk] {
                     dist[nk] = nd;
                     heap.push(HeapItem(nd, nk));
@@ -436,9 +456,15 @@ impl Field {
         let k = self.pidx(c);
         let l = self.ln_positive(c);
         if l > f64::NEG_INFINITY {
-            ActivityKey { positive: true, value: l }
+            ActivityKey {
+                positive: true,
+                value: l,
+            }
         } else {
-            ActivityKey { positive: false, value: self.z[k] }
+            ActivityKey {
+                positive: false,
+                value: self.z[k],
+            }
         }
     }
 
@@ -518,18 +544,4 @@ fn difference(z0: f64, l0: f64, z1: f64, l1: Option<f64>) -> f64 {
         return (z1 - z0).abs().max(f64::MIN_POSITIVE);
     }
     (l1 - l0).abs() / l0.abs().max(1.0)
-}
-
-#[derive(PartialEq)]
-struct HeapItem(f64, usize);
-impl Eq for HeapItem {}
-impl PartialOrd for HeapItem {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for HeapItem {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-    }
 }

@@ -26,7 +26,15 @@ pub struct FieldParams {
 
 impl Default for FieldParams {
     fn default() -> Self {
-        Self { a: 5.0, b: 1.0, d: 1.0, mu: 1.0, e: 70.0, sigma: -0.5, beta: 0.0 }
+        Self {
+            a: 5.0,
+            b: 1.0,
+            d: 1.0,
+            mu: 1.0,
+            e: 70.0,
+            sigma: -0.5,
+            beta: 0.0,
+        }
     }
 }
 
@@ -49,7 +57,8 @@ impl FieldParams {
             return Err(Error::InvalidParameter {
                 name: "sigma",
                 value: self.sigma,
-                reason: "must be <= 0: a positive threshold makes every weakly active neuron inhibit its neighbours".into(),
+                reason: "must be <= 0: a positive threshold makes every weakly active neuron inhibit its neighbours"
+                    .into(),
             });
         }
         if self.mu == 0.0 {
@@ -81,12 +90,21 @@ mod tests {
     #[test]
     fn defaults_are_valid_and_bad_values_named() {
         FieldParams::default().validate().unwrap();
-        let p = FieldParams { a: f64::NAN, ..Default::default() };
+        let p = FieldParams {
+            a: f64::NAN,
+            ..Default::default()
+        };
         let e = p.validate().unwrap_err().to_string();
         assert!(e.contains("A = NaN"), "{e}");
-        let p = FieldParams { beta: 2.0, ..Default::default() };
+        let p = FieldParams {
+            beta: 2.0,
+            ..Default::default()
+        };
         assert!(p.validate().unwrap_err().to_string().contains("beta"));
-        let p = FieldParams { sigma: 0.5, ..Default::default() };
+        let p = FieldParams {
+            sigma: 0.5,
+            ..Default::default()
+        };
         assert!(p.validate().is_err());
     }
 }

@@ -1,24 +1,11 @@
 //! Exact 8-connected shortest paths on a grid: unit orthogonal steps, sqrt 2 diagonal
 //! steps, no corner cutting (the metric of the MovingAI `.scen` optimal lengths).
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use crate::grid::{Cell, Grid, NEIGHBORS8};
+use super::MinItem as Item;
 
-#[derive(PartialEq)]
-struct Item(f64, usize);
-impl Eq for Item {}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Item {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-    }
-}
+use crate::grid::{Cell, Grid, NEIGHBORS8};
 
 /// Path distance (in cells) from the nearest source to every cell; `inf` where
 /// unreachable or blocked.
@@ -42,7 +29,11 @@ pub fn distances(grid: &Grid, sources: &[Cell]) -> Vec<f64> {
                 continue;
             }
             let n = grid.index(((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize));
-            let nd = d + if dx != 0 && dy != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+            let nd = d + if dx != 0 && dy != 0 {
+                std::f64::consts::SQRT_2
+            } else {
+                1.0
+            };
             if nd < dist[n] {
                 dist[n] = nd;
                 heap.push(Item(nd, n));
@@ -68,7 +59,11 @@ pub fn shortest_path(grid: &Grid, start: Cell, goal: Cell) -> Option<(Vec<Cell>,
                 continue;
             }
             let n = ((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize);
-            let step = if dx != 0 && dy != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+            let step = if dx != 0 && dy != 0 {
+                std::f64::consts::SQRT_2
+            } else {
+                1.0
+            };
             let v = dist[grid.index(n)] + step;
             if v < best.0 {
                 best = (v, n);

@@ -1,22 +1,9 @@
 //! Shortest paths on small weighted graphs (the feature graph): Dijkstra with a binary
 //! heap over adjacency lists of non-negative weights.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-#[derive(PartialEq)]
-struct Item(f64, usize);
-impl Eq for Item {}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Item {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-    }
-}
+use super::MinItem as Item;
 
 /// Shortest path from `source` to `target`: the vertices in order and the total weight,
 /// or `None` when `target` is unreachable. `adj[v]` lists `(u, w)` with `w >= 0`.

@@ -19,7 +19,11 @@ fn norm(a: P2) -> f64 {
 pub fn point_segment(p: P2, a: P2, b: P2) -> f64 {
     let ab = sub(b, a);
     let l2 = dot(ab, ab);
-    let t = if l2 > 0.0 { (dot(sub(p, a), ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        (dot(sub(p, a), ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     norm(sub(p, (a.0 + t * ab.0, a.1 + t * ab.1)))
 }
 
@@ -127,7 +131,11 @@ pub fn motion_distance(m1: &Motion, m2: &Motion) -> f64 {
         let r0 = sub(a0, b0);
         let dr = sub(sub(a1, b1), r0);
         let l2 = dot(dr, dr);
-        let s = if l2 > 0.0 { (-dot(r0, dr) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        let s = if l2 > 0.0 {
+            (-dot(r0, dr) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         best = best.min(norm((r0.0 + s * dr.0, r0.1 + s * dr.1)));
     }
     best

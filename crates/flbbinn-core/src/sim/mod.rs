@@ -56,7 +56,11 @@ pub struct TimeModel {
 
 impl Default for TimeModel {
     fn default() -> Self {
-        Self { control_period_s: 0.1, compute: ComputeModel::UpdatesPerSecond(20.0), max_time_s: 600.0 }
+        Self {
+            control_period_s: 0.1,
+            compute: ComputeModel::UpdatesPerSecond(20.0),
+            max_time_s: 600.0,
+        }
     }
 }
 
@@ -73,7 +77,12 @@ pub struct SimConfig {
 
 impl Default for SimConfig {
     fn default() -> Self {
-        Self { field: FieldParams::default(), time: TimeModel::default(), stall_timeout_s: 5.0, robot_margin_m: 0.05 }
+        Self {
+            field: FieldParams::default(),
+            time: TimeModel::default(),
+            stall_timeout_s: 5.0,
+            robot_margin_m: 0.05,
+        }
     }
 }
 
@@ -198,7 +207,13 @@ pub struct Learning<'a> {
 }
 
 /// Validates a problem and runs it to the end (all rescued, or `max_time_s`).
-pub fn run(grid: &Grid, robots: &[RobotSpec], targets: &[P2], config: &SimConfig, progress: impl FnMut(&Progress) -> bool) -> Result<Outcome> {
+pub fn run(
+    grid: &Grid,
+    robots: &[RobotSpec],
+    targets: &[P2],
+    config: &SimConfig,
+    progress: impl FnMut(&Progress) -> bool,
+) -> Result<Outcome> {
     run_learning(grid, robots, targets, config, None, progress)
 }
 
@@ -220,15 +235,20 @@ pub fn run_learning(
         check_range("speed_mps", r.speed_mps, 1e-6, 1e3)?;
         check_range("radius_m", r.radius_m, 0.0, 1e3)?;
         if let Some(f) = r.fail_at_s {
-            check_range("fail_at_s", f, 0.0, 1e9).map_err(|_| Error::InvalidScenario(format!("robots[{i}].fail_at_s = {f} must be a time >= 0")))?;
+            check_range("fail_at_s", f, 0.0, 1e9)
+                .map_err(|_| Error::InvalidScenario(format!("robots[{i}].fail_at_s = {f} must be a time >= 0")))?;
         }
         max_r = max_r.max(r.radius_m);
     }
     // One consistent inflation for the robot footprint: the field and the moves use it.
     let plan = grid.inflated(max_r);
     if let Some(l) = &learning {
-        if (l.set.width(), l.set.height()) != (plan.width(), plan.height()) || (l.landscape.width(), l.landscape.height()) != (plan.width(), plan.height()) {
-            return Err(Error::InvalidScenario("the feature set and its landscape must have the map's size".into()));
+        if (l.set.width(), l.set.height()) != (plan.width(), plan.height())
+            || (l.landscape.width(), l.landscape.height()) != (plan.width(), plan.height())
+        {
+            return Err(Error::InvalidScenario(
+                "the feature set and its landscape must have the map's size".into(),
+            ));
         }
     }
     let mut headings: Vec<Option<f64>> = vec![None; robots.len()];
@@ -236,7 +256,11 @@ pub fn run_learning(
     for (c, &t) in targets.iter().enumerate() {
         let cell = plan.world_to_cell(&format!("targets[{c}]"), t)?;
         if plan.is_blocked(cell) {
-            return Err(Error::Occupied { what: format!("targets[{c}]"), x: cell.0, y: cell.1 });
+            return Err(Error::Occupied {
+                what: format!("targets[{c}]"),
+                x: cell.0,
+                y: cell.1,
+            });
         }
         target_cells.push(cell);
     }
@@ -244,7 +268,11 @@ pub fn run_learning(
     for (i, r) in robots.iter().enumerate() {
         let cell = plan.world_to_cell(&format!("robots[{i}].start"), r.start_m)?;
         if plan.is_blocked(cell) {
-            return Err(Error::Occupied { what: format!("robots[{i}].start"), x: cell.0, y: cell.1 });
+            return Err(Error::Occupied {
+                what: format!("robots[{i}].start"),
+                x: cell.0,
+                y: cell.1,
+            });
         }
         start_cells.push(cell);
     }
@@ -255,7 +283,11 @@ pub fn run_learning(
         let d = dijkstra::distances(&plan, &[tc]);
         let row: Vec<f64> = start_cells.iter().map(|&s| d[plan.index(s)] * res).collect();
         if row.iter().all(|v| !v.is_finite()) {
-            return Err(Error::Unreachable { index: c, x: tc.0, y: tc.1 });
+            return Err(Error::Unreachable {
+                index: c,
+                x: tc.0,
+                y: tc.1,
+            });
         }
         distance_m.push(row);
     }
@@ -292,7 +324,12 @@ pub fn run_learning(
     let q = targets.len();
     let mut outcome_targets: Vec<TargetOutcome> = targets
         .iter()
-        .map(|&p| TargetOutcome { position_m: p, rescued_by: None, time_s: None, first_assigned_to: None })
+        .map(|&p| TargetOutcome {
+            position_m: p,
+            rescued_by: None,
+            time_s: None,
+            first_assigned_to: None,
+        })
         .collect();
     let mut assigned: Vec<Option<usize>> = vec![None; q];
     let mut banned = vec![vec![false; robots.len()]; q];
@@ -310,7 +347,15 @@ pub fn run_learning(
     let mut rescued_count = 0;
 
     // A robot starting on a target rescues it at once.
-    rescue_at(&plan, &target_cells, &mut states, &mut outcome_targets, &mut events, &mut rescued_count, 0.0);
+    rescue_at(
+        &plan,
+        &target_cells,
+        &mut states,
+        &mut outcome_targets,
+        &mut events,
+        &mut rescued_count,
+        0.0,
+    );
 
     while rescued_count < q && t < config.time.max_time_s - 1e-9 {
         let period_end = (periods + 1) as f64 * dt;
@@ -325,7 +370,13 @@ pub fn run_learning(
                         *a = None;
                     }
                 }
-                events.push(Event { time_s: t, kind: EventKind::Failure, robot: Some(i), target: None, detail: "robot broke down; its targets are reassigned".into() });
+                events.push(Event {
+                    time_s: t,
+                    kind: EventKind::Failure,
+                    robot: Some(i),
+                    target: None,
+                    detail: "robot broke down; its targets are reassigned".into(),
+                });
             }
         }
         let clock = Instant::now();
@@ -356,14 +407,21 @@ pub fn run_learning(
             last_update_t = period_end;
         }
         // 2. Assignment of the targets nobody holds, by comparing activity.
-        let robot_cells: Vec<Cell> = states.iter().map(|s| plan.world_to_cell_i(s.pos)).map(|(x, y)| (x as usize, y as usize)).collect();
+        let robot_cells: Vec<Cell> = states
+            .iter()
+            .map(|s| plan.world_to_cell_i(s.pos))
+            .map(|(x, y)| (x as usize, y as usize))
+            .collect();
         let open: Vec<usize> = active.iter().copied().filter(|&c| assigned[c].is_none()).collect();
         if !open.is_empty() {
             let act: Vec<Vec<_>> = open
                 .iter()
                 .map(|&c| {
                     (0..robots.len())
-                        .map(|i| (!banned[c][i] && states[i].out.failed_at_s.is_none()).then(|| fields[c].key(robot_cells[i])))
+                        .map(|i| {
+                            (!banned[c][i] && states[i].out.failed_at_s.is_none())
+                                .then(|| fields[c].key(robot_cells[i]))
+                        })
                         .collect()
                 })
                 .collect();
@@ -373,7 +431,13 @@ pub fn run_learning(
                     if outcome_targets[c].first_assigned_to.is_none() {
                         outcome_targets[c].first_assigned_to = Some(i);
                     }
-                    events.push(Event { time_s: t, kind: EventKind::Assigned, robot: Some(i), target: Some(c), detail: String::new() });
+                    events.push(Event {
+                        time_s: t,
+                        kind: EventKind::Assigned,
+                        robot: Some(i),
+                        target: Some(c),
+                        detail: String::new(),
+                    });
                 }
             }
         }
@@ -404,7 +468,13 @@ pub fn run_learning(
                         if let Some(c) = best {
                             states[i].pursuit = Some(c);
                             states[i].waited_s = 0.0;
-                            events.push(Event { time_s: t, kind: EventKind::Pursue, robot: Some(i), target: Some(c), detail: String::new() });
+                            events.push(Event {
+                                time_s: t,
+                                kind: EventKind::Pursue,
+                                robot: Some(i),
+                                target: Some(c),
+                                detail: String::new(),
+                            });
                         }
                     }
                     let Some(c) = states[i].pursuit else { break };
@@ -413,7 +483,13 @@ pub fn run_learning(
                         .iter()
                         .enumerate()
                         .filter(|(j, _)| *j != i)
-                        .map(|(j, s)| (s.pos, s.waypoint.map(|w| plan.cell_center(w)).unwrap_or(s.pos), robots[j].radius_m))
+                        .map(|(j, s)| {
+                            (
+                                s.pos,
+                                s.waypoint.map(|w| plan.cell_center(w)).unwrap_or(s.pos),
+                                robots[j].radius_m,
+                            )
+                        })
                         .collect();
                     let margin = config.robot_margin_m;
                     let cmd = fields[c].command_neuron(cell, |n, dx, dy| {
@@ -421,7 +497,9 @@ pub fn run_learning(
                             return false;
                         }
                         let to = plan.cell_center(n);
-                        others.iter().all(|&(p, w, r)| segment_segment(here, to, p, w) >= spec.radius_m + r + margin)
+                        others
+                            .iter()
+                            .all(|&(p, w, r)| segment_segment(here, to, p, w) >= spec.radius_m + r + margin)
                     });
                     match cmd {
                         Some(n) => {
@@ -450,7 +528,15 @@ pub fn run_learning(
                     let tt = t + (full - budget) / spec.speed_mps;
                     motion.push((tt, w.0, w.1));
                     let before = rescued_count;
-                    rescue_at(&plan, &target_cells, &mut states, &mut outcome_targets, &mut events, &mut rescued_count, tt);
+                    rescue_at(
+                        &plan,
+                        &target_cells,
+                        &mut states,
+                        &mut outcome_targets,
+                        &mut events,
+                        &mut rescued_count,
+                        tt,
+                    );
                     if rescued_count > before {
                         reassign = true;
                     }
@@ -510,15 +596,37 @@ pub fn run_learning(
                 let d = obstacle_distance(grid, (w[0].1, w[0].2), (w[1].1, w[1].2), r + 2.0 * res);
                 min_clearance = min_clearance.min(d - r);
                 if d < r - 1e-9 || (r == 0.0 && d == 0.0) {
-                    collisions.push(Collision { time_s: w[1].0, robot: i, other: None, distance_m: d });
-                    events.push(Event { time_s: w[1].0, kind: EventKind::Collision, robot: Some(i), target: None, detail: format!("{d:.3} m from an obstacle") });
+                    collisions.push(Collision {
+                        time_s: w[1].0,
+                        robot: i,
+                        other: None,
+                        distance_m: d,
+                    });
+                    events.push(Event {
+                        time_s: w[1].0,
+                        kind: EventKind::Collision,
+                        robot: Some(i),
+                        target: None,
+                        detail: format!("{d:.3} m from an obstacle"),
+                    });
                 }
             }
             for j in (i + 1)..motions.len() {
                 let d = motion_distance(m, &motions[j]);
                 if d < r + robots[j].radius_m - 1e-9 {
-                    collisions.push(Collision { time_s: period_end, robot: i, other: Some(j), distance_m: d });
-                    events.push(Event { time_s: period_end, kind: EventKind::Collision, robot: Some(i), target: None, detail: format!("{d:.3} m from robot {j}") });
+                    collisions.push(Collision {
+                        time_s: period_end,
+                        robot: i,
+                        other: Some(j),
+                        distance_m: d,
+                    });
+                    events.push(Event {
+                        time_s: period_end,
+                        kind: EventKind::Collision,
+                        robot: Some(i),
+                        target: None,
+                        detail: format!("{d:.3} m from robot {j}"),
+                    });
                 }
             }
         }
@@ -533,7 +641,12 @@ pub fn run_learning(
         for s in states.iter_mut() {
             s.out.trajectory.push((t, s.pos.0, s.pos.1));
         }
-        if !progress(&Progress { time_s: t, max_time_s: config.time.max_time_s, rescued: rescued_count, targets: q }) {
+        if !progress(&Progress {
+            time_s: t,
+            max_time_s: config.time.max_time_s,
+            rescued: rescued_count,
+            targets: q,
+        }) {
             return Err(Error::Cancelled);
         }
     }
@@ -596,7 +709,13 @@ fn rescue_at(
                 if s.pursuit == Some(c) || s.pursuit.is_none_or(|p| targets[p].rescued_by.is_some()) {
                     s.pursuit = None;
                 }
-                events.push(Event { time_s: t, kind: EventKind::Rescued, robot: Some(i), target: Some(c), detail: String::new() });
+                events.push(Event {
+                    time_s: t,
+                    kind: EventKind::Rescued,
+                    robot: Some(i),
+                    target: Some(c),
+                    detail: String::new(),
+                });
             }
         }
     }
