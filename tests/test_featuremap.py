@@ -106,3 +106,22 @@ def test_plan_on_a_movingai_map_in_its_own_cells(maps_dir):
     m = flbbinn.read_movingai(maps_dir / "movingai" / "den312d.map")
     for x, y in doc["path"]:
         assert not m.blocked[m.height - 1 - y, x]
+
+
+def test_compare_reports_both_methods(tmp_path):
+    r = cli("compare", SCENARIOS / "paper" / "static.yaml", "--queries", "5", "--seed", "2", "--out", tmp_path / "c.json")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads((tmp_path / "c.json").read_text())
+    assert rep["queries"] == 5 and len(rep["runs"]) == 5
+    assert rep["neurons"]["binn"] == 4900 and 5 <= rep["neurons"]["flbbinn"] <= 60
+    for m in ("flbbinn", "binn"):
+        assert 0 <= rep["success"][m] <= 5
+        s = rep["path_length_m"][m]
+        if s["n"]:
+            assert s["min"] <= s["median"] <= s["max"]
+    # FLBBINN's straight segments are never longer than BINN's 8-connected climb by much
+    pl = rep["ratio_flbbinn_over_binn"]["path_length"]
+    assert pl["n"] == 0 or pl["median"] <= 1.1
+    # the same seed gives the same report
+    r2 = cli("compare", SCENARIOS / "paper" / "static.yaml", "--queries", "5", "--seed", "2", "--out", tmp_path / "d.json")
+    assert json.loads((tmp_path / "d.json").read_text()) == rep

@@ -129,6 +129,46 @@ def learn(
     out.print(f"{len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f}; wrote {out_file}", highlight=False)
 
 
+@app.command()
+def compare(
+    scenario: Path = typer.Argument(..., help="Scenario YAML file: its robots learn first (BINN missions)."),
+    queries: int = typer.Option(20, "--queries", "-n", min=1, help="Random start-goal pairs in free space."),
+    seed: int = typer.Option(0, help="Seed of the random pairs."),
+    out_file: Path = typer.Option(None, "--out", "-o", help="Write the report as JSON here too."),
+) -> None:
+    """After learning, solve random queries by FLBBINN and by BINN; report success,
+    path length and mission time for both (mean, median, spread) and their ratios."""
+    import json as _json
+
+    from . import run_with_features, sim
+    from .scenario import FeaturesSpec, load_scenario
+
+    try:
+        sc = load_scenario(scenario)
+        if sc.spec.features is None or not sc.spec.features.enabled:
+            sc.spec = sc.spec.model_copy(update={"features": FeaturesSpec()})
+        with console.status("learning while the robots rescue"):
+            _, fmap = run_with_features(sc)
+        with Progress(TextColumn("queries"), BarColumn(), TextColumn("{task.completed}/{task.total}"), console=console) as bar:
+            task = bar.add_task("q", total=queries)
+            rep = sim.compare(sc, fmap, queries, seed, lambda k, n: bar.update(task, completed=k))
+    except FlbbinnError as e:
+        _fail(e)
+    t = Table(title=f"{sc.name}: {queries} random queries (seed {seed})")
+    for col in ("method", "neurons", "success", "path m (mean / median / std)", "time s (mean / median / std)"):
+        t.add_column(col, justify="right")
+    for mth in ("flbbinn", "binn"):
+        pl, mt = rep["path_length_m"][mth], rep["mission_time_s"][mth]
+        f = lambda s_: f"{s_['mean']:.1f} / {s_['median']:.1f} / {s_['std']:.1f}" if s_["n"] else "-"  # noqa: E731
+        t.add_row(mth.upper(), str(rep["neurons"][mth]), f"{rep['success'][mth]}/{queries}", f(pl), f(mt))
+    out.print(t)
+    r = rep["ratio_flbbinn_over_binn"]
+    if r["path_length"]["n"]:
+        out.print(f"FLBBINN / BINN: path length median {r['path_length']['median']:.3f}, mission time median {r['mission_time']['median']:.3f} (over {r['path_length']['n']} queries both solved)", highlight=False)
+    if out_file:
+        out_file.write_text(_json.dumps(rep, indent=1) + "\n")
+
+
 def _point(text: str, what: str) -> tuple[float, float]:
     try:
         x, y = (float(v) for v in text.replace(" ", "").split(","))

@@ -69,13 +69,14 @@ def landscape(scenario: Scenario, targets: list[int] | None = None) -> tuple[np.
     return f.activity(), f.ln_positive()
 
 
-def query(scenario: Scenario, fmap) -> dict:
-    """The scenario's query planned once with the feature matrix (a robot following the
-    polyline at its speed) and once with plain BINN (a fresh single-robot run)."""
+def query(scenario: Scenario, fmap, start_m=None, target_m=None) -> dict:
+    """A query planned once with the feature matrix (a robot following the polyline at
+    its speed) and once with plain BINN (a fresh single-robot run from rest). Defaults
+    to the scenario's own query."""
     from .errors import PlanningError
 
     m = scenario.map
-    (s, g) = scenario.query_m
+    s, g = (start_m, target_m) if start_m is not None else scenario.query_m
     sc, gc = m.world_to_cell(*s), m.world_to_cell(*g)
     robot = scenario.spec.robots[0]
     out: dict = {"start_m": list(s), "target_m": list(g)}
@@ -97,7 +98,7 @@ def query(scenario: Scenario, fmap) -> dict:
         np.ascontiguousarray(m.blocked),
         m.resolution_m,
         tuple(m.origin_m),
-        [{"start_m": s, "speed_mps": robot.speed_mps, "radius_m": robot.radius_m}],
+        [{"start_m": tuple(s), "speed_mps": robot.speed_mps, "radius_m": robot.radius_m}],
         [tuple(g)],
         params=scenario.spec.parameters.model_dump(),
         time=scenario.spec.time.core_dict(),
@@ -113,3 +114,47 @@ def query(scenario: Scenario, fmap) -> dict:
         "idle_time_s": r["idle_time_s"],
     }
     return out
+
+
+def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) -> dict:
+    """`queries` seeded random start-goal pairs in free space (cells with safety
+    activity >= 0 in the robots' free region), each solved by FLBBINN and by BINN."""
+    rng = np.random.default_rng(seed)
+    m = scenario.map
+    blocked = planning_blocked(m, max(r.radius_m for r in scenario.spec.robots))
+    land = fmap.landscape()
+    start_cell = m.world_to_cell(*scenario.robots_m[0])
+    reach = np.isfinite(_core.grid_distances(blocked, [tuple(start_cell)]))
+    cells = np.argwhere(reach & (land >= 0))
+    rows = []
+    for k in range(queries):
+        (j0, i0), (j1, i1) = cells[rng.choice(len(cells), size=2, replace=False)]
+        q = query(scenario, fmap, m.cell_center(int(i0), int(j0)), m.cell_center(int(i1), int(j1)))
+        rows.append(q)
+        if progress:
+            progress(k + 1, queries)
+
+    def stats(method: str, key: str) -> dict:
+        return stats_of([r[method][key] for r in rows if r[method].get("success") and r[method].get(key) is not None])
+
+    both = [r for r in rows if r["flbbinn"].get("success") and r["binn"].get("success")]
+
+    def ratio(key: str) -> dict:
+        return stats_of([r["flbbinn"][key] / r["binn"][key] for r in both if r["binn"][key]])
+    return {
+        "queries": queries,
+        "seed": seed,
+        "success": {m_: sum(bool(r[m_].get("success")) for r in rows) for m_ in ("flbbinn", "binn")},
+        "path_length_m": {m_: stats(m_, "path_length_m") for m_ in ("flbbinn", "binn")},
+        "mission_time_s": {m_: stats(m_, "mission_time_s") for m_ in ("flbbinn", "binn")},
+        "ratio_flbbinn_over_binn": {"path_length": ratio("path_length_m"), "mission_time": ratio("mission_time_s")},
+        "neurons": {"flbbinn": len(fmap.neurons), "binn": int(m.width * m.height)},
+        "runs": [{k: v for k, v in r.items() if k in ("start_m", "target_m")} | {m_: {k: v for k, v in r[m_].items() if k != "path_m"} for m_ in ("flbbinn", "binn")} for r in rows],
+    }
+
+
+def stats_of(values) -> dict:
+    v = np.asarray(values, dtype=float)
+    if v.size == 0:
+        return {"n": 0}
+    return {"n": int(v.size), "mean": float(v.mean()), "median": float(np.median(v)), "std": float(v.std()), "min": float(v.min()), "max": float(v.max())}
