@@ -97,8 +97,9 @@ def to_markdown(r: dict) -> str:
         "obstacle-free map, from a settled field so that every neuron takes the regular linear-arithmetic path; "
         "each figure is the median over many updates timed one by one. numpy is the same step written with array "
         "slicing (`flbbinn.bench.field_update.numpy_step`), single-threaded. M/s = million neuron-updates per second. "
-        "The copy that sets the bound uses `memcpy`, whose non-temporal stores skip the read-for-ownership that the "
-        "field update's stores pay, so the bound is on the strict side.",
+        "The copy that sets the bound uses `memcpy` (`copy_from_slice`), which for large buffers may use non-temporal "
+        "stores that skip the read-for-ownership the field update's stores pay; if so, the bound is on the strict side "
+        "(not measured separately).",
         "",
         "Regenerate with `python -m flbbinn.bench.field_update --out docs/benchmarks/field_update.md`.",
     ]
