@@ -149,6 +149,12 @@ def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) ->
         "mission_time_s": {m_: stats(m_, "mission_time_s") for m_ in ("flbbinn", "binn")},
         "ratio_flbbinn_over_binn": {"path_length": ratio("path_length_m"), "mission_time": ratio("mission_time_s")},
         "neurons": {"flbbinn": len(fmap.neurons), "binn": int(m.width * m.height)},
+        "clearance": {
+            "flbbinn": f"segments clear of the safety ring (beta {scenario.spec.features.beta:g}, sigma "
+            f"{scenario.spec.features.sigma if scenario.spec.features.sigma is not None else scenario.spec.parameters.sigma:g})",
+            "binn": f"climbs its target field (beta {scenario.spec.parameters.beta:g}, sigma {scenario.spec.parameters.sigma:g}): "
+            "no ring when beta = 0",
+        },
         "runs": [{k: v for k, v in r.items() if k in ("start_m", "target_m")} | {m_: {k: v for k, v in r[m_].items() if k != "path_m"} for m_ in ("flbbinn", "binn")} for r in rows],
     }
 
