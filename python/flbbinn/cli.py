@@ -165,6 +165,8 @@ def compare(
     r = rep["ratio_flbbinn_over_binn"]
     if r["path_length"]["n"]:
         out.print(f"FLBBINN / BINN: path length median {r['path_length']['median']:.3f}, mission time median {r['mission_time']['median']:.3f} (over {r['path_length']['n']} queries both solved)", highlight=False)
+    if rep["flbbinn_fallbacks_to_binn"]:
+        out.print(f"FLBBINN fell back to BINN in {rep['flbbinn_fallbacks_to_binn']} of {queries} queries (no path through the feature graph)", highlight=False)
     out.print(f"clearance: FLBBINN {rep['clearance']['flbbinn']}; BINN {rep['clearance']['binn']}", highlight=False)
     if out_file:
         out_file.write_text(_json.dumps(rep, indent=1) + "\n")

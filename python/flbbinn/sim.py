@@ -113,6 +113,10 @@ def query(scenario: Scenario, fmap, start_m=None, target_m=None) -> dict:
         "mission_time_s": r["mission_time_s"] if raw["success"] else None,
         "idle_time_s": r["idle_time_s"],
     }
+    if not out["flbbinn"]["success"]:
+        # Algorithm 3's fallback: with no path through the feature graph, the robot
+        # climbs the BINN field instead (and uses the whole grid's neurons)
+        out["flbbinn"] = {**out["binn"], "fallback": "binn", "failure": out["flbbinn"]["failure"], "message": out["flbbinn"]["message"]}
     return out
 
 
@@ -145,6 +149,7 @@ def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) ->
         "queries": queries,
         "seed": seed,
         "success": {m_: sum(bool(r[m_].get("success")) for r in rows) for m_ in ("flbbinn", "binn")},
+        "flbbinn_fallbacks_to_binn": sum(r["flbbinn"].get("fallback") == "binn" for r in rows),
         "path_length_m": {m_: stats(m_, "path_length_m") for m_ in ("flbbinn", "binn")},
         "mission_time_s": {m_: stats(m_, "mission_time_s") for m_ in ("flbbinn", "binn")},
         "ratio_flbbinn_over_binn": {"path_length": ratio("path_length_m"), "mission_time": ratio("mission_time_s")},
