@@ -124,4 +124,5 @@ def test_compare_reports_both_methods(tmp_path):
     assert pl["n"] == 0 or pl["median"] <= 1.1
     # the same seed gives the same report
     r2 = cli("compare", SCENARIOS / "paper" / "static.yaml", "--queries", "5", "--seed", "2", "--out", tmp_path / "d.json")
+    assert r2.returncode == 0, r2.stderr
     assert json.loads((tmp_path / "d.json").read_text()) == rep

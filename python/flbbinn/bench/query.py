@@ -8,7 +8,6 @@ Run from the repository root: ``python -m flbbinn.bench.query [--queries 200] [-
 from __future__ import annotations
 
 import argparse
-import os
 import time
 
 import numpy as np
