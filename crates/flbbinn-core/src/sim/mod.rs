@@ -655,7 +655,7 @@ pub fn run_learning(
         .iter()
         .enumerate()
         .filter_map(|(c, o)| o.first_assigned_to.map(|i| distance_m[c][i]))
-        .sum();
+        .fold(0.0, |a, b| a + b); // not sum(): an empty f64 sum is -0.0
     let success = rescued_count == q && collisions.is_empty();
     Ok(Outcome {
         robots: states.into_iter().map(|s| s.out).collect(),
