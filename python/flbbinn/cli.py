@@ -103,6 +103,20 @@ def run(
     raise typer.Exit(0 if doc["totals"]["success"] else 1)
 
 
+def _learn_from(scenario: Path):
+    """Loads a scenario (learning switched on if it was not) and runs it; returns the
+    scenario and the feature map its robots learned."""
+    from . import run_with_features
+    from .scenario import FeaturesSpec, load_scenario
+
+    sc = load_scenario(scenario)
+    if sc.spec.features is None or not sc.spec.features.enabled:
+        sc.spec = sc.spec.model_copy(update={"features": FeaturesSpec()})
+    with console.status("learning while the robots rescue"):
+        _, fmap = run_with_features(sc)
+    return sc, fmap
+
+
 @app.command()
 def learn(
     scenario: Path = typer.Argument(..., help="Scenario YAML file; its robots learn while they rescue."),
@@ -110,20 +124,12 @@ def learn(
 ) -> None:
     """Run a scenario with feature learning and write the learned feature map (JSON,
     schema flbbinn/feature-map v1), which `flbbinn plan` and the API load back."""
-    from . import featuremap, run_with_features
-    from .scenario import FeaturesSpec, load_scenario
+    from . import featuremap, sim
 
     try:
-        sc = load_scenario(scenario)
-        if sc.spec.features is None or not sc.spec.features.enabled:
-            sc.spec = sc.spec.model_copy(update={"features": FeaturesSpec()})
-        with console.status("learning while the robots rescue"):
-            doc, fmap = run_with_features(sc)
-        fs = sc.spec.features
-        field = {**sc.spec.parameters.model_dump(), "beta": fs.beta}
-        if fs.sigma is not None:
-            field["sigma"] = fs.sigma
-        featuremap.save(out_file, fmap, sc.map, max(r.radius_m for r in sc.spec.robots), field, {"th_theta_deg": fs.th_theta_deg, "th1": fs.th1, "th2": fs.th2})
+        sc, fmap = _learn_from(scenario)
+        radius = max(r.radius_m for r in sc.spec.robots)
+        featuremap.save(out_file, fmap, sc.map, radius, sim.landscape_parameters(sc), sim.feature_parameters(sc))
     except FlbbinnError as e:
         _fail(e)
     out.print(f"{len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f}; wrote {out_file}", highlight=False)
@@ -140,15 +146,10 @@ def compare(
     path length and mission time for both (mean, median, spread) and their ratios."""
     import json as _json
 
-    from . import run_with_features, sim
-    from .scenario import FeaturesSpec, load_scenario
+    from . import sim
 
     try:
-        sc = load_scenario(scenario)
-        if sc.spec.features is None or not sc.spec.features.enabled:
-            sc.spec = sc.spec.model_copy(update={"features": FeaturesSpec()})
-        with console.status("learning while the robots rescue"):
-            _, fmap = run_with_features(sc)
+        sc, fmap = _learn_from(scenario)
         with Progress(TextColumn("queries"), BarColumn(), TextColumn("{task.completed}/{task.total}"), console=console) as bar:
             task = bar.add_task("q", total=queries)
             rep = sim.compare(sc, fmap, queries, seed, lambda k, n: bar.update(task, completed=k))

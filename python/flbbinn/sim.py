@@ -19,15 +19,24 @@ def planning_blocked(grid: OccupancyMap, radius_m: float) -> np.ndarray:
     return _core.inflate(np.ascontiguousarray(grid.blocked), grid.resolution_m, float(radius_m))
 
 
-def feature_map_for(scenario: Scenario) -> _core.FeatureMap:
-    """An empty feature map over the scenario's planning grid and safety landscape."""
-    spec, fs = scenario.spec, scenario.spec.features
-    params = spec.parameters.model_dump()
-    params["beta"] = fs.beta
+def landscape_parameters(scenario: Scenario) -> dict:
+    """Field parameters of the scenario's safety landscape (its beta and sigma)."""
+    fs = scenario.spec.features
+    params = {**scenario.spec.parameters.model_dump(), "beta": fs.beta}
     if fs.sigma is not None:
         params["sigma"] = fs.sigma
-    blocked = planning_blocked(scenario.map, max(r.radius_m for r in spec.robots))
-    return _core.FeatureMap(blocked, params, {"th_theta_deg": fs.th_theta_deg, "th1": fs.th1, "th2": fs.th2})
+    return params
+
+
+def feature_parameters(scenario: Scenario) -> dict:
+    fs = scenario.spec.features
+    return {"th_theta_deg": fs.th_theta_deg, "th1": fs.th1, "th2": fs.th2}
+
+
+def feature_map_for(scenario: Scenario) -> _core.FeatureMap:
+    """An empty feature map over the scenario's planning grid and safety landscape."""
+    blocked = planning_blocked(scenario.map, max(r.radius_m for r in scenario.spec.robots))
+    return _core.FeatureMap(blocked, landscape_parameters(scenario), feature_parameters(scenario))
 
 
 def simulate(scenario: Scenario, progress: Progress | None = None, feature_map=None) -> dict:
