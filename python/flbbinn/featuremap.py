@@ -96,8 +96,7 @@ def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: i
     free = np.argwhere(~blocked)
     if len(free) == 0:
         raise MapError(f"{grid.source}: no free cell for a robot of radius {radius_m} m")
-    # the largest connected free region
-    d = None
+    # the largest connected free region (of up to 8 sampled)
     best = None
     for _ in range(8):
         j, i = free[rng.integers(len(free))]

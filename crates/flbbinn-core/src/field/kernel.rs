@@ -37,6 +37,36 @@ pub(crate) struct Consts {
     ln_wd: f64,
     ln_b: f64,
     safety: bool,
+    /// The widest row pass this CPU runs, detected once.
+    simd: Simd,
+}
+
+/// Instruction sets the vectorised row pass is compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+enum Simd {
+    Avx512,
+    Avx2,
+    Baseline,
+}
+
+fn detect_simd() -> Simd {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let fma = std::is_x86_feature_detected!("fma");
+        if fma
+            && std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512dq")
+            && std::is_x86_feature_detected!("avx512vl")
+            && std::is_x86_feature_detected!("avx512bw")
+        {
+            return Simd::Avx512;
+        }
+        if fma && std::is_x86_feature_detected!("avx2") {
+            return Simd::Avx2;
+        }
+    }
+    Simd::Baseline
 }
 
 impl Consts {
@@ -57,6 +87,7 @@ impl Consts {
             ln_wd: wd.ln(),
             ln_b: p.b.ln(),
             safety: p.beta > 0.0,
+            simd: detect_simd(),
         }
     }
 }
@@ -267,6 +298,19 @@ unsafe fn row_pass_avx2<const SAFETY: bool>(
     row_pass::<SAFETY>(c, up, mid, dn, inp, out, dt)
 }
 
+/// The row pass for this CPU.
+fn pass<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64], inp: &[i8], out: &mut [f64], dt: f64) {
+    match c.simd {
+        // SAFETY: `detect_simd` found these features on this CPU.
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx512 => unsafe { row_pass_avx512::<SAFETY>(c, up, mid, dn, inp, out, dt) },
+        // SAFETY: as above, AVX2 and FMA.
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx2 => unsafe { row_pass_avx2::<SAFETY>(c, up, mid, dn, inp, out, dt) },
+        _ => row_pass::<SAFETY>(c, up, mid, dn, inp, out, dt),
+    }
+}
+
 /// Computes padded row `row` of the next state: the vectorised pass, then the exact
 /// scalar path for the few neurons it left, and the log part of tiny activity.
 #[allow(clippy::too_many_arguments)]
@@ -284,44 +328,10 @@ pub(crate) fn step_row(
     let base = row * pw;
     let (up, mid, dn) = (&z[base - pw..base], &z[base..base + pw], &z[base + pw..base + 2 * pw]);
     let inp = &input[base..base + pw];
-    #[cfg(target_arch = "x86_64")]
-    {
-        let avx512 = std::is_x86_feature_detected!("avx512f")
-            && std::is_x86_feature_detected!("avx512dq")
-            && std::is_x86_feature_detected!("avx512vl")
-            && std::is_x86_feature_detected!("avx512bw")
-            && std::is_x86_feature_detected!("fma");
-        if avx512 {
-            // SAFETY: the CPU supports these features, checked just above.
-            unsafe {
-                if c.safety {
-                    row_pass_avx512::<true>(c, up, mid, dn, inp, out, dt)
-                } else {
-                    row_pass_avx512::<false>(c, up, mid, dn, inp, out, dt)
-                }
-            }
-        } else if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports AVX2 and FMA, checked just above.
-            unsafe {
-                if c.safety {
-                    row_pass_avx2::<true>(c, up, mid, dn, inp, out, dt)
-                } else {
-                    row_pass_avx2::<false>(c, up, mid, dn, inp, out, dt)
-                }
-            }
-        } else if c.safety {
-            row_pass::<true>(c, up, mid, dn, inp, out, dt)
-        } else {
-            row_pass::<false>(c, up, mid, dn, inp, out, dt)
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        if c.safety {
-            row_pass::<true>(c, up, mid, dn, inp, out, dt)
-        } else {
-            row_pass::<false>(c, up, mid, dn, inp, out, dt)
-        }
+    if c.safety {
+        pass::<true>(c, up, mid, dn, inp, out, dt)
+    } else {
+        pass::<false>(c, up, mid, dn, inp, out, dt)
     }
     // A vectorised look first: most rows need no second pass at all. `!(v >= TINY)`
     // is one unordered compare that is true both for SLOW (NaN) and below TINY.
