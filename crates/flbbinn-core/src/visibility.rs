@@ -103,11 +103,64 @@ pub fn segment_clear(field: &Field, a: (f64, f64), b: (f64, f64)) -> bool {
 
 /// The same test between two cell centres.
 pub fn cells_see_each_other(field: &Field, a: Cell, b: Cell) -> bool {
-    segment_clear(
-        field,
-        (a.0 as f64 + 0.5, a.1 as f64 + 0.5),
-        (b.0 as f64 + 0.5, b.1 as f64 + 0.5),
-    )
+    centres_clear(a, b, |c| field.activity(c) >= 0.0)
+}
+
+/// Whether every cell that the segment between the centres of `a` and `b` touches
+/// satisfies `free`: the same cells as [`supercover`] visits, found in exact integer
+/// arithmetic and without allocating (the hot path of feature learning). The cells
+/// touched lie in the bounding box of `a` and `b`, so none is off the map. They are
+/// visited column by column from `a` (row by row when the segment is steeper than 45
+/// degrees) and the walk stops at the first cell that is not free.
+pub fn centres_clear(a: Cell, b: Cell, mut free: impl FnMut(Cell) -> bool) -> bool {
+    let (dx, dy) = (b.0 as i64 - a.0 as i64, b.1 as i64 - a.1 as i64);
+    if dx == 0 && dy == 0 {
+        return free(a);
+    }
+    // walk along the major axis u; v is the minor one
+    let steep = dy.abs() > dx.abs();
+    let (u0, v0, du, dv) = if steep {
+        (a.1 as i64, a.0 as i64, dy, dx)
+    } else {
+        (a.0 as i64, a.1 as i64, dx, dy)
+    };
+    let (su, n) = (du.signum(), du.abs());
+    let mut at = |u: i64, v: i64| -> bool {
+        let c = if steep {
+            (v as usize, u as usize)
+        } else {
+            (u as usize, v as usize)
+        };
+        free(c)
+    };
+    // Doubled coordinates, with the minor one scaled by 2n: along the segment
+    // V(U) = n (2 v0 + 1) + (U - 2 u0 - 1) dv su, for U = 2u in [2u0 + 1, 2u1 + 1].
+    // Column u (u in [u, u+1]) meets minor cells v with v 2n <= Vmax and (v+1) 2n >= Vmin.
+    let v_at = |uu: i64| n * (2 * v0 + 1) + (uu - 2 * u0 - 1) * su * dv;
+    let two_n = 2 * n;
+    for k in 0..=n {
+        let u = u0 + su * k;
+        // this column's stretch of the segment, in doubled coordinates
+        let (lo, hi) = if su > 0 { (2 * u, 2 * u + 2) } else { (2 * u + 2, 2 * u) };
+        let start = if k == 0 { 2 * u0 + 1 } else { lo };
+        let end = if k == n { 2 * (u0 + su * n) + 1 } else { hi };
+        let (va, vb) = (v_at(start), v_at(end));
+        let (vmin, vmax) = (va.min(vb), va.max(vb));
+        let first = (vmin + two_n - 1).div_euclid(two_n) - 1; // ceil(vmin / 2n) - 1
+        let last = vmax.div_euclid(two_n);
+        let (from, to, step) = if dv >= 0 { (first, last, 1) } else { (last, first, -1) };
+        let mut v = from;
+        loop {
+            if !at(u, v) {
+                return false;
+            }
+            if v == to {
+                break;
+            }
+            v += step;
+        }
+    }
+    true
 }
 
 #[cfg(test)]
@@ -173,6 +226,25 @@ mod tests {
     }
 
     proptest! {
+        #[test]
+        fn centre_walk_touches_the_supercover_cells(ax in 0usize..40, ay in 0usize..40, bx in 0usize..40, by in 0usize..40) {
+            let centre = |c: (usize, usize)| (c.0 as f64 + 0.5, c.1 as f64 + 0.5);
+            let want = cells(centre((ax, ay)), centre((bx, by)));
+            let mut got = BTreeSet::new();
+            let mut order = Vec::new();
+            centres_clear((ax, ay), (bx, by), |c| {
+                got.insert((c.0 as i64, c.1 as i64));
+                order.push(c);
+                true
+            });
+            prop_assert_eq!(&got, &want);
+            prop_assert_eq!(order[0], (ax, ay));
+            // a blocked cell anywhere on it stops the walk
+            for &(x, y) in &want {
+                prop_assert!(!centres_clear((ax, ay), (bx, by), |c| c != (x as usize, y as usize)));
+            }
+        }
+
         #[test]
         fn supercover_is_exactly_the_touched_cells(ax in 0.0f64..20.0, ay in 0.0f64..20.0, bx in 0.0f64..20.0, by in 0.0f64..20.0, snap in 0u8..4) {
             // snapping to cell centres or grid lines exercises the degenerate cases

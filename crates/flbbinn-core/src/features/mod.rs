@@ -81,6 +81,9 @@ pub struct FeatureSet {
     adj: Vec<BTreeMap<usize, f64>>,
     /// Representing feature neuron of every cell (`NONE` when unrepresented).
     rep: Vec<u32>,
+    /// Cells each feature neuron has represented (indices; entries whose `rep` moved on
+    /// since are stale and filtered out when read), so no change scans the grid for them.
+    members: Vec<Vec<u32>>,
     represented: usize,
     /// Cached count of non-negative cells of the landscape (static landscapes; call
     /// [`FeatureSet::landscape_changed`] when it changes).
@@ -107,6 +110,7 @@ impl FeatureSet {
             slots: Vec::new(),
             adj: Vec::new(),
             rep: vec![NONE; width * height],
+            members: Vec::new(),
             represented: 0,
             free: std::sync::atomic::AtomicUsize::new(usize::MAX),
         })
@@ -166,12 +170,26 @@ impl FeatureSet {
         (r != NONE).then_some(r as usize)
     }
 
-    /// Cells represented by a feature neuron.
+    /// Cells represented by a feature neuron, in row-major order from the bottom row.
     pub fn represented_by(&self, id: usize) -> Vec<Cell> {
-        (0..self.rep.len())
-            .filter(|&k| self.rep[k] == id as u32)
-            .map(|k| (k % self.width, k / self.width))
+        self.member_indices(id)
+            .into_iter()
+            .map(|k| (k as usize % self.width, k as usize / self.width))
             .collect()
+    }
+
+    fn member_indices(&self, id: usize) -> Vec<u32> {
+        let Some(list) = self.members.get(id) else {
+            return Vec::new();
+        };
+        let mut v: Vec<u32> = list
+            .iter()
+            .copied()
+            .filter(|&k| self.rep[k as usize] == id as u32)
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
     }
 
     /// R_rep = represented / neurons with activity >= 0 in `field`.
@@ -270,9 +288,11 @@ impl FeatureSet {
     }
 
     fn add(&mut self, field: &Field, cell: Cell) -> usize {
+        use rayon::prelude::*;
         let id = self.slots.len();
         self.slots.push(Some(cell));
         self.adj.push(BTreeMap::new());
+        self.members.push(Vec::new());
         for (h, c) in self.neurons() {
             if h != id && cells_see_each_other(field, cell, c) {
                 let d = dist(cell, c);
@@ -280,49 +300,66 @@ impl FeatureSet {
                 self.adj[h].insert(id, d);
             }
         }
-        // cells for which the new neuron is nearer than their representative, and visible
-        for k in 0..self.rep.len() {
-            let c = (k % self.width, k / self.width);
-            if field.activity(c) < 0.0 {
-                continue;
+        // Cells for which the new neuron is nearer than their representative and visible.
+        // The distance test is cheap and comes first; the walk goes from the cell toward
+        // the neuron, so a blocked view usually stops within a few cells.
+        let (w, slots, rep) = (self.width, &self.slots, &self.rep);
+        let gained: Vec<u32> = (0..self.height)
+            .into_par_iter()
+            .flat_map_iter(|j| {
+                (0..w).filter_map(move |i| {
+                    let k = j * w + i;
+                    let c = (i, j);
+                    if field.activity(c) < 0.0 {
+                        return None;
+                    }
+                    let nearer = match rep[k] {
+                        NONE => true,
+                        r => dist(c, cell) < dist(c, slots[r as usize].expect("live representative")),
+                    };
+                    (nearer && cells_see_each_other(field, c, cell)).then_some(k as u32)
+                })
+            })
+            .collect();
+        for &k in &gained {
+            if self.rep[k as usize] == NONE {
+                self.represented += 1;
             }
-            let d_new = dist(c, cell);
-            let nearer = match self.rep[k] {
-                NONE => true,
-                r => d_new < dist(c, self.slots[r as usize].expect("live representative")),
-            };
-            if nearer && cells_see_each_other(field, c, cell) {
-                if self.rep[k] == NONE {
-                    self.represented += 1;
-                }
-                self.rep[k] = id as u32;
-            }
+            self.rep[k as usize] = id as u32;
         }
+        self.members[id] = gained;
         id
     }
 
     fn remove(&mut self, field: &Field, id: usize) {
+        use rayon::prelude::*;
         self.slots[id] = None;
         for h in std::mem::take(&mut self.adj[id]).into_keys() {
             self.adj[h].remove(&id);
         }
+        let cells = self.member_indices(id);
+        self.members[id] = Vec::new();
         let live = self.neurons();
-        for k in 0..self.rep.len() {
-            if self.rep[k] != id as u32 {
-                continue;
-            }
-            let c = (k % self.width, k / self.width);
-            let mut cands: Vec<(f64, usize, Cell)> = live.iter().map(|&(i, f)| (dist(c, f), i, f)).collect();
-            cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            match cands
-                .into_iter()
-                .find(|&(_, _, f)| field.activity(c) >= 0.0 && cells_see_each_other(field, c, f))
-            {
-                Some((_, i, _)) => self.rep[k] = i as u32,
-                None => {
-                    self.rep[k] = NONE;
-                    self.represented -= 1;
-                }
+        let w = self.width;
+        // each orphaned cell goes to the nearest feature neuron it sees (ties: lower id)
+        let next: Vec<u32> = cells
+            .par_iter()
+            .map(|&k| {
+                let c = (k as usize % w, k as usize / w);
+                let mut cands: Vec<(f64, usize, Cell)> = live.iter().map(|&(i, f)| (dist(c, f), i, f)).collect();
+                cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                cands
+                    .into_iter()
+                    .find(|&(_, _, f)| field.activity(c) >= 0.0 && cells_see_each_other(field, c, f))
+                    .map_or(NONE, |(_, i, _)| i as u32)
+            })
+            .collect();
+        for (&k, &r) in cells.iter().zip(&next) {
+            self.rep[k as usize] = r;
+            if r == NONE {
+                self.represented -= 1;
+            } else {
+                self.members[r as usize].push(k);
             }
         }
     }
@@ -419,6 +456,7 @@ impl Clone for FeatureSet {
             slots: self.slots.clone(),
             adj: self.adj.clone(),
             rep: self.rep.clone(),
+            members: self.members.clone(),
             represented: self.represented,
             free: std::sync::atomic::AtomicUsize::new(self.free.load(std::sync::atomic::Ordering::Relaxed)),
         }
