@@ -78,54 +78,60 @@ def landscape(scenario: Scenario, targets: list[int] | None = None) -> tuple[np.
     return f.activity(), f.ln_positive()
 
 
+def _single(scenario: Scenario, start_m, target_m, fmap=None) -> dict:
+    """One robot (the scenario's first robot's kind) from rest at `start_m` to
+    `target_m`: climbing the BINN field, or, with a feature map, following
+    feature-matrix plans (BINN where the feature graph has no path)."""
+    m = scenario.map
+    robot = scenario.spec.robots[0]
+    raw = _core.simulate(
+        np.ascontiguousarray(m.blocked),
+        m.resolution_m,
+        tuple(m.origin_m),
+        [{"start_m": tuple(start_m), "speed_mps": robot.speed_mps, "radius_m": robot.radius_m}],
+        [tuple(target_m)],
+        params=scenario.spec.parameters.model_dump(),
+        time=scenario.spec.time.core_dict(),
+        stall_timeout_s=scenario.spec.stall_timeout_s,
+        feature_map=fmap,
+        learn=False,
+        plan=fmap is not None,
+    )
+    r = raw["robots"][0]
+    return {
+        "success": bool(raw["success"]),
+        "path_m": [[x, y] for _, x, y in r["trajectory"]],
+        "path_length_m": r["path_length_m"],
+        "mission_time_s": r["mission_time_s"] if raw["success"] else None,
+        "idle_time_s": r["idle_time_s"],
+        "fallback": "binn" if any(e["kind"] == "fallback" for e in raw["events"]) else None,
+        "neurons": raw["neurons"],
+    }
+
+
 def query(scenario: Scenario, fmap, start_m=None, target_m=None) -> dict:
-    """A query planned once with the feature matrix (a robot following the polyline at
-    its speed) and once with plain BINN (a fresh single-robot run from rest). Defaults
-    to the scenario's own query."""
+    """A query run twice in the simulator, each time by one robot from rest: once
+    following the feature-matrix plan (replanning when a segment ahead is blocked,
+    BINN where the feature graph has no path) and once with plain BINN. Defaults to
+    the scenario's own query."""
     from .errors import PlanningError
 
     m = scenario.map
     s, g = (start_m, target_m) if start_m is not None else scenario.query_m
     sc, gc = m.world_to_cell(*s), m.world_to_cell(*g)
-    robot = scenario.spec.robots[0]
     out: dict = {"start_m": list(s), "target_m": list(g)}
+    flb = _single(scenario, s, g, fmap)
     try:
         waypoints, via, length = fmap.plan(tuple(sc), tuple(gc))
-        path_m = [list(m.cell_center(i, j)) for i, j in waypoints]
-        length_m = length * m.resolution_m
-        out["flbbinn"] = {
-            "success": True,
-            "neurons": len(fmap.neurons),
-            "via": via,
-            "path_m": path_m,
-            "path_length_m": length_m,
-            "mission_time_s": length_m / robot.speed_mps,
-        }
+        flb["plan"] = {"via": via, "path_m": [list(m.cell_center(i, j)) for i, j in waypoints], "length_m": length * m.resolution_m}
     except PlanningError as e:
-        out["flbbinn"] = {"success": False, "failure": type(e).__name__, "message": str(e)}
-    raw = _core.simulate(
-        np.ascontiguousarray(m.blocked),
-        m.resolution_m,
-        tuple(m.origin_m),
-        [{"start_m": tuple(s), "speed_mps": robot.speed_mps, "radius_m": robot.radius_m}],
-        [tuple(g)],
-        params=scenario.spec.parameters.model_dump(),
-        time=scenario.spec.time.core_dict(),
-        stall_timeout_s=scenario.spec.stall_timeout_s,
-    )
-    r = raw["robots"][0]
-    out["binn"] = {
-        "success": bool(raw["success"]),
-        "neurons": raw["neurons"],
-        "path_m": [[x, y] for _, x, y in r["trajectory"]],
-        "path_length_m": r["path_length_m"],
-        "mission_time_s": r["mission_time_s"] if raw["success"] else None,
-        "idle_time_s": r["idle_time_s"],
-    }
-    if not out["flbbinn"]["success"]:
-        # Algorithm 3's fallback: with no path through the feature graph, the robot
-        # climbs the BINN field instead (and uses the whole grid's neurons)
-        out["flbbinn"] = {**out["binn"], "fallback": "binn", "failure": out["flbbinn"]["failure"], "message": out["flbbinn"]["message"]}
+        flb["plan"] = None
+        flb["failure"], flb["message"] = type(e).__name__, str(e)
+    if flb["fallback"] is None:
+        # FLBBINN plans with the feature neurons alone; a fallback climbs the whole grid
+        flb["neurons"] = len(fmap.neurons)
+    out["flbbinn"] = flb
+    out["binn"] = _single(scenario, s, g)
     return out
 
 

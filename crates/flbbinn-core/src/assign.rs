@@ -40,6 +40,36 @@ pub fn by_activity(activity: &[Vec<Option<ActivityKey>>]) -> Vec<Option<usize>> 
         .collect()
 }
 
+/// Assigns each target to the robot with the strictly shortest distance to it
+/// (`dist[c][i]`, `None` where robot `i` is unavailable or has no path): FLBBINN's
+/// comparison of feature-matrix plan lengths. A tie, or no robot with a path, leaves
+/// the target unassigned.
+pub fn by_distance(dist: &[Vec<Option<f64>>]) -> Vec<Option<usize>> {
+    dist.iter()
+        .map(|row| {
+            let mut best: Option<(f64, usize)> = None;
+            let mut tie = false;
+            for (i, d) in row.iter().enumerate() {
+                let Some(d) = *d else { continue };
+                match best {
+                    None => best = Some((d, i)),
+                    Some((b, _)) if d < b => {
+                        best = Some((d, i));
+                        tie = false;
+                    }
+                    Some((b, _)) if d == b => tie = true,
+                    _ => {}
+                }
+            }
+            if tie {
+                None
+            } else {
+                best.map(|(_, i)| i)
+            }
+        })
+        .collect()
+}
+
 /// The minimum-total-distance assignment of targets to robots, each robot taking at most
 /// `ceil(targets / robots)` targets. `dist[c][i]` is the path distance from robot `i` to
 /// target `c` (`inf` when unreachable). Returns the robot of each target (`None` when no
@@ -94,6 +124,17 @@ pub fn optimal(dist: &[Vec<f64>]) -> (Vec<Option<usize>>, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn distance_comparison_takes_the_strict_minimum() {
+        let got = by_distance(&[
+            vec![Some(3.0), Some(2.0), None],
+            vec![Some(1.0), Some(1.0)],
+            vec![None, None],
+            vec![None, Some(5.0)],
+        ]);
+        assert_eq!(got, vec![Some(1), None, None, Some(1)]);
+    }
 
     #[test]
     fn optimal_balances_and_minimises() {

@@ -153,10 +153,8 @@ fn a_progress_callback_can_cancel() {
     assert_eq!(calls, 5);
 }
 
-#[test]
-fn robots_learn_feature_neurons_while_they_rescue() {
-    use flbbinn_core::features::{safety_field, FeatureParams, FeatureSet};
-    use flbbinn_core::sim::{run_learning, Learning};
+/// The learning world of the two tests below: four blocks in a walled 50 x 40 room.
+fn blocks() -> (Grid, [RobotSpec; 2], [(f64, f64); 6]) {
     let mut g = walled(50, 40);
     for (x0, y0, x1, y1) in [(10, 8, 16, 20), (25, 22, 40, 25), (30, 5, 34, 15), (8, 28, 18, 32)] {
         for j in y0..=y1 {
@@ -174,21 +172,29 @@ fn robots_learn_feature_neurons_while_they_rescue() {
         (20.5, 35.5),
         (44.5, 18.5),
     ];
-    let landscape = safety_field(
-        &g,
+    (g, robots, targets)
+}
+
+fn safety(g: &Grid) -> Field {
+    flbbinn_core::features::safety_field(
+        &g.inflated(0.3),
         FieldParams {
             a: 10.0,
             beta: 1.0,
             ..FieldParams::default()
         },
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn robots_learn_feature_neurons_while_they_rescue() {
+    use flbbinn_core::features::{FeatureParams, FeatureSet};
+    use flbbinn_core::sim::{run_learning, Features};
+    let (g, robots, targets) = blocks();
+    let landscape = safety(&g);
     let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
-    let mut learning = Learning {
-        set: &mut set,
-        landscape: &landscape,
-        history: Vec::new(),
-    };
+    let mut learning = Features::learning(&mut set, &landscape);
     let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut learning), |_| {
         true
     })
@@ -202,4 +208,87 @@ fn robots_learn_feature_neurons_while_they_rescue() {
     let n = set.len();
     assert!((5..=80).contains(&n), "{n} feature neurons");
     assert!(set.neurons().iter().all(|&(_, c)| landscape.activity(c) >= 0.0));
+}
+
+#[test]
+fn robots_follow_feature_plans_and_fall_back_to_binn() {
+    use flbbinn_core::features::{FeatureParams, FeatureSet};
+    use flbbinn_core::sim::{run_learning, Features};
+    use flbbinn_core::visibility::segment_clear;
+    let (g, robots, targets) = blocks();
+    let landscape = safety(&g);
+    let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+    let binn = run_learning(
+        &g,
+        &robots,
+        &targets,
+        &config(10.0, 400.0),
+        Some(&mut Features::learning(&mut set, &landscape)),
+        |_| true,
+    )
+    .unwrap();
+    assert!(binn.success);
+    // the same mission again, planned over what was learned
+    let mut planning = Features::planning(&mut set, &landscape);
+    let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut planning), |_| {
+        true
+    })
+    .unwrap();
+    assert!(
+        out.success,
+        "{:?}",
+        out.events
+            .iter()
+            .filter(|e| e.kind == EventKind::Stall)
+            .collect::<Vec<_>>()
+    );
+    assert!(out.collisions.is_empty());
+    let plans = out.events.iter().filter(|e| e.kind == EventKind::Plan).count();
+    assert!(plans >= targets.len() - 1, "{plans} plans");
+    // a robot that never climbed the field moved only along clear segments of its plans
+    let climbed = |i: usize| {
+        out.events
+            .iter()
+            .any(|e| e.kind == EventKind::Fallback && e.robot == Some(i))
+    };
+    assert!((0..robots.len()).any(|i| !climbed(i)));
+    for (_, r) in out.robots.iter().enumerate().filter(|&(i, _)| !climbed(i)) {
+        for w in r.trajectory.windows(2) {
+            assert!(segment_clear(&landscape, (w[0].1, w[0].2), (w[1].1, w[1].2)), "{w:?}");
+        }
+    }
+    let total = |o: &flbbinn_core::sim::Outcome| o.robots.iter().map(|r| r.path_length_m).sum::<f64>();
+    eprintln!(
+        "mission: BINN {:.1} m in {:.1} s, FLBBINN {:.1} m in {:.1} s",
+        total(&binn),
+        binn.end_time_s,
+        total(&out),
+        out.end_time_s
+    );
+    // single queries: no waiting for activity to spread, straight segments
+    let mut faster = 0;
+    for (k, &goal) in targets.iter().enumerate() {
+        let one = [robots[k % 2]];
+        let b = run(&g, &one, &[goal], &config(10.0, 400.0), |_| true).unwrap();
+        let mut planning = Features::planning(&mut set, &landscape);
+        let f = run_learning(&g, &one, &[goal], &config(10.0, 400.0), Some(&mut planning), |_| true).unwrap();
+        assert!(b.success && f.success);
+        eprintln!(
+            "query {k}: BINN {:.1} m {:.1} s, FLBBINN {:.1} m {:.1} s",
+            b.robots[0].path_length_m, b.end_time_s, f.robots[0].path_length_m, f.end_time_s
+        );
+        faster += (f.end_time_s < b.end_time_s) as usize;
+    }
+    // one query may detour where the robots never drove (the graph is learned, not built)
+    assert!(
+        faster >= targets.len() - 1,
+        "FLBBINN faster in only {faster} of {} queries",
+        targets.len()
+    );
+    // with an empty feature set every plan that is not a straight line fails: BINN does it
+    let mut empty = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+    let mut none = Features::planning(&mut empty, &landscape);
+    let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut none), |_| true).unwrap();
+    assert!(out.success);
+    assert!(out.events.iter().any(|e| e.kind == EventKind::Fallback));
 }

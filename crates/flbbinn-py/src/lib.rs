@@ -2,7 +2,7 @@
 //! Arrays are `(height, width)` with row 0 the bottom row of the map (y up).
 
 use numpy::{PyArray2, PyReadonlyArray2};
-use pyo3::exceptions::PyKeyError;
+use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -343,9 +343,12 @@ fn grid_distances<'py>(
 
 /// Runs a rescue simulation. `robots` is a list of dicts with start_m, speed_mps,
 /// radius_m and optionally fail_at_s; `targets` a list of (x, y) in metres; `time` a dict with
-/// control_period_s, max_time_s and updates_per_s or neuron_updates_per_s.
+/// control_period_s, max_time_s and updates_per_s, neuron_updates_per_s or steady
+/// (True: fields solved to their steady state before the robots move). With a
+/// feature_map, `learn` offers the robots' BINN poses to it and `plan` makes the robots
+/// follow feature-matrix plans (falling back to BINN where the graph has no path).
 #[pyfunction]
-#[pyo3(signature = (blocked, resolution_m, origin_m, robots, targets, params=None, time=None, stall_timeout_s=5.0, robot_margin_m=0.05, progress=None, feature_map=None))]
+#[pyo3(signature = (blocked, resolution_m, origin_m, robots, targets, params=None, time=None, stall_timeout_s=5.0, robot_margin_m=0.05, progress=None, feature_map=None, learn=true, plan=false))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -360,7 +363,12 @@ fn simulate<'py>(
     robot_margin_m: f64,
     progress: Option<Bound<'py, PyAny>>,
     feature_map: Option<Bound<'py, FeatureMap>>,
+    learn: bool,
+    plan: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
+    if plan && feature_map.is_none() {
+        return Err(PyValueError::new_err("plan=True needs a feature_map"));
+    }
     let grid = grid_from(blocked, resolution_m, origin_m).map_err(|e| to_py(py, e))?;
     let mut specs = Vec::new();
     for r in &robots {
@@ -392,6 +400,11 @@ fn simulate<'py>(
         if let Some(v) = t.get_item("neuron_updates_per_s")? {
             tm.compute = ComputeModel::NeuronUpdatesPerSecond(v.extract()?);
         }
+        if let Some(v) = t.get_item("steady")? {
+            if v.extract::<bool>()? {
+                tm.compute = ComputeModel::Steady;
+            }
+        }
     }
     let config = SimConfig {
         field: params_from(params)?,
@@ -402,9 +415,11 @@ fn simulate<'py>(
     let mut py_err: Option<PyErr> = None;
     let mut last_report = -1.0;
     let mut fm = feature_map.as_ref().map(|f| f.borrow_mut());
-    let mut learning = fm.as_deref_mut().map(|f| core::sim::Learning {
+    let mut learning = fm.as_deref_mut().map(|f| core::sim::Features {
         set: &mut f.set,
         landscape: &f.landscape,
+        learn,
+        plan,
         history: Vec::new(),
     });
     let result = core::sim::run_learning(&grid, &specs, &targets, &config, learning.as_mut(), |p| {

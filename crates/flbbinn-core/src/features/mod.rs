@@ -485,8 +485,9 @@ pub struct Plan {
 
 impl FeatureSet {
     /// Algorithm 3: straight when start and goal see each other; otherwise each joins the
-    /// feature neurons it sees and Dijkstra searches the feature graph. Every segment of
-    /// the result is collision-free through `field`.
+    /// feature neurons it sees and Dijkstra searches the feature graph; the path is then
+    /// shortened by string pulling (a vertex goes when the ones before and after it see
+    /// each other). Every segment of the result is collision-free through `field`.
     pub fn plan(&self, field: &Field, start: Cell, goal: Cell) -> std::result::Result<Plan, PlanFailure> {
         let on = |c: Cell| c.0 < self.width && c.1 < self.height && field.activity(c) >= 0.0;
         if !on(start) {
@@ -521,10 +522,29 @@ impl FeatureSet {
             }
         }
         let (path, length) = crate::search::graph::dijkstra(&adj, n, n + 1).ok_or(PlanFailure::NoPath)?;
-        let via: Vec<usize> = path[1..path.len() - 1].to_vec();
-        let mut waypoints = vec![start];
-        waypoints.extend(via.iter().map(|&i| self.slots[i].expect("live feature neuron")));
-        waypoints.push(goal);
+        let _ = length;
+        // String pulling: from each kept point, jump to the farthest later point it sees.
+        // Dropping a vertex whose neighbours see each other never lengthens the path.
+        let mut nodes: Vec<(Cell, Option<usize>)> = vec![(start, None)];
+        nodes.extend(
+            path[1..path.len() - 1]
+                .iter()
+                .map(|&i| (self.slots[i].expect("live feature neuron"), Some(i))),
+        );
+        nodes.push((goal, None));
+        let mut kept = vec![0];
+        let mut at = 0;
+        while at + 1 < nodes.len() {
+            let next = (at + 1..nodes.len())
+                .rev()
+                .find(|&j| j == at + 1 || cells_see_each_other(field, nodes[at].0, nodes[j].0))
+                .expect("the next vertex is always visible");
+            kept.push(next);
+            at = next;
+        }
+        let waypoints: Vec<Cell> = kept.iter().map(|&k| nodes[k].0).collect();
+        let via: Vec<usize> = kept.iter().filter_map(|&k| nodes[k].1).collect();
+        let length = waypoints.windows(2).map(|w| dist(w[0], w[1])).sum();
         Ok(Plan { waypoints, via, length })
     }
 }

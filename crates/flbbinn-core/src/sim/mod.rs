@@ -1,4 +1,5 @@
-//! The time-stepped multi-robot rescue simulation with plain (field-climbing) BINN.
+//! The time-stepped multi-robot rescue simulation: robots climb the BINN field, or
+//! follow FLBBINN polylines planned over a feature set and fall back to BINN.
 //!
 //! Each control period of `control_period_s`:
 //! 1. every target's field (one per unrescued target, excitatory input at that target
@@ -6,11 +7,17 @@
 //!    by one period of neural time in as many synchronous updates as the compute
 //!    model allows (a fixed update rate, or a budget of neuron-updates per second
 //!    shared by all fields, so a bigger map updates less often);
-//! 2. unassigned targets are assigned by comparing activity, equations (9)-(11);
+//! 2. unassigned targets are assigned by comparing activity, equations (9)-(11) (when
+//!    robots plan over a feature set, by comparing their plan lengths, the activity
+//!    deciding only where no robot has a plan);
 //! 3. each robot moves at most `speed * period` toward its command neuron (12) in the
 //!    field of the target it pursues, waits when no allowed neighbour beats its cell,
 //!    and reports a stall when it has waited with positive activity for
-//!    `stall_timeout_s` (its target is then given back for reassignment);
+//!    `stall_timeout_s` (its target is then given back for reassignment). With
+//!    [`Features::plan`] a robot instead plans a polyline over the feature set
+//!    (Algorithm 3) and follows it; it plans again when a segment ahead is no longer
+//!    clear in the landscape, and climbs the field (BINN) when the feature graph has
+//!    no path;
 //! 4. the independent collision checker measures every motion against the original
 //!    grid and against every other robot.
 
@@ -24,6 +31,7 @@ use crate::features::FeatureSet;
 use crate::field::{Field, FieldParams};
 use crate::grid::{Cell, Grid};
 use crate::search::dijkstra;
+use crate::visibility::segment_clear;
 use collision::{motion_distance, obstacle_distance, segment_segment, Motion, P2};
 
 /// A robot: omnidirectional point with a disc footprint.
@@ -44,6 +52,11 @@ pub enum ComputeModel {
     UpdatesPerSecond(f64),
     /// A budget of neuron-updates per second shared by all fields.
     NeuronUpdatesPerSecond(f64),
+    /// Every field is solved to its steady state (targets and obstacles as inputs) before
+    /// the robots move, and stays there: converged BINN, for static worlds and for
+    /// learning runs on large maps where propagating activity would dominate the run.
+    /// Robots keep clear of each other through the move check alone.
+    Steady,
 }
 
 /// The time model of a run.
@@ -94,6 +107,7 @@ impl SimConfig {
         match self.time.compute {
             ComputeModel::UpdatesPerSecond(r) => check_range("updates_per_s", r, 1e-6, 1e6)?,
             ComputeModel::NeuronUpdatesPerSecond(r) => check_range("neuron_updates_per_s", r, 1.0, 1e13)?,
+            ComputeModel::Steady => {}
         }
         check_range("stall_timeout_s", self.stall_timeout_s, 0.0, 1e6)?;
         check_range("robot_margin_m", self.robot_margin_m, 0.0, 1e3)?;
@@ -110,6 +124,10 @@ pub enum EventKind {
     Stall,
     Failure,
     Collision,
+    /// A robot planned a polyline over the feature set.
+    Plan,
+    /// The feature graph had no path (or the plan kept failing): the robot climbs the field.
+    Fallback,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -190,20 +208,54 @@ pub struct Progress {
 
 struct RobotState {
     pos: P2,
+    /// The neighbour cell a BINN step is heading for.
     waypoint: Option<Cell>,
     pursuit: Option<usize>,
     waited_s: f64,
+    /// FLBBINN: the rest of the polyline (world points, cell centres) and the target it
+    /// was planned for; `binn` once the feature graph failed for the current pursuit.
+    route: std::collections::VecDeque<P2>,
+    route_for: Option<usize>,
+    binn: bool,
+    heading: Option<f64>,
     out: RobotOutcome,
 }
 
-/// Feature learning during a run: every cell a robot enters is offered to `set`, whose
-/// checks read `landscape` (see [`crate::features::safety_field`]), on the same grid as
-/// the run's planning grid.
-pub struct Learning<'a> {
+/// A feature set used during a run, on the run's planning grid, with its checks reading
+/// `landscape` (see [`crate::features::safety_field`]). With `learn`, every cell a robot
+/// enters on a BINN step is offered to the set (Algorithm 2); with `plan`, robots follow
+/// polylines planned over it (Algorithm 3).
+pub struct Features<'a> {
     pub set: &'a mut FeatureSet,
     pub landscape: &'a Field,
+    pub learn: bool,
+    pub plan: bool,
     /// (time s, R_rep, feature neurons) after every period in which the set changed.
     pub history: Vec<(f64, f64, usize)>,
+}
+
+impl<'a> Features<'a> {
+    /// Learning only: the robots climb the field and the set learns from their poses.
+    pub fn learning(set: &'a mut FeatureSet, landscape: &'a Field) -> Self {
+        Self {
+            set,
+            landscape,
+            learn: true,
+            plan: false,
+            history: Vec::new(),
+        }
+    }
+
+    /// Planning only: the robots follow feature-matrix plans; the set stays as it is.
+    pub fn planning(set: &'a mut FeatureSet, landscape: &'a Field) -> Self {
+        Self {
+            set,
+            landscape,
+            learn: false,
+            plan: true,
+            history: Vec::new(),
+        }
+    }
 }
 
 /// Validates a problem and runs it to the end (all rescued, or `max_time_s`).
@@ -217,160 +269,257 @@ pub fn run(
     run_learning(grid, robots, targets, config, None, progress)
 }
 
-/// [`run`], learning feature neurons from the robots' poses as they go.
+/// [`run`] with a feature set: learning from the robots' poses, planning over it, or both.
 pub fn run_learning(
     grid: &Grid,
     robots: &[RobotSpec],
     targets: &[P2],
     config: &SimConfig,
-    mut learning: Option<&mut Learning<'_>>,
+    features: Option<&mut Features<'_>>,
     mut progress: impl FnMut(&Progress) -> bool,
 ) -> Result<Outcome> {
-    config.validate()?;
-    if robots.is_empty() {
-        return Err(Error::InvalidScenario("no robots".into()));
-    }
-    let mut max_r: f64 = 0.0;
-    for (i, r) in robots.iter().enumerate() {
-        check_range("speed_mps", r.speed_mps, 1e-6, 1e3)?;
-        check_range("radius_m", r.radius_m, 0.0, 1e3)?;
-        if let Some(f) = r.fail_at_s {
-            check_range("fail_at_s", f, 0.0, 1e9)
-                .map_err(|_| Error::InvalidScenario(format!("robots[{i}].fail_at_s = {f} must be a time >= 0")))?;
-        }
-        max_r = max_r.max(r.radius_m);
-    }
-    // One consistent inflation for the robot footprint: the field and the moves use it.
-    let plan = grid.inflated(max_r);
-    if let Some(l) = &learning {
-        if (l.set.width(), l.set.height()) != (plan.width(), plan.height())
-            || (l.landscape.width(), l.landscape.height()) != (plan.width(), plan.height())
-        {
-            return Err(Error::InvalidScenario(
-                "the feature set and its landscape must have the map's size".into(),
-            ));
+    let mut m = Mission::new(grid, robots, targets, config, features)?;
+    while m.rescued_count < m.target_cells.len() && m.t < config.time.max_time_s - 1e-9 {
+        m.step()?;
+        if !progress(&Progress {
+            time_s: m.t,
+            max_time_s: config.time.max_time_s,
+            rescued: m.rescued_count,
+            targets: m.target_cells.len(),
+        }) {
+            return Err(Error::Cancelled);
         }
     }
-    let mut headings: Vec<Option<f64>> = vec![None; robots.len()];
-    let mut target_cells = Vec::with_capacity(targets.len());
-    for (c, &t) in targets.iter().enumerate() {
-        let cell = plan.world_to_cell(&format!("targets[{c}]"), t)?;
-        if plan.is_blocked(cell) {
-            return Err(Error::Occupied {
-                what: format!("targets[{c}]"),
-                x: cell.0,
-                y: cell.1,
-            });
-        }
-        target_cells.push(cell);
-    }
-    let mut start_cells = Vec::with_capacity(robots.len());
-    for (i, r) in robots.iter().enumerate() {
-        let cell = plan.world_to_cell(&format!("robots[{i}].start"), r.start_m)?;
-        if plan.is_blocked(cell) {
-            return Err(Error::Occupied {
-                what: format!("robots[{i}].start"),
-                x: cell.0,
-                y: cell.1,
-            });
-        }
-        start_cells.push(cell);
-    }
-    // Reachability and path distances, once, before anything runs.
-    let res = grid.resolution_m();
-    let mut distance_m = Vec::with_capacity(targets.len());
-    for (c, &tc) in target_cells.iter().enumerate() {
-        let d = dijkstra::distances(&plan, &[tc]);
-        let row: Vec<f64> = start_cells.iter().map(|&s| d[plan.index(s)] * res).collect();
-        if row.iter().all(|v| !v.is_finite()) {
-            return Err(Error::Unreachable {
-                index: c,
-                x: tc.0,
-                y: tc.1,
-            });
-        }
-        distance_m.push(row);
-    }
-    let (optimal_assignment, optimal_cost_m) = assign::optimal(&distance_m);
+    Ok(m.finish())
+}
 
-    let mut fields = Vec::with_capacity(targets.len());
-    for &tc in &target_cells {
-        let mut f = Field::new(&plan, config.field)?;
-        f.set_targets(&[tc])?;
-        fields.push(f);
-    }
-    let mut states: Vec<RobotState> = robots
-        .iter()
-        .zip(&start_cells)
-        .map(|(r, &c)| {
-            let centre = plan.cell_center(c);
-            RobotState {
-                pos: r.start_m,
-                waypoint: (centre != r.start_m).then_some(c),
-                pursuit: None,
-                waited_s: 0.0,
-                out: RobotOutcome {
-                    trajectory: vec![(0.0, r.start_m.0, r.start_m.1)],
-                    rescued: Vec::new(),
-                    path_length_m: 0.0,
-                    mission_time_s: 0.0,
-                    idle_time_s: 0.0,
-                    stalls: 0,
-                    failed_at_s: None,
-                },
+/// One run in progress: the world, the fields, the robots and what has been recorded.
+struct Mission<'r, 'f, 'a> {
+    grid: &'r Grid,
+    /// The grid inflated by the largest robot radius: fields and moves use it.
+    plan: Grid,
+    robots: &'r [RobotSpec],
+    config: &'r SimConfig,
+    features: Option<&'f mut Features<'a>>,
+    target_cells: Vec<Cell>,
+    fields: Vec<Field>,
+    states: Vec<RobotState>,
+    targets: Vec<TargetOutcome>,
+    assigned: Vec<Option<usize>>,
+    banned: Vec<Vec<bool>>,
+    events: Vec<Event>,
+    collisions: Vec<Collision>,
+    min_clearance: f64,
+    neuron_updates: u64,
+    compute_time: f64,
+    update_acc: f64,
+    last_update_t: f64,
+    t: f64,
+    periods: u64,
+    rescued_count: usize,
+    distance_m: Vec<Vec<f64>>,
+    optimal_assignment: Vec<Option<usize>>,
+    optimal_cost_m: f64,
+}
+
+impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
+    fn new(
+        grid: &'r Grid,
+        robots: &'r [RobotSpec],
+        targets: &[P2],
+        config: &'r SimConfig,
+        features: Option<&'f mut Features<'a>>,
+    ) -> Result<Self> {
+        config.validate()?;
+        if robots.is_empty() {
+            return Err(Error::InvalidScenario("no robots".into()));
+        }
+        let mut max_r: f64 = 0.0;
+        for (i, r) in robots.iter().enumerate() {
+            check_range("speed_mps", r.speed_mps, 1e-6, 1e3)?;
+            check_range("radius_m", r.radius_m, 0.0, 1e3)?;
+            if let Some(f) = r.fail_at_s {
+                check_range("fail_at_s", f, 0.0, 1e9)
+                    .map_err(|_| Error::InvalidScenario(format!("robots[{i}].fail_at_s = {f} must be a time >= 0")))?;
             }
-        })
-        .collect();
-    let q = targets.len();
-    let mut outcome_targets: Vec<TargetOutcome> = targets
-        .iter()
-        .map(|&p| TargetOutcome {
-            position_m: p,
-            rescued_by: None,
-            time_s: None,
-            first_assigned_to: None,
-        })
-        .collect();
-    let mut assigned: Vec<Option<usize>> = vec![None; q];
-    let mut banned = vec![vec![false; robots.len()]; q];
-    let mut events = Vec::new();
-    let mut collisions = Vec::new();
-    let mut min_clearance = f64::INFINITY;
-    let mut neuron_updates = 0u64;
-    let mut compute_time = 0.0;
-    let mut update_acc = 0.0;
-    let mut last_update_t = 0.0;
-    let dt = config.time.control_period_s;
-    let neurons = plan.len();
-    let mut t = 0.0;
-    let mut periods: u64 = 0;
-    let mut rescued_count = 0;
+            max_r = max_r.max(r.radius_m);
+        }
+        // One consistent inflation for the robot footprint: the field and the moves use it.
+        let plan = grid.inflated(max_r);
+        if let Some(l) = &features {
+            if (l.set.width(), l.set.height()) != (plan.width(), plan.height())
+                || (l.landscape.width(), l.landscape.height()) != (plan.width(), plan.height())
+            {
+                return Err(Error::InvalidScenario(
+                    "the feature set and its landscape must have the map's size".into(),
+                ));
+            }
+        }
+        let mut target_cells = Vec::with_capacity(targets.len());
+        for (c, &t) in targets.iter().enumerate() {
+            target_cells.push(free_cell(&plan, &format!("targets[{c}]"), t)?);
+        }
+        let mut start_cells = Vec::with_capacity(robots.len());
+        for (i, r) in robots.iter().enumerate() {
+            start_cells.push(free_cell(&plan, &format!("robots[{i}].start"), r.start_m)?);
+        }
+        // Reachability and path distances, once, before anything runs.
+        let res = grid.resolution_m();
+        let mut distance_m = Vec::with_capacity(targets.len());
+        for (c, &tc) in target_cells.iter().enumerate() {
+            let d = dijkstra::distances(&plan, &[tc]);
+            let row: Vec<f64> = start_cells.iter().map(|&s| d[plan.index(s)] * res).collect();
+            if row.iter().all(|v| !v.is_finite()) {
+                return Err(Error::Unreachable {
+                    index: c,
+                    x: tc.0,
+                    y: tc.1,
+                });
+            }
+            distance_m.push(row);
+        }
+        let (optimal_assignment, optimal_cost_m) = assign::optimal(&distance_m);
 
-    // A robot starting on a target rescues it at once.
-    rescue_at(
-        &plan,
-        &target_cells,
-        &mut states,
-        &mut outcome_targets,
-        &mut events,
-        &mut rescued_count,
-        0.0,
-    );
+        let clock = Instant::now();
+        let mut neuron_updates = 0u64;
+        let mut fields = Vec::with_capacity(targets.len());
+        for &tc in &target_cells {
+            let mut f = Field::new(&plan, config.field)?;
+            f.set_targets(&[tc])?;
+            if config.time.compute == ComputeModel::Steady {
+                let r = f.solve_steady(1e-12, 100_000)?;
+                neuron_updates += (r.sweeps * plan.len()) as u64;
+            }
+            fields.push(f);
+        }
+        let states = robots
+            .iter()
+            .zip(&start_cells)
+            .map(|(r, &c)| {
+                let centre = plan.cell_center(c);
+                RobotState {
+                    pos: r.start_m,
+                    waypoint: (centre != r.start_m).then_some(c),
+                    pursuit: None,
+                    waited_s: 0.0,
+                    route: Default::default(),
+                    route_for: None,
+                    binn: false,
+                    heading: None,
+                    out: RobotOutcome {
+                        trajectory: vec![(0.0, r.start_m.0, r.start_m.1)],
+                        rescued: Vec::new(),
+                        path_length_m: 0.0,
+                        mission_time_s: 0.0,
+                        idle_time_s: 0.0,
+                        stalls: 0,
+                        failed_at_s: None,
+                    },
+                }
+            })
+            .collect();
+        let q = targets.len();
+        let mut m = Self {
+            grid,
+            plan,
+            robots,
+            config,
+            features,
+            target_cells,
+            fields,
+            states,
+            targets: targets
+                .iter()
+                .map(|&p| TargetOutcome {
+                    position_m: p,
+                    rescued_by: None,
+                    time_s: None,
+                    first_assigned_to: None,
+                })
+                .collect(),
+            assigned: vec![None; q],
+            banned: vec![vec![false; robots.len()]; q],
+            events: Vec::new(),
+            collisions: Vec::new(),
+            min_clearance: f64::INFINITY,
+            neuron_updates,
+            compute_time: clock.elapsed().as_secs_f64(),
+            update_acc: 0.0,
+            last_update_t: 0.0,
+            t: 0.0,
+            periods: 0,
+            rescued_count: 0,
+            distance_m,
+            optimal_assignment,
+            optimal_cost_m,
+        };
+        // A robot starting on a target rescues it at once.
+        m.rescue(0.0);
+        Ok(m)
+    }
 
-    while rescued_count < q && t < config.time.max_time_s - 1e-9 {
-        let period_end = (periods + 1) as f64 * dt;
-        // Breakdowns: the robot stops for good and gives its targets back.
-        for i in 0..robots.len() {
-            if states[i].out.failed_at_s.is_none() && robots[i].fail_at_s.is_some_and(|f| f <= t + 1e-9) {
-                states[i].out.failed_at_s = Some(t);
-                states[i].pursuit = None;
-                states[i].waypoint = None;
-                for a in assigned.iter_mut() {
+    fn dt(&self) -> f64 {
+        self.config.time.control_period_s
+    }
+
+    /// One control period.
+    fn step(&mut self) -> Result<()> {
+        let period_end = (self.periods + 1) as f64 * self.dt();
+        self.breakdowns();
+        let clock = Instant::now();
+        self.advance_fields(period_end)?;
+        self.assign();
+        self.compute_time += clock.elapsed().as_secs_f64();
+        let mut motions: Vec<Motion> = Vec::with_capacity(self.robots.len());
+        let mut learned = false;
+        let mut reassign = false;
+        for i in 0..self.robots.len() {
+            let (motion, l, r) = self.move_robot(i, period_end);
+            motions.push(motion);
+            learned |= l;
+            reassign |= r;
+        }
+        if reassign {
+            // A rescue changes who is nearest: targets nobody pursues are compared again.
+            for c in 0..self.target_cells.len() {
+                if !self.states.iter().any(|s| s.pursuit == Some(c)) {
+                    self.assigned[c] = None;
+                }
+                self.banned[c].iter_mut().for_each(|b| *b = false);
+            }
+        }
+        self.check(&motions, period_end);
+        self.periods += 1;
+        self.t = self.periods as f64 * self.dt();
+        if let Some(l) = self.features.as_deref_mut() {
+            if learned {
+                let r = l.set.representativeness(l.landscape);
+                l.history.push((self.t, r, l.set.len()));
+            }
+        }
+        let t = self.t;
+        for s in self.states.iter_mut() {
+            s.out.trajectory.push((t, s.pos.0, s.pos.1));
+        }
+        Ok(())
+    }
+
+    /// Breakdowns: the robot stops for good and gives its targets back.
+    fn breakdowns(&mut self) {
+        let t = self.t;
+        for i in 0..self.robots.len() {
+            let s = &mut self.states[i];
+            if s.out.failed_at_s.is_none() && self.robots[i].fail_at_s.is_some_and(|f| f <= t + 1e-9) {
+                s.out.failed_at_s = Some(t);
+                s.pursuit = None;
+                s.waypoint = None;
+                s.route.clear();
+                for a in self.assigned.iter_mut() {
                     if *a == Some(i) {
                         *a = None;
                     }
                 }
-                events.push(Event {
+                self.events.push(Event {
                     time_s: t,
                     kind: EventKind::Failure,
                     robot: Some(i),
@@ -379,230 +528,417 @@ pub fn run_learning(
                 });
             }
         }
-        let clock = Instant::now();
-        // 1. Field inputs and compute.
-        let active: Vec<usize> = (0..q).filter(|&c| outcome_targets[c].rescued_by.is_none()).collect();
-        let rate = match config.time.compute {
+    }
+
+    fn active(&self) -> Vec<usize> {
+        (0..self.target_cells.len())
+            .filter(|&c| self.targets[c].rescued_by.is_none())
+            .collect()
+    }
+
+    /// Field inputs and compute: as many synchronous updates as the compute model allows.
+    fn advance_fields(&mut self, period_end: f64) -> Result<()> {
+        let active = self.active();
+        let neurons = self.plan.len();
+        let rate = match self.config.time.compute {
             ComputeModel::UpdatesPerSecond(r) => r,
             ComputeModel::NeuronUpdatesPerSecond(b) => b / (neurons * active.len().max(1)) as f64,
+            ComputeModel::Steady => return Ok(()),
         };
-        update_acc += rate * dt;
-        let n = update_acc.floor() as usize;
-        update_acc -= n as f64;
+        self.update_acc += rate * self.dt();
+        let n = self.update_acc.floor() as usize;
+        self.update_acc -= n as f64;
         for &c in &active {
-            let pursuer = states.iter().position(|s| s.pursuit == Some(c));
-            let others: Vec<Cell> = states
+            let pursuer = self.states.iter().position(|s| s.pursuit == Some(c));
+            let others: Vec<Cell> = self
+                .states
                 .iter()
                 .enumerate()
                 .filter(|(i, _)| Some(*i) != pursuer && pursuer.is_some())
-                .filter_map(|(_, s)| plan.world_to_cell("robot", s.pos).ok())
+                .filter_map(|(_, s)| self.plan.world_to_cell("robot", s.pos).ok())
                 .collect();
-            fields[c].set_inhibitory(&others)?;
+            self.fields[c].set_inhibitory(&others)?;
             if n > 0 {
-                fields[c].advance(period_end - last_update_t, n)?;
+                self.fields[c].advance(period_end - self.last_update_t, n)?;
             }
         }
         if n > 0 {
-            neuron_updates += (n * neurons * active.len()) as u64;
-            last_update_t = period_end;
+            self.neuron_updates += (n * neurons * active.len()) as u64;
+            self.last_update_t = period_end;
         }
-        // 2. Assignment of the targets nobody holds, by comparing activity.
-        let robot_cells: Vec<Cell> = states
-            .iter()
-            .map(|s| plan.world_to_cell_i(s.pos))
-            .map(|(x, y)| (x as usize, y as usize))
+        Ok(())
+    }
+
+    /// Assignment of the targets nobody holds, by comparing activity (9)-(11).
+    fn assign(&mut self) {
+        let open: Vec<usize> = self
+            .active()
+            .into_iter()
+            .filter(|&c| self.assigned[c].is_none())
             .collect();
-        let open: Vec<usize> = active.iter().copied().filter(|&c| assigned[c].is_none()).collect();
-        if !open.is_empty() {
-            let act: Vec<Vec<_>> = open
+        if open.is_empty() {
+            return;
+        }
+        let robot_cells: Vec<Cell> = self.states.iter().map(|s| robot_cells_now(&self.plan, s.pos)).collect();
+        let act: Vec<Vec<_>> = open
+            .iter()
+            .map(|&c| {
+                (0..self.robots.len())
+                    .map(|i| {
+                        (!self.banned[c][i] && self.states[i].out.failed_at_s.is_none())
+                            .then(|| self.fields[c].key(robot_cells[i]))
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut choice = assign::by_activity(&act);
+        if let Some(l) = self.features.as_deref().filter(|l| l.plan) {
+            // FLBBINN compares feature-matrix plan lengths; the activity decides only
+            // where no robot has a plan
+            let clock = Instant::now();
+            let lengths: Vec<Vec<Option<f64>>> = open
                 .iter()
                 .map(|&c| {
-                    (0..robots.len())
+                    (0..self.robots.len())
                         .map(|i| {
-                            (!banned[c][i] && states[i].out.failed_at_s.is_none())
-                                .then(|| fields[c].key(robot_cells[i]))
+                            if self.banned[c][i] || self.states[i].out.failed_at_s.is_some() {
+                                return None;
+                            }
+                            l.set
+                                .plan(l.landscape, robot_cells[i], self.target_cells[c])
+                                .ok()
+                                .map(|p| p.length)
                         })
                         .collect()
                 })
                 .collect();
-            for (&c, a) in open.iter().zip(assign::by_activity(&act)) {
-                if let Some(i) = a {
-                    assigned[c] = Some(i);
-                    if outcome_targets[c].first_assigned_to.is_none() {
-                        outcome_targets[c].first_assigned_to = Some(i);
-                    }
-                    events.push(Event {
-                        time_s: t,
-                        kind: EventKind::Assigned,
-                        robot: Some(i),
-                        target: Some(c),
-                        detail: String::new(),
-                    });
+            self.compute_time += clock.elapsed().as_secs_f64();
+            for (k, d) in assign::by_distance(&lengths).into_iter().enumerate() {
+                if lengths[k].iter().any(Option::is_some) {
+                    choice[k] = d;
                 }
             }
         }
-        compute_time += clock.elapsed().as_secs_f64();
+        for (&c, a) in open.iter().zip(choice) {
+            if let Some(i) = a {
+                self.assigned[c] = Some(i);
+                if self.targets[c].first_assigned_to.is_none() {
+                    self.targets[c].first_assigned_to = Some(i);
+                }
+                self.events.push(Event {
+                    time_s: self.t,
+                    kind: EventKind::Assigned,
+                    robot: Some(i),
+                    target: Some(c),
+                    detail: String::new(),
+                });
+            }
+        }
+    }
 
-        // 3. Motion (and learning from the poses).
+    fn event(&mut self, kind: EventKind, robot: usize, target: Option<usize>, detail: String) {
+        self.events.push(Event {
+            time_s: self.t,
+            kind,
+            robot: Some(robot),
+            target,
+            detail,
+        });
+    }
+
+    /// Where the other robots are and are heading this period: (position, next point, radius).
+    fn others(&self, i: usize) -> Vec<(P2, P2, f64)> {
+        self.states
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(j, s)| {
+                let next = s
+                    .waypoint
+                    .map(|w| self.plan.cell_center(w))
+                    .or_else(|| s.route.front().copied())
+                    .unwrap_or(s.pos);
+                (s.pos, next, self.robots[j].radius_m)
+            })
+            .collect()
+    }
+
+    /// Whether robot `i` may move straight from `from` to `to` without closing in on
+    /// another robot's footprint (with the margin).
+    fn clear_of_robots(&self, i: usize, from: P2, to: P2) -> bool {
+        let r = self.robots[i].radius_m + self.config.robot_margin_m;
+        self.others(i)
+            .iter()
+            .all(|&(p, w, rj)| segment_segment(from, to, p, w) >= r + rj)
+    }
+
+    /// Picks the next target of robot `i` when it has none: its assigned targets one by
+    /// one, highest activity first (FLBBINN: shortest plan first).
+    fn pursue(&mut self, i: usize, cell: Cell) {
+        if self.states[i].pursuit.is_some() {
+            return;
+        }
+        let mine = (0..self.target_cells.len())
+            .filter(|&c| self.assigned[c] == Some(i) && self.targets[c].rescued_by.is_none());
+        let best = match self.features.as_deref().filter(|l| l.plan) {
+            // FLBBINN: the nearest by plan length (no plan: last)
+            Some(l) => mine.min_by(|&a, &b| {
+                let len = |c: usize| {
+                    l.set
+                        .plan(l.landscape, cell, self.target_cells[c])
+                        .map_or(f64::INFINITY, |p| p.length)
+                };
+                len(a).total_cmp(&len(b)).then(a.cmp(&b))
+            }),
+            None => mine.max_by_key(|&c| self.fields[c].key(cell)),
+        };
+        if let Some(c) = best {
+            self.states[i].pursuit = Some(c);
+            self.states[i].waited_s = 0.0;
+            self.event(EventKind::Pursue, i, Some(c), String::new());
+        }
+    }
+
+    /// FLBBINN: whether the polyline ahead of robot `i` is still clear in the landscape.
+    fn route_clear(&self, i: usize) -> bool {
+        let Some(l) = self.features.as_deref() else {
+            return false;
+        };
+        let s = &self.states[i];
+        let mut from = self.to_cells(s.pos);
+        s.route.iter().all(|&p| {
+            let to = self.to_cells(p);
+            let ok = segment_clear(l.landscape, from, to);
+            from = to;
+            ok
+        })
+    }
+
+    /// A world point in continuous cell coordinates of the planning grid.
+    fn to_cells(&self, p: P2) -> (f64, f64) {
+        let (o, r) = (self.plan.origin_m(), self.plan.resolution_m());
+        ((p.0 - o.0) / r, (p.1 - o.1) / r)
+    }
+
+    /// FLBBINN: plans robot `i`'s polyline to target `c` over the feature set; on failure
+    /// the robot climbs the field for this pursuit.
+    fn plan_route(&mut self, i: usize, cell: Cell, c: usize) {
+        let clock = Instant::now();
+        let Some(l) = self.features.as_deref() else { return };
+        let result = l.set.plan(l.landscape, cell, self.target_cells[c]);
+        self.compute_time += clock.elapsed().as_secs_f64();
+        let s = &mut self.states[i];
+        s.route.clear();
+        s.route_for = Some(c);
+        match result {
+            Ok(p) => {
+                if self.plan.cell_center(cell) != s.pos {
+                    s.route.push_back(self.plan.cell_center(cell));
+                }
+                s.route
+                    .extend(p.waypoints[1..].iter().map(|&w| self.plan.cell_center(w)));
+                let detail = format!(
+                    "{} segments via {} feature neurons, {:.2} m",
+                    p.waypoints.len() - 1,
+                    p.via.len(),
+                    p.length * self.plan.resolution_m()
+                );
+                self.event(EventKind::Plan, i, Some(c), detail);
+            }
+            Err(e) => {
+                s.binn = true;
+                self.event(
+                    EventKind::Fallback,
+                    i,
+                    Some(c),
+                    format!("{e:?}: climbs the field instead"),
+                );
+            }
+        }
+    }
+
+    /// Moves robot `i` through one period. Returns its motion, whether the feature set
+    /// changed and whether a target was rescued.
+    fn move_robot(&mut self, i: usize, period_end: f64) -> (Motion, bool, bool) {
+        let spec = self.robots[i];
+        let (t, dt) = (self.t, self.dt());
+        let mut budget = spec.speed_mps * dt;
+        let full = budget;
+        let mut motion: Motion = vec![(t, self.states[i].pos.0, self.states[i].pos.1)];
+        let mut waiting_with_activity = false;
         let mut learned = false;
-        let mut motions: Vec<Motion> = Vec::with_capacity(robots.len());
-        let mut reassign = false;
-        for i in 0..robots.len() {
-            let spec = robots[i];
-            let mut budget = spec.speed_mps * dt;
-            let full = budget;
-            let mut motion: Motion = vec![(t, states[i].pos.0, states[i].pos.1)];
-            let mut waiting_with_activity = false;
-            let failed = states[i].out.failed_at_s.is_some();
-            loop {
-                if failed {
-                    break;
+        let mut rescued = false;
+        let failed = self.states[i].out.failed_at_s.is_some();
+        let planning = self.features.as_deref().is_some_and(|f| f.plan);
+        let mut replans = 0;
+        while !failed {
+            {
+                // a plan belongs to one pursuit
+                let s = &mut self.states[i];
+                if s.route_for != s.pursuit {
+                    s.route.clear();
+                    s.route_for = None;
+                    s.binn = false;
                 }
-                if states[i].waypoint.is_none() {
-                    let cell = robot_cells_now(&plan, states[i].pos);
-                    if states[i].pursuit.is_none() {
-                        // take its assigned targets one by one: highest activity first
-                        let best = (0..q)
-                            .filter(|&c| assigned[c] == Some(i) && outcome_targets[c].rescued_by.is_none())
-                            .max_by_key(|&c| fields[c].key(cell));
-                        if let Some(c) = best {
-                            states[i].pursuit = Some(c);
-                            states[i].waited_s = 0.0;
-                            events.push(Event {
-                                time_s: t,
-                                kind: EventKind::Pursue,
-                                robot: Some(i),
-                                target: Some(c),
-                                detail: String::new(),
-                            });
-                        }
-                    }
-                    let Some(c) = states[i].pursuit else { break };
-                    let here = plan.cell_center(cell);
-                    let others: Vec<(P2, P2, f64)> = states
-                        .iter()
-                        .enumerate()
-                        .filter(|(j, _)| *j != i)
-                        .map(|(j, s)| {
-                            (
-                                s.pos,
-                                s.waypoint.map(|w| plan.cell_center(w)).unwrap_or(s.pos),
-                                robots[j].radius_m,
-                            )
-                        })
-                        .collect();
-                    let margin = config.robot_margin_m;
-                    let cmd = fields[c].command_neuron(cell, |n, dx, dy| {
-                        if !plan.step_allowed(cell, dx, dy) {
-                            return false;
-                        }
-                        let to = plan.cell_center(n);
-                        others
-                            .iter()
-                            .all(|&(p, w, r)| segment_segment(here, to, p, w) >= spec.radius_m + r + margin)
-                    });
-                    match cmd {
-                        Some(n) => {
-                            states[i].waypoint = Some(n);
-                            states[i].waited_s = 0.0;
-                            let theta = (n.1 as f64 - cell.1 as f64).atan2(n.0 as f64 - cell.0 as f64);
-                            if let (Some(l), Some(prev)) = (learning.as_deref_mut(), headings[i]) {
-                                let o = l.set.offer(l.landscape, cell, prev, theta);
-                                learned |= o.added || o.replaced || o.removed > 0;
-                            }
-                            headings[i] = Some(theta);
-                        }
-                        None => {
-                            waiting_with_activity = fields[c].key(cell).ln_positive().is_some();
-                            break;
-                        }
+            }
+            if self.states[i].waypoint.is_none() && self.states[i].route.is_empty() {
+                let cell = robot_cells_now(&self.plan, self.states[i].pos);
+                self.pursue(i, cell);
+                let Some(c) = self.states[i].pursuit else { break };
+                if planning && self.states[i].binn && self.states[i].heading.is_some() && replans == 0 {
+                    // climbing the field after a failed plan: try the feature graph again
+                    // from each new cell, so BINN only bridges to where the graph reaches
+                    let clock = Instant::now();
+                    let l = self.features.as_deref().expect("planning has features");
+                    let ok = l.set.plan(l.landscape, cell, self.target_cells[c]).is_ok();
+                    self.compute_time += clock.elapsed().as_secs_f64();
+                    if ok {
+                        self.states[i].binn = false;
                     }
                 }
-                let w = plan.cell_center(states[i].waypoint.unwrap());
-                let p = states[i].pos;
-                let d = ((w.0 - p.0).powi(2) + (w.1 - p.1).powi(2)).sqrt();
-                if d <= budget {
-                    states[i].pos = w;
-                    states[i].waypoint = None;
-                    budget -= d;
-                    let tt = t + (full - budget) / spec.speed_mps;
-                    motion.push((tt, w.0, w.1));
-                    let before = rescued_count;
-                    rescue_at(
-                        &plan,
-                        &target_cells,
-                        &mut states,
-                        &mut outcome_targets,
-                        &mut events,
-                        &mut rescued_count,
-                        tt,
-                    );
-                    if rescued_count > before {
-                        reassign = true;
+                if planning && !self.states[i].binn {
+                    if replans > 2 {
+                        self.states[i].binn = true;
+                        let detail = "the plan kept failing: climbs the field instead".to_string();
+                        self.event(EventKind::Fallback, i, Some(c), detail);
+                    } else {
+                        replans += 1;
+                        self.plan_route(i, cell, c);
+                        continue;
                     }
-                    if budget <= 1e-12 {
+                }
+                match self.binn_step(i, cell, c) {
+                    Some(l) => learned |= l,
+                    None => {
+                        waiting_with_activity = self.fields[c].key(cell).ln_positive().is_some();
                         break;
                     }
-                } else {
-                    let s = budget / d;
-                    states[i].pos = (p.0 + s * (w.0 - p.0), p.1 + s * (w.1 - p.1));
-                    budget = 0.0;
-                    motion.push((period_end, states[i].pos.0, states[i].pos.1));
+                }
+            }
+            let w = match self.states[i].waypoint {
+                Some(w) => self.plan.cell_center(w),
+                None => {
+                    // FLBBINN: the segment ahead must still be clear, and free of robots
+                    if !self.route_clear(i) {
+                        self.states[i].route.clear();
+                        continue;
+                    }
+                    let p = self.states[i].pos;
+                    let w = self.states[i].route[0];
+                    let d = ((w.0 - p.0).powi(2) + (w.1 - p.1).powi(2)).sqrt();
+                    let s = (budget / d).min(1.0);
+                    if !self.clear_of_robots(i, p, (p.0 + s * (w.0 - p.0), p.1 + s * (w.1 - p.1))) {
+                        waiting_with_activity = true;
+                        break;
+                    }
+                    w
+                }
+            };
+            let p = self.states[i].pos;
+            let d = ((w.0 - p.0).powi(2) + (w.1 - p.1).powi(2)).sqrt();
+            if d <= budget {
+                let s = &mut self.states[i];
+                s.pos = w;
+                if s.waypoint.take().is_none() {
+                    s.route.pop_front();
+                }
+                s.waited_s = 0.0;
+                budget -= d;
+                let tt = t + (full - budget) / spec.speed_mps;
+                motion.push((tt, w.0, w.1));
+                let before = self.rescued_count;
+                self.rescue(tt);
+                rescued |= self.rescued_count > before;
+                if budget <= 1e-12 {
                     break;
                 }
-            }
-            let moved = full - budget;
-            states[i].out.path_length_m += moved;
-            if rescued_count < q && !failed {
-                states[i].out.idle_time_s += budget / spec.speed_mps;
-            }
-            if waiting_with_activity {
-                states[i].waited_s += dt;
-                if states[i].waited_s >= config.stall_timeout_s {
-                    let c = states[i].pursuit.take().unwrap();
-                    assigned[c] = None;
-                    banned[c][i] = true;
-                    states[i].out.stalls += 1;
-                    states[i].waited_s = 0.0;
-                    let cell = robot_cells_now(&plan, states[i].pos);
-                    events.push(Event {
-                        time_s: period_end,
-                        kind: EventKind::Stall,
-                        robot: Some(i),
-                        target: Some(c),
-                        detail: format!("no neighbour of cell ({}, {}) has higher activity", cell.0, cell.1),
-                    });
-                }
-            }
-            if motion.last().map(|m| m.0) != Some(period_end) {
-                motion.push((period_end, states[i].pos.0, states[i].pos.1));
-            }
-            motions.push(motion);
-        }
-        if reassign {
-            // A rescue changes who is nearest: targets nobody pursues are compared again.
-            for c in 0..q {
-                if !states.iter().any(|s| s.pursuit == Some(c)) {
-                    assigned[c] = None;
-                }
-                banned[c].iter_mut().for_each(|b| *b = false);
+            } else {
+                let s = budget / d;
+                self.states[i].pos = (p.0 + s * (w.0 - p.0), p.1 + s * (w.1 - p.1));
+                budget = 0.0;
+                motion.push((period_end, self.states[i].pos.0, self.states[i].pos.1));
+                break;
             }
         }
+        let q = self.target_cells.len();
+        let s = &mut self.states[i];
+        s.out.path_length_m += full - budget;
+        if self.rescued_count < q && !failed {
+            s.out.idle_time_s += budget / spec.speed_mps;
+        }
+        if waiting_with_activity {
+            s.waited_s += dt;
+            if s.waited_s >= self.config.stall_timeout_s {
+                let c = s.pursuit.take().expect("a waiting robot pursues a target");
+                s.route.clear();
+                s.out.stalls += 1;
+                s.waited_s = 0.0;
+                self.assigned[c] = None;
+                self.banned[c][i] = true;
+                let cell = robot_cells_now(&self.plan, s.pos);
+                self.events.push(Event {
+                    time_s: period_end,
+                    kind: EventKind::Stall,
+                    robot: Some(i),
+                    target: Some(c),
+                    detail: format!("no allowed move from cell ({}, {})", cell.0, cell.1),
+                });
+            }
+        }
+        if motion.last().map(|m| m.0) != Some(period_end) {
+            motion.push((period_end, self.states[i].pos.0, self.states[i].pos.1));
+        }
+        (motion, learned, rescued)
+    }
 
-        // 4. The independent collision check.
+    /// BINN: sets robot `i`'s waypoint to the command neuron of target `c`'s field, and
+    /// offers the pose to the feature set when learning. `None` when no allowed
+    /// neighbour beats the robot's cell; otherwise whether the feature set changed.
+    fn binn_step(&mut self, i: usize, cell: Cell, c: usize) -> Option<bool> {
+        let here = self.plan.cell_center(cell);
+        let others = self.others(i);
+        let r = self.robots[i].radius_m + self.config.robot_margin_m;
+        let plan = &self.plan;
+        let n = self.fields[c].command_neuron(cell, |n, dx, dy| {
+            if !plan.step_allowed(cell, dx, dy) {
+                return false;
+            }
+            let to = plan.cell_center(n);
+            others
+                .iter()
+                .all(|&(p, w, rj)| segment_segment(here, to, p, w) >= r + rj)
+        })?;
+        let s = &mut self.states[i];
+        s.waypoint = Some(n);
+        s.waited_s = 0.0;
+        let theta = (n.1 as f64 - cell.1 as f64).atan2(n.0 as f64 - cell.0 as f64);
+        let mut learned = false;
+        if let (Some(l), Some(prev)) = (self.features.as_deref_mut(), s.heading) {
+            if l.learn {
+                let o = l.set.offer(l.landscape, cell, prev, theta);
+                learned = o.added || o.replaced || o.removed > 0;
+            }
+        }
+        s.heading = Some(theta);
+        Some(learned)
+    }
+
+    /// The independent collision check of this period's motions.
+    fn check(&mut self, motions: &[Motion], period_end: f64) {
+        let res = self.grid.resolution_m();
         for (i, m) in motions.iter().enumerate() {
-            let r = robots[i].radius_m;
+            let r = self.robots[i].radius_m;
             for w in m.windows(2) {
-                let d = obstacle_distance(grid, (w[0].1, w[0].2), (w[1].1, w[1].2), r + 2.0 * res);
-                min_clearance = min_clearance.min(d - r);
+                let d = obstacle_distance(self.grid, (w[0].1, w[0].2), (w[1].1, w[1].2), r + 2.0 * res);
+                self.min_clearance = self.min_clearance.min(d - r);
                 if d < r - 1e-9 || (r == 0.0 && d == 0.0) {
-                    collisions.push(Collision {
+                    self.collisions.push(Collision {
                         time_s: w[1].0,
                         robot: i,
                         other: None,
                         distance_m: d,
                     });
-                    events.push(Event {
+                    self.events.push(Event {
                         time_s: w[1].0,
                         kind: EventKind::Collision,
                         robot: Some(i),
@@ -611,16 +947,16 @@ pub fn run_learning(
                     });
                 }
             }
-            for j in (i + 1)..motions.len() {
-                let d = motion_distance(m, &motions[j]);
-                if d < r + robots[j].radius_m - 1e-9 {
-                    collisions.push(Collision {
+            for (j, other) in motions.iter().enumerate().skip(i + 1) {
+                let d = motion_distance(m, other);
+                if d < r + self.robots[j].radius_m - 1e-9 {
+                    self.collisions.push(Collision {
                         time_s: period_end,
                         robot: i,
                         other: Some(j),
                         distance_m: d,
                     });
-                    events.push(Event {
+                    self.events.push(Event {
                         time_s: period_end,
                         kind: EventKind::Collision,
                         robot: Some(i),
@@ -630,50 +966,59 @@ pub fn run_learning(
                 }
             }
         }
-        periods += 1;
-        t = periods as f64 * dt;
-        if let Some(l) = learning.as_deref_mut() {
-            if learned {
-                let r = l.set.representativeness(l.landscape);
-                l.history.push((t, r, l.set.len()));
-            }
-        }
-        for s in states.iter_mut() {
-            s.out.trajectory.push((t, s.pos.0, s.pos.1));
-        }
-        if !progress(&Progress {
-            time_s: t,
-            max_time_s: config.time.max_time_s,
-            rescued: rescued_count,
-            targets: q,
-        }) {
-            return Err(Error::Cancelled);
-        }
     }
 
-    let activity_cost_m = outcome_targets
-        .iter()
-        .enumerate()
-        .filter_map(|(c, o)| o.first_assigned_to.map(|i| distance_m[c][i]))
-        .fold(0.0, |a, b| a + b); // not sum(): an empty f64 sum is -0.0
-    let success = rescued_count == q && collisions.is_empty();
-    Ok(Outcome {
-        robots: states.into_iter().map(|s| s.out).collect(),
-        targets: outcome_targets,
-        collisions,
-        events,
-        success,
-        end_time_s: t,
-        min_clearance_m: min_clearance,
-        neurons,
-        fields: q,
-        neuron_updates,
-        compute_time_s: compute_time,
-        distance_m,
-        optimal_assignment,
-        optimal_cost_m,
-        activity_cost_m,
-    })
+    fn rescue(&mut self, t: f64) {
+        rescue_at(
+            &self.plan,
+            &self.target_cells,
+            &mut self.states,
+            &mut self.targets,
+            &mut self.events,
+            &mut self.rescued_count,
+            t,
+        );
+    }
+
+    fn finish(self) -> Outcome {
+        let activity_cost_m = self
+            .targets
+            .iter()
+            .enumerate()
+            .filter_map(|(c, o)| o.first_assigned_to.map(|i| self.distance_m[c][i]))
+            .fold(0.0, |a, b| a + b); // not sum(): an empty f64 sum is -0.0
+        let success = self.rescued_count == self.target_cells.len() && self.collisions.is_empty();
+        Outcome {
+            robots: self.states.into_iter().map(|s| s.out).collect(),
+            targets: self.targets,
+            collisions: self.collisions,
+            events: self.events,
+            success,
+            end_time_s: self.t,
+            min_clearance_m: self.min_clearance,
+            neurons: self.plan.len(),
+            fields: self.target_cells.len(),
+            neuron_updates: self.neuron_updates,
+            compute_time_s: self.compute_time,
+            distance_m: self.distance_m,
+            optimal_assignment: self.optimal_assignment,
+            optimal_cost_m: self.optimal_cost_m,
+            activity_cost_m,
+        }
+    }
+}
+
+/// The free planning-grid cell of a world point, or a typed error naming `what`.
+fn free_cell(plan: &Grid, what: &str, p: P2) -> Result<Cell> {
+    let cell = plan.world_to_cell(what, p)?;
+    if plan.is_blocked(cell) {
+        return Err(Error::Occupied {
+            what: what.to_string(),
+            x: cell.0,
+            y: cell.1,
+        });
+    }
+    Ok(cell)
 }
 
 fn robot_cells_now(plan: &Grid, p: P2) -> Cell {
