@@ -771,7 +771,10 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let failed = self.states[i].out.failed_at_s.is_some();
         let planning = self.features.as_deref().is_some_and(|f| f.plan);
         let mut replans = 0;
-        while !failed {
+        loop {
+            if failed {
+                break;
+            }
             {
                 // a plan belongs to one pursuit
                 let s = &mut self.states[i];
