@@ -119,6 +119,11 @@ def test_compare_reports_both_methods(tmp_path):
         s = rep["path_length_m"][m]
         if s["n"]:
             assert s["min"] <= s["median"] <= s["max"]
+    rr = rep["ratio_flbbinn_over_reference"]
+    assert rr["n"] == 0 or rr["min"] >= 1 - 1e-9
+    # no plan is shorter than the exact any-angle reference between the same centres
+    rr = rep["ratio_flbbinn_over_reference"]
+    assert rr["n"] == 0 or rr["min"] >= 1 - 1e-9
     # FLBBINN's straight segments are never longer than BINN's 8-connected climb by much
     pl = rep["ratio_flbbinn_over_binn"]["path_length"]
     assert pl["n"] == 0 or pl["median"] <= 1.1
@@ -126,3 +131,48 @@ def test_compare_reports_both_methods(tmp_path):
     r2 = cli("compare", SCENARIOS / "paper" / "static.yaml", "--queries", "5", "--seed", "2", "--out", tmp_path / "d.json")
     assert r2.returncode == 0, r2.stderr
     assert json.loads((tmp_path / "d.json").read_text()) == rep
+
+
+def test_reference_bounds_the_plans(learned):
+    """The any-angle reference is never longer than the 8-connected optimum and never
+    shorter than the straight line, and no FLBBINN plan beats it."""
+    sc, fmap, _ = learned
+    from flbbinn import _core
+
+    blocked = np.ascontiguousarray(fmap.landscape() < 0)
+    free = np.argwhere(~blocked)
+    rng = np.random.default_rng(4)
+    planned = 0
+    for _ in range(12):
+        (j0, i0), (j1, i1) = free[rng.choice(len(free), size=2, replace=False)]
+        a, b = (int(i0), int(j0)), (int(i1), int(j1))
+        d8 = _core.grid_distances(blocked, [a])[b[1], b[0]]
+        ref = _core.anyangle_reference(blocked, a, b)
+        if not np.isfinite(d8):
+            assert ref is None
+            continue
+        path, length = ref
+        assert path[0] == a and path[-1] == b
+        assert np.hypot(a[0] - b[0], a[1] - b[1]) - 1e-9 <= length <= d8 + 1e-9
+        try:
+            _, _, plan_len = fmap.plan(a, b)
+        except NoPathError:
+            continue
+        planned += 1
+        assert plan_len >= length - 1e-9
+    assert planned >= 6
+
+
+def test_robots_follow_the_feature_matrix_in_the_simulator(learned):
+    """The query in the simulator: the FLBBINN robot does not wait for activity to
+    spread, so it arrives sooner than the BINN robot; planning needs a feature map."""
+    sc, fmap, _ = learned
+    from flbbinn import _core, sim
+
+    q = sim.query(sc, fmap)
+    assert q["flbbinn"]["success"] and q["binn"]["success"]
+    assert q["flbbinn"]["fallback"] is None and q["flbbinn"]["neurons"] == len(fmap.neurons)
+    assert q["flbbinn"]["mission_time_s"] < q["binn"]["mission_time_s"]
+    assert q["flbbinn"]["path_length_m"] <= q["binn"]["path_length_m"] + 1e-9
+    with pytest.raises(ValueError, match="feature_map"):
+        _core.simulate(np.zeros((5, 5), bool), 1.0, (0.0, 0.0), [{"start_m": (0.5, 0.5), "speed_mps": 1.0, "radius_m": 0.0}], [(3.5, 3.5)], plan=True)

@@ -143,7 +143,8 @@ def compare(
     out_file: Path = typer.Option(None, "--out", "-o", help="Write the report as JSON here too."),
 ) -> None:
     """After learning, solve random queries by FLBBINN and by BINN; report success,
-    path length and mission time for both (mean, median, spread) and their ratios."""
+    path length and mission time for both (mean, median, spread), their ratios, and
+    FLBBINN's plan length over the exact any-angle reference at the same clearance."""
     import json as _json
 
     from . import sim
@@ -166,6 +167,9 @@ def compare(
     r = rep["ratio_flbbinn_over_binn"]
     if r["path_length"]["n"]:
         out.print(f"FLBBINN / BINN: path length median {r['path_length']['median']:.3f}, mission time median {r['mission_time']['median']:.3f} (over {r['path_length']['n']} queries both solved)", highlight=False)
+    rr = rep["ratio_flbbinn_over_reference"]
+    if rr["n"]:
+        out.print(f"FLBBINN plan / any-angle reference: median {rr['median']:.3f}, mean {rr['mean']:.3f}, max {rr['max']:.3f} (over {rr['n']} planned queries)", highlight=False)
     if rep["flbbinn_fallbacks_to_binn"]:
         out.print(f"FLBBINN fell back to BINN in {rep['flbbinn_fallbacks_to_binn']} of {queries} queries (no path through the feature graph)", highlight=False)
     out.print(f"clearance: FLBBINN {rep['clearance']['flbbinn']}; BINN {rep['clearance']['binn']}", highlight=False)

@@ -89,7 +89,10 @@ def load(path: str | os.PathLike, grid: OccupancyMap):
 
 def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: int = 0, field: dict | None = None, features: dict | None = None, progress=None):
     """Learns a feature map from `missions` seeded random plain-BINN missions: each puts
-    two robots and four targets at random free cells of the largest free region."""
+    two robots and four targets at random free cells of the largest free region. The
+    missions run on converged fields (the steady state of each target's field), since
+    on a large map waiting for activity to spread would dominate the learning time and
+    change nothing the robots learn in a static world."""
     rng = np.random.default_rng(seed)
     fmap = empty(grid, radius_m, field, features)
     blocked = planning_blocked(grid, radius_m)
@@ -117,7 +120,7 @@ def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: i
             [{"start_m": p, "speed_mps": 1.0, "radius_m": radius_m} for p in pts[:2]],
             pts[2:],
             params={"A": 10.0},
-            time={"control_period_s": 0.1, "updates_per_s": 20.0, "max_time_s": 20.0 * (grid.width + grid.height) * grid.resolution_m},
+            time={"control_period_s": 0.1, "steady": True, "max_time_s": 20.0 * (grid.width + grid.height) * grid.resolution_m},
             feature_map=fmap,
         )
         if progress:

@@ -118,22 +118,27 @@ class Parameters(_Strict):
 
 class TimeSpec(_Strict):
     """The control period and the compute model: ``updates_per_s`` (a fixed update rate
-    of every field) or ``neuron_updates_per_s`` (a budget shared by all fields)."""
+    of every field), ``neuron_updates_per_s`` (a budget shared by all fields) or
+    ``steady: true`` (every field solved to its steady state before the robots move:
+    converged BINN, for static worlds and large maps)."""
 
     control_period_s: Annotated[float, Field(gt=0, le=60, allow_inf_nan=False)] = 0.1
     updates_per_s: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] | None = None
     neuron_updates_per_s: Annotated[float, Field(gt=0, le=1e13, allow_inf_nan=False)] | None = None
+    steady: bool = False
     max_time_s: Annotated[float, Field(gt=0, le=1e7, allow_inf_nan=False)] = 600.0
 
     @model_validator(mode="after")
     def _one_model(self):
-        if self.updates_per_s is not None and self.neuron_updates_per_s is not None:
-            raise ValueError("give updates_per_s or neuron_updates_per_s, not both")
+        if sum([self.updates_per_s is not None, self.neuron_updates_per_s is not None, self.steady]) > 1:
+            raise ValueError("give one of updates_per_s, neuron_updates_per_s and steady")
         return self
 
     def core_dict(self) -> dict:
         d: dict[str, float] = {"control_period_s": self.control_period_s, "max_time_s": self.max_time_s}
-        if self.neuron_updates_per_s is not None:
+        if self.steady:
+            d["steady"] = True
+        elif self.neuron_updates_per_s is not None:
             d["neuron_updates_per_s"] = self.neuron_updates_per_s
         else:
             d["updates_per_s"] = self.updates_per_s if self.updates_per_s is not None else 20.0
@@ -141,6 +146,8 @@ class TimeSpec(_Strict):
 
     def describe(self) -> str:
         d = self.core_dict()
+        if self.steady:
+            return f"period {self.control_period_s} s, fields at their steady state"
         if "neuron_updates_per_s" in d:
             return f"period {self.control_period_s} s, compute budget {d['neuron_updates_per_s']:.3g} neuron-updates/s shared by all fields"
         return f"period {self.control_period_s} s, {d['updates_per_s']:g} field updates/s"

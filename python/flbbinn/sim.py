@@ -149,6 +149,10 @@ def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) ->
     for k in range(queries):
         (j0, i0), (j1, i1) = cells[rng.choice(len(cells), size=2, replace=False)]
         q = query(scenario, fmap, m.cell_center(int(i0), int(j0)), m.cell_center(int(i1), int(j1)))
+        # the any-angle reference at FLBBINN's clearance (cells with safety activity < 0
+        # are obstacles), from cell centre to cell centre like FLBBINN's plan
+        ref = _core.anyangle_reference(np.ascontiguousarray(land < 0), (int(i0), int(j0)), (int(i1), int(j1)))
+        q["reference"] = {"success": ref is not None, "path_length_m": ref[1] * m.resolution_m if ref else None}
         rows.append(q)
         if progress:
             progress(k + 1, queries)
@@ -160,6 +164,7 @@ def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) ->
 
     def ratio(key: str) -> dict:
         return stats_of([r["flbbinn"][key] / r["binn"][key] for r in both if r["binn"][key]])
+    with_ref = [r for r in rows if r["flbbinn"].get("success") and r["flbbinn"].get("plan") and r["reference"]["success"]]
     return {
         "queries": queries,
         "seed": seed,
@@ -168,6 +173,10 @@ def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) ->
         "path_length_m": {m_: stats(m_, "path_length_m") for m_ in ("flbbinn", "binn")},
         "mission_time_s": {m_: stats(m_, "mission_time_s") for m_ in ("flbbinn", "binn")},
         "ratio_flbbinn_over_binn": {"path_length": ratio("path_length_m"), "mission_time": ratio("mission_time_s")},
+        # the plan's polyline against the exact shortest clear polyline between the same
+        # cell centres (>= 1 by construction); the driven path adds the start's offset
+        "ratio_flbbinn_over_reference": stats_of([r["flbbinn"]["plan"]["length_m"] / r["reference"]["path_length_m"] for r in with_ref if r["reference"]["path_length_m"]]),
+        "reference": "exact shortest polyline with cell-centre vertices whose segments touch only cells with safety activity >= 0",
         "neurons": {"flbbinn": len(fmap.neurons), "binn": int(m.width * m.height)},
         "clearance": {
             "flbbinn": f"segments clear of the safety ring (beta {scenario.spec.features.beta:g}, sigma "
@@ -175,7 +184,7 @@ def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) ->
             "binn": f"climbs its target field (beta {scenario.spec.parameters.beta:g}, sigma {scenario.spec.parameters.sigma:g}): "
             "no ring when beta = 0",
         },
-        "runs": [{k: v for k, v in r.items() if k in ("start_m", "target_m")} | {m_: {k: v for k, v in r[m_].items() if k != "path_m"} for m_ in ("flbbinn", "binn")} for r in rows],
+        "runs": [{k: v for k, v in r.items() if k in ("start_m", "target_m", "reference")} | {m_: {k: v for k, v in r[m_].items() if k != "path_m"} for m_ in ("flbbinn", "binn")} for r in rows],
     }
 
 

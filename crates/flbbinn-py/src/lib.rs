@@ -177,6 +177,7 @@ fn feature_params_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<core::features
                 "th1" => p.th1 = v.extract()?,
                 "th2" => p.th2 = v.extract()?,
                 "fusion_degree" => p.fusion_degree = v.extract()?,
+                "chain" => p.chain = v.extract()?,
                 other => return Err(PyKeyError::new_err(format!("unknown feature parameter {other:?}"))),
             }
         }
@@ -339,6 +340,25 @@ fn grid_distances<'py>(
     }
     let d = py.detach(|| core::search::dijkstra::distances(&g, &sources));
     Ok(to_2d(py, d, g.width(), g.height()))
+}
+
+/// The any-angle reference: the shortest polyline between the centres of `start` and
+/// `goal` (cells) with cell-centre vertices and clear segments over the cells not
+/// `blocked`, as (vertices, length in cells), or None when there is none.
+#[pyfunction]
+fn anyangle_reference(
+    py: Python<'_>,
+    blocked: PyReadonlyArray2<'_, bool>,
+    start: (usize, usize),
+    goal: (usize, usize),
+) -> PyResult<Option<(Vec<(usize, usize)>, f64)>> {
+    let g = grid_from(blocked, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
+    for (what, c) in [("start", start), ("goal", goal)] {
+        g.check_cell(what, c.0 as i64, c.1 as i64).map_err(|e| to_py(py, e))?;
+    }
+    let free: Vec<bool> = (0..g.len()).map(|k| !g.is_blocked(g.cell_of(k))).collect();
+    let (w, h) = (g.width(), g.height());
+    Ok(py.detach(|| core::search::anyangle::shortest(w, h, &free, start, goal)))
 }
 
 /// Runs a rescue simulation. `robots` is a list of dicts with start_m, speed_mps,
@@ -591,6 +611,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<FeatureMap>()?;
     m.add_function(wrap_pyfunction!(field_memory_estimate, m)?)?;
     m.add_function(wrap_pyfunction!(grid_distances, m)?)?;
+    m.add_function(wrap_pyfunction!(anyangle_reference, m)?)?;
     m.add_function(wrap_pyfunction!(inflate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(bench_field_update, m)?)?;

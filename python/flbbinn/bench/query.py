@@ -2,7 +2,7 @@
 Dijkstra over the full grid (the core's, one search per query), on the same free cells
 (activity >= 0 in the safety landscape), with both path lengths, in the same run.
 
-Run from the repository root: ``python -m flbbinn.bench.query [--queries 200] [--out docs/benchmarks/query.md]``
+Run from the repository root: ``python -m flbbinn.bench.query [--queries 200] [--map FILE ...] [--out docs/benchmarks/query.md]``
 """
 
 from __future__ import annotations
@@ -15,18 +15,48 @@ import numpy as np
 from .. import _core, load_scenario, run_with_features
 
 
-def run(scenario_path: str, queries: int, seed: int) -> dict:
+def learn_scenario(scenario_path: str):
+    """The feature map the scenario's robots learn, and the learning time (s)."""
     sc = load_scenario(scenario_path)
     t = time.perf_counter()
     _, fmap = run_with_features(sc)
-    learn_s = time.perf_counter() - t
+    return fmap, time.perf_counter() - t, f"{sc.map.width}x{sc.map.height}"
+
+
+def learn_map(map_path: str, missions: int, seed: int, radius_m: float = 0.4):
+    """A feature map learned from `missions` seeded random BINN missions on a map file."""
+    from ..featuremap import learn_random
+    from ..maps import load_map
+
+    grid = load_map(map_path)
+    t = time.perf_counter()
+    fmap = learn_random(grid, radius_m, missions=missions, seed=seed)
+    return fmap, time.perf_counter() - t, f"{grid.width}x{grid.height}"
+
+
+#: Above this many free cells the exact any-angle reference (O(free^2)) is skipped.
+REFERENCE_MAX_FREE = 20_000
+
+
+def run(name: str, fmap, learn_s: float, size: str, queries: int, seed: int) -> dict:
     land = fmap.landscape()
     free_mask = land >= 0
     # the same free cells for the grid search: the safety landscape's non-negative cells
-    blocked = ~free_mask
+    blocked = np.ascontiguousarray(~free_mask)
     cells = np.argwhere(free_mask)
     rng = np.random.default_rng(seed)
-    t_f, t_d, ratio, fails = [], [], [], 0
+    t_f, t_d, ratio, ratio_ref, fails = [], [], [], [], 0
+    # queries between cells of the largest connected free region, so that every query has an answer
+    comp = None
+    for _ in range(8):
+        j, i = cells[rng.integers(len(cells))]
+        reach = np.isfinite(_core.grid_distances(blocked, [(int(i), int(j))]))
+        if comp is None or reach.sum() > comp.sum():
+            comp = reach
+        if comp.sum() > 0.5 * len(cells):
+            break
+    cells = np.argwhere(comp)
+    with_ref = len(cells) <= REFERENCE_MAX_FREE
     for _ in range(queries):
         (j0, i0), (j1, i1) = cells[rng.choice(len(cells), size=2, replace=False)]
         a, b = (int(i0), int(j0)), (int(i1), int(j1))
@@ -43,20 +73,27 @@ def run(scenario_path: str, queries: int, seed: int) -> dict:
         opt = d[b[1], b[0]]
         if length is None or not np.isfinite(opt):
             fails += 1
-        else:
-            ratio.append(length / opt)
-    r = np.array(ratio)
+            continue
+        ratio.append(length / opt)
+        if with_ref:
+            ref = _core.anyangle_reference(blocked, a, b)
+            if ref and ref[1] > 0:
+                ratio_ref.append(length / ref[1])
+    r, rr = np.array(ratio), np.array(ratio_ref)
     return {
-        "scenario": str(scenario_path),
-        "size": f"{sc.map.width}x{sc.map.height}",
+        "map": name,
+        "size": size,
         "feature_neurons": len(fmap.neurons),
+        "representativeness": fmap.representativeness(),
         "learning_s": learn_s,
         "queries": queries,
         "flbbinn_median_s": float(np.median(t_f)),
         "dijkstra8_median_s": float(np.median(t_d)),
         "speedup": float(np.median(t_d) / np.median(t_f)),
         "no_path": fails,
+        "region_cells": int(len(cells)),
         "length_ratio": {"median": float(np.median(r)), "max": float(r.max()), "min": float(r.min()), "share_le_1": float((r <= 1 + 1e-9).mean())},
+        "reference_ratio": {"median": float(np.median(rr)), "max": float(rr.max())} if rr.size else None,
     }
 
 
@@ -66,21 +103,27 @@ def to_markdown(rows: list[dict]) -> str:
         "",
         "Both search the same free cells (activity >= 0 in the safety landscape, beta = 1, sigma = -0.5). "
         "FLBBINN: start and goal join the feature neurons they see, then Dijkstra over the feature graph "
-        "(`FeatureMap.plan`). Dijkstra8: the core's exact 8-connected search over the whole grid, no corner "
-        "cutting. Times are medians over the queries, measured in the same run. Length ratio = FLBBINN path / "
-        "8-connected optimum.",
+        "and string pulling (`FeatureMap.plan`). Dijkstra8: the core's exact 8-connected search over the whole grid, no corner "
+        "cutting. Queries join random cells of the largest connected free region (every one has an answer); "
+        "'no path' counts FLBBINN's failures (the feature graph does not reach), where the simulator's robots fall "
+        "back to BINN. Times are medians over the queries, measured in the same run. Length ratio = FLBBINN path / "
+        "8-connected optimum; reference ratio = FLBBINN path / exact any-angle reference (shortest clear polyline "
+        f"with cell-centre vertices, `search::anyangle`; computed on maps of up to {REFERENCE_MAX_FREE} free cells). "
+        "The scenario learns from its own BINN run; a map file learns from seeded random BINN missions "
+        "(`featuremap.learn_random`, converged fields, robot radius 0.4 m).",
         "",
-        "| map | feature neurons | learning (s) | queries | FLBBINN median | Dijkstra8 median | speed-up | no path | length ratio median (min-max) | share <= 1 |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|",
+        "| map | feature neurons | R_rep | learning (s) | queries | FLBBINN median | Dijkstra8 median | speed-up | no path | length / 8-conn. median (min-max) | share <= 1 | length / any-angle median (max) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|",
     ]
     for r in rows:
-        lr = r["length_ratio"]
+        lr, rr = r["length_ratio"], r["reference_ratio"]
+        ref = f"{rr['median']:.3f} ({rr['max']:.3f})" if rr else "-"
         lines.append(
-            f"| {r['size']} ({r['scenario']}) | {r['feature_neurons']} | {r['learning_s']:.2f} | {r['queries']} | "
+            f"| {r['size']} ({r['map']}) | {r['feature_neurons']} | {r['representativeness']:.3f} | {r['learning_s']:.2f} | {r['queries']} | "
             f"{r['flbbinn_median_s'] * 1e6:.0f} µs | {r['dijkstra8_median_s'] * 1e6:.0f} µs | {r['speedup']:.1f}x | "
-            f"{r['no_path']} | {lr['median']:.3f} ({lr['min']:.3f}-{lr['max']:.3f}) | {100 * lr['share_le_1']:.0f} % |"
+            f"{r['no_path']} | {lr['median']:.3f} ({lr['min']:.3f}-{lr['max']:.3f}) | {100 * lr['share_le_1']:.0f} % | {ref} |"
         )
-    lines += ["", "Regenerate with `python -m flbbinn.bench.query --out docs/benchmarks/query.md`."]
+    lines += ["", "Regenerate with `python -m flbbinn.bench.query --map ../shared/maps/movingai/den312d.map --map ../shared/maps/movingai/maze512-32-9.map --out docs/benchmarks/query.md`."]
     return "\n".join(lines) + "\n"
 
 
@@ -89,9 +132,14 @@ def main() -> None:
     ap.add_argument("--queries", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--scenario", default="scenarios/paper/static.yaml", help="scenario whose robots learn the feature map")
+    ap.add_argument("--map", action="append", default=[], help="a map file to learn by random missions (repeatable)")
+    ap.add_argument("--missions", type=int, default=4, help="random learning missions on each --map")
     ap.add_argument("--out")
     a = ap.parse_args()
-    rows = [run(a.scenario, a.queries, a.seed)]
+    rows = [run(a.scenario, *learn_scenario(a.scenario), a.queries, a.seed)]
+    for m in a.map:
+        fmap, learn_s, size = learn_map(m, a.missions, a.seed)
+        rows.append(run(m.rsplit("/", 1)[-1], fmap, learn_s, size, a.queries, a.seed))
     md = to_markdown(rows)
     print(md)
     if a.out:

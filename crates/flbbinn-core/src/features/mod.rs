@@ -24,6 +24,12 @@ pub struct FeatureParams {
     pub th2: f64,
     /// Neurons with more than this many connections take part in the fusion (paper: 3).
     pub fusion_degree: usize,
+    /// Our addition: keep each robot's trajectory covered by a chain of feature neurons
+    /// that see each other ([`FeatureSet::offer_from`]), and never fuse away a neuron
+    /// whose neighbours would lose their connection. Without it the graph learned from
+    /// turning points alone falls apart into pieces wherever two consecutive turns do
+    /// not see each other.
+    pub chain: bool,
 }
 
 impl Default for FeatureParams {
@@ -33,6 +39,7 @@ impl Default for FeatureParams {
             th1: 3.0,
             th2: 5.0,
             fusion_degree: 3,
+            chain: true,
         }
     }
 }
@@ -84,6 +91,9 @@ pub struct FeatureSet {
     /// Cells each feature neuron has represented (indices; entries whose `rep` moved on
     /// since are stale and filtered out when read), so no change scans the grid for them.
     members: Vec<Vec<u32>>,
+    /// Per robot: the feature neuron its trajectory last connected to, and the last cell
+    /// since that still saw it (the chain of [`FeatureSet::offer_from`]).
+    chains: Vec<(Option<usize>, Option<Cell>)>,
     represented: usize,
     /// Cached count of non-negative cells of the landscape (static landscapes; call
     /// [`FeatureSet::landscape_changed`] when it changes).
@@ -111,6 +121,7 @@ impl FeatureSet {
             adj: Vec::new(),
             rep: vec![NONE; width * height],
             members: Vec::new(),
+            chains: Vec::new(),
             represented: 0,
             free: std::sync::atomic::AtomicUsize::new(usize::MAX),
         })
@@ -287,6 +298,65 @@ impl FeatureSet {
         out
     }
 
+    /// [`FeatureSet::offer`] for the pose of robot `robot`, plus the chain: when the
+    /// robot's cell no longer sees the feature neuron its trajectory last connected to,
+    /// the last cell that did becomes a feature neuron (unless one lies within Th1 of it,
+    /// which then takes its place if it sees the cell), so consecutive stretches of a
+    /// trajectory stay joined in the feature graph. Across negative cells (a BINN path
+    /// through the safety ring) the chain holds only if the cells on either side see
+    /// each other.
+    pub fn offer_from(
+        &mut self,
+        field: &Field,
+        robot: usize,
+        cell: Cell,
+        theta_prev: f64,
+        theta_cur: f64,
+    ) -> OfferOutcome {
+        let mut out = self.offer(field, cell, theta_prev, theta_cur);
+        if !self.params.chain {
+            return out;
+        }
+        if self.chains.len() <= robot {
+            self.chains.resize(robot + 1, (None, None));
+        }
+        if field.activity(cell) < 0.0 {
+            // a stretch through the safety ring: the chain waits for the robot to come out
+            return out;
+        }
+        let live = |s: &Self, id: Option<usize>| id.filter(|&i| s.slots.get(i).copied().flatten().is_some());
+        let anchor = live(self, self.chains[robot].0);
+        let Some(a) = anchor else {
+            // start a chain at the neuron this cell sees nearest
+            self.chains[robot] = (self.representative(cell), Some(cell));
+            return out;
+        };
+        let ac = self.slots[a].expect("live anchor");
+        if cells_see_each_other(field, ac, cell) {
+            self.chains[robot].1 = Some(cell);
+            return out;
+        }
+        let Some(p) = self.chains[robot].1.filter(|&p| cells_see_each_other(field, p, cell)) else {
+            // nothing joins the anchor to this cell: the chain starts again here
+            self.chains[robot] = (self.representative(cell), Some(cell));
+            return out;
+        };
+        let near = self
+            .neurons()
+            .into_iter()
+            .filter(|&(_, c)| dist(c, p) <= self.params.th1)
+            .min_by(|x, y| dist(x.1, p).total_cmp(&dist(y.1, p)).then(x.0.cmp(&y.0)));
+        let next = match near {
+            Some((i, c)) => cells_see_each_other(field, c, cell).then_some(i),
+            None => {
+                out.added = true;
+                Some(self.add(field, p))
+            }
+        };
+        self.chains[robot] = (next.or_else(|| self.representative(cell)), Some(cell));
+        out
+    }
+
     fn add(&mut self, field: &Field, cell: Cell) -> usize {
         use rayon::prelude::*;
         let id = self.slots.len();
@@ -379,8 +449,10 @@ impl FeatureSet {
 
     /// Secondary distance fusion: for every neuron with more than `fusion_degree`
     /// connections (N_D), its connected neighbours closer than Th2 are removed. Our
-    /// guard: a neighbour goes only if every cell it represents still sees another
-    /// feature neuron, so fusion never lowers R_rep (the paper is silent on this).
+    /// guards: a neighbour goes only if every cell it represents still sees another
+    /// feature neuron, so fusion never lowers R_rep (the paper is silent on this), and,
+    /// with `chain`, only if each of its neighbours is also a neighbour of N_D, so no
+    /// path through the graph is lost.
     fn fuse(&mut self, field: &Field) -> usize {
         let mut removed = 0;
         for i in 0..self.slots.len() {
@@ -393,7 +465,9 @@ impl FeatureSet {
                 .map(|(&h, _)| h)
                 .collect();
             for h in close {
-                if self.slots[h].is_some() && self.slots[i].is_some() && self.replaceable(field, h) {
+                let keeps_links =
+                    !self.params.chain || self.adj[h].keys().all(|&k| k == i || self.adj[i].contains_key(&k));
+                if self.slots[h].is_some() && self.slots[i].is_some() && keeps_links && self.replaceable(field, h) {
                     self.remove(field, h);
                     removed += 1;
                 }
@@ -457,6 +531,7 @@ impl Clone for FeatureSet {
             adj: self.adj.clone(),
             rep: self.rep.clone(),
             members: self.members.clone(),
+            chains: self.chains.clone(),
             represented: self.represented,
             free: std::sync::atomic::AtomicUsize::new(self.free.load(std::sync::atomic::Ordering::Relaxed)),
         }

@@ -1,5 +1,6 @@
 //! Graph search: exact 8-connected grid paths, and shortest paths on small graphs.
 
+pub mod anyangle;
 pub mod dijkstra;
 pub mod graph;
 

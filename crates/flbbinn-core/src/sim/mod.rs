@@ -918,7 +918,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let mut learned = false;
         if let (Some(l), Some(prev)) = (self.features.as_deref_mut(), s.heading) {
             if l.learn {
-                let o = l.set.offer(l.landscape, cell, prev, theta);
+                let o = l.set.offer_from(l.landscape, i, cell, prev, theta);
                 learned = o.added || o.replaced || o.removed > 0;
             }
         }
