@@ -342,6 +342,9 @@ fn grid_distances<'py>(
     Ok(to_2d(py, d, g.width(), g.height()))
 }
 
+/// A path of cells and its length in cells.
+type Polyline = (Vec<(usize, usize)>, f64);
+
 /// The any-angle reference: the shortest polyline between the centres of `start` and
 /// `goal` (cells) with cell-centre vertices and clear segments over the cells not
 /// `blocked`, as (vertices, length in cells), or None when there is none.
@@ -351,7 +354,7 @@ fn anyangle_reference(
     blocked: PyReadonlyArray2<'_, bool>,
     start: (usize, usize),
     goal: (usize, usize),
-) -> PyResult<Option<(Vec<(usize, usize)>, f64)>> {
+) -> PyResult<Option<Polyline>> {
     let g = grid_from(blocked, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
     for (what, c) in [("start", start), ("goal", goal)] {
         g.check_cell(what, c.0 as i64, c.1 as i64).map_err(|e| to_py(py, e))?;
