@@ -87,6 +87,22 @@ def load(path: str | os.PathLike, grid: OccupancyMap):
     return fmap, doc
 
 
+def largest_region(blocked: np.ndarray, rng: np.random.Generator, tries: int = 8) -> np.ndarray:
+    """Mask of the largest 8-connected free region (no corner cutting) among those of up
+    to `tries` seeded random free cells; stops early at one holding over half the free
+    cells."""
+    free = np.argwhere(~blocked)
+    best = None
+    for _ in range(tries):
+        j, i = free[rng.integers(len(free))]
+        reach = np.isfinite(_core.grid_distances(np.ascontiguousarray(blocked), [(int(i), int(j))]))
+        if best is None or reach.sum() > best.sum():
+            best = reach
+        if best.sum() > 0.5 * len(free):
+            break
+    return best
+
+
 def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: int = 0, field: dict | None = None, features: dict | None = None, progress=None):
     """Learns a feature map from `missions` seeded random plain-BINN missions: each puts
     two robots and four targets at random free cells of the largest free region. The
@@ -99,17 +115,7 @@ def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: i
     free = np.argwhere(~blocked)
     if len(free) == 0:
         raise MapError(f"{grid.source}: no free cell for a robot of radius {radius_m} m")
-    # the largest connected free region (of up to 8 sampled)
-    best = None
-    for _ in range(8):
-        j, i = free[rng.integers(len(free))]
-        d = _core.grid_distances(blocked, [(int(i), int(j))])
-        reach = np.isfinite(d)
-        if best is None or reach.sum() > best.sum():
-            best = reach
-        if best.sum() > 0.5 * len(free):
-            break
-    cells = np.argwhere(best)
+    cells = np.argwhere(largest_region(blocked, rng))
     for k in range(missions):
         pick = cells[rng.choice(len(cells), size=6, replace=False)]
         pts = [grid.cell_center(int(i), int(j)) for j, i in pick]

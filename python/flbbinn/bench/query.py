@@ -47,14 +47,9 @@ def run(name: str, fmap, learn_s: float, size: str, queries: int, seed: int) -> 
     rng = np.random.default_rng(seed)
     t_f, t_d, ratio, ratio_ref, fails = [], [], [], [], 0
     # queries between cells of the largest connected free region, so that every query has an answer
-    comp = None
-    for _ in range(8):
-        j, i = cells[rng.integers(len(cells))]
-        reach = np.isfinite(_core.grid_distances(blocked, [(int(i), int(j))]))
-        if comp is None or reach.sum() > comp.sum():
-            comp = reach
-        if comp.sum() > 0.5 * len(cells):
-            break
+    from ..featuremap import largest_region
+
+    comp = largest_region(blocked, rng)
     cells = np.argwhere(comp)
     with_ref = len(cells) <= REFERENCE_MAX_FREE
     for _ in range(queries):
