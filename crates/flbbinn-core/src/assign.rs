@@ -14,28 +14,8 @@ pub fn by_activity(activity: &[Vec<Option<ActivityKey>>]) -> Vec<Option<usize>> 
     activity
         .iter()
         .map(|row| {
-            let mut best: Option<(ActivityKey, usize)> = None;
-            let mut tie = false;
-            for (i, k) in row.iter().enumerate() {
-                let Some(k) = *k else { continue };
-                if k.ln_positive().is_none() {
-                    continue;
-                }
-                match best {
-                    None => best = Some((k, i)),
-                    Some((b, _)) if k > b => {
-                        best = Some((k, i));
-                        tie = false;
-                    }
-                    Some((b, _)) if k == b => tie = true,
-                    _ => {}
-                }
-            }
-            if tie {
-                None
-            } else {
-                best.map(|(_, i)| i)
-            }
+            let positive = row.iter().map(|k| k.filter(|k| k.ln_positive().is_some()));
+            unique_best(positive, |a, b| a.cmp(b))
         })
         .collect()
 }
@@ -46,28 +26,35 @@ pub fn by_activity(activity: &[Vec<Option<ActivityKey>>]) -> Vec<Option<usize>> 
 /// the target unassigned.
 pub fn by_distance(dist: &[Vec<Option<f64>>]) -> Vec<Option<usize>> {
     dist.iter()
-        .map(|row| {
-            let mut best: Option<(f64, usize)> = None;
-            let mut tie = false;
-            for (i, d) in row.iter().enumerate() {
-                let Some(d) = *d else { continue };
-                match best {
-                    None => best = Some((d, i)),
-                    Some((b, _)) if d < b => {
-                        best = Some((d, i));
-                        tie = false;
-                    }
-                    Some((b, _)) if d == b => tie = true,
-                    _ => {}
-                }
-            }
-            if tie {
-                None
-            } else {
-                best.map(|(_, i)| i)
-            }
-        })
+        .map(|row| unique_best(row.iter().copied(), |a, b| b.total_cmp(a)))
         .collect()
+}
+
+/// The index of the strictly best value (`better(a, b) == Greater` when `a` beats `b`),
+/// `None` when the best is tied or there is no value.
+fn unique_best<K: Copy>(
+    row: impl Iterator<Item = Option<K>>,
+    better: impl Fn(&K, &K) -> std::cmp::Ordering,
+) -> Option<usize> {
+    use std::cmp::Ordering::{Equal, Greater};
+    let mut best: Option<(K, usize)> = None;
+    let mut tie = false;
+    for (i, k) in row.enumerate() {
+        let Some(k) = k else { continue };
+        match best.map(|(b, _)| better(&k, &b)) {
+            None | Some(Greater) => {
+                best = Some((k, i));
+                tie = false;
+            }
+            Some(Equal) => tie = true,
+            _ => {}
+        }
+    }
+    if tie {
+        None
+    } else {
+        best.map(|(_, i)| i)
+    }
 }
 
 /// The minimum-total-distance assignment of targets to robots, each robot taking at most

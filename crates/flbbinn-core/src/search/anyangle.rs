@@ -77,11 +77,7 @@ pub fn shortest(width: usize, height: usize, free: &[bool], start: Cell, goal: C
     if !g[t].is_finite() {
         return None;
     }
-    let mut path = vec![t];
-    while *path.last().unwrap() != s {
-        path.push(prev[*path.last().unwrap()]);
-    }
-    path.reverse();
+    let path = super::walk_back(&prev, s, t);
     Some((path.into_iter().map(|k| cand[k]).collect(), g[t]))
 }
 

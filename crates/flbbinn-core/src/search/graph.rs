@@ -33,12 +33,7 @@ pub fn dijkstra(adj: &[Vec<(usize, f64)>], source: usize, target: usize) -> Opti
     if !dist[target].is_finite() {
         return None;
     }
-    let mut path = vec![target];
-    while *path.last().unwrap() != source {
-        path.push(prev[*path.last().unwrap()]);
-    }
-    path.reverse();
-    Some((path, dist[target]))
+    Some((super::walk_back(&prev, source, target), dist[target]))
 }
 
 #[cfg(test)]

@@ -24,3 +24,13 @@ impl Ord for MinItem {
         o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
     }
 }
+
+/// The path from `source` to `target` by following `prev` back from `target`.
+pub(crate) fn walk_back(prev: &[usize], source: usize, target: usize) -> Vec<usize> {
+    let mut path = vec![target];
+    while *path.last().unwrap() != source {
+        path.push(prev[*path.last().unwrap()]);
+    }
+    path.reverse();
+    path
+}

@@ -682,14 +682,17 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             .filter(|&c| self.assigned[c] == Some(i) && self.targets[c].rescued_by.is_none());
         let best = match self.features.as_deref().filter(|l| l.plan) {
             // FLBBINN: the nearest by plan length (no plan: last)
-            Some(l) => mine.min_by(|&a, &b| {
-                let len = |c: usize| {
-                    l.set
+            // each plan once, not once per comparison
+            Some(l) => mine
+                .map(|c| {
+                    let len = l
+                        .set
                         .plan(l.landscape, cell, self.target_cells[c])
-                        .map_or(f64::INFINITY, |p| p.length)
-                };
-                len(a).total_cmp(&len(b)).then(a.cmp(&b))
-            }),
+                        .map_or(f64::INFINITY, |p| p.length);
+                    (len, c)
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+                .map(|(_, c)| c),
             None => mine.max_by_key(|&c| self.fields[c].key(cell)),
         };
         if let Some(c) = best {
