@@ -183,21 +183,9 @@ impl Grid {
     /// blocked cell (the square, not its centre). This is the one inflation used for a
     /// robot footprint; with `radius_m <= resolution/2` nothing changes.
     pub fn inflated(&self, radius_m: f64) -> Grid {
-        let r = radius_m / self.resolution_m;
-        if r <= 0.5 {
+        let offsets = self.inflation_offsets(radius_m);
+        if offsets.is_empty() {
             return self.clone();
-        }
-        let reach = (r + 0.5).ceil() as i64;
-        let mut offsets = Vec::new();
-        for dy in -reach..=reach {
-            for dx in -reach..=reach {
-                // distance from the centre of (0,0) to the square of (dx,dy)
-                let ex = ((dx.abs() as f64) - 0.5).max(0.0);
-                let ey = ((dy.abs() as f64) - 0.5).max(0.0);
-                if (ex * ex + ey * ey).sqrt() < r {
-                    offsets.push((dx, dy));
-                }
-            }
         }
         let mut out = self.clone();
         for y in 0..self.height as i64 {
@@ -210,6 +198,66 @@ impl Grid {
                         }
                     }
                 }
+            }
+        }
+        out
+    }
+
+    /// Offsets (dx, dy) of the cells an obstacle cell blocks when inflated by
+    /// `radius_m` (empty when `radius_m <= resolution/2`: nothing changes).
+    fn inflation_offsets(&self, radius_m: f64) -> Vec<(i64, i64)> {
+        let r = radius_m / self.resolution_m;
+        let mut offsets = Vec::new();
+        if r <= 0.5 {
+            return offsets;
+        }
+        let reach = (r + 0.5).ceil() as i64;
+        for dy in -reach..=reach {
+            for dx in -reach..=reach {
+                // distance from the centre of (0,0) to the square of (dx,dy)
+                let ex = ((dx.abs() as f64) - 0.5).max(0.0);
+                let ey = ((dy.abs() as f64) - 0.5).max(0.0);
+                if (ex * ex + ey * ey).sqrt() < r {
+                    offsets.push((dx, dy));
+                }
+            }
+        }
+        offsets
+    }
+
+    /// Brings `inflated` (this grid inflated by `radius_m`, as [`Grid::inflated`] made it)
+    /// up to date after the cells `changed` of this grid changed, looking only at the
+    /// cells they can reach. Returns the cells of `inflated` that changed.
+    pub fn reinflate(&self, radius_m: f64, inflated: &mut Grid, changed: &[Cell]) -> Vec<Cell> {
+        let offsets = self.inflation_offsets(radius_m);
+        let mut touched: Vec<usize> = Vec::new();
+        if offsets.is_empty() {
+            touched.extend(changed.iter().map(|&c| self.index(c)));
+        } else {
+            for &(x, y) in changed {
+                for &(dx, dy) in &offsets {
+                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                    if self.contains(nx, ny) {
+                        touched.push(ny as usize * self.width + nx as usize);
+                    }
+                }
+            }
+        }
+        touched.sort_unstable();
+        touched.dedup();
+        let mut out = Vec::new();
+        for k in touched {
+            let (x, y) = ((k % self.width) as i64, (k / self.width) as i64);
+            let blocked = if offsets.is_empty() {
+                self.blocked[k]
+            } else {
+                offsets
+                    .iter()
+                    .any(|&(dx, dy)| self.is_blocked_i(x - dx, y - dy) && self.contains(x - dx, y - dy))
+            };
+            if inflated.blocked[k] != blocked {
+                inflated.blocked[k] = blocked;
+                out.push(self.cell_of(k));
             }
         }
         out

@@ -192,9 +192,9 @@ fn robots_learn_feature_neurons_while_they_rescue() {
     use flbbinn_core::features::{FeatureParams, FeatureSet};
     use flbbinn_core::sim::{run_learning, Features};
     let (g, robots, targets) = blocks();
-    let landscape = safety(&g);
+    let mut landscape = safety(&g);
     let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
-    let mut learning = Features::learning(&mut set, &landscape);
+    let mut learning = Features::learning(&mut set, &mut landscape);
     let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut learning), |_| {
         true
     })
@@ -216,20 +216,20 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
     use flbbinn_core::sim::{run_learning, Features};
     use flbbinn_core::visibility::segment_clear;
     let (g, robots, targets) = blocks();
-    let landscape = safety(&g);
+    let mut landscape = safety(&g);
     let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
     let binn = run_learning(
         &g,
         &robots,
         &targets,
         &config(10.0, 400.0),
-        Some(&mut Features::learning(&mut set, &landscape)),
+        Some(&mut Features::learning(&mut set, &mut landscape)),
         |_| true,
     )
     .unwrap();
     assert!(binn.success);
     // the same mission again, planned over what was learned
-    let mut planning = Features::planning(&mut set, &landscape);
+    let mut planning = Features::planning(&mut set, &mut landscape);
     let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut planning), |_| {
         true
     })
@@ -270,7 +270,7 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
     for (k, &goal) in targets.iter().enumerate() {
         let one = [robots[k % 2]];
         let b = run(&g, &one, &[goal], &config(10.0, 400.0), |_| true).unwrap();
-        let mut planning = Features::planning(&mut set, &landscape);
+        let mut planning = Features::planning(&mut set, &mut landscape);
         let f = run_learning(&g, &one, &[goal], &config(10.0, 400.0), Some(&mut planning), |_| true).unwrap();
         assert!(b.success && f.success);
         eprintln!(
@@ -287,7 +287,7 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
     );
     // with an empty feature set every plan that is not a straight line fails: BINN does it
     let mut empty = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
-    let mut none = Features::planning(&mut empty, &landscape);
+    let mut none = Features::planning(&mut empty, &mut landscape);
     let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut none), |_| true).unwrap();
     assert!(out.success);
     assert!(out.events.iter().any(|e| e.kind == EventKind::Fallback));

@@ -440,7 +440,7 @@ fn simulate<'py>(
     let mut fm = feature_map.as_ref().map(|f| f.borrow_mut());
     let mut learning = fm.as_deref_mut().map(|f| core::sim::Features {
         set: &mut f.set,
-        landscape: &f.landscape,
+        landscape: &mut f.landscape,
         learn,
         plan,
         history: Vec::new(),

@@ -81,6 +81,8 @@ pub struct Field {
     /// Input in force: `base` overridden by the extra inhibitory cells.
     input: Vec<i8>,
     extra: Vec<usize>,
+    /// Padded indices of the targets (a freed obstacle cell that is one is a target again).
+    targets: Vec<usize>,
     z: Vec<f64>,
     lz: Vec<f64>,
     z_next: Vec<f64>,
@@ -124,6 +126,7 @@ impl Field {
             input: base.clone(),
             base,
             extra: Vec::new(),
+            targets: Vec::new(),
             z: alloc(n, 0.0, &what)?,
             lz: alloc(n, f64::NEG_INFINITY, &what)?,
             z_next: alloc(n, 0.0, &what)?,
@@ -177,11 +180,19 @@ impl Field {
         Ok(())
     }
 
-    /// Makes a cell an obstacle (inhibitory input -E) or frees it.
+    /// Makes a cell an obstacle (inhibitory input -E) or frees it (a freed target cell is
+    /// a target again). The activity carries on from where it was: call
+    /// [`Field::settle_window`] or keep stepping.
     pub fn set_obstacle(&mut self, c: Cell, blocked: bool) -> Result<()> {
         self.check(c)?;
         let k = self.pidx(c);
-        self.base[k] = if blocked { INPUT_INHIBIT } else { INPUT_FREE };
+        self.base[k] = if blocked {
+            INPUT_INHIBIT
+        } else if self.targets.contains(&k) {
+            INPUT_TARGET
+        } else {
+            INPUT_FREE
+        };
         if !self.extra.contains(&k) {
             self.input[k] = self.base[k];
         }
@@ -198,6 +209,7 @@ impl Field {
                 *v = INPUT_FREE;
             }
         }
+        self.targets = targets.iter().map(|&t| self.pidx(t)).collect();
         for &t in targets {
             let k = self.pidx(t);
             if self.base[k] == INPUT_FREE {
@@ -365,6 +377,42 @@ impl Field {
                 report.converged = true;
                 break;
             }
+        }
+        Ok(report)
+    }
+
+    /// Brings the cells of the box `lo..=hi` (clipped to the map) to the steady state of
+    /// the current inputs by Gauss-Seidel sweeps, the cells outside held as they are.
+    /// For a local change (an obstacle that appears, moves or goes) of a field whose
+    /// influence is local, such as the safety landscape with no target (its negative
+    /// ring is a few cells wide), a box a few cells larger than the change gives the same
+    /// state as a full [`Field::solve_steady`] at a fraction of the cost.
+    pub fn settle_window(&mut self, lo: Cell, hi: Cell, tol: f64, max_sweeps: usize) -> Result<SteadyReport> {
+        crate::error::check_range("tol", tol, 0.0, 1.0)?;
+        let (x1, y1) = (hi.0.min(self.width - 1), hi.1.min(self.height - 1));
+        let (pw, c) = (self.pw, self.consts);
+        let mut report = SteadyReport {
+            sweeps: 0,
+            max_change: 0.0,
+            converged: lo.0 > x1 || lo.1 > y1,
+        };
+        while !report.converged && report.sweeps < max_sweeps {
+            let mut change: f64 = 0.0;
+            for j in lo.1..=y1 {
+                for i in lo.0..=x1 {
+                    let k = (j + 1) * pw + i + 1;
+                    let l_old = kernel::ln_pos(&self.z, &self.lz, k);
+                    let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
+                    change = change.max(difference(self.z[k], l_old, zn, l));
+                    self.z[k] = zn;
+                    if let Some(l) = l {
+                        self.lz[k] = l;
+                    }
+                }
+            }
+            report.sweeps += 1;
+            report.max_change = change;
+            report.converged = change <= tol;
         }
         Ok(report)
     }

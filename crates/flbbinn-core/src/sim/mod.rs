@@ -22,6 +22,7 @@
 //!    grid and against every other robot.
 
 pub mod collision;
+pub mod dynamic;
 
 use std::time::Instant;
 
@@ -33,6 +34,7 @@ use crate::grid::{Cell, Grid};
 use crate::search::dijkstra;
 use crate::visibility::segment_clear;
 use collision::{motion_distance, obstacle_distance, segment_segment, Motion, P2};
+pub use dynamic::{Door, Dynamics, MovingDisc, Sudden, Trigger};
 
 /// A robot: omnidirectional point with a disc footprint.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,6 +130,9 @@ pub enum EventKind {
     Plan,
     /// The feature graph had no path (or the plan kept failing): the robot climbs the field.
     Fallback,
+    /// The world changed: a sudden obstacle appeared, a door opened or closed, or a
+    /// moving obstacle started or stopped.
+    World,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -227,7 +232,8 @@ struct RobotState {
 /// polylines planned over it (Algorithm 3).
 pub struct Features<'a> {
     pub set: &'a mut FeatureSet,
-    pub landscape: &'a Field,
+    /// Follows the changing obstacles of a run (and is left as the world ended).
+    pub landscape: &'a mut Field,
     pub learn: bool,
     pub plan: bool,
     /// (time s, R_rep, feature neurons) after every period in which the set changed.
@@ -236,7 +242,7 @@ pub struct Features<'a> {
 
 impl<'a> Features<'a> {
     /// Learning only: the robots climb the field and the set learns from their poses.
-    pub fn learning(set: &'a mut FeatureSet, landscape: &'a Field) -> Self {
+    pub fn learning(set: &'a mut FeatureSet, landscape: &'a mut Field) -> Self {
         Self {
             set,
             landscape,
@@ -247,7 +253,7 @@ impl<'a> Features<'a> {
     }
 
     /// Planning only: the robots follow feature-matrix plans; the set stays as it is.
-    pub fn planning(set: &'a mut FeatureSet, landscape: &'a Field) -> Self {
+    pub fn planning(set: &'a mut FeatureSet, landscape: &'a mut Field) -> Self {
         Self {
             set,
             landscape,
@@ -276,9 +282,28 @@ pub fn run_learning(
     targets: &[P2],
     config: &SimConfig,
     features: Option<&mut Features<'_>>,
+    progress: impl FnMut(&Progress) -> bool,
+) -> Result<Outcome> {
+    run_dynamic(grid, &Dynamics::default(), robots, targets, config, features, progress)
+}
+
+/// [`run_learning`] in a changing world: `grid` holds the static obstacles and
+/// `dynamics` the moving discs, sudden obstacles and doors. Every period the world is
+/// brought to the current time and only what changed is passed on: the planning grid
+/// (re-inflated around the changed cells), every field's inputs, the safety landscape
+/// (settled in a window around the change) and the feature set
+/// ([`FeatureSet::world_changed`]); robots whose next cell or polyline is no longer
+/// clear choose again, and targets nobody pursues are assigned again.
+pub fn run_dynamic(
+    grid: &Grid,
+    dynamics: &Dynamics,
+    robots: &[RobotSpec],
+    targets: &[P2],
+    config: &SimConfig,
+    features: Option<&mut Features<'_>>,
     mut progress: impl FnMut(&Progress) -> bool,
 ) -> Result<Outcome> {
-    let mut m = Mission::new(grid, robots, targets, config, features)?;
+    let mut m = Mission::new(grid, dynamics, robots, targets, config, features)?;
     while m.rescued_count < m.target_cells.len() && m.t < config.time.max_time_s - 1e-9 {
         m.step()?;
         if !progress(&Progress {
@@ -295,9 +320,23 @@ pub fn run_learning(
 
 /// One run in progress: the world, the fields, the robots and what has been recorded.
 struct Mission<'r, 'f, 'a> {
+    /// The static obstacles.
     grid: &'r Grid,
-    /// The grid inflated by the largest robot radius: fields and moves use it.
+    dynamics: &'r Dynamics,
+    /// Static and changing obstacles as they are now: the collision checker reads it.
+    world: Grid,
+    /// Static obstacles and the cells moving discs sweep in the next lookahead: `plan`
+    /// is this inflated.
+    plan_src: Grid,
+    /// `plan_src` inflated by the largest robot radius: fields and moves use it.
     plan: Grid,
+    max_r: f64,
+    /// Which sudden obstacles have appeared.
+    appeared: Vec<bool>,
+    cover: Cover,
+    /// Door states and disc motion last period, to report their changes.
+    doors_open: Vec<bool>,
+    discs_moving: Vec<bool>,
     robots: &'r [RobotSpec],
     config: &'r SimConfig,
     features: Option<&'f mut Features<'a>>,
@@ -325,6 +364,7 @@ struct Mission<'r, 'f, 'a> {
 impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
     fn new(
         grid: &'r Grid,
+        dynamics: &'r Dynamics,
         robots: &'r [RobotSpec],
         targets: &[P2],
         config: &'r SimConfig,
@@ -344,8 +384,9 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             }
             max_r = max_r.max(r.radius_m);
         }
+        dynamics.validate(grid)?;
         // One consistent inflation for the robot footprint: the field and the moves use it.
-        let plan = grid.inflated(max_r);
+        let mut plan = grid.inflated(max_r);
         if let Some(l) = &features {
             if (l.set.width(), l.set.height()) != (plan.width(), plan.height())
                 || (l.landscape.width(), l.landscape.height()) != (plan.width(), plan.height())
@@ -363,7 +404,19 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         for (i, r) in robots.iter().enumerate() {
             start_cells.push(free_cell(&plan, &format!("robots[{i}].start"), r.start_m)?);
         }
-        // Reachability and path distances, once, before anything runs.
+        // The changing obstacles as they are at the start.
+        let mut world = grid.clone();
+        let mut plan_src = grid.clone();
+        let appeared: Vec<bool> = dynamics
+            .sudden
+            .iter()
+            .map(|s| Dynamics::fires(&s.trigger, 0.0, (f64::NAN, f64::NAN), (f64::NAN, f64::NAN)))
+            .collect();
+        let mut cover = Cover::default();
+        let (_, pc) = dynamic_cover(grid, dynamics, 0.0, &appeared, &mut cover, &mut world, &mut plan_src);
+        let initial_plan_changes = plan_src.reinflate(max_r, &mut plan, &pc);
+        // Reachability and path distances, once, before anything runs (in the world as
+        // it is at the start).
         let res = grid.resolution_m();
         let mut distance_m = Vec::with_capacity(targets.len());
         for (c, &tc) in target_cells.iter().enumerate() {
@@ -421,7 +474,15 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let q = targets.len();
         let mut m = Self {
             grid,
+            dynamics,
+            world,
+            plan_src,
             plan,
+            max_r,
+            appeared,
+            cover,
+            doors_open: dynamics.doors.iter().map(|d| d.open_at(0.0)).collect(),
+            discs_moving: dynamics.discs.iter().map(|d| d.moving(0.0)).collect(),
             robots,
             config,
             features,
@@ -453,6 +514,8 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             optimal_assignment,
             optimal_cost_m,
         };
+        // the landscape learns of the obstacles already in place
+        m.landscape_follows(&initial_plan_changes)?;
         // A robot starting on a target rescues it at once.
         m.rescue(0.0);
         Ok(m)
@@ -491,6 +554,11 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         self.check(&motions, period_end);
         self.periods += 1;
         self.t = self.periods as f64 * self.dt();
+        if !self.dynamics.is_empty() {
+            let clock = Instant::now();
+            self.world_moves(&motions)?;
+            self.compute_time += clock.elapsed().as_secs_f64();
+        }
         if let Some(l) = self.features.as_deref_mut() {
             if learned {
                 let r = l.set.representativeness(l.landscape);
@@ -502,6 +570,150 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             s.out.trajectory.push((t, s.pos.0, s.pos.1));
         }
         Ok(())
+    }
+
+    /// The changing world at the end of a period: triggers fired by this period's
+    /// motions, then every obstacle brought to the current time and passed on.
+    fn world_moves(&mut self, motions: &[Motion]) -> Result<()> {
+        let t = self.t;
+        for (k, s) in self.dynamics.sudden.iter().enumerate() {
+            if self.appeared[k] {
+                continue;
+            }
+            let fired = match s.trigger {
+                Trigger::At(_) => Dynamics::fires(&s.trigger, t, (0.0, 0.0), (0.0, 0.0)),
+                _ => motions.iter().any(|m| {
+                    m.windows(2)
+                        .any(|w| Dynamics::fires(&s.trigger, t, (w[0].1, w[0].2), (w[1].1, w[1].2)))
+                }),
+            };
+            if fired {
+                self.appeared[k] = true;
+                self.world_event(format!("sudden obstacle {k} appeared ({} cells)", s.cells.len()));
+            }
+        }
+        for (k, d) in self.dynamics.doors.iter().enumerate() {
+            let open = d.open_at(t);
+            if open != self.doors_open[k] {
+                self.doors_open[k] = open;
+                self.world_event(format!("door {k} {}", if open { "opened" } else { "closed" }));
+            }
+        }
+        for (k, d) in self.dynamics.discs.iter().enumerate() {
+            let moving = d.moving(t);
+            if moving != self.discs_moving[k] {
+                self.discs_moving[k] = moving;
+                let c = d.centre(t);
+                let what = if moving { "started" } else { "stopped" };
+                self.world_event(format!("moving obstacle {k} {what} at ({:.2}, {:.2})", c.0, c.1));
+            }
+        }
+        let (world_changed, plan_src_changed) = dynamic_cover(
+            self.grid,
+            self.dynamics,
+            t,
+            &self.appeared,
+            &mut self.cover,
+            &mut self.world,
+            &mut self.plan_src,
+        );
+        // a robot the world closed in on is in collision now, whatever it does next
+        if !world_changed.is_empty() {
+            let res = self.grid.resolution_m();
+            for i in 0..self.robots.len() {
+                let (r, p) = (self.robots[i].radius_m, self.states[i].pos);
+                let d = obstacle_distance(&self.world, p, p, r + 2.0 * res);
+                if d < r - 1e-9 || (r == 0.0 && d == 0.0) {
+                    self.record_collision(t, i, None, d);
+                }
+            }
+        }
+        let changed = self.plan_src.reinflate(self.max_r, &mut self.plan, &plan_src_changed);
+        if changed.is_empty() {
+            return Ok(());
+        }
+        for f in self.fields.iter_mut() {
+            for &c in &changed {
+                f.set_obstacle(c, self.plan.is_blocked(c))?;
+            }
+        }
+        if self.config.time.compute == ComputeModel::Steady {
+            for c in self.active() {
+                let r = self.fields[c].solve_steady(1e-12, 100_000)?;
+                self.neuron_updates += (r.sweeps * self.plan.len()) as u64;
+            }
+        }
+        self.landscape_follows(&changed)?;
+        for s in self.states.iter_mut() {
+            // a robot heading for a cell that closed chooses again from where it is
+            if s.waypoint.is_some_and(|w| self.plan.is_blocked(w)) {
+                s.waypoint = None;
+            }
+        }
+        // the world changed who is nearest: targets nobody pursues are compared again
+        for c in 0..self.target_cells.len() {
+            if !self.states.iter().any(|s| s.pursuit == Some(c)) {
+                self.assigned[c] = None;
+            }
+        }
+        Ok(())
+    }
+
+    /// Passes changed planning cells on to the safety landscape and the feature set.
+    fn landscape_follows(&mut self, changed: &[Cell]) -> Result<()> {
+        let Some(l) = self.features.as_deref_mut() else {
+            return Ok(());
+        };
+        if changed.is_empty() {
+            return Ok(());
+        }
+        for &c in changed {
+            l.landscape.set_obstacle(c, self.plan.is_blocked(c))?;
+        }
+        let lo = changed
+            .iter()
+            .fold((usize::MAX, usize::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
+        let hi = changed.iter().fold((0, 0), |a, c| (a.0.max(c.0), a.1.max(c.1)));
+        let (w, h) = (self.plan.width(), self.plan.height());
+        // settle a window a few cells wider than the change, wider again while its
+        // outermost cells still move (the ring's reach depends on sigma and beta)
+        let mut margin = 4usize;
+        let (lo, hi) = loop {
+            let a = (lo.0.saturating_sub(margin), lo.1.saturating_sub(margin));
+            let b = ((hi.0 + margin).min(w - 1), (hi.1 + margin).min(h - 1));
+            let border: Vec<Cell> = (a.1..=b.1)
+                .flat_map(|y| (a.0..=b.0).map(move |x| (x, y)))
+                .filter(|&(x, y)| x == a.0 || x == b.0 || y == a.1 || y == b.1)
+                .collect();
+            let before: Vec<f64> = border.iter().map(|&c| l.landscape.activity(c)).collect();
+            let r = l.landscape.settle_window(a, b, 1e-12, 10_000)?;
+            self.neuron_updates += (r.sweeps * (b.0 - a.0 + 1) * (b.1 - a.1 + 1)) as u64;
+            let whole = a == (0, 0) && b == (w - 1, h - 1);
+            let still = border
+                .iter()
+                .zip(&before)
+                .all(|(&c, &v)| (l.landscape.activity(c) - v).abs() <= 1e-9);
+            if whole || still {
+                break (a, b);
+            }
+            margin *= 2;
+        };
+        let up = l.set.world_changed(l.landscape, lo, hi);
+        if up.removed > 0 || up.edges_removed > 0 || up.edges_added > 0 {
+            let r = l.set.representativeness(l.landscape);
+            l.history.push((self.t, r, l.set.len()));
+        }
+        Ok(())
+    }
+
+    fn world_event(&mut self, detail: String) {
+        self.events.push(Event {
+            time_s: self.t,
+            kind: EventKind::World,
+            robot: None,
+            target: None,
+            detail,
+        });
     }
 
     /// Breakdowns: the robot stops for good and gives its targets back.
@@ -935,43 +1147,39 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         for (i, m) in motions.iter().enumerate() {
             let r = self.robots[i].radius_m;
             for w in m.windows(2) {
-                let d = obstacle_distance(self.grid, (w[0].1, w[0].2), (w[1].1, w[1].2), r + 2.0 * res);
+                let d = obstacle_distance(&self.world, (w[0].1, w[0].2), (w[1].1, w[1].2), r + 2.0 * res);
                 self.min_clearance = self.min_clearance.min(d - r);
                 if d < r - 1e-9 || (r == 0.0 && d == 0.0) {
-                    self.collisions.push(Collision {
-                        time_s: w[1].0,
-                        robot: i,
-                        other: None,
-                        distance_m: d,
-                    });
-                    self.events.push(Event {
-                        time_s: w[1].0,
-                        kind: EventKind::Collision,
-                        robot: Some(i),
-                        target: None,
-                        detail: format!("{d:.3} m from an obstacle"),
-                    });
+                    self.record_collision(w[1].0, i, None, d);
                 }
             }
             for (j, other) in motions.iter().enumerate().skip(i + 1) {
                 let d = motion_distance(m, other);
                 if d < r + self.robots[j].radius_m - 1e-9 {
-                    self.collisions.push(Collision {
-                        time_s: period_end,
-                        robot: i,
-                        other: Some(j),
-                        distance_m: d,
-                    });
-                    self.events.push(Event {
-                        time_s: period_end,
-                        kind: EventKind::Collision,
-                        robot: Some(i),
-                        target: None,
-                        detail: format!("{d:.3} m from robot {j}"),
-                    });
+                    self.record_collision(period_end, i, Some(j), d);
                 }
             }
         }
+    }
+
+    fn record_collision(&mut self, time_s: f64, robot: usize, other: Option<usize>, distance_m: f64) {
+        self.collisions.push(Collision {
+            time_s,
+            robot,
+            other,
+            distance_m,
+        });
+        let detail = match other {
+            None => format!("{distance_m:.3} m from an obstacle"),
+            Some(j) => format!("{distance_m:.3} m from robot {j}"),
+        };
+        self.events.push(Event {
+            time_s,
+            kind: EventKind::Collision,
+            robot: Some(robot),
+            target: None,
+            detail,
+        });
     }
 
     fn rescue(&mut self, t: f64) {
@@ -1012,6 +1220,75 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             activity_cost_m,
         }
     }
+}
+
+/// The changing obstacles' cells now (`world`) and over the discs' lookahead (`plan`),
+/// as sorted cell indices.
+#[derive(Debug, Clone, Default)]
+struct Cover {
+    world: Vec<usize>,
+    plan: Vec<usize>,
+}
+
+/// Brings `world` (static + changing obstacles now) and `plan_src` (static + changing
+/// obstacles over the discs' lookahead) from `prev` to time `t`, touching only the
+/// cells that entered or left a cover. Returns the cells of each that changed.
+fn dynamic_cover(
+    grid: &Grid,
+    dynamics: &Dynamics,
+    t: f64,
+    appeared: &[bool],
+    prev: &mut Cover,
+    world: &mut Grid,
+    plan_src: &mut Grid,
+) -> (Vec<Cell>, Vec<Cell>) {
+    let mut out = (Vec::new(), Vec::new());
+    if dynamics.is_empty() {
+        return out;
+    }
+    let now = Cover {
+        world: dynamics.cover(grid, t, 0.0, appeared),
+        plan: dynamics.cover(grid, t, dynamics.lookahead_s, appeared),
+    };
+    for (old, new, target, changed) in [
+        (&prev.world, &now.world, &mut *world, &mut out.0),
+        (&prev.plan, &now.plan, &mut *plan_src, &mut out.1),
+    ] {
+        // symmetric difference of two sorted lists
+        let (mut a, mut b) = (0, 0);
+        let mut diff = Vec::new();
+        while a < old.len() || b < new.len() {
+            match (old.get(a), new.get(b)) {
+                (Some(x), Some(y)) if x == y => {
+                    a += 1;
+                    b += 1;
+                }
+                (Some(&x), Some(&y)) if x < y => {
+                    diff.push(x);
+                    a += 1;
+                }
+                (Some(&x), None) => {
+                    diff.push(x);
+                    a += 1;
+                }
+                (_, Some(&y)) => {
+                    diff.push(y);
+                    b += 1;
+                }
+                (None, None) => unreachable!(),
+            }
+        }
+        for k in diff {
+            let c = grid.cell_of(k);
+            let blocked = grid.blocked_mask()[k] || new.binary_search(&k).is_ok();
+            if target.is_blocked(c) != blocked {
+                target.set_blocked(c, blocked);
+                changed.push(c);
+            }
+        }
+    }
+    *prev = now;
+    out
 }
 
 /// The free planning-grid cell of a world point, or a typed error naming `what`.

@@ -1,0 +1,399 @@
+//! Changing worlds: moving discs (equation (6)), sudden obstacles and doors.
+
+use flbbinn_core::features::{safety_field, FeatureParams, FeatureSet};
+use flbbinn_core::field::FieldParams;
+use flbbinn_core::grid::{Cell, Grid};
+use flbbinn_core::sim::{
+    run_dynamic, ComputeModel, Door, Dynamics, EventKind, Features, MovingDisc, RobotSpec, SimConfig, Sudden,
+    TimeModel, Trigger,
+};
+use flbbinn_core::Field;
+
+fn robot(x: f64, y: f64) -> RobotSpec {
+    RobotSpec {
+        start_m: (x, y),
+        speed_mps: 1.0,
+        radius_m: 0.3,
+        fail_at_s: None,
+    }
+}
+
+fn config(max_time_s: f64) -> SimConfig {
+    SimConfig {
+        field: FieldParams {
+            a: 10.0,
+            ..FieldParams::default()
+        },
+        time: TimeModel {
+            control_period_s: 0.1,
+            compute: ComputeModel::UpdatesPerSecond(20.0),
+            max_time_s,
+        },
+        ..SimConfig::default()
+    }
+}
+
+fn walled(w: usize, h: usize) -> Grid {
+    let mut g = Grid::new(w, h, 1.0, (0.0, 0.0)).unwrap();
+    for i in 0..w {
+        g.set_blocked((i, 0), true);
+        g.set_blocked((i, h - 1), true);
+    }
+    for j in 0..h {
+        g.set_blocked((0, j), true);
+        g.set_blocked((w - 1, j), true);
+    }
+    g
+}
+
+fn landscape(g: &Grid) -> Field {
+    safety_field(
+        g,
+        FieldParams {
+            a: 10.0,
+            beta: 1.0,
+            ..FieldParams::default()
+        },
+    )
+    .unwrap()
+}
+
+/// Equation (6) written out here, independently of the library: the cells whose centre
+/// has Γ = |p − c(t)|² / λ < 1, with c(t) moving from `a` to `b` at `v` from t = 0.
+fn eq6_cells(g: &Grid, a: (f64, f64), b: (f64, f64), v: f64, lambda: f64, t: f64) -> Vec<usize> {
+    let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+    let s = (v * t / len).min(1.0);
+    let c = (a.0 + s * (b.0 - a.0), a.1 + s * (b.1 - a.1));
+    (0..g.len())
+        .filter(|&k| {
+            let (i, j) = (k % g.width(), k / g.width());
+            let p = (i as f64 + 0.5, j as f64 + 0.5);
+            ((p.0 - c.0).powi(2) + (p.1 - c.1).powi(2)) / lambda < 1.0
+        })
+        .collect()
+}
+
+#[test]
+fn a_moving_disc_covers_the_cells_of_equation_6_at_every_period() {
+    let g = walled(40, 30);
+    let disc = MovingDisc {
+        from_m: (5.3, 20.1),
+        to_m: (33.7, 9.4),
+        speed_mps: 0.7,
+        lambda_m2: 6.5,
+        start_s: 0.0,
+    };
+    let d = Dynamics {
+        discs: vec![disc],
+        ..Dynamics::default()
+    };
+    let mut moved = 0;
+    let mut last = Vec::new();
+    for p in 0..700 {
+        let t = p as f64 * 0.1;
+        let cells = d.cover(&g, t, 0.0, &[]);
+        assert_eq!(cells, eq6_cells(&g, disc.from_m, disc.to_m, 0.7, 6.5, t), "t = {t}");
+        moved += (cells != last) as usize;
+        last = cells;
+    }
+    assert!(moved > 20, "the disc changed cells only {moved} times");
+    // it stopped at its end point
+    assert_eq!(
+        d.cover(&g, 1e4, 0.0, &[]),
+        eq6_cells(&g, disc.from_m, disc.to_m, 0.7, 6.5, 1e4)
+    );
+    assert!(!disc.moving(60.0) && disc.moving(40.0));
+}
+
+#[test]
+fn robots_keep_out_of_a_moving_disc_at_every_period() {
+    // the disc comes down across the middle of the room while both robots cross it
+    let g = walled(40, 20);
+    let disc = MovingDisc {
+        from_m: (20.0, 17.0),
+        to_m: (20.0, 3.0),
+        speed_mps: 0.5,
+        lambda_m2: 4.0,
+        start_s: 0.0,
+    };
+    let d = Dynamics {
+        discs: vec![disc],
+        lookahead_s: 1.0,
+        ..Dynamics::default()
+    };
+    let robots = [robot(2.5, 10.5), robot(2.5, 5.5)];
+    let targets = [(37.5, 10.5), (37.5, 5.5)];
+    let out = run_dynamic(&g, &d, &robots, &targets, &config(300.0), None, |_| true).unwrap();
+    assert!(out.success, "{:?}", out.events);
+    for r in &out.robots {
+        for &(t, x, y) in &r.trajectory {
+            let cell = (x.floor() as usize, y.floor() as usize);
+            let k = cell.1 * g.width() + cell.0;
+            assert!(
+                !eq6_cells(&g, disc.from_m, disc.to_m, 0.5, 4.0, t).contains(&k),
+                "a robot stood in the disc at t = {t}: ({x}, {y})"
+            );
+        }
+    }
+    assert!(out
+        .events
+        .iter()
+        .any(|e| e.kind == EventKind::World && e.detail.contains("stopped")));
+    // and the disc was in their way: some robot passed close to it
+    let closest = out
+        .robots
+        .iter()
+        .flat_map(|r| r.trajectory.iter())
+        .map(|&(t, x, y)| {
+            let c = disc.centre(t);
+            ((x - c.0).powi(2) + (y - c.1).powi(2)).sqrt()
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        closest < 2.0 + 1.5,
+        "the robots never came near the disc ({closest:.2} m)"
+    );
+    assert!(out.collisions.is_empty());
+}
+
+/// A learned feature set on a room with two pillars, and the grid.
+fn learned_room() -> (Grid, FeatureSet, Field) {
+    let mut g = walled(36, 24);
+    for j in 1..14 {
+        g.set_blocked((12, j), true);
+    }
+    for j in 10..23 {
+        g.set_blocked((24, j), true);
+    }
+    let mut land = landscape(&g.inflated(0.3));
+    let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+    let robots = [robot(3.5, 3.5), robot(32.5, 20.5)];
+    let targets = [(32.5, 3.5), (3.5, 20.5), (18.5, 4.5), (18.5, 19.5)];
+    let mut f = Features::learning(&mut set, &mut land);
+    let out = run_dynamic(
+        &g,
+        &Dynamics::default(),
+        &robots,
+        &targets,
+        &config(400.0),
+        Some(&mut f),
+        |_| true,
+    )
+    .unwrap();
+    assert!(out.success);
+    (g, set, land)
+}
+
+#[test]
+fn feature_neurons_and_edges_under_a_new_obstacle_go_and_come_back() {
+    let (g, mut set, mut land) = learned_room();
+    let plan = g.inflated(0.3);
+    // an edge of the graph, and a block dropped on its middle and on one neuron
+    let (a, b, ca, cb) = {
+        let ns = set.neurons();
+        let mut best = None;
+        for &(a, ca) in &ns {
+            for (b, _) in set.edges(a) {
+                let cb = set.cell(b).unwrap();
+                let len = ((ca.0 as f64 - cb.0 as f64).powi(2) + (ca.1 as f64 - cb.1 as f64).powi(2)).sqrt();
+                if len > 6.0 && best.is_none() {
+                    best = Some((a, b, ca, cb));
+                }
+            }
+        }
+        best.expect("a long edge")
+    };
+    let mid = ((ca.0 + cb.0) / 2, (ca.1 + cb.1) / 2);
+    let block: Vec<Cell> = (mid.0 - 1..=mid.0 + 1)
+        .flat_map(|x| (mid.1 - 1..=mid.1 + 1).map(move |y| (x, y)))
+        .filter(|&c| !plan.is_blocked(c))
+        .collect();
+    let victim = set
+        .neurons()
+        .into_iter()
+        .find(|&(i, _)| i != a && i != b)
+        .expect("a third neuron");
+    let mut cells = block.clone();
+    cells.push(victim.1);
+    let r_before = set.representativeness(&land);
+    // the world changes through the simulator's own path: a sudden obstacle at t = 0
+    let d = Dynamics {
+        sudden: vec![Sudden {
+            cells: cells.clone(),
+            trigger: Trigger::At(0.0),
+        }],
+        ..Dynamics::default()
+    };
+    let mut f = Features::planning(&mut set, &mut land);
+    let one = [robot(3.5, 3.5)];
+    run_dynamic(&g, &d, &one, &[(4.5, 5.5)], &config(20.0), Some(&mut f), |_| true).unwrap();
+    assert!(
+        set.cell(victim.0).is_none(),
+        "the neuron under the obstacle is still there"
+    );
+    assert!(
+        set.edges(a).all(|(h, _)| h != b),
+        "the edge across the obstacle is still in L"
+    );
+    let (ids, m) = set.matrix();
+    let n = ids.len();
+    let (ia, ib) = (
+        ids.iter().position(|&i| i == a).unwrap(),
+        ids.iter().position(|&i| i == b).unwrap(),
+    );
+    assert_eq!(m[ia * n + ib], 0.0);
+    for &c in &cells {
+        assert!(land.activity(c) < 0.0);
+        assert!(set.representative(c).is_none());
+    }
+    // every edge left is clear, every represented cell sees its representative
+    for (i, c) in set.neurons() {
+        for (h, _) in set.edges(i) {
+            assert!(flbbinn_core::visibility::cells_see_each_other(
+                &land,
+                c,
+                set.cell(h).unwrap()
+            ));
+        }
+    }
+    for k in 0..g.len() {
+        let c = g.cell_of(k);
+        if let Some(r) = set.representative(c) {
+            assert!(
+                flbbinn_core::visibility::cells_see_each_other(&land, c, set.cell(r).unwrap()),
+                "{c:?}"
+            );
+        }
+    }
+    // the landscape settled locally equals a full solve of the changed world
+    let mut changed = plan.clone();
+    for &c in &cells {
+        changed.set_blocked(c, true);
+    }
+    let full = landscape(&changed);
+    for k in 0..g.len() {
+        let c = g.cell_of(k);
+        assert!((full.activity(c) - land.activity(c)).abs() < 1e-9, "{c:?}");
+    }
+    // the block goes again (a door that opens): the edge between a and b is back
+    let d = Dynamics {
+        doors: vec![Door {
+            cells: cells.clone(),
+            open: false,
+            toggles: vec![0.5],
+        }],
+        ..Dynamics::default()
+    };
+    let mut f = Features::planning(&mut set, &mut land);
+    let out = run_dynamic(&g, &d, &one, &[(4.5, 5.5)], &config(20.0), Some(&mut f), |_| true).unwrap();
+    assert!(out
+        .events
+        .iter()
+        .any(|e| e.kind == EventKind::World && e.detail == "door 0 opened"));
+    assert!(set.edges(a).any(|(h, _)| h == b), "the edge did not come back");
+    let fresh = landscape(&plan);
+    for k in 0..g.len() {
+        let c = g.cell_of(k);
+        assert!((fresh.activity(c) - land.activity(c)).abs() < 1e-9);
+    }
+    // the victim's cells are represented again (by some other neuron)
+    assert!(set.representativeness(&land) >= r_before - 0.02);
+}
+
+#[test]
+fn a_sudden_obstacle_on_the_planned_path_makes_the_robot_replan() {
+    let (g, mut set, mut land) = learned_room();
+    // the straight way from (3.5, 17.5) to (20.5, 17.5) is clear at first
+    let start = (3.5, 17.5);
+    let goal = (20.5, 17.5);
+    let wall: Vec<Cell> = (12..=22).map(|j| (14, j)).collect();
+    for trigger in [Trigger::At(3.0), Trigger::Line((8.0, 10.0), (8.0, 23.0))] {
+        let d = Dynamics {
+            sudden: vec![Sudden {
+                cells: wall.clone(),
+                trigger: trigger.clone(),
+            }],
+            ..Dynamics::default()
+        };
+        for planning in [true, false] {
+            let mut s2 = set.clone();
+            let mut l2 = land.clone();
+            let mut f = Features::planning(&mut s2, &mut l2);
+            let out = run_dynamic(
+                &g,
+                &d,
+                &[robot(start.0, start.1)],
+                &[goal],
+                &config(200.0),
+                planning.then_some(&mut f),
+                |_| true,
+            )
+            .unwrap();
+            assert!(out.success, "{trigger:?} planning={planning}: {:?}", out.events);
+            assert!(out.collisions.is_empty());
+            let appeared = out
+                .events
+                .iter()
+                .find(|e| e.kind == EventKind::World)
+                .expect("the obstacle appeared")
+                .time_s;
+            assert!(appeared > 0.5 && appeared < out.end_time_s);
+            // the robot goes around: longer than the straight line
+            assert!(
+                out.robots[0].path_length_m > 17.0 + 4.0,
+                "{}",
+                out.robots[0].path_length_m
+            );
+            if planning {
+                let plans: Vec<f64> = out
+                    .events
+                    .iter()
+                    .filter(|e| matches!(e.kind, EventKind::Plan | EventKind::Fallback))
+                    .map(|e| e.time_s)
+                    .collect();
+                assert!(
+                    plans.iter().any(|&t| t >= appeared),
+                    "no new plan after the obstacle: {plans:?}"
+                );
+            }
+        }
+    }
+    let _ = (&mut set, &mut land);
+}
+
+mod reinflate {
+    use flbbinn_core::grid::Grid;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// Re-inflating only around the changed cells gives the grid a full inflation gives.
+        #[test]
+        fn matches_a_full_inflation(
+            blocked in proptest::collection::vec(any::<bool>(), 20 * 15),
+            flips in proptest::collection::vec((0usize..20, 0usize..15), 1..30),
+            radius in prop_oneof![Just(0.3), Just(0.8), Just(1.6)],
+        ) {
+            let mut g = Grid::new(20, 15, 1.0, (0.0, 0.0)).unwrap();
+            for (k, &b) in blocked.iter().enumerate() {
+                g.set_blocked((k % 20, k / 20), b && k % 3 == 0);
+            }
+            let mut inflated = g.inflated(radius);
+            let mut changed = Vec::new();
+            for &c in &flips {
+                let now = g.is_blocked(c);
+                g.set_blocked(c, !now);
+                changed.push(c);
+            }
+            let before = inflated.clone();
+            let reported = g.reinflate(radius, &mut inflated, &changed);
+            let full = g.inflated(radius);
+            prop_assert_eq!(inflated.blocked_mask(), full.blocked_mask());
+            for k in 0..g.len() {
+                let c = g.cell_of(k);
+                let differs = before.is_blocked(c) != inflated.is_blocked(c);
+                prop_assert_eq!(differs, reported.contains(&c));
+            }
+        }
+    }
+}
