@@ -176,19 +176,66 @@ class FeaturesSpec(_Strict):
         return self
 
 
-class DynamicSpec(_Strict):
-    """Reserved for moving and sudden obstacles and doors (a later version); must be empty."""
+class MovingObstacle(_Strict):
+    """A disc by equation (6): cells whose centre p has |p - c|^2 / lambda < 1. Its centre
+    leaves ``from`` at ``start_s`` and moves at ``speed_mps`` straight to ``to``, where it
+    stops. ``lambda_m2`` is in m^2 whatever the coordinates (the radius is its root)."""
 
-    moving_obstacles: list[dict[str, Any]] = []
-    sudden_obstacles: list[dict[str, Any]] = []
-    doors: list[dict[str, Any]] = []
+    from_: Point = Field(alias="from")
+    to: Point
+    speed_mps: Annotated[float, Field(gt=0, le=1e3, allow_inf_nan=False)] = 0.5
+    lambda_m2: Annotated[float, Field(gt=0, le=1e9, allow_inf_nan=False)] = 4.0
+    start_s: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+
+class SuddenObstacle(_Strict):
+    """A shape (as in ``obstacles``) that appears at ``at_s``, or when a robot first
+    crosses ``trigger_line`` (two points) or stands in ``trigger_region`` (two corners),
+    and stays."""
+
+    shape: Obstacle
+    at_s: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
+    trigger_line: tuple[Point, Point] | None = None
+    trigger_region: tuple[Point, Point] | None = None
 
     @model_validator(mode="after")
-    def _empty(self):
-        for k in ("moving_obstacles", "sudden_obstacles", "doors"):
-            if getattr(self, k):
-                raise ValueError(f"{k} are not supported by schema version {VERSION} yet")
+    def _one_trigger(self):
+        given = [k for k in ("at_s", "trigger_line", "trigger_region") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of at_s, trigger_line, trigger_region (got {given or 'none'})")
         return self
+
+
+class DoorSpec(_Strict):
+    """A shape that is an obstacle while the door is closed. ``open`` is its state at the
+    start; it switches at each time of ``toggles_s`` (increasing)."""
+
+    shape: Obstacle
+    open: bool = True
+    toggles_s: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] = []
+
+    @field_validator("toggles_s")
+    @classmethod
+    def _increasing(cls, v):
+        if any(b <= a for a, b in zip(v, v[1:])):
+            raise ValueError(f"{v} must be increasing")
+        return v
+
+
+class DynamicSpec(_Strict):
+    """Obstacles that change during the run. Moving discs block the robots' planning grid
+    over the way their centre covers in the next ``lookahead_s`` (so robots keep out of
+    their way); the collision checker reads equation (6) itself."""
+
+    moving_obstacles: list[MovingObstacle] = []
+    sudden_obstacles: list[SuddenObstacle] = []
+    doors: list[DoorSpec] = []
+    lookahead_s: Annotated[float, Field(ge=0, le=1e4, allow_inf_nan=False)] = 1.0
+
+    def is_empty(self) -> bool:
+        return not (self.moving_obstacles or self.sudden_obstacles or self.doors)
 
 
 class ScenarioSpec(_Strict):
@@ -216,8 +263,10 @@ class ScenarioSpec(_Strict):
 class Scenario:
     """A validated scenario: the spec, the built map and every position in world metres."""
 
-    def __init__(self, spec: ScenarioSpec, grid: OccupancyMap, robots_m, targets_m, path: Path | None, query_m=None):
+    def __init__(self, spec: ScenarioSpec, grid: OccupancyMap, robots_m, targets_m, path: Path | None, query_m=None, dynamics=None):
         self.spec = spec
+        #: the changing obstacles in the core's form (world metres, cells), or None
+        self.dynamics: dict | None = dynamics
         self.map = grid
         self.robots_m: list[tuple[float, float]] = robots_m
         self.targets_m: list[tuple[float, float]] = targets_m
@@ -324,11 +373,12 @@ def build_scenario(data: dict, path: Path | None = None, root=None) -> Scenario:
             _place(spec, grid, fs.query_start, ("features", "query_start"), probs),
             _place(spec, grid, fs.query_target, ("features", "query_target"), probs),
         )
+    dynamics = _build_dynamics(spec, grid, probs)
     probs.raise_if_any()
     _check_memory(grid, max(1, len(targets_m)))
     _check_reachable(spec, grid, robots_m, targets_m, probs)
     probs.raise_if_any()
-    return Scenario(spec, grid, robots_m, targets_m, path, query_m)
+    return Scenario(spec, grid, robots_m, targets_m, path, query_m, dynamics)
 
 
 def _build_map(spec: ScenarioSpec, base: Path, probs: _Problems) -> OccupancyMap | None:
@@ -423,31 +473,80 @@ def _cells_in_rect(spec, grid: OccupancyMap, a, b):
     return i0, i1, j0, j1
 
 
+def _shape_mask(spec: ScenarioSpec, grid: OccupancyMap, ob, loc: tuple, probs: _Problems) -> np.ndarray:
+    """The cells (a (height, width) bool mask) a rect, polygon or cell list covers."""
+    mask = np.zeros((grid.height, grid.width), dtype=bool)
+    if isinstance(ob, RectObstacle):
+        i0, i1, j0, j1 = _cells_in_rect(spec, grid, *ob.rect)
+        if i1 < 0 or j1 < 0 or i0 >= grid.width or j0 >= grid.height:
+            probs.add(loc + ("rect",), f"{_fmt(ob.rect[0])}-{_fmt(ob.rect[1])} lies outside the {grid.width}x{grid.height} map")
+            return mask
+        mask[max(j0, 0) : min(j1, grid.height - 1) + 1, max(i0, 0) : min(i1, grid.width - 1) + 1] = True
+    elif isinstance(ob, PolygonObstacle):
+        poly = np.array([_to_grid(spec, grid, p) for p in ob.polygon])
+        jj, ii = np.mgrid[0 : grid.height, 0 : grid.width]
+        mask = _points_in_polygon(ii + 0.5, jj + 0.5, poly)
+        if not mask.any():
+            probs.add(loc + ("polygon",), "covers no cell centre of the map")
+    else:
+        for k, p in enumerate(ob.cells):
+            gx, gy = _to_grid(spec, grid, p)
+            i, j = math.floor(gx), math.floor(gy)
+            if not grid.contains_cell(i, j):
+                probs.add(loc + ("cells", k), f"{_fmt(p)} is outside the {grid.width}x{grid.height} map")
+                continue
+            mask[j, i] = True
+    return mask
+
+
 def _apply_obstacles(spec: ScenarioSpec, grid: OccupancyMap, probs: _Problems) -> None:
     occ = grid.occupancy
     for n, ob in enumerate(spec.obstacles):
-        loc = ("obstacles", n)
-        if isinstance(ob, RectObstacle):
-            i0, i1, j0, j1 = _cells_in_rect(spec, grid, *ob.rect)
-            if i1 < 0 or j1 < 0 or i0 >= grid.width or j0 >= grid.height:
-                probs.add(loc + ("rect",), f"{_fmt(ob.rect[0])}-{_fmt(ob.rect[1])} lies outside the {grid.width}x{grid.height} map")
-                continue
-            occ[max(j0, 0) : min(j1, grid.height - 1) + 1, max(i0, 0) : min(i1, grid.width - 1) + 1] = OCCUPIED
-        elif isinstance(ob, PolygonObstacle):
-            poly = np.array([_to_grid(spec, grid, p) for p in ob.polygon])
-            jj, ii = np.mgrid[0 : grid.height, 0 : grid.width]
-            inside = _points_in_polygon(ii + 0.5, jj + 0.5, poly)
-            if not inside.any():
-                probs.add(loc + ("polygon",), "covers no cell centre of the map")
-            occ[inside] = OCCUPIED
+        occ[_shape_mask(spec, grid, ob, ("obstacles", n), probs)] = OCCUPIED
+
+
+def _world(spec: ScenarioSpec, grid: OccupancyMap, p, loc, probs: _Problems) -> tuple[float, float] | None:
+    """A position in world metres that must lie on the map (it may be in an obstacle)."""
+    gx, gy = _to_grid(spec, grid, p)
+    if not grid.contains_cell(math.floor(gx), math.floor(gy)):
+        probs.add(loc, f"{_fmt(p)} is outside the {grid.width}x{grid.height} map")
+        return None
+    return (grid.origin_m[0] + gx * grid.resolution_m, grid.origin_m[1] + gy * grid.resolution_m)
+
+
+def _build_dynamics(spec: ScenarioSpec, grid: OccupancyMap, probs: _Problems) -> dict | None:
+    """The changing obstacles in the core's form: world metres and (i, j) cells."""
+    d = spec.dynamic
+    if d.is_empty():
+        return None
+
+    def cells(mask: np.ndarray) -> list[tuple[int, int]]:
+        jj, ii = np.nonzero(mask)
+        return [(int(i), int(j)) for i, j in zip(ii, jj)]
+
+    out: dict[str, Any] = {"lookahead_s": d.lookahead_s, "discs": [], "sudden": [], "doors": []}
+    for k, m in enumerate(d.moving_obstacles):
+        loc = ("dynamic", "moving_obstacles", k)
+        a = _world(spec, grid, m.from_, loc + ("from",), probs)
+        b = _world(spec, grid, m.to, loc + ("to",), probs)
+        out["discs"].append({"from_m": a, "to_m": b, "speed_mps": m.speed_mps, "lambda_m2": m.lambda_m2, "start_s": m.start_s})
+    for k, so in enumerate(d.sudden_obstacles):
+        loc = ("dynamic", "sudden_obstacles", k)
+        item: dict[str, Any] = {"cells": cells(_shape_mask(spec, grid, so.shape, loc + ("shape",), probs))}
+        if so.at_s is not None:
+            item["at_s"] = so.at_s
         else:
-            for k, p in enumerate(ob.cells):
-                gx, gy = _to_grid(spec, grid, p)
-                i, j = math.floor(gx), math.floor(gy)
-                if not grid.contains_cell(i, j):
-                    probs.add(loc + ("cells", k), f"{_fmt(p)} is outside the {grid.width}x{grid.height} map")
-                    continue
-                occ[j, i] = OCCUPIED
+            key, pts = ("line_m", so.trigger_line) if so.trigger_line is not None else ("region_m", so.trigger_region)
+            where = "trigger_line" if key == "line_m" else "trigger_region"
+            ends = [_world(spec, grid, p, loc + (where, n), probs) for n, p in enumerate(pts)]
+            if key == "region_m" and None not in ends:
+                ends = [(min(ends[0][0], ends[1][0]), min(ends[0][1], ends[1][1])), (max(ends[0][0], ends[1][0]), max(ends[0][1], ends[1][1]))]
+            item[key] = tuple(ends)
+        out["sudden"].append(item)
+    for k, door in enumerate(d.doors):
+        loc = ("dynamic", "doors", k)
+        out["doors"].append({"cells": cells(_shape_mask(spec, grid, door.shape, loc + ("shape",), probs)), "open": door.open, "toggles_s": list(door.toggles_s)})
+    return out
 
 
 def _points_in_polygon(x: np.ndarray, y: np.ndarray, poly: np.ndarray) -> np.ndarray:

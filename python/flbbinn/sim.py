@@ -60,9 +60,26 @@ def simulate(scenario: Scenario, progress: Progress | None = None, feature_map=N
         robot_margin_m=spec.robot_margin_m,
         progress=progress,
         feature_map=feature_map,
+        dynamics=scenario.dynamics,
     )
     out["wall_time_s"] = time.perf_counter() - t0
     return out
+
+
+def world_at(scenario: Scenario, t: float, events: list[dict]) -> np.ndarray:
+    """The obstacles ((height, width) bool, bottom row first) as they were at time `t`
+    of a run whose events are `events`: static ones, moving discs by equation (6),
+    sudden ones that had appeared by then, closed doors."""
+    m = scenario.map
+    if scenario.dynamics is None:
+        return m.blocked.copy()
+    n = len(scenario.dynamics["sudden"])
+    appeared = [False] * n
+    for e in events:
+        if e["kind"] == "world" and e["time_s"] <= t + 1e-9 and e["detail"].startswith("sudden obstacle "):
+            appeared[int(e["detail"].split()[2])] = True
+    dyn = _core.dynamic_cover(m.width, m.height, m.resolution_m, tuple(m.origin_m), scenario.dynamics, float(t), appeared)
+    return m.blocked | dyn
 
 
 def landscape(scenario: Scenario, targets: list[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -81,7 +98,8 @@ def landscape(scenario: Scenario, targets: list[int] | None = None) -> tuple[np.
 def _single(scenario: Scenario, start_m, target_m, fmap=None) -> dict:
     """One robot (the scenario's first robot's kind) from rest at `start_m` to
     `target_m`: climbing the BINN field, or, with a feature map, following
-    feature-matrix plans (BINN where the feature graph has no path)."""
+    feature-matrix plans (BINN where the feature graph has no path). The scenario's
+    changing obstacles change again, on the same schedule, from the robot's start."""
     m = scenario.map
     robot = scenario.spec.robots[0]
     raw = _core.simulate(
@@ -96,6 +114,7 @@ def _single(scenario: Scenario, start_m, target_m, fmap=None) -> dict:
         feature_map=fmap,
         learn=False,
         plan=fmap is not None,
+        dynamics=scenario.dynamics,
     )
     r = raw["robots"][0]
     return {
@@ -106,6 +125,9 @@ def _single(scenario: Scenario, start_m, target_m, fmap=None) -> dict:
         "idle_time_s": r["idle_time_s"],
         "fallback": "binn" if any(e["kind"] == "fallback" for e in raw["events"]) else None,
         "neurons": raw["neurons"],
+        "replans": sum(e["kind"] == "plan" for e in raw["events"]),
+        "collisions": len(raw["collisions"]),
+        "world_events": [e for e in raw["events"] if e["kind"] == "world"],
     }
 
 

@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use flbbinn_core as core;
-use flbbinn_core::sim::{ComputeModel, RobotSpec, SimConfig, TimeModel};
+use flbbinn_core::sim::{ComputeModel, Door, Dynamics, MovingDisc, RobotSpec, SimConfig, Sudden, TimeModel, Trigger};
 use flbbinn_core::{Error, FieldParams, Grid};
 
 /// The one place where core errors become Python exceptions (classes in `flbbinn.errors`).
@@ -364,14 +364,107 @@ fn anyangle_reference(
     Ok(py.detach(|| core::search::anyangle::shortest(w, h, &free, start, goal)))
 }
 
+fn item<'py>(d: &Bound<'py, PyDict>, k: &str, what: &str) -> PyResult<Bound<'py, PyAny>> {
+    d.get_item(k)?
+        .ok_or_else(|| PyKeyError::new_err(format!("{what} needs {k:?}")))
+}
+
+/// The changing obstacles from their dict form (see `simulate`).
+fn dynamics_from(d: &Bound<'_, PyDict>) -> PyResult<Dynamics> {
+    let mut out = Dynamics {
+        lookahead_s: match d.get_item("lookahead_s")? {
+            Some(v) => v.extract()?,
+            None => 1.0,
+        },
+        ..Dynamics::default()
+    };
+    let list = |k: &str| -> PyResult<Vec<Bound<'_, PyDict>>> {
+        match d.get_item(k)? {
+            Some(v) => v.extract(),
+            None => Ok(Vec::new()),
+        }
+    };
+    for m in list("discs")? {
+        out.discs.push(MovingDisc {
+            from_m: item(&m, "from_m", "a disc")?.extract()?,
+            to_m: item(&m, "to_m", "a disc")?.extract()?,
+            speed_mps: item(&m, "speed_mps", "a disc")?.extract()?,
+            lambda_m2: item(&m, "lambda_m2", "a disc")?.extract()?,
+            start_s: m.get_item("start_s")?.map_or(Ok(0.0), |v| v.extract())?,
+        });
+    }
+    for s in list("sudden")? {
+        let trigger = if let Some(t) = s.get_item("at_s")? {
+            Trigger::At(t.extract()?)
+        } else if let Some(l) = s.get_item("line_m")? {
+            let (a, b): ((f64, f64), (f64, f64)) = l.extract()?;
+            Trigger::Line(a, b)
+        } else if let Some(r) = s.get_item("region_m")? {
+            let (a, b): ((f64, f64), (f64, f64)) = r.extract()?;
+            Trigger::Region(a, b)
+        } else {
+            return Err(PyKeyError::new_err("a sudden obstacle needs at_s, line_m or region_m"));
+        };
+        out.sudden.push(Sudden {
+            cells: item(&s, "cells", "a sudden obstacle")?.extract()?,
+            trigger,
+        });
+    }
+    for door in list("doors")? {
+        out.doors.push(Door {
+            cells: item(&door, "cells", "a door")?.extract()?,
+            open: door.get_item("open")?.map_or(Ok(true), |v| v.extract())?,
+            toggles: door.get_item("toggles_s")?.map_or(Ok(Vec::new()), |v| v.extract())?,
+        });
+    }
+    Ok(out)
+}
+
+/// The cells (a (height, width) bool array) the changing obstacles of `dynamics` (the
+/// dict form of `simulate`) cover at time `t`, with `appeared` telling which sudden
+/// obstacles have appeared: the world the collision checker reads, for figures.
+#[pyfunction]
+#[pyo3(signature = (width, height, resolution_m, origin_m, dynamics, t, appeared))]
+fn dynamic_cover<'py>(
+    py: Python<'py>,
+    width: usize,
+    height: usize,
+    resolution_m: f64,
+    origin_m: (f64, f64),
+    dynamics: &Bound<'py, PyDict>,
+    t: f64,
+    appeared: Vec<bool>,
+) -> PyResult<Bound<'py, PyArray2<bool>>> {
+    let g = Grid::new(width, height, resolution_m, origin_m).map_err(|e| to_py(py, e))?;
+    let d = dynamics_from(dynamics)?;
+    d.validate(&g).map_err(|e| to_py(py, e))?;
+    if appeared.len() != d.sudden.len() {
+        return Err(PyValueError::new_err(format!(
+            "appeared has {} flags for {} sudden obstacles",
+            appeared.len(),
+            d.sudden.len()
+        )));
+    }
+    let mut mask = vec![false; width * height];
+    for k in d.cover(&g, t, 0.0, &appeared) {
+        mask[k] = true;
+    }
+    let rows: Vec<Vec<bool>> = mask.chunks(width).map(|r| r.to_vec()).collect();
+    PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
 /// Runs a rescue simulation. `robots` is a list of dicts with start_m, speed_mps,
 /// radius_m and optionally fail_at_s; `targets` a list of (x, y) in metres; `time` a dict with
 /// control_period_s, max_time_s and updates_per_s, neuron_updates_per_s or steady
 /// (True: fields solved to their steady state before the robots move). With a
 /// feature_map, `learn` offers the robots' BINN poses to it and `plan` makes the robots
 /// follow feature-matrix plans (falling back to BINN where the graph has no path).
+/// `dynamics` holds the changing obstacles: `discs` (from_m, to_m, speed_mps,
+/// lambda_m2, start_s), `sudden` (cells and one of at_s, line_m, region_m), `doors`
+/// (cells, open, toggles_s) and `lookahead_s`; with it, the feature map's landscape
+/// and set follow the world and are left as it ended.
 #[pyfunction]
-#[pyo3(signature = (blocked, resolution_m, origin_m, robots, targets, params=None, time=None, stall_timeout_s=5.0, robot_margin_m=0.05, progress=None, feature_map=None, learn=true, plan=false))]
+#[pyo3(signature = (blocked, resolution_m, origin_m, robots, targets, params=None, time=None, stall_timeout_s=5.0, robot_margin_m=0.05, progress=None, feature_map=None, learn=true, plan=false, dynamics=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -388,7 +481,9 @@ fn simulate<'py>(
     feature_map: Option<Bound<'py, FeatureMap>>,
     learn: bool,
     plan: bool,
+    dynamics: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let dynamics = dynamics.map(dynamics_from).transpose()?.unwrap_or_default();
     if plan && feature_map.is_none() {
         return Err(PyValueError::new_err("plan=True needs a feature_map"));
     }
@@ -445,7 +540,7 @@ fn simulate<'py>(
         plan,
         history: Vec::new(),
     });
-    let result = core::sim::run_learning(&grid, &specs, &targets, &config, learning.as_mut(), |p| {
+    let result = core::sim::run_dynamic(&grid, &dynamics, &specs, &targets, &config, learning.as_mut(), |p| {
         let Some(cb) = &progress else { return true };
         // report about once a simulated second, and let Ctrl-C through
         if p.time_s - last_report < 1.0 && p.rescued < p.targets {
@@ -617,6 +712,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(anyangle_reference, m)?)?;
     m.add_function(wrap_pyfunction!(inflate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamic_cover, m)?)?;
     m.add_function(wrap_pyfunction!(bench_field_update, m)?)?;
     m.add_function(wrap_pyfunction!(bench_memory_bandwidth, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -414,7 +414,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             .collect();
         let mut cover = Cover::default();
         let (_, pc) = dynamic_cover(grid, dynamics, 0.0, &appeared, &mut cover, &mut world, &mut plan_src);
-        let initial_plan_changes = plan_src.reinflate(max_r, &mut plan, &pc);
+        plan_src.reinflate(max_r, &mut plan, &pc);
         // Reachability and path distances, once, before anything runs (in the world as
         // it is at the start).
         let res = grid.resolution_m();
@@ -514,8 +514,16 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             optimal_assignment,
             optimal_cost_m,
         };
-        // the landscape learns of the obstacles already in place
-        m.landscape_follows(&initial_plan_changes)?;
+        // the landscape starts from the world as it is now (a previous run in a changing
+        // world may have left it in another state)
+        let stale: Vec<Cell> = match m.features.as_deref() {
+            Some(l) => (0..m.plan.len())
+                .map(|k| m.plan.cell_of(k))
+                .filter(|&c| (l.landscape.input(c) == crate::field::kernel::INPUT_INHIBIT) != m.plan.is_blocked(c))
+                .collect(),
+            None => Vec::new(),
+        };
+        m.landscape_follows(&stale)?;
         // A robot starting on a target rescues it at once.
         m.rescue(0.0);
         Ok(m)
