@@ -53,6 +53,16 @@ class OccupancyMap:
         if self.unknown not in ("obstacle", "free"):
             raise MapFormatError(f"{self.source}: unknown={self.unknown!r} must be 'obstacle' or 'free'")
 
+    def cropped(self, x0: int, y0: int, width: int, height: int) -> "OccupancyMap":
+        """The window of `width` x `height` cells whose lower-left cell is (x0, y0), in the
+        same world frame (the origin moves with the window)."""
+        if x0 < 0 or y0 < 0 or width < 1 or height < 1 or x0 + width > self.width or y0 + height > self.height:
+            raise MapFormatError(f"{self.source}: crop {x0},{y0} {width}x{height} does not fit the {self.width}x{self.height} map")
+        origin = (self.origin_m[0] + x0 * self.resolution_m, self.origin_m[1] + y0 * self.resolution_m)
+        occ = self.occupancy[y0 : y0 + height, x0 : x0 + width].copy()
+        meta = {**self.meta, "crop": [x0, y0, width, height]}
+        return OccupancyMap(occ, self.resolution_m, origin, self.unknown, f"{self.source}[crop {x0},{y0} {width}x{height}]", meta)
+
     @classmethod
     def from_blocked(cls, blocked: np.ndarray, resolution_m: float = 1.0, origin_m=(0.0, 0.0), source="<memory>"):
         occ = np.where(np.asarray(blocked, dtype=bool), OCCUPIED, FREE).astype(np.int8)

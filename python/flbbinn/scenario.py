@@ -64,12 +64,17 @@ class MapSpec(_Strict):
     resolution_m: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 1.0
     origin_m: Point = (0.0, 0.0)
     unknown: Literal["obstacle", "free"] = "obstacle"
+    crop: tuple[Annotated[int, Field(ge=0)], Annotated[int, Field(ge=0)], Annotated[int, Field(gt=0)], Annotated[int, Field(gt=0)]] | None = None
+    """With ``file``: keep the window [x0, y0, width, height] of the file's cells (x0, y0
+    the lower-left cell, counted from the bottom row); the world frame stays the file's."""
 
     @model_validator(mode="after")
     def _one_source(self):
         given = [k for k in ("size", "rows", "file", "generator") if getattr(self, k) is not None]
         if len(given) != 1:
             raise ValueError(f"give exactly one of size, rows, file, generator (got {given or 'none'})")
+        if self.crop is not None and self.file is None:
+            raise ValueError("crop applies to a map file only")
         return self
 
 
@@ -191,11 +196,11 @@ class MovingObstacle(_Strict):
 
 
 class SuddenObstacle(_Strict):
-    """A shape (as in ``obstacles``) that appears at ``at_s``, or when a robot first
-    crosses ``trigger_line`` (two points) or stands in ``trigger_region`` (two corners),
-    and stays."""
+    """Shapes (as in ``obstacles``; an L is two rects) that appear together at ``at_s``,
+    or when a robot first crosses ``trigger_line`` (two points) or stands in
+    ``trigger_region`` (two corners), and stay."""
 
-    shape: Obstacle
+    shapes: Annotated[list[Obstacle], Field(min_length=1)]
     at_s: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
     trigger_line: tuple[Point, Point] | None = None
     trigger_region: tuple[Point, Point] | None = None
@@ -209,10 +214,10 @@ class SuddenObstacle(_Strict):
 
 
 class DoorSpec(_Strict):
-    """A shape that is an obstacle while the door is closed. ``open`` is its state at the
+    """Shapes that are an obstacle while the door is closed. ``open`` is its state at the
     start; it switches at each time of ``toggles_s`` (increasing)."""
 
-    shape: Obstacle
+    shapes: Annotated[list[Obstacle], Field(min_length=1)]
     open: bool = True
     toggles_s: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] = []
 
@@ -407,6 +412,12 @@ def _build_map(spec: ScenarioSpec, base: Path, probs: _Problems) -> OccupancyMap
         except MapError as e:
             probs.add(("map", "file"), str(e))
             return None
+        if m.crop is not None:
+            try:
+                grid = grid.cropped(*m.crop)
+            except MapError as e:
+                probs.add(("map", "crop"), str(e))
+                return None
         return grid
     g = m.generator
     _check_size(g.size[0], g.size[1], ("map", "generator", "size"), probs)
@@ -520,7 +531,10 @@ def _build_dynamics(spec: ScenarioSpec, grid: OccupancyMap, probs: _Problems) ->
     if d.is_empty():
         return None
 
-    def cells(mask: np.ndarray) -> list[tuple[int, int]]:
+    def cells(shapes, loc) -> list[tuple[int, int]]:
+        mask = np.zeros((grid.height, grid.width), dtype=bool)
+        for n, sh in enumerate(shapes):
+            mask |= _shape_mask(spec, grid, sh, loc + ("shapes", n), probs)
         jj, ii = np.nonzero(mask)
         return [(int(i), int(j)) for i, j in zip(ii, jj)]
 
@@ -532,7 +546,7 @@ def _build_dynamics(spec: ScenarioSpec, grid: OccupancyMap, probs: _Problems) ->
         out["discs"].append({"from_m": a, "to_m": b, "speed_mps": m.speed_mps, "lambda_m2": m.lambda_m2, "start_s": m.start_s})
     for k, so in enumerate(d.sudden_obstacles):
         loc = ("dynamic", "sudden_obstacles", k)
-        item: dict[str, Any] = {"cells": cells(_shape_mask(spec, grid, so.shape, loc + ("shape",), probs))}
+        item: dict[str, Any] = {"cells": cells(so.shapes, loc)}
         if so.at_s is not None:
             item["at_s"] = so.at_s
         else:
@@ -545,7 +559,7 @@ def _build_dynamics(spec: ScenarioSpec, grid: OccupancyMap, probs: _Problems) ->
         out["sudden"].append(item)
     for k, door in enumerate(d.doors):
         loc = ("dynamic", "doors", k)
-        out["doors"].append({"cells": cells(_shape_mask(spec, grid, door.shape, loc + ("shape",), probs)), "open": door.open, "toggles_s": list(door.toggles_s)})
+        out["doors"].append({"cells": cells(door.shapes, loc), "open": door.open, "toggles_s": list(door.toggles_s)})
     return out
 
 

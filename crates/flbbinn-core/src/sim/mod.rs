@@ -658,11 +658,13 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 s.waypoint = None;
             }
         }
-        // the world changed who is nearest: targets nobody pursues are compared again
+        // the world changed who is nearest: targets nobody pursues are compared again,
+        // and a robot that stalled on one may have a way now
         for c in 0..self.target_cells.len() {
             if !self.states.iter().any(|s| s.pursuit == Some(c)) {
                 self.assigned[c] = None;
             }
+            self.banned[c].iter_mut().for_each(|b| *b = false);
         }
         Ok(())
     }
