@@ -94,14 +94,12 @@ def test_map_too_large_is_refused_with_an_estimate(tmp_path):
         load_scenario(write(tmp_path, BASE.replace("size: [70, 70]", "size: [30000, 30000]")))
 
 
-def test_map_sources_and_reserved_dynamic(tmp_path):
+def test_map_sources(tmp_path):
     rows = BASE.replace("map: {size: [70, 70]}", "map:\n  rows: ['.....', '.@@..', '.....']").replace(
         "obstacles:\n  - rect: [[10, 10], [20, 20]]\n", ""
     ).replace("[5, 5]", "[5, 3]").replace("[60, 60]", "[3, 1]")
     sc = load_scenario(write(tmp_path, rows))
     assert sc.map.blocked[1, 1] and sc.map.blocked[1, 2] and not sc.map.blocked[0, 1]
-    with pytest.raises(ScenarioError, match="moving_obstacles are not supported"):
-        load_scenario(write(tmp_path, BASE + "dynamic: {moving_obstacles: [{}]}\n"))
     with pytest.raises(ScenarioError, match="map.file"):
         load_scenario(write(tmp_path, BASE.replace("map: {size: [70, 70]}", "map: {file: nowhere.map}")))
     with pytest.raises(ScenarioError, match="exactly one of"):

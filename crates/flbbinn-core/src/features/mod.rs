@@ -75,6 +75,9 @@ pub struct WorldUpdate {
 
 const NONE: u32 = u32::MAX;
 
+/// How far (cells) a chain bridge may stray outside the box of the cells it joins.
+pub const BRIDGE_MARGIN: usize = 8;
+
 /// The landscape every feature check reads: the steady state of equation (7) with the
 /// obstacles as its only inputs (no target). Free space away from obstacles reads
 /// exactly 0 (collision-free), and the negative ring around obstacles is set by sigma
@@ -348,8 +351,15 @@ impl FeatureSet {
             return out;
         }
         let Some(p) = self.chains[robot].1.filter(|&p| cells_see_each_other(field, p, cell)) else {
-            // nothing joins the anchor to this cell: the chain starts again here
-            self.chains[robot] = (self.representative(cell), Some(cell));
+            // The robot crossed negative cells since the last cell that saw the anchor (a
+            // BINN step cuts through the safety ring): bridge the two through
+            // non-negative cells, so the stretches stay joined by clear segments.
+            let bridged = self.chains[robot].1.and_then(|last| self.bridge(field, a, last, cell));
+            if bridged.is_some() {
+                out.added = true;
+            }
+            // nothing joins the anchor to this cell otherwise: the chain starts again here
+            self.chains[robot] = (bridged.or_else(|| self.representative(cell)), Some(cell));
             return out;
         };
         let near = self
@@ -459,6 +469,58 @@ impl FeatureSet {
             up.representation_changed += 1;
         }
         up
+    }
+
+    /// Joins feature neuron `anchor` (which `from` sees) to `to` by the shortest
+    /// 8-connected way through non-negative cells inside their bounding box widened by
+    /// [`BRIDGE_MARGIN`] cells, string-pulled; each corner of it becomes a feature neuron
+    /// (an existing one within Th1 that sees both its neighbours on the way stands in for
+    /// it). Returns the neuron at the last corner, which sees `to`; `None` when the box
+    /// holds no such way.
+    fn bridge(&mut self, field: &Field, anchor: usize, from: Cell, to: Cell) -> Option<usize> {
+        let m = BRIDGE_MARGIN;
+        let x0 = from.0.min(to.0).saturating_sub(m);
+        let y0 = from.1.min(to.1).saturating_sub(m);
+        let x1 = (from.0.max(to.0) + m).min(self.width - 1);
+        let y1 = (from.1.max(to.1) + m).min(self.height - 1);
+        let (w, h) = (x1 - x0 + 1, y1 - y0 + 1);
+        let mask: Vec<bool> = (0..w * h)
+            .map(|k| field.activity((x0 + k % w, y0 + k / w)) < 0.0)
+            .collect();
+        let window = crate::grid::Grid::from_blocked(w, h, 1.0, (0.0, 0.0), mask).ok()?;
+        let (path, _) =
+            crate::search::dijkstra::shortest_path(&window, (from.0 - x0, from.1 - y0), (to.0 - x0, to.1 - y0))?;
+        let path: Vec<Cell> = path.into_iter().map(|(i, j)| (i + x0, j + y0)).collect();
+        // string pulling: from each kept cell, the farthest later cell it sees
+        let mut corners = vec![0];
+        while *corners.last().unwrap() + 1 < path.len() {
+            let at = *corners.last().unwrap();
+            let next = (at + 1..path.len())
+                .rev()
+                .find(|&j| j == at + 1 || cells_see_each_other(field, path[at], path[j]))
+                .expect("neighbouring cells see each other");
+            corners.push(next);
+        }
+        let mut prev = self.slots[anchor].expect("live anchor");
+        let mut last = anchor;
+        for win in corners.windows(2) {
+            let (c, next) = (path[win[0]], path[win[1]]);
+            let stand_in = self
+                .neurons()
+                .into_iter()
+                .filter(|&(_, f)| {
+                    dist(f, c) <= self.params.th1
+                        && cells_see_each_other(field, f, prev)
+                        && cells_see_each_other(field, f, next)
+                })
+                .min_by(|x, y| dist(x.1, c).total_cmp(&dist(y.1, c)).then(x.0.cmp(&y.0)));
+            last = match stand_in {
+                Some((i, _)) => i,
+                None => self.add(field, c),
+            };
+            prev = self.slots[last].expect("live neuron");
+        }
+        Some(last)
     }
 
     fn add(&mut self, field: &Field, cell: Cell) -> usize {

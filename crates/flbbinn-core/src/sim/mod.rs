@@ -415,13 +415,23 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let mut cover = Cover::default();
         let (_, pc) = dynamic_cover(grid, dynamics, 0.0, &appeared, &mut cover, &mut world, &mut plan_src);
         plan_src.reinflate(max_r, &mut plan, &pc);
-        // Reachability and path distances, once, before anything runs (in the world as
-        // it is at the start).
+        // Reachability and path distances, once, before anything runs: in the world as it
+        // is at the start, and where the changing obstacles cut a target off then, in the
+        // static map (a closed door may open later).
         let res = grid.resolution_m();
+        let static_plan = (!dynamics.is_empty()).then(|| grid.inflated(max_r));
         let mut distance_m = Vec::with_capacity(targets.len());
         for (c, &tc) in target_cells.iter().enumerate() {
             let d = dijkstra::distances(&plan, &[tc]);
-            let row: Vec<f64> = start_cells.iter().map(|&s| d[plan.index(s)] * res).collect();
+            let mut row: Vec<f64> = start_cells.iter().map(|&s| d[plan.index(s)] * res).collect();
+            if let Some(sp) = static_plan.as_ref().filter(|_| row.iter().any(|v| !v.is_finite())) {
+                let d = dijkstra::distances(sp, &[tc]);
+                for (v, &s) in row.iter_mut().zip(&start_cells) {
+                    if !v.is_finite() {
+                        *v = d[sp.index(s)] * res;
+                    }
+                }
+            }
             if row.iter().all(|v| !v.is_finite()) {
                 return Err(Error::Unreachable {
                     index: c,

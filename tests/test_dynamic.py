@@ -1,0 +1,135 @@
+"""Changing worlds: the schema of moving and sudden obstacles and doors, and the paper's
+moving, sudden and house scenarios run through the simulator."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import SCENARIOS
+from flbbinn import run, sim
+from flbbinn.errors import ScenarioError
+from flbbinn.scenario import load_scenario
+
+BASE = """schema: flbbinn/scenario
+version: 1
+coordinates: cell1
+map: {size: [30, 20]}
+robots:
+  - start: [2, 10]
+targets:
+  - [28, 10]
+"""
+
+
+def write(tmp_path, text):
+    p = tmp_path / "s.yaml"
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize(
+    "dynamic, message",
+    [
+        ("{moving_obstacles: [{from: [5, 5], to: [40, 5]}]}", r"dynamic\.moving_obstacles\[0\]\.to: \(40, 5\) is outside the 30x20 map"),
+        ("{moving_obstacles: [{from: [5, 5], to: [9, 5], speed_mps: 0}]}", r"dynamic\.moving_obstacles\[0\]\.speed_mps: .*greater than 0"),
+        ("{sudden_obstacles: [{shapes: [{rect: [[5, 5], [6, 6]]}], at_s: 3, trigger_line: [[1, 1], [2, 2]]}]}", r"sudden_obstacles\[0\]: give exactly one of at_s, trigger_line, trigger_region"),
+        ("{sudden_obstacles: [{shapes: [{rect: [[5, 5], [6, 6]]}]}]}", r"sudden_obstacles\[0\]: give exactly one of .*got none"),
+        ("{sudden_obstacles: [{shapes: [{rect: [[50, 5], [60, 6]]}], at_s: 1}]}", r"sudden_obstacles\[0\]\.shapes\[0\]\.rect: .* lies outside the 30x20 map"),
+        ("{doors: [{shapes: [{cells: [[5, 5]]}], toggles_s: [5, 3]}]}", r"doors\[0\]\.toggles_s: \[5\.0, 3\.0\] must be increasing"),
+        ("{doors: [{shapes: [], open: false}]}", r"doors\[0\]\.shapes: .*at least 1"),
+    ],
+)
+def test_bad_dynamic_obstacles_are_named_with_their_place(tmp_path, dynamic, message):
+    with pytest.raises(ScenarioError, match=message) as e:
+        load_scenario(write(tmp_path, BASE + f"dynamic: {dynamic}\n"))
+    assert "s.yaml:" in str(e.value)  # the file and line
+
+
+def test_a_door_that_closes_makes_the_robot_wait_for_it_to_open(tmp_path):
+    # a wall across the room with one door; closed from 0 to 20 s, then open
+    text = BASE + """obstacles:
+  - rect: [[15, 1], [15, 8]]
+  - rect: [[15, 12], [15, 20]]
+dynamic:
+  doors:
+    - shapes: [{rect: [[15, 9], [15, 11]]}]
+      open: false
+      toggles_s: [20]
+time: {max_time_s: 200}
+stall_timeout_s: 60
+parameters: {A: 10}
+"""
+    sc = load_scenario(write(tmp_path, text))
+    doc = run(sc)
+    assert doc["totals"]["success"], doc["events"]
+    assert doc["totals"]["collisions"] == 0
+    assert any(e["kind"] == "world" and e["detail"] == "door 0 opened" and abs(e["time_s"] - 20) < 0.11 for e in doc["events"])
+    # nobody passes the door column while it is closed
+    for t, x, y in doc["robots"][0]["trajectory"]:
+        if t < 20:
+            assert x < 14.0
+    assert doc["targets"][0]["time_s"] > 20 + 12
+
+
+def _eq6(sc, t):
+    """The moving disc's cells by equation (6), written out here from the scenario."""
+    d = sc.dynamics["discs"][0]
+    (ax, ay), (bx, by) = d["from_m"], d["to_m"]
+    length = math.hypot(bx - ax, by - ay)
+    s = min(max(t - d["start_s"], 0) * d["speed_mps"] / length, 1.0)
+    cx, cy = ax + s * (bx - ax), ay + s * (by - ay)
+    m = sc.map
+    jj, ii = np.mgrid[0 : m.height, 0 : m.width]
+    px, py = m.origin_m[0] + (ii + 0.5) * m.resolution_m, m.origin_m[1] + (jj + 0.5) * m.resolution_m
+    return ((px - cx) ** 2 + (py - cy) ** 2) / d["lambda_m2"] < 1.0
+
+
+def test_moving_scenario_follows_equation_6_and_robots_keep_clear():
+    sc = load_scenario(SCENARIOS / "paper" / "moving.yaml")
+    doc = run(sc)
+    assert doc["totals"]["success"] and doc["totals"]["collisions"] == 0
+    for t in np.arange(0, 80, 0.1):
+        world = sim.world_at(sc, float(t), doc["events"])
+        assert np.array_equal(world & ~sc.map.blocked, _eq6(sc, float(t)) & ~sc.map.blocked), t
+    # no robot stands in an obstacle cell, moving ones included, at any period
+    for r in doc["robots"]:
+        for t, x, y in r["trajectory"][::5]:
+            i, j = sc.map.world_to_cell(x, y)
+            assert not sim.world_at(sc, t, doc["events"])[j, i], (t, x, y)
+    stop = [e for e in doc["events"] if e["kind"] == "world" and "stopped" in e["detail"]]
+    assert stop and abs(stop[0]["time_s"] - 61.3) < 0.5
+
+
+def test_sudden_obstacles_appear_and_robots_go_round_them():
+    sc = load_scenario(SCENARIOS / "paper" / "sudden.yaml")
+    doc = run(sc)
+    assert doc["totals"]["success"] and doc["totals"]["collisions"] == 0
+    q = doc["query"]
+    for k in ("flbbinn", "binn"):
+        assert q[k]["success"] and q[k]["collisions"] == 0
+        appeared = [e["time_s"] for e in q[k]["world_events"]]
+        # L1 at 4 s; L2 only if the robot's way crosses its trigger line
+        assert abs(appeared[0] - 4.0) < 0.11
+        crossed = any(min(a[1], b[1]) <= 29.5 <= max(a[1], b[1]) and 29 <= a[0] <= 50 for a, b in zip(q[k]["path_m"], q[k]["path_m"][1:]))
+        assert (len(appeared) == 2) == crossed
+    # the L in front of it costs BINN a detour against the static scenario's query
+    static = run(load_scenario(SCENARIOS / "paper" / "static.yaml"))["query"]
+    assert q["binn"]["path_length_m"] > static["binn"]["path_length_m"] + 5
+    assert q["flbbinn"]["replans"] >= 2
+
+
+def test_house_with_door_closed_takes_the_far_longer_way():
+    docs = {k: run(load_scenario(SCENARIOS / "paper" / f"house-{k}.yaml")) for k in ("open", "closed")}
+    for d in docs.values():
+        assert d["totals"]["success"] and d["totals"]["collisions"] == 0
+    o, c = docs["open"]["query"], docs["closed"]["query"]
+    for k in ("flbbinn", "binn"):
+        assert c[k]["success"]
+        assert c[k]["path_length_m"] > o[k]["path_length_m"] + 25, (k, o[k]["path_length_m"], c[k]["path_length_m"])
+        # never through door L's cells while it is closed
+        door = {(i, 39) for i in range(10, 15)} | {(i, 40) for i in range(10, 15)}
+        m = load_scenario(SCENARIOS / "paper" / "house-closed.yaml").map
+        assert not any(tuple(m.world_to_cell(x, y)) in door for x, y in c[k]["path_m"])
