@@ -171,6 +171,9 @@ class FeaturesSpec(_Strict):
     th2: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = 5.0
     beta: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 1.0
     sigma: Annotated[float, Field(le=0, ge=-1e6, allow_inf_nan=False)] | None = None
+    join_radius: Annotated[int, Field(ge=0, le=100_000)] = 60
+    """Cells a plan's end that sees no feature neuron may search for a way to one (our
+    addition; 0 is the paper's rule: such a plan fails and the robot falls back to BINN)."""
     query_start: Point | None = None
     query_target: Point | None = None
 

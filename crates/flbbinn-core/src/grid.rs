@@ -180,14 +180,30 @@ impl Grid {
     }
 
     /// The grid with every cell blocked whose centre lies closer than `radius_m` to a
-    /// blocked cell (the square, not its centre). This is the one inflation used for a
-    /// robot footprint; with `radius_m <= resolution/2` nothing changes.
+    /// blocked cell (the square, not its centre) or to the map's border (outside the map
+    /// counts as blocked). This is the one inflation used for a robot footprint; with
+    /// `radius_m <= resolution/2` nothing changes.
     pub fn inflated(&self, radius_m: f64) -> Grid {
         let offsets = self.inflation_offsets(radius_m);
         if offsets.is_empty() {
             return self.clone();
         }
         let mut out = self.clone();
+        // outside the map counts as blocked, as for the collision checker: the cells
+        // within the radius of the border are blocked too
+        let reach = offsets
+            .iter()
+            .map(|&(dx, dy)| dx.abs().max(dy.abs()))
+            .max()
+            .unwrap_or(0);
+        for y in 0..self.height as i64 {
+            for x in 0..self.width as i64 {
+                let near = x < reach || y < reach || x >= self.width as i64 - reach || y >= self.height as i64 - reach;
+                if near && offsets.iter().any(|&(dx, dy)| !self.contains(x + dx, y + dy)) {
+                    out.blocked[y as usize * self.width + x as usize] = true;
+                }
+            }
+        }
         for y in 0..self.height as i64 {
             for x in 0..self.width as i64 {
                 if self.blocked[y as usize * self.width + x as usize] {
@@ -251,9 +267,7 @@ impl Grid {
             let blocked = if offsets.is_empty() {
                 self.blocked[k]
             } else {
-                offsets
-                    .iter()
-                    .any(|&(dx, dy)| self.is_blocked_i(x - dx, y - dy) && self.contains(x - dx, y - dy))
+                offsets.iter().any(|&(dx, dy)| self.is_blocked_i(x - dx, y - dy))
             };
             if inflated.blocked[k] != blocked {
                 inflated.blocked[k] = blocked;

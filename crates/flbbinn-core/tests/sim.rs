@@ -285,8 +285,13 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
         "FLBBINN faster in only {faster} of {} queries",
         targets.len()
     );
-    // with an empty feature set every plan that is not a straight line fails: BINN does it
-    let mut empty = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+    // with an empty feature set (and no local joins) every plan that is not a straight
+    // line fails: BINN does it
+    let paper = FeatureParams {
+        join_radius: 0,
+        ..FeatureParams::default()
+    };
+    let mut empty = FeatureSet::new(g.width(), g.height(), paper).unwrap();
     let mut none = Features::planning(&mut empty, &mut landscape);
     let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut none), |_| true).unwrap();
     assert!(out.success);

@@ -30,6 +30,10 @@ pub struct FeatureParams {
     /// turning points alone falls apart into pieces wherever two consecutive turns do
     /// not see each other.
     pub chain: bool,
+    /// Our addition: an end of a plan that sees no feature neuron looks this far (cells)
+    /// for a way through non-negative cells to one that does ([`FeatureSet::plan`]);
+    /// 0 keeps the paper's rule (such a plan fails and the robot falls back to BINN).
+    pub join_radius: usize,
 }
 
 impl Default for FeatureParams {
@@ -40,6 +44,7 @@ impl Default for FeatureParams {
             th2: 5.0,
             fusion_degree: 3,
             chain: true,
+            join_radius: 60,
         }
     }
 }
@@ -744,35 +749,51 @@ impl FeatureSet {
                 length: dist(start, goal),
             });
         }
-        // vertices: feature ids, then start (= n) and goal (= n + 1)
-        let n = self.slots.len();
-        let mut adj: Vec<Vec<(usize, f64)>> = self
-            .adj
-            .iter()
-            .map(|m| m.iter().map(|(&h, &d)| (h, d)).collect())
-            .collect();
-        adj.push(Vec::new());
-        adj.push(Vec::new());
-        for (id, c) in self.neurons() {
-            for (v, p) in [(n, start), (n + 1, goal)] {
-                if cells_see_each_other(field, p, c) {
-                    let d = dist(p, c);
-                    adj[v].push((id, d));
-                    adj[id].push((v, d));
+        // An end that sees no feature neuron (a place the robots never came near) joins
+        // the graph, or the other end, by a short way through non-negative cells.
+        let head = self.join(field, start, goal);
+        let mut tail = self.join(field, goal, start);
+        tail.reverse();
+        let (s, g) = (*head.last().expect("non-empty"), tail[0]);
+        let plain = |cells: &[Cell]| cells.iter().map(|&c| (c, None)).collect::<Vec<(Cell, Option<usize>)>>();
+        let mut nodes = plain(&head);
+        if cells_see_each_other(field, s, goal) {
+            // the way out of the start already sees the goal
+            nodes.push((goal, None));
+        } else if cells_see_each_other(field, start, g) {
+            nodes = plain(&[start]);
+            nodes.extend(plain(&tail));
+        } else if cells_see_each_other(field, s, g) {
+            nodes.extend(plain(&tail));
+        } else {
+            // vertices: feature ids, then the two ends (= n, n + 1)
+            let n = self.slots.len();
+            let mut adj: Vec<Vec<(usize, f64)>> = self
+                .adj
+                .iter()
+                .map(|m| m.iter().map(|(&h, &d)| (h, d)).collect())
+                .collect();
+            adj.push(Vec::new());
+            adj.push(Vec::new());
+            for (id, c) in self.neurons() {
+                for (v, p) in [(n, s), (n + 1, g)] {
+                    if cells_see_each_other(field, p, c) {
+                        let d = dist(p, c);
+                        adj[v].push((id, d));
+                        adj[id].push((v, d));
+                    }
                 }
             }
+            let (path, _) = crate::search::graph::dijkstra(&adj, n, n + 1).ok_or(PlanFailure::NoPath)?;
+            nodes.extend(
+                path[1..path.len() - 1]
+                    .iter()
+                    .map(|&i| (self.slots[i].expect("live feature neuron"), Some(i))),
+            );
+            nodes.extend(tail.iter().map(|&c| (c, None)));
         }
-        let (path, length) = crate::search::graph::dijkstra(&adj, n, n + 1).ok_or(PlanFailure::NoPath)?;
-        let _ = length;
         // String pulling: from each kept point, jump to the farthest later point it sees.
         // Dropping a vertex whose neighbours see each other never lengthens the path.
-        let mut nodes: Vec<(Cell, Option<usize>)> = vec![(start, None)];
-        nodes.extend(
-            path[1..path.len() - 1]
-                .iter()
-                .map(|&i| (self.slots[i].expect("live feature neuron"), Some(i))),
-        );
-        nodes.push((goal, None));
         let mut kept = vec![0];
         let mut at = 0;
         while at + 1 < nodes.len() {
@@ -787,6 +808,43 @@ impl FeatureSet {
         let via: Vec<usize> = kept.iter().filter_map(|&k| nodes[k].1).collect();
         let length = waypoints.windows(2).map(|w| dist(w[0], w[1])).sum();
         Ok(Plan { waypoints, via, length })
+    }
+
+    /// The cells from `p` to the nearest cell (by 8-connected path through non-negative
+    /// cells, within [`FeatureParams::join_radius`] cells of `p`) that sees a feature
+    /// neuron or `other`; just `[p]` when `p` sees one itself or no such cell is near.
+    fn join(&self, field: &Field, p: Cell, other: Cell) -> Vec<Cell> {
+        let live = self.neurons();
+        let sees = |c: Cell| {
+            c == other
+                || cells_see_each_other(field, c, other)
+                || live.iter().any(|&(_, f)| cells_see_each_other(field, c, f))
+        };
+        let r = self.params.join_radius;
+        if r == 0 || live.iter().any(|&(_, f)| cells_see_each_other(field, p, f)) {
+            return vec![p];
+        }
+        let (x0, y0) = (p.0.saturating_sub(r), p.1.saturating_sub(r));
+        let (x1, y1) = ((p.0 + r).min(self.width - 1), (p.1 + r).min(self.height - 1));
+        let (w, h) = (x1 - x0 + 1, y1 - y0 + 1);
+        let mask: Vec<bool> = (0..w * h)
+            .map(|k| field.activity((x0 + k % w, y0 + k / w)) < 0.0)
+            .collect();
+        let Ok(window) = crate::grid::Grid::from_blocked(w, h, 1.0, (0.0, 0.0), mask) else {
+            return vec![p];
+        };
+        let local = (p.0 - x0, p.1 - y0);
+        let d = crate::search::dijkstra::distances(&window, &[local]);
+        let mut order: Vec<usize> = (0..d.len()).filter(|&k| d[k].is_finite()).collect();
+        order.sort_by(|&a, &b| d[a].total_cmp(&d[b]).then(a.cmp(&b)));
+        let Some(k) = order.into_iter().find(|&k| sees((x0 + k % w, y0 + k / w))) else {
+            return vec![p];
+        };
+        let to = window.cell_of(k);
+        match crate::search::dijkstra::shortest_path(&window, local, to) {
+            Some((path, _)) => path.into_iter().map(|(i, j)| (i + x0, j + y0)).collect(),
+            None => vec![p],
+        }
     }
 }
 

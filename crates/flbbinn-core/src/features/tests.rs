@@ -258,3 +258,50 @@ fn a_set_rebuilt_from_its_neurons_is_the_same() {
         .unwrap();
     assert!(FeatureSet::from_neurons(g.width(), g.height(), FeatureParams::default(), &f, &[blocked]).is_err());
 }
+
+#[test]
+fn an_end_that_sees_no_neuron_joins_the_graph_by_a_short_clear_way() {
+    // a wall with a gap; one neuron on each side far from the ends' view
+    let mut g = Grid::new(40, 20, 1.0, (0.0, 0.0)).unwrap();
+    for j in 0..20 {
+        if !(8..=10).contains(&j) {
+            g.set_blocked((20, j), true);
+        }
+    }
+    // a pillar that hides the start from the neurons
+    for j in 12..19 {
+        for i in 3..6 {
+            g.set_blocked((i, j), true);
+        }
+    }
+    let f = safety_field(
+        &g,
+        FieldParams {
+            a: 10.0,
+            beta: 1.0,
+            ..FieldParams::default()
+        },
+    )
+    .unwrap();
+    let cells = [(15, 9), (25, 9)];
+    let (start, goal) = ((1, 15), (35, 3));
+    let paper = FeatureParams {
+        join_radius: 0,
+        ..FeatureParams::default()
+    };
+    let set = FeatureSet::from_neurons(40, 20, paper, &f, &cells).unwrap();
+    assert!(
+        !cells_see_each_other(&f, start, (15, 9)),
+        "the test needs a hidden start"
+    );
+    assert_eq!(set.plan(&f, start, goal), Err(PlanFailure::NoPath));
+    let set = FeatureSet::from_neurons(40, 20, FeatureParams::default(), &f, &cells).unwrap();
+    let p = set.plan(&f, start, goal).expect("joined");
+    assert_eq!((p.waypoints[0], *p.waypoints.last().unwrap()), (start, goal));
+    for w in p.waypoints.windows(2) {
+        assert!(cells_see_each_other(&f, w[0], w[1]), "{w:?}");
+    }
+    // it goes through the gap, and not much longer than the exact 8-connected way
+    let (_, opt) = dijkstra::shortest_path(&g, start, goal).unwrap();
+    assert!(p.length <= opt + 1e-9, "{} > {}", p.length, opt);
+}
