@@ -50,6 +50,8 @@ def run(
     scenario: Path = typer.Argument(..., help="Scenario YAML file to run."),
     out_dir: Path = typer.Option(Path("out"), "--out", "-o", help="Directory for results.json and the figures."),
     figures: bool = typer.Option(True, help="Write the figures (trajectories, activity heat map and 3-D surface)."),
+    animate: bool = typer.Option(False, "--animate", help="Also write DIR/run.gif: robots, changing obstacles, the activity landscape and feature neurons over the run."),
+    frames: int = typer.Option(80, "--frames", min=2, max=2000, help="Frames of the animation."),
 ) -> None:
     """Run a scenario: progress, a summary table, DIR/results.json and figures.
 
@@ -94,12 +96,18 @@ def run(
             act, ln_pos = sim.landscape(sc)
             plots.landscape_heatmap(sc, act, ln_pos, tmp / "landscape.png")
             plots.landscape_surface(sc, ln_pos, tmp / "landscape3d.png")
+        if animate:
+            from . import plots
+
+            with Progress(TextColumn("animating"), BarColumn(), TextColumn("{task.completed}/{task.total} frames"), console=console) as bar:
+                task = bar.add_task("a", total=frames)
+                plots.animate(sc, doc, tmp / "run.gif", frames=frames, progress=lambda k, n: bar.update(task, completed=k))
         for f in tmp.iterdir():
             f.replace(out_dir / f.name)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     _summary(doc)
-    out.print(f"wrote {out_dir / 'results.json'}" + (" and figures" if figures else ""), highlight=False)
+    out.print(f"wrote {out_dir / 'results.json'}" + (" and figures" if figures else "") + (" and run.gif" if animate else ""), highlight=False)
     raise typer.Exit(0 if doc["totals"]["success"] else 1)
 
 
@@ -175,6 +183,38 @@ def compare(
     out.print(f"clearance: FLBBINN {rep['clearance']['flbbinn']}; BINN {rep['clearance']['binn']}", highlight=False)
     if out_file:
         out_file.write_text(_json.dumps(rep, indent=1) + "\n")
+
+
+@app.command()
+def reproduce(
+    out_dir: Path = typer.Option(Path("reproduction"), "--out", "-o", help="Directory for REPRODUCTION.md, reproduction.json, runs/ and figures/."),
+    quick: bool = typer.Option(False, "--quick", help="3 random seeds a scenario and 5 sigma queries instead of 20 and 20 (for CI)."),
+    seeds: int = typer.Option(None, "--seeds", min=1, help="Random seeds a scenario (overrides --quick's and the full run's)."),
+) -> None:
+    """Regenerate every result of the paper (Tables I-III, the parameter figure, every
+    scenario's figures) with the paper's numbers beside ours, into DIR/REPRODUCTION.md.
+    Exit 0 when it ran (direction checks that went against the paper are listed there
+    and printed), 2 on error."""
+    from . import reproduce as rep
+
+    n = seeds if seeds is not None else (3 if quick else 20)
+    total = 6 + 5 * n + 3
+    with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console) as bar:
+        task = bar.add_task("reproducing", total=total)
+
+        def progress(label: str) -> None:
+            bar.update(task, advance=1, description=f"reproducing: {label}")
+
+        try:
+            doc = rep.reproduce(out_dir, quick=quick, progress=progress, seeds=seeds)
+        except FlbbinnError as e:
+            _fail(e)
+        except KeyboardInterrupt:
+            console.print("cancelled; nothing written", style="yellow")
+            raise typer.Exit(130)
+    out.print(f"wrote {out_dir / 'REPRODUCTION.md'} ({doc['wall_time_s']:.0f} s)", highlight=False)
+    for name, why in rep.against_paper(doc).items():
+        out.print(f"against the paper's direction: {name}: {why}", highlight=False)
 
 
 def _point(text: str, what: str) -> tuple[float, float]:

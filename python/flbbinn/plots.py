@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.patches import Circle
 
 from .scenario import Scenario
 
@@ -21,7 +22,9 @@ def _mpl():
     return plt
 
 
-def _draw_map(ax, scenario: Scenario) -> None:
+def _draw_map(ax, scenario: Scenario, results: dict | None = None, t: float | None = None) -> None:
+    """The static obstacles (dark), and the changing ones (orange) as they were at time
+    `t` of the run (its end by default), with each moving disc's way (dashed)."""
     m = scenario.map
     ax.imshow(
         np.where(m.blocked, 0.15, 1.0),
@@ -32,6 +35,16 @@ def _draw_map(ax, scenario: Scenario) -> None:
         vmax=1,
         interpolation="nearest",
     )
+    if scenario.dynamics is not None and results is not None:
+        from .sim import world_at
+
+        when = results["totals"]["end_time_s"] if t is None else t
+        dyn = world_at(scenario, when, results["events"]) & ~m.blocked
+        ax.imshow(np.ma.masked_where(~dyn, dyn), origin="lower", extent=m.extent_m(), cmap="Oranges", vmin=0, vmax=1.3, interpolation="nearest")
+        for d in scenario.dynamics["discs"]:
+            (ax_, ay), (bx, by) = d["from_m"], d["to_m"]
+            ax.plot([ax_, bx], [ay, by], "--", color="tab:orange", lw=1)
+            ax.add_patch(Circle((ax_, ay), d["lambda_m2"] ** 0.5, fill=False, ls=":", color="tab:orange"))
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")
@@ -41,7 +54,7 @@ def trajectories(scenario: Scenario, results: dict, path: Path) -> Path:
     """The map, each robot's trajectory with its start, and the numbered targets."""
     plt = _mpl()
     fig, ax = plt.subplots(figsize=(6.4, 6.4 * scenario.map.height / max(scenario.map.width, 1) + 0.6))
-    _draw_map(ax, scenario)
+    _draw_map(ax, scenario, results)
     for r in results["robots"]:
         color = ROBOT_COLORS[r["index"] % len(ROBOT_COLORS)]
         tr = np.array(r["trajectory"])
@@ -129,7 +142,7 @@ def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, pa
     plt = _mpl()
     m = scenario.map
     fig, ax = plt.subplots(figsize=(6.8, 6.8 * m.height / max(m.width, 1) + 0.6))
-    _draw_map(ax, scenario)
+    _draw_map(ax, scenario, results)
     ring = (landscape < 0) & ~m.blocked
     ax.imshow(np.ma.masked_where(~ring, ring), origin="lower", extent=m.extent_m(), cmap="autumn", alpha=0.35, interpolation="nearest")
     for r in results["robots"]:
@@ -163,5 +176,85 @@ def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, pa
     )
     fig.tight_layout()
     fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def animate(scenario: Scenario, results: dict, path: Path, frames: int = 80, fps: int = 8, progress=None) -> Path:
+    """A GIF of a run: the activity landscape of the targets still waiting (steady state
+    in the world of that moment, log scale), static and changing obstacles, the robots
+    with their trails, the targets (gold once rescued) and the feature neurons as they
+    appear and go. `frames` evenly spaced instants from the start to the end."""
+    plt = _mpl()
+    from matplotlib.animation import PillowWriter
+
+    from . import _core
+    from .sim import planning_blocked, world_at
+
+    m = scenario.map
+    end = max(results["totals"]["end_time_s"], 1e-9)
+    times = np.linspace(0.0, end, frames)
+    trajs = [np.array(r["trajectory"]) for r in results["robots"]]
+    changes = (results.get("features") or {}).get("neuron_changes", [])
+    radius = max(r.radius_m for r in scenario.spec.robots)
+    fig, ax = plt.subplots(figsize=(5.2, 5.2 * m.height / max(m.width, 1) + 0.5))
+    writer = PillowWriter(fps=fps)
+    cache: dict = {}
+
+    def landscape_at(t: float):
+        waiting = tuple(c for c, tg in enumerate(results["targets"]) if tg["time_s"] is None or tg["time_s"] > t)
+        world = world_at(scenario, t, results["events"])
+        key = (waiting, world.tobytes())
+        if key not in cache:
+            cache.clear()
+            if not waiting:
+                cache[key] = None
+            else:
+                blocked = planning_blocked(type(m).from_blocked(world, m.resolution_m, m.origin_m), radius)
+                f = _core.Field(blocked, scenario.spec.parameters.model_dump())
+                f.set_targets([tuple(m.world_to_cell(*scenario.targets_m[c])) for c in waiting])
+                f.solve_steady(1e-10, 100_000)
+                cache[key] = _log10_positive(f.ln_positive())[0]
+        return cache[key], world
+
+    with writer.saving(fig, str(path), dpi=80):
+        for k, t in enumerate(times):
+            ax.clear()
+            lg, world = landscape_at(t)
+            if lg is not None:
+                ax.imshow(lg, origin="lower", extent=m.extent_m(), cmap="magma", interpolation="nearest", alpha=0.9)
+            ax.imshow(np.ma.masked_where(~m.blocked, m.blocked), origin="lower", extent=m.extent_m(), cmap="gray_r", vmin=0, vmax=1.2, interpolation="nearest")
+            dyn = world & ~m.blocked
+            if dyn.any():
+                ax.imshow(np.ma.masked_where(~dyn, dyn), origin="lower", extent=m.extent_m(), cmap="Oranges", vmin=0, vmax=1.3, interpolation="nearest")
+            live: dict = {}
+            for ch in changes:
+                if ch["time_s"] <= t + 1e-9:
+                    if ch["cell"] is None:
+                        live.pop(ch["id"], None)
+                    else:
+                        live[ch["id"]] = ch["cell"]
+            if live:
+                pts = np.array([m.cell_center(i, j) for i, j in live.values()])
+                ax.plot(pts[:, 0], pts[:, 1], "o", ms=4, mfc="tab:cyan", mec="k", mew=0.5)
+            for tg in results["targets"]:
+                done = tg["time_s"] is not None and tg["time_s"] <= t
+                ax.plot(*tg["position_m"], "*", ms=10, color="gold" if done else "white", mec="k")
+            for i, tr in enumerate(trajs):
+                seen = tr[tr[:, 0] <= t + 1e-9]
+                color = ROBOT_COLORS[i % len(ROBOT_COLORS)]
+                ax.plot(seen[:, 1], seen[:, 2], "-", color=color, lw=1.2)
+                ax.plot(seen[-1, 1], seen[-1, 2], "o", ms=7, color=color, mec="w")
+            ax.set_xlim(m.extent_m()[0], m.extent_m()[1])
+            ax.set_ylim(m.extent_m()[2], m.extent_m()[3])
+            ax.set_aspect("equal")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            rescued = sum(tg["time_s"] is not None and tg["time_s"] <= t for tg in results["targets"])
+            ax.set_title(f"{scenario.name}  t = {t:5.1f} s  rescued {rescued}/{len(results['targets'])}  feature neurons {len(live)}", fontsize=8)
+            fig.tight_layout()
+            writer.grab_frame()
+            if progress:
+                progress(k + 1, frames)
     plt.close(fig)
     return path

@@ -12,7 +12,8 @@ Layout (all lengths in metres, times in seconds, positions in world metres):
 ``assignment`` (``activity`` and ``optimal`` robot per target, their costs on the
 path-distance matrix ``distance_m[target][robot]``), ``collisions[]``, ``events[]``;
 with feature learning, ``features`` (``feature_neurons`` [{number, id, cell,
-position_m}], ``feature_matrix_m``, ``representativeness`` over time) and, with a
+position_m}], ``feature_matrix_m``, ``representativeness`` over time, ``neuron_changes``: when each
+neuron appeared and went) and, with a
 query, ``query`` (``flbbinn`` and ``binn``, each with ``neurons``, ``path_length_m``,
 ``mission_time_s``, ``path_m``).
 """
@@ -54,6 +55,8 @@ def features_section(scenario: Scenario, fmap, raw: dict) -> dict:
         "feature_neurons": neurons,
         "feature_matrix_m": mat,
         "representativeness": [{"time_s": t, "r_rep": r, "neurons": n} for t, r, n in hist],
+        # when each feature neuron appeared (cell) and went (null), by id
+        "neuron_changes": [{"time_s": t, "id": i, "cell": (list(c) if c is not None else None)} for t, i, c in raw.get("feature_changes", [])],
         "final_representativeness": fmap.representativeness(),
         "landscape": "steady state of equation (7) with obstacles as the only inputs; collision-free = activity >= 0",
     }
@@ -127,6 +130,9 @@ def write(path: str | os.PathLike, results: dict) -> Path:
         with os.fdopen(fd, "w") as f:
             json.dump(results, f, indent=1, allow_nan=False)
             f.write("\n")
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; results are for sharing
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -389,6 +389,26 @@ def build_scenario(data: dict, path: Path | None = None, root=None) -> Scenario:
     return Scenario(spec, grid, robots_m, targets_m, path, query_m, dynamics)
 
 
+def world_of(data: dict, path: Path | None = None) -> Scenario:
+    """The map, obstacles and changing obstacles of scenario data, without placing its
+    robots and targets (for choosing new positions; `robots_m` and `targets_m` are empty)."""
+    probs = _Problems(path, None)
+    try:
+        spec = ScenarioSpec.model_validate(data)
+    except ValidationError as e:
+        for err in e.errors():
+            probs.add(tuple(err["loc"]), err["msg"].removeprefix("Value error, "))
+        probs.raise_if_any()
+        raise  # pragma: no cover
+    base = path.parent if path else Path.cwd()
+    grid = _build_map(spec, base, probs)
+    probs.raise_if_any()
+    _apply_obstacles(spec, grid, probs)
+    dynamics = _build_dynamics(spec, grid, probs)
+    probs.raise_if_any()
+    return Scenario(spec, grid, [], [], path, None, dynamics)
+
+
 def _build_map(spec: ScenarioSpec, base: Path, probs: _Problems) -> OccupancyMap | None:
     m = spec.map
     if m.size is not None:

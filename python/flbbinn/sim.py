@@ -126,6 +126,7 @@ def _single(scenario: Scenario, start_m, target_m, fmap=None) -> dict:
         "fallback": "binn" if any(e["kind"] == "fallback" for e in raw["events"]) else None,
         "neurons": raw["neurons"],
         "replans": sum(e["kind"] == "plan" for e in raw["events"]),
+        "min_clearance_m": raw["min_clearance_m"],
         "collisions": len(raw["collisions"]),
         "world_events": [e for e in raw["events"] if e["kind"] == "world"],
     }
@@ -144,14 +145,15 @@ def query(scenario: Scenario, fmap, start_m=None, target_m=None) -> dict:
     out: dict = {"start_m": list(s), "target_m": list(g)}
     flb = _single(scenario, s, g, fmap)
     try:
-        waypoints, via, length = fmap.plan(tuple(sc), tuple(gc))
-        flb["plan"] = {"via": via, "path_m": [list(m.cell_center(i, j)) for i, j in waypoints], "length_m": length * m.resolution_m}
+        p = fmap.plan_info(tuple(sc), tuple(gc))
+        flb["plan"] = {"via": p["via"], "path_m": [list(m.cell_center(i, j)) for i, j in p["waypoints"]], "length_m": p["length"] * m.resolution_m, "searched_cells": p["searched_cells"]}
     except PlanningError as e:
         flb["plan"] = None
         flb["failure"], flb["message"] = type(e).__name__, str(e)
     if flb["fallback"] is None:
-        # FLBBINN plans with the feature neurons alone; a fallback climbs the whole grid
-        flb["neurons"] = len(fmap.neurons)
+        # FLBBINN plans with the feature neurons (and the cells a local join looked at);
+        # a fallback climbs the whole grid
+        flb["neurons"] = len(fmap.neurons) + (flb["plan"] or {}).get("searched_cells", 0)
     out["flbbinn"] = flb
     out["binn"] = _single(scenario, s, g)
     return out

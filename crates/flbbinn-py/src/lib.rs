@@ -282,9 +282,38 @@ impl FeatureMap {
     /// Plans over the feature matrix between two cells; returns (waypoints, via ids,
     /// length in cells) or raises PlanningError naming the failure.
     fn plan(&self, py: Python<'_>, start: (usize, usize), goal: (usize, usize)) -> PyResult<PlanTuple> {
+        let p = self.plan_or_raise(py, start, goal)?;
+        Ok((p.waypoints, p.via, p.length))
+    }
+
+    /// Like `plan`, as a dict: waypoints, via, length (cells) and searched_cells (grid
+    /// cells its local searches looked at; 0 for a plan over the feature graph alone).
+    fn plan_info<'py>(
+        &self,
+        py: Python<'py>,
+        start: (usize, usize),
+        goal: (usize, usize),
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let p = self.plan_or_raise(py, start, goal)?;
+        let d = PyDict::new(py);
+        d.set_item("waypoints", p.waypoints)?;
+        d.set_item("via", p.via)?;
+        d.set_item("length", p.length)?;
+        d.set_item("searched_cells", p.searched_cells)?;
+        Ok(d)
+    }
+}
+
+impl FeatureMap {
+    fn plan_or_raise(
+        &self,
+        py: Python<'_>,
+        start: (usize, usize),
+        goal: (usize, usize),
+    ) -> PyResult<core::features::Plan> {
         use core::features::PlanFailure;
         match self.set.plan(&self.landscape, start, goal) {
-            Ok(p) => Ok((p.waypoints, p.via, p.length)),
+            Ok(p) => Ok(p),
             Err(f) => {
                 let (class, msg) = match f {
                     PlanFailure::StartBlocked => (
@@ -540,6 +569,8 @@ fn simulate<'py>(
         learn,
         plan,
         history: Vec::new(),
+        changes: Vec::new(),
+        recorded: Default::default(),
     });
     let result = core::sim::run_dynamic(&grid, &dynamics, &specs, &targets, &config, learning.as_mut(), |p| {
         let Some(cb) = &progress else { return true };
@@ -569,6 +600,10 @@ fn simulate<'py>(
         d.set_item(
             "representativeness",
             l.history.iter().map(|&(t, r, n)| (t, r, n)).collect::<Vec<_>>(),
+        )?;
+        d.set_item(
+            "feature_changes",
+            l.changes.iter().map(|&(t, id, c)| (t, id, c)).collect::<Vec<_>>(),
         )?;
     }
     Ok(d)

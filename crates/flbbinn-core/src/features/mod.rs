@@ -123,6 +123,21 @@ fn dist(a: Cell, b: Cell) -> f64 {
     ((a.0 as f64 - b.0 as f64).powi(2) + (a.1 as f64 - b.1 as f64).powi(2)).sqrt()
 }
 
+/// String pulling of a chain of cells whose neighbours see each other: from each kept
+/// cell, the farthest later one it sees. Never longer than the chain.
+fn pull(field: &Field, path: &[Cell]) -> Vec<Cell> {
+    let mut kept = vec![path[0]];
+    let mut at = 0;
+    while at + 1 < path.len() {
+        at = (at + 1..path.len())
+            .rev()
+            .find(|&j| j == at + 1 || cells_see_each_other(field, path[at], path[j]))
+            .expect("neighbouring cells see each other");
+        kept.push(path[at]);
+    }
+    kept
+}
+
 /// |a - b| wrapped to [0, pi].
 pub fn turning_angle(a: f64, b: f64) -> f64 {
     let d = (a - b).rem_euclid(2.0 * std::f64::consts::PI);
@@ -476,18 +491,14 @@ impl FeatureSet {
         up
     }
 
-    /// Joins feature neuron `anchor` (which `from` sees) to `to` by the shortest
-    /// 8-connected way through non-negative cells inside their bounding box widened by
-    /// [`BRIDGE_MARGIN`] cells, string-pulled; each corner of it becomes a feature neuron
-    /// (an existing one within Th1 that sees both its neighbours on the way stands in for
-    /// it). Returns the neuron at the last corner, which sees `to`; `None` when the box
-    /// holds no such way.
-    fn bridge(&mut self, field: &Field, anchor: usize, from: Cell, to: Cell) -> Option<usize> {
-        let m = BRIDGE_MARGIN;
-        let x0 = from.0.min(to.0).saturating_sub(m);
-        let y0 = from.1.min(to.1).saturating_sub(m);
-        let x1 = (from.0.max(to.0) + m).min(self.width - 1);
-        let y1 = (from.1.max(to.1) + m).min(self.height - 1);
+    /// The shortest 8-connected way from `from` to `to` through non-negative cells inside
+    /// their bounding box widened by `margin` cells, string-pulled (each kept cell sees
+    /// the next); `None` when the box holds no such way.
+    fn local_path(&self, field: &Field, from: Cell, to: Cell, margin: usize) -> Option<(Vec<Cell>, usize)> {
+        let x0 = from.0.min(to.0).saturating_sub(margin);
+        let y0 = from.1.min(to.1).saturating_sub(margin);
+        let x1 = (from.0.max(to.0) + margin).min(self.width - 1);
+        let y1 = (from.1.max(to.1) + margin).min(self.height - 1);
         let (w, h) = (x1 - x0 + 1, y1 - y0 + 1);
         let mask: Vec<bool> = (0..w * h)
             .map(|k| field.activity((x0 + k % w, y0 + k / w)) < 0.0)
@@ -496,20 +507,21 @@ impl FeatureSet {
         let (path, _) =
             crate::search::dijkstra::shortest_path(&window, (from.0 - x0, from.1 - y0), (to.0 - x0, to.1 - y0))?;
         let path: Vec<Cell> = path.into_iter().map(|(i, j)| (i + x0, j + y0)).collect();
-        // string pulling: from each kept cell, the farthest later cell it sees
-        let mut corners = vec![0];
-        while *corners.last().unwrap() + 1 < path.len() {
-            let at = *corners.last().unwrap();
-            let next = (at + 1..path.len())
-                .rev()
-                .find(|&j| j == at + 1 || cells_see_each_other(field, path[at], path[j]))
-                .expect("neighbouring cells see each other");
-            corners.push(next);
-        }
+        Some((pull(field, &path), w * h))
+    }
+
+    /// Joins feature neuron `anchor` (which `from` sees) to `to` by the shortest
+    /// 8-connected way through non-negative cells inside their bounding box widened by
+    /// [`BRIDGE_MARGIN`] cells, string-pulled; each corner of it becomes a feature neuron
+    /// (an existing one within Th1 that sees both its neighbours on the way stands in for
+    /// it). Returns the neuron at the last corner, which sees `to`; `None` when the box
+    /// holds no such way.
+    fn bridge(&mut self, field: &Field, anchor: usize, from: Cell, to: Cell) -> Option<usize> {
+        let (path, _) = self.local_path(field, from, to, BRIDGE_MARGIN)?;
         let mut prev = self.slots[anchor].expect("live anchor");
         let mut last = anchor;
-        for win in corners.windows(2) {
-            let (c, next) = (path[win[0]], path[win[1]]);
+        for win in path.windows(2) {
+            let (c, next) = (win[0], win[1]);
             let stand_in = self
                 .neurons()
                 .into_iter()
@@ -727,6 +739,9 @@ pub struct Plan {
     pub waypoints: Vec<Cell>,
     pub via: Vec<usize>,
     pub length: f64,
+    /// Grid cells the local searches of [`FeatureParams::join_radius`] looked at (0 for
+    /// a plan over the feature graph alone): with the feature neurons, what it cost.
+    pub searched_cells: usize,
 }
 
 impl FeatureSet {
@@ -735,6 +750,44 @@ impl FeatureSet {
     /// shortened by string pulling (a vertex goes when the ones before and after it see
     /// each other). Every segment of the result is collision-free through `field`.
     pub fn plan(&self, field: &Field, start: Cell, goal: Cell) -> std::result::Result<Plan, PlanFailure> {
+        let graph = self.plan_graph(field, start, goal);
+        // Our addition: ends within join_radius of each other are also joined by the
+        // shortest way through the box around them, and the shorter plan is taken,
+        // when the graph's plan fails or bends far from the straight line (the graph
+        // is learned from where robots drove, and may not hold the short way).
+        let r = self.params.join_radius;
+        let straight = dist(start, goal);
+        let detour = match &graph {
+            Ok(p) => p.length > 1.1 * straight,
+            Err(PlanFailure::NoPath) => true,
+            Err(_) => false,
+        };
+        if r == 0 || straight > r as f64 || !detour {
+            return graph;
+        }
+        let margin = (r / 4).max(BRIDGE_MARGIN);
+        match (self.local_path(field, start, goal, margin), graph) {
+            (Some((w, cells)), g) => {
+                let length: f64 = w.windows(2).map(|p| dist(p[0], p[1])).sum();
+                let searched = cells + g.as_ref().map_or(0, |p| p.searched_cells);
+                match g {
+                    Ok(p) if p.length <= length => Ok(Plan {
+                        searched_cells: searched,
+                        ..p
+                    }),
+                    _ => Ok(Plan {
+                        waypoints: w,
+                        via: Vec::new(),
+                        length,
+                        searched_cells: searched,
+                    }),
+                }
+            }
+            (None, g) => g,
+        }
+    }
+
+    fn plan_graph(&self, field: &Field, start: Cell, goal: Cell) -> std::result::Result<Plan, PlanFailure> {
         let on = |c: Cell| c.0 < self.width && c.1 < self.height && field.activity(c) >= 0.0;
         if !on(start) {
             return Err(PlanFailure::StartBlocked);
@@ -747,12 +800,13 @@ impl FeatureSet {
                 waypoints: vec![start, goal],
                 via: Vec::new(),
                 length: dist(start, goal),
+                searched_cells: 0,
             });
         }
         // An end that sees no feature neuron (a place the robots never came near) joins
         // the graph, or the other end, by a short way through non-negative cells.
-        let head = self.join(field, start, goal);
-        let mut tail = self.join(field, goal, start);
+        let (head, c1) = self.join(field, start, goal);
+        let (mut tail, c2) = self.join(field, goal, start);
         tail.reverse();
         let (s, g) = (*head.last().expect("non-empty"), tail[0]);
         let plain = |cells: &[Cell]| cells.iter().map(|&c| (c, None)).collect::<Vec<(Cell, Option<usize>)>>();
@@ -807,13 +861,18 @@ impl FeatureSet {
         let waypoints: Vec<Cell> = kept.iter().map(|&k| nodes[k].0).collect();
         let via: Vec<usize> = kept.iter().filter_map(|&k| nodes[k].1).collect();
         let length = waypoints.windows(2).map(|w| dist(w[0], w[1])).sum();
-        Ok(Plan { waypoints, via, length })
+        Ok(Plan {
+            waypoints,
+            via,
+            length,
+            searched_cells: c1 + c2,
+        })
     }
 
     /// The cells from `p` to the nearest cell (by 8-connected path through non-negative
     /// cells, within [`FeatureParams::join_radius`] cells of `p`) that sees a feature
     /// neuron or `other`; just `[p]` when `p` sees one itself or no such cell is near.
-    fn join(&self, field: &Field, p: Cell, other: Cell) -> Vec<Cell> {
+    fn join(&self, field: &Field, p: Cell, other: Cell) -> (Vec<Cell>, usize) {
         let live = self.neurons();
         let sees = |c: Cell| {
             c == other
@@ -822,7 +881,7 @@ impl FeatureSet {
         };
         let r = self.params.join_radius;
         if r == 0 || live.iter().any(|&(_, f)| cells_see_each_other(field, p, f)) {
-            return vec![p];
+            return (vec![p], 0);
         }
         let (x0, y0) = (p.0.saturating_sub(r), p.1.saturating_sub(r));
         let (x1, y1) = ((p.0 + r).min(self.width - 1), (p.1 + r).min(self.height - 1));
@@ -831,19 +890,20 @@ impl FeatureSet {
             .map(|k| field.activity((x0 + k % w, y0 + k / w)) < 0.0)
             .collect();
         let Ok(window) = crate::grid::Grid::from_blocked(w, h, 1.0, (0.0, 0.0), mask) else {
-            return vec![p];
+            return (vec![p], 0);
         };
+        let searched = w * h;
         let local = (p.0 - x0, p.1 - y0);
         let d = crate::search::dijkstra::distances(&window, &[local]);
         let mut order: Vec<usize> = (0..d.len()).filter(|&k| d[k].is_finite()).collect();
         order.sort_by(|&a, &b| d[a].total_cmp(&d[b]).then(a.cmp(&b)));
         let Some(k) = order.into_iter().find(|&k| sees((x0 + k % w, y0 + k / w))) else {
-            return vec![p];
+            return (vec![p], searched);
         };
         let to = window.cell_of(k);
         match crate::search::dijkstra::shortest_path(&window, local, to) {
-            Some((path, _)) => path.into_iter().map(|(i, j)| (i + x0, j + y0)).collect(),
-            None => vec![p],
+            Some((path, _)) => (path.into_iter().map(|(i, j)| (i + x0, j + y0)).collect(), searched),
+            None => (vec![p], searched),
         }
     }
 }

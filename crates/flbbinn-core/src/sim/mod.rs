@@ -238,6 +238,11 @@ pub struct Features<'a> {
     pub plan: bool,
     /// (time s, R_rep, feature neurons) after every period in which the set changed.
     pub history: Vec<(f64, f64, usize)>,
+    /// (time s, neuron id, its cell) when a feature neuron appeared, (time s, id, `None`)
+    /// when it went: the set's story over the run, for figures and animations.
+    pub changes: Vec<(f64, usize, Option<Cell>)>,
+    /// The live neurons as last recorded in `changes`.
+    pub recorded: std::collections::BTreeMap<usize, Cell>,
 }
 
 impl<'a> Features<'a> {
@@ -249,6 +254,8 @@ impl<'a> Features<'a> {
             learn: true,
             plan: false,
             history: Vec::new(),
+            changes: Vec::new(),
+            recorded: Default::default(),
         }
     }
 
@@ -260,7 +267,27 @@ impl<'a> Features<'a> {
             learn: false,
             plan: true,
             history: Vec::new(),
+            changes: Vec::new(),
+            recorded: Default::default(),
         }
+    }
+
+    /// Records the set's changes since the last call at time `t`, and its R_rep.
+    fn record(&mut self, t: f64) {
+        let now: std::collections::BTreeMap<usize, Cell> = self.set.neurons().into_iter().collect();
+        for (&id, &c) in &self.recorded {
+            if now.get(&id) != Some(&c) {
+                self.changes.push((t, id, None));
+            }
+        }
+        for (&id, &c) in &now {
+            if self.recorded.get(&id) != Some(&c) {
+                self.changes.push((t, id, Some(c)));
+            }
+        }
+        self.recorded = now;
+        let r = self.set.representativeness(self.landscape);
+        self.history.push((t, r, self.set.len()));
     }
 }
 
@@ -534,6 +561,9 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             None => Vec::new(),
         };
         m.landscape_follows(&stale)?;
+        if let Some(l) = m.features.as_deref_mut() {
+            l.record(0.0);
+        }
         // A robot starting on a target rescues it at once.
         m.rescue(0.0);
         Ok(m)
@@ -579,8 +609,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         }
         if let Some(l) = self.features.as_deref_mut() {
             if learned {
-                let r = l.set.representativeness(l.landscape);
-                l.history.push((self.t, r, l.set.len()));
+                l.record(self.t);
             }
         }
         let t = self.t;
@@ -720,8 +749,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         };
         let up = l.set.world_changed(l.landscape, lo, hi);
         if up.removed > 0 || up.edges_removed > 0 || up.edges_added > 0 {
-            let r = l.set.representativeness(l.landscape);
-            l.history.push((self.t, r, l.set.len()));
+            l.record(self.t);
         }
         Ok(())
     }
