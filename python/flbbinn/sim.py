@@ -69,16 +69,21 @@ def simulate(scenario: Scenario, progress: Progress | None = None, feature_map=N
 def world_at(scenario: Scenario, t: float, events: list[dict]) -> np.ndarray:
     """The obstacles ((height, width) bool, bottom row first) as they were at time `t`
     of a run whose events are `events`: static ones, moving discs by equation (6),
-    sudden ones that had appeared by then, closed doors."""
+    sudden ones that had appeared by then, the doors closed then (from the events)."""
     m = scenario.map
     if scenario.dynamics is None:
         return m.blocked.copy()
-    n = len(scenario.dynamics["sudden"])
-    appeared = [False] * n
+    appeared = [False] * len(scenario.dynamics["sudden"])
+    doors = [bool(d["open"]) for d in scenario.dynamics["doors"]]
     for e in events:
-        if e["kind"] == "world" and e["time_s"] <= t + 1e-9 and e["detail"].startswith("sudden obstacle "):
-            appeared[int(e["detail"].split()[2])] = True
-    dyn = _core.dynamic_cover(m.width, m.height, m.resolution_m, tuple(m.origin_m), scenario.dynamics, float(t), appeared)
+        if e["kind"] != "world" or e["time_s"] > t + 1e-9:
+            continue
+        words = e["detail"].split()
+        if e["detail"].startswith("sudden obstacle ") and words[3] == "appeared":
+            appeared[int(words[2])] = True
+        elif words[0] == "door":
+            doors[int(words[1])] = words[2] == "opened"
+    dyn = _core.dynamic_cover(m.width, m.height, m.resolution_m, tuple(m.origin_m), scenario.dynamics, float(t), appeared, doors)
     return m.blocked | dyn
 
 

@@ -91,7 +91,7 @@ fn a_moving_disc_covers_the_cells_of_equation_6_at_every_period() {
     let mut last = Vec::new();
     for p in 0..700 {
         let t = p as f64 * 0.1;
-        let cells = d.cover(&g, t, 0.0, &[]);
+        let cells = d.cover(&g, t, 0.0, &Default::default());
         assert_eq!(cells, eq6_cells(&g, disc.from_m, disc.to_m, 0.7, 6.5, t), "t = {t}");
         moved += (cells != last) as usize;
         last = cells;
@@ -99,7 +99,7 @@ fn a_moving_disc_covers_the_cells_of_equation_6_at_every_period() {
     assert!(moved > 20, "the disc changed cells only {moved} times");
     // it stopped at its end point
     assert_eq!(
-        d.cover(&g, 1e4, 0.0, &[]),
+        d.cover(&g, 1e4, 0.0, &Default::default()),
         eq6_cells(&g, disc.from_m, disc.to_m, 0.7, 6.5, 1e4)
     );
     assert!(!disc.moving(60.0) && disc.moving(40.0));
@@ -395,5 +395,49 @@ mod reinflate {
                 prop_assert_eq!(differs, reported.contains(&c));
             }
         }
+    }
+}
+
+#[test]
+fn nothing_appears_on_a_robot_and_no_door_closes_on_one() {
+    // the robot drives along y = 5.5 and is over x = 8..12 at about t = 6 s
+    let g = walled(30, 11);
+    let cells: Vec<Cell> = (8..=12).flat_map(|x| (4..=6).map(move |y| (x, y))).collect();
+    let robots = [robot(2.5, 5.5)];
+    for sudden in [true, false] {
+        let d = if sudden {
+            Dynamics {
+                sudden: vec![Sudden {
+                    cells: cells.clone(),
+                    trigger: Trigger::At(7.0),
+                }],
+                ..Dynamics::default()
+            }
+        } else {
+            Dynamics {
+                doors: vec![Door {
+                    cells: cells.clone(),
+                    open: true,
+                    toggles: vec![7.0],
+                }],
+                ..Dynamics::default()
+            }
+        };
+        let out = run_dynamic(&g, &d, &robots, &[(27.5, 5.5)], &config(100.0), None, |_| true).unwrap();
+        assert!(out.success && out.collisions.is_empty(), "{:?}", out.collisions);
+        let at = out
+            .events
+            .iter()
+            .find(|e| e.kind == EventKind::World)
+            .expect("it happened")
+            .time_s;
+        // the robot was in the cells at 7 s; it waited until the robot had gone
+        let x_at = |t: f64| out.robots[0].trajectory.iter().find(|p| p.0 >= t - 1e-9).unwrap().1;
+        assert!(x_at(7.0) < 13.0 + 0.35, "the test needs the robot there at 7 s");
+        assert!(
+            at > 7.0 && x_at(at) >= 13.0 + 0.3 - 1e-9,
+            "appeared at {at} with the robot at x = {}",
+            x_at(at)
+        );
     }
 }

@@ -452,9 +452,10 @@ fn dynamics_from(d: &Bound<'_, PyDict>) -> PyResult<Dynamics> {
 
 /// The cells (a (height, width) bool array) the changing obstacles of `dynamics` (the
 /// dict form of `simulate`) cover at time `t`, with `appeared` telling which sudden
-/// obstacles have appeared: the world the collision checker reads, for figures.
+/// obstacles have appeared and `doors_open` which doors are open (from a run's world
+/// events): the world the collision checker reads, for figures.
 #[pyfunction]
-#[pyo3(signature = (width, height, resolution_m, origin_m, dynamics, t, appeared))]
+#[pyo3(signature = (width, height, resolution_m, origin_m, dynamics, t, appeared, doors_open))]
 fn dynamic_cover<'py>(
     py: Python<'py>,
     width: usize,
@@ -464,19 +465,23 @@ fn dynamic_cover<'py>(
     dynamics: &Bound<'py, PyDict>,
     t: f64,
     appeared: Vec<bool>,
+    doors_open: Vec<bool>,
 ) -> PyResult<Bound<'py, PyArray2<bool>>> {
     let g = Grid::new(width, height, resolution_m, origin_m).map_err(|e| to_py(py, e))?;
     let d = dynamics_from(dynamics)?;
     d.validate(&g).map_err(|e| to_py(py, e))?;
-    if appeared.len() != d.sudden.len() {
+    if appeared.len() != d.sudden.len() || doors_open.len() != d.doors.len() {
         return Err(PyValueError::new_err(format!(
-            "appeared has {} flags for {} sudden obstacles",
+            "{} appeared flags for {} sudden obstacles, {} door states for {} doors",
             appeared.len(),
-            d.sudden.len()
+            d.sudden.len(),
+            doors_open.len(),
+            d.doors.len()
         )));
     }
+    let state = core::sim::WorldState { appeared, doors_open };
     let mut mask = vec![false; width * height];
-    for k in d.cover(&g, t, 0.0, &appeared) {
+    for k in d.cover(&g, t, 0.0, &state) {
         mask[k] = true;
     }
     let rows: Vec<Vec<bool>> = mask.chunks(width).map(|r| r.to_vec()).collect();

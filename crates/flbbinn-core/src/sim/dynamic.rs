@@ -88,6 +88,16 @@ impl Door {
     }
 }
 
+/// What has happened to the sudden obstacles and doors: which have appeared, which
+/// doors are open. A sudden obstacle whose trigger fired, or a door due to close, waits
+/// while a robot's footprint overlaps its cells (nothing lands on a robot, no door
+/// closes on one), so these follow the run rather than the clock alone.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WorldState {
+    pub appeared: Vec<bool>,
+    pub doors_open: Vec<bool>,
+}
+
 /// Every changing obstacle of a run.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Dynamics {
@@ -151,8 +161,8 @@ impl Dynamics {
 
     /// The cells (indices into `grid`, sorted, no repeats) the changing obstacles cover
     /// at time `t`: discs by equation (6) swept over `[t, t + sweep_s]`, the sudden
-    /// obstacles that have `appeared`, and the closed doors.
-    pub fn cover(&self, grid: &Grid, t: f64, sweep_s: f64, appeared: &[bool]) -> Vec<usize> {
+    /// obstacles that have appeared and the doors that are closed in `state`.
+    pub fn cover(&self, grid: &Grid, t: f64, sweep_s: f64, state: &WorldState) -> Vec<usize> {
         let mut out = Vec::new();
         for d in &self.discs {
             let (a, b) = (d.centre(t), d.centre(t + sweep_s));
@@ -175,13 +185,13 @@ impl Dynamics {
                 }
             }
         }
-        for (s, &on) in self.sudden.iter().zip(appeared) {
+        for (s, &on) in self.sudden.iter().zip(&state.appeared) {
             if on {
                 out.extend(s.cells.iter().map(|&c| grid.index(c)));
             }
         }
-        for d in &self.doors {
-            if !d.open_at(t) {
+        for (d, &open) in self.doors.iter().zip(&state.doors_open) {
+            if !open {
                 out.extend(d.cells.iter().map(|&c| grid.index(c)));
             }
         }

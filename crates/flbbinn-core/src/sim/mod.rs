@@ -34,7 +34,7 @@ use crate::grid::{Cell, Grid};
 use crate::search::dijkstra;
 use crate::visibility::segment_clear;
 use collision::{motion_distance, obstacle_distance, segment_segment, Motion, P2};
-pub use dynamic::{Door, Dynamics, MovingDisc, Sudden, Trigger};
+pub use dynamic::{Door, Dynamics, MovingDisc, Sudden, Trigger, WorldState};
 
 /// A robot: omnidirectional point with a disc footprint.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -358,11 +358,12 @@ struct Mission<'r, 'f, 'a> {
     /// `plan_src` inflated by the largest robot radius: fields and moves use it.
     plan: Grid,
     max_r: f64,
-    /// Which sudden obstacles have appeared.
-    appeared: Vec<bool>,
+    /// Which sudden obstacles have appeared and which doors are open.
+    state: WorldState,
+    /// Sudden obstacles whose trigger fired but that wait for a robot to move away.
+    pending: Vec<bool>,
     cover: Cover,
-    /// Door states and disc motion last period, to report their changes.
-    doors_open: Vec<bool>,
+    /// Disc motion last period, to report its changes.
     discs_moving: Vec<bool>,
     robots: &'r [RobotSpec],
     config: &'r SimConfig,
@@ -434,13 +435,16 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         // The changing obstacles as they are at the start.
         let mut world = grid.clone();
         let mut plan_src = grid.clone();
-        let appeared: Vec<bool> = dynamics
-            .sudden
-            .iter()
-            .map(|s| Dynamics::fires(&s.trigger, 0.0, (f64::NAN, f64::NAN), (f64::NAN, f64::NAN)))
-            .collect();
+        let state = WorldState {
+            appeared: dynamics
+                .sudden
+                .iter()
+                .map(|s| Dynamics::fires(&s.trigger, 0.0, (f64::NAN, f64::NAN), (f64::NAN, f64::NAN)))
+                .collect(),
+            doors_open: dynamics.doors.iter().map(|d| d.open_at(0.0)).collect(),
+        };
         let mut cover = Cover::default();
-        let (_, pc) = dynamic_cover(grid, dynamics, 0.0, &appeared, &mut cover, &mut world, &mut plan_src);
+        let (_, pc) = dynamic_cover(grid, dynamics, 0.0, &state, &mut cover, &mut world, &mut plan_src);
         plan_src.reinflate(max_r, &mut plan, &pc);
         // Reachability and path distances, once, before anything runs: in the world as it
         // is at the start, and where the changing obstacles cut a target off then, in the
@@ -516,9 +520,9 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             plan_src,
             plan,
             max_r,
-            appeared,
+            pending: vec![false; dynamics.sudden.len()],
+            state,
             cover,
-            doors_open: dynamics.doors.iter().map(|d| d.open_at(0.0)).collect(),
             discs_moving: dynamics.discs.iter().map(|d| d.moving(0.0)).collect(),
             robots,
             config,
@@ -624,7 +628,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
     fn world_moves(&mut self, motions: &[Motion]) -> Result<()> {
         let t = self.t;
         for (k, s) in self.dynamics.sudden.iter().enumerate() {
-            if self.appeared[k] {
+            if self.state.appeared[k] {
                 continue;
             }
             let fired = match s.trigger {
@@ -634,15 +638,16 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                         .any(|w| Dynamics::fires(&s.trigger, t, (w[0].1, w[0].2), (w[1].1, w[1].2)))
                 }),
             };
-            if fired {
-                self.appeared[k] = true;
+            self.pending[k] |= fired;
+            if self.pending[k] && !self.robot_on(&s.cells) {
+                self.state.appeared[k] = true;
                 self.world_event(format!("sudden obstacle {k} appeared ({} cells)", s.cells.len()));
             }
         }
         for (k, d) in self.dynamics.doors.iter().enumerate() {
             let open = d.open_at(t);
-            if open != self.doors_open[k] {
-                self.doors_open[k] = open;
+            if open != self.state.doors_open[k] && (open || !self.robot_on(&d.cells)) {
+                self.state.doors_open[k] = open;
                 self.world_event(format!("door {k} {}", if open { "opened" } else { "closed" }));
             }
         }
@@ -659,7 +664,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             self.grid,
             self.dynamics,
             t,
-            &self.appeared,
+            &self.state,
             &mut self.cover,
             &mut self.world,
             &mut self.plan_src,
@@ -752,6 +757,20 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             l.record(self.t);
         }
         Ok(())
+    }
+
+    /// Whether a robot's footprint (with the move margin) overlaps any of `cells`.
+    fn robot_on(&self, cells: &[Cell]) -> bool {
+        let res = self.grid.resolution_m();
+        let o = self.grid.origin_m();
+        self.states.iter().zip(self.robots).any(|(s, r)| {
+            let reach = r.radius_m + self.config.robot_margin_m;
+            cells.iter().any(|&(i, j)| {
+                let lo = (o.0 + i as f64 * res, o.1 + j as f64 * res);
+                let hi = (lo.0 + res, lo.1 + res);
+                collision::segment_box(s.pos, s.pos, lo, hi) < reach
+            })
+        })
     }
 
     fn world_event(&mut self, detail: String) {
@@ -1285,7 +1304,7 @@ fn dynamic_cover(
     grid: &Grid,
     dynamics: &Dynamics,
     t: f64,
-    appeared: &[bool],
+    state: &WorldState,
     prev: &mut Cover,
     world: &mut Grid,
     plan_src: &mut Grid,
@@ -1295,8 +1314,8 @@ fn dynamic_cover(
         return out;
     }
     let now = Cover {
-        world: dynamics.cover(grid, t, 0.0, appeared),
-        plan: dynamics.cover(grid, t, dynamics.lookahead_s, appeared),
+        world: dynamics.cover(grid, t, 0.0, state),
+        plan: dynamics.cover(grid, t, dynamics.lookahead_s, state),
     };
     for (old, new, target, changed) in [
         (&prev.world, &now.world, &mut *world, &mut out.0),
