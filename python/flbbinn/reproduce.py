@@ -483,7 +483,7 @@ def markdown(doc: dict) -> str:
     a("")
     a(f"flbbinn {doc['flbbinn_version']}, {'quick run (' + str(len(doc['seeds'])) + ' seeds)' if doc['quick'] else 'full run (' + str(len(doc['seeds'])) + ' seeds)'}, "
       f"{doc['wall_time_s']:.0f} s on this machine. Every number below is in `reproduction.json` (schema "
-      f"`{SCHEMA}` v{VERSION}); each scenario's full results are in `runs/`.")
+      f"`{SCHEMA}` v{VERSION}); each scenario's full results.json is written to `runs/` beside this file (the copy in the repository, docs/reproduction, leaves them out).")
     a("")
     a("How we read the paper (SPEC.md and docs/design.md): the obstacle layouts are ours (the paper's figures are missing; "
       "each scenario file describes its layout). A scenario's two robots rescue its targets with plain BINN while the feature "
