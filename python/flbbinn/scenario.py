@@ -352,8 +352,8 @@ def load_scenario(path: str | os.PathLike) -> Scenario:
     return build_scenario(data, path, root)
 
 
-def build_scenario(data: dict, path: Path | None = None, root=None) -> Scenario:
-    probs = _Problems(path, root)
+def _validated_map(data: dict, path: Path | None, probs: _Problems):
+    """Validates the data and builds its map with the obstacles: (spec, map)."""
     schema = data.get("schema", SCHEMA)
     if schema != SCHEMA:
         probs.add(("schema",), f"{schema!r} is not {SCHEMA!r}")
@@ -372,6 +372,12 @@ def build_scenario(data: dict, path: Path | None = None, root=None) -> Scenario:
     grid = _build_map(spec, base, probs)
     probs.raise_if_any()
     _apply_obstacles(spec, grid, probs)
+    return spec, grid
+
+
+def build_scenario(data: dict, path: Path | None = None, root=None) -> Scenario:
+    probs = _Problems(path, root)
+    spec, grid = _validated_map(data, path, probs)
     robots_m = [_place(spec, grid, r.start, ("robots", i, "start"), probs) for i, r in enumerate(spec.robots)]
     targets_m = [_place(spec, grid, t, ("targets", c), probs) for c, t in enumerate(spec.targets)]
     query_m = None
@@ -393,17 +399,7 @@ def world_of(data: dict, path: Path | None = None) -> Scenario:
     """The map, obstacles and changing obstacles of scenario data, without placing its
     robots and targets (for choosing new positions; `robots_m` and `targets_m` are empty)."""
     probs = _Problems(path, None)
-    try:
-        spec = ScenarioSpec.model_validate(data)
-    except ValidationError as e:
-        for err in e.errors():
-            probs.add(tuple(err["loc"]), err["msg"].removeprefix("Value error, "))
-        probs.raise_if_any()
-        raise  # pragma: no cover
-    base = path.parent if path else Path.cwd()
-    grid = _build_map(spec, base, probs)
-    probs.raise_if_any()
-    _apply_obstacles(spec, grid, probs)
+    spec, grid = _validated_map(data, path, probs)
     dynamics = _build_dynamics(spec, grid, probs)
     probs.raise_if_any()
     return Scenario(spec, grid, [], [], path, None, dynamics)

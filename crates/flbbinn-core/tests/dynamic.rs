@@ -1,50 +1,12 @@
 //! Changing worlds: moving discs (equation (6)), sudden obstacles and doors.
 
+mod common;
+use common::{config, robot, walled};
 use flbbinn_core::features::{safety_field, FeatureParams, FeatureSet};
 use flbbinn_core::field::FieldParams;
 use flbbinn_core::grid::{Cell, Grid};
-use flbbinn_core::sim::{
-    run_dynamic, ComputeModel, Door, Dynamics, EventKind, Features, MovingDisc, RobotSpec, SimConfig, Sudden,
-    TimeModel, Trigger,
-};
+use flbbinn_core::sim::{run_dynamic, Door, Dynamics, EventKind, Features, MovingDisc, Sudden, Trigger};
 use flbbinn_core::Field;
-
-fn robot(x: f64, y: f64) -> RobotSpec {
-    RobotSpec {
-        start_m: (x, y),
-        speed_mps: 1.0,
-        radius_m: 0.3,
-        fail_at_s: None,
-    }
-}
-
-fn config(max_time_s: f64) -> SimConfig {
-    SimConfig {
-        field: FieldParams {
-            a: 10.0,
-            ..FieldParams::default()
-        },
-        time: TimeModel {
-            control_period_s: 0.1,
-            compute: ComputeModel::UpdatesPerSecond(20.0),
-            max_time_s,
-        },
-        ..SimConfig::default()
-    }
-}
-
-fn walled(w: usize, h: usize) -> Grid {
-    let mut g = Grid::new(w, h, 1.0, (0.0, 0.0)).unwrap();
-    for i in 0..w {
-        g.set_blocked((i, 0), true);
-        g.set_blocked((i, h - 1), true);
-    }
-    for j in 0..h {
-        g.set_blocked((0, j), true);
-        g.set_blocked((w - 1, j), true);
-    }
-    g
-}
 
 fn landscape(g: &Grid) -> Field {
     safety_field(
@@ -123,7 +85,7 @@ fn robots_keep_out_of_a_moving_disc_at_every_period() {
     };
     let robots = [robot(2.5, 10.5), robot(2.5, 5.5)];
     let targets = [(37.5, 10.5), (37.5, 5.5)];
-    let out = run_dynamic(&g, &d, &robots, &targets, &config(300.0), None, |_| true).unwrap();
+    let out = run_dynamic(&g, &d, &robots, &targets, &config(10.0, 300.0), None, |_| true).unwrap();
     assert!(out.success, "{:?}", out.events);
     for r in &out.robots {
         for &(t, x, y) in &r.trajectory {
@@ -175,7 +137,7 @@ fn learned_room() -> (Grid, FeatureSet, Field) {
         &Dynamics::default(),
         &robots,
         &targets,
-        &config(400.0),
+        &config(10.0, 400.0),
         Some(&mut f),
         |_| true,
     )
@@ -226,7 +188,7 @@ fn feature_neurons_and_edges_under_a_new_obstacle_go_and_come_back() {
     };
     let mut f = Features::planning(&mut set, &mut land);
     let one = [robot(3.5, 3.5)];
-    run_dynamic(&g, &d, &one, &[(4.5, 5.5)], &config(20.0), Some(&mut f), |_| true).unwrap();
+    run_dynamic(&g, &d, &one, &[(4.5, 5.5)], &config(10.0, 20.0), Some(&mut f), |_| true).unwrap();
     assert!(
         set.cell(victim.0).is_none(),
         "the neuron under the obstacle is still there"
@@ -285,7 +247,7 @@ fn feature_neurons_and_edges_under_a_new_obstacle_go_and_come_back() {
         ..Dynamics::default()
     };
     let mut f = Features::planning(&mut set, &mut land);
-    let out = run_dynamic(&g, &d, &one, &[(4.5, 5.5)], &config(20.0), Some(&mut f), |_| true).unwrap();
+    let out = run_dynamic(&g, &d, &one, &[(4.5, 5.5)], &config(10.0, 20.0), Some(&mut f), |_| true).unwrap();
     assert!(out
         .events
         .iter()
@@ -324,7 +286,7 @@ fn a_sudden_obstacle_on_the_planned_path_makes_the_robot_replan() {
                 &d,
                 &[robot(start.0, start.1)],
                 &[goal],
-                &config(200.0),
+                &config(10.0, 200.0),
                 planning.then_some(&mut f),
                 |_| true,
             )
@@ -423,7 +385,7 @@ fn nothing_appears_on_a_robot_and_no_door_closes_on_one() {
                 ..Dynamics::default()
             }
         };
-        let out = run_dynamic(&g, &d, &robots, &[(27.5, 5.5)], &config(100.0), None, |_| true).unwrap();
+        let out = run_dynamic(&g, &d, &robots, &[(27.5, 5.5)], &config(10.0, 100.0), None, |_| true).unwrap();
         assert!(out.success && out.collisions.is_empty(), "{:?}", out.collisions);
         let at = out
             .events
