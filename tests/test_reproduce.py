@@ -7,10 +7,13 @@ import json
 import subprocess
 import sys
 
+from conftest import ROOT
+
 
 def test_reproduce_quick_writes_every_table_and_names_every_difference(tmp_path):
     out = tmp_path / "rep"
-    r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "reproduce", "--quick", "--out", str(out)], capture_output=True, text=True)
+    # from the repository's root, as the README runs it (the scenarios are not installed)
+    r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "reproduce", "--quick", "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr + r.stdout
     doc = json.loads((out / "reproduction.json").read_text())
     assert doc["schema"] == "flbbinn/reproduction" and doc["version"] == 1 and doc["quick"]
@@ -38,6 +41,9 @@ def test_reproduce_quick_writes_every_table_and_names_every_difference(tmp_path)
     assert set(t3) == {"-1.5", "-0.5", "-0.1"}
     assert all(v["collisions"] == 0 for v in t3.values())
     assert t3["-1.5"]["min_clearance_m"] <= min(t3["-0.5"]["min_clearance_m"], t3["-0.1"]["min_clearance_m"])
+    # elsewhere, without --scenarios, it says where it looked, exit code 2, nothing written
+    bad = subprocess.run([sys.executable, "-m", "flbbinn.cli", "reproduce", "--quick", "--scenarios", str(tmp_path), "--out", str(tmp_path / "x")], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--scenarios DIR" in bad.stderr and not (tmp_path / "x" / "REPRODUCTION.md").exists()
     # every figure the report links exists
     for f in ["figures/parameters.png", "figures/random-ratios.png"] + [p for v in doc["figures"].values() if isinstance(v, list) for p in v]:
         assert (out / f).stat().st_size > 10_000, f

@@ -190,6 +190,7 @@ def reproduce(
     out_dir: Path = typer.Option(Path("reproduction"), "--out", "-o", help="Directory for REPRODUCTION.md, reproduction.json, runs/ and figures/."),
     quick: bool = typer.Option(False, "--quick", help="3 random seeds a scenario and 5 sigma queries instead of 20 and 20 (for CI)."),
     seeds: int = typer.Option(None, "--seeds", min=1, help="Random seeds a scenario (overrides --quick's and the full run's)."),
+    scenarios: Path = typer.Option(None, "--scenarios", help="Folder of the paper's scenario files (default: ./scenarios/paper)."),
 ) -> None:
     """Regenerate every result of the paper (Tables I-III, the parameter figure, every
     scenario's figures) with the paper's numbers beside ours, into DIR/REPRODUCTION.md.
@@ -206,7 +207,7 @@ def reproduce(
             bar.update(task, advance=1, description=f"reproducing: {label}")
 
         try:
-            doc = rep.reproduce(out_dir, quick=quick, progress=progress, seeds=seeds)
+            doc = rep.reproduce(out_dir, quick=quick, progress=progress, seeds=seeds, scenarios=scenarios)
         except FlbbinnError as e:
             _fail(e)
         except KeyboardInterrupt:

@@ -43,8 +43,21 @@ from .scenario import Scenario, build_scenario, world_of
 SCHEMA = "flbbinn/reproduction"
 VERSION = 1
 
-ROOT = Path(__file__).resolve().parents[2]
-PAPER_DIR = ROOT / "scenarios" / "paper"
+NAMES = ["static", "moving", "sudden", "house-open", "house-closed", "real-map"]
+
+
+def find_scenarios(given: Path | None = None) -> Path:
+    """The folder of the paper's scenario files: `given`, else ./scenarios/paper, else
+    the one of the source tree this package was installed from in place."""
+    candidates = [given] if given is not None else [Path.cwd() / "scenarios" / "paper", Path(__file__).resolve().parents[2] / "scenarios" / "paper"]
+    for c in candidates:
+        if all((c / f"{n}.yaml").is_file() for n in NAMES):
+            return c
+    raise FlbbinnError(
+        f"the paper's scenario files ({', '.join(n + '.yaml' for n in NAMES)}) are not in "
+        f"{' or '.join(str(c) for c in candidates)}: run from the repository's root or pass --scenarios DIR"
+    )
+
 
 #: Table I and II of the paper: (neurons, path length m, time s)
 PAPER = {
@@ -348,9 +361,10 @@ def ratio_figure(tables: dict, out: Path) -> None:
 # ------------------------------------------------------------------ the report
 
 
-def reproduce(out_dir: Path, quick: bool = False, progress: Progress | None = None, seeds: int | None = None) -> dict:
+def reproduce(out_dir: Path, quick: bool = False, progress: Progress | None = None, seeds: int | None = None, scenarios: Path | None = None) -> dict:
     """Runs everything and writes the report into `out_dir` (whole or not at all)."""
     t0 = time.perf_counter()
+    paper_dir = find_scenarios(scenarios)
     n_seeds = seeds if seeds is not None else (3 if quick else 20)
     seed_list = list(range(1, n_seeds + 1))
     sigma_queries = 5 if quick else 20
@@ -362,7 +376,7 @@ def reproduce(out_dir: Path, quick: bool = False, progress: Progress | None = No
         doc: dict = {"schema": SCHEMA, "version": VERSION, "flbbinn_version": __version__, "quick": quick, "seeds": seed_list}
         table1, figures, randoms = {}, {}, {}
         for name in TABLE1 + ["real-map"]:
-            path = PAPER_DIR / f"{name}.yaml"
+            path = paper_dir / f"{name}.yaml"
             sc = build_scenario(_load_data(path), path)
             res, fmap = run_one(sc)
             table1[name] = summary_row(sc, res, fmap) | {"time_model": sc.spec.time.describe()}
@@ -371,12 +385,12 @@ def reproduce(out_dir: Path, quick: bool = False, progress: Progress | None = No
             if progress:
                 progress(f"{name}")
         for name in TABLE1:
-            randoms[name] = random_table(PAPER_DIR / f"{name}.yaml", seed_list, progress)
+            randoms[name] = random_table(paper_dir / f"{name}.yaml", seed_list, progress)
         doc["table1"] = {k: table1[k] for k in TABLE1}
         doc["table1_random"] = randoms
         doc["table2"] = table1["real-map"]
-        doc["table3"] = sigma_study(PAPER_DIR / "real-map.yaml", [-1.5, -0.5, -0.1], sigma_queries, 7, progress)
-        doc["parameters"] = parameter_figure(PAPER_DIR / "static.yaml", figdir / "parameters.png")
+        doc["table3"] = sigma_study(paper_dir / "real-map.yaml", [-1.5, -0.5, -0.1], sigma_queries, 7, progress)
+        doc["parameters"] = parameter_figure(paper_dir / "static.yaml", figdir / "parameters.png")
         ratio_figure(randoms, figdir / "random-ratios.png")
         doc["figures"] = figures | {"parameters": "figures/parameters.png", "random": "figures/random-ratios.png"}
         doc["checks"] = direction_checks(doc)
