@@ -218,6 +218,69 @@ def reproduce(
         out.print(f"against the paper's direction: {name}: {why}", highlight=False)
 
 
+bench_app = typer.Typer(help="FLBBINN against the planners people use, on the benchmark maps.", invoke_without_command=True, no_args_is_help=False)
+app.add_typer(bench_app, name="bench")
+
+
+@bench_app.callback()
+def bench(
+    ctx: typer.Context,
+    db: Path = typer.Option(Path("bench.sqlite"), "--db", help="SQLite results database (appended to; an unfinished run of the same configuration resumes)."),
+    quick: bool = typer.Option(False, "--quick", help="Four 32x32 maps, 3 queries each, 0.2 s budgets (for CI)."),
+    maps: Path = typer.Option(None, "--maps", help="Folder with movingai/ and ros/ (default: ../shared/maps)."),
+    queries: int = typer.Option(None, "--queries", min=1, help="Queries a map (default 10; --quick 3)."),
+    budget: float = typer.Option(None, "--budget", min=0.01, help="Planning budget in seconds for the anytime planners (default 1; --quick 0.2)."),
+    planner: list[str] = typer.Option(None, "--planner", help="Run only these planners (repeatable)."),
+    seed: int = typer.Option(0, help="Seed of the queries and of FLBBINN's learning missions."),
+) -> None:
+    """Run the benchmark into the results database (without a subcommand), or export or
+    report one. Exit 0 when it ran, 2 on error."""
+    if ctx.invoked_subcommand is not None:
+        return
+    from .bench import run as brun
+
+    with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console) as bar:
+        task = bar.add_task("bench", total=None)
+
+        def progress(done, total, label):
+            bar.update(task, completed=done, total=total, description=f"bench {label}")
+
+        try:
+            exp = brun.bench(db, maps, quick=quick, per_map=queries, budget_s=budget, seed=seed, planners=planner or None, progress=progress, note=lambda m: console.print(m, highlight=False, markup=False))
+        except FlbbinnError as e:
+            _fail(e)
+    out.print(f"experiment {exp} written to {db}; `flbbinn bench report {db} --out DIR` makes its report", highlight=False)
+
+
+@bench_app.command("export")
+def bench_export(db: Path = typer.Argument(..., help="Results database."), csv_dir: Path = typer.Option(..., "--csv", help="Folder for one CSV per table.")) -> None:
+    """Write every table of the results database as CSV."""
+    from .bench import db as bdb
+
+    if not db.is_file():
+        _fail(FlbbinnError(f"{db}: no such results database"))
+    for f in bdb.export_csv(db, csv_dir):
+        out.print(f"wrote {f}", highlight=False)
+
+
+@bench_app.command("report")
+def bench_report(
+    db: Path = typer.Argument(..., help="Results database."),
+    out_dir: Path = typer.Option(Path("bench-report"), "--out", "-o", help="Folder for README.md and the plots."),
+    experiment: int = typer.Option(None, "--experiment", help="Experiment id (default: the latest finished)."),
+) -> None:
+    """A markdown report with tables and plots of one experiment."""
+    from .bench import report as brep
+
+    if not db.is_file():
+        _fail(FlbbinnError(f"{db}: no such results database"))
+    try:
+        p = brep.report(db, out_dir, experiment)
+    except FlbbinnError as e:
+        _fail(e)
+    out.print(f"wrote {p}", highlight=False)
+
+
 def _point(text: str, what: str) -> tuple[float, float]:
     try:
         x, y = (float(v) for v in text.replace(" ", "").split(","))

@@ -69,6 +69,7 @@ fn to_2d<'py>(py: Python<'py>, v: Vec<f64>, w: usize, h: usize) -> Bound<'py, Py
 #[pyclass(module = "flbbinn._core")]
 struct Field {
     inner: core::Field,
+    grid: Grid,
 }
 
 #[pymethods]
@@ -79,7 +80,33 @@ impl Field {
         let p = params_from(params)?;
         let g = grid_from(blocked, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
         let inner = core::Field::new(&g, p).map_err(|e| to_py(py, e))?;
-        Ok(Self { inner })
+        Ok(Self { inner, grid: g })
+    }
+
+    /// Climbs the activity from `start` by the command-neuron rule (12): to the allowed
+    /// neighbour (free, no corner cutting) with the highest activity while it beats the
+    /// current cell. Returns (cells visited, whether it ended on a target).
+    #[pyo3(signature = (start, max_steps=10_000_000))]
+    fn climb(&self, py: Python<'_>, start: (usize, usize), max_steps: usize) -> PyResult<(Vec<(usize, usize)>, bool)> {
+        self.grid
+            .check_cell("start", start.0 as i64, start.1 as i64)
+            .map_err(|e| to_py(py, e))?;
+        let mut cells = vec![start];
+        let mut c = start;
+        for _ in 0..max_steps {
+            if self.inner.input(c) == core::field::kernel::INPUT_TARGET {
+                return Ok((cells, true));
+            }
+            let g = &self.grid;
+            match self.inner.command_neuron(c, |_, dx, dy| g.step_allowed(c, dx, dy)) {
+                Some(n) => {
+                    c = n;
+                    cells.push(n);
+                }
+                None => return Ok((cells, false)),
+            }
+        }
+        Ok((cells, false))
     }
 
     /// Targets as (i, j) cells.
@@ -93,7 +120,9 @@ impl Field {
     }
 
     fn set_obstacle(&mut self, py: Python<'_>, cell: (usize, usize), blocked: bool) -> PyResult<()> {
-        self.inner.set_obstacle(cell, blocked).map_err(|e| to_py(py, e))
+        self.inner.set_obstacle(cell, blocked).map_err(|e| to_py(py, e))?;
+        self.grid.set_blocked(cell, blocked);
+        Ok(())
     }
 
     /// One synchronous exact step of dt_s seconds (releases the GIL).

@@ -1,0 +1,370 @@
+"""The planners under test, each behind one small interface.
+
+A planner is made once per map (``prepare``: its preprocessing, timed apart) and then
+asked ``plan(start, goal, budget_s)`` for each query. Points are in cell-centre
+coordinates (cell (i, j) at (i, j), see ``validate``); a plan returns the path as a
+list of points or raises ``PlanFailed`` with a typed reason. Every adapter plans for a
+point robot on the map's own free cells (MovingAI's optima are for a point); where a
+planner keeps more clearance or less than that, its note says so.
+
+A peer that is not installed is reported by ``available()`` with the reason, and the
+runner skips it with a note; nothing here imports a peer at module load.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import _core
+from ..errors import PlanningError
+
+
+class PlanFailed(Exception):
+    """A planner returned no path: `kind` is one of no_path, start_blocked,
+    goal_blocked, timeout, too_large, error."""
+
+    def __init__(self, kind: str, message: str = ""):
+        super().__init__(message or kind)
+        self.kind = kind
+
+
+@dataclass
+class BenchMap:
+    name: str
+    kind: str  # "movingai" or "ros"
+    blocked: np.ndarray  # (height, width), [j, i]
+    resolution_m: float = 1.0
+    source: str = ""
+
+    @property
+    def width(self) -> int:
+        return self.blocked.shape[1]
+
+    @property
+    def height(self) -> int:
+        return self.blocked.shape[0]
+
+    @property
+    def free(self) -> int:
+        return int((~self.blocked).sum())
+
+
+@dataclass
+class Planner:
+    name: str
+    note: str = ""
+    params: dict = field(default_factory=dict)
+    prep_info: dict = field(default_factory=dict)
+
+    def available(self) -> str | None:
+        """None when it can run here, else why not."""
+        return None
+
+    def prepare(self, m: BenchMap, seed: int) -> dict:
+        self.map = m
+        return {}
+
+    def plan(self, start: tuple[int, int], goal: tuple[int, int], budget_s: float) -> list:
+        raise NotImplementedError
+
+
+def _needs(module: str) -> str | None:
+    try:
+        __import__(module)
+    except Exception as e:  # noqa: BLE001 - any import failure means "not here"
+        return f"{module} is not installed ({type(e).__name__}: {e}); pip install '.[bench]'"
+    return None
+
+
+# ------------------------------------------------------------------ ours
+
+
+class Flbbinn(Planner):
+    """Feature-matrix planning (Algorithm 3) after learning from `missions` seeded
+    random BINN missions on the map (steady fields), with the safety landscape at
+    sigma = -1.5 (no ring: the same point-robot clearance as the other planners)."""
+
+    def __init__(self, missions: int = 8, sigma: float = -1.5):
+        super().__init__("flbbinn", "feature matrix after K random BINN missions; sigma = -1.5 (no safety ring, point robot)", {"missions": missions, "sigma": sigma})
+
+    def prepare(self, m: BenchMap, seed: int) -> dict:
+        from ..featuremap import learn_random
+        from ..maps import OccupancyMap
+
+        self.map = m
+        grid = OccupancyMap.from_blocked(m.blocked, 1.0, (0.0, 0.0), m.name)
+        self.fmap = learn_random(grid, 0.0, missions=self.params["missions"], seed=seed, field={"sigma": self.params["sigma"]})
+        return {"feature_neurons": len(self.fmap.neurons), "r_rep": self.fmap.representativeness()}
+
+    def plan(self, start, goal, budget_s):
+        try:
+            wps, _, _ = self.fmap.plan(tuple(start), tuple(goal))
+        except PlanningError as e:
+            kind = {"StartBlockedError": "start_blocked", "GoalBlockedError": "goal_blocked"}.get(type(e).__name__, "no_path")
+            raise PlanFailed(kind, str(e)) from None
+        return [(float(i), float(j)) for i, j in wps]
+
+
+class Binn(Planner):
+    """Plain BINN: the goal's field solved to its steady state (A = 10, beta = 0), then
+    a point robot climbs it by the command-neuron rule (12), no corner cutting (a stall
+    is a failure). Planning time includes the field solve (one per query)."""
+
+    def __init__(self):
+        super().__init__("binn", "steady field of the goal, then climbing it (12); time includes the field solve", {"A": 10.0})
+
+    def plan(self, start, goal, budget_s):
+        m = self.map
+        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
+            if m.blocked[c[1], c[0]]:
+                raise PlanFailed(what)
+        f = _core.Field(np.ascontiguousarray(m.blocked), {"A": self.params["A"]})
+        f.set_targets([tuple(goal)])
+        f.solve_steady(1e-12, 100_000)
+        cells, reached = f.climb(tuple(start))
+        if not reached:
+            raise PlanFailed("no_path", f"stalled at {cells[-1]} (no neighbour more active)")
+        return [(float(i), float(j)) for i, j in cells]
+
+
+# ------------------------------------------------------------------ exact references
+
+
+class Dijkstra8(Planner):
+    """Exact 8-connected shortest path, sqrt(2) diagonals, no corner cutting: the
+    MovingAI optimum. scipy.sparse.csgraph over the free cells, one search per query."""
+
+    def __init__(self):
+        super().__init__("dijkstra8", "scipy.sparse.csgraph.dijkstra on the 8-connected graph, no corner cutting (the .scen optimum)")
+
+    def available(self):
+        return _needs("scipy")
+
+    def prepare(self, m: BenchMap, seed: int) -> dict:
+        from scipy.sparse import coo_matrix
+
+        self.map = m
+        h, w = m.blocked.shape
+        free = ~m.blocked
+        jj, ii = np.mgrid[0:h, 0:w]
+        rows, cols, vals = [], [], []
+        for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):
+            ok = (ii + dx < w) & (jj + dy >= 0) & (jj + dy < h)
+            i2, j2 = np.where(ok, ii + dx, 0), np.where(ok, jj + dy, 0)
+            ok &= free & free[j2, i2]
+            if dx and dy:
+                # both orthogonal neighbours free: no corner cutting
+                ok &= free[jj, i2] & free[j2, ii]
+            src = (jj * w + ii)[ok]
+            dst = (j2 * w + i2)[ok]
+            cost = math.sqrt(2.0) if dx and dy else 1.0
+            rows += [src, dst]
+            cols += [dst, src]
+            vals += [np.full(src.size, cost), np.full(src.size, cost)]
+        self.graph = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(h * w, h * w)).tocsr()
+        return {"edges": int(self.graph.nnz)}
+
+    def plan(self, start, goal, budget_s):
+        from scipy.sparse.csgraph import dijkstra
+
+        m = self.map
+        w = m.width
+        s, g = start[1] * w + start[0], goal[1] * w + goal[0]
+        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
+            if m.blocked[c[1], c[0]]:
+                raise PlanFailed(what)
+        dist, pred = dijkstra(self.graph, indices=s, return_predecessors=True, limit=np.inf)
+        if not np.isfinite(dist[g]):
+            raise PlanFailed("no_path")
+        path = [g]
+        while path[-1] != s:
+            path.append(int(pred[path[-1]]))
+        return [(float(k % w), float(k // w)) for k in reversed(path)]
+
+
+class AnyAngle(Planner):
+    """The exact any-angle reference of flbbinn (visibility graph of every free cell
+    centre, A*): the shortest polyline with cell-centre vertices whose segments touch
+    only free cells. O(free^2): skipped above `max_free` free cells."""
+
+    def __init__(self, max_free: int = 20_000):
+        super().__init__("anyangle", "exact shortest polyline over free cell centres (flbbinn's reference); maps up to 20 000 free cells", {"max_free": max_free})
+
+    def plan(self, start, goal, budget_s):
+        m = self.map
+        if m.free > self.params["max_free"]:
+            raise PlanFailed("too_large", f"{m.free} free cells > {self.params['max_free']}")
+        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
+            if m.blocked[c[1], c[0]]:
+                raise PlanFailed(what)
+        ref = _core.anyangle_reference(np.ascontiguousarray(m.blocked), tuple(start), tuple(goal))
+        if ref is None:
+            raise PlanFailed("no_path")
+        return [(float(i), float(j)) for i, j in ref[0]]
+
+
+# ------------------------------------------------------------------ peers
+
+
+class Ompl(Planner):
+    """OMPL 2 (the `ompl` wheel): a 2-D real vector space over the map, a point valid
+    when every cell within 0.05 of it is free, motions checked every 0.05 cells,
+    `budget_s` of planning. RRTConnect stops at its first path; RRT* and PRM* use the
+    whole budget. The raw solution path is returned (not simplified)."""
+
+    ALGOS = {"ompl-rrtconnect": "RRTConnect", "ompl-rrtstar": "RRTstar", "ompl-prmstar": "PRMstar"}
+
+    def __init__(self, name: str):
+        super().__init__(name, f"OMPL {self.ALGOS[name]}, fixed time budget, grid validity checker (0.05-cell margin)", {"algorithm": self.ALGOS[name]})
+
+    def available(self):
+        return _needs("ompl")
+
+    def plan(self, start, goal, budget_s):
+        from ompl import base as ob
+        from ompl import geometric as og
+        from ompl import util as ou
+
+        ou.setLogLevel(ou.LOG_NONE)
+        m = self.map
+        blocked = m.blocked
+        h, w = blocked.shape
+        e = 0.05
+
+        def valid(s) -> bool:
+            x, y = s[0], s[1]
+            i0, i1 = math.floor(x + 0.5 - e), math.floor(x + 0.5 + e)
+            j0, j1 = math.floor(y + 0.5 - e), math.floor(y + 0.5 + e)
+            if i0 < 0 or j0 < 0 or i1 >= w or j1 >= h:
+                return False
+            return not blocked[j0 : j1 + 1, i0 : i1 + 1].any()
+
+        space = ob.RealVectorStateSpace(2)
+        bounds = ob.RealVectorBounds(2)
+        bounds.setLow(0, -0.5)
+        bounds.setHigh(0, w - 0.5)
+        bounds.setLow(1, -0.5)
+        bounds.setHigh(1, h - 0.5)
+        space.setBounds(bounds)
+        ss = og.SimpleSetup(space)
+        ss.setStateValidityChecker(valid)
+        si = ss.getSpaceInformation()
+        si.setStateValidityCheckingResolution(0.05 / max(w, h))
+        a, b = space.allocState(), space.allocState()
+        a[0], a[1] = float(start[0]), float(start[1])
+        b[0], b[1] = float(goal[0]), float(goal[1])
+        if not valid(a):
+            raise PlanFailed("start_blocked")
+        if not valid(b):
+            raise PlanFailed("goal_blocked")
+        ss.setStartAndGoalStates(a, b)
+        ss.setPlanner(getattr(og, self.params["algorithm"])(si))
+        ss.solve(float(budget_s))
+        if not ss.haveExactSolutionPath():
+            raise PlanFailed("timeout", f"no exact solution in {budget_s} s")
+        p = ss.getSolutionPath()
+        return [(p.getState(k)[0], p.getState(k)[1]) for k in range(p.getStateCount())]
+
+
+class Fmm(Planner):
+    """scikit-fmm: travel time from the goal by fast marching over the free cells, then
+    steepest descent of it from the start over the 8 neighbours (no corner cutting),
+    one cell a step, to the goal."""
+
+    def __init__(self):
+        super().__init__("skfmm", "scikit-fmm travel time from the goal, then steepest descent over 8 neighbours")
+
+    def available(self):
+        return _needs("skfmm")
+
+    def plan(self, start, goal, budget_s):
+        import skfmm
+
+        m = self.map
+        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
+            if m.blocked[c[1], c[0]]:
+                raise PlanFailed(what)
+        phi = np.ones(m.blocked.shape)
+        phi[goal[1], goal[0]] = -1.0
+        t = skfmm.travel_time(np.ma.MaskedArray(phi, m.blocked), np.ones(m.blocked.shape))
+        T = np.ma.filled(t, np.inf).astype(float)
+        T[goal[1], goal[0]] = -1.0
+        if not np.isfinite(T[start[1], start[0]]):
+            raise PlanFailed("no_path")
+        h, w = T.shape
+        blocked = m.blocked
+        c = tuple(start)
+        pts = [c]
+        deadline = time.perf_counter() + budget_s
+        while c != tuple(goal):
+            if time.perf_counter() > deadline:
+                raise PlanFailed("timeout")
+            best = None
+            for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, 1), (1, -1), (-1, -1)):
+                x, y = c[0] + dx, c[1] + dy
+                if not (0 <= x < w and 0 <= y < h) or blocked[y, x]:
+                    continue
+                if dx and dy and (blocked[c[1], x] or blocked[y, c[0]]):
+                    continue
+                if best is None or T[y, x] < T[best[1], best[0]]:
+                    best = (x, y)
+            if best is None or T[best[1], best[0]] >= T[c[1], c[0]]:
+                raise PlanFailed("no_path", f"the travel time has a local minimum at {c}")
+            c = best
+            pts.append(c)
+        return [(float(x), float(y)) for x, y in pts]
+
+
+class PyAstar(Planner):
+    """pyastar2d with diagonals: note that it cuts corners and prices a diagonal step
+    at 1, like a straight one, so its paths are often invalid here and its lengths
+    measured in the Euclidean metric are longer than its cost."""
+
+    def __init__(self):
+        super().__init__("pyastar2d", "pyastar2d, allow_diagonal: cuts corners, diagonals cost 1 (invalid paths are expected)")
+
+    def available(self):
+        return _needs("pyastar2d")
+
+    def prepare(self, m: BenchMap, seed: int) -> dict:
+        self.map = m
+        self.weights = np.where(m.blocked, np.inf, 1.0).astype(np.float32)
+        return {}
+
+    def plan(self, start, goal, budget_s):
+        import pyastar2d
+
+        m = self.map
+        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
+            if m.blocked[c[1], c[0]]:
+                raise PlanFailed(what)
+        path = pyastar2d.astar_path(self.weights, (start[1], start[0]), (goal[1], goal[0]), allow_diagonal=True)
+        if path is None:
+            raise PlanFailed("no_path")
+        return [(float(c), float(r)) for r, c in path]
+
+
+def _dedup(pts: list) -> list:
+    out = [pts[0]]
+    for p in pts[1:]:
+        if math.dist(p, out[-1]) > 1e-12:
+            out.append(p)
+    return out
+
+
+def all_planners(missions: int = 8) -> list[Planner]:
+    return [
+        Flbbinn(missions),
+        Binn(),
+        Dijkstra8(),
+        AnyAngle(),
+        Ompl("ompl-rrtconnect"),
+        Ompl("ompl-rrtstar"),
+        Ompl("ompl-prmstar"),
+        Fmm(),
+        PyAstar(),
+    ]

@@ -1,0 +1,156 @@
+"""The results database of ``flbbinn bench``: SQLite, in the spirit of OMPL's benchmark
+database (experiments, planners, maps, queries, runs), schema version 1.
+
+Every run is committed as soon as it is measured, so an interrupted benchmark loses
+nothing finished. An experiment is keyed by a hash of its configuration: running the
+same configuration again resumes the unfinished experiment of that hash (skipping the
+(planner, query) pairs it holds, so a killed run resumes without duplicates) or, once
+it has finished, appends a new experiment.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import sqlite3
+from pathlib import Path
+
+SCHEMA_VERSION = 1
+
+DDL = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS experiments (
+    id INTEGER PRIMARY KEY,
+    name TEXT NOT NULL,
+    config_hash TEXT NOT NULL,
+    config TEXT NOT NULL,
+    flbbinn_version TEXT NOT NULL,
+    host TEXT NOT NULL,
+    started TEXT NOT NULL,
+    finished TEXT
+);
+CREATE TABLE IF NOT EXISTS planners (
+    id INTEGER PRIMARY KEY,
+    name TEXT NOT NULL,
+    params TEXT NOT NULL,
+    note TEXT NOT NULL,
+    UNIQUE (name, params)
+);
+CREATE TABLE IF NOT EXISTS maps (
+    id INTEGER PRIMARY KEY,
+    name TEXT NOT NULL UNIQUE,
+    kind TEXT NOT NULL,
+    source TEXT NOT NULL,
+    width INTEGER NOT NULL,
+    height INTEGER NOT NULL,
+    free_cells INTEGER NOT NULL,
+    resolution_m REAL NOT NULL
+);
+CREATE TABLE IF NOT EXISTS queries (
+    id INTEGER PRIMARY KEY,
+    map_id INTEGER NOT NULL REFERENCES maps(id),
+    bucket INTEGER,
+    sx INTEGER NOT NULL, sy INTEGER NOT NULL, gx INTEGER NOT NULL, gy INTEGER NOT NULL,
+    optimal_length REAL,
+    source TEXT NOT NULL,
+    UNIQUE (map_id, sx, sy, gx, gy)
+);
+CREATE TABLE IF NOT EXISTS preprocess (
+    experiment_id INTEGER NOT NULL REFERENCES experiments(id),
+    planner_id INTEGER NOT NULL REFERENCES planners(id),
+    map_id INTEGER NOT NULL REFERENCES maps(id),
+    time_s REAL NOT NULL,
+    peak_rss_mb REAL,
+    info TEXT NOT NULL,
+    PRIMARY KEY (experiment_id, planner_id, map_id)
+);
+CREATE TABLE IF NOT EXISTS runs (
+    id INTEGER PRIMARY KEY,
+    experiment_id INTEGER NOT NULL REFERENCES experiments(id),
+    planner_id INTEGER NOT NULL REFERENCES planners(id),
+    query_id INTEGER NOT NULL REFERENCES queries(id),
+    success INTEGER NOT NULL,
+    valid INTEGER NOT NULL,
+    failure TEXT,
+    message TEXT,
+    length REAL,
+    ratio_optimal REAL,
+    ratio_reference REAL,
+    plan_time_s REAL NOT NULL,
+    peak_rss_mb REAL,
+    waypoints INTEGER,
+    UNIQUE (experiment_id, planner_id, query_id)
+);
+CREATE TABLE IF NOT EXISTS skipped (
+    experiment_id INTEGER NOT NULL REFERENCES experiments(id),
+    planner TEXT NOT NULL,
+    reason TEXT NOT NULL,
+    PRIMARY KEY (experiment_id, planner)
+);
+"""
+
+TABLES = ["experiments", "planners", "maps", "queries", "preprocess", "runs", "skipped"]
+
+
+def connect(path: str | Path) -> sqlite3.Connection:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    con = sqlite3.connect(path, timeout=60)
+    con.execute("PRAGMA foreign_keys = ON")
+    con.executescript(DDL)
+    row = con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+    if row is None:
+        con.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+        con.commit()
+    elif int(row[0]) != SCHEMA_VERSION:
+        from ..errors import FlbbinnError
+
+        raise FlbbinnError(f"{path}: results database schema {row[0]}, this flbbinn writes {SCHEMA_VERSION}")
+    return con
+
+
+def upsert(con: sqlite3.Connection, table: str, key: dict, values: dict | None = None) -> int:
+    """The id of the row matching `key`, inserted with `values` when missing."""
+    where = " AND ".join(f"{k} = ?" for k in key)
+    row = con.execute(f"SELECT id FROM {table} WHERE {where}", tuple(key.values())).fetchone()
+    if row:
+        return int(row[0])
+    cols = {**key, **(values or {})}
+    cur = con.execute(f"INSERT INTO {table} ({', '.join(cols)}) VALUES ({', '.join('?' * len(cols))})", tuple(cols.values()))
+    con.commit()
+    return int(cur.lastrowid)
+
+
+def experiment(con: sqlite3.Connection, name: str, config: dict, version: str, host: str, now: str) -> tuple[int, bool]:
+    """(id, resumed): the unfinished experiment of this configuration, or a new one."""
+    import hashlib
+
+    text = json.dumps(config, sort_keys=True)
+    h = hashlib.sha256(text.encode()).hexdigest()[:16]
+    row = con.execute("SELECT id FROM experiments WHERE config_hash = ? AND finished IS NULL ORDER BY id DESC", (h,)).fetchone()
+    if row:
+        return int(row[0]), True
+    cur = con.execute(
+        "INSERT INTO experiments (name, config_hash, config, flbbinn_version, host, started) VALUES (?, ?, ?, ?, ?, ?)",
+        (name, h, text, version, host, now),
+    )
+    con.commit()
+    return int(cur.lastrowid), False
+
+
+def export_csv(db: str | Path, out: str | Path) -> list[Path]:
+    """Every table as DIR/<table>.csv (header row first)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    con = connect(db)
+    files = []
+    for t in TABLES:
+        cur = con.execute(f"SELECT * FROM {t}")
+        f = out / f"{t}.csv"
+        with f.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow([d[0] for d in cur.description])
+            w.writerows(cur.fetchall())
+        files.append(f)
+    con.close()
+    return files

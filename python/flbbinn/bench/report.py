@@ -1,0 +1,236 @@
+"""``flbbinn bench report DB --out DIR``: a markdown report of one experiment (the latest
+by default) with its tables and plots: success and validity, length over the ``.scen``
+optimum and over the any-angle reference, planning and preprocessing time, peak memory,
+per planner and map kind; time against map size; FLBBINN's learning cost against map
+size with its fitted exponent."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from . import db as dbm
+
+NOT_RUN = ("too_large",)
+
+
+def _runs(con, exp_id: int) -> list[dict]:
+    cur = con.execute(
+        """SELECT p.name AS planner, m.name AS map, m.kind, m.width, m.height, m.free_cells,
+                  q.id AS query, q.optimal_length, r.success, r.valid, r.failure, r.length,
+                  r.ratio_optimal, r.ratio_reference, r.plan_time_s, r.peak_rss_mb
+           FROM runs r JOIN planners p ON p.id = r.planner_id JOIN queries q ON q.id = r.query_id
+           JOIN maps m ON m.id = q.map_id WHERE r.experiment_id = ? ORDER BY m.name, p.name, q.id""",
+        (exp_id,),
+    )
+    cols = [d[0] for d in cur.description]
+    return [dict(zip(cols, r)) for r in cur.fetchall()]
+
+
+def _prep(con, exp_id: int) -> list[dict]:
+    cur = con.execute(
+        """SELECT p.name AS planner, m.name AS map, m.kind, m.free_cells, m.width, m.height, x.time_s, x.peak_rss_mb, x.info
+           FROM preprocess x JOIN planners p ON p.id = x.planner_id JOIN maps m ON m.id = x.map_id
+           WHERE x.experiment_id = ? ORDER BY m.name, p.name""",
+        (exp_id,),
+    )
+    cols = [d[0] for d in cur.description]
+    return [dict(zip(cols, r)) for r in cur.fetchall()]
+
+
+def _med(v) -> float | None:
+    v = [x for x in v if x is not None]
+    return float(np.median(v)) if v else None
+
+
+def _f(v, fmt="{:.3f}") -> str:
+    return fmt.format(v) if v is not None and math.isfinite(v) else "–"
+
+
+def summarise(runs: list[dict]) -> dict:
+    """Per planner: counts, median ratios, median planning time."""
+    out: dict = {}
+    for r in runs:
+        s = out.setdefault(r["planner"], {"n": 0, "ran": 0, "success": 0, "invalid": 0, "ratio_opt": [], "ratio_ref": [], "time": [], "failures": {}})
+        s["n"] += 1
+        if r["failure"]:
+            s["failures"][r["failure"]] = s["failures"].get(r["failure"], 0) + 1
+        if r["failure"] in NOT_RUN:
+            continue
+        s["ran"] += 1
+        s["success"] += r["success"]
+        s["invalid"] += r["failure"] == "invalid"
+        s["time"].append(r["plan_time_s"])
+        if r["success"]:
+            s["ratio_opt"].append(r["ratio_optimal"])
+            s["ratio_ref"].append(r["ratio_reference"])
+    return out
+
+
+def speedups(runs: list[dict], of: str = "flbbinn", against: str = "dijkstra8") -> dict[str, float]:
+    """Per map: median planning time of `against` over that of `of`."""
+    out = {}
+    for m in sorted({r["map"] for r in runs}):
+        a = _med(r["plan_time_s"] for r in runs if r["map"] == m and r["planner"] == of and r["success"])
+        b = _med(r["plan_time_s"] for r in runs if r["map"] == m and r["planner"] == against and r["success"])
+        if a and b:
+            out[m] = b / a
+    return out
+
+
+def report(db_path: str | Path, out: str | Path, experiment: int | None = None) -> Path:
+    from ..plots import _mpl
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    con = dbm.connect(db_path)
+    if experiment is None:
+        row = con.execute("SELECT id FROM experiments ORDER BY (finished IS NULL), id DESC").fetchone()
+        if row is None:
+            from ..errors import FlbbinnError
+
+            raise FlbbinnError(f"{db_path}: no experiment in the database")
+        experiment = int(row[0])
+    exp = dict(zip(["id", "name", "config", "version", "host", "started", "finished"], con.execute("SELECT id, name, config, flbbinn_version, host, started, finished FROM experiments WHERE id = ?", (experiment,)).fetchone()))
+    config = json.loads(exp["config"])
+    runs = _runs(con, experiment)
+    prep = _prep(con, experiment)
+    skipped = con.execute("SELECT planner, reason FROM skipped WHERE experiment_id = ?", (experiment,)).fetchall()
+    notes = dict(con.execute("SELECT name, note FROM planners").fetchall())
+    con.close()
+    planners = sorted({r["planner"] for r in runs}, key=lambda p: (p != "flbbinn", p))
+    kinds = sorted({r["kind"] for r in runs})
+    L: list[str] = []
+    a = L.append
+    a(f"# flbbinn bench: experiment {exp['id']} ({exp['name']})")
+    a("")
+    a(f"flbbinn {exp['version']} on {exp['host']}, started {exp['started']}, {'finished ' + exp['finished'] if exp['finished'] else 'NOT finished'}. "
+      f"{config['per_map']} queries a map, planning budget {config['budget_s']} s (OMPL, fast marching), FLBBINN learning from "
+      f"{config['missions']} random BINN missions a map, seed {config['seed']}. Every path was checked by one validator "
+      "(`flbbinn.bench.validate`: starts and ends at the query's cell centres, no segment meets a blocked cell's closed "
+      "square, so no corner cutting); an invalid path counts as a failure. All planners plan for a point robot on the map's "
+      "own cells (FLBBINN's safety landscape at sigma = -1.5: no clearance ring).")
+    a("")
+    for name, why in skipped:
+        a(f"- skipped **{name}**: {why}")
+    if skipped:
+        a("")
+    a("## All maps")
+    a("")
+    a("| planner | queries | success | failures | length / .scen optimum (median) | length / any-angle reference (median) | planning time (median) | note |")
+    a("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    summ = summarise(runs)
+    for p in planners:
+        s = summ[p]
+        fails = ", ".join(f"{k} {v}" for k, v in sorted(s["failures"].items())) or "–"
+        a(f"| {p} | {s['ran']} | {s['success']}/{s['ran']} | {fails} | {_f(_med(s['ratio_opt']))} | {_f(_med(s['ratio_ref']))} | "
+          f"{_f(_med(s['time']) * 1e3 if _med(s['time']) is not None else None, '{:.3g} ms')} | {notes.get(p, '')} |")
+    a("")
+    a("## Per map")
+    a("")
+    maps = sorted({(r["map"], r["kind"], r["width"], r["height"], r["free_cells"]) for r in runs}, key=lambda m: (m[1], m[4]))
+    for name, kind, w, h, free in maps:
+        a(f"### {name} ({kind}, {w} x {h}, {free} free cells)")
+        a("")
+        a("| planner | success | invalid | length / opt | length / ref | planning time (median) | preprocessing | peak memory |")
+        a("| --- | --- | --- | --- | --- | --- | --- | --- |")
+        rs = [r for r in runs if r["map"] == name]
+        summ_m = summarise(rs)
+        for p in planners:
+            if p not in summ_m:
+                continue
+            s = summ_m[p]
+            pp = next((x for x in prep if x["map"] == name and x["planner"] == p), None)
+            peak = max([r["peak_rss_mb"] or 0 for r in rs if r["planner"] == p] + [pp["peak_rss_mb"] if pp else 0])
+            info = json.loads(pp["info"]) if pp else {}
+            extra = f" ({info['feature_neurons']} neurons, R_rep {info['r_rep']:.2f})" if "feature_neurons" in info else ""
+            a(f"| {p} | {s['success']}/{s['ran']} | {s['invalid']} | {_f(_med(s['ratio_opt']))} | {_f(_med(s['ratio_ref']))} | "
+              f"{_f(_med(s['time']) * 1e3 if _med(s['time']) is not None else None, '{:.3g} ms')} | {_f(pp['time_s'] if pp else None, '{:.3g} s')}{extra} | {_f(peak, '{:.0f} MB')} |")
+        a("")
+    sp = speedups(runs)
+    if sp:
+        a("## FLBBINN against dijkstra8 (median planning time ratio, per map)")
+        a("")
+        a("| map | size | dijkstra8 / flbbinn |")
+        a("| --- | --- | --- |")
+        for name, kind, w, h, free in maps:
+            if name in sp:
+                a(f"| {name} | {w} x {h} | {sp[name]:.1f}x |")
+        a("")
+    fl = [x for x in prep if x["planner"] == "flbbinn" and x["time_s"] > 0]
+    if len(fl) >= 2:
+        xs = np.log([x["free_cells"] for x in fl])
+        ys = np.log([x["time_s"] for x in fl])
+        k, c = np.polyfit(xs, ys, 1)
+        a(f"## FLBBINN's learning cost against map size")
+        a("")
+        a(f"Fitted over {len(fl)} maps: learning time ≈ {math.exp(c):.3g} s × (free cells)^{k:.2f}; "
+          + "; ".join(f"{x['map']} {x['free_cells']} free cells {x['time_s']:.2f} s" for x in sorted(fl, key=lambda x: x["free_cells"])) + ".")
+        a("")
+    # plots
+    plt = _mpl()
+    figs = []
+    fig, axes = plt.subplots(1, len(kinds), figsize=(5.5 * len(kinds), 4.2), squeeze=False)
+    for ax, kind in zip(axes[0], kinds):
+        data = [[r["ratio_reference"] if r["ratio_reference"] else (r["ratio_optimal"] or np.nan) for r in runs if r["planner"] == p and r["kind"] == kind and r["success"]] for p in planners]
+        ax.boxplot([[v for v in d if v == v] or [np.nan] for d in data], tick_labels=planners, showfliers=True)
+        ax.axhline(1.0, color="k", lw=0.8, ls=":")
+        ax.set_title(f"{kind} maps: length / any-angle reference (else / .scen optimum)", fontsize=9)
+        ax.tick_params(axis="x", labelrotation=45, labelsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "length-ratio.png", dpi=100)
+    plt.close(fig)
+    figs.append("length-ratio.png")
+    fig, axes = plt.subplots(1, len(kinds), figsize=(5.5 * len(kinds), 4.2), squeeze=False)
+    for ax, kind in zip(axes[0], kinds):
+        data = [[r["plan_time_s"] * 1e3 for r in runs if r["planner"] == p and r["kind"] == kind and r["failure"] not in NOT_RUN] for p in planners]
+        ax.boxplot([d or [np.nan] for d in data], tick_labels=planners)
+        ax.set_yscale("log")
+        ax.set_ylabel("planning time (ms)")
+        ax.set_title(f"{kind} maps: planning time per query", fontsize=9)
+        ax.tick_params(axis="x", labelrotation=45, labelsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "planning-time.png", dpi=100)
+    plt.close(fig)
+    figs.append("planning-time.png")
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for p in planners:
+        pts = []
+        for name, kind, w, h, free in maps:
+            t = _med(r["plan_time_s"] for r in runs if r["map"] == name and r["planner"] == p and r["failure"] not in NOT_RUN)
+            if t:
+                pts.append((free, t * 1e3))
+        if pts:
+            pts.sort()
+            ax.plot(*zip(*pts), "o-", label=p, ms=4)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("free cells of the map")
+    ax.set_ylabel("median planning time (ms)")
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("planning time against map size", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "time-vs-size.png", dpi=100)
+    plt.close(fig)
+    figs.append("time-vs-size.png")
+    a("## Plots")
+    a("")
+    for f in figs:
+        a(f"![{f}]({f})")
+        a("")
+    a("## Reading it")
+    a("")
+    a("- *success* counts valid paths; *invalid* paths (a blocked cell touched, a corner cut, a wrong end) are failures, "
+      "as are `no_path`, `timeout` (no path within the budget) and `error`; `too_large` (the any-angle reference above "
+      "20 000 free cells) means not run and is left out of the counts.")
+    a("- *length / opt* divides by the MovingAI `.scen` optimum (8-connected, sqrt(2) diagonals, no corner cutting), so "
+      "any-angle planners go below 1; *length / ref* divides by the exact any-angle reference (flbbinn's, cell-centre "
+      "vertices), run on maps of up to 20 000 free cells; continuous planners (RRT*, fast marching) may go below 1.")
+    a("- Planning time is per query, after the planner's preprocessing (FLBBINN's learning, the dijkstra8 graph), which is "
+      "timed apart. Peak memory is the planner process's peak resident memory above what it inherited.")
+    p = out / "README.md"
+    p.write_text("\n".join(L) + "\n")
+    return p

@@ -1,0 +1,130 @@
+"""flbbinn bench: the validator, the adapters on a map whose optimum is known by hand,
+the results database (one row per run, a killed run resumes without duplicates)."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from flbbinn.bench import adapters as A
+from flbbinn.bench.validate import check_path, length
+
+
+def _map():
+    # 7 x 5, a wall at x = 3 from y = 1 to 4; the way round goes under it, through (3, 0)
+    b = np.zeros((5, 7), bool)
+    b[1:5, 3] = True
+    return b
+
+
+def test_validator_rejects_corner_cuts_blocked_cells_and_wrong_ends():
+    b = np.zeros((4, 4), bool)
+    b[1, 2] = b[2, 1] = True  # two blocked cells meeting at a corner
+    assert check_path(b, (0, 0), (3, 3), [(0, 0), (3, 0), (3, 3)]).valid
+    # through the corner where the two blocked cells meet: cut
+    v = check_path(b, (1, 1), (2, 2), [(1, 1), (2, 2)])
+    assert not v.valid and "meets blocked cell" in v.reason
+    # a diagonal step beside one blocked cell touches its square: refused, as in MovingAI
+    c = np.zeros((3, 3), bool)
+    c[0, 1] = True
+    assert not check_path(c, (0, 0), (1, 1), [(0, 0), (1, 1)]).valid
+    assert check_path(c, (0, 0), (1, 1), [(0, 0), (0, 1), (1, 1)]).valid
+    # across a blocked cell
+    assert not check_path(b, (0, 1), (3, 1), [(0, 1), (3, 1)]).valid
+    # ends elsewhere, starts elsewhere, leaves the map
+    assert "ends at" in check_path(b, (0, 0), (3, 3), [(0, 0), (3, 0), (3, 2)]).reason
+    assert "starts at" in check_path(b, (0, 0), (3, 0), [(0, 1), (3, 0)]).reason
+    assert "off the" in check_path(b, (0, 0), (3, 0), [(0, 0), (0, -1), (3, -1), (3, 0)]).reason
+
+
+def test_adapters_agree_on_a_map_whose_optimum_is_known():
+    b = _map()
+    m = A.BenchMap("hand", "test", b)
+    s, g = (1, 3), (5, 3)
+    # by hand: (3, 0) can be entered only from (2, 0) or (4, 0) (a diagonal into it passes
+    # the corner of (3, 1)); (1, 3) -> (2, 0) is one diagonal and two straight steps, so
+    # 8-connected: 2 (2 + sqrt 2) + 2
+    opt8 = 6 + 2 * math.sqrt(2)
+    # any-angle through cell centres: (1, 3) -> (2, 0) -> (4, 0) -> (5, 3); (1, 3) -> (3, 0)
+    # straight would touch the square of (3, 1)
+    ref = math.hypot(1, 3) + 2 + math.hypot(1, 3)
+    got = {}
+    for p in A.all_planners(missions=3):
+        # pyastar2d cuts corners by design (its note says so): not one of those that agree
+        if p.available() or p.name == "pyastar2d":
+            continue
+        p.prepare(m, 0)
+        path = p.plan(s, g, 0.5)
+        assert check_path(b, s, g, path).valid, p.name
+        got[p.name] = length(path)
+    assert got["dijkstra8"] == pytest.approx(opt8)
+    assert got["anyangle"] == pytest.approx(ref)
+    # grid descents: 8-connected paths, no shorter than the optimum
+    for name in ("skfmm", "binn"):
+        if name in got:
+            assert opt8 - 1e-9 <= got[name] <= 1.2 * opt8, name
+    assert got["flbbinn"] >= ref - 1e-9
+    # the continuous planners may not beat the continuous optimum round the wall's corners
+    corner = math.hypot(1.5, 2.5) + 1.0 + math.hypot(1.5, 2.5)
+    for name in ("ompl-rrtconnect", "ompl-rrtstar", "ompl-prmstar"):
+        if name in got:
+            assert got[name] >= corner - 1e-6, name
+
+
+def _rows(db):
+    con = sqlite3.connect(db)
+    n = con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+    dup = con.execute("SELECT COUNT(*) FROM (SELECT experiment_id, planner_id, query_id FROM runs GROUP BY 1, 2, 3 HAVING COUNT(*) > 1)").fetchone()[0]
+    exps = con.execute("SELECT COUNT(*), SUM(finished IS NOT NULL) FROM experiments").fetchone()
+    con.close()
+    return n, dup, exps
+
+
+def test_bench_quick_one_row_per_run_and_a_killed_run_resumes(tmp_path):
+    db = tmp_path / "b.sqlite"
+    cmd = [sys.executable, "-m", "flbbinn.cli", "bench", "--quick", "--db", str(db), "--planner", "flbbinn", "--planner", "dijkstra8", "--planner", "binn", "--planner", "anyangle"]
+    # kill it part-way
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        if db.exists() and _rows(db)[0] >= 8:
+            break
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    n0, dup, (exps, finished) = _rows(db)
+    assert n0 >= 8 and dup == 0 and exps == 1 and not finished
+    # the same command again resumes that experiment and completes it
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "resuming experiment 1" in r.stderr
+    n1, dup, (exps, finished) = _rows(db)
+    # 4 maps x 3 queries x 4 planners, each once
+    assert (n1, dup, exps, finished) == (48, 0, 1, 1)
+    # and once more: a new experiment appended
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0
+    assert _rows(db)[2] == (2, 2)
+    # export and report
+    r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "bench", "export", str(db), "--csv", str(tmp_path / "csv")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "csv" / "runs.csv").read_text().count("\n") == 96 + 1
+    r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "bench", "report", str(db), "--out", str(tmp_path / "rep")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    md = (tmp_path / "rep" / "README.md").read_text()
+    assert "| flbbinn |" in md and "| dijkstra8 |" in md
+    for f in ("length-ratio.png", "planning-time.png", "time-vs-size.png"):
+        assert (tmp_path / "rep" / f).stat().st_size > 5000
+    con = sqlite3.connect(db)
+    # every dijkstra8 path is optimal against the .scen files, every returned path valid
+    bad = con.execute("SELECT COUNT(*) FROM runs r JOIN planners p ON p.id = r.planner_id WHERE p.name = 'dijkstra8' AND ABS(r.ratio_optimal - 1) > 1e-6").fetchone()[0]
+    invalid = con.execute("SELECT COUNT(*) FROM runs WHERE failure = 'invalid'").fetchone()[0]
+    assert bad == 0 and invalid == 0
