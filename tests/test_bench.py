@@ -72,9 +72,12 @@ def test_adapters_agree_on_a_map_whose_optimum_is_known():
         if name in got:
             assert opt8 - 1e-9 <= got[name] <= 1.2 * opt8, name
     assert got["flbbinn"] >= ref - 1e-9
+    # Polyanya is optimal in the continuous plane: round the corners, 0.01 cells off them
+    if "polyanya" in got:
+        assert got["polyanya"] == pytest.approx(2 * math.hypot(1.49, 2.51) + 1.02, abs=1e-4)
     # the continuous planners may not beat the continuous optimum round the wall's corners
     corner = math.hypot(1.5, 2.5) + 1.0 + math.hypot(1.5, 2.5)
-    for name in ("ompl-rrtconnect", "ompl-rrtstar", "ompl-prmstar"):
+    for name in ("ompl-rrtconnect", "ompl-rrtstar", "ompl-prmstar", "polyanya"):
         if name in got:
             assert got[name] >= corner - 1e-6, name
 

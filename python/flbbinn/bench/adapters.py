@@ -348,6 +348,66 @@ class PyAstar(Planner):
         return [(float(c), float(r)) for r, c in path]
 
 
+class Polyanya(Planner):
+    """Polyanya (the `polyanya` crate 0.18, in the benchmark-only crate
+    `crates/flbbinn-bench`): optimal any-angle search on a navigation mesh of the free
+    space (the map's rectangle with each row's runs of blocked cells as rectangles grown
+    by 0.01 cells, triangulated and merged). Its answers hug obstacle corners at that
+    0.01 margin. Planning time is measured inside its process (the pipe is not counted)."""
+
+    def __init__(self, margin: float = 0.01):
+        super().__init__("polyanya", "Polyanya on a navigation mesh of the free space (obstacles grown by 0.01 cells); time measured in its own process", {"margin": margin})
+        self.proc = None
+
+    @staticmethod
+    def binary() -> str | None:
+        import shutil
+        from pathlib import Path
+
+        root = Path(__file__).resolve().parents[3]
+        for c in (root / "target" / "release" / "flbbinn-polyanya", root / "target" / "debug" / "flbbinn-polyanya"):
+            if c.is_file():
+                return str(c)
+        return shutil.which("flbbinn-polyanya")
+
+    def available(self):
+        if self.binary() is None:
+            return "the flbbinn-polyanya binary is not built (cargo build --release -p flbbinn-bench)"
+        return None
+
+    def prepare(self, m: BenchMap, seed: int) -> dict:
+        import json
+        import subprocess
+
+        self.map = m
+        self.proc = subprocess.Popen([self.binary()], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+        blocked = np.flatnonzero(m.blocked.ravel()).tolist()
+        self.proc.stdin.write(json.dumps({"width": m.width, "height": m.height, "blocked": blocked, "margin": self.params["margin"]}) + "\n")
+        self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError("flbbinn-polyanya ended while building the mesh")
+        return json.loads(line)
+
+    def plan(self, start, goal, budget_s):
+        import json
+
+        m = self.map
+        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
+            if m.blocked[c[1], c[0]]:
+                raise PlanFailed(what)
+        self.proc.stdin.write(json.dumps([start[0], start[1], goal[0], goal[1]]) + "\n")
+        self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        if not line:
+            raise PlanFailed("error", "flbbinn-polyanya ended")
+        ans = json.loads(line)
+        self.reported_time_s = ans["time_s"]
+        if ans["path"] is None:
+            raise PlanFailed("no_path")
+        return [tuple(p) for p in ans["path"]]
+
+
 def _dedup(pts: list) -> list:
     out = [pts[0]]
     for p in pts[1:]:
@@ -367,4 +427,5 @@ def all_planners(missions: int = 8) -> list[Planner]:
         Ompl("ompl-prmstar"),
         Fmm(),
         PyAstar(),
+        Polyanya(),
     ]

@@ -147,6 +147,9 @@ def _child(db_path: str, exp_id: int, planner: Planner, pid: int, m: BenchMap, m
             except Exception as e:  # noqa: BLE001
                 fail, msg = "error", f"{type(e).__name__}: {e}"
         dt = time.perf_counter() - t
+        # a peer that times itself in its own process (polyanya) reports that time
+        dt = getattr(planner, "reported_time_s", None) or dt
+        planner.reported_time_s = None
         valid, L, ratio = 0, None, None
         if path is not None:
             v = check_path(m.blocked, q.start, q.goal, path)
