@@ -126,7 +126,12 @@ def test_bench_quick_one_row_per_run_and_a_killed_run_resumes(tmp_path):
     assert "| flbbinn |" in md and "| dijkstra8 |" in md
     for f in ("length-ratio.png", "planning-time.png", "time-vs-size.png"):
         assert (tmp_path / "rep" / f).stat().st_size > 5000
+    assert "assignment by activity against the Hungarian optimum" in md
     con = sqlite3.connect(db)
+    # one multi-robot instance a map (the activity assignment may beat the optimum's total:
+    # the optimum caps each robot at ceil(targets / robots) targets, the activity does not)
+    rows = con.execute("SELECT activity_total, optimal_total, assigned_by_activity, targets, success FROM assignments WHERE experiment_id = 1").fetchall()
+    assert len(rows) == 4 and all(o > 0 and 0 <= n <= t for a, o, n, t, ok in rows)
     # every dijkstra8 path is optimal against the .scen files, every returned path valid
     bad = con.execute("SELECT COUNT(*) FROM runs r JOIN planners p ON p.id = r.planner_id WHERE p.name = 'dijkstra8' AND ABS(r.ratio_optimal - 1) > 1e-6").fetchone()[0]
     invalid = con.execute("SELECT COUNT(*) FROM runs WHERE failure = 'invalid'").fetchone()[0]

@@ -65,12 +65,20 @@ fn main() {
     }
     mesh.bake();
     let polygons: usize = mesh.layers.iter().map(|l| l.polygons.len()).sum();
-    writeln!(out, "{}", json!({"build_s": t.elapsed().as_secs_f64(), "polygons": polygons})).unwrap();
+    writeln!(
+        out,
+        "{}",
+        json!({"build_s": t.elapsed().as_secs_f64(), "polygons": polygons})
+    )
+    .unwrap();
     out.flush().unwrap();
     for line in lines {
         let Ok(line) = line else { break };
         let q: Vec<f64> = serde_json::from_str(&line).expect("[sx, sy, gx, gy]");
-        let (from, to) = (vec2(q[0] as f32 + 0.5, q[1] as f32 + 0.5), vec2(q[2] as f32 + 0.5, q[3] as f32 + 0.5));
+        let (from, to) = (
+            vec2(q[0] as f32 + 0.5, q[1] as f32 + 0.5),
+            vec2(q[2] as f32 + 0.5, q[3] as f32 + 0.5),
+        );
         let t = Instant::now();
         let path = mesh.path(from, to);
         let dt = t.elapsed().as_secs_f64();

@@ -81,6 +81,20 @@ CREATE TABLE IF NOT EXISTS runs (
     waypoints INTEGER,
     UNIQUE (experiment_id, planner_id, query_id)
 );
+CREATE TABLE IF NOT EXISTS assignments (
+    experiment_id INTEGER NOT NULL REFERENCES experiments(id),
+    map_id INTEGER NOT NULL REFERENCES maps(id),
+    instance INTEGER NOT NULL,
+    robots INTEGER NOT NULL,
+    targets INTEGER NOT NULL,
+    cells TEXT NOT NULL,
+    assigned_by_activity INTEGER NOT NULL,
+    activity_total REAL, activity_max REAL,
+    optimal_total REAL, optimal_max REAL,
+    driven_total REAL, driven_max REAL,
+    success INTEGER NOT NULL,
+    PRIMARY KEY (experiment_id, map_id, instance)
+);
 CREATE TABLE IF NOT EXISTS skipped (
     experiment_id INTEGER NOT NULL REFERENCES experiments(id),
     planner TEXT NOT NULL,
@@ -89,7 +103,7 @@ CREATE TABLE IF NOT EXISTS skipped (
 );
 """
 
-TABLES = ["experiments", "planners", "maps", "queries", "preprocess", "runs", "skipped"]
+TABLES = ["experiments", "planners", "maps", "queries", "preprocess", "runs", "assignments", "skipped"]
 
 
 def connect(path: str | Path) -> sqlite3.Connection:

@@ -99,6 +99,12 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     runs = _runs(con, experiment)
     prep = _prep(con, experiment)
     skipped = con.execute("SELECT planner, reason FROM skipped WHERE experiment_id = ?", (experiment,)).fetchall()
+    assigns = con.execute(
+        """SELECT m.name, m.width, m.height, a.robots, a.targets, a.assigned_by_activity, a.activity_total, a.activity_max,
+                  a.optimal_total, a.optimal_max, a.driven_total, a.driven_max, a.success
+           FROM assignments a JOIN maps m ON m.id = a.map_id WHERE a.experiment_id = ? ORDER BY m.free_cells, m.name, a.instance""",
+        (experiment,),
+    ).fetchall()
     notes = dict(con.execute("SELECT name, note FROM planners").fetchall())
     con.close()
     planners = sorted({r["planner"] for r in runs}, key=lambda p: (p != "flbbinn", p))
@@ -160,12 +166,31 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
             if name in sp:
                 a(f"| {name} | {w} x {h} | {sp[name]:.1f}x |")
         a("")
+    if assigns:
+        a("## Multi-robot instances: assignment by activity against the Hungarian optimum")
+        a("")
+        a("Random robots and targets on the map (point robots, converged BINN fields). Costs on the path-distance matrix "
+          "(robot start to target): the activity comparison's first choice of equations (9)-(11) against the Hungarian "
+          "optimum with each robot at most ceil(targets / robots) targets; *driven*: what the robots then drove.")
+        a("")
+        a("| map | instances | robots / targets | assigned at once | activity / optimal, total (mean) | activity / optimal, largest robot (mean) | driven total m (mean) | driven largest robot m (mean) | success |")
+        a("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+        by: dict = {}
+        for row in assigns:
+            by.setdefault(row[0], []).append(row)
+        for name, rows in by.items():
+            rt = [r[6] / r[8] for r in rows if r[8]]
+            rm = [r[7] / r[9] for r in rows if r[9]]
+            a(f"| {name} | {len(rows)} | {rows[0][3]} / {rows[0][4]} | {sum(r[5] for r in rows)}/{sum(r[4] for r in rows)} | "
+              f"{_f(float(np.mean(rt)) if rt else None)} | {_f(float(np.mean(rm)) if rm else None)} | "
+              f"{_f(float(np.mean([r[10] for r in rows])), '{:.1f}')} | {_f(float(np.mean([r[11] for r in rows])), '{:.1f}')} | {sum(r[12] for r in rows)}/{len(rows)} |")
+        a("")
     fl = [x for x in prep if x["planner"] == "flbbinn" and x["time_s"] > 0]
     if len(fl) >= 2:
         xs = np.log([x["free_cells"] for x in fl])
         ys = np.log([x["time_s"] for x in fl])
         k, c = np.polyfit(xs, ys, 1)
-        a(f"## FLBBINN's learning cost against map size")
+        a("## FLBBINN's learning cost against map size")
         a("")
         a(f"Fitted over {len(fl)} maps: learning time ≈ {math.exp(c):.3g} s × (free cells)^{k:.2f}; "
           + "; ".join(f"{x['map']} {x['free_cells']} free cells {x['time_s']:.2f} s" for x in sorted(fl, key=lambda x: x["free_cells"])) + ".")

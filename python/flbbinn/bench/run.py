@@ -15,7 +15,7 @@ run at once.
 
 from __future__ import annotations
 
-import math
+import json
 import multiprocessing as mp
 import os
 import platform
@@ -131,7 +131,7 @@ def _child(db_path: str, exp_id: int, planner: Planner, pid: int, m: BenchMap, m
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 - base
     con.execute(
         "INSERT OR IGNORE INTO preprocess VALUES (?, ?, ?, ?, ?, ?)",
-        (exp_id, pid, map_id, prep, peak, __import__("json").dumps(info)),
+        (exp_id, pid, map_id, prep, peak, json.dumps(info)),
     )
     con.commit()
     for qid, q in todo:
@@ -170,16 +170,45 @@ def _child(db_path: str, exp_id: int, planner: Planner, pid: int, m: BenchMap, m
     con.close()
 
 
-def bench(db_path: Path, maps_dir: Path | None = None, quick: bool = False, per_map: int | None = None, budget_s: float | None = None, missions: int | None = None, seed: int = 0, planners: list[str] | None = None, progress=None, note=print) -> int:
-    """Runs the benchmark into `db_path`; returns the experiment id."""
+#: Multi-robot instances run on maps of up to this many free cells (each needs a
+#: converged field per target).
+INSTANCE_MAX_FREE = 70_000
+
+
+def assignment_instances(con, exp_id: int, maps, n: int, seed: int, progress=None, note=print) -> None:
+    """`n` random multi-robot instances a map (up to INSTANCE_MAX_FREE free cells)."""
+    from .assignment import run_instance
+
+    for m, _ in maps:
+        if m.free > INSTANCE_MAX_FREE:
+            continue
+        map_id = dbm.upsert(con, "maps", {"name": m.name})
+        rng = np.random.default_rng([seed, 17])
+        for k in range(n):
+            row = run_instance(m, rng)
+            if con.execute("SELECT 1 FROM assignments WHERE experiment_id = ? AND map_id = ? AND instance = ?", (exp_id, map_id, k)).fetchone():
+                continue
+            con.execute(
+                "INSERT INTO assignments VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (exp_id, map_id, k, row["robots"], row["targets"], json.dumps(row["cells"]), row["assigned_by_activity"], row["activity_total"], row["activity_max"], row["optimal_total"], row["optimal_max"], row["driven_total"], row["driven_max"], int(row["success"])),
+            )
+            con.commit()
+        if progress:
+            progress(None, None, f"assignment instances on {m.name}")
+
+
+def bench(db_path: Path, maps_dir: Path | None = None, quick: bool = False, per_map: int | None = None, budget_s: float | None = None, missions: int | None = None, seed: int = 0, planners: list[str] | None = None, progress=None, note=print, instances: int | None = None) -> int:
+    """Runs the benchmark into `db_path`; returns the experiment id. `instances`
+    multi-robot instances a map (default 3; --quick 1) measure the assignment."""
     from .. import __version__
 
     maps_dir = shared_maps(maps_dir)
     per_map = per_map or (3 if quick else 10)
     budget_s = budget_s or (0.2 if quick else 1.0)
     missions = missions or (4 if quick else 8)
+    instances = (1 if quick else 3) if instances is None else instances
     chosen = [p for p in all_planners(missions) if planners is None or p.name in planners]
-    config = {"quick": quick, "per_map": per_map, "budget_s": budget_s, "missions": missions, "seed": seed, "planners": [p.name for p in chosen], "maps": str(maps_dir)}
+    config = {"quick": quick, "per_map": per_map, "budget_s": budget_s, "missions": missions, "seed": seed, "planners": [p.name for p in chosen], "maps": str(maps_dir), "instances": instances}
     con = dbm.connect(db_path)
     exp_id, resumed = dbm.experiment(con, "quick" if quick else "full", config, __version__, platform.node(), datetime.now(timezone.utc).isoformat())
     if resumed:
@@ -194,8 +223,6 @@ def bench(db_path: Path, maps_dir: Path | None = None, quick: bool = False, per_
         else:
             runnable.append(p)
     maps = load_maps(maps_dir, quick, per_map, seed)
-    import json
-
     plan_ids = {p.name: dbm.upsert(con, "planners", {"name": p.name, "params": json.dumps(p.params, sort_keys=True)}, {"note": p.note}) for p in runnable}
     jobs, total = [], 0
     for m, qs in maps:
@@ -236,6 +263,8 @@ def bench(db_path: Path, maps_dir: Path | None = None, quick: bool = False, per_
             con.commit()
             con.close()
     con = dbm.connect(db_path)
+    if instances:
+        assignment_instances(con, exp_id, maps, instances, seed, progress, note)
     fill_reference_ratios(con, exp_id)
     con.execute("UPDATE experiments SET finished = ? WHERE id = ?", (datetime.now(timezone.utc).isoformat(), exp_id))
     con.commit()
@@ -254,6 +283,3 @@ def fill_reference_ratios(con, exp_id: int) -> None:
     )
     con.commit()
 
-
-def _fmt(v: float) -> str:
-    return f"{v:.3g}" if v is not None and math.isfinite(v) else "–"

@@ -488,6 +488,16 @@ impl FeatureSet {
             }
             up.representation_changed += 1;
         }
+        // a world that keeps changing (a moving disc) keeps re-homing the same cells:
+        // drop the stale entries of a list once they are most of it
+        for id in 0..self.members.len() {
+            if self.members[id].len() > 64 {
+                let live = self.member_indices(id);
+                if 2 * live.len() < self.members[id].len() {
+                    self.members[id] = live;
+                }
+            }
+        }
         up
     }
 
@@ -873,14 +883,13 @@ impl FeatureSet {
     /// cells, within [`FeatureParams::join_radius`] cells of `p`) that sees a feature
     /// neuron or `other`; just `[p]` when `p` sees one itself or no such cell is near.
     fn join(&self, field: &Field, p: Cell, other: Cell) -> (Vec<Cell>, usize) {
-        let live = self.neurons();
-        let sees = |c: Cell| {
-            c == other
-                || cells_see_each_other(field, c, other)
-                || live.iter().any(|&(_, f)| cells_see_each_other(field, c, f))
-        };
+        // A cell sees some feature neuron exactly when it has a representative (the
+        // nearest neuron it sees, kept up to date by every change of the set), so the
+        // search asks the representation instead of walking sight lines to every neuron.
+        let sees_a_neuron = |c: Cell| self.rep[c.1 * self.width + c.0] != NONE;
+        let sees = |c: Cell| c == other || sees_a_neuron(c) || cells_see_each_other(field, c, other);
         let r = self.params.join_radius;
-        if r == 0 || live.iter().any(|&(_, f)| cells_see_each_other(field, p, f)) {
+        if r == 0 || sees_a_neuron(p) {
             return (vec![p], 0);
         }
         let (x0, y0) = (p.0.saturating_sub(r), p.1.saturating_sub(r));
