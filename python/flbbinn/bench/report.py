@@ -70,14 +70,18 @@ def summarise(runs: list[dict]) -> dict:
     return out
 
 
-def speedups(runs: list[dict], of: str = "flbbinn", against: str = "dijkstra8") -> dict[str, float]:
-    """Per map: median planning time of `against` over that of `of`."""
+def speedups(runs: list[dict], of: str = "flbbinn", against: str = "dijkstra8") -> dict[str, tuple[float, int, int]]:
+    """Per map: (median planning time of `against` over that of `of`, over the queries
+    both solved; how many those were; how many queries the map has)."""
     out = {}
     for m in sorted({r["map"] for r in runs}):
-        a = _med(r["plan_time_s"] for r in runs if r["map"] == m and r["planner"] == of and r["success"])
-        b = _med(r["plan_time_s"] for r in runs if r["map"] == m and r["planner"] == against and r["success"])
-        if a and b:
-            out[m] = b / a
+        rs = [r for r in runs if r["map"] == m]
+        ok = {p: {r["query"]: r["plan_time_s"] for r in rs if r["planner"] == p and r["success"]} for p in (of, against)}
+        both = sorted(set(ok[of]) & set(ok[against]))
+        if both:
+            a = float(np.median([ok[of][q] for q in both]))
+            b = float(np.median([ok[against][q] for q in both]))
+            out[m] = (b / a, len(both), len({r["query"] for r in rs}))
     return out
 
 
@@ -158,13 +162,14 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
         a("")
     sp = speedups(runs)
     if sp:
-        a("## FLBBINN against dijkstra8 (median planning time ratio, per map)")
+        a("## FLBBINN against dijkstra8 (median planning time ratio, per map, over the queries both solved)")
         a("")
-        a("| map | size | dijkstra8 / flbbinn |")
-        a("| --- | --- | --- |")
+        a("| map | size | dijkstra8 / flbbinn | queries both solved |")
+        a("| --- | --- | --- | --- |")
         for name, kind, w, h, free in maps:
             if name in sp:
-                a(f"| {name} | {w} x {h} | {sp[name]:.1f}x |")
+                r, n, tot = sp[name]
+                a(f"| {name} | {w} x {h} | {r:.1f}x | {n}/{tot} |")
         a("")
     if assigns:
         a("## Multi-robot instances: assignment by activity against the Hungarian optimum")
