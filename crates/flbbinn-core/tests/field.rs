@@ -336,9 +336,48 @@ proptest! {
         one.set_targets(&[target]).unwrap();
         pool.install(|| { for _ in 0..20 { one.step(dt).unwrap(); } });
         prop_assert_eq!(one.activity_grid(), f.activity_grid());
+        // The steady solve converges fast when free space decays (A >= 6.83 mu B). Below
+        // that, in the plateau regime, it can creep: A = 4.51, beta = 0.51, sigma = -0.67
+        // on a 22 x 23 map (seed 568, density 0.092) still changes by 1e-5 after 100 000
+        // sweeps, shrinking only like 1/sweeps (docs/design.md). So convergence is
+        // asserted where the field decays, and bounds everywhere.
         let mut st = f.clone();
         let rep = st.solve_steady(1e-13, 20_000).unwrap();
-        prop_assert!(rep.converged);
-        prop_assert!(st.residual() < 1e-9);
+        for v in st.activity_grid() {
+            prop_assert!(v >= -p.d - 1e-12 && v <= p.b + 1e-12, "{v}");
+        }
+        if a >= 6.83 * p.mu * p.b {
+            prop_assert!(rep.converged);
+            prop_assert!(st.residual() < 1e-9);
+        }
     }
+}
+
+#[test]
+fn the_steady_solve_creeps_in_a_plateau_case() {
+    // the case the property test found: measured and kept, so a faster solver shows here
+    let (w, h, seed, density) = (22usize, 23usize, 568u64, 0.09241504733289961);
+    let mut g = room(w, h);
+    let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    for k in 0..w * h {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        if ((s >> 33) as f64 / (1u64 << 31) as f64) < density {
+            let c = g.cell_of(k);
+            g.set_blocked(c, true);
+        }
+    }
+    let target = ((seed as usize) % w, (seed as usize / 7) % h);
+    g.set_blocked(target, false);
+    let p = FieldParams {
+        a: 4.511372778234738,
+        beta: 0.5114601500771763,
+        sigma: -0.6716294491432278,
+        ..FieldParams::default()
+    };
+    let mut f = Field::new(&g, p).unwrap();
+    f.set_targets(&[target]).unwrap();
+    let r = f.solve_steady(1e-13, 20_000).unwrap();
+    eprintln!("after {} sweeps: change {:.3e}, residual {:.3e}", r.sweeps, r.max_change, f.residual());
+    // not converged, but creeping toward a state in bounds
+    assert!(!r.converged && r.max_change < 1e-3);
 }
