@@ -377,7 +377,12 @@ fn the_steady_solve_creeps_in_a_plateau_case() {
     let mut f = Field::new(&g, p).unwrap();
     f.set_targets(&[target]).unwrap();
     let r = f.solve_steady(1e-13, 20_000).unwrap();
-    eprintln!("after {} sweeps: change {:.3e}, residual {:.3e}", r.sweeps, r.max_change, f.residual());
+    eprintln!(
+        "after {} sweeps: change {:.3e}, residual {:.3e}",
+        r.sweeps,
+        r.max_change,
+        f.residual()
+    );
     // not converged, but creeping toward a state in bounds
     assert!(!r.converged && r.max_change < 1e-3);
 }

@@ -208,6 +208,7 @@ fn feature_params_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<core::features
                 "fusion_degree" => p.fusion_degree = v.extract()?,
                 "chain" => p.chain = v.extract()?,
                 "join_radius" => p.join_radius = v.extract()?,
+                "connect_nearest" => p.connect_nearest = v.extract()?,
                 other => return Err(PyKeyError::new_err(format!("unknown feature parameter {other:?}"))),
             }
         }

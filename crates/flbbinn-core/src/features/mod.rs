@@ -34,6 +34,10 @@ pub struct FeatureParams {
     /// for a way through non-negative cells to one that does ([`FeatureSet::plan`]);
     /// 0 keeps the paper's rule (such a plan fails and the robot falls back to BINN).
     pub join_radius: usize,
+    /// Our addition: a plan's ends join only the `connect_nearest` nearest feature
+    /// neurons they see (0, the default, is the paper's rule: every one they see).
+    /// Fewer sight lines to walk, at some cost to the length of the plan.
+    pub connect_nearest: usize,
 }
 
 impl Default for FeatureParams {
@@ -45,6 +49,7 @@ impl Default for FeatureParams {
             fusion_degree: 3,
             chain: true,
             join_radius: 60,
+            connect_nearest: 0,
         }
     }
 }
@@ -839,12 +844,24 @@ impl FeatureSet {
                 .collect();
             adj.push(Vec::new());
             adj.push(Vec::new());
-            for (id, c) in self.neurons() {
-                for (v, p) in [(n, s), (n + 1, g)] {
+            let live = self.neurons();
+            for (v, p) in [(n, s), (n + 1, g)] {
+                // nearest first, so that `connect_nearest` keeps the nearest it sees
+                let mut order: Vec<(f64, usize, Cell)> = live.iter().map(|&(id, c)| (dist(p, c), id, c)).collect();
+                order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let cap = match self.params.connect_nearest {
+                    0 => usize::MAX,
+                    k => k,
+                };
+                let mut joined = 0;
+                for (d, id, c) in order {
+                    if joined == cap {
+                        break;
+                    }
                     if cells_see_each_other(field, p, c) {
-                        let d = dist(p, c);
                         adj[v].push((id, d));
                         adj[id].push((v, d));
+                        joined += 1;
                     }
                 }
             }

@@ -305,3 +305,52 @@ fn an_end_that_sees_no_neuron_joins_the_graph_by_a_short_clear_way() {
     let (_, opt) = dijkstra::shortest_path(&g, start, goal).unwrap();
     assert!(p.length <= opt + 1e-9, "{} > {}", p.length, opt);
 }
+
+#[test]
+fn ends_joined_to_the_nearest_neurons_only_still_plan_clear_chains() {
+    let (g, f) = world(3);
+    let mut all = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+    learn(&g, &f, &mut all, 5, 30, |_| {});
+    let cells: Vec<Cell> = all.neurons().into_iter().map(|(_, c)| c).collect();
+    let near = FeatureParams {
+        connect_nearest: 2,
+        join_radius: 0,
+        ..FeatureParams::default()
+    };
+    let few = FeatureSet::from_neurons(g.width(), g.height(), near, &f, &cells).unwrap();
+    let every = FeatureSet::from_neurons(
+        g.width(),
+        g.height(),
+        FeatureParams {
+            join_radius: 0,
+            ..FeatureParams::default()
+        },
+        &f,
+        &cells,
+    )
+    .unwrap();
+    let free: Vec<Cell> = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .filter(|&c| f.activity(c) >= 0.0)
+        .collect();
+    let (mut same, mut shorter, mut n) = (0, 0, 0);
+    for k in 0..150 {
+        let (a, b) = (free[(k * 7919) % free.len()], free[(k * 104_729 + 13) % free.len()]);
+        let (Ok(p), Ok(q)) = (few.plan(&f, a, b), every.plan(&f, a, b)) else {
+            continue;
+        };
+        n += 1;
+        for w in p.waypoints.windows(2) {
+            assert!(cells_see_each_other(&f, w[0], w[1]));
+        }
+        // fewer connections lengthen the graph path or leave it; string pulling of a
+        // different path could, rarely, come out shorter
+        same += ((p.length - q.length).abs() < 1e-9) as usize;
+        shorter += (p.length < q.length - 1e-9) as usize;
+    }
+    assert!(
+        n > 100 && same > n / 2,
+        "{same} of {n} plans as short as with every connection"
+    );
+    assert!(shorter <= n / 20, "{shorter} of {n} shorter");
+}
