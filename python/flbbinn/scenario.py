@@ -174,6 +174,9 @@ class FeaturesSpec(_Strict):
     join_radius: Annotated[int, Field(ge=0, le=100_000)] = 60
     """Cells a plan's end that sees no feature neuron may search for a way to one (our
     addition; 0 is the paper's rule: such a plan fails and the robot falls back to BINN)."""
+    connect_nearest: Annotated[int, Field(ge=0, le=1_000_000)] = 0
+    """A plan's ends join only their k nearest visible feature neurons (our addition, a
+    speed knob; 0 is the paper's rule: every one they see)."""
     query_start: Point | None = None
     query_target: Point | None = None
 
