@@ -93,7 +93,9 @@ def _rows(db):
 
 def test_bench_quick_one_row_per_run_and_a_killed_run_resumes(tmp_path):
     db = tmp_path / "b.sqlite"
-    cmd = [sys.executable, "-m", "flbbinn.cli", "bench", "--quick", "--db", str(db), "--planner", "flbbinn", "--planner", "dijkstra8", "--planner", "binn", "--planner", "anyangle"]
+    # every planner that is installed here, as CI runs it
+    cmd = [sys.executable, "-m", "flbbinn.cli", "bench", "--quick", "--db", str(db)]
+    planners = [p.name for p in A.all_planners() if p.available() is None]
     # kill it part-way
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.time() + 60
@@ -110,8 +112,8 @@ def test_bench_quick_one_row_per_run_and_a_killed_run_resumes(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "resuming experiment 1" in r.stderr
     n1, dup, (exps, finished) = _rows(db)
-    # 4 maps x 3 queries x 4 planners, each once
-    assert (n1, dup, exps, finished) == (48, 0, 1, 1)
+    # 4 maps x 3 queries x every planner, each once
+    assert (n1, dup, exps, finished) == (12 * len(planners), 0, 1, 1)
     # and once more: a new experiment appended
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0
@@ -119,7 +121,7 @@ def test_bench_quick_one_row_per_run_and_a_killed_run_resumes(tmp_path):
     # export and report
     r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "bench", "export", str(db), "--csv", str(tmp_path / "csv")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert (tmp_path / "csv" / "runs.csv").read_text().count("\n") == 96 + 1
+    assert (tmp_path / "csv" / "runs.csv").read_text().count("\n") == 2 * 12 * len(planners) + 1
     r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "bench", "report", str(db), "--out", str(tmp_path / "rep")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     md = (tmp_path / "rep" / "README.md").read_text()
@@ -134,5 +136,6 @@ def test_bench_quick_one_row_per_run_and_a_killed_run_resumes(tmp_path):
     assert len(rows) == 4 and all(o > 0 and 0 <= n <= t for a, o, n, t, ok in rows)
     # every dijkstra8 path is optimal against the .scen files, every returned path valid
     bad = con.execute("SELECT COUNT(*) FROM runs r JOIN planners p ON p.id = r.planner_id WHERE p.name = 'dijkstra8' AND ABS(r.ratio_optimal - 1) > 1e-6").fetchone()[0]
-    invalid = con.execute("SELECT COUNT(*) FROM runs WHERE failure = 'invalid'").fetchone()[0]
-    assert bad == 0 and invalid == 0
+    # every invalid path is pyastar2d's (it cuts corners by design)
+    invalid = con.execute("SELECT p.name FROM runs r JOIN planners p ON p.id = r.planner_id WHERE r.failure = 'invalid'").fetchall()
+    assert bad == 0 and {n for (n,) in invalid} <= {"pyastar2d"}
