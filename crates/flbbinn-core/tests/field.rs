@@ -302,6 +302,22 @@ fn paper_parameters_have_true_local_maxima_in_a_plateau_room() {
     assert!(maxima(10.0).is_empty());
 }
 
+/// A `w` x `h` map with obstacles scattered at `density` (seeded) and a free target cell.
+fn scattered(w: usize, h: usize, seed: u64, density: f64) -> (Grid, (usize, usize)) {
+    let mut g = room(w, h);
+    let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    for k in 0..w * h {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        if ((s >> 33) as f64 / (1u64 << 31) as f64) < density {
+            let c = g.cell_of(k);
+            g.set_blocked(c, true);
+        }
+    }
+    let target = ((seed as usize) % w, (seed as usize / 7) % h);
+    g.set_blocked(target, false);
+    (g, target)
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
 
@@ -310,17 +326,7 @@ proptest! {
         w in 3usize..24, h in 3usize..24, seed in 0u64..1000, density in 0.0f64..0.4,
         a in 1.0f64..40.0, beta in 0.0f64..1.0, sigma in -1.5f64..0.0, dt in 0.001f64..5.0,
     ) {
-        let mut g = room(w, h);
-        let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        for k in 0..w * h {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            if ((s >> 33) as f64 / (1u64 << 31) as f64) < density {
-                let c = g.cell_of(k);
-                g.set_blocked(c, true);
-            }
-        }
-        let target = ((seed as usize) % w, (seed as usize / 7) % h);
-        g.set_blocked(target, false);
+        let (g, target) = scattered(w, h, seed, density);
         let p = FieldParams { a, beta, sigma, ..FieldParams::default() };
         let mut f = Field::new(&g, p).unwrap();
         f.set_targets(&[target]).unwrap();
@@ -357,17 +363,7 @@ proptest! {
 fn the_steady_solve_creeps_in_a_plateau_case() {
     // the case the property test found: measured and kept, so a faster solver shows here
     let (w, h, seed, density) = (22usize, 23usize, 568u64, 0.09241504733289961);
-    let mut g = room(w, h);
-    let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-    for k in 0..w * h {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        if ((s >> 33) as f64 / (1u64 << 31) as f64) < density {
-            let c = g.cell_of(k);
-            g.set_blocked(c, true);
-        }
-    }
-    let target = ((seed as usize) % w, (seed as usize / 7) % h);
-    g.set_blocked(target, false);
+    let (g, target) = scattered(w, h, seed, density);
     let p = FieldParams {
         a: 4.511372778234738,
         beta: 0.5114601500771763,

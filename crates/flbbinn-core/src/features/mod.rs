@@ -506,19 +506,28 @@ impl FeatureSet {
         up
     }
 
+    /// The box `lo..=hi` (clipped to the map) as a grid of its own whose blocked cells are
+    /// those with negative activity, and the map cell of its cell (0, 0).
+    fn window(&self, field: &Field, lo: Cell, hi: Cell) -> Option<(crate::grid::Grid, Cell)> {
+        let (x1, y1) = (hi.0.min(self.width - 1), hi.1.min(self.height - 1));
+        let (w, h) = (x1 - lo.0 + 1, y1 - lo.1 + 1);
+        let mask: Vec<bool> = (0..w * h)
+            .map(|k| field.activity((lo.0 + k % w, lo.1 + k / w)) < 0.0)
+            .collect();
+        let g = crate::grid::Grid::from_blocked(w, h, 1.0, (0.0, 0.0), mask).ok()?;
+        Some((g, lo))
+    }
+
     /// The shortest 8-connected way from `from` to `to` through non-negative cells inside
     /// their bounding box widened by `margin` cells, string-pulled (each kept cell sees
     /// the next); `None` when the box holds no such way.
     fn local_path(&self, field: &Field, from: Cell, to: Cell, margin: usize) -> Option<(Vec<Cell>, usize)> {
-        let x0 = from.0.min(to.0).saturating_sub(margin);
-        let y0 = from.1.min(to.1).saturating_sub(margin);
-        let x1 = (from.0.max(to.0) + margin).min(self.width - 1);
-        let y1 = (from.1.max(to.1) + margin).min(self.height - 1);
-        let (w, h) = (x1 - x0 + 1, y1 - y0 + 1);
-        let mask: Vec<bool> = (0..w * h)
-            .map(|k| field.activity((x0 + k % w, y0 + k / w)) < 0.0)
-            .collect();
-        let window = crate::grid::Grid::from_blocked(w, h, 1.0, (0.0, 0.0), mask).ok()?;
+        let lo = (
+            from.0.min(to.0).saturating_sub(margin),
+            from.1.min(to.1).saturating_sub(margin),
+        );
+        let (window, (x0, y0)) = self.window(field, lo, (from.0.max(to.0) + margin, from.1.max(to.1) + margin))?;
+        let (w, h) = (window.width(), window.height());
         let (path, _) =
             crate::search::dijkstra::shortest_path(&window, (from.0 - x0, from.1 - y0), (to.0 - x0, to.1 - y0))?;
         let path: Vec<Cell> = path.into_iter().map(|(i, j)| (i + x0, j + y0)).collect();
@@ -909,16 +918,15 @@ impl FeatureSet {
         if r == 0 || sees_a_neuron(p) {
             return (vec![p], 0);
         }
-        let (x0, y0) = (p.0.saturating_sub(r), p.1.saturating_sub(r));
-        let (x1, y1) = ((p.0 + r).min(self.width - 1), (p.1 + r).min(self.height - 1));
-        let (w, h) = (x1 - x0 + 1, y1 - y0 + 1);
-        let mask: Vec<bool> = (0..w * h)
-            .map(|k| field.activity((x0 + k % w, y0 + k / w)) < 0.0)
-            .collect();
-        let Ok(window) = crate::grid::Grid::from_blocked(w, h, 1.0, (0.0, 0.0), mask) else {
+        let Some((window, (x0, y0))) = self.window(
+            field,
+            (p.0.saturating_sub(r), p.1.saturating_sub(r)),
+            (p.0 + r, p.1 + r),
+        ) else {
             return (vec![p], 0);
         };
-        let searched = w * h;
+        let w = window.width();
+        let searched = w * window.height();
         let local = (p.0 - x0, p.1 - y0);
         let d = crate::search::dijkstra::distances(&window, &[local]);
         let mut order: Vec<usize> = (0..d.len()).filter(|&k| d[k].is_finite()).collect();

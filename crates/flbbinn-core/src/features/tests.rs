@@ -19,8 +19,14 @@ fn world(seed: u64) -> (Grid, Field) {
             }
         }
     }
-    let f = safety_field(
-        &g,
+    let f = safety(&g);
+    (g, f)
+}
+
+/// The safety landscape of the tests: A = 10, beta = 1, sigma = -0.5.
+fn safety(g: &Grid) -> Field {
+    safety_field(
+        g,
         FieldParams {
             a: 10.0,
             beta: 1.0,
@@ -28,8 +34,7 @@ fn world(seed: u64) -> (Grid, Field) {
             ..FieldParams::default()
         },
     )
-    .unwrap();
-    (g, f)
+    .unwrap()
 }
 
 /// Walks shortest paths between pseudo-random free cells and offers every pose.
@@ -274,15 +279,7 @@ fn an_end_that_sees_no_neuron_joins_the_graph_by_a_short_clear_way() {
             g.set_blocked((i, j), true);
         }
     }
-    let f = safety_field(
-        &g,
-        FieldParams {
-            a: 10.0,
-            beta: 1.0,
-            ..FieldParams::default()
-        },
-    )
-    .unwrap();
+    let f = safety(&g);
     let cells = [(15, 9), (25, 9)];
     let (start, goal) = ((1, 15), (35, 3));
     let paper = FeatureParams {

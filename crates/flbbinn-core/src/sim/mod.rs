@@ -595,13 +595,8 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             reassign |= r;
         }
         if reassign {
-            // A rescue changes who is nearest: targets nobody pursues are compared again.
-            for c in 0..self.target_cells.len() {
-                if !self.states.iter().any(|s| s.pursuit == Some(c)) {
-                    self.assigned[c] = None;
-                }
-                self.banned[c].iter_mut().for_each(|b| *b = false);
-            }
+            // A rescue changes who is nearest.
+            self.reopen();
         }
         self.check(&motions, period_end);
         self.periods += 1;
@@ -702,15 +697,19 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 s.waypoint = None;
             }
         }
-        // the world changed who is nearest: targets nobody pursues are compared again,
-        // and a robot that stalled on one may have a way now
+        // the world changed who is nearest, and a robot that stalled may have a way now
+        self.reopen();
+        Ok(())
+    }
+
+    /// Targets nobody pursues are compared again, and stall bans are lifted.
+    fn reopen(&mut self) {
         for c in 0..self.target_cells.len() {
             if !self.states.iter().any(|s| s.pursuit == Some(c)) {
                 self.assigned[c] = None;
             }
             self.banned[c].iter_mut().for_each(|b| *b = false);
         }
-        Ok(())
     }
 
     /// Passes changed planning cells on to the safety landscape and the feature set.
