@@ -52,6 +52,12 @@ class BenchMap:
     def free(self) -> int:
         return int((~self.blocked).sum())
 
+    def check_ends(self, start: tuple[int, int], goal: tuple[int, int]) -> None:
+        """Raises start_blocked or goal_blocked when a query's end is a blocked cell."""
+        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
+            if self.blocked[c[1], c[0]]:
+                raise PlanFailed(what)
+
 
 @dataclass
 class Planner:
@@ -119,9 +125,7 @@ class Binn(Planner):
 
     def plan(self, start, goal, budget_s):
         m = self.map
-        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
-            if m.blocked[c[1], c[0]]:
-                raise PlanFailed(what)
+        m.check_ends(start, goal)
         f = _core.Field(np.ascontiguousarray(m.blocked), {"A": self.params["A"]})
         f.set_targets([tuple(goal)])
         f.solve_steady(1e-12, 100_000)
@@ -174,9 +178,7 @@ class Dijkstra8(Planner):
         m = self.map
         w = m.width
         s, g = start[1] * w + start[0], goal[1] * w + goal[0]
-        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
-            if m.blocked[c[1], c[0]]:
-                raise PlanFailed(what)
+        m.check_ends(start, goal)
         dist, pred = dijkstra(self.graph, indices=s, return_predecessors=True, limit=np.inf)
         if not np.isfinite(dist[g]):
             raise PlanFailed("no_path")
@@ -198,9 +200,7 @@ class AnyAngle(Planner):
         m = self.map
         if m.free > self.params["max_free"]:
             raise PlanFailed("too_large", f"{m.free} free cells > {self.params['max_free']}")
-        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
-            if m.blocked[c[1], c[0]]:
-                raise PlanFailed(what)
+        m.check_ends(start, goal)
         ref = _core.anyangle_reference(np.ascontiguousarray(m.blocked), tuple(start), tuple(goal))
         if ref is None:
             raise PlanFailed("no_path")
@@ -285,9 +285,7 @@ class Fmm(Planner):
         import skfmm
 
         m = self.map
-        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
-            if m.blocked[c[1], c[0]]:
-                raise PlanFailed(what)
+        m.check_ends(start, goal)
         phi = np.ones(m.blocked.shape)
         phi[goal[1], goal[0]] = -1.0
         t = skfmm.travel_time(np.ma.MaskedArray(phi, m.blocked), np.ones(m.blocked.shape))
@@ -339,9 +337,7 @@ class PyAstar(Planner):
         import pyastar2d
 
         m = self.map
-        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
-            if m.blocked[c[1], c[0]]:
-                raise PlanFailed(what)
+        m.check_ends(start, goal)
         path = pyastar2d.astar_path(self.weights, (start[1], start[0]), (goal[1], goal[0]), allow_diagonal=True)
         if path is None:
             raise PlanFailed("no_path")
@@ -393,9 +389,7 @@ class Polyanya(Planner):
         import json
 
         m = self.map
-        for what, c in (("start_blocked", start), ("goal_blocked", goal)):
-            if m.blocked[c[1], c[0]]:
-                raise PlanFailed(what)
+        m.check_ends(start, goal)
         self.proc.stdin.write(json.dumps([start[0], start[1], goal[0], goal[1]]) + "\n")
         self.proc.stdin.flush()
         line = self.proc.stdout.readline()

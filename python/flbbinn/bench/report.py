@@ -203,29 +203,33 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     # plots
     plt = _mpl()
     figs = []
-    fig, axes = plt.subplots(1, len(kinds), figsize=(5.5 * len(kinds), 4.2), squeeze=False)
-    for ax, kind in zip(axes[0], kinds):
-        data = [[r["ratio_reference"] if r["ratio_reference"] else (r["ratio_optimal"] or np.nan) for r in runs if r["planner"] == p and r["kind"] == kind and r["success"]] for p in planners]
-        ax.boxplot([[v for v in d if v == v] or [np.nan] for d in data], tick_labels=planners, showfliers=True)
-        ax.axhline(1.0, color="k", lw=0.8, ls=":")
-        ax.set_title(f"{kind} maps: length / any-angle reference (else / .scen optimum)", fontsize=9)
-        ax.tick_params(axis="x", labelrotation=45, labelsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "length-ratio.png", dpi=100)
-    plt.close(fig)
-    figs.append("length-ratio.png")
-    fig, axes = plt.subplots(1, len(kinds), figsize=(5.5 * len(kinds), 4.2), squeeze=False)
-    for ax, kind in zip(axes[0], kinds):
-        data = [[r["plan_time_s"] * 1e3 for r in runs if r["planner"] == p and r["kind"] == kind and r["failure"] not in NOT_RUN] for p in planners]
-        ax.boxplot([d or [np.nan] for d in data], tick_labels=planners)
-        ax.set_yscale("log")
-        ax.set_ylabel("planning time (ms)")
-        ax.set_title(f"{kind} maps: planning time per query", fontsize=9)
-        ax.tick_params(axis="x", labelrotation=45, labelsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "planning-time.png", dpi=100)
-    plt.close(fig)
-    figs.append("planning-time.png")
+    def per_kind(file: str, value, keep, title: str, log: bool = False, ylabel: str | None = None, one: bool = False) -> None:
+        """One box plot a map kind of `value(run)` per planner over the runs `keep` takes."""
+        fig, axes = plt.subplots(1, len(kinds), figsize=(5.5 * len(kinds), 4.2), squeeze=False)
+        for ax, kind in zip(axes[0], kinds):
+            data = [[v for r in runs if r["planner"] == p and r["kind"] == kind and keep(r) for v in [value(r)] if v == v] for p in planners]
+            ax.boxplot([d or [np.nan] for d in data], tick_labels=planners)
+            if one:
+                ax.axhline(1.0, color="k", lw=0.8, ls=":")
+            if log:
+                ax.set_yscale("log")
+            if ylabel:
+                ax.set_ylabel(ylabel)
+            ax.set_title(f"{kind} maps: {title}", fontsize=9)
+            ax.tick_params(axis="x", labelrotation=45, labelsize=8)
+        fig.tight_layout()
+        fig.savefig(out / file, dpi=100)
+        plt.close(fig)
+        figs.append(file)
+
+    per_kind(
+        "length-ratio.png",
+        lambda r: r["ratio_reference"] if r["ratio_reference"] else (r["ratio_optimal"] or np.nan),
+        lambda r: r["success"],
+        "length / any-angle reference (else / .scen optimum)",
+        one=True,
+    )
+    per_kind("planning-time.png", lambda r: r["plan_time_s"] * 1e3, lambda r: r["failure"] not in NOT_RUN, "planning time per query", log=True, ylabel="planning time (ms)")
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for p in planners:
         pts = []
