@@ -133,21 +133,29 @@ pub fn centres_clear(a: Cell, b: Cell, mut free: impl FnMut(Cell) -> bool) -> bo
         };
         free(c)
     };
-    // Doubled coordinates, with the minor one scaled by 2n: along the segment
-    // V(U) = n (2 v0 + 1) + (U - 2 u0 - 1) dv su, for U = 2u in [2u0 + 1, 2u1 + 1].
-    // Column u (u in [u, u+1]) meets minor cells v with v 2n <= Vmax and (v+1) 2n >= Vmin.
-    let v_at = |uu: i64| n * (2 * v0 + 1) + (uu - 2 * u0 - 1) * su * dv;
+    // Doubled coordinates, with the minor one scaled by 2n: along the segment the minor
+    // coordinate is V(s) = 2n v0 + W(s), W(s) = n + s dv, at s = doubled distance along
+    // the major axis from the centre of `a` (s in [0, 2n]). Column k spans s in
+    // [2k - 1, 2k + 1] (clipped to [0, 2n]) and meets the minor cells v with
+    // v 2n <= Vmax and (v + 1) 2n >= Vmin, i.e. v0 + ceil(Wmin / 2n) - 1 ..= v0 +
+    // floor(Wmax / 2n). W grows by 2 dv per column and |2 dv| <= 2n, so floor and
+    // remainder are carried from column to column without dividing.
     let two_n = 2 * n;
+    // floor and ceil of W / 2n at the column's two ends; W(0) = n, so floor 0, ceil 1
+    let (mut fa, mut ca) = (0i64, 1i64);
+    // W(1) = n + dv lies in [0, 2n]
+    let mut w = n + dv;
+    let mut q = i64::from(w >= two_n);
+    w -= q * two_n;
     for k in 0..=n {
         let u = u0 + su * k;
-        // this column's stretch of the segment, in doubled coordinates
-        let (lo, hi) = if su > 0 { (2 * u, 2 * u + 2) } else { (2 * u + 2, 2 * u) };
-        let start = if k == 0 { 2 * u0 + 1 } else { lo };
-        let end = if k == n { 2 * (u0 + su * n) + 1 } else { hi };
-        let (va, vb) = (v_at(start), v_at(end));
-        let (vmin, vmax) = (va.min(vb), va.max(vb));
-        let first = (vmin + two_n - 1).div_euclid(two_n) - 1; // ceil(vmin / 2n) - 1
-        let last = vmax.div_euclid(two_n);
+        let (fb, cb) = if k == n {
+            // W(2n) = n + 2n dv
+            (dv, dv + 1)
+        } else {
+            (q, q + i64::from(w > 0))
+        };
+        let (first, last) = if dv >= 0 { (v0 + ca - 1, v0 + fb) } else { (v0 + cb - 1, v0 + fa) };
         let (from, to, step) = if dv >= 0 { (first, last, 1) } else { (last, first, -1) };
         let mut v = from;
         loop {
@@ -158,6 +166,15 @@ pub fn centres_clear(a: Cell, b: Cell, mut free: impl FnMut(Cell) -> bool) -> bo
                 break;
             }
             v += step;
+        }
+        (fa, ca) = (fb, cb);
+        w += 2 * dv;
+        if w >= two_n {
+            w -= two_n;
+            q += 1;
+        } else if w < 0 {
+            w += two_n;
+            q -= 1;
         }
     }
     true
