@@ -294,6 +294,15 @@ impl FeatureMap {
         self.set.representativeness(&self.landscape)
     }
 
+    /// Builds the all-pairs shortest-way tables of the feature graph now (the first
+    /// plan after a change builds them otherwise), so that it can be timed as
+    /// preprocessing; returns whether plans read them (up to 2048 neurons, and with
+    /// connect_nearest = 0).
+    fn prepare_planning(&self, py: Python<'_>) -> bool {
+        let set = &self.set;
+        py.detach(|| set.prepare_planning())
+    }
+
     /// Cells represented by a feature neuron.
     fn represented_by(&self, id: usize) -> Vec<(usize, usize)> {
         self.set.represented_by(id)

@@ -104,7 +104,9 @@ class Flbbinn(Planner):
         self.map = m
         grid = OccupancyMap.from_blocked(m.blocked, 1.0, (0.0, 0.0), m.name)
         self.fmap = learn_random(grid, 0.0, missions=self.params["missions"], seed=seed, field={"sigma": self.params["sigma"]})
-        return {"feature_neurons": len(self.fmap.neurons), "r_rep": self.fmap.representativeness()}
+        # the feature graph's all-pairs tables are part of preprocessing, not of a query
+        tables = self.fmap.prepare_planning()
+        return {"feature_neurons": len(self.fmap.neurons), "r_rep": self.fmap.representativeness(), "tables": tables}
 
     def plan(self, start, goal, budget_s):
         try:

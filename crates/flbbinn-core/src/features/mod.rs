@@ -11,6 +11,7 @@ use std::collections::BTreeMap;
 use crate::error::{check_range, Result};
 use crate::field::Field;
 use crate::grid::Cell;
+use crate::search::MinItem;
 use crate::visibility::cells_see_each_other;
 
 /// Thresholds of the channels. Distances in cells, angles in radians.
@@ -122,7 +123,22 @@ pub struct FeatureSet {
     /// Cached count of non-negative cells of the landscape (static landscapes; call
     /// [`FeatureSet::landscape_changed`] when it changes).
     free: std::sync::atomic::AtomicUsize,
+    /// Shortest ways between all feature neurons, built on the first plan after the
+    /// set last changed (see [`FeatureSet::prepare_planning`]).
+    tables: std::sync::OnceLock<Option<Tables>>,
 }
+
+/// The feature graph's all-pairs shortest ways, over the live neurons in id order.
+#[derive(Debug, Clone)]
+struct Tables {
+    ids: Vec<usize>,
+    cells: Vec<Cell>,
+    paths: crate::search::graph::AllPairs,
+}
+
+/// Above this many feature neurons plans search the graph each time instead of keeping
+/// all-pairs tables (n^2 entries of 12 bytes: 50 MB at 2048).
+pub const MAX_TABLE_NEURONS: usize = 2048;
 
 fn dist(a: Cell, b: Cell) -> f64 {
     ((a.0 as f64 - b.0 as f64).powi(2) + (a.1 as f64 - b.1 as f64).powi(2)).sqrt()
@@ -163,7 +179,44 @@ impl FeatureSet {
             chains: Vec::new(),
             represented: 0,
             free: std::sync::atomic::AtomicUsize::new(usize::MAX),
+            tables: std::sync::OnceLock::new(),
         })
+    }
+
+    /// Builds the all-pairs tables that plans read (done by the first plan otherwise),
+    /// so that a caller can time it as preprocessing. Returns whether plans use them
+    /// (they do up to [`MAX_TABLE_NEURONS`] neurons and with `connect_nearest` = 0).
+    pub fn prepare_planning(&self) -> bool {
+        self.params.connect_nearest == 0 && self.tables().is_some()
+    }
+
+    fn tables(&self) -> Option<&Tables> {
+        self.tables
+            .get_or_init(|| {
+                let live = self.neurons();
+                if live.len() > MAX_TABLE_NEURONS {
+                    return None;
+                }
+                let mut dense = vec![usize::MAX; self.slots.len()];
+                for (v, &(id, _)) in live.iter().enumerate() {
+                    dense[id] = v;
+                }
+                let adj: Vec<Vec<(usize, f64)>> = live
+                    .iter()
+                    .map(|&(id, _)| self.adj[id].iter().map(|(&h, &d)| (dense[h], d)).collect())
+                    .collect();
+                Some(Tables {
+                    ids: live.iter().map(|&(id, _)| id).collect(),
+                    cells: live.iter().map(|&(_, c)| c).collect(),
+                    paths: crate::search::graph::AllPairs::new(&adj),
+                })
+            })
+            .as_ref()
+    }
+
+    /// Drops the planning tables after a change of the neurons or their connections.
+    fn graph_changed(&mut self) {
+        self.tables = std::sync::OnceLock::new();
     }
 
     pub fn params(&self) -> &FeatureParams {
@@ -439,6 +492,9 @@ impl FeatureSet {
                 }
             }
         }
+        if up.edges_added + up.edges_removed > 0 {
+            self.graph_changed();
+        }
         let (w, slots, rep) = (self.width, &self.slots, &self.rep);
         let changes: Vec<(u32, u32)> = (0..self.rep.len())
             .into_par_iter()
@@ -566,6 +622,7 @@ impl FeatureSet {
 
     fn add(&mut self, field: &Field, cell: Cell) -> usize {
         use rayon::prelude::*;
+        self.graph_changed();
         let id = self.slots.len();
         self.slots.push(Some(cell));
         self.adj.push(BTreeMap::new());
@@ -610,6 +667,7 @@ impl FeatureSet {
 
     fn remove(&mut self, field: &Field, id: usize) {
         use rayon::prelude::*;
+        self.graph_changed();
         self.slots[id] = None;
         for h in std::mem::take(&mut self.adj[id]).into_keys() {
             self.adj[h].remove(&id);
@@ -741,6 +799,7 @@ impl Clone for FeatureSet {
             chains: self.chains.clone(),
             represented: self.represented,
             free: std::sync::atomic::AtomicUsize::new(self.free.load(std::sync::atomic::Ordering::Relaxed)),
+            tables: self.tables.clone(),
         }
     }
 }
@@ -844,41 +903,15 @@ impl FeatureSet {
         } else if cells_see_each_other(field, s, g) {
             nodes.extend(plain(&tail));
         } else {
-            // vertices: feature ids, then the two ends (= n, n + 1)
-            let n = self.slots.len();
-            let mut adj: Vec<Vec<(usize, f64)>> = self
-                .adj
-                .iter()
-                .map(|m| m.iter().map(|(&h, &d)| (h, d)).collect())
-                .collect();
-            adj.push(Vec::new());
-            adj.push(Vec::new());
-            let live = self.neurons();
-            for (v, p) in [(n, s), (n + 1, g)] {
-                // nearest first, so that `connect_nearest` keeps the nearest it sees
-                let mut order: Vec<(f64, usize, Cell)> = live.iter().map(|&(id, c)| (dist(p, c), id, c)).collect();
-                order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                let cap = match self.params.connect_nearest {
-                    0 => usize::MAX,
-                    k => k,
-                };
-                let mut joined = 0;
-                for (d, id, c) in order {
-                    if joined == cap {
-                        break;
-                    }
-                    if cells_see_each_other(field, p, c) {
-                        adj[v].push((id, d));
-                        adj[id].push((v, d));
-                        joined += 1;
-                    }
-                }
-            }
-            let (path, _) = crate::search::graph::dijkstra(&adj, n, n + 1).ok_or(PlanFailure::NoPath)?;
+            let tables = if self.params.connect_nearest == 0 { self.tables() } else { None };
+            let route = match tables {
+                Some(t) => Self::route_by_table(t, field, s, g)?,
+                None => self.route_by_search(field, s, g)?,
+            };
             nodes.extend(
-                path[1..path.len() - 1]
-                    .iter()
-                    .map(|&i| (self.slots[i].expect("live feature neuron"), Some(i))),
+                route
+                    .into_iter()
+                    .map(|i| (self.slots[i].expect("live feature neuron"), Some(i))),
             );
             nodes.extend(tail.iter().map(|&c| (c, None)));
         }
@@ -903,6 +936,113 @@ impl FeatureSet {
             length,
             searched_cells: c1 + c2,
         })
+    }
+
+    /// The feature neurons of the shortest way from `s` to `g` (which do not see each
+    /// other) through the neurons each sees, read from the all-pairs tables. With `h(v)`
+    /// the shortest way from neuron v to `g` through a neuron `g` sees (the tables' rows
+    /// of those neurons), the best way is the least `|s - v| + h(v)` over the neurons v
+    /// that `s` sees: tried in that order, the first that `s` sees is it. Every way
+    /// through a neuron j is at least `|s - j| + |j - g|`, so the neurons `g` might
+    /// see are taken in that order, and the search stops once that bound reaches the
+    /// best way found: most neurons need no sight line at all. The result is the
+    /// optimum of a search of the graph with both ends joined to every neuron they see.
+    fn route_by_table(t: &Tables, field: &Field, s: Cell, g: Cell) -> std::result::Result<Vec<usize>, PlanFailure> {
+        const UNKNOWN: u8 = 0;
+        const SEEN: u8 = 1;
+        const HIDDEN: u8 = 2;
+        let n = t.cells.len();
+        // a heap, not a sort: usually only the first few are taken
+        let mut cands: std::collections::BinaryHeap<MinItem> =
+            (0..n).map(|j| MinItem(dist(s, t.cells[j]) + dist(t.cells[j], g), j)).collect();
+        let mut h = vec![f64::INFINITY; n];
+        let mut exit = vec![usize::MAX; n];
+        let mut from_s = vec![UNKNOWN; n];
+        // the least |s - v| + h(v) over the neurons s sees, for the h of the moment
+        let mut best_start = |h: &[f64], from_s: &mut [u8]| -> Option<(f64, usize)> {
+            let mut order: std::collections::BinaryHeap<MinItem> = (0..n)
+                .filter(|&v| h[v].is_finite() && from_s[v] != HIDDEN)
+                .map(|v| MinItem(dist(s, t.cells[v]) + h[v], v))
+                .collect();
+            while let Some(MinItem(d, v)) = order.pop() {
+                if from_s[v] == UNKNOWN {
+                    from_s[v] = if cells_see_each_other(field, s, t.cells[v]) { SEEN } else { HIDDEN };
+                }
+                if from_s[v] == SEEN {
+                    return Some((d, v));
+                }
+            }
+            None
+        };
+        let mut best: Option<(f64, usize)> = None;
+        let (mut joined, mut check_at) = (0usize, 1usize);
+        loop {
+            let done = cands.peek().is_none_or(|c| best.is_some_and(|(u, _)| c.0 >= u));
+            if !done {
+                let MinItem(_, j) = cands.pop().expect("not done");
+                if !cells_see_each_other(field, g, t.cells[j]) {
+                    continue;
+                }
+                let dj = dist(g, t.cells[j]);
+                for (v, &d) in t.paths.to(j).iter().enumerate() {
+                    if d + dj < h[v] {
+                        h[v] = d + dj;
+                        exit[v] = j;
+                    }
+                }
+                joined += 1;
+                // the start side is asked again each time the goal's neurons double
+                if joined < check_at {
+                    continue;
+                }
+                check_at *= 2;
+            }
+            // h only falls, so an earlier best stays an upper bound
+            best = best_start(&h, &mut from_s).or(best);
+            if done {
+                break;
+            }
+        }
+        let (_, v) = best.ok_or(PlanFailure::NoPath)?;
+        let path = t.paths.path(v, exit[v]).expect("h(v) is finite");
+        Ok(path.into_iter().map(|v| t.ids[v]).collect())
+    }
+
+    /// The same route by Dijkstra over the feature graph with both ends joined (each
+    /// end to every neuron it sees, or to its `connect_nearest` nearest).
+    fn route_by_search(&self, field: &Field, s: Cell, g: Cell) -> std::result::Result<Vec<usize>, PlanFailure> {
+        // vertices: feature ids, then the two ends (= n, n + 1)
+        let n = self.slots.len();
+        let mut adj: Vec<Vec<(usize, f64)>> = self
+            .adj
+            .iter()
+            .map(|m| m.iter().map(|(&h, &d)| (h, d)).collect())
+            .collect();
+        adj.push(Vec::new());
+        adj.push(Vec::new());
+        let live = self.neurons();
+        for (v, p) in [(n, s), (n + 1, g)] {
+            // nearest first, so that `connect_nearest` keeps the nearest it sees
+            let mut order: Vec<(f64, usize, Cell)> = live.iter().map(|&(id, c)| (dist(p, c), id, c)).collect();
+            order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let cap = match self.params.connect_nearest {
+                0 => usize::MAX,
+                k => k,
+            };
+            let mut joined = 0;
+            for (d, id, c) in order {
+                if joined == cap {
+                    break;
+                }
+                if cells_see_each_other(field, p, c) {
+                    adj[v].push((id, d));
+                    adj[id].push((v, d));
+                    joined += 1;
+                }
+            }
+        }
+        let (path, _) = crate::search::graph::dijkstra(&adj, n, n + 1).ok_or(PlanFailure::NoPath)?;
+        Ok(path[1..path.len() - 1].to_vec())
     }
 
     /// The cells from `p` to the nearest cell (by 8-connected path through non-negative

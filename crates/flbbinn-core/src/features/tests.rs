@@ -351,3 +351,55 @@ fn ends_joined_to_the_nearest_neurons_only_still_plan_clear_chains() {
     );
     assert!(shorter <= n / 20, "{shorter} of {n} shorter");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+    /// The route read from the all-pairs tables is as short as Dijkstra's over the graph
+    /// with both ends joined, before and after a change of the world drops neurons and
+    /// connections (the tables must follow).
+    #[test]
+    fn table_routes_are_as_short_as_graph_search(seed in 0u64..10_000) {
+        let (mut g, mut f) = world(seed);
+        let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+        learn(&g, &f, &mut set, seed ^ 0x5eed, 25, |_| {});
+        let route_len = |set: &FeatureSet, r: &[usize], a: Cell, b: Cell| {
+            let mut pts = vec![a];
+            pts.extend(r.iter().map(|&i| set.cell(i).unwrap()));
+            pts.push(b);
+            pts.windows(2).map(|w| dist(w[0], w[1])).sum::<f64>()
+        };
+        for round in 0..2 {
+            let free: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0).collect();
+            let tables = set.tables().expect("a small set keeps tables");
+            let mut compared = 0;
+            for k in 0..400 {
+                let (a, b) = (free[(k * 7919 + round) % free.len()], free[(k * 104_729 + 13) % free.len()]);
+                if cells_see_each_other(&f, a, b) {
+                    continue;
+                }
+                match (FeatureSet::route_by_table(tables, &f, a, b), set.route_by_search(&f, a, b)) {
+                    (Ok(r1), Ok(r2)) => {
+                        let (l1, l2) = (route_len(&set, &r1, a, b), route_len(&set, &r2, a, b));
+                        prop_assert!((l1 - l2).abs() < 1e-9, "{a:?} -> {b:?}: tables {l1}, search {l2}");
+                        compared += 1;
+                        // consecutive route neurons are connected in the feature matrix
+                        for w in r1.windows(2) {
+                            prop_assert!(set.edges(w[0]).any(|(h, _)| h == w[1]));
+                        }
+                        prop_assert!(cells_see_each_other(&f, a, set.cell(r1[0]).unwrap()));
+                        prop_assert!(cells_see_each_other(&f, b, set.cell(*r1.last().unwrap()).unwrap()));
+                    }
+                    (Err(e1), Err(e2)) => prop_assert_eq!(e1, e2),
+                    (x, y) => prop_assert!(false, "tables {:?}, search {:?}", x, y),
+                }
+            }
+            prop_assert!(compared >= 10, "only {compared} routes compared");
+            // a wall across the middle: neurons and connections change
+            for j in 5..25 {
+                g.set_blocked((20, j), true);
+            }
+            f = safety(&g);
+            set.world_changed(&f, (0, 0), (39, 29));
+        }
+    }
+}
