@@ -959,7 +959,7 @@ impl FeatureSet {
         let mut exit = vec![usize::MAX; n];
         let mut from_s = vec![UNKNOWN; n];
         // the least |s - v| + h(v) over the neurons s sees, for the h of the moment
-        let mut best_start = |h: &[f64], from_s: &mut [u8]| -> Option<(f64, usize)> {
+        let best_start = |h: &[f64], from_s: &mut [u8]| -> Option<(f64, usize)> {
             let mut order: std::collections::BinaryHeap<MinItem> = (0..n)
                 .filter(|&v| h[v].is_finite() && from_s[v] != HIDDEN)
                 .map(|v| MinItem(dist(s, t.cells[v]) + h[v], v))

@@ -480,11 +480,11 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         for &tc in &target_cells {
             let mut f = Field::new(&plan, config.field)?;
             f.set_targets(&[tc])?;
-            if config.time.compute == ComputeModel::Steady {
-                let r = f.solve_steady(1e-12, 100_000)?;
-                neuron_updates += (r.sweeps * plan.len()) as u64;
-            }
             fields.push(f);
+        }
+        if config.time.compute == ComputeModel::Steady {
+            // one solve per target, independent: side by side on the cores
+            neuron_updates += solve_all_steady(fields.iter_mut())? * plan.len() as u64;
         }
         let states = robots
             .iter()
@@ -685,10 +685,9 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             }
         }
         if self.config.time.compute == ComputeModel::Steady {
-            for c in self.active() {
-                let r = self.fields[c].solve_steady(1e-12, 100_000)?;
-                self.neuron_updates += (r.sweeps * self.plan.len()) as u64;
-            }
+            let active = self.active();
+            let fields = self.fields.iter_mut().enumerate().filter(|(c, _)| active.contains(c)).map(|(_, f)| f);
+            self.neuron_updates += solve_all_steady(fields)? * self.plan.len() as u64;
         }
         self.landscape_follows(&changed)?;
         for s in self.states.iter_mut() {
@@ -1414,3 +1413,15 @@ fn rescue_at(
         }
     }
 }
+/// Solves fields to their steady state side by side (rayon); returns the sweeps they
+/// took together.
+fn solve_all_steady<'a>(fields: impl Iterator<Item = &'a mut Field>) -> Result<u64> {
+    use rayon::prelude::*;
+    let mut fields: Vec<&mut Field> = fields.collect();
+    let sweeps = fields
+        .par_iter_mut()
+        .map(|f| f.solve_steady(1e-12, 100_000).map(|r| r.sweeps as u64))
+        .collect::<Result<Vec<u64>>>()?;
+    Ok(sweeps.into_iter().sum())
+}
+
