@@ -103,12 +103,14 @@ def largest_region(blocked: np.ndarray, rng: np.random.Generator, tries: int = 8
     return best
 
 
-def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: int = 0, field: dict | None = None, features: dict | None = None, progress=None):
+def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: int = 0, field: dict | None = None, features: dict | None = None, progress=None, connect: bool = True):
     """Learns a feature map from `missions` seeded random plain-BINN missions: each puts
     two robots and four targets at random free cells of the largest free region. The
     missions run on converged fields (the steady state of each target's field), since
     on a large map waiting for activity to spread would dominate the learning time and
-    change nothing the robots learn in a static world."""
+    change nothing the robots learn in a static world. With `connect` (our addition),
+    the parts of the feature graph the trajectories left apart are then joined where
+    the cells they represent touch (`FeatureMap.connect_components`)."""
     rng = np.random.default_rng(seed)
     fmap = empty(grid, radius_m, field, features)
     blocked = planning_blocked(grid, radius_m)
@@ -131,4 +133,6 @@ def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: i
         )
         if progress:
             progress(k + 1, missions, len(fmap.neurons), fmap.representativeness())
+    if connect:
+        fmap.connect_components()
     return fmap

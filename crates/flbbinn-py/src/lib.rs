@@ -294,6 +294,14 @@ impl FeatureMap {
         self.set.representativeness(&self.landscape)
     }
 
+    /// Joins the parts of the feature graph whose represented cells touch (a bridge of
+    /// one or two new neurons each; our addition, run after learning); returns the
+    /// number of neurons added.
+    fn connect_components(&mut self, py: Python<'_>) -> usize {
+        let (set, landscape) = (&mut self.set, &self.landscape);
+        py.detach(|| set.connect_components(landscape))
+    }
+
     /// Builds the all-pairs shortest-way tables of the feature graph now (the first
     /// plan after a change builds them otherwise), so that it can be timed as
     /// preprocessing; returns whether plans read them (up to 2048 neurons, and with

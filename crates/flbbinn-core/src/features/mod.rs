@@ -620,6 +620,103 @@ impl FeatureSet {
         Some(last)
     }
 
+    /// Our addition, run after learning: joins the parts of the feature graph that the
+    /// robots' trajectories left apart where the cells they represent touch. For every
+    /// two parts, the pair of 8-adjacent cells represented by one neuron of each with
+    /// the shortest way (neuron, cell, cell, neuron) becomes a bridge: a neuron at the
+    /// first cell and, unless it sees the other neuron, one at the second (adjacent
+    /// cells see each other). Pairs are taken shortest first and skipped once their
+    /// parts are joined. Returns the number of neurons added.
+    pub fn connect_components(&mut self, field: &Field) -> usize {
+        let n = self.slots.len();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn root(parent: &mut [usize], mut v: usize) -> usize {
+            while parent[v] != v {
+                parent[v] = parent[parent[v]];
+                v = parent[v];
+            }
+            v
+        }
+        for g in 0..n {
+            for &h in self.adj[g].keys() {
+                let (a, b) = (root(&mut parent, g), root(&mut parent, h));
+                if a != b {
+                    parent[a] = b;
+                }
+            }
+        }
+        // per pair of parts, the shortest touching pair of cells
+        let (w, ht) = (self.width, self.height);
+        let mut best: BTreeMap<(usize, usize), (f64, Cell, Cell, usize, usize)> = BTreeMap::new();
+        for j in 0..ht {
+            for i in 0..w {
+                let r = self.rep[j * w + i];
+                if r == NONE {
+                    continue;
+                }
+                for (dx, dy) in [(1i64, 0i64), (0, 1), (1, 1), (-1, 1)] {
+                    let (ni, nj) = (i as i64 + dx, j as i64 + dy);
+                    if ni < 0 || ni >= w as i64 || nj >= ht as i64 {
+                        continue;
+                    }
+                    let (a, b) = ((i, j), (ni as usize, nj as usize));
+                    let q = self.rep[b.1 * w + b.0];
+                    if q == NONE || !cells_see_each_other(field, a, b) {
+                        continue;
+                    }
+                    let (g, h) = (r as usize, q as usize);
+                    let (cg, ch) = (root(&mut parent, g), root(&mut parent, h));
+                    if cg == ch {
+                        continue;
+                    }
+                    let (pg, ph) = (self.slots[g].expect("live"), self.slots[h].expect("live"));
+                    let len = dist(pg, a) + dist(a, b) + dist(b, ph);
+                    let key = (cg.min(ch), cg.max(ch));
+                    let cand = if cg < ch { (len, a, b, g, h) } else { (len, b, a, h, g) };
+                    match best.get(&key) {
+                        Some(o) if o.0 <= len => {}
+                        _ => {
+                            best.insert(key, cand);
+                        }
+                    }
+                }
+            }
+        }
+        let mut pairs: Vec<(f64, Cell, Cell, usize, usize)> = best.into_values().collect();
+        pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+        let mut added = 0;
+        for (_, a, b, g, h) in pairs {
+            let (cg, ch) = (root(&mut parent, g), root(&mut parent, h));
+            if cg == ch {
+                continue;
+            }
+            let ia = self.add(field, a);
+            parent.push(ia);
+            added += 1;
+            if !self.adj[ia].contains_key(&h) {
+                let ib = self.add(field, b);
+                parent.push(ib);
+                added += 1;
+                debug_assert!(self.adj[ia].contains_key(&ib) && self.adj[ib].contains_key(&h));
+            }
+            // the new neurons join every neuron they see, so rebuild the parts around them
+            let new_root = root(&mut parent, cg);
+            for v in (n..self.slots.len()).chain([ch]) {
+                let rv = root(&mut parent, v);
+                parent[rv] = new_root;
+            }
+            for v in n..self.slots.len() {
+                for &u in self.adj[v].keys() {
+                    let (x, y) = (root(&mut parent, u), root(&mut parent, v));
+                    if x != y {
+                        parent[x] = y;
+                    }
+                }
+            }
+        }
+        added
+    }
+
     fn add(&mut self, field: &Field, cell: Cell) -> usize {
         use rayon::prelude::*;
         self.graph_changed();

@@ -403,3 +403,66 @@ proptest! {
         }
     }
 }
+
+/// Parts of the feature graph: a label per live neuron id.
+fn parts(set: &FeatureSet) -> BTreeMap<usize, usize> {
+    let mut label = BTreeMap::new();
+    for (id, _) in set.neurons() {
+        if label.contains_key(&id) {
+            continue;
+        }
+        let mut stack = vec![id];
+        label.insert(id, id);
+        while let Some(v) = stack.pop() {
+            for (u, _) in set.edges(v) {
+                if let std::collections::btree_map::Entry::Vacant(e) = label.entry(u) {
+                    e.insert(id);
+                    stack.push(u);
+                }
+            }
+        }
+    }
+    label
+}
+
+#[test]
+fn touching_parts_of_the_feature_graph_are_joined() {
+    let mut joined_some = false;
+    for seed in 0..12 {
+        let (g, f) = world(seed);
+        let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+        learn(&g, &f, &mut set, seed ^ 0xbeef, 3, |_| {});
+        let before = parts(&set).values().collect::<std::collections::BTreeSet<_>>().len();
+        let n0 = set.len();
+        let added = set.connect_components(&f);
+        assert_eq!(set.len(), n0 + added);
+        let label = parts(&set);
+        let after = label.values().collect::<std::collections::BTreeSet<_>>().len();
+        assert!(after <= before, "seed {seed}: {before} parts became {after}");
+        joined_some |= after < before;
+        // no two 8-adjacent cells that see each other are represented by different parts
+        for j in 0..g.height() {
+            for i in 0..g.width() {
+                let Some(r) = set.representative((i, j)) else { continue };
+                for (dx, dy) in [(1usize, 0usize), (0, 1), (1, 1)] {
+                    let b = (i + dx, j + dy);
+                    if b.0 >= g.width() || b.1 >= g.height() || !cells_see_each_other(&f, (i, j), b) {
+                        continue;
+                    }
+                    if let Some(q) = set.representative(b) {
+                        assert_eq!(label[&r], label[&q], "seed {seed}: ({i}, {j}) and {b:?} in different parts");
+                    }
+                }
+            }
+        }
+        // the matrix is still symmetric, with clear segments of the right length
+        for (id, c) in set.neurons() {
+            assert!(f.activity(c) >= 0.0);
+            for (h, d) in set.edges(id) {
+                assert!(set.edges(h).any(|(k, e)| k == id && e == d));
+                assert!(cells_see_each_other(&f, c, set.cell(h).unwrap()));
+            }
+        }
+    }
+    assert!(joined_some, "no seed had parts to join: the test checks nothing");
+}

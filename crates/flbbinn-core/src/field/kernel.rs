@@ -36,6 +36,7 @@ pub(crate) struct Consts {
     ln_wo: f64,
     ln_wd: f64,
     ln_b: f64,
+    ln_a: f64,
     safety: bool,
     /// The widest row pass this CPU runs, detected once.
     simd: Simd,
@@ -86,6 +87,7 @@ impl Consts {
             ln_wo: wo.ln(),
             ln_wd: wd.ln(),
             ln_b: p.b.ln(),
+            ln_a: p.a.ln(),
             safety: p.beta > 0.0,
             simd: detect_simd(),
         }
@@ -157,9 +159,15 @@ pub(crate) fn update(c: &Consts, z: &[f64], lz: &[f64], k: usize, pw: usize, inp
         c.ln_wd + ln_pos(z, lz, s - 1),
     ];
     let ls = log_sum_exp(&terms);
-    let se = ls.exp();
+    // far below A the sum does not change A + se in f64: no exp and log needed
+    let (se, ln_rate) = if ls < c.ln_a - 40.0 {
+        (0.0, c.ln_a)
+    } else {
+        let se = ls.exp();
+        (se, (c.a + se).ln())
+    };
     let rate = c.a + se;
-    let lzs = c.ln_b + ls - rate.ln();
+    let lzs = c.ln_b + ls - ln_rate;
     if z_old < 0.0 {
         // A neuron that was inhibited and no longer is: relax linearly.
         let zs = lzs.exp();
@@ -174,7 +182,8 @@ pub(crate) fn update(c: &Consts, z: &[f64], lz: &[f64], k: usize, pw: usize, inp
     } else {
         log_add_exp(lzs + ln_one_minus_exp(decay), l_old)
     };
-    (l_new.exp(), Some(l_new))
+    // exp underflows to 0 below -745.2
+    (if l_new < -746.0 { 0.0 } else { l_new.exp() }, Some(l_new))
 }
 
 /// ln(1 - e^x) for x <= 0.

@@ -304,7 +304,9 @@ impl Field {
         }
         // padding cells keep rank MAX and are never scaled
         let mut stamp = vec![usize::MAX; self.z.len()];
-        let mut pre = vec![0.0; self.z.len()];
+        let mut pre: Vec<f64> = vec![0.0; self.z.len()];
+        // exp(pre), so that scaling a neuron in plain f64 needs no exp
+        let mut pre_f = vec![1.0; self.z.len()];
         let mut predict = true;
         let (pw, c) = (self.pw, self.consts);
         let mut report = SteadyReport {
@@ -339,31 +341,52 @@ impl Field {
                 let input = &self.input;
                 let later: [bool; 8] = nbs.map(|nb| rank[nb] > p && rank[nb] != usize::MAX && input[nb] == INPUT_FREE);
                 if pre_k != 0.0 {
+                    let f = pre_k.exp();
                     for (nb, later) in nbs.into_iter().zip(later) {
                         if later && stamp[nb] != sweep {
-                            self.scale_ln_positive(nb, pre_k);
+                            self.scale_positive(nb, pre_k, f);
                             pre[nb] = pre_k;
+                            pre_f[nb] = f;
                             stamp[nb] = sweep;
                         }
                     }
                 }
-                let l_old = kernel::ln_pos(&self.z, &self.lz, k);
+                // Logarithms only where the values need them: a neuron in plain f64 on
+                // both sides of its update changes by the plain ratio.
+                let z_old = self.z[k];
+                let ln_old = |z: &[f64], lz: &[f64]| kernel::ln_pos(z, lz, k);
+                let l_old = if z_old.abs() < kernel::TINY { ln_old(&self.z, &self.lz) } else { f64::NAN };
                 let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
-                let d = difference(self.z[k], l_old - pre_k, zn, l);
+                let d = difference(z_old, l_old - pre_k, zn, l);
                 change = change.max(d);
+                if !predict {
+                    self.z[k] = zn;
+                    if let Some(l) = l {
+                        self.lz[k] = l;
+                    }
+                    continue;
+                }
+                let g = if z_old >= kernel::TINY && zn >= kernel::TINY {
+                    (zn / z_old).ln() + pre_k
+                } else {
+                    let l_old = ln_old(&self.z, &self.lz);
+                    let l_new = l.unwrap_or_else(|| zn.ln());
+                    l_new - (l_old - pre_k)
+                };
                 self.z[k] = zn;
                 if let Some(l) = l {
                     self.lz[k] = l;
                 }
-                let g = kernel::ln_pos(&self.z, &self.lz, k) - (l_old - pre_k);
-                if !predict || !g.is_finite() {
+                if !g.is_finite() {
                     continue;
                 }
+                let eg = g.exp();
                 for (nb, later) in nbs.into_iter().zip(later) {
                     if later {
-                        let before = if stamp[nb] == sweep { pre[nb] } else { 0.0 };
-                        self.scale_ln_positive(nb, g - before);
+                        let (before, fb) = if stamp[nb] == sweep { (pre[nb], pre_f[nb]) } else { (0.0, 1.0) };
+                        self.scale_positive(nb, g - before, eg / fb);
                         pre[nb] = g;
+                        pre_f[nb] = eg;
                         stamp[nb] = sweep;
                     }
                 }
@@ -418,6 +441,21 @@ impl Field {
     }
 
     /// Multiplies a positive activity by `exp(g)`, keeping the z/lz invariant.
+    /// [`Field::scale_ln_positive`] with `f` = exp(g) given: a neuron in plain f64 whose
+    /// scaled value stays in plain f64 is multiplied, with no logarithm.
+    #[inline]
+    fn scale_positive(&mut self, k: usize, g: f64, f: f64) {
+        let v = self.z[k];
+        if v >= kernel::TINY && f.is_finite() && f > 0.0 {
+            let z = (v * f).min(self.params.b);
+            if z >= kernel::TINY {
+                self.z[k] = z;
+                return;
+            }
+        }
+        self.scale_ln_positive(k, g);
+    }
+
     fn scale_ln_positive(&mut self, k: usize, g: f64) {
         let l = kernel::ln_pos(&self.z, &self.lz, k);
         if !l.is_finite() || g == 0.0 {
