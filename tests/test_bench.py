@@ -82,6 +82,25 @@ def test_adapters_agree_on_a_map_whose_optimum_is_known():
             assert got[name] >= corner - 1e-6, name
 
 
+def test_flbbinn_falls_back_to_binn_when_its_graph_has_no_way():
+    from flbbinn import _core
+    from flbbinn.featuremap import DEFAULT_FEATURES, DEFAULT_FIELD
+
+    b = _map()
+    m = A.BenchMap("hand", "test", b)
+    p = A.Flbbinn(missions=1)
+    p.prepare(m, 0)
+    s, g = (1, 3), (5, 3)
+    assert p.plan(s, g, 0.5) and p.run_message is None
+    # a feature map with no neuron (and no local joins): no way through the graph, so
+    # BINN plans it
+    p.fmap = _core.FeatureMap.from_neurons(np.ascontiguousarray(b), [], {**DEFAULT_FIELD, "sigma": -1.5}, {**DEFAULT_FEATURES, "join_radius": 0})
+    path = p.plan(s, g, 0.5)
+    assert p.run_message == A.FALLBACK_NOTE
+    assert check_path(b, s, g, path).valid
+    assert length(path) == pytest.approx(6 + 2 * math.sqrt(2))
+
+
 def _rows(db):
     con = sqlite3.connect(db)
     n = con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]

@@ -65,6 +65,8 @@ class Planner:
     note: str = ""
     params: dict = field(default_factory=dict)
     prep_info: dict = field(default_factory=dict)
+    #: a remark on the last successful plan, stored as the run's message
+    run_message: str | None = None
 
     def available(self) -> str | None:
         """None when it can run here, else why not."""
@@ -89,19 +91,25 @@ def _needs(module: str) -> str | None:
 # ------------------------------------------------------------------ ours
 
 
+#: The message of a FLBBINN run whose feature graph had no way and BINN planned it.
+FALLBACK_NOTE = "fell back to BINN (no way through the feature graph)"
+
+
 class Flbbinn(Planner):
     """Feature-matrix planning (Algorithm 3) after learning from `missions` seeded
     random BINN missions on the map (steady fields), with the safety landscape at
     sigma = -1.5 (no ring: the same point-robot clearance as the other planners)."""
 
     def __init__(self, missions: int = 8, sigma: float = -1.5):
-        super().__init__("flbbinn", "feature matrix after K random BINN missions; sigma = -1.5 (no safety ring, point robot)", {"missions": missions, "sigma": sigma})
+        super().__init__("flbbinn", "feature matrix after K random BINN missions, parts joined where they touch; BINN when the graph has no way; sigma = -1.5 (no safety ring, point robot)", {"missions": missions, "sigma": sigma, "fallback": "binn"})
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
         from ..featuremap import learn_random
         from ..maps import OccupancyMap
 
         self.map = m
+        self._binn = Binn()
+        self._binn.map = m
         grid = OccupancyMap.from_blocked(m.blocked, 1.0, (0.0, 0.0), m.name)
         self.fmap = learn_random(grid, 0.0, missions=self.params["missions"], seed=seed, field={"sigma": self.params["sigma"]})
         # the feature graph's all-pairs tables are part of preprocessing, not of a query
@@ -113,7 +121,12 @@ class Flbbinn(Planner):
             wps, _, _ = self.fmap.plan(tuple(start), tuple(goal))
         except PlanningError as e:
             kind = {"StartBlockedError": "start_blocked", "GoalBlockedError": "goal_blocked"}.get(type(e).__name__, "no_path")
-            raise PlanFailed(kind, str(e)) from None
+            if kind != "no_path":
+                raise PlanFailed(kind, str(e)) from None
+            # as the paper's robots do: no way through the feature graph, so BINN
+            # climbs the goal's field (its solve counts in this query's time)
+            self.run_message = FALLBACK_NOTE
+            return self._binn.plan(start, goal, budget_s)
         return [(float(i), float(j)) for i, j in wps]
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import db as dbm
+from .adapters import FALLBACK_NOTE
 
 NOT_RUN = ("too_large",)
 
@@ -21,7 +22,7 @@ def _runs(con, exp_id: int) -> list[dict]:
     cur = con.execute(
         """SELECT p.name AS planner, m.name AS map, m.kind, m.width, m.height, m.free_cells,
                   q.id AS query, q.optimal_length, r.success, r.valid, r.failure, r.length,
-                  r.ratio_optimal, r.ratio_reference, r.plan_time_s, r.peak_rss_mb
+                  r.ratio_optimal, r.ratio_reference, r.plan_time_s, r.peak_rss_mb, r.message
            FROM runs r JOIN planners p ON p.id = r.planner_id JOIN queries q ON q.id = r.query_id
            JOIN maps m ON m.id = q.map_id WHERE r.experiment_id = ? ORDER BY m.name, p.name, q.id""",
         (exp_id,),
@@ -54,7 +55,7 @@ def summarise(runs: list[dict]) -> dict:
     """Per planner: counts, median ratios, median planning time."""
     out: dict = {}
     for r in runs:
-        s = out.setdefault(r["planner"], {"n": 0, "ran": 0, "success": 0, "invalid": 0, "ratio_opt": [], "ratio_ref": [], "time": [], "failures": {}})
+        s = out.setdefault(r["planner"], {"n": 0, "ran": 0, "success": 0, "invalid": 0, "ratio_opt": [], "ratio_ref": [], "time": [], "failures": {}, "fallback": 0, "feature_time": []})
         s["n"] += 1
         if r["failure"]:
             s["failures"][r["failure"]] = s["failures"].get(r["failure"], 0) + 1
@@ -64,6 +65,10 @@ def summarise(runs: list[dict]) -> dict:
         s["success"] += r["success"]
         s["invalid"] += r["failure"] == "invalid"
         s["time"].append(r["plan_time_s"])
+        fell_back = r["success"] and r.get("message") == FALLBACK_NOTE
+        s["fallback"] += fell_back
+        if not fell_back:
+            s["feature_time"].append(r["plan_time_s"])
         if r["success"]:
             s["ratio_opt"].append(r["ratio_optimal"])
             s["ratio_ref"].append(r["ratio_reference"])
@@ -136,6 +141,8 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     for p in planners:
         s = summ[p]
         fails = ", ".join(f"{k} {v}" for k, v in sorted(s["failures"].items())) or "–"
+        if s["fallback"]:
+            fails += f" (and {s['fallback']} planned by the BINN fallback)"
         a(f"| {p} | {s['ran']} | {s['success']}/{s['ran']} | {fails} | {_f(_med(s['ratio_opt']))} | {_f(_med(s['ratio_ref']))} | "
           f"{_f(_med(s['time']) * 1e3 if _med(s['time']) is not None else None, '{:.3g} ms')} | {notes.get(p, '')} |")
     a("")

@@ -140,8 +140,10 @@ def _child(db_path: str, exp_id: int, planner: Planner, pid: int, m: BenchMap, m
         if err is not None:
             fail, msg = "error", f"preparation failed: {err}"
         else:
+            planner.run_message = None
             try:
                 path = planner.plan(q.start, q.goal, budget_s)
+                msg = planner.run_message
             except PlanFailed as e:
                 fail, msg = e.kind, str(e)
             except Exception as e:  # noqa: BLE001
