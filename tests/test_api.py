@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import flbbinn
-from conftest import SCENARIOS
+from conftest import SCENARIOS, needs_shared
 from flbbinn.errors import OutOfMapError, ParameterError
 
 
@@ -25,6 +25,29 @@ def test_field_from_python_bounds_and_steady_state():
     assert a[4, 3] == a.max() and (a[blocked] < 0).all()
     lp = f.ln_positive()
     assert np.isneginf(lp[blocked]).all()
+
+
+@needs_shared
+def test_a_converged_field_is_steady_far_from_its_target(maps_dir):
+    """AR0011SR, goal (392, 79): a solve that judged small activity by absolute change
+    stopped (change 1.6e-14) with a room at 1e-145 that one more step raised to 1e-54,
+    and (341, 178) looked like a local maximum. Converged now means steady everywhere,
+    and a robot climbs from there to the goal."""
+    from flbbinn.maps import load_map
+
+    b = np.ascontiguousarray(load_map(maps_dir / "movingai" / "AR0011SR.map").blocked)
+    f = flbbinn.Field(b, {"A": 10.0})
+    f.set_targets([(392, 79)])
+    assert f.solve_steady(1e-12, 100_000)["converged"]
+    assert f.residual() < 1e-9
+    before = f.ln_positive()
+    f.step(1e9)  # one synchronous step to the steady value of every neuron
+    after = f.ln_positive()
+    ok = np.isfinite(before)
+    assert (np.isfinite(after) == ok).all()
+    assert np.max(np.abs(after[ok] - before[ok]) / np.maximum(np.abs(before[ok]), 1)) < 1e-9
+    cells, reached = f.climb((341, 178))
+    assert reached and cells[-1] == (392, 79)
 
 
 def test_core_errors_become_typed_exceptions():

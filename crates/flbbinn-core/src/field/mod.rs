@@ -291,13 +291,20 @@ impl Field {
     }
 
     /// Solves for the steady state (d zeta / dt = 0) of the current inputs from a cold
-    /// start, by Gauss-Seidel sweeps of `zeta <- zeta*` in order of 8-connected path
-    /// distance from the targets. Stops when no neuron changes by more than `tol`
-    /// (absolute, or in ln for activity below 1e-250) or after `max_sweeps`.
+    /// start, by Gauss-Seidel sweeps of `zeta <- zeta*`: for beta = 0 with targets, in
+    /// the order of a first pass that sets the neurons highest activity first
+    /// ([`Field::activity_order`]), otherwise in order of 8-connected path distance from
+    /// the targets. Stops when no neuron changes by more than `tol` (for beta = 0
+    /// relative where activity is positive; absolute where it is not, or with lateral
+    /// inhibition; relative in ln for activity below 1e-250) or after `max_sweeps`.
     pub fn solve_steady(&mut self, tol: f64, max_sweeps: usize) -> Result<SteadyReport> {
         crate::error::check_range("tol", tol, 0.0, 1.0)?;
         self.reset();
-        let order = self.sweep_order();
+        let order = if self.params.beta == 0.0 && self.input.contains(&INPUT_TARGET) {
+            self.activity_order()
+        } else {
+            self.sweep_order()
+        };
         let mut rank = vec![usize::MAX; self.z.len()];
         for (p, &k) in order.iter().enumerate() {
             rank[k] = p;
@@ -309,6 +316,7 @@ impl Field {
         let mut pre_f = vec![1.0; self.z.len()];
         let mut predict = true;
         let (pw, c) = (self.pw, self.consts);
+        let relative = self.params.beta == 0.0;
         let mut report = SteadyReport {
             sweeps: 0,
             max_change: f64::INFINITY,
@@ -357,7 +365,7 @@ impl Field {
                 let ln_old = |z: &[f64], lz: &[f64]| kernel::ln_pos(z, lz, k);
                 let l_old = if z_old.abs() < kernel::TINY { ln_old(&self.z, &self.lz) } else { f64::NAN };
                 let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
-                let d = difference(z_old, l_old - pre_k, zn, l);
+                let d = difference(z_old, l_old - pre_k, zn, l, relative);
                 change = change.max(d);
                 if !predict {
                     self.z[k] = zn;
@@ -414,6 +422,7 @@ impl Field {
         crate::error::check_range("tol", tol, 0.0, 1.0)?;
         let (x1, y1) = (hi.0.min(self.width - 1), hi.1.min(self.height - 1));
         let (pw, c) = (self.pw, self.consts);
+        let relative = self.params.beta == 0.0;
         let mut report = SteadyReport {
             sweeps: 0,
             max_change: 0.0,
@@ -426,7 +435,7 @@ impl Field {
                     let k = (j + 1) * pw + i + 1;
                     let l_old = kernel::ln_pos(&self.z, &self.lz, k);
                     let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
-                    change = change.max(difference(self.z[k], l_old, zn, l));
+                    change = change.max(difference(self.z[k], l_old, zn, l, relative));
                     self.z[k] = zn;
                     if let Some(l) = l {
                         self.lz[k] = l;
@@ -467,6 +476,97 @@ impl Field {
         if z < TINY {
             self.lz[k] = l;
         }
+    }
+
+    /// A first pass that sets every neuron, highest activity first, from the neighbours
+    /// already set (as fast marching does for travel times), and returns that order for
+    /// the Gauss-Seidel sweeps. Path distance is a poor guide to activity where a wide
+    /// room and a narrow corridor lead to the same place (activity fades about 0.4 in ln
+    /// a cell across open space and over 2 along a corridor): on AR0011SR a sweep in
+    /// path-distance order left a room at ln -170 that the corrections crossed a cell a
+    /// sweep, 232 sweeps in all. For beta = 0 only (a neuron is then raised, never
+    /// lowered, by its neighbours, so a value set from the higher ones is a lower bound).
+    fn activity_order(&mut self) -> Vec<usize> {
+        let (w, h, pw) = (self.width, self.height, self.pw);
+        let c = self.consts;
+        let n = self.z.len();
+        let mut key = vec![f64::NEG_INFINITY; n];
+        let mut done = vec![false; n];
+        let mut heap = std::collections::BinaryHeap::new();
+        let ln_of = |zn: f64, l: Option<f64>| if zn >= TINY { zn.ln() } else { l.unwrap_or(f64::NEG_INFINITY) };
+        for j in 0..h {
+            for i in 0..w {
+                let k = (j + 1) * pw + i + 1;
+                if self.input[k] == INPUT_TARGET {
+                    key[k] = f64::INFINITY;
+                    heap.push(HeapItem(f64::NEG_INFINITY, k));
+                }
+            }
+        }
+        let mut order = Vec::with_capacity(w * h);
+        while let Some(HeapItem(neg, k)) = heap.pop() {
+            if done[k] || -neg < key[k] {
+                continue;
+            }
+            done[k] = true;
+            order.push(k);
+            let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
+            self.z[k] = zn;
+            if let Some(l) = l {
+                self.lz[k] = l;
+            }
+            if self.input[k] == INPUT_INHIBIT {
+                continue;
+            }
+            let (i, j) = ((k % pw) as i64, (k / pw) as i64);
+            for &(dx, dy) in &NEIGHBORS8 {
+                let (ni, nj) = (i + dx, j + dy);
+                if ni < 1 || nj < 1 || ni > w as i64 || nj > h as i64 {
+                    continue;
+                }
+                let nk = nj as usize * pw + ni as usize;
+                if done[nk] {
+                    continue;
+                }
+                if self.input[nk] == INPUT_INHIBIT {
+                    // obstacles take their (negative) value from the set neighbours at
+                    // the end of the pass; they pass no activity on
+                    if key[nk] == f64::NEG_INFINITY {
+                        key[nk] = f64::MIN;
+                    }
+                    continue;
+                }
+                let (zt, lt) = kernel::update(&c, &self.z, &self.lz, nk, pw, self.input[nk], f64::INFINITY);
+                let kt = ln_of(zt, lt);
+                if kt > key[nk] {
+                    key[nk] = kt;
+                    heap.push(HeapItem(-kt, nk));
+                }
+            }
+        }
+        for j in 0..h {
+            for i in 0..w {
+                let k = (j + 1) * pw + i + 1;
+                if !done[k] && key[k] == f64::MIN {
+                    let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
+                    self.z[k] = zn;
+                    if let Some(l) = l {
+                        self.lz[k] = l;
+                    }
+                    done[k] = true;
+                    order.push(k);
+                }
+            }
+        }
+        for j in 0..h {
+            for i in 0..w {
+                let k = (j + 1) * pw + i + 1;
+                if !done[k] {
+                    order.push(k);
+                }
+            }
+        }
+        order
     }
 
     /// Neurons in order of path distance from the targets (then every other neuron).
@@ -574,8 +674,9 @@ impl Field {
         out
     }
 
-    /// Steady-state residual of every neuron: `|zeta - zeta*|` where either is at least
-    /// 1e-250, else `|ln zeta - ln zeta*| / |ln zeta|` (for the log-domain tail).
+    /// Steady-state residual of every neuron, measured as the solvers' change: for
+    /// beta = 0 relative `|zeta - zeta*| / max` where both are positive, else
+    /// `|zeta - zeta*|`, and `|ln zeta - ln zeta*| / |ln zeta|` in the log-domain tail.
     pub fn residual(&self) -> f64 {
         let (pw, c) = (self.pw, self.consts);
         let mut worst: f64 = 0.0;
@@ -583,7 +684,7 @@ impl Field {
             for i in 1..=self.width {
                 let k = j * pw + i;
                 let (zs, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
-                let d = difference(self.z[k], kernel::ln_pos(&self.z, &self.lz, k), zs, l);
+                let d = difference(self.z[k], kernel::ln_pos(&self.z, &self.lz, k), zs, l, self.params.beta == 0.0);
                 worst = worst.max(d);
             }
         }
@@ -614,10 +715,20 @@ impl Field {
     }
 }
 
-/// How far apart two activities are: absolute where either is at least 1e-250,
-/// otherwise the difference of their logarithms relative to their size (a log value of
-/// magnitude L carries only about L * 2.2e-16 of precision).
-fn difference(z0: f64, l0: f64, z1: f64, l1: Option<f64>) -> f64 {
+/// How far apart two activities are: with `relative` (beta = 0, where positive activity
+/// is a product of ratios and has full relative precision) relative when both are
+/// positive (the change over the larger); absolute where one is zero or negative (or,
+/// with lateral inhibition, whose differences cancel near zero, where either is at
+/// least 1e-250),
+/// otherwise (both in the log domain) the difference of their logarithms relative to
+/// their size (a log value of magnitude L carries only about L * 2.2e-16 of precision).
+/// An absolute measure for small positive activity would call a field converged whose
+/// far part is still orders of magnitude off: on AR0011SR a solve stopped at a change
+/// of 1.6e-14 with a room at 1e-145 that one more step raised to 1e-54.
+fn difference(z0: f64, l0: f64, z1: f64, l1: Option<f64>, relative: bool) -> f64 {
+    if relative && z0 > 0.0 && z1 > 0.0 && (z0 >= TINY || z1 >= TINY) {
+        return (z1 - z0).abs() / z0.max(z1);
+    }
     if z0.abs() >= TINY || z1.abs() >= TINY {
         return (z1 - z0).abs();
     }
