@@ -1162,17 +1162,10 @@ impl FeatureSet {
         ) else {
             return (vec![p], 0);
         };
-        let w = window.width();
-        let searched = w * window.height();
+        let searched = window.width() * window.height();
         let local = (p.0 - x0, p.1 - y0);
-        let d = crate::search::dijkstra::distances(&window, &[local]);
-        let mut order: Vec<usize> = (0..d.len()).filter(|&k| d[k].is_finite()).collect();
-        order.sort_by(|&a, &b| d[a].total_cmp(&d[b]).then(a.cmp(&b)));
-        let Some(k) = order.into_iter().find(|&k| sees((x0 + k % w, y0 + k / w))) else {
-            return (vec![p], searched);
-        };
-        let to = window.cell_of(k);
-        match crate::search::dijkstra::shortest_path(&window, local, to) {
+        // outward from p, stopping at the first cell that sees a neuron or `other`
+        match crate::search::dijkstra::nearest(&window, local, |c| sees((c.0 + x0, c.1 + y0))) {
             Some((path, _)) => (path.into_iter().map(|(i, j)| (i + x0, j + y0)).collect(), searched),
             None => (vec![p], searched),
         }

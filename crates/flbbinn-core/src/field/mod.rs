@@ -305,12 +305,15 @@ impl Field {
         } else {
             self.sweep_order()
         };
-        let mut rank = vec![usize::MAX; self.z.len()];
+        // u32 ranks and stamps: half the memory traffic of the sweeps' random reads
+        // (a field of 2^32 neurons is far beyond what the memory check admits)
+        assert!(self.z.len() < u32::MAX as usize, "field too large for the steady solve");
+        let mut rank = vec![u32::MAX; self.z.len()];
         for (p, &k) in order.iter().enumerate() {
-            rank[k] = p;
+            rank[k] = p as u32;
         }
         // padding cells keep rank MAX and are never scaled
-        let mut stamp = vec![usize::MAX; self.z.len()];
+        let mut stamp = vec![u32::MAX; self.z.len()];
         let mut pre: Vec<f64> = vec![0.0; self.z.len()];
         // exp(pre), so that scaling a neuron in plain f64 needs no exp
         let mut pre_f = vec![1.0; self.z.len()];
@@ -333,8 +336,9 @@ impl Field {
             // The prediction is not guaranteed to help (strong inhibition near
             // obstacles can make it overshoot); once a sweep fails to shrink the change,
             // plain Gauss-Seidel, which converges monotonically, takes over.
-            let sweep = if predict { report.sweeps } else { usize::MAX - 1 };
+            let sweep = if predict { (report.sweeps % (u32::MAX as usize - 2)) as u32 } else { u32::MAX - 1 };
             for (p, &k) in order.iter().enumerate() {
+                let p = p as u32;
                 let pre_k = if predict && stamp[k] == sweep { pre[k] } else { 0.0 };
                 let nbs = [
                     k + 1,
@@ -347,7 +351,7 @@ impl Field {
                     k - pw - 1,
                 ];
                 let input = &self.input;
-                let later: [bool; 8] = nbs.map(|nb| rank[nb] > p && rank[nb] != usize::MAX && input[nb] == INPUT_FREE);
+                let later: [bool; 8] = nbs.map(|nb| rank[nb] > p && rank[nb] != u32::MAX && input[nb] == INPUT_FREE);
                 if pre_k != 0.0 {
                     let f = pre_k.exp();
                     for (nb, later) in nbs.into_iter().zip(later) {

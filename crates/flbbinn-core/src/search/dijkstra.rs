@@ -75,6 +75,48 @@ pub fn shortest_path(grid: &Grid, start: Cell, goal: Cell) -> Option<(Vec<Cell>,
     Some((path, d0))
 }
 
+/// The shortest 8-connected path from `start` to the nearest cell that `accept` takes
+/// (ties: the lowest index), searched outward from `start` and stopped there: the path
+/// (both ends included) and its length, or `None` when no reachable cell is taken.
+pub fn nearest(grid: &Grid, start: Cell, mut accept: impl FnMut(Cell) -> bool) -> Option<(Vec<Cell>, f64)> {
+    if grid.is_blocked(start) {
+        return None;
+    }
+    let mut dist = vec![f64::INFINITY; grid.len()];
+    let mut prev = vec![usize::MAX; grid.len()];
+    let mut heap = BinaryHeap::new();
+    let s = grid.index(start);
+    dist[s] = 0.0;
+    heap.push(Item(0.0, s));
+    while let Some(Item(d, k)) = heap.pop() {
+        if d > dist[k] {
+            continue;
+        }
+        let c = grid.cell_of(k);
+        if accept(c) {
+            let path = super::walk_back(&prev, s, k).into_iter().map(|v| grid.cell_of(v)).collect();
+            return Some((path, d));
+        }
+        for &(dx, dy) in &NEIGHBORS8 {
+            if !grid.step_allowed(c, dx, dy) {
+                continue;
+            }
+            let n = grid.index(((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize));
+            let nd = d + if dx != 0 && dy != 0 {
+                std::f64::consts::SQRT_2
+            } else {
+                1.0
+            };
+            if nd < dist[n] {
+                dist[n] = nd;
+                prev[n] = k;
+                heap.push(Item(nd, n));
+            }
+        }
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -98,5 +140,25 @@ mod tests {
         g.set_blocked((0, 1), true);
         let d = distances(&g, &[(0, 0)]);
         assert!(d[g.index((1, 1))].is_infinite());
+    }
+
+    #[test]
+    fn nearest_stops_at_the_closest_accepted_cell() {
+        let mut g = Grid::new(12, 5, 1.0, (0.0, 0.0)).unwrap();
+        for j in 0..4 {
+            g.set_blocked((5, j), true);
+        }
+        // accepted: x >= 8; the way goes over the wall's top at (5, 4)
+        let (p, len) = nearest(&g, (2, 0), |c| c.0 >= 8).unwrap();
+        let d = distances(&g, &[(2, 0)]);
+        let best = (0..g.len()).filter(|&k| g.cell_of(k).0 >= 8).map(|k| d[k]).fold(f64::INFINITY, f64::min);
+        assert!((len - best).abs() < 1e-12);
+        assert_eq!(p[0], (2, 0));
+        assert!(p.last().unwrap().0 >= 8);
+        assert!(p.contains(&(5, 4)));
+        let steps: f64 = p.windows(2).map(|w| if w[0].0 != w[1].0 && w[0].1 != w[1].1 { std::f64::consts::SQRT_2 } else { 1.0 }).sum();
+        assert!((steps - len).abs() < 1e-12);
+        assert!(nearest(&g, (2, 0), |_| false).is_none());
+        assert!(nearest(&g, (5, 0), |_| true).is_none());
     }
 }
