@@ -89,6 +89,10 @@ const NONE: u32 = u32::MAX;
 /// How far (cells) a chain bridge may stray outside the box of the cells it joins.
 pub const BRIDGE_MARGIN: usize = 8;
 
+/// How many of the next vertices of a plan string pulling tries to reach from each
+/// kept one.
+pub const PULL_AHEAD: usize = 32;
+
 /// The landscape every feature check reads: the steady state of equation (7) with the
 /// obstacles as its only inputs (no target). Free space away from obstacles reads
 /// exactly 0 (collision-free), and the negative ring around obstacles is set by sigma
@@ -621,12 +625,15 @@ impl FeatureSet {
     }
 
     /// Our addition, run after learning: joins the parts of the feature graph that the
-    /// robots' trajectories left apart where the cells they represent touch. For every
-    /// two parts, the pair of 8-adjacent cells represented by one neuron of each with
-    /// the shortest way (neuron, cell, cell, neuron) becomes a bridge: a neuron at the
-    /// first cell and, unless it sees the other neuron, one at the second (adjacent
-    /// cells see each other). Pairs are taken shortest first and skipped once their
-    /// parts are joined. Returns the number of neurons added.
+    /// robots' trajectories left apart inside one free region. From every represented
+    /// cell at once, labelled with its neuron's part, a search spreads over the
+    /// non-negative cells (8-connected, no corner cutting); where two labels meet, the
+    /// way from one part's represented cell to the other's through the meeting cells is
+    /// a candidate, the shortest kept per two parts. Candidates go shortest first and are
+    /// skipped once their parts are joined; a taken one is string-pulled between the two
+    /// neurons, and its corners become feature neurons (each sees the next). Afterwards
+    /// every neuron whose region a search can walk to another's is in its part. Returns
+    /// the number of neurons added.
     pub fn connect_components(&mut self, field: &Field) -> usize {
         let n = self.slots.len();
         let mut parent: Vec<usize> = (0..n).collect();
@@ -637,82 +644,111 @@ impl FeatureSet {
             }
             v
         }
+        fn unite(parent: &mut [usize], a: usize, b: usize) {
+            let (a, b) = (root(parent, a), root(parent, b));
+            if a != b {
+                parent[a] = b;
+            }
+        }
         for g in 0..n {
             for &h in self.adj[g].keys() {
-                let (a, b) = (root(&mut parent, g), root(&mut parent, h));
-                if a != b {
-                    parent[a] = b;
-                }
+                unite(&mut parent, g, h);
             }
         }
-        // per pair of parts, the shortest touching pair of cells
         let (w, ht) = (self.width, self.height);
-        let mut best: BTreeMap<(usize, usize), (f64, Cell, Cell, usize, usize)> = BTreeMap::new();
-        for j in 0..ht {
-            for i in 0..w {
-                let r = self.rep[j * w + i];
-                if r == NONE {
-                    continue;
-                }
-                for (dx, dy) in [(1i64, 0i64), (0, 1), (1, 1), (-1, 1)] {
-                    let (ni, nj) = (i as i64 + dx, j as i64 + dy);
-                    if ni < 0 || ni >= w as i64 || nj >= ht as i64 {
-                        continue;
-                    }
-                    let (a, b) = ((i, j), (ni as usize, nj as usize));
-                    let q = self.rep[b.1 * w + b.0];
-                    if q == NONE || !cells_see_each_other(field, a, b) {
-                        continue;
-                    }
-                    let (g, h) = (r as usize, q as usize);
-                    let (cg, ch) = (root(&mut parent, g), root(&mut parent, h));
-                    if cg == ch {
-                        continue;
-                    }
-                    let (pg, ph) = (self.slots[g].expect("live"), self.slots[h].expect("live"));
-                    let len = dist(pg, a) + dist(a, b) + dist(b, ph);
-                    let key = (cg.min(ch), cg.max(ch));
-                    let cand = if cg < ch { (len, a, b, g, h) } else { (len, b, a, h, g) };
-                    match best.get(&key) {
-                        Some(o) if o.0 <= len => {}
-                        _ => {
-                            best.insert(key, cand);
-                        }
-                    }
-                }
+        if w == 0 || ht == 0 {
+            return 0;
+        }
+        let Some((grid, _)) = self.window(field, (0, 0), (w - 1, ht - 1)) else {
+            return 0;
+        };
+        // multi-source search from every represented cell, labelled by part
+        let len = w * ht;
+        let mut dist = vec![f64::INFINITY; len];
+        let mut label = vec![usize::MAX; len];
+        let mut prev = vec![usize::MAX; len];
+        let mut done = vec![false; len];
+        let mut heap = std::collections::BinaryHeap::new();
+        for k in 0..len {
+            let r = self.rep[k];
+            if r != NONE && !grid.is_blocked(grid.cell_of(k)) {
+                dist[k] = 0.0;
+                label[k] = root(&mut parent, r as usize);
+                heap.push(MinItem(0.0, k));
             }
         }
-        let mut pairs: Vec<(f64, Cell, Cell, usize, usize)> = best.into_values().collect();
-        pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
-        let mut added = 0;
-        for (_, a, b, g, h) in pairs {
-            let (cg, ch) = (root(&mut parent, g), root(&mut parent, h));
-            if cg == ch {
+        // per pair of parts: (length, the two meeting cells)
+        let mut best: BTreeMap<(usize, usize), (f64, usize, usize)> = BTreeMap::new();
+        while let Some(MinItem(d, k)) = heap.pop() {
+            if done[k] || d > dist[k] {
                 continue;
             }
-            let ia = self.add(field, a);
-            parent.push(ia);
-            added += 1;
-            if !self.adj[ia].contains_key(&h) {
-                let ib = self.add(field, b);
-                parent.push(ib);
-                added += 1;
-                debug_assert!(self.adj[ia].contains_key(&ib) && self.adj[ib].contains_key(&h));
-            }
-            // the new neurons join every neuron they see, so rebuild the parts around them
-            let new_root = root(&mut parent, cg);
-            for v in (n..self.slots.len()).chain([ch]) {
-                let rv = root(&mut parent, v);
-                parent[rv] = new_root;
-            }
-            for v in n..self.slots.len() {
-                for &u in self.adj[v].keys() {
-                    let (x, y) = (root(&mut parent, u), root(&mut parent, v));
-                    if x != y {
-                        parent[x] = y;
+            done[k] = true;
+            let c = grid.cell_of(k);
+            for &(dx, dy) in &crate::grid::NEIGHBORS8 {
+                if !grid.step_allowed(c, dx, dy) {
+                    continue;
+                }
+                let nk = grid.index(((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize));
+                let step = if dx != 0 && dy != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+                if done[nk] {
+                    if label[nk] != label[k] {
+                        let key = (label[k].min(label[nk]), label[k].max(label[nk]));
+                        let total = d + step + dist[nk];
+                        let (a, b) = if label[k] < label[nk] { (k, nk) } else { (nk, k) };
+                        if best.get(&key).is_none_or(|o| total < o.0) {
+                            best.insert(key, (total, a, b));
+                        }
                     }
+                    continue;
+                }
+                if d + step < dist[nk] {
+                    dist[nk] = d + step;
+                    label[nk] = label[k];
+                    prev[nk] = k;
+                    heap.push(MinItem(d + step, nk));
                 }
             }
+        }
+        let trace = |mut k: usize| {
+            let mut cells = vec![k];
+            while prev[k] != usize::MAX {
+                k = prev[k];
+                cells.push(k);
+            }
+            cells
+        };
+        let mut pairs: Vec<(f64, usize, usize)> = best.into_values().collect();
+        pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+        let mut added = 0;
+        for (_, a, b) in pairs {
+            let (sa, sb) = (trace(a), trace(b));
+            let (ra, rb) = (*sa.last().expect("source"), *sb.last().expect("source"));
+            let (g, h) = (self.rep[ra] as usize, self.rep[rb] as usize);
+            if g as u32 == NONE || h as u32 == NONE || root(&mut parent, g) == root(&mut parent, h) {
+                continue;
+            }
+            // neuron g, a's source .. a, b .. b's source, neuron h: each sees the next
+            let mut way = vec![self.slots[g].expect("live")];
+            way.extend(sa.iter().rev().chain(sb.iter()).map(|&k| grid.cell_of(k)));
+            way.push(self.slots[h].expect("live"));
+            let pulled = pull(field, &way);
+            for &c in &pulled[1..pulled.len() - 1] {
+                let id = match self.slots.iter().position(|&s| s == Some(c)) {
+                    Some(id) => id,
+                    None => {
+                        let id = self.add(field, c);
+                        parent.push(id);
+                        added += 1;
+                        id
+                    }
+                };
+                let nbrs: Vec<usize> = self.adj[id].keys().copied().collect();
+                for u in nbrs {
+                    unite(&mut parent, id, u);
+                }
+            }
+            debug_assert_eq!(root(&mut parent, g), root(&mut parent, h));
         }
         added
     }
@@ -1012,12 +1048,14 @@ impl FeatureSet {
             );
             nodes.extend(tail.iter().map(|&c| (c, None)));
         }
-        // String pulling: from each kept point, jump to the farthest later point it sees.
-        // Dropping a vertex whose neighbours see each other never lengthens the path.
+        // String pulling: from each kept point, jump to the farthest of the next
+        // PULL_AHEAD points it sees. Dropping a vertex whose neighbours see each other
+        // never lengthens the path. (Looking at every later point cost a sight line per
+        // pair: a 3 000-cell way through the 512 x 512 maze has a hundred vertices.)
         let mut kept = vec![0];
         let mut at = 0;
         while at + 1 < nodes.len() {
-            let next = (at + 1..nodes.len())
+            let next = (at + 1..nodes.len().min(at + 1 + PULL_AHEAD))
                 .rev()
                 .find(|&j| j == at + 1 || cells_see_each_other(field, nodes[at].0, nodes[j].0))
                 .expect("the next vertex is always visible");

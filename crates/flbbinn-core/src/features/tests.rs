@@ -426,7 +426,7 @@ fn parts(set: &FeatureSet) -> BTreeMap<usize, usize> {
 }
 
 #[test]
-fn touching_parts_of_the_feature_graph_are_joined() {
+fn parts_of_the_feature_graph_in_one_free_region_are_joined() {
     let mut joined_some = false;
     for seed in 0..12 {
         let (g, f) = world(seed);
@@ -452,6 +452,17 @@ fn touching_parts_of_the_feature_graph_are_joined() {
                     if let Some(q) = set.representative(b) {
                         assert_eq!(label[&r], label[&q], "seed {seed}: ({i}, {j}) and {b:?} in different parts");
                     }
+                }
+            }
+        }
+        // every two neurons one search can walk between (non-negative cells) share a part
+        let free = Grid::from_blocked(g.width(), g.height(), 1.0, (0.0, 0.0), (0..g.len()).map(|k| f.activity(g.cell_of(k)) < 0.0).collect()).unwrap();
+        let live = set.neurons();
+        for &(a, ca) in &live {
+            let d = dijkstra::distances(&free, &[ca]);
+            for &(b, cb) in &live {
+                if d[free.index(cb)].is_finite() {
+                    assert_eq!(label[&a], label[&b], "seed {seed}: neurons {a} and {b} share a region, not a part");
                 }
             }
         }
