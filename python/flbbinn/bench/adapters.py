@@ -101,7 +101,7 @@ class Flbbinn(Planner):
     sigma = -1.5 (no ring: the same point-robot clearance as the other planners)."""
 
     def __init__(self, missions: int = 8, sigma: float = -1.5):
-        super().__init__("flbbinn", "feature matrix after K random BINN missions, parts joined where they touch; BINN when the graph has no way; sigma = -1.5 (no safety ring, point robot)", {"missions": missions, "sigma": sigma, "fallback": "binn"})
+        super().__init__("flbbinn", "feature matrix after K random BINN missions, parts of a free region joined; BINN when the graph has no way; sigma = -1.5 (no safety ring, point robot)", {"missions": missions, "sigma": sigma, "fallback": "binn"})
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
         from ..featuremap import learn_random
