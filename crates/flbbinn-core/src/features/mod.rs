@@ -1193,19 +1193,40 @@ impl FeatureSet {
         if r == 0 || sees_a_neuron(p) {
             return (vec![p], 0);
         }
-        let Some((window, (x0, y0))) = self.window(
-            field,
-            (p.0.saturating_sub(r), p.1.saturating_sub(r)),
-            (p.0 + r, p.1 + r),
-        ) else {
-            return (vec![p], 0);
-        };
-        let searched = window.width() * window.height();
-        let local = (p.0 - x0, p.1 - y0);
-        // outward from p, stopping at the first cell that sees a neuron or `other`
-        match crate::search::dijkstra::nearest(&window, local, |c| sees((c.0 + x0, c.1 + y0))) {
-            Some((path, _)) => (path.into_iter().map(|(i, j)| (i + x0, j + y0)).collect(), searched),
-            None => (vec![p], searched),
+        // Within join_radius, the nearest cell that sees a neuron or `other`; failing
+        // that (a pocket the robots never saw into, deeper than the radius), windows of
+        // twice the size, up to the whole map, searched for a cell that sees a neuron
+        // (or `other` itself), without sight lines to `other`, which cost one walk per
+        // cell looked at.
+        let mut searched = 0;
+        let mut radius = r;
+        loop {
+            let Some((window, (x0, y0))) = self.window(
+                field,
+                (p.0.saturating_sub(radius), p.1.saturating_sub(radius)),
+                (p.0 + radius, p.1 + radius),
+            ) else {
+                return (vec![p], searched);
+            };
+            searched += window.width() * window.height();
+            let local = (p.0 - x0, p.1 - y0);
+            // outward from p, stopping at the first cell accepted
+            let found = if radius == r {
+                crate::search::dijkstra::nearest(&window, local, |c| sees((c.0 + x0, c.1 + y0)))
+            } else {
+                crate::search::dijkstra::nearest(&window, local, |c| {
+                    let c = (c.0 + x0, c.1 + y0);
+                    c == other || sees_a_neuron(c)
+                })
+            };
+            if let Some((path, _)) = found {
+                return (path.into_iter().map(|(i, j)| (i + x0, j + y0)).collect(), searched);
+            }
+            let covers = p.0 <= radius && p.1 <= radius && p.0 + radius >= self.width - 1 && p.1 + radius >= self.height - 1;
+            if covers {
+                return (vec![p], searched);
+            }
+            radius *= 2;
         }
     }
 }

@@ -477,3 +477,30 @@ fn parts_of_the_feature_graph_in_one_free_region_are_joined() {
     }
     assert!(joined_some, "no seed had parts to join: the test checks nothing");
 }
+
+#[test]
+fn an_end_deeper_in_an_unseen_pocket_than_join_radius_still_joins() {
+    // an L of corridors: along y = 2 to x = 80, then up x = 80 to y = 60
+    let mut g = Grid::new(90, 70, 1.0, (0.0, 0.0)).unwrap();
+    for j in 0..70 {
+        for i in 0..90 {
+            let corridor = ((1..=3).contains(&j) && i <= 81) || ((79..=81).contains(&i) && (1..=61).contains(&j));
+            g.set_blocked((i, j), !corridor);
+        }
+    }
+    let f = safety(&g);
+    let cells = [(2, 2)];
+    let (start, goal) = ((80, 58), (5, 2));
+    let params = FeatureParams {
+        join_radius: 10,
+        ..FeatureParams::default()
+    };
+    let set = FeatureSet::from_neurons(90, 70, params, &f, &cells).unwrap();
+    assert!(!cells_see_each_other(&f, start, (2, 2)));
+    let p = set.plan(&f, start, goal).expect("joined through growing windows");
+    assert_eq!((p.waypoints[0], *p.waypoints.last().unwrap()), (start, goal));
+    for w in p.waypoints.windows(2) {
+        assert!(cells_see_each_other(&f, w[0], w[1]), "{w:?}");
+    }
+    assert!(p.searched_cells > 21 * 21, "the first window alone cannot reach");
+}
