@@ -155,7 +155,11 @@ pub fn centres_clear(a: Cell, b: Cell, mut free: impl FnMut(Cell) -> bool) -> bo
         } else {
             (q, q + i64::from(w > 0))
         };
-        let (first, last) = if dv >= 0 { (v0 + ca - 1, v0 + fb) } else { (v0 + cb - 1, v0 + fa) };
+        let (first, last) = if dv >= 0 {
+            (v0 + ca - 1, v0 + fb)
+        } else {
+            (v0 + cb - 1, v0 + fa)
+        };
         let (from, to, step) = if dv >= 0 { (first, last, 1) } else { (last, first, -1) };
         let mut v = from;
         loop {

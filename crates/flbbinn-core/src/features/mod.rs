@@ -690,7 +690,11 @@ impl FeatureSet {
                     continue;
                 }
                 let nk = grid.index(((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize));
-                let step = if dx != 0 && dy != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+                let step = if dx != 0 && dy != 0 {
+                    std::f64::consts::SQRT_2
+                } else {
+                    1.0
+                };
                 if done[nk] {
                     if label[nk] != label[k] {
                         let key = (label[k].min(label[nk]), label[k].max(label[nk]));
@@ -1036,7 +1040,11 @@ impl FeatureSet {
         } else if cells_see_each_other(field, s, g) {
             nodes.extend(plain(&tail));
         } else {
-            let tables = if self.params.connect_nearest == 0 { self.tables() } else { None };
+            let tables = if self.params.connect_nearest == 0 {
+                self.tables()
+            } else {
+                None
+            };
             let route = match tables {
                 Some(t) => Self::route_by_table(t, field, s, g)?,
                 None => self.route_by_search(field, s, g)?,
@@ -1088,8 +1096,9 @@ impl FeatureSet {
         const HIDDEN: u8 = 2;
         let n = t.cells.len();
         // a heap, not a sort: usually only the first few are taken
-        let mut cands: std::collections::BinaryHeap<MinItem> =
-            (0..n).map(|j| MinItem(dist(s, t.cells[j]) + dist(t.cells[j], g), j)).collect();
+        let mut cands: std::collections::BinaryHeap<MinItem> = (0..n)
+            .map(|j| MinItem(dist(s, t.cells[j]) + dist(t.cells[j], g), j))
+            .collect();
         let mut h = vec![f64::INFINITY; n];
         let mut exit = vec![usize::MAX; n];
         let mut from_s = vec![UNKNOWN; n];
@@ -1101,7 +1110,11 @@ impl FeatureSet {
                 .collect();
             while let Some(MinItem(d, v)) = order.pop() {
                 if from_s[v] == UNKNOWN {
-                    from_s[v] = if cells_see_each_other(field, s, t.cells[v]) { SEEN } else { HIDDEN };
+                    from_s[v] = if cells_see_each_other(field, s, t.cells[v]) {
+                        SEEN
+                    } else {
+                        HIDDEN
+                    };
                 }
                 if from_s[v] == SEEN {
                     return Some((d, v));
@@ -1222,7 +1235,8 @@ impl FeatureSet {
             if let Some((path, _)) = found {
                 return (path.into_iter().map(|(i, j)| (i + x0, j + y0)).collect(), searched);
             }
-            let covers = p.0 <= radius && p.1 <= radius && p.0 + radius >= self.width - 1 && p.1 + radius >= self.height - 1;
+            let covers =
+                p.0 <= radius && p.1 <= radius && p.0 + radius >= self.width - 1 && p.1 + radius >= self.height - 1;
             if covers {
                 return (vec![p], searched);
             }

@@ -450,19 +450,32 @@ fn parts_of_the_feature_graph_in_one_free_region_are_joined() {
                         continue;
                     }
                     if let Some(q) = set.representative(b) {
-                        assert_eq!(label[&r], label[&q], "seed {seed}: ({i}, {j}) and {b:?} in different parts");
+                        assert_eq!(
+                            label[&r], label[&q],
+                            "seed {seed}: ({i}, {j}) and {b:?} in different parts"
+                        );
                     }
                 }
             }
         }
         // every two neurons one search can walk between (non-negative cells) share a part
-        let free = Grid::from_blocked(g.width(), g.height(), 1.0, (0.0, 0.0), (0..g.len()).map(|k| f.activity(g.cell_of(k)) < 0.0).collect()).unwrap();
+        let free = Grid::from_blocked(
+            g.width(),
+            g.height(),
+            1.0,
+            (0.0, 0.0),
+            (0..g.len()).map(|k| f.activity(g.cell_of(k)) < 0.0).collect(),
+        )
+        .unwrap();
         let live = set.neurons();
         for &(a, ca) in &live {
             let d = dijkstra::distances(&free, &[ca]);
             for &(b, cb) in &live {
                 if d[free.index(cb)].is_finite() {
-                    assert_eq!(label[&a], label[&b], "seed {seed}: neurons {a} and {b} share a region, not a part");
+                    assert_eq!(
+                        label[&a], label[&b],
+                        "seed {seed}: neurons {a} and {b} share a region, not a part"
+                    );
                 }
             }
         }

@@ -140,7 +140,11 @@ pub(crate) fn update(c: &Consts, z: &[f64], lz: &[f64], k: usize, pw: usize, inp
         let rate = c.a + se + si;
         let zs = (c.b * se - c.d * si) / rate;
         // the steady value itself for dt = inf (exp(-inf) = 0 exactly: the same value)
-        let zn = if dt == f64::INFINITY { zs } else { zs + (z_old - zs) * (-rate * dt).exp() };
+        let zn = if dt == f64::INFINITY {
+            zs
+        } else {
+            zs + (z_old - zs) * (-rate * dt).exp()
+        };
         let l = if zn < TINY {
             Some(if zn > 0.0 { zn.ln() } else { f64::NEG_INFINITY })
         } else {

@@ -336,7 +336,11 @@ impl Field {
             // The prediction is not guaranteed to help (strong inhibition near
             // obstacles can make it overshoot); once a sweep fails to shrink the change,
             // plain Gauss-Seidel, which converges monotonically, takes over.
-            let sweep = if predict { (report.sweeps % (u32::MAX as usize - 2)) as u32 } else { u32::MAX - 1 };
+            let sweep = if predict {
+                (report.sweeps % (u32::MAX as usize - 2)) as u32
+            } else {
+                u32::MAX - 1
+            };
             for (p, &k) in order.iter().enumerate() {
                 let p = p as u32;
                 let pre_k = if predict && stamp[k] == sweep { pre[k] } else { 0.0 };
@@ -367,7 +371,11 @@ impl Field {
                 // both sides of its update changes by the plain ratio.
                 let z_old = self.z[k];
                 let ln_old = |z: &[f64], lz: &[f64]| kernel::ln_pos(z, lz, k);
-                let l_old = if z_old.abs() < kernel::TINY { ln_old(&self.z, &self.lz) } else { f64::NAN };
+                let l_old = if z_old.abs() < kernel::TINY {
+                    ln_old(&self.z, &self.lz)
+                } else {
+                    f64::NAN
+                };
                 let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
                 let d = difference(z_old, l_old - pre_k, zn, l, relative);
                 change = change.max(d);
@@ -395,7 +403,11 @@ impl Field {
                 let eg = g.exp();
                 for (nb, later) in nbs.into_iter().zip(later) {
                     if later {
-                        let (before, fb) = if stamp[nb] == sweep { (pre[nb], pre_f[nb]) } else { (0.0, 1.0) };
+                        let (before, fb) = if stamp[nb] == sweep {
+                            (pre[nb], pre_f[nb])
+                        } else {
+                            (0.0, 1.0)
+                        };
                         self.scale_positive(nb, g - before, eg / fb);
                         pre[nb] = g;
                         pre_f[nb] = eg;
@@ -497,7 +509,13 @@ impl Field {
         let mut key = vec![f64::NEG_INFINITY; n];
         let mut done = vec![false; n];
         let mut heap = std::collections::BinaryHeap::new();
-        let ln_of = |zn: f64, l: Option<f64>| if zn >= TINY { zn.ln() } else { l.unwrap_or(f64::NEG_INFINITY) };
+        let ln_of = |zn: f64, l: Option<f64>| {
+            if zn >= TINY {
+                zn.ln()
+            } else {
+                l.unwrap_or(f64::NEG_INFINITY)
+            }
+        };
         for j in 0..h {
             for i in 0..w {
                 let k = (j + 1) * pw + i + 1;
@@ -688,7 +706,13 @@ impl Field {
             for i in 1..=self.width {
                 let k = j * pw + i;
                 let (zs, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
-                let d = difference(self.z[k], kernel::ln_pos(&self.z, &self.lz, k), zs, l, self.params.beta == 0.0);
+                let d = difference(
+                    self.z[k],
+                    kernel::ln_pos(&self.z, &self.lz, k),
+                    zs,
+                    l,
+                    self.params.beta == 0.0,
+                );
                 worst = worst.max(d);
             }
         }

@@ -94,7 +94,10 @@ pub fn nearest(grid: &Grid, start: Cell, mut accept: impl FnMut(Cell) -> bool) -
         }
         let c = grid.cell_of(k);
         if accept(c) {
-            let path = super::walk_back(&prev, s, k).into_iter().map(|v| grid.cell_of(v)).collect();
+            let path = super::walk_back(&prev, s, k)
+                .into_iter()
+                .map(|v| grid.cell_of(v))
+                .collect();
             return Some((path, d));
         }
         for &(dx, dy) in &NEIGHBORS8 {
@@ -151,12 +154,24 @@ mod tests {
         // accepted: x >= 8; the way goes over the wall's top at (5, 4)
         let (p, len) = nearest(&g, (2, 0), |c| c.0 >= 8).unwrap();
         let d = distances(&g, &[(2, 0)]);
-        let best = (0..g.len()).filter(|&k| g.cell_of(k).0 >= 8).map(|k| d[k]).fold(f64::INFINITY, f64::min);
+        let best = (0..g.len())
+            .filter(|&k| g.cell_of(k).0 >= 8)
+            .map(|k| d[k])
+            .fold(f64::INFINITY, f64::min);
         assert!((len - best).abs() < 1e-12);
         assert_eq!(p[0], (2, 0));
         assert!(p.last().unwrap().0 >= 8);
         assert!(p.contains(&(5, 4)));
-        let steps: f64 = p.windows(2).map(|w| if w[0].0 != w[1].0 && w[0].1 != w[1].1 { std::f64::consts::SQRT_2 } else { 1.0 }).sum();
+        let steps: f64 = p
+            .windows(2)
+            .map(|w| {
+                if w[0].0 != w[1].0 && w[0].1 != w[1].1 {
+                    std::f64::consts::SQRT_2
+                } else {
+                    1.0
+                }
+            })
+            .sum();
         assert!((steps - len).abs() < 1e-12);
         assert!(nearest(&g, (2, 0), |_| false).is_none());
         assert!(nearest(&g, (5, 0), |_| true).is_none());

@@ -686,7 +686,12 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         }
         if self.config.time.compute == ComputeModel::Steady {
             let active = self.active();
-            let fields = self.fields.iter_mut().enumerate().filter(|(c, _)| active.contains(c)).map(|(_, f)| f);
+            let fields = self
+                .fields
+                .iter_mut()
+                .enumerate()
+                .filter(|(c, _)| active.contains(c))
+                .map(|(_, f)| f);
             self.neuron_updates += solve_all_steady(fields)? * self.plan.len() as u64;
         }
         self.landscape_follows(&changed)?;
@@ -1424,4 +1429,3 @@ fn solve_all_steady<'a>(fields: impl Iterator<Item = &'a mut Field>) -> Result<u
         .collect::<Result<Vec<u64>>>()?;
     Ok(sweeps.into_iter().sum())
 }
-
