@@ -55,7 +55,7 @@ def summarise(runs: list[dict]) -> dict:
     """Per planner: counts, median ratios, median planning time."""
     out: dict = {}
     for r in runs:
-        s = out.setdefault(r["planner"], {"n": 0, "ran": 0, "success": 0, "invalid": 0, "ratio_opt": [], "ratio_ref": [], "time": [], "failures": {}, "fallback": 0, "feature_time": []})
+        s = out.setdefault(r["planner"], {"n": 0, "ran": 0, "success": 0, "invalid": 0, "ratio_opt": [], "ratio_ref": [], "time": [], "failures": {}, "fallback": 0})
         s["n"] += 1
         if r["failure"]:
             s["failures"][r["failure"]] = s["failures"].get(r["failure"], 0) + 1
@@ -65,10 +65,7 @@ def summarise(runs: list[dict]) -> dict:
         s["success"] += r["success"]
         s["invalid"] += r["failure"] == "invalid"
         s["time"].append(r["plan_time_s"])
-        fell_back = r["success"] and r.get("message") == FALLBACK_NOTE
-        s["fallback"] += fell_back
-        if not fell_back:
-            s["feature_time"].append(r["plan_time_s"])
+        s["fallback"] += bool(r["success"] and r.get("message") == FALLBACK_NOTE)
         if r["success"]:
             s["ratio_opt"].append(r["ratio_optimal"])
             s["ratio_ref"].append(r["ratio_reference"])

@@ -307,7 +307,12 @@ impl Field {
         };
         // u32 ranks and stamps: half the memory traffic of the sweeps' random reads
         // (a field of 2^32 neurons is far beyond what the memory check admits)
-        assert!(self.z.len() < u32::MAX as usize, "field too large for the steady solve");
+        if self.z.len() >= u32::MAX as usize {
+            return Err(Error::InvalidGrid(format!(
+                "{} x {} neurons: too many for the steady solve (at most 2^32)",
+                self.width, self.height
+            )));
+        }
         let mut rank = vec![u32::MAX; self.z.len()];
         for (p, &k) in order.iter().enumerate() {
             rank[k] = p as u32;
