@@ -291,6 +291,26 @@ impl Grid {
         true
     }
 
+    /// The cells one allowed step from `c` ([`Grid::step_allowed`]): their indices and
+    /// the step's length (1, or sqrt 2 for a diagonal).
+    #[inline]
+    pub fn moves(&self, c: Cell) -> impl Iterator<Item = (usize, f64)> + '_ {
+        NEIGHBORS8
+            .iter()
+            .filter(move |&&(dx, dy)| self.step_allowed(c, dx, dy))
+            .map(move |&(dx, dy)| {
+                let n = self.index(((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize));
+                (
+                    n,
+                    if dx != 0 && dy != 0 {
+                        std::f64::consts::SQRT_2
+                    } else {
+                        1.0
+                    },
+                )
+            })
+    }
+
     /// Labels of the 8-connected free regions (no corner cutting), `u32::MAX` on blocked cells.
     pub fn components(&self) -> Vec<u32> {
         let mut label = vec![u32::MAX; self.len()];
@@ -304,13 +324,10 @@ impl Grid {
             stack.push(start);
             while let Some(k) = stack.pop() {
                 let c = self.cell_of(k);
-                for &(dx, dy) in &NEIGHBORS8 {
-                    if self.step_allowed(c, dx, dy) {
-                        let n = self.index(((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize));
-                        if label[n] == u32::MAX {
-                            label[n] = next;
-                            stack.push(n);
-                        }
+                for (n, _) in self.moves(c) {
+                    if label[n] == u32::MAX {
+                        label[n] = next;
+                        stack.push(n);
                     }
                 }
             }

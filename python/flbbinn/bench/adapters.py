@@ -109,7 +109,7 @@ class Flbbinn(Planner):
 
         self.map = m
         self._binn = Binn()
-        self._binn.map = m
+        self._binn.prepare(m, seed)
         grid = OccupancyMap.from_blocked(m.blocked, 1.0, (0.0, 0.0), m.name)
         self.fmap = learn_random(grid, 0.0, missions=self.params["missions"], seed=seed, field={"sigma": self.params["sigma"]})
         # the feature graph's all-pairs tables are part of preprocessing, not of a query

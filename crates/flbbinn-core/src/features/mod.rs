@@ -684,17 +684,7 @@ impl FeatureSet {
                 continue;
             }
             done[k] = true;
-            let c = grid.cell_of(k);
-            for &(dx, dy) in &crate::grid::NEIGHBORS8 {
-                if !grid.step_allowed(c, dx, dy) {
-                    continue;
-                }
-                let nk = grid.index(((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize));
-                let step = if dx != 0 && dy != 0 {
-                    std::f64::consts::SQRT_2
-                } else {
-                    1.0
-                };
+            for (nk, step) in grid.moves(grid.cell_of(k)) {
                 if done[nk] {
                     if label[nk] != label[k] {
                         let key = (label[k].min(label[nk]), label[k].max(label[nk]));

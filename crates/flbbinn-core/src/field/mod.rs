@@ -385,10 +385,7 @@ impl Field {
                 let d = difference(z_old, l_old - pre_k, zn, l, relative);
                 change = change.max(d);
                 if !predict {
-                    self.z[k] = zn;
-                    if let Some(l) = l {
-                        self.lz[k] = l;
-                    }
+                    self.store(k, zn, l);
                     continue;
                 }
                 let g = if z_old >= kernel::TINY && zn >= kernel::TINY {
@@ -398,10 +395,7 @@ impl Field {
                     let l_new = l.unwrap_or_else(|| zn.ln());
                     l_new - (l_old - pre_k)
                 };
-                self.z[k] = zn;
-                if let Some(l) = l {
-                    self.lz[k] = l;
-                }
+                self.store(k, zn, l);
                 if !g.is_finite() {
                     continue;
                 }
@@ -457,10 +451,7 @@ impl Field {
                     let l_old = kernel::ln_pos(&self.z, &self.lz, k);
                     let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
                     change = change.max(difference(self.z[k], l_old, zn, l, relative));
-                    self.z[k] = zn;
-                    if let Some(l) = l {
-                        self.lz[k] = l;
-                    }
+                    self.store(k, zn, l);
                 }
             }
             report.sweeps += 1;
@@ -508,8 +499,7 @@ impl Field {
     /// sweep, 232 sweeps in all. For beta = 0 only (a neuron is then raised, never
     /// lowered, by its neighbours, so a value set from the higher ones is a lower bound).
     fn activity_order(&mut self) -> Vec<usize> {
-        let (w, h, pw) = (self.width, self.height, self.pw);
-        let c = self.consts;
+        let (pw, c) = (self.pw, self.consts);
         let n = self.z.len();
         let mut key = vec![f64::NEG_INFINITY; n];
         let mut done = vec![false; n];
@@ -521,16 +511,13 @@ impl Field {
                 l.unwrap_or(f64::NEG_INFINITY)
             }
         };
-        for j in 0..h {
-            for i in 0..w {
-                let k = (j + 1) * pw + i + 1;
-                if self.input[k] == INPUT_TARGET {
-                    key[k] = f64::INFINITY;
-                    heap.push(HeapItem(f64::NEG_INFINITY, k));
-                }
+        for k in self.map_indices() {
+            if self.input[k] == INPUT_TARGET {
+                key[k] = f64::INFINITY;
+                heap.push(HeapItem(f64::NEG_INFINITY, k));
             }
         }
-        let mut order = Vec::with_capacity(w * h);
+        let mut order = Vec::with_capacity(self.width * self.height);
         while let Some(HeapItem(neg, k)) = heap.pop() {
             if done[k] || -neg < key[k] {
                 continue;
@@ -538,20 +525,11 @@ impl Field {
             done[k] = true;
             order.push(k);
             let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
-            self.z[k] = zn;
-            if let Some(l) = l {
-                self.lz[k] = l;
-            }
+            self.store(k, zn, l);
             if self.input[k] == INPUT_INHIBIT {
                 continue;
             }
-            let (i, j) = ((k % pw) as i64, (k / pw) as i64);
-            for &(dx, dy) in &NEIGHBORS8 {
-                let (ni, nj) = (i + dx, j + dy);
-                if ni < 1 || nj < 1 || ni > w as i64 || nj > h as i64 {
-                    continue;
-                }
-                let nk = nj as usize * pw + ni as usize;
+            for (nk, _) in self.around(k) {
                 if done[nk] {
                     continue;
                 }
@@ -571,46 +549,28 @@ impl Field {
                 }
             }
         }
-        for j in 0..h {
-            for i in 0..w {
-                let k = (j + 1) * pw + i + 1;
-                if !done[k] && key[k] == f64::MIN {
-                    let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
-                    self.z[k] = zn;
-                    if let Some(l) = l {
-                        self.lz[k] = l;
-                    }
-                    done[k] = true;
-                    order.push(k);
-                }
-            }
+        let touched: Vec<usize> = self.map_indices().filter(|&k| !done[k] && key[k] == f64::MIN).collect();
+        for k in touched {
+            let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
+            self.store(k, zn, l);
+            done[k] = true;
+            order.push(k);
         }
-        for j in 0..h {
-            for i in 0..w {
-                let k = (j + 1) * pw + i + 1;
-                if !done[k] {
-                    order.push(k);
-                }
-            }
-        }
+        order.extend(self.map_indices().filter(|&k| !done[k]));
         order
     }
 
     /// Neurons in order of path distance from the targets (then every other neuron).
     fn sweep_order(&self) -> Vec<usize> {
-        let (w, h, pw) = (self.width, self.height, self.pw);
         let mut dist = vec![f64::INFINITY; self.z.len()];
         let mut heap = std::collections::BinaryHeap::new();
-        for j in 0..h {
-            for i in 0..w {
-                let k = (j + 1) * pw + i + 1;
-                if self.input[k] == INPUT_TARGET {
-                    dist[k] = 0.0;
-                    heap.push(HeapItem(0.0, k));
-                }
+        for k in self.map_indices() {
+            if self.input[k] == INPUT_TARGET {
+                dist[k] = 0.0;
+                heap.push(HeapItem(0.0, k));
             }
         }
-        let mut order = Vec::with_capacity(w * h);
+        let mut order = Vec::with_capacity(self.width * self.height);
         let mut seen = vec![false; self.z.len()];
         while let Some(HeapItem(d, k)) = heap.pop() {
             if seen[k] || d > dist[k] {
@@ -621,33 +581,48 @@ impl Field {
             if self.input[k] == INPUT_INHIBIT {
                 continue;
             }
-            let (i, j) = ((k % pw) as i64, (k / pw) as i64);
-            for &(dx, dy) in &NEIGHBORS8 {
-                let (ni, nj) = (i + dx, j + dy);
-                if ni < 1 || nj < 1 || ni > w as i64 || nj > h as i64 {
-                    continue;
-                }
-                let nk = nj as usize * pw + ni as usize;
-                let nd = d + if dx != 0 && dy != 0 {
-                    std::f64::consts::SQRT_2
-                } else {
-                    1.0
-                };
+            for (nk, step) in self.around(k) {
+                let nd = d + step;
                 if nd < dist[nk] {
                     dist[nk] = nd;
                     heap.push(HeapItem(nd, nk));
                 }
             }
         }
-        for j in 0..h {
-            for i in 0..w {
-                let k = (j + 1) * pw + i + 1;
-                if !seen[k] {
-                    order.push(k);
-                }
-            }
-        }
+        order.extend(self.map_indices().filter(|&k| !seen[k]));
         order
+    }
+
+    /// Padded indices of the map's neurons, row by row from the bottom.
+    fn map_indices(&self) -> impl Iterator<Item = usize> + '_ {
+        let pw = self.pw;
+        (1..=self.height).flat_map(move |j| (1..=self.width).map(move |i| j * pw + i))
+    }
+
+    /// The map neurons around padded index `k`, with the distance to each (1 or sqrt 2).
+    fn around(&self, k: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let (w, h, pw) = (self.width as i64, self.height as i64, self.pw);
+        let (i, j) = ((k % pw) as i64, (k / pw) as i64);
+        NEIGHBORS8.iter().filter_map(move |&(dx, dy)| {
+            let (ni, nj) = (i + dx, j + dy);
+            (ni >= 1 && nj >= 1 && ni <= w && nj <= h).then(|| {
+                let step = if dx != 0 && dy != 0 {
+                    std::f64::consts::SQRT_2
+                } else {
+                    1.0
+                };
+                (nj as usize * pw + ni as usize, step)
+            })
+        })
+    }
+
+    /// Stores a neuron's new state as [`kernel::update`] returns it.
+    #[inline]
+    fn store(&mut self, k: usize, zn: f64, l: Option<f64>) {
+        self.z[k] = zn;
+        if let Some(l) = l {
+            self.lz[k] = l;
+        }
     }
 
     /// The activity of a neuron (plain f64; may be 0 where the true value is below 1e-308).

@@ -5,7 +5,7 @@ use std::collections::BinaryHeap;
 
 use super::MinItem as Item;
 
-use crate::grid::{Cell, Grid, NEIGHBORS8};
+use crate::grid::{Cell, Grid};
 
 /// Path distance (in cells) from the nearest source to every cell; `inf` where
 /// unreachable or blocked.
@@ -23,17 +23,8 @@ pub fn distances(grid: &Grid, sources: &[Cell]) -> Vec<f64> {
         if d > dist[k] {
             continue;
         }
-        let c = grid.cell_of(k);
-        for &(dx, dy) in &NEIGHBORS8 {
-            if !grid.step_allowed(c, dx, dy) {
-                continue;
-            }
-            let n = grid.index(((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize));
-            let nd = d + if dx != 0 && dy != 0 {
-                std::f64::consts::SQRT_2
-            } else {
-                1.0
-            };
+        for (n, step) in grid.moves(grid.cell_of(k)) {
+            let nd = d + step;
             if nd < dist[n] {
                 dist[n] = nd;
                 heap.push(Item(nd, n));
@@ -54,19 +45,10 @@ pub fn shortest_path(grid: &Grid, start: Cell, goal: Cell) -> Option<(Vec<Cell>,
     let mut c = start;
     while c != goal {
         let mut best = (f64::INFINITY, c);
-        for &(dx, dy) in &NEIGHBORS8 {
-            if !grid.step_allowed(c, dx, dy) {
-                continue;
-            }
-            let n = ((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize);
-            let step = if dx != 0 && dy != 0 {
-                std::f64::consts::SQRT_2
-            } else {
-                1.0
-            };
-            let v = dist[grid.index(n)] + step;
+        for (n, step) in grid.moves(c) {
+            let v = dist[n] + step;
             if v < best.0 {
-                best = (v, n);
+                best = (v, grid.cell_of(n));
             }
         }
         c = best.1;
@@ -100,16 +82,8 @@ pub fn nearest(grid: &Grid, start: Cell, mut accept: impl FnMut(Cell) -> bool) -
                 .collect();
             return Some((path, d));
         }
-        for &(dx, dy) in &NEIGHBORS8 {
-            if !grid.step_allowed(c, dx, dy) {
-                continue;
-            }
-            let n = grid.index(((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize));
-            let nd = d + if dx != 0 && dy != 0 {
-                std::f64::consts::SQRT_2
-            } else {
-                1.0
-            };
+        for (n, step) in grid.moves(c) {
+            let nd = d + step;
             if nd < dist[n] {
                 dist[n] = nd;
                 prev[n] = k;
