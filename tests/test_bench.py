@@ -14,6 +14,7 @@ import time
 import numpy as np
 import pytest
 
+from conftest import SHARED, needs_shared
 from flbbinn.bench import adapters as A
 from flbbinn.bench.validate import check_path, length
 
@@ -110,10 +111,11 @@ def _rows(db):
     return n, dup, exps
 
 
+@needs_shared
 def test_bench_quick_one_row_per_run_and_a_killed_run_resumes(tmp_path):
     db = tmp_path / "b.sqlite"
-    # every planner that is installed here, as CI runs it
-    cmd = [sys.executable, "-m", "flbbinn.cli", "bench", "--quick", "--db", str(db)]
+    # every planner that is installed here, as CI runs it, on the benchmark maps
+    cmd = [sys.executable, "-m", "flbbinn.cli", "bench", "--quick", "--db", str(db), "--maps", str(SHARED / "maps")]
     planners = [p.name for p in A.all_planners() if p.available() is None]
     # kill it part-way
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
