@@ -362,6 +362,8 @@ proptest! {
         let (mut g, mut f) = world(seed);
         let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
         learn(&g, &f, &mut set, seed ^ 0x5eed, 25, |_| {});
+        // one graph per free region, as `learn_random` leaves it: more ends have a way
+        set.connect_components(&f);
         let route_len = |set: &FeatureSet, r: &[usize], a: Cell, b: Cell| {
             let mut pts = vec![a];
             pts.extend(r.iter().map(|&i| set.cell(i).unwrap()));
@@ -372,8 +374,14 @@ proptest! {
             let free: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0).collect();
             let tables = set.tables().expect("a small set keeps tables");
             let mut compared = 0;
-            for k in 0..400 {
-                let (a, b) = (free[(k * 7919 + round) % free.len()], free[(k * 104_729 + 13) % free.len()]);
+            // pairs until 40 routes were compared: after the wall some worlds keep few neurons
+            for k in 0..4000 {
+                if compared == 40 {
+                    break;
+                }
+                let n = free.len();
+                // a new pair for every k: the offset k / n moves b once a goes round
+                let (a, b) = (free[(k * 7919 + round) % n], free[(k * 104_729 + k / n + 13) % n]);
                 if cells_see_each_other(&f, a, b) {
                     continue;
                 }
