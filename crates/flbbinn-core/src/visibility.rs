@@ -184,6 +184,214 @@ pub fn centres_clear(a: Cell, b: Cell, mut free: impl FnMut(Cell) -> bool) -> bo
     true
 }
 
+/// Calls `visit` once for every cell `c` of the `width x height` map with
+/// `centres_clear(origin, c, free)` (the same test from either end: the segment is the
+/// same), in no particular order. Recursive shadowcasting in exact integer
+/// arithmetic, octant by octant: a cell's centre is in view when its slope lies in no
+/// shadow, the closed interval of slopes over which a blocked square meets the
+/// segment. The work grows with the cells in view (and the edges of their shadows),
+/// not with the map: the representation of a new feature neuron is found from it.
+pub fn visible_from(
+    origin: Cell,
+    width: usize,
+    height: usize,
+    free: impl Fn(Cell) -> bool,
+    mut visit: impl FnMut(Cell),
+) {
+    if origin.0 >= width || origin.1 >= height || !free(origin) {
+        return;
+    }
+    visit(origin);
+    let (ox, oy) = (origin.0 as i64, origin.1 as i64);
+    let (w, h) = (width as i64, height as i64);
+    for (sx, sy, swap) in [
+        (1, 1, false),
+        (1, -1, false),
+        (-1, 1, false),
+        (-1, -1, false),
+        (1, 1, true),
+        (1, -1, true),
+        (-1, 1, true),
+        (-1, -1, true),
+    ] {
+        // local (u, v), 0 <= v <= u, to map coordinates
+        let at = |u: i64, v: i64| -> Option<Cell> {
+            let (x, y) = if swap {
+                (ox + sx * v, oy + sy * u)
+            } else {
+                (ox + sx * u, oy + sy * v)
+            };
+            (x >= 0 && y >= 0 && x < w && y < h).then_some((x as usize, y as usize))
+        };
+        // a cell on an axis or a diagonal belongs to two octants: one reports it
+        let reports = |u: i64, v: i64| {
+            if v == 0 {
+                if swap {
+                    sx == 1
+                } else {
+                    sy == 1
+                }
+            } else {
+                !(v == u && swap)
+            }
+        };
+        let depth = match (swap, sx, sy) {
+            (false, 1, _) => w - 1 - ox,
+            (false, _, _) => ox,
+            (true, _, 1) => h - 1 - oy,
+            (true, _, _) => oy,
+        };
+        let mut gaps = vec![Gap {
+            lo: Slope { n: 0, d: 1 },
+            lo_open: false,
+            hi: Slope { n: 1, d: 1 },
+            hi_open: false,
+        }];
+        // square (0, 1) touches the diagonal at its corner (0.5, 0.5)
+        if at(0, 1).is_some_and(|c| !free(c)) {
+            shade(&mut gaps, Slope { n: 1, d: 1 }, Slope { n: 1, d: 0 });
+        }
+        let mut shadows: Vec<(Slope, Slope)> = Vec::new();
+        for u in 1..=depth {
+            if gaps.is_empty() {
+                break;
+            }
+            // Square (u, v) spans x in [u - 1/2, u + 1/2]: for cells beyond this column
+            // it shades slopes [(2v - 1) / (2u + 1), (2v + 1) / (2u - 1)]; only v in
+            // 0..=u+1 reach [0, 1]. The centre (u, v) has slope v / u; besides the
+            // shadows of nearer columns only the square itself and, for v = u, square
+            // (u, u - 1) (by its corner) meet the segment to it.
+            let (mut next, mut p) = (0i64, 0usize);
+            let mut below_blocked = false;
+            shadows.clear();
+            let mut run: Option<(i64, i64)> = None;
+            let close_run = |run: &mut Option<(i64, i64)>, shadows: &mut Vec<(Slope, Slope)>| {
+                if let Some((a, b)) = run.take() {
+                    shadows.push((
+                        Slope {
+                            n: 2 * a - 1,
+                            d: 2 * u + 1,
+                        },
+                        Slope {
+                            n: 2 * b + 1,
+                            d: 2 * u - 1,
+                        },
+                    ));
+                }
+            };
+            for gi in 0..gaps.len() {
+                let g = gaps[gi];
+                // the v whose square or centre can meet this gap (a superset; each v is
+                // then tested exactly)
+                let (lo, hi) = (g.lo.n as f64 / g.lo.d as f64, g.hi.n as f64 / g.hi.d as f64);
+                let v0 = (((lo * (2 * u - 1) as f64 - 1.0) / 2.0).floor() as i64 - 1)
+                    .max(next)
+                    .max(0);
+                let v1 = (((hi * (2 * u + 1) as f64 + 1.0) / 2.0).ceil() as i64 + 1).min(u + 1);
+                for v in v0..=v1 {
+                    if v > next {
+                        // a v skipped between two gaps ends the run of blocked squares
+                        close_run(&mut run, &mut shadows);
+                        below_blocked = false;
+                    }
+                    next = v + 1;
+                    let cell = at(u, v);
+                    let blocked = cell.is_some_and(|c| !free(c));
+                    if blocked {
+                        run = Some(run.map_or((v, v), |(a, _)| (a, v)));
+                    } else {
+                        close_run(&mut run, &mut shadows);
+                    }
+                    if let (Some(c), false, true) = (cell, blocked, v <= u) {
+                        let s = Slope { n: v, d: u };
+                        while p < gaps.len() && !gaps[p].below_hi(s) {
+                            p += 1;
+                        }
+                        let seen = p < gaps.len() && gaps[p].above_lo(s) && !(v == u && below_blocked);
+                        if seen && reports(u, v) {
+                            visit(c);
+                        }
+                    }
+                    below_blocked = blocked;
+                }
+            }
+            close_run(&mut run, &mut shadows);
+            for &(a, b) in &shadows {
+                shade(&mut gaps, a, b);
+            }
+        }
+    }
+}
+
+/// A slope `n / d` of the octant frame (`d = 0` with `n > 0` is +infinity), compared
+/// by cross-multiplying: exact.
+#[derive(Debug, Clone, Copy)]
+struct Slope {
+    n: i64,
+    d: i64,
+}
+
+impl Slope {
+    fn le(self, o: Slope) -> bool {
+        self.n * o.d <= o.n * self.d
+    }
+    fn lt(self, o: Slope) -> bool {
+        self.n * o.d < o.n * self.d
+    }
+    fn eq(self, o: Slope) -> bool {
+        self.n * o.d == o.n * self.d
+    }
+}
+
+/// An interval of slopes still in view, each end open or closed.
+#[derive(Debug, Clone, Copy)]
+struct Gap {
+    lo: Slope,
+    lo_open: bool,
+    hi: Slope,
+    hi_open: bool,
+}
+
+impl Gap {
+    fn nonempty(&self) -> bool {
+        self.lo.lt(self.hi) || (self.lo.eq(self.hi) && !self.lo_open && !self.hi_open)
+    }
+    fn above_lo(&self, s: Slope) -> bool {
+        self.lo.lt(s) || (!self.lo_open && self.lo.eq(s))
+    }
+    fn below_hi(&self, s: Slope) -> bool {
+        s.lt(self.hi) || (!self.hi_open && s.eq(self.hi))
+    }
+}
+
+/// Removes the closed interval `[a, b]` (a <= b) from sorted, disjoint gaps: what is
+/// left of each is its part below `a` and its part above `b`.
+fn shade(gaps: &mut Vec<Gap>, a: Slope, b: Slope) {
+    let mut out = Vec::with_capacity(gaps.len() + 1);
+    for g in gaps.drain(..) {
+        let below = if a.le(g.hi) {
+            Gap {
+                hi: a,
+                hi_open: true,
+                ..g
+            }
+        } else {
+            g
+        };
+        let above = if g.lo.le(b) {
+            Gap {
+                lo: b,
+                lo_open: true,
+                ..g
+            }
+        } else {
+            g
+        };
+        out.extend([below, above].into_iter().filter(Gap::nonempty));
+    }
+    *gaps = out;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -263,6 +471,34 @@ mod tests {
             // a blocked cell anywhere on it stops the walk
             for &(x, y) in &want {
                 prop_assert!(!centres_clear((ax, ay), (bx, by), |c| c != (x as usize, y as usize)));
+            }
+        }
+
+        #[test]
+        fn shadowcasting_sees_exactly_the_clear_centres(w in 1usize..22, h in 1usize..22, density in 0u32..60, seed in any::<u64>(), ox in 0usize..22, oy in 0usize..22) {
+            let (ox, oy) = (ox % w, oy % h);
+            let mut s = seed | 1;
+            let blocked: Vec<bool> = (0..w * h)
+                .map(|_| {
+                    s ^= s << 13;
+                    s ^= s >> 7;
+                    s ^= s << 17;
+                    (s % 100) < density as u64
+                })
+                .collect();
+            let free = |c: Cell| !blocked[c.1 * w + c.0];
+            let mut got = Vec::new();
+            visible_from((ox, oy), w, h, free, |c| got.push(c));
+            let n = got.len();
+            let got: BTreeSet<Cell> = got.into_iter().collect();
+            prop_assert_eq!(n, got.len(), "a cell reported twice");
+            let want: BTreeSet<Cell> = (0..w * h)
+                .map(|k| (k % w, k / w))
+                .filter(|&c| centres_clear(c, (ox, oy), free))
+                .collect();
+            prop_assert_eq!(&got, &want);
+            for &c in &want {
+                prop_assert!(centres_clear((ox, oy), c, free));
             }
         }
 

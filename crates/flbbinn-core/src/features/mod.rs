@@ -12,7 +12,7 @@ use crate::error::{check_range, Result};
 use crate::field::Field;
 use crate::grid::Cell;
 use crate::search::MinItem;
-use crate::visibility::cells_see_each_other;
+use crate::visibility::{cells_see_each_other, visible_from};
 
 /// Thresholds of the channels. Distances in cells, angles in radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -130,6 +130,11 @@ pub struct FeatureSet {
     /// Shortest ways between all feature neurons, built on the first plan after the
     /// set last changed (see [`FeatureSet::prepare_planning`]).
     tables: std::sync::OnceLock<Option<Tables>>,
+    /// Counts additions and landscape changes: between two, a neuron the fusion found
+    /// not replaceable stays so (removals only take seers away), and `kept[h]` holds
+    /// the count at which neuron `h` was last found so.
+    epoch: u64,
+    kept: Vec<u64>,
 }
 
 /// The feature graph's all-pairs shortest ways, over the live neurons in id order.
@@ -184,6 +189,8 @@ impl FeatureSet {
             represented: 0,
             free: std::sync::atomic::AtomicUsize::new(usize::MAX),
             tables: std::sync::OnceLock::new(),
+            epoch: 1,
+            kept: Vec::new(),
         })
     }
 
@@ -320,6 +327,7 @@ impl FeatureSet {
 
     /// Forgets what was cached about the landscape (for when it changes).
     pub fn landscape_changed(&mut self) {
+        self.epoch += 1;
         self.free.store(usize::MAX, std::sync::atomic::Ordering::Relaxed);
     }
 
@@ -748,40 +756,42 @@ impl FeatureSet {
     }
 
     fn add(&mut self, field: &Field, cell: Cell) -> usize {
-        use rayon::prelude::*;
         self.graph_changed();
         let id = self.slots.len();
         self.slots.push(Some(cell));
         self.adj.push(BTreeMap::new());
         self.members.push(Vec::new());
+        self.kept.push(0);
+        self.epoch += 1;
+        // the cells in view of the new neuron, by shadowcasting from it (its work grows
+        // with what it sees, not with the map)
+        let w = self.width;
+        let mut seen: Vec<u32> = Vec::new();
+        visible_from(
+            cell,
+            w,
+            self.height,
+            |c| field.activity(c) >= 0.0,
+            |c| seen.push((c.1 * w + c.0) as u32),
+        );
+        seen.sort_unstable();
         for (h, c) in self.neurons() {
-            if h != id && cells_see_each_other(field, cell, c) {
+            if h != id && seen.binary_search(&((c.1 * w + c.0) as u32)).is_ok() {
                 let d = dist(cell, c);
                 self.adj[id].insert(h, d);
                 self.adj[h].insert(id, d);
             }
         }
-        // Cells for which the new neuron is nearer than their representative and visible.
-        // The distance test is cheap and comes first; the walk goes from the cell toward
-        // the neuron, so a blocked view usually stops within a few cells.
-        let (w, slots, rep) = (self.width, &self.slots, &self.rep);
-        let gained: Vec<u32> = (0..self.height)
-            .into_par_iter()
-            .flat_map_iter(|j| {
-                (0..w).filter_map(move |i| {
-                    let k = j * w + i;
-                    let c = (i, j);
-                    if field.activity(c) < 0.0 {
-                        return None;
-                    }
-                    let nearer = match rep[k] {
-                        NONE => true,
-                        r => dist(c, cell) < dist(c, slots[r as usize].expect("live representative")),
-                    };
-                    (nearer && cells_see_each_other(field, c, cell)).then_some(k as u32)
-                })
-            })
-            .collect();
+        // the cells it sees that it is nearer to than their representative
+        let (slots, rep) = (&self.slots, &self.rep);
+        seen.retain(|&k| {
+            let c = (k as usize % w, k as usize / w);
+            match rep[k as usize] {
+                NONE => true,
+                r => dist(c, cell) < dist(c, slots[r as usize].expect("live representative")),
+            }
+        });
+        let gained = seen;
         for &k in &gained {
             if self.rep[k as usize] == NONE {
                 self.represented += 1;
@@ -859,9 +869,14 @@ impl FeatureSet {
             for h in close {
                 let keeps_links =
                     !self.params.chain || self.adj[h].keys().all(|&k| k == i || self.adj[i].contains_key(&k));
-                if self.slots[h].is_some() && self.slots[i].is_some() && keeps_links && self.replaceable(field, h) {
+                if self.slots[h].is_none() || self.slots[i].is_none() || !keeps_links || self.kept[h] == self.epoch {
+                    continue;
+                }
+                if self.replaceable(field, h) {
                     self.remove(field, h);
                     removed += 1;
+                } else {
+                    self.kept[h] = self.epoch;
                 }
             }
         }
@@ -927,6 +942,8 @@ impl Clone for FeatureSet {
             represented: self.represented,
             free: std::sync::atomic::AtomicUsize::new(self.free.load(std::sync::atomic::Ordering::Relaxed)),
             tables: self.tables.clone(),
+            epoch: self.epoch,
+            kept: self.kept.clone(),
         }
     }
 }
