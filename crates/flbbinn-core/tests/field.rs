@@ -321,6 +321,38 @@ fn scattered(w: usize, h: usize, seed: u64, density: f64) -> (Grid, (usize, usiz
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
 
+    /// The steady solve (extended-range floats for beta = 0) leaves a fixed point of
+    /// the field's own update (kernel arithmetic, log domain where tiny), with random
+    /// walls, targets and decay rates; only obstacles are negative.
+    #[test]
+    fn steady_solve_is_a_fixed_point_of_the_update(w in 3usize..48, h in 3usize..48, seed in any::<u64>(), a in 1.0f64..14.0, n_targets in 1usize..4) {
+        let mut g = room(w, h);
+        let mut s = seed | 1;
+        let mut rnd = |n: usize| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s % n as u64) as usize
+        };
+        for _ in 0..(w * h / 6) {
+            g.set_blocked((rnd(w), rnd(h)), true);
+        }
+        let targets: Vec<Cell> = (0..n_targets).map(|_| (rnd(w), rnd(h))).filter(|&c| !g.is_blocked(c)).collect();
+        prop_assume!(!targets.is_empty());
+        let mut f = Field::new(&g, binn(a)).unwrap();
+        f.set_targets(&targets).unwrap();
+        let rep = f.solve_steady(1e-13, 100_000).unwrap();
+        prop_assert!(rep.converged, "{rep:?}");
+        prop_assert!(f.residual() < 1e-9, "residual {}", f.residual());
+        for j in 0..h {
+            for i in 0..w {
+                let z = f.activity((i, j));
+                prop_assert!(z <= 1.0 && z >= -1.0);
+                prop_assert_eq!(z < 0.0, g.is_blocked((i, j)), "({}, {}) {}", i, j, z);
+            }
+        }
+    }
+
     #[test]
     fn activity_stays_in_bounds_and_order_free(
         w in 3usize..24, h in 3usize..24, seed in 0u64..1000, density in 0.0f64..0.4,

@@ -885,12 +885,15 @@ impl FeatureSet {
 
     /// Whether every cell `id` represents sees some other feature neuron.
     fn replaceable(&self, field: &Field, id: usize) -> bool {
-        let others: Vec<Cell> = self
+        // nearest first: the neurons most likely to see the cells `id` represents
+        let at = self.slots[id].expect("live neuron");
+        let mut others: Vec<Cell> = self
             .neurons()
             .into_iter()
             .filter(|&(i, _)| i != id)
             .map(|(_, c)| c)
             .collect();
+        others.sort_by(|a, b| dist(*a, at).total_cmp(&dist(*b, at)));
         self.represented_by(id)
             .into_iter()
             .all(|c| others.iter().any(|&f| cells_see_each_other(field, c, f)))

@@ -94,6 +94,22 @@ impl Consts {
     }
 }
 
+/// Padded indices of the eight neighbours of `k` (row stride `pw`): the four
+/// orthogonal ones (weight mu), then the four diagonal ones (mu / sqrt 2).
+#[inline(always)]
+pub(crate) fn neighbours8(k: usize, pw: usize) -> [usize; 8] {
+    [
+        k + 1,
+        k - 1,
+        k + pw,
+        k - pw,
+        k + pw + 1,
+        k + pw - 1,
+        k - pw + 1,
+        k - pw - 1,
+    ]
+}
+
 /// Natural log of the positive part of the activity stored at `k`.
 #[inline(always)]
 pub(crate) fn ln_pos(z: &[f64], lz: &[f64], k: usize) -> f64 {

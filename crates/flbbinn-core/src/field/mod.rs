@@ -10,6 +10,7 @@
 //! * A separate steady-state solve: Gauss-Seidel sweeps of `zeta <- zeta*` in order of
 //!   path distance from the targets, from a cold (zero) start.
 
+mod excite;
 pub mod kernel;
 pub mod params;
 
@@ -300,11 +301,6 @@ impl Field {
     pub fn solve_steady(&mut self, tol: f64, max_sweeps: usize) -> Result<SteadyReport> {
         crate::error::check_range("tol", tol, 0.0, 1.0)?;
         self.reset();
-        let order = if self.params.beta == 0.0 && self.input.contains(&INPUT_TARGET) {
-            self.activity_order()
-        } else {
-            self.sweep_order()
-        };
         // u32 ranks and stamps: half the memory traffic of the sweeps' random reads
         // (a field of 2^32 neurons is far beyond what the memory check admits)
         if self.z.len() >= u32::MAX as usize {
@@ -313,6 +309,14 @@ impl Field {
                 self.width, self.height
             )));
         }
+        if self.input.contains(&INPUT_TARGET) && excite::Excitation::applies(self) {
+            return Ok(self.solve_excitation(tol, max_sweeps));
+        }
+        let order = if self.params.beta == 0.0 && self.input.contains(&INPUT_TARGET) {
+            self.activity_order()
+        } else {
+            self.sweep_order()
+        };
         let mut rank = vec![u32::MAX; self.z.len()];
         for (p, &k) in order.iter().enumerate() {
             rank[k] = p as u32;
@@ -349,16 +353,7 @@ impl Field {
             for (p, &k) in order.iter().enumerate() {
                 let p = p as u32;
                 let pre_k = if predict && stamp[k] == sweep { pre[k] } else { 0.0 };
-                let nbs = [
-                    k + 1,
-                    k - 1,
-                    k + pw,
-                    k - pw,
-                    k + pw + 1,
-                    k + pw - 1,
-                    k - pw + 1,
-                    k - pw - 1,
-                ];
+                let nbs = kernel::neighbours8(k, pw);
                 let input = &self.input;
                 let later: [bool; 8] = nbs.map(|nb| rank[nb] > p && rank[nb] != u32::MAX && input[nb] == INPUT_FREE);
                 if pre_k != 0.0 {

@@ -1,0 +1,325 @@
+//! The steady state of a field without lateral inhibition (beta = 0), in
+//! extended-range floats.
+//!
+//! Far from its targets the activity of a large field is a product of thousands of
+//! ratios below one (1e-1000 and less on a 512 x 512 maze), so the field keeps it in
+//! the log domain, where every update costs logarithms and exponentials. The steady
+//! solve needs neither: each value is held as `m * 2^e` (a mantissa in [1/2, 1) and an
+//! i32 exponent, so it never underflows), a neighbour's contribution is its mantissa
+//! scaled by a power of two built from the exponent bits, and an update is eight fused
+//! multiply-adds and one division, with full f64 precision at every magnitude.
+//!
+//! With beta = 0 the steady value of a free neuron is `B S / (A + S)`, `S` the weighted
+//! sum of its neighbours' positive activity (plus `E` at a target), and an obstacle
+//! neuron (input `-E`) stays negative, so it passes nothing on, whenever `B S_max <= D
+//! E` with `S_max` the sum of the weights times `B`; [`Excitation::applies`] checks
+//! that. Obstacles get their value from their final neighbours once, at the end.
+
+use super::kernel::{self, INPUT_FREE, INPUT_INHIBIT, INPUT_TARGET, TINY};
+use super::{Field, SteadyReport};
+use crate::search::MinItem as HeapItem;
+
+/// Exponent of [`TINY`]: 1e-250 = m 2^-830.
+const TINY_EXP: i32 = -830;
+
+/// 2^d as an f64 (0 below the normal range: such a term is below rounding next to a
+/// term of exponent 0 or more, which every sum here has).
+#[inline(always)]
+fn pow2(d: i32) -> f64 {
+    // exponent bits 0 (d = -1023) are the zero of f64
+    f64::from_bits(((d.clamp(-1023, 1023) + 1023) as u64) << 52)
+}
+
+/// The exponent of no activity: far below any other, so it drops out of maxima and
+/// its terms out of sums without a branch.
+const ZERO_E: i32 = -(1 << 29);
+
+/// `v = m * 2^e` with m in [1/2, 1), for a positive, finite `v`.
+#[inline(always)]
+fn split(v: f64) -> (f64, i32) {
+    let bits = v.to_bits();
+    let ex = ((bits >> 52) & 0x7ff) as i32;
+    if ex == 0 {
+        return split_subnormal(v);
+    }
+    (f64::from_bits((bits & !(0x7ff << 52)) | (1022 << 52)), ex - 1022)
+}
+
+#[cold]
+fn split_subnormal(v: f64) -> (f64, i32) {
+    let (m, e) = split(v * pow2(64));
+    (m, e - 64)
+}
+
+/// The steady-state solver's view of a field: its inputs and weights.
+pub(crate) struct Excitation {
+    pw: usize,
+    a: f64,
+    b: f64,
+    wo: f64,
+    wd: f64,
+    /// E = em * 2^ee
+    em: f64,
+    ee: i32,
+}
+
+impl Excitation {
+    /// Whether the shortcut holds for these parameters: no lateral inhibition, and an
+    /// obstacle's activity cannot turn positive however active its neighbours are.
+    pub(crate) fn applies(f: &Field) -> bool {
+        let p = &f.params;
+        let s_max = p.b * p.mu * (4.0 + 4.0 * std::f64::consts::FRAC_1_SQRT_2);
+        p.beta == 0.0 && p.e > 0.0 && p.b * s_max <= p.d * p.e
+    }
+
+    pub(crate) fn new(f: &Field) -> Self {
+        let (em, ee) = split(f.params.e);
+        Self {
+            pw: f.pw,
+            a: f.params.a,
+            b: f.params.b,
+            wo: f.params.mu,
+            wd: f.params.mu * std::f64::consts::FRAC_1_SQRT_2,
+            em,
+            ee,
+        }
+    }
+
+    /// The steady value of free or target neuron `k` from its neighbours' current values
+    /// (mantissa 0 for no positive activity).
+    #[inline(always)]
+    fn value(&self, v: &[(f64, i32)], k: usize, target: bool) -> (f64, i32) {
+        let pw = self.pw;
+        let nb = kernel::neighbours8(k, pw).map(|j| v[j]);
+        let mut top = if target { self.ee } else { ZERO_E };
+        for &(_, e) in &nb {
+            top = top.max(e);
+        }
+        if top == ZERO_E {
+            return (0.0, ZERO_E);
+        }
+        let term = |(m, e): (f64, i32)| m * pow2(e - top);
+        let mut t = self.wo * (term(nb[0]) + term(nb[1]) + term(nb[2]) + term(nb[3]))
+            + self.wd * (term(nb[4]) + term(nb[5]) + term(nb[6]) + term(nb[7]));
+        if target {
+            t += self.em * pow2(self.ee - top);
+        }
+        if t <= 0.0 {
+            return (0.0, ZERO_E);
+        }
+        // S = t 2^top; the value is B S / (A + S) = (B t / (A + S)) 2^top
+        let (mm, me) = split(self.b * t / (self.a + t * pow2(top)));
+        (mm, me + top)
+    }
+}
+
+/// Multiplies `(m, e)` by `(fm, fe)`, capped at B = `(bm, be)`.
+#[inline(always)]
+fn scale(v: &mut (f64, i32), fm: f64, fe: i32, b: (f64, i32)) {
+    if v.0 == 0.0 {
+        return;
+    }
+    let (nm, ne) = split(v.0 * fm);
+    let ne = ne.saturating_add(v.1).saturating_add(fe);
+    *v = if ne > b.1 || (ne == b.1 && nm > b.0) {
+        b
+    } else {
+        (nm, ne)
+    };
+}
+
+/// How much a neuron changed in a sweep, as the log domain measures it: `g = gm 2^ge`
+/// is the factor it changed by and `e` its new exponent. Down to 1e-250 the relative
+/// change `1 - exp(-|ln g|)`; below (e < -830), where a value's logarithm is what the
+/// field keeps, `|ln g|` relative to `|ln activity|`. Unbounded, so a far end still
+/// rising by orders of magnitude reads as such.
+#[inline(always)]
+fn sweep_change(gm: f64, ge: i32, e: i32) -> f64 {
+    let near = ge.abs() <= 1;
+    let g = gm * pow2(ge.clamp(-1, 1));
+    let ln_g = if near && (g - 1.0).abs() < 1e-3 {
+        // first order is plenty for a convergence test
+        (g - 1.0).abs()
+    } else {
+        (gm.ln() + ge as f64 * std::f64::consts::LN_2).abs()
+    };
+    if e < TINY_EXP {
+        ln_g / (-e as f64 * std::f64::consts::LN_2)
+    } else if ln_g < 1e-3 {
+        ln_g
+    } else {
+        -(-ln_g).exp_m1()
+    }
+}
+
+impl Field {
+    /// [`Field::solve_steady`] for a field where [`Excitation::applies`]: a first pass
+    /// sets the neurons highest activity first from the neighbours already set (as
+    /// fast marching does for travel times; a value set from the higher neighbours is a
+    /// lower bound, since neighbours only raise a neuron), then Gauss-Seidel sweeps in
+    /// that order, each neuron's later neighbours first scaled by the change its own
+    /// upstream went through. The change of a sweep is relative, at every magnitude.
+    pub(crate) fn solve_excitation(&mut self, tol: f64, max_sweeps: usize) -> SteadyReport {
+        let x = Excitation::new(self);
+        let n = self.z.len();
+        // (mantissa, exponent) side by side: a neighbour is one read
+        let mut v = vec![(0.0f64, ZERO_E); n];
+        let b = split(self.params.b);
+        let order = self.excitation_order(&x, &mut v);
+        let mut rank = vec![u32::MAX; n];
+        for (p, &k) in order.iter().enumerate() {
+            rank[k] = p as u32;
+        }
+        let pw = self.pw;
+        // per position: which neighbours come later in the order (and are free), once
+        let later: Vec<u8> = order
+            .iter()
+            .enumerate()
+            .map(|(p, &k)| {
+                kernel::neighbours8(k, pw)
+                    .iter()
+                    .enumerate()
+                    .fold(0u8, |bits, (i, &nb)| {
+                        let is_later = rank[nb] != u32::MAX && rank[nb] as usize > p && self.input[nb] == INPUT_FREE;
+                        bits | (u8::from(is_later) << i)
+                    })
+            })
+            .collect();
+        let targets: Vec<bool> = order.iter().map(|&k| self.input[k] == INPUT_TARGET).collect();
+        // the prediction applied to a neuron in the current sweep: factor and sweep stamp
+        let mut pre = vec![(1.0f64, 0i32, u32::MAX); n];
+        let mut predict = true;
+        let mut report = SteadyReport {
+            sweeps: 0,
+            max_change: if order.is_empty() { 0.0 } else { f64::INFINITY },
+            converged: order.is_empty(),
+        };
+        while !report.converged && report.sweeps < max_sweeps {
+            let sweep = if predict {
+                (report.sweeps % (u32::MAX as usize - 2)) as u32
+            } else {
+                u32::MAX - 1
+            };
+            let mut change: f64 = 0.0;
+            for (p, &k) in order.iter().enumerate() {
+                let mask = if predict { later[p] } else { 0 };
+                let (pm, pe) = if mask != 0 && pre[k].2 == sweep {
+                    (pre[k].0, pre[k].1)
+                } else {
+                    (1.0, 0)
+                };
+                if pe != 0 || pm != 1.0 {
+                    // pass the prediction on to the later neighbours not yet given one
+                    for (i, nb) in kernel::neighbours8(k, pw).into_iter().enumerate() {
+                        if mask & (1 << i) != 0 && pre[nb].2 != sweep {
+                            scale(&mut v[nb], pm, pe, b);
+                            pre[nb] = (pm, pe, sweep);
+                        }
+                    }
+                }
+                let (om, oe) = v[k];
+                let (nm, ne) = x.value(&v, k, targets[p]);
+                v[k] = (nm, ne);
+                if om == 0.0 || nm == 0.0 {
+                    change = change.max(if om == nm { 0.0 } else { 1.0 });
+                    continue;
+                }
+                // The change against the value the neuron held, prediction included: at the
+                // end of a sweep in which no neuron moved by more than `tol` each one is
+                // within `tol` of its steady value given its neighbours' (the later ones
+                // were held at their predicted values, which their updates then confirmed).
+                let (hm, he) = split(nm / om);
+                let he = he + ne - oe;
+                change = change.max(sweep_change(hm, he, ne));
+                if mask == 0 {
+                    continue;
+                }
+                // the change since the last sweep, prediction included, for the later ones
+                let (gm, ge) = split(hm * pm);
+                let ge = ge + he + pe;
+                for (i, nb) in kernel::neighbours8(k, pw).into_iter().enumerate() {
+                    if mask & (1 << i) != 0 {
+                        let (fm, fe) = if pre[nb].2 == sweep {
+                            let (q, qe) = split(gm / pre[nb].0);
+                            (q, ge - pre[nb].1 + qe)
+                        } else {
+                            (gm, ge)
+                        };
+                        scale(&mut v[nb], fm, fe, b);
+                        pre[nb] = (gm, ge, sweep);
+                    }
+                }
+            }
+            report.sweeps += 1;
+            if change >= report.max_change {
+                // the prediction stopped helping: plain Gauss-Seidel converges monotonically
+                predict = false;
+            }
+            report.max_change = change;
+            report.converged = change <= tol;
+        }
+        // back to the field's representation; obstacles take their value from the final
+        // neighbours
+        for &k in &order {
+            let (mk, ek) = v[k];
+            if mk == 0.0 {
+                continue;
+            }
+            let z = if ek >= -1021 {
+                mk * pow2(ek)
+            } else {
+                mk * pow2(ek + 600) * pow2(-600)
+            };
+            self.z[k] = z;
+            if z < TINY {
+                self.lz[k] = mk.ln() + ek as f64 * std::f64::consts::LN_2;
+            }
+        }
+        let c = self.consts;
+        let blocked: Vec<usize> = self.map_indices().filter(|&k| self.input[k] == INPUT_INHIBIT).collect();
+        for k in blocked {
+            let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, INPUT_INHIBIT, f64::INFINITY);
+            self.store(k, zn, l);
+        }
+        report
+    }
+
+    /// The first pass: free and target neurons highest activity first, each set from
+    /// its neighbours already set. Returns them in that order (neurons no target
+    /// reaches keep no activity and are left out).
+    fn excitation_order(&self, x: &Excitation, v: &mut [(f64, i32)]) -> Vec<usize> {
+        let n = self.z.len();
+        let mut key = vec![f64::NEG_INFINITY; n];
+        let mut done = vec![false; n];
+        let mut heap = std::collections::BinaryHeap::new();
+        for k in self.map_indices() {
+            if self.input[k] == INPUT_TARGET {
+                key[k] = f64::INFINITY;
+                heap.push(HeapItem(f64::NEG_INFINITY, k));
+            }
+        }
+        // m * 2^e is ordered as e + m for mantissas in [1/2, 1)
+        let order_key = |m: f64, e: i32| e as f64 + m;
+        let mut order = Vec::new();
+        while let Some(HeapItem(neg, k)) = heap.pop() {
+            if done[k] || -neg < key[k] {
+                continue;
+            }
+            done[k] = true;
+            order.push(k);
+            v[k] = x.value(v, k, self.input[k] == INPUT_TARGET);
+            for (nk, _) in self.around(k) {
+                if done[nk] || self.input[nk] == INPUT_INHIBIT {
+                    continue;
+                }
+                let (tm, te) = x.value(v, nk, self.input[nk] == INPUT_TARGET);
+                let kt = order_key(tm, te);
+                if tm > 0.0 && kt > key[nk] {
+                    key[nk] = kt;
+                    heap.push(HeapItem(-kt, nk));
+                }
+            }
+        }
+        order
+    }
+}
