@@ -89,8 +89,12 @@ impl Excitation {
     /// (mantissa 0 for no positive activity).
     #[inline(always)]
     fn value(&self, v: &[(f64, i32)], k: usize, target: bool) -> (f64, i32) {
-        let pw = self.pw;
-        let nb = kernel::neighbours8(k, pw).map(|j| v[j]);
+        self.value_of(kernel::neighbours8(k, self.pw).map(|j| v[j]), target)
+    }
+
+    /// The same from the eight neighbour values, orthogonal ones first.
+    #[inline(always)]
+    fn value_of(&self, nb: [(f64, i32); 8], target: bool) -> (f64, i32) {
         let mut top = if target { self.ee } else { ZERO_E };
         for &(_, e) in &nb {
             top = top.max(e);
@@ -113,19 +117,28 @@ impl Excitation {
     }
 }
 
-/// Multiplies `(m, e)` by `(fm, fe)`, capped at B = `(bm, be)`.
+/// `v` times `f`, capped at B = `b`.
 #[inline(always)]
-fn scale(v: &mut (f64, i32), fm: f64, fe: i32, b: (f64, i32)) {
+fn times(v: (f64, i32), f: (f64, i32), b: (f64, i32)) -> (f64, i32) {
     if v.0 == 0.0 {
-        return;
+        return v;
     }
-    let (nm, ne) = split(v.0 * fm);
-    let ne = ne.saturating_add(v.1).saturating_add(fe);
-    *v = if ne > b.1 || (ne == b.1 && nm > b.0) {
+    let (m, e) = split(v.0 * f.0);
+    let e = e.saturating_add(v.1).saturating_add(f.1);
+    if e > b.1 || (e == b.1 && m > b.0) {
         b
     } else {
-        (nm, ne)
-    };
+        (m, e)
+    }
+}
+
+/// What a neuron was given in the current sweep: its value at the start of the sweep
+/// and the factor it was scaled by.
+#[derive(Clone, Copy)]
+struct Prediction {
+    base: (f64, i32),
+    factor: (f64, i32),
+    stamp: u32,
 }
 
 /// How much a neuron changed in a sweep, as the log domain measures it: `g = gm 2^ge`
@@ -171,23 +184,38 @@ impl Field {
             rank[k] = p as u32;
         }
         let pw = self.pw;
-        // per position: which neighbours come later in the order (and are free), once
-        let later: Vec<u8> = order
-            .iter()
-            .enumerate()
-            .map(|(p, &k)| {
-                kernel::neighbours8(k, pw)
-                    .iter()
-                    .enumerate()
-                    .fold(0u8, |bits, (i, &nb)| {
-                        let is_later = rank[nb] != u32::MAX && rank[nb] as usize > p && self.input[nb] == INPUT_FREE;
-                        bits | (u8::from(is_later) << i)
-                    })
-            })
-            .collect();
+        // The sweeps run in position space: the values in sweep order, each position
+        // with the positions of its neighbours (`none` for a padding, obstacle or
+        // unreached one, which holds no activity). In activity order the neighbours of
+        // a position lie near it, so the sweeps read memory almost in sequence instead
+        // of jumping along the front of the first pass.
+        let len = order.len();
+        let none = len as u32;
+        let mut nbp: Vec<[u32; 8]> = Vec::with_capacity(len);
+        // per position: which neighbours come later in the order (and are free)
+        let mut later: Vec<u8> = Vec::with_capacity(len);
+        for (p, &k) in order.iter().enumerate() {
+            let nbs = kernel::neighbours8(k, pw).map(|nb| if rank[nb] == u32::MAX { none } else { rank[nb] });
+            let bits = nbs.iter().enumerate().fold(0u8, |bits, (i, &q)| {
+                let k = order.get(q as usize).copied();
+                let is_later = q != none && q as usize > p && k.is_some_and(|k| self.input[k] == INPUT_FREE);
+                bits | (u8::from(is_later) << i)
+            });
+            nbp.push(nbs);
+            later.push(bits);
+        }
         let targets: Vec<bool> = order.iter().map(|&k| self.input[k] == INPUT_TARGET).collect();
-        // the prediction applied to a neuron in the current sweep: factor and sweep stamp
-        let mut pre = vec![(1.0f64, 0i32, u32::MAX); n];
+        let mut vp: Vec<(f64, i32)> = order.iter().map(|&k| v[k]).collect();
+        vp.push((0.0, ZERO_E));
+        // the prediction given to a neuron in the current sweep
+        let mut pre = vec![
+            Prediction {
+                base: (0.0, ZERO_E),
+                factor: (1.0, 0),
+                stamp: u32::MAX,
+            };
+            len + 1
+        ];
         let mut predict = true;
         let mut report = SteadyReport {
             sweeps: 0,
@@ -201,25 +229,28 @@ impl Field {
                 u32::MAX - 1
             };
             let mut change: f64 = 0.0;
-            for (p, &k) in order.iter().enumerate() {
+            for p in 0..len {
+                let nbs = nbp[p];
                 let mask = if predict { later[p] } else { 0 };
-                let (pm, pe) = if mask != 0 && pre[k].2 == sweep {
-                    (pre[k].0, pre[k].1)
-                } else {
-                    (1.0, 0)
-                };
-                if pe != 0 || pm != 1.0 {
+                let stamped = mask != 0 && pre[p].stamp == sweep;
+                if stamped {
                     // pass the prediction on to the later neighbours not yet given one
-                    for (i, nb) in kernel::neighbours8(k, pw).into_iter().enumerate() {
-                        if mask & (1 << i) != 0 && pre[nb].2 != sweep {
-                            scale(&mut v[nb], pm, pe, b);
-                            pre[nb] = (pm, pe, sweep);
+                    let f = pre[p].factor;
+                    for (i, &q) in nbs.iter().enumerate() {
+                        let q = q as usize;
+                        if mask & (1 << i) != 0 && pre[q].stamp != sweep {
+                            pre[q] = Prediction {
+                                base: vp[q],
+                                factor: f,
+                                stamp: sweep,
+                            };
+                            vp[q] = times(vp[q], f, b);
                         }
                     }
                 }
-                let (om, oe) = v[k];
-                let (nm, ne) = x.value(&v, k, targets[p]);
-                v[k] = (nm, ne);
+                let (om, oe) = vp[p];
+                let (nm, ne) = x.value_of(nbs.map(|q| vp[q as usize]), targets[p]);
+                vp[p] = (nm, ne);
                 if om == 0.0 || nm == 0.0 {
                     change = change.max(if om == nm { 0.0 } else { 1.0 });
                     continue;
@@ -228,25 +259,36 @@ impl Field {
                 // end of a sweep in which no neuron moved by more than `tol` each one is
                 // within `tol` of its steady value given its neighbours' (the later ones
                 // were held at their predicted values, which their updates then confirmed).
-                let (hm, he) = split(nm / om);
-                let he = he + ne - oe;
-                change = change.max(sweep_change(hm, he, ne));
+                // A bound without division first: most neurons set no new maximum.
+                let om_at = om * pow2((oe - ne).clamp(-2, 2));
+                let diff = (nm - om_at).abs();
+                let scale_ln = if ne < TINY_EXP {
+                    -ne as f64 * std::f64::consts::LN_2
+                } else {
+                    1.0
+                };
+                if (oe - ne).abs() >= 2 || diff > change * scale_ln * nm.min(om_at) {
+                    let (hm, he) = split(nm / om);
+                    change = change.max(sweep_change(hm, he + ne - oe, ne));
+                }
                 if mask == 0 {
                     continue;
                 }
-                // the change since the last sweep, prediction included, for the later ones
-                let (gm, ge) = split(hm * pm);
-                let ge = ge + he + pe;
-                for (i, nb) in kernel::neighbours8(k, pw).into_iter().enumerate() {
+                // the later neighbours are predicted to change as this one did since the
+                // last sweep: new value / value at the start of the sweep
+                let (bm, be) = if stamped { pre[p].base } else { (om, oe) };
+                let (gm, ge) = split(nm / bm);
+                let g = (gm, ge + ne - be);
+                for (i, &q) in nbs.iter().enumerate() {
+                    let q = q as usize;
                     if mask & (1 << i) != 0 {
-                        let (fm, fe) = if pre[nb].2 == sweep {
-                            let (q, qe) = split(gm / pre[nb].0);
-                            (q, ge - pre[nb].1 + qe)
-                        } else {
-                            (gm, ge)
+                        let base = if pre[q].stamp == sweep { pre[q].base } else { vp[q] };
+                        pre[q] = Prediction {
+                            base,
+                            factor: g,
+                            stamp: sweep,
                         };
-                        scale(&mut v[nb], fm, fe, b);
-                        pre[nb] = (gm, ge, sweep);
+                        vp[q] = times(base, g, b);
                     }
                 }
             }
@@ -257,6 +299,9 @@ impl Field {
             }
             report.max_change = change;
             report.converged = change <= tol;
+        }
+        for (p, &k) in order.iter().enumerate() {
+            v[k] = vp[p];
         }
         // back to the field's representation; obstacles take their value from the final
         // neighbours
