@@ -176,3 +176,28 @@ def test_robots_follow_the_feature_matrix_in_the_simulator(learned):
     assert q["flbbinn"]["path_length_m"] <= q["binn"]["path_length_m"] + 1e-9
     with pytest.raises(ValueError, match="feature_map"):
         _core.simulate(np.zeros((5, 5), bool), 1.0, (0.0, 0.0), [{"start_m": (0.5, 0.5), "speed_mps": 1.0, "radius_m": 0.0}], [(3.5, 3.5)], plan=True)
+
+
+def test_bridging_detours_keeps_plans_clear_and_refuses_a_ratio_below_one(learned):
+    sc, fmap, d = learned
+    back, _ = featuremap.load(d / "fm.json", sc.map)
+    with pytest.raises(ValueError, match="ratio 0.5 must be"):
+        back.bridge_detours(0.5)
+    land = back.landscape()
+    free = np.argwhere(land >= 0)
+    rng = np.random.default_rng(3)
+    pairs = [(tuple(int(v) for v in free[a][::-1]), tuple(int(v) for v in free[b][::-1])) for a, b in rng.integers(len(free), size=(40, 2))]
+    before = [back.plan(a, b)[2] for a, b in pairs]
+    added = back.bridge_detours(1.0)
+    assert added > 0 and len(back.neurons) == len(fmap.neurons) + added
+    after = []
+    for a, b in pairs:
+        wps, _, length = back.plan(a, b)
+        assert wps[0] == a and wps[-1] == b
+        for (x0, y0), (x1, y1) in zip(wps, wps[1:]):
+            for t in np.linspace(0, 1, 200):
+                x, y = x0 + t * (x1 - x0), y0 + t * (y1 - y0)
+                assert land[int(round(y)), int(round(x))] >= 0
+        after.append(length)
+    # more neurons and connections: the ways through the graph get no longer overall
+    assert sum(after) <= sum(before) + 1e-9

@@ -110,7 +110,9 @@ def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: i
     on a large map waiting for activity to spread would dominate the learning time and
     change nothing the robots learn in a static world. With `connect` (our addition),
     the parts of the feature graph the trajectories left apart are then joined where
-    the cells they represent touch (`FeatureMap.connect_components`)."""
+    the cells they represent touch (`FeatureMap.connect_components`), and detours of
+    more than 1.5 x the way through touching cells are bridged
+    (`FeatureMap.bridge_detours`)."""
     rng = np.random.default_rng(seed)
     fmap = empty(grid, radius_m, field, features)
     blocked = planning_blocked(grid, radius_m)
@@ -135,4 +137,5 @@ def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: i
             progress(k + 1, missions, len(fmap.neurons), fmap.representativeness())
     if connect:
         fmap.connect_components()
+        fmap.bridge_detours()
     return fmap

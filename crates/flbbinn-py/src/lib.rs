@@ -302,6 +302,21 @@ impl FeatureMap {
         py.detach(|| set.connect_components(landscape))
     }
 
+    /// Bridges the feature graph's detours: where the cells of two neurons touch and
+    /// the graph's way between them is over `ratio` times the way through the touching
+    /// cells, that way becomes new neurons (our addition, run after learning); returns
+    /// the number of neurons added.
+    #[pyo3(signature = (ratio=1.5))]
+    fn bridge_detours(&mut self, py: Python<'_>, ratio: f64) -> PyResult<usize> {
+        if !(ratio >= 1.0 && ratio.is_finite()) {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "bridge_detours: ratio {ratio} must be a finite number >= 1"
+            )));
+        }
+        let (set, landscape) = (&mut self.set, &self.landscape);
+        Ok(py.detach(|| set.bridge_detours(landscape, ratio)))
+    }
+
     /// Builds the all-pairs shortest-way tables of the feature graph now (the first
     /// plan after a change builds them otherwise), so that it can be timed as
     /// preprocessing; returns whether plans read them (up to 2048 neurons, and with

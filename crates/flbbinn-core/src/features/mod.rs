@@ -149,6 +149,9 @@ struct Tables {
 /// all-pairs tables (n^2 entries of 12 bytes: 50 MB at 2048).
 pub const MAX_TABLE_NEURONS: usize = 2048;
 
+/// Rounds of [`FeatureSet::bridge_detours`] at most.
+pub const BRIDGE_ROUNDS: usize = 8;
+
 fn dist(a: Cell, b: Cell) -> f64 {
     ((a.0 as f64 - b.0 as f64).powi(2) + (a.1 as f64 - b.1 as f64).powi(2)).sqrt()
 }
@@ -753,6 +756,120 @@ impl FeatureSet {
             debug_assert_eq!(root(&mut parent, g), root(&mut parent, h));
         }
         added
+    }
+
+    /// Shortens the feature graph's detours (our addition, run after learning and
+    /// [`FeatureSet::connect_components`]): wherever the cells two feature neurons
+    /// represent touch, `g -> a -> b -> h` (a represented by g, b by h, a and b
+    /// neighbours) is a way between them; when the graph's shortest way from g to h is
+    /// more than `ratio` times as long, the way, string-pulled, becomes a chain of new
+    /// neurons. Pairs are taken in order of their detour, largest first, against the
+    /// graph as the earlier bridges left it. Returns the number of neurons added (0
+    /// when the graph is too large for all-pairs tables).
+    pub fn bridge_detours(&mut self, field: &Field, ratio: f64) -> usize {
+        // new neurons take cells over, so regions that touch change: again until none is
+        // left (or after a few rounds)
+        let mut added = 0;
+        for _ in 0..BRIDGE_ROUNDS {
+            match self.bridge_round(field, ratio) {
+                Some(0) | None => break,
+                Some(n) => added += n,
+            }
+        }
+        added
+    }
+
+    /// One round of [`FeatureSet::bridge_detours`] on the regions as they touch now;
+    /// `None` when the graph is too large for all-pairs tables.
+    fn bridge_round(&mut self, field: &Field, ratio: f64) -> Option<usize> {
+        let (w, ht) = (self.width, self.height);
+        let tables = self.tables()?;
+        let mut dense = vec![usize::MAX; self.slots.len()];
+        for (v, &id) in tables.ids.iter().enumerate() {
+            dense[id] = v;
+        }
+        // the shortest meeting of every two touching regions: (way length, a, b)
+        let mut best: BTreeMap<(usize, usize), (f64, Cell, Cell)> = BTreeMap::new();
+        for j in 0..ht {
+            for i in 0..w {
+                let ra = self.rep[j * w + i];
+                if ra == NONE {
+                    continue;
+                }
+                for &(dx, dy) in &[(1i64, 0i64), (0, 1), (1, 1), (1, -1)] {
+                    let (x, y) = (i as i64 + dx, j as i64 + dy);
+                    if x < 0 || y < 0 || x >= w as i64 || y >= ht as i64 {
+                        continue;
+                    }
+                    let (a, b) = ((i, j), (x as usize, y as usize));
+                    let rb = self.rep[b.1 * w + b.0];
+                    if rb == NONE || rb == ra || !cells_see_each_other(field, a, b) {
+                        continue;
+                    }
+                    let (g, h) = (ra as usize, rb as usize);
+                    let (cg, ch) = (self.slots[g].expect("live"), self.slots[h].expect("live"));
+                    let len = dist(cg, a) + dist(a, b) + dist(b, ch);
+                    let key = (g.min(h), g.max(h));
+                    let (a, b) = if g < h { (a, b) } else { (b, a) };
+                    if best.get(&key).is_none_or(|o| len < o.0) {
+                        best.insert(key, (len, a, b));
+                    }
+                }
+            }
+        }
+        let mut detours: Vec<(f64, usize, usize, Cell, Cell)> = best
+            .into_iter()
+            .filter_map(|((g, h), (len, a, b))| {
+                let d = tables.paths.to(dense[h])[dense[g]];
+                (d > ratio * len).then_some((d / len, g, h, a, b))
+            })
+            .collect();
+        detours.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+        let mut added = 0;
+        for (_, g, h, a, b) in detours {
+            let (cg, ch) = (self.slots[g].expect("live"), self.slots[h].expect("live"));
+            let len = dist(cg, a) + dist(a, b) + dist(b, ch);
+            // an earlier bridge may have shortened this one already
+            if self.graph_distance_within(g, h, ratio * len) {
+                continue;
+            }
+            let pulled = pull(field, &[cg, a, b, ch]);
+            for &c in &pulled[1..pulled.len() - 1] {
+                if !self.slots.contains(&Some(c)) {
+                    self.add(field, c);
+                    added += 1;
+                }
+            }
+        }
+        Some(added)
+    }
+
+    /// Whether the feature graph joins `g` and `h` by a way no longer than `limit`
+    /// (Dijkstra from `g`, stopped at `h` or beyond `limit`).
+    fn graph_distance_within(&self, g: usize, h: usize, limit: f64) -> bool {
+        let mut best = BTreeMap::new();
+        let mut heap = std::collections::BinaryHeap::new();
+        best.insert(g, 0.0);
+        heap.push(MinItem(0.0, g));
+        while let Some(MinItem(d, v)) = heap.pop() {
+            if d > limit {
+                return false;
+            }
+            if v == h {
+                return true;
+            }
+            if best.get(&v).is_some_and(|&b| d > b) {
+                continue;
+            }
+            for (&u, &w) in &self.adj[v] {
+                let nd = d + w;
+                if best.get(&u).is_none_or(|&b| nd < b) {
+                    best.insert(u, nd);
+                    heap.push(MinItem(nd, u));
+                }
+            }
+        }
+        false
     }
 
     fn add(&mut self, field: &Field, cell: Cell) -> usize {

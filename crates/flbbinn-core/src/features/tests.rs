@@ -525,3 +525,76 @@ fn an_end_deeper_in_an_unseen_pocket_than_join_radius_still_joins() {
     }
     assert!(p.searched_cells > 21 * 21, "the first window alone cannot reach");
 }
+
+/// Shortest ways over the feature graph between all live neurons (the all-pairs
+/// tables' search, itself tested against Floyd-Warshall).
+fn graph_distances(set: &FeatureSet) -> BTreeMap<(usize, usize), f64> {
+    let ids: Vec<usize> = set.neurons().into_iter().map(|(id, _)| id).collect();
+    let at = |id: usize| ids.iter().position(|&x| x == id).unwrap();
+    let adj: Vec<Vec<(usize, f64)>> = ids
+        .iter()
+        .map(|&g| set.edges(g).map(|(h, w)| (at(h), w)).collect())
+        .collect();
+    let all = crate::search::graph::AllPairs::new(&adj);
+    let mut out = BTreeMap::new();
+    for (b, &h) in ids.iter().enumerate() {
+        for (a, &g) in ids.iter().enumerate() {
+            out.insert((g, h), all.to(b)[a]);
+        }
+    }
+    out
+}
+
+#[test]
+fn bridged_graphs_have_no_detour_between_touching_regions() {
+    let ratio = 1.5;
+    let mut bridged = 0;
+    for seed in 0..6 {
+        let (g, f) = world(seed);
+        let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+        learn(&g, &f, &mut set, seed + 3, 10, |_| {});
+        set.connect_components(&f);
+        let before = set.neurons().len();
+        let r_before = set.representativeness(&f);
+        bridged += set.bridge_detours(&f, ratio);
+        // new neurons are on non-negative cells and joined to every neuron they see
+        for (id, c) in set.neurons() {
+            assert!(f.activity(c) >= 0.0);
+            for (h, e) in set.neurons() {
+                if h != id {
+                    assert_eq!(set.edges(id).any(|(x, _)| x == h), cells_see_each_other(&f, c, e));
+                }
+            }
+        }
+        assert!(set.representativeness(&f) >= r_before);
+        assert!(set.neurons().len() >= before);
+        // every two touching regions: the graph's way is within ratio of the way
+        // through the touching cells
+        let d = graph_distances(&set);
+        let cell = |id: usize| set.cell(id).unwrap();
+        let rep = |c: Cell| set.representative(c);
+        for j in 0..g.height() {
+            for i in 0..g.width() {
+                let a = (i, j);
+                for b in [(i + 1, j), (i, j + 1), (i + 1, j + 1)] {
+                    if b.0 >= g.width() || b.1 >= g.height() || !cells_see_each_other(&f, a, b) {
+                        continue;
+                    }
+                    let (Some(ra), Some(rb)) = (rep(a), rep(b)) else {
+                        continue;
+                    };
+                    if ra == rb {
+                        continue;
+                    }
+                    let way = dist(cell(ra), a) + dist(a, b) + dist(b, cell(rb));
+                    let dg = d[&(ra, rb)];
+                    assert!(
+                        dg <= ratio * way + 1e-9,
+                        "seed {seed}: {ra} -> {rb}: graph {dg}, through {a:?} {b:?} {way}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(bridged > 0, "no world needed a bridge: the test shows nothing");
+}
