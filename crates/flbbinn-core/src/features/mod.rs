@@ -1187,12 +1187,19 @@ impl FeatureSet {
         // PULL_AHEAD points it sees. Dropping a vertex whose neighbours see each other
         // never lengthens the path. (Looking at every later point cost a sight line per
         // pair: a 3 000-cell way through the 512 x 512 maze has a hundred vertices.)
+        // Two feature neurons see each other exactly when the feature matrix connects
+        // them (kept so through every change), so between two of the route's neurons the
+        // answer is a lookup; only the ends' cells walk sight lines.
+        let sees = |a: usize, b: usize| match (nodes[a].1, nodes[b].1) {
+            (Some(i), Some(h)) => self.adj[i].contains_key(&h),
+            _ => cells_see_each_other(field, nodes[a].0, nodes[b].0),
+        };
         let mut kept = vec![0];
         let mut at = 0;
         while at + 1 < nodes.len() {
             let next = (at + 1..nodes.len().min(at + 1 + PULL_AHEAD))
                 .rev()
-                .find(|&j| j == at + 1 || cells_see_each_other(field, nodes[at].0, nodes[j].0))
+                .find(|&j| j == at + 1 || sees(at, j))
                 .expect("the next vertex is always visible");
             kept.push(next);
             at = next;
