@@ -207,11 +207,17 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     # plots
     plt = _mpl()
     figs = []
-    def per_kind(file: str, value, keep, title: str, log: bool = False, ylabel: str | None = None, one: bool = False) -> None:
+    def per_kind(file: str, value, keep, title: str, log: bool = False, ylabel: str | None = None, one: bool = False, empty_note: str = "no runs") -> None:
         """One box plot a map kind of `value(run)` per planner over the runs `keep` takes."""
         fig, axes = plt.subplots(1, len(kinds), figsize=(5.5 * len(kinds), 4.2), squeeze=False)
         for ax, kind in zip(axes[0], kinds):
             data = [[v for r in runs if r["planner"] == p and r["kind"] == kind and keep(r) for v in [value(r)] if v == v] for p in planners]
+            ax.set_title(f"{kind} maps: {title}", fontsize=9)
+            if not any(data):
+                ax.text(0.5, 0.5, empty_note, ha="center", va="center", wrap=True, fontsize=9, transform=ax.transAxes)
+                ax.set_xticks([])
+                ax.set_yticks([])
+                continue
             ax.boxplot([d or [np.nan] for d in data], tick_labels=planners)
             if one:
                 ax.axhline(1.0, color="k", lw=0.8, ls=":")
@@ -219,7 +225,6 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
                 ax.set_yscale("log")
             if ylabel:
                 ax.set_ylabel(ylabel)
-            ax.set_title(f"{kind} maps: {title}", fontsize=9)
             ax.tick_params(axis="x", labelrotation=45, labelsize=8)
         fig.tight_layout()
         fig.savefig(out / file, dpi=100)
@@ -231,7 +236,9 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
         lambda r: r["ratio_reference"] if r["ratio_reference"] else (r["ratio_optimal"] or np.nan),
         lambda r: r["success"],
         "length / any-angle reference (else / .scen optimum)",
+        log=True,
         one=True,
+        empty_note="no reference length on these maps:\nno .scen optimum, and the any-angle\nreference runs up to 20 000 free cells",
     )
     per_kind("planning-time.png", lambda r: r["plan_time_s"] * 1e3, lambda r: r["failure"] not in NOT_RUN, "planning time per query", log=True, ylabel="planning time (ms)")
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
