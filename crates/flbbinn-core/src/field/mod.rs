@@ -7,8 +7,9 @@
 //!   the previous state, so results never depend on cell order or thread count.
 //! * Mixed linear/log arithmetic (see [`kernel`]) keeps the order of activity exact
 //!   where plain f64 would flush it to zero (A = 10 falls by 1e-65 across 70 cells).
-//! * A separate steady-state solve: Gauss-Seidel sweeps of `zeta <- zeta*` in order of
-//!   path distance from the targets, from a cold (zero) start.
+//! * A separate steady-state solve from a cold (zero) start: Gauss-Seidel sweeps of
+//!   `zeta <- zeta*`, in activity order and in extended-range floats for beta = 0
+//!   (`field/excite.rs`), otherwise in order of path distance from the targets.
 
 mod excite;
 pub mod kernel;
@@ -293,9 +294,9 @@ impl Field {
 
     /// Solves for the steady state (d zeta / dt = 0) of the current inputs from a cold
     /// start, by Gauss-Seidel sweeps of `zeta <- zeta*`: for beta = 0 with targets, in
-    /// the order of a first pass that sets the neurons highest activity first
-    /// ([`Field::activity_order`]), otherwise in order of 8-connected path distance from
-    /// the targets. Stops when no neuron changes by more than `tol` (for beta = 0
+    /// the order of a first pass that sets the neurons highest activity first (in
+    /// extended-range floats where obstacles cannot turn positive, `field/excite.rs`),
+    /// otherwise in order of 8-connected path distance from the targets. Stops when no neuron changes by more than `tol` (for beta = 0
     /// relative where activity is positive; absolute where it is not, or with lateral
     /// inhibition; relative in ln for activity below 1e-250) or after `max_sweeps`.
     pub fn solve_steady(&mut self, tol: f64, max_sweeps: usize) -> Result<SteadyReport> {
