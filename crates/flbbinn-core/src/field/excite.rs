@@ -143,9 +143,9 @@ struct Prediction {
 
 /// How much a neuron changed in a sweep, as the log domain measures it: `g = gm 2^ge`
 /// is the factor it changed by and `e` its new exponent. Down to 1e-250 the relative
-/// change `1 - exp(-|ln g|)`; below (e < -830), where a value's logarithm is what the
-/// field keeps, `|ln g|` relative to `|ln activity|`. Unbounded, so a far end still
-/// rising by orders of magnitude reads as such.
+/// change `1 - exp(-|ln g|)` (at most 1); below (e < -830), where a value's logarithm is
+/// what the field keeps, `|ln g|` relative to `|ln activity|`, unbounded, so a far end
+/// still rising by orders of magnitude reads as such.
 #[inline(always)]
 fn sweep_change(gm: f64, ge: i32, e: i32) -> f64 {
     let near = ge.abs() <= 1;
@@ -300,13 +300,9 @@ impl Field {
             report.max_change = change;
             report.converged = change <= tol;
         }
-        for (p, &k) in order.iter().enumerate() {
-            v[k] = vp[p];
-        }
         // back to the field's representation; obstacles take their value from the final
         // neighbours
-        for &k in &order {
-            let (mk, ek) = v[k];
+        for (&k, &(mk, ek)) in order.iter().zip(&vp) {
             if mk == 0.0 {
                 continue;
             }

@@ -296,9 +296,10 @@ impl Field {
     /// start, by Gauss-Seidel sweeps of `zeta <- zeta*`: for beta = 0 with targets, in
     /// the order of a first pass that sets the neurons highest activity first (in
     /// extended-range floats where obstacles cannot turn positive, `field/excite.rs`),
-    /// otherwise in order of 8-connected path distance from the targets. Stops when no neuron changes by more than `tol` (for beta = 0
-    /// relative where activity is positive; absolute where it is not, or with lateral
-    /// inhibition; relative in ln for activity below 1e-250) or after `max_sweeps`.
+    /// otherwise in order of 8-connected path distance from the targets. Stops when no
+    /// neuron changes by more than `tol` (for beta = 0 relative where activity is
+    /// positive; absolute where it is not, or with lateral inhibition; relative in ln
+    /// for activity below 1e-250) or after `max_sweeps`.
     pub fn solve_steady(&mut self, tol: f64, max_sweeps: usize) -> Result<SteadyReport> {
         crate::error::check_range("tol", tol, 0.0, 1.0)?;
         self.reset();
