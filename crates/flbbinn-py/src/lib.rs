@@ -322,8 +322,8 @@ impl FeatureMap {
     /// preprocessing; returns whether plans read them (up to 2048 neurons, and with
     /// connect_nearest = 0).
     fn prepare_planning(&self, py: Python<'_>) -> bool {
-        let set = &self.set;
-        py.detach(|| set.prepare_planning())
+        let (set, landscape) = (&self.set, &self.landscape);
+        py.detach(|| set.prepare_planning(landscape))
     }
 
     /// Cells represented by a feature neuron.

@@ -130,6 +130,12 @@ pub struct FeatureSet {
     /// Shortest ways between all feature neurons, built on the first plan after the
     /// set last changed (see [`FeatureSet::prepare_planning`]).
     tables: std::sync::OnceLock<Option<Tables>>,
+    /// For every cell, the feature neurons it sees (see [`Sight`]), built with the
+    /// tables by the first plan of a static set or by [`FeatureSet::prepare_planning`].
+    sight: std::sync::OnceLock<Option<Sight>>,
+    /// Whether a plan builds [`Sight`] itself: true until the landscape first changes
+    /// (a world that keeps changing would rebuild it after every change).
+    sight_auto: bool,
     /// Counts additions and landscape changes: between two, a neuron the fusion found
     /// not replaceable stays so (removals only take seers away), and `kept[h]` holds
     /// the count at which neuron `h` was last found so.
@@ -144,6 +150,132 @@ struct Tables {
     cells: Vec<Cell>,
     paths: crate::search::graph::AllPairs,
 }
+
+/// Which feature neurons every cell sees, as compressed rows: the cells of index
+/// `k = j * width + i` own `neurons[offsets[k]..offsets[k + 1]]`, dense indices of
+/// [`Tables`] in increasing order. Found by shadowcasting from each neuron (the same
+/// test as a sight line, [`visible_from`]), so a plan's ends find their neurons by
+/// reading a row instead of walking a sight line to every candidate.
+/// With them, for every cell that sees no neuron, the first step of its shortest
+/// 8-connected way to the nearest cell that does (an index into
+/// [`crate::grid::NEIGHBORS8`], [`STAY`] where no such way exists), so that a plan's end
+/// in a place the robots never saw into walks to the graph instead of searching.
+#[derive(Debug, Clone)]
+struct Sight {
+    offsets: Vec<u32>,
+    neurons: Vec<u16>,
+    toward: Vec<u8>,
+}
+
+/// No step: the cell sees a neuron, or no way leads to one.
+const STAY: u8 = u8::MAX;
+
+impl Sight {
+    /// `None` when the rows would hold more than [`MAX_SIGHT_ENTRIES`] entries.
+    /// `rep` tells the cells that see a neuron (they have a representative).
+    fn new(field: &Field, width: usize, height: usize, cells: &[Cell], rep: &[u32]) -> Option<Self> {
+        use crate::grid::NEIGHBORS8;
+        use rayon::prelude::*;
+        if cells.len() > u16::MAX as usize {
+            return None;
+        }
+        let mask: Vec<bool> = (0..width * height)
+            .map(|k| field.activity((k % width, k / width)) < 0.0)
+            .collect();
+        let grid = crate::grid::Grid::from_blocked(width, height, 1.0, (0.0, 0.0), mask).ok()?;
+        let seers: Vec<Cell> = (0..width * height)
+            .filter(|&k| rep[k] != NONE)
+            .map(|k| (k % width, k / width))
+            .collect();
+        let d = crate::search::dijkstra::distances(&grid, &seers);
+        let toward: Vec<u8> = (0..width * height)
+            .into_par_iter()
+            .map(|k| {
+                if !(d[k].is_finite() && d[k] > 0.0) {
+                    return STAY;
+                }
+                let c = (k % width, k / width);
+                let mut best = (f64::INFINITY, STAY);
+                for (m, &(dx, dy)) in NEIGHBORS8.iter().enumerate() {
+                    if grid.step_allowed(c, dx, dy) {
+                        let n = (c.1 as i64 + dy) as usize * width + (c.0 as i64 + dx) as usize;
+                        let step = if dx != 0 && dy != 0 {
+                            std::f64::consts::SQRT_2
+                        } else {
+                            1.0
+                        };
+                        if d[n] + step < best.0 {
+                            best = (d[n] + step, m as u8);
+                        }
+                    }
+                }
+                best.1
+            })
+            .collect();
+        let seen: Vec<Vec<u32>> = cells
+            .par_iter()
+            .map(|&c| {
+                let mut v = Vec::new();
+                visible_from(
+                    c,
+                    width,
+                    height,
+                    |c| field.activity(c) >= 0.0,
+                    |c| v.push((c.1 * width + c.0) as u32),
+                );
+                v
+            })
+            .collect();
+        let total: usize = seen.iter().map(Vec::len).sum();
+        if total > MAX_SIGHT_ENTRIES {
+            return None;
+        }
+        let mut offsets = vec![0u32; width * height + 1];
+        for v in &seen {
+            for &k in v {
+                offsets[k as usize + 1] += 1;
+            }
+        }
+        for k in 0..width * height {
+            offsets[k + 1] += offsets[k];
+        }
+        let mut fill = offsets.clone();
+        let mut neurons = vec![0u16; total];
+        // neuron by neuron in increasing order, so every row comes out sorted
+        for (v, ks) in seen.iter().enumerate() {
+            for &k in ks {
+                neurons[fill[k as usize] as usize] = v as u16;
+                fill[k as usize] += 1;
+            }
+        }
+        Some(Self {
+            offsets,
+            neurons,
+            toward,
+        })
+    }
+
+    /// The cells from `p` along the steps of `toward` to the nearest cell that sees a
+    /// neuron (just `[p]` when `p` sees one or none can be reached).
+    fn walk(&self, width: usize, p: Cell) -> Vec<Cell> {
+        let mut path = vec![p];
+        let mut c = p;
+        while let Some(&(dx, dy)) = crate::grid::NEIGHBORS8.get(self.toward[c.1 * width + c.0] as usize) {
+            c = ((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize);
+            path.push(c);
+        }
+        path
+    }
+
+    /// The neurons (dense indices) cell `k` sees, increasing.
+    fn of(&self, k: usize) -> &[u16] {
+        &self.neurons[self.offsets[k] as usize..self.offsets[k + 1] as usize]
+    }
+}
+
+/// Above this many entries (2 bytes each, beside 4 bytes of offsets a cell) plans do
+/// without [`Sight`] and walk sight lines to the neurons that might be seen.
+pub const MAX_SIGHT_ENTRIES: usize = 1 << 24;
 
 /// Above this many feature neurons plans search the graph each time instead of keeping
 /// all-pairs tables (n^2 entries of 12 bytes: 50 MB at 2048).
@@ -192,16 +324,37 @@ impl FeatureSet {
             represented: 0,
             free: std::sync::atomic::AtomicUsize::new(usize::MAX),
             tables: std::sync::OnceLock::new(),
+            sight: std::sync::OnceLock::new(),
+            sight_auto: true,
             epoch: 1,
             kept: Vec::new(),
         })
     }
 
-    /// Builds the all-pairs tables that plans read (done by the first plan otherwise),
-    /// so that a caller can time it as preprocessing. Returns whether plans use them
-    /// (they do up to [`MAX_TABLE_NEURONS`] neurons and with `connect_nearest` = 0).
-    pub fn prepare_planning(&self) -> bool {
-        self.params.connect_nearest == 0 && self.tables().is_some()
+    /// Builds the all-pairs tables and the cells' sight rows that plans read (done by
+    /// the first plan of a static set otherwise; after a change of the landscape only
+    /// here), so that a caller can time it as preprocessing. Returns whether plans use
+    /// the tables (they do up to [`MAX_TABLE_NEURONS`] neurons and with
+    /// `connect_nearest` = 0).
+    pub fn prepare_planning(&self, field: &Field) -> bool {
+        let tables = self.params.connect_nearest == 0 && self.tables().is_some();
+        if tables {
+            self.sight_rows(field, true);
+        }
+        tables
+    }
+
+    /// The sight rows over the tables' neurons: built now when `build` (or, for a set
+    /// whose landscape never changed, on first use), else only if already there.
+    fn sight_rows(&self, field: &Field, build: bool) -> Option<&Sight> {
+        if build || self.sight_auto {
+            let t = self.tables()?;
+            self.sight
+                .get_or_init(|| Sight::new(field, self.width, self.height, &t.cells, &self.rep))
+                .as_ref()
+        } else {
+            self.sight.get().and_then(Option::as_ref)
+        }
     }
 
     fn tables(&self) -> Option<&Tables> {
@@ -231,6 +384,7 @@ impl FeatureSet {
     /// Drops the planning tables after a change of the neurons or their connections.
     fn graph_changed(&mut self) {
         self.tables = std::sync::OnceLock::new();
+        self.sight = std::sync::OnceLock::new();
     }
 
     pub fn params(&self) -> &FeatureParams {
@@ -331,6 +485,8 @@ impl FeatureSet {
     /// Forgets what was cached about the landscape (for when it changes).
     pub fn landscape_changed(&mut self) {
         self.epoch += 1;
+        self.sight = std::sync::OnceLock::new();
+        self.sight_auto = false;
         self.free.store(usize::MAX, std::sync::atomic::Ordering::Relaxed);
     }
 
@@ -1062,6 +1218,8 @@ impl Clone for FeatureSet {
             represented: self.represented,
             free: std::sync::atomic::AtomicUsize::new(self.free.load(std::sync::atomic::Ordering::Relaxed)),
             tables: self.tables.clone(),
+            sight: self.sight.clone(),
+            sight_auto: self.sight_auto,
             epoch: self.epoch,
             kept: self.kept.clone(),
         }
@@ -1152,8 +1310,14 @@ impl FeatureSet {
         }
         // An end that sees no feature neuron (a place the robots never came near) joins
         // the graph, or the other end, by a short way through non-negative cells.
-        let (head, c1) = self.join(field, start, goal);
-        let (mut tail, c2) = self.join(field, goal, start);
+        let tables = if self.params.connect_nearest == 0 {
+            self.tables()
+        } else {
+            None
+        };
+        let sight = tables.and_then(|_| self.sight_rows(field, false));
+        let (head, c1) = self.join(field, sight, start, goal);
+        let (mut tail, c2) = self.join(field, sight, goal, start);
         tail.reverse();
         let (s, g) = (*head.last().expect("non-empty"), tail[0]);
         let plain = |cells: &[Cell]| cells.iter().map(|&c| (c, None)).collect::<Vec<(Cell, Option<usize>)>>();
@@ -1167,14 +1331,10 @@ impl FeatureSet {
         } else if cells_see_each_other(field, s, g) {
             nodes.extend(plain(&tail));
         } else {
-            let tables = if self.params.connect_nearest == 0 {
-                self.tables()
-            } else {
-                None
-            };
-            let route = match tables {
-                Some(t) => Self::route_by_table(t, field, s, g)?,
-                None => self.route_by_search(field, s, g)?,
+            let route = match (tables, sight) {
+                (Some(t), Some(v)) => Self::route_by_sight(t, v, self.width, s, g)?,
+                (Some(t), None) => Self::route_by_table(t, field, s, g)?,
+                _ => self.route_by_search(field, s, g)?,
             };
             nodes.extend(
                 route
@@ -1189,10 +1349,20 @@ impl FeatureSet {
         // pair: a 3 000-cell way through the 512 x 512 maze has a hundred vertices.)
         // Two feature neurons see each other exactly when the feature matrix connects
         // them (kept so through every change), so between two of the route's neurons the
-        // answer is a lookup; only the ends' cells walk sight lines.
+        // answer is a lookup; so it is between a cell and a neuron with the sight rows;
+        // only two cells walk a sight line.
+        let cell_sees = |c: Cell, i: usize| match (tables, sight) {
+            (Some(t), Some(v)) => t
+                .ids
+                .binary_search(&i)
+                .is_ok_and(|d| v.of(c.1 * self.width + c.0).binary_search(&(d as u16)).is_ok()),
+            _ => cells_see_each_other(field, c, self.slots[i].expect("live feature neuron")),
+        };
         let sees = |a: usize, b: usize| match (nodes[a].1, nodes[b].1) {
             (Some(i), Some(h)) => self.adj[i].contains_key(&h),
-            _ => cells_see_each_other(field, nodes[a].0, nodes[b].0),
+            (None, Some(h)) => cell_sees(nodes[a].0, h),
+            (Some(i), None) => cell_sees(nodes[b].0, i),
+            (None, None) => cells_see_each_other(field, nodes[a].0, nodes[b].0),
         };
         let mut kept = vec![0];
         let mut at = 0;
@@ -1290,6 +1460,34 @@ impl FeatureSet {
         Ok(path.into_iter().map(|v| t.ids[v]).collect())
     }
 
+    /// The same route as [`FeatureSet::route_by_table`], with the neurons `s` and `g`
+    /// see read from their sight rows: the least `|s - v| + d(v, j) + |j - g|` over the
+    /// pairs of them.
+    fn route_by_sight(
+        t: &Tables,
+        sight: &Sight,
+        width: usize,
+        s: Cell,
+        g: Cell,
+    ) -> std::result::Result<Vec<usize>, PlanFailure> {
+        let (vs, vg) = (sight.of(s.1 * width + s.0), sight.of(g.1 * width + g.0));
+        let ds: Vec<f64> = vs.iter().map(|&v| dist(s, t.cells[v as usize])).collect();
+        let mut best: Option<(f64, usize, usize)> = None;
+        for &j in vg {
+            let (j, row) = (j as usize, t.paths.to(j as usize));
+            let dj = dist(t.cells[j], g);
+            for (&v, &dv) in vs.iter().zip(&ds) {
+                let d = dv + row[v as usize] + dj;
+                if d.is_finite() && best.is_none_or(|(b, _, _)| d < b) {
+                    best = Some((d, v as usize, j));
+                }
+            }
+        }
+        let (_, v, j) = best.ok_or(PlanFailure::NoPath)?;
+        let path = t.paths.path(v, j).expect("d(v, j) is finite");
+        Ok(path.into_iter().map(|v| t.ids[v]).collect())
+    }
+
     /// The same route by Dijkstra over the feature graph with both ends joined (each
     /// end to every neuron it sees, or to its `connect_nearest` nearest).
     fn route_by_search(&self, field: &Field, s: Cell, g: Cell) -> std::result::Result<Vec<usize>, PlanFailure> {
@@ -1329,16 +1527,28 @@ impl FeatureSet {
 
     /// The cells from `p` to the nearest cell (by 8-connected path through non-negative
     /// cells, within [`FeatureParams::join_radius`] cells of `p`) that sees a feature
-    /// neuron or `other`; just `[p]` when `p` sees one itself or no such cell is near.
-    fn join(&self, field: &Field, p: Cell, other: Cell) -> (Vec<Cell>, usize) {
+    /// neuron or (when `other` is that near) `other`; just `[p]` when `p` sees a neuron
+    /// itself or no such cell is near.
+    fn join(&self, field: &Field, sight: Option<&Sight>, p: Cell, other: Cell) -> (Vec<Cell>, usize) {
         // A cell sees some feature neuron exactly when it has a representative (the
         // nearest neuron it sees, kept up to date by every change of the set), so the
         // search asks the representation instead of walking sight lines to every neuron.
         let sees_a_neuron = |c: Cell| self.rep[c.1 * self.width + c.0] != NONE;
-        let sees = |c: Cell| c == other || sees_a_neuron(c) || cells_see_each_other(field, c, other);
         let r = self.params.join_radius;
+        // `other` is looked for only when it lies within the radius of `p`: a sight line
+        // from every cell looked at to a far end cost most of a plan's time (maze512:
+        // two thirds), and the way to a far end goes through the graph anyway.
+        let near = other.0.abs_diff(p.0) <= r && other.1.abs_diff(p.1) <= r;
+        let sees = |c: Cell| c == other || sees_a_neuron(c) || (near && cells_see_each_other(field, c, other));
         if r == 0 || sees_a_neuron(p) {
             return (vec![p], 0);
+        }
+        // a far `other`: the way to the nearest cell that sees a neuron is known (not
+        // bounded by the radius, and never longer than the windows' way)
+        if let (false, Some(v)) = (near, sight) {
+            let path = v.walk(self.width, p);
+            let walked = path.len();
+            return (path, walked);
         }
         // Within join_radius, the nearest cell that sees a neuron or `other`; failing
         // that (a pocket the robots never saw into, deeper than the radius), windows of

@@ -373,6 +373,43 @@ proptest! {
         for round in 0..2 {
             let free: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0).collect();
             let tables = set.tables().expect("a small set keeps tables");
+            // after the change of the world, plans build the sight rows only when asked
+            prop_assert_eq!(set.sight_rows(&f, false).is_some(), round == 0 && set.sight.get().is_some());
+            let sight = set.sight_rows(&f, true).expect("a small set keeps sight rows");
+            // each cell's row holds exactly the neurons it sees
+            for k in 0..g.len() {
+                let c = g.cell_of(k);
+                let brute: Vec<u16> = (0..tables.cells.len())
+                    .filter(|&v| cells_see_each_other(&f, c, tables.cells[v]))
+                    .map(|v| v as u16)
+                    .collect();
+                prop_assert_eq!(sight.of(k), &brute[..], "cell {:?}", c);
+            }
+            // an end that sees no neuron walks the shortest way to the nearest one that does
+            let mask: Vec<bool> = (0..g.len()).map(|k| f.activity(g.cell_of(k)) < 0.0).collect();
+            let free_grid = crate::grid::Grid::from_blocked(g.width(), g.height(), 1.0, (0.0, 0.0), mask).unwrap();
+            for k in 0..g.len() {
+                let c = g.cell_of(k);
+                if f.activity(c) < 0.0 || set.representative(c).is_some() {
+                    continue;
+                }
+                let walk = sight.walk(g.width(), c);
+                let nearest = crate::search::dijkstra::nearest(&free_grid, c, |x| set.representative(x).is_some());
+                match nearest {
+                    None => prop_assert_eq!(walk, vec![c]),
+                    Some((_, d)) => {
+                        let end = *walk.last().unwrap();
+                        prop_assert!(set.representative(end).is_some(), "{c:?}: the walk ends at {end:?}, unseen");
+                        let mut len = 0.0;
+                        for w in walk.windows(2) {
+                            let (dx, dy) = (w[1].0 as i64 - w[0].0 as i64, w[1].1 as i64 - w[0].1 as i64);
+                            prop_assert!(free_grid.step_allowed(w[0], dx, dy), "{c:?}: step {:?} -> {:?}", w[0], w[1]);
+                            len += dist(w[0], w[1]);
+                        }
+                        prop_assert!((len - d).abs() < 1e-9, "{c:?}: walk {len}, nearest {d}");
+                    }
+                }
+            }
             let mut compared = 0;
             // pairs until 40 routes were compared: after the wall some worlds keep few neurons
             for k in 0..4000 {
@@ -385,10 +422,13 @@ proptest! {
                 if cells_see_each_other(&f, a, b) {
                     continue;
                 }
+                let by_sight = FeatureSet::route_by_sight(tables, sight, g.width(), a, b);
                 match (FeatureSet::route_by_table(tables, &f, a, b), set.route_by_search(&f, a, b)) {
                     (Ok(r1), Ok(r2)) => {
                         let (l1, l2) = (route_len(&set, &r1, a, b), route_len(&set, &r2, a, b));
                         prop_assert!((l1 - l2).abs() < 1e-9, "{a:?} -> {b:?}: tables {l1}, search {l2}");
+                        let l3 = route_len(&set, &by_sight.expect("a way"), a, b);
+                        prop_assert!((l3 - l2).abs() < 1e-9, "{a:?} -> {b:?}: sight rows {l3}, search {l2}");
                         compared += 1;
                         // consecutive route neurons are connected in the feature matrix
                         for w in r1.windows(2) {
@@ -397,7 +437,10 @@ proptest! {
                         prop_assert!(cells_see_each_other(&f, a, set.cell(r1[0]).unwrap()));
                         prop_assert!(cells_see_each_other(&f, b, set.cell(*r1.last().unwrap()).unwrap()));
                     }
-                    (Err(e1), Err(e2)) => prop_assert_eq!(e1, e2),
+                    (Err(e1), Err(e2)) => {
+                        prop_assert_eq!(e1, e2);
+                        prop_assert_eq!(by_sight, Err(e1));
+                    }
                     (x, y) => prop_assert!(false, "tables {:?}, search {:?}", x, y),
                 }
             }
@@ -518,12 +561,29 @@ fn an_end_deeper_in_an_unseen_pocket_than_join_radius_still_joins() {
     };
     let set = FeatureSet::from_neurons(90, 70, params, &f, &cells).unwrap();
     assert!(!cells_see_each_other(&f, start, (2, 2)));
-    let p = set.plan(&f, start, goal).expect("joined through growing windows");
-    assert_eq!((p.waypoints[0], *p.waypoints.last().unwrap()), (start, goal));
-    for w in p.waypoints.windows(2) {
-        assert!(cells_see_each_other(&f, w[0], w[1]), "{w:?}");
+    // a static set walks the steps its sight rows keep toward the nearest seen cell;
+    // after a change of the landscape (no sight rows) growing windows are searched
+    let mut changed = set.clone();
+    changed.landscape_changed();
+    for (set, how) in [(&set, "the walk"), (&changed, "growing windows")] {
+        let p = set.plan(&f, start, goal).unwrap_or_else(|e| panic!("{how}: {e:?}"));
+        assert_eq!((p.waypoints[0], *p.waypoints.last().unwrap()), (start, goal));
+        for w in p.waypoints.windows(2) {
+            assert!(cells_see_each_other(&f, w[0], w[1]), "{how}: {w:?}");
+        }
+        // the pocket's part of x = 80 the one neuron does not see: y from 4 up to 58
+        let (lo, hi) = if how == "the walk" {
+            (54, 60)
+        } else {
+            (21 * 21 + 1, usize::MAX)
+        };
+        assert!(
+            (lo..=hi).contains(&p.searched_cells),
+            "{how}: {} cells",
+            p.searched_cells
+        );
     }
-    assert!(p.searched_cells > 21 * 21, "the first window alone cannot reach");
+    assert!(set.sight.get().is_some() && changed.sight.get().is_none());
 }
 
 /// Shortest ways over the feature graph between all live neurons (the all-pairs
