@@ -39,6 +39,10 @@ REFERENCE_MAX_FREE = 20_000
 
 
 def run(name: str, fmap, learn_s: float, size: str, queries: int, seed: int) -> dict:
+    # the all-pairs tables and the cells' sight rows: preprocessing, timed apart
+    t = time.perf_counter()
+    fmap.prepare_planning()
+    prepare_s = time.perf_counter() - t
     land = fmap.landscape()
     free_mask = land >= 0
     # the same free cells for the grid search: the safety landscape's non-negative cells
@@ -81,6 +85,7 @@ def run(name: str, fmap, learn_s: float, size: str, queries: int, seed: int) -> 
         "feature_neurons": len(fmap.neurons),
         "representativeness": fmap.representativeness(),
         "learning_s": learn_s,
+        "prepare_s": prepare_s,
         "queries": queries,
         "flbbinn_median_s": float(np.median(t_f)),
         "dijkstra8_median_s": float(np.median(t_d)),
@@ -92,7 +97,7 @@ def run(name: str, fmap, learn_s: float, size: str, queries: int, seed: int) -> 
     }
 
 
-def to_markdown(rows: list[dict]) -> str:
+def to_markdown(rows: list[dict], missions: int) -> str:
     lines = [
         "# Query latency: FLBBINN against 8-connected Dijkstra",
         "",
@@ -105,16 +110,18 @@ def to_markdown(rows: list[dict]) -> str:
         "8-connected optimum; reference ratio = FLBBINN path / exact any-angle reference (shortest clear polyline "
         f"with cell-centre vertices, `search::anyangle`; computed on maps of up to {REFERENCE_MAX_FREE} free cells). "
         "The scenario learns from its own BINN run; a map file learns from seeded random BINN missions "
-        "(`featuremap.learn_random`, converged fields, robot radius 0.4 m).",
+        f"(`featuremap.learn_random`, {missions} missions, converged fields, robot radius 0.4 m). 'Tables' is the "
+        "preprocessing after learning (`FeatureMap.prepare_planning`: the graph's all-pairs shortest ways and, for every "
+        "cell, the neurons it sees and its first step toward the nearest cell that sees one), timed apart from the queries.",
         "",
-        "| map | feature neurons | R_rep | learning (s) | queries | FLBBINN median | Dijkstra8 median | speed-up | no path | length / 8-conn. median (min-max) | share <= 1 | length / any-angle median (max) |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|",
+        "| map | feature neurons | R_rep | learning (s) | tables (s) | queries | FLBBINN median | Dijkstra8 median | speed-up | no path | length / 8-conn. median (min-max) | share <= 1 | length / any-angle median (max) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|",
     ]
     for r in rows:
         lr, rr = r["length_ratio"], r["reference_ratio"]
         ref = f"{rr['median']:.3f} ({rr['max']:.3f})" if rr else "-"
         lines.append(
-            f"| {r['size']} ({r['map']}) | {r['feature_neurons']} | {r['representativeness']:.3f} | {r['learning_s']:.2f} | {r['queries']} | "
+            f"| {r['size']} ({r['map']}) | {r['feature_neurons']} | {r['representativeness']:.3f} | {r['learning_s']:.2f} | {r['prepare_s']:.2f} | {r['queries']} | "
             f"{r['flbbinn_median_s'] * 1e6:.0f} µs | {r['dijkstra8_median_s'] * 1e6:.0f} µs | {r['speedup']:.1f}x | "
             f"{r['no_path']} | {lr['median']:.3f} ({lr['min']:.3f}-{lr['max']:.3f}) | {100 * lr['share_le_1']:.0f} % | {ref} |"
         )
@@ -135,7 +142,7 @@ def main() -> None:
     for m in a.map:
         fmap, learn_s, size = learn_map(m, a.missions, a.seed)
         rows.append(run(m.rsplit("/", 1)[-1], fmap, learn_s, size, a.queries, a.seed))
-    md = to_markdown(rows)
+    md = to_markdown(rows, a.missions)
     print(md)
     if a.out:
         with open(a.out, "w") as f:
