@@ -50,6 +50,37 @@ def test_a_converged_field_is_steady_far_from_its_target(maps_dir):
     assert reached and cells[-1] == (392, 79)
 
 
+@needs_shared
+@pytest.mark.parametrize("name", ["maze512-32-9.map", "AR0011SR.map"])
+def test_fields_solved_to_the_learning_tolerance_are_climbed_without_a_stall(maps_dir, name):
+    """Learning missions solve their fields to 1e-6 (not 1e-12): the climb from random
+    cells of the target's region still reaches the target, and its way is the same
+    as on the field solved to 1e-12 from most of them."""
+    from flbbinn.featuremap import largest_region
+    from flbbinn.maps import load_map
+
+    b = np.ascontiguousarray(load_map(maps_dir / "movingai" / name).blocked)
+    rng = np.random.default_rng(3)
+    cells = np.argwhere(largest_region(b, rng))
+    j, i = cells[rng.integers(len(cells))]
+    fields = {}
+    for tol in (1e-12, 1e-6):
+        f = flbbinn.Field(b, {"A": 10.0})
+        f.set_targets([(int(i), int(j))])
+        assert f.solve_steady(tol, 100_000)["converged"]
+        fields[tol] = f
+    same = 0
+    starts = cells[rng.choice(len(cells), size=60, replace=False)]
+    for y, x in starts:
+        ways = []
+        for f in fields.values():
+            way, reached = f.climb((int(x), int(y)))
+            assert reached and way[-1] == (int(i), int(j)), f"stalled at {way[-1]} from {(int(x), int(y))}"
+            ways.append(way)
+        same += ways[0] == ways[1]
+    assert same >= 45, f"only {same} of 60 climbs kept their way"
+
+
 def test_core_errors_become_typed_exceptions():
     with pytest.raises(ParameterError, match="A = -1"):
         flbbinn.Field(np.zeros((3, 3), dtype=bool), {"A": -1.0})

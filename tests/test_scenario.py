@@ -72,6 +72,16 @@ def test_bad_parameters(tmp_path, params, needle):
         load_scenario(write(tmp_path, BASE + f"parameters: {params}\n"))
 
 
+def test_steady_tolerance_is_checked_and_reaches_the_core(tmp_path):
+    sc = load_scenario(write(tmp_path, BASE + "time: {steady: true, steady_tolerance: 1.0e-6}\n"))
+    assert sc.spec.time.core_dict()["steady_tolerance"] == 1e-6
+    assert "steady_tolerance" not in load_scenario(write(tmp_path, BASE + "time: {steady: true}\n")).spec.time.core_dict()
+    with pytest.raises(ScenarioError, match="time.steady_tolerance"):
+        load_scenario(write(tmp_path, BASE + "time: {steady: true, steady_tolerance: 0.5}\n"))
+    with pytest.raises(ScenarioError, match="steady_tolerance applies only with steady"):
+        load_scenario(write(tmp_path, BASE + "time: {steady_tolerance: 1.0e-6}\n"))
+
+
 def test_malformed_yaml_names_the_line(tmp_path):
     with pytest.raises(ScenarioError, match=r"s.yaml:6:\d+: malformed yaml"):
         load_scenario(write(tmp_path, BASE.replace("obstacles:", "obstacles: [")))

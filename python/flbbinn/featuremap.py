@@ -103,12 +103,20 @@ def largest_region(blocked: np.ndarray, rng: np.random.Generator, tries: int = 8
     return best
 
 
+#: The relative change per sweep at which the learning missions' steady solves stop:
+#: robots climb the field, which needs the order of neighbouring activities, not
+#: twelve digits (fields solved to it are climbed the same way as at 1e-12 in the
+#: tests; about half the sweeps).
+LEARNING_TOLERANCE = 1e-6
+
+
 def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: int = 0, field: dict | None = None, features: dict | None = None, progress=None, connect: bool = True):
     """Learns a feature map from `missions` seeded random plain-BINN missions: each puts
     two robots and four targets at random free cells of the largest free region. The
     missions run on converged fields (the steady state of each target's field), since
     on a large map waiting for activity to spread would dominate the learning time and
-    change nothing the robots learn in a static world. With `connect` (our addition),
+    change nothing the robots learn in a static world (solved to
+    `LEARNING_TOLERANCE`). With `connect` (our addition),
     the parts of the feature graph the trajectories left apart are then joined where
     the cells they represent touch (`FeatureMap.connect_components`), and detours of
     more than 1.5 x the way through touching cells are bridged
@@ -130,7 +138,7 @@ def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: i
             [{"start_m": p, "speed_mps": 1.0, "radius_m": radius_m} for p in pts[:2]],
             pts[2:],
             params={"A": 10.0},
-            time={"control_period_s": 0.1, "steady": True, "max_time_s": 20.0 * (grid.width + grid.height) * grid.resolution_m},
+            time={"control_period_s": 0.1, "steady": True, "steady_tolerance": LEARNING_TOLERANCE, "max_time_s": 20.0 * (grid.width + grid.height) * grid.resolution_m},
             feature_map=fmap,
         )
         if progress:

@@ -125,24 +125,30 @@ class TimeSpec(_Strict):
     """The control period and the compute model: ``updates_per_s`` (a fixed update rate
     of every field), ``neuron_updates_per_s`` (a budget shared by all fields) or
     ``steady: true`` (every field solved to its steady state before the robots move:
-    converged BINN, for static worlds and large maps)."""
+    converged BINN, for static worlds and large maps; ``steady_tolerance``, default
+    1e-12, is the relative change per sweep at which a solve stops)."""
 
     control_period_s: Annotated[float, Field(gt=0, le=60, allow_inf_nan=False)] = 0.1
     updates_per_s: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] | None = None
     neuron_updates_per_s: Annotated[float, Field(gt=0, le=1e13, allow_inf_nan=False)] | None = None
     steady: bool = False
+    steady_tolerance: Annotated[float, Field(ge=1e-15, le=1e-2, allow_inf_nan=False)] | None = None
     max_time_s: Annotated[float, Field(gt=0, le=1e7, allow_inf_nan=False)] = 600.0
 
     @model_validator(mode="after")
     def _one_model(self):
         if sum([self.updates_per_s is not None, self.neuron_updates_per_s is not None, self.steady]) > 1:
             raise ValueError("give one of updates_per_s, neuron_updates_per_s and steady")
+        if self.steady_tolerance is not None and not self.steady:
+            raise ValueError("steady_tolerance applies only with steady: true")
         return self
 
     def core_dict(self) -> dict:
         d: dict[str, float] = {"control_period_s": self.control_period_s, "max_time_s": self.max_time_s}
         if self.steady:
             d["steady"] = True
+            if self.steady_tolerance is not None:
+                d["steady_tolerance"] = self.steady_tolerance
         elif self.neuron_updates_per_s is not None:
             d["neuron_updates_per_s"] = self.neuron_updates_per_s
         else:

@@ -248,14 +248,15 @@ fn climbing_reaches_the_target_from_everywhere_on_512() {
     let (g, target, far) = serpentine(512, 2);
     let d = dijkstra::distances(&g, &[target]);
     assert!(d[g.index(far)] > 2000.0, "far end only {} cells away", d[g.index(far)]);
-    for a in [5.0, 10.0] {
+    // also at the looser tolerance that learning missions solve to
+    for (a, tol) in [(5.0, 1e-12), (10.0, 1e-12), (5.0, 1e-6), (10.0, 1e-6)] {
         let mut f = Field::new(&g, binn(a)).unwrap();
         f.set_targets(&[target]).unwrap();
-        let rep = f.solve_steady(1e-12, 100_000).unwrap();
+        let rep = f.solve_steady(tol, 100_000).unwrap();
         assert!(rep.converged, "A = {a}: {rep:?}");
         let checked = assert_no_stall(&f, &g, target);
         eprintln!(
-            "A = {a}: {} sweeps, {checked} cells climb, far end {:.0} cells of path away",
+            "A = {a}, tolerance {tol:e}: {} sweeps, {checked} cells climb, far end {:.0} cells of path away",
             rep.sweeps,
             d[g.index(far)]
         );

@@ -617,7 +617,11 @@ fn simulate<'py>(
         }
         if let Some(v) = t.get_item("steady")? {
             if v.extract::<bool>()? {
-                tm.compute = ComputeModel::Steady;
+                let tolerance = match t.get_item("steady_tolerance")? {
+                    Some(v) => v.extract()?,
+                    None => ComputeModel::STEADY_TOLERANCE,
+                };
+                tm.compute = ComputeModel::Steady { tolerance };
             }
         }
     }

@@ -57,8 +57,15 @@ pub enum ComputeModel {
     /// Every field is solved to its steady state (targets and obstacles as inputs) before
     /// the robots move, and stays there: converged BINN, for static worlds and for
     /// learning runs on large maps where propagating activity would dominate the run.
-    /// Robots keep clear of each other through the move check alone.
-    Steady,
+    /// Robots keep clear of each other through the move check alone. Each solve runs
+    /// until no neuron changes by more than `tolerance` (relative) in a sweep
+    /// ([`Field::solve_steady`]); [`ComputeModel::STEADY_TOLERANCE`] by default.
+    Steady { tolerance: f64 },
+}
+
+impl ComputeModel {
+    /// The steady solves' default tolerance.
+    pub const STEADY_TOLERANCE: f64 = 1e-12;
 }
 
 /// The time model of a run.
@@ -109,7 +116,7 @@ impl SimConfig {
         match self.time.compute {
             ComputeModel::UpdatesPerSecond(r) => check_range("updates_per_s", r, 1e-6, 1e6)?,
             ComputeModel::NeuronUpdatesPerSecond(r) => check_range("neuron_updates_per_s", r, 1.0, 1e13)?,
-            ComputeModel::Steady => {}
+            ComputeModel::Steady { tolerance } => check_range("steady_tolerance", tolerance, 1e-15, 1e-2)?,
         }
         check_range("stall_timeout_s", self.stall_timeout_s, 0.0, 1e6)?;
         check_range("robot_margin_m", self.robot_margin_m, 0.0, 1e3)?;
@@ -482,9 +489,9 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             f.set_targets(&[tc])?;
             fields.push(f);
         }
-        if config.time.compute == ComputeModel::Steady {
+        if let ComputeModel::Steady { tolerance } = config.time.compute {
             // one solve per target, independent: side by side on the cores
-            neuron_updates += solve_all_steady(fields.iter_mut())? * plan.len() as u64;
+            neuron_updates += solve_all_steady(fields.iter_mut(), tolerance)? * plan.len() as u64;
         }
         let states = robots
             .iter()
@@ -684,7 +691,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 f.set_obstacle(c, self.plan.is_blocked(c))?;
             }
         }
-        if self.config.time.compute == ComputeModel::Steady {
+        if let ComputeModel::Steady { tolerance } = self.config.time.compute {
             let active = self.active();
             let fields = self
                 .fields
@@ -692,7 +699,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 .enumerate()
                 .filter(|(c, _)| active.contains(c))
                 .map(|(_, f)| f);
-            self.neuron_updates += solve_all_steady(fields)? * self.plan.len() as u64;
+            self.neuron_updates += solve_all_steady(fields, tolerance)? * self.plan.len() as u64;
         }
         self.landscape_follows(&changed)?;
         for s in self.states.iter_mut() {
@@ -825,7 +832,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let rate = match self.config.time.compute {
             ComputeModel::UpdatesPerSecond(r) => r,
             ComputeModel::NeuronUpdatesPerSecond(b) => b / (neurons * active.len().max(1)) as f64,
-            ComputeModel::Steady => return Ok(()),
+            ComputeModel::Steady { .. } => return Ok(()),
         };
         self.update_acc += rate * self.dt();
         let n = self.update_acc.floor() as usize;
@@ -1420,12 +1427,12 @@ fn rescue_at(
 }
 /// Solves fields to their steady state side by side (rayon); returns the sweeps they
 /// took together.
-fn solve_all_steady<'a>(fields: impl Iterator<Item = &'a mut Field>) -> Result<u64> {
+fn solve_all_steady<'a>(fields: impl Iterator<Item = &'a mut Field>, tolerance: f64) -> Result<u64> {
     use rayon::prelude::*;
     let mut fields: Vec<&mut Field> = fields.collect();
     let sweeps = fields
         .par_iter_mut()
-        .map(|f| f.solve_steady(1e-12, 100_000).map(|r| r.sweeps as u64))
+        .map(|f| f.solve_steady(tolerance, 100_000).map(|r| r.sweeps as u64))
         .collect::<Result<Vec<u64>>>()?;
     Ok(sweeps.into_iter().sum())
 }
