@@ -341,45 +341,24 @@ impl Field {
         }
         // m * 2^e is ordered as e + m for mantissas in [1/2, 1)
         let order_key = |m: f64, e: i32| e as f64 + m;
-        // the weighted sum S of each neuron's neighbours set so far: its value B S / (A +
-        // S) rises with S, so S orders the neurons as their values would, one addition
-        // per neighbour set instead of a value from all eight. A neuron is in the heap
-        // once: a key that rose since its entry was pushed is pushed again when that
-        // entry comes up (the heap stays the size of the front, not of every rise; the
-        // order is then close to, not exactly, that of activity, which only the
-        // sweeps' speed depends on: 23 sweeps to 1e-12 on maze512 either way)
-        let mut sum = vec![(0.0f64, ZERO_E); n];
         let mut order = Vec::new();
         while let Some(HeapItem(neg, k)) = heap.pop() {
-            if done[k] {
-                continue;
-            }
-            if -neg < key[k] {
-                heap.push(HeapItem(-key[k], k));
+            if done[k] || -neg < key[k] {
                 continue;
             }
             done[k] = true;
             order.push(k);
             v[k] = x.value(v, k, self.input[k] == INPUT_TARGET);
-            let (vm, ve) = v[k];
-            if vm == 0.0 {
-                continue;
-            }
-            for (nk, step) in self.around(k) {
-                // a target's key is already the highest
-                if done[nk] || self.input[nk] != INPUT_FREE {
+            for (nk, _) in self.around(k) {
+                if done[nk] || self.input[nk] == INPUT_INHIBIT {
                     continue;
                 }
-                let wm = vm * if step == 1.0 { x.wo } else { x.wd };
-                let (sm, se) = sum[nk];
-                let top = se.max(ve);
-                let (tm, te) = split(sm * pow2(se - top) + wm * pow2(ve - top));
-                sum[nk] = (tm, te + top);
-                let kt = order_key(tm, te + top);
-                if key[nk] == f64::NEG_INFINITY {
+                let (tm, te) = x.value(v, nk, self.input[nk] == INPUT_TARGET);
+                let kt = order_key(tm, te);
+                if tm > 0.0 && kt > key[nk] {
+                    key[nk] = kt;
                     heap.push(HeapItem(-kt, nk));
                 }
-                key[nk] = kt;
             }
         }
         order
