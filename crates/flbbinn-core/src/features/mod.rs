@@ -130,12 +130,16 @@ pub struct FeatureSet {
     /// Shortest ways between all feature neurons, built on the first plan after the
     /// set last changed (see [`FeatureSet::prepare_planning`]).
     tables: std::sync::OnceLock<Option<Tables>>,
-    /// For every cell, the feature neurons it sees (see [`Sight`]), built with the
-    /// tables by the first plan of a static set or by [`FeatureSet::prepare_planning`].
+    /// For every cell, the feature neurons it sees (see [`Sight`]), built by
+    /// [`FeatureSet::prepare_planning`] or by a plan of a static set once
+    /// [`SIGHT_AFTER_PLANS`] plans met the same neurons.
     sight: std::sync::OnceLock<Option<Sight>>,
-    /// Whether a plan builds [`Sight`] itself: true until the landscape first changes
+    /// Whether plans build [`Sight`] themselves: true until the landscape first changes
     /// (a world that keeps changing would rebuild it after every change).
     sight_auto: bool,
+    /// Plans since the neurons last changed (learning that plans between offers would
+    /// otherwise rebuild the sight rows for a plan or two each time).
+    plans: std::sync::atomic::AtomicUsize,
     /// Counts additions and landscape changes: between two, a neuron the fusion found
     /// not replaceable stays so (removals only take seers away), and `kept[h]` holds
     /// the count at which neuron `h` was last found so.
@@ -273,6 +277,10 @@ impl Sight {
     }
 }
 
+/// A static set's plans build the sight rows themselves once this many plans met the
+/// same neurons.
+pub const SIGHT_AFTER_PLANS: usize = 4;
+
 /// Above this many entries (2 bytes each, beside 4 bytes of offsets a cell) plans do
 /// without [`Sight`] and walk sight lines to the neurons that might be seen.
 pub const MAX_SIGHT_ENTRIES: usize = 1 << 24;
@@ -326,6 +334,7 @@ impl FeatureSet {
             tables: std::sync::OnceLock::new(),
             sight: std::sync::OnceLock::new(),
             sight_auto: true,
+            plans: std::sync::atomic::AtomicUsize::new(0),
             epoch: 1,
             kept: Vec::new(),
         })
@@ -345,9 +354,11 @@ impl FeatureSet {
     }
 
     /// The sight rows over the tables' neurons: built now when `build` (or, for a set
-    /// whose landscape never changed, on first use), else only if already there.
+    /// whose landscape never changed, once [`SIGHT_AFTER_PLANS`] plans met the same
+    /// neurons), else only if already there.
     fn sight_rows(&self, field: &Field, build: bool) -> Option<&Sight> {
-        if build || self.sight_auto {
+        let plans = self.plans.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        if build || (self.sight_auto && plans >= SIGHT_AFTER_PLANS) {
             let t = self.tables()?;
             self.sight
                 .get_or_init(|| Sight::new(field, self.width, self.height, &t.cells, &self.rep))
@@ -385,6 +396,7 @@ impl FeatureSet {
     fn graph_changed(&mut self) {
         self.tables = std::sync::OnceLock::new();
         self.sight = std::sync::OnceLock::new();
+        self.plans.store(0, std::sync::atomic::Ordering::Relaxed);
     }
 
     pub fn params(&self) -> &FeatureParams {
@@ -1220,6 +1232,7 @@ impl Clone for FeatureSet {
             tables: self.tables.clone(),
             sight: self.sight.clone(),
             sight_auto: self.sight_auto,
+            plans: std::sync::atomic::AtomicUsize::new(self.plans.load(std::sync::atomic::Ordering::Relaxed)),
             epoch: self.epoch,
             kept: self.kept.clone(),
         }

@@ -373,8 +373,12 @@ proptest! {
         for round in 0..2 {
             let free: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0).collect();
             let tables = set.tables().expect("a small set keeps tables");
-            // after the change of the world, plans build the sight rows only when asked
-            prop_assert_eq!(set.sight_rows(&f, false).is_some(), round == 0 && set.sight.get().is_some());
+            // a static set's plans build the sight rows once SIGHT_AFTER_PLANS plans met
+            // the same neurons; after the change of the world, only when asked
+            for k in 0..=SIGHT_AFTER_PLANS {
+                let built = set.sight_rows(&f, false).is_some();
+                prop_assert_eq!(built, round == 0 && k == SIGHT_AFTER_PLANS, "plan {}", k);
+            }
             let sight = set.sight_rows(&f, true).expect("a small set keeps sight rows");
             // each cell's row holds exactly the neurons it sees
             for k in 0..g.len() {
@@ -564,6 +568,9 @@ fn an_end_deeper_in_an_unseen_pocket_than_join_radius_still_joins() {
     // a static set walks the steps its sight rows keep toward the nearest seen cell;
     // after a change of the landscape (no sight rows) growing windows are searched
     let mut changed = set.clone();
+    changed.landscape_changed();
+    assert!(set.prepare_planning(&f) && changed.prepare_planning(&f));
+    // a changed landscape's rows, once asked for, go again at its next change
     changed.landscape_changed();
     for (set, how) in [(&set, "the walk"), (&changed, "growing windows")] {
         let p = set.plan(&f, start, goal).unwrap_or_else(|e| panic!("{how}: {e:?}"));
