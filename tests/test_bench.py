@@ -160,3 +160,20 @@ def test_bench_quick_one_row_per_run_and_a_killed_run_resumes(tmp_path):
     # every invalid path is pyastar2d's (it cuts corners by design)
     invalid = con.execute("SELECT p.name FROM runs r JOIN planners p ON p.id = r.planner_id WHERE r.failure = 'invalid'").fetchall()
     assert bad == 0 and {n for (n,) in invalid} <= {"pyastar2d"}
+
+
+@needs_shared
+def test_missions_tradeoff_tabulates_learning_against_plan_quality(maps_dir):
+    from flbbinn.bench.query import missions_tradeoff, tradeoff_markdown
+
+    rows = missions_tradeoff(str(maps_dir / "movingai" / "maze-32-32-2.map"), [1, 3], queries=12, seed=0)
+    assert [r["missions"] for r in rows] == [1, 3]
+    for r in rows:
+        assert r["learning_s"] > 0 and r["feature_neurons"] > 0 and 0 < r["representativeness"] <= 1
+        assert r["no_path"] < r["queries"]
+        # any-angle plans can be shorter than the 8-connected optimum, never by more than 1 - 0.9238
+        assert 0.92 <= r["ratio_median"] <= r["ratio_p90"] <= r["ratio_max"]
+    # more missions see more of the map
+    assert rows[1]["representativeness"] >= rows[0]["representativeness"]
+    md = tradeoff_markdown(rows)
+    assert md.count("| maze-32-32-2.map |") == 2

@@ -97,6 +97,66 @@ def run(name: str, fmap, learn_s: float, size: str, queries: int, seed: int) -> 
     }
 
 
+def missions_tradeoff(map_path: str, missions: list[int], queries: int, seed: int) -> list[dict]:
+    """Learning time against plan quality for each number of learning missions, on the
+    benchmark's point-robot setting (robot radius 0, sigma = -1.5, as `flbbinn bench`'s
+    FLBBINN adapter learns): random queries in the largest free region, each length
+    divided by the 8-connected optimum over the same free cells."""
+    from ..featuremap import largest_region, learn_random
+    from ..maps import OccupancyMap, load_map
+
+    g = load_map(map_path)
+    grid = OccupancyMap.from_blocked(g.blocked, 1.0, (0.0, 0.0), g.source)
+    out = []
+    for k in missions:
+        t = time.perf_counter()
+        fmap = learn_random(grid, 0.0, missions=k, seed=seed, field={"sigma": -1.5})
+        learn_s = time.perf_counter() - t
+        fmap.prepare_planning()
+        blocked = np.ascontiguousarray(fmap.landscape() < 0)
+        rng = np.random.default_rng(seed + 1)
+        cells = np.argwhere(largest_region(blocked, rng))
+        ratio, t_q, fails = [], [], 0
+        for _ in range(queries):
+            (j0, i0), (j1, i1) = cells[rng.choice(len(cells), size=2, replace=False)]
+            a, b = (int(i0), int(j0)), (int(i1), int(j1))
+            t0 = time.perf_counter()
+            try:
+                _, _, length = fmap.plan(a, b)
+            except Exception:  # NoPath: counted
+                fails += 1
+                continue
+            t_q.append(time.perf_counter() - t0)
+            ratio.append(length / _core.grid_distances(blocked, [a])[b[1], b[0]])
+        r = np.array(ratio)
+        out.append({
+            "map": map_path.rsplit("/", 1)[-1], "missions": k, "learning_s": learn_s, "feature_neurons": len(fmap.neurons),
+            "representativeness": fmap.representativeness(), "queries": queries, "no_path": fails,
+            "ratio_median": float(np.median(r)), "ratio_p90": float(np.percentile(r, 90)), "ratio_max": float(r.max()),
+            "query_median_s": float(np.median(t_q)),
+        })
+    return out
+
+
+def tradeoff_markdown(rows: list[dict]) -> str:
+    lines = [
+        "## Learning missions against plan quality",
+        "",
+        "The benchmark's point-robot setting (robot radius 0, sigma = -1.5, as `flbbinn bench` learns), "
+        "K seeded random missions, then random queries in the largest free region; length divided by the "
+        "8-connected optimum over the same free cells.",
+        "",
+        "| map | missions K | learning (s) | feature neurons | R_rep | no path | length / 8-conn. median | 90th percentile | max | query median |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['map']} | {r['missions']} | {r['learning_s']:.1f} | {r['feature_neurons']} | {r['representativeness']:.3f} | "
+            f"{r['no_path']}/{r['queries']} | {r['ratio_median']:.3f} | {r['ratio_p90']:.3f} | {r['ratio_max']:.3f} | {r['query_median_s'] * 1e6:.0f} µs |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def to_markdown(rows: list[dict], missions: int) -> str:
     lines = [
         "# Query latency: FLBBINN against 8-connected Dijkstra",
@@ -125,7 +185,7 @@ def to_markdown(rows: list[dict], missions: int) -> str:
             f"{r['flbbinn_median_s'] * 1e6:.0f} µs | {r['dijkstra8_median_s'] * 1e6:.0f} µs | {r['speedup']:.1f}x | "
             f"{r['no_path']} | {lr['median']:.3f} ({lr['min']:.3f}-{lr['max']:.3f}) | {100 * lr['share_le_1']:.0f} % | {ref} |"
         )
-    lines += ["", "Regenerate with `python -m flbbinn.bench.query --map ../shared/maps/movingai/den312d.map --map ../shared/maps/movingai/AR0011SR.map --map ../shared/maps/movingai/maze512-32-9.map --out docs/benchmarks/query.md`."]
+    lines += ["", "Regenerate with `python -m flbbinn.bench.query --map ../shared/maps/movingai/den312d.map --map ../shared/maps/movingai/AR0011SR.map --map ../shared/maps/movingai/maze512-32-9.map --missions-sweep 2 4 8 --out docs/benchmarks/query.md` (the reading notes below are written by hand)."]
     return "\n".join(lines) + "\n"
 
 
@@ -136,6 +196,8 @@ def main() -> None:
     ap.add_argument("--scenario", default="scenarios/paper/static.yaml", help="scenario whose robots learn the feature map")
     ap.add_argument("--map", action="append", default=[], help="a map file to learn by random missions (repeatable)")
     ap.add_argument("--missions", type=int, default=4, help="random learning missions on each --map")
+    ap.add_argument("--missions-sweep", type=int, nargs="+", metavar="K", help="also tabulate learning time against plan quality for these numbers of missions on each --map")
+    ap.add_argument("--sweep-queries", type=int, default=100, help="queries a row of the missions table")
     ap.add_argument("--out")
     a = ap.parse_args()
     rows = [run(a.scenario, *learn_scenario(a.scenario), a.queries, a.seed)]
@@ -143,6 +205,9 @@ def main() -> None:
         fmap, learn_s, size = learn_map(m, a.missions, a.seed)
         rows.append(run(m.rsplit("/", 1)[-1], fmap, learn_s, size, a.queries, a.seed))
     md = to_markdown(rows, a.missions)
+    if a.missions_sweep:
+        trade = [r for m in a.map for r in missions_tradeoff(m, a.missions_sweep, a.sweep_queries, a.seed)]
+        md += "\n" + tradeoff_markdown(trade)
     print(md)
     if a.out:
         with open(a.out, "w") as f:
