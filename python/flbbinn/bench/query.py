@@ -34,6 +34,23 @@ def learn_map(map_path: str, missions: int, seed: int, radius_m: float = 0.4):
     return fmap, time.perf_counter() - t, f"{grid.width}x{grid.height}"
 
 
+def random_pairs(cells: np.ndarray, rng: np.random.Generator, n: int):
+    """`n` queries: two distinct cells each of `cells` (rows of (j, i)), as (i, j) pairs."""
+    for _ in range(n):
+        (j0, i0), (j1, i1) = cells[rng.choice(len(cells), size=2, replace=False)]
+        yield (int(i0), int(j0)), (int(i1), int(j1))
+
+
+def timed_plan(fmap, a, b) -> tuple[float | None, float]:
+    """The length of FLBBINN's plan (None when the graph has no way) and its time (s)."""
+    t0 = time.perf_counter()
+    try:
+        _, _, length = fmap.plan(a, b)
+    except Exception:  # NoPath: counted by the caller, no length
+        length = None
+    return length, time.perf_counter() - t0
+
+
 #: Above this many free cells the exact any-angle reference (O(free^2)) is skipped.
 REFERENCE_MAX_FREE = 20_000
 
@@ -56,18 +73,12 @@ def run(name: str, fmap, learn_s: float, size: str, queries: int, seed: int) -> 
     comp = largest_region(blocked, rng)
     cells = np.argwhere(comp)
     with_ref = len(cells) <= REFERENCE_MAX_FREE
-    for _ in range(queries):
-        (j0, i0), (j1, i1) = cells[rng.choice(len(cells), size=2, replace=False)]
-        a, b = (int(i0), int(j0)), (int(i1), int(j1))
-        t0 = time.perf_counter()
-        try:
-            _, _, length = fmap.plan(a, b)
-        except Exception:  # NoPath: counted, no length
-            length = None
+    for a, b in random_pairs(cells, rng, queries):
+        length, plan_s = timed_plan(fmap, a, b)
         t1 = time.perf_counter()
         d = _core.grid_distances(blocked, [a])
         t2 = time.perf_counter()
-        t_f.append(t1 - t0)
+        t_f.append(plan_s)
         t_d.append(t2 - t1)
         opt = d[b[1], b[0]]
         if length is None or not np.isfinite(opt):
@@ -117,16 +128,12 @@ def missions_tradeoff(map_path: str, missions: list[int], queries: int, seed: in
         rng = np.random.default_rng(seed + 1)
         cells = np.argwhere(largest_region(blocked, rng))
         ratio, t_q, fails = [], [], 0
-        for _ in range(queries):
-            (j0, i0), (j1, i1) = cells[rng.choice(len(cells), size=2, replace=False)]
-            a, b = (int(i0), int(j0)), (int(i1), int(j1))
-            t0 = time.perf_counter()
-            try:
-                _, _, length = fmap.plan(a, b)
-            except Exception:  # NoPath: counted
+        for a, b in random_pairs(cells, rng, queries):
+            length, plan_s = timed_plan(fmap, a, b)
+            if length is None:
                 fails += 1
                 continue
-            t_q.append(time.perf_counter() - t0)
+            t_q.append(plan_s)
             ratio.append(length / _core.grid_distances(blocked, [a])[b[1], b[0]])
         r = np.array(ratio)
         out.append({
