@@ -183,6 +183,24 @@ impl Sight {
         if cells.len() > u16::MAX as usize {
             return None;
         }
+        let seen: Vec<Vec<u32>> = cells
+            .par_iter()
+            .map(|&c| {
+                let mut v = Vec::new();
+                visible_from(
+                    c,
+                    width,
+                    height,
+                    |c| field.activity(c) >= 0.0,
+                    |c| v.push((c.1 * width + c.0) as u32),
+                );
+                v
+            })
+            .collect();
+        let total: usize = seen.iter().map(Vec::len).sum();
+        if total > MAX_SIGHT_ENTRIES {
+            return None;
+        }
         let mask: Vec<bool> = (0..width * height)
             .map(|k| field.activity((k % width, k / width)) < 0.0)
             .collect();
@@ -216,24 +234,6 @@ impl Sight {
                 best.1
             })
             .collect();
-        let seen: Vec<Vec<u32>> = cells
-            .par_iter()
-            .map(|&c| {
-                let mut v = Vec::new();
-                visible_from(
-                    c,
-                    width,
-                    height,
-                    |c| field.activity(c) >= 0.0,
-                    |c| v.push((c.1 * width + c.0) as u32),
-                );
-                v
-            })
-            .collect();
-        let total: usize = seen.iter().map(Vec::len).sum();
-        if total > MAX_SIGHT_ENTRIES {
-            return None;
-        }
         let mut offsets = vec![0u32; width * height + 1];
         for v in &seen {
             for &k in v {
