@@ -317,10 +317,11 @@ impl FeatureMap {
         Ok(py.detach(|| set.bridge_detours(landscape, ratio)))
     }
 
-    /// Builds the all-pairs shortest-way tables of the feature graph now (the first
-    /// plan after a change builds them otherwise), so that it can be timed as
-    /// preprocessing; returns whether plans read them (up to 2048 neurons, and with
-    /// connect_nearest = 0).
+    /// Builds what plans read now: the all-pairs shortest-way tables of the feature
+    /// graph and, for every cell, the neurons it sees and its first step toward the
+    /// nearest cell that sees one (plans of an unchanged map build them otherwise), so
+    /// that it can be timed as preprocessing; returns whether plans read the tables
+    /// (up to 2048 neurons, and with connect_nearest = 0).
     fn prepare_planning(&self, py: Python<'_>) -> bool {
         let (set, landscape) = (&self.set, &self.landscape);
         py.detach(|| set.prepare_planning(landscape))
