@@ -95,6 +95,17 @@ def _needs(module: str) -> str | None:
 FALLBACK_NOTE = "fell back to BINN (no way through the feature graph)"
 
 
+def learn_point_robot(blocked: np.ndarray, name: str, missions: int, seed: int, sigma: float = -1.5):
+    """The feature map FLBBINN's bench adapter plans over: `missions` seeded random BINN
+    missions on the map's own cells (1 m cells, a point robot, the safety landscape at
+    `sigma`), parts joined and detours bridged (`featuremap.learn_random`)."""
+    from ..featuremap import learn_random
+    from ..maps import OccupancyMap
+
+    grid = OccupancyMap.from_blocked(blocked, 1.0, (0.0, 0.0), name)
+    return learn_random(grid, 0.0, missions=missions, seed=seed, field={"sigma": sigma})
+
+
 class Flbbinn(Planner):
     """Feature-matrix planning (Algorithm 3) after learning from `missions` seeded
     random BINN missions on the map (steady fields), with the safety landscape at
@@ -104,14 +115,10 @@ class Flbbinn(Planner):
         super().__init__("flbbinn", "feature matrix after K random BINN missions, parts of a free region joined; BINN when the graph has no way; sigma = -1.5 (no safety ring, point robot)", {"missions": missions, "sigma": sigma, "fallback": "binn"})
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
-        from ..featuremap import learn_random
-        from ..maps import OccupancyMap
-
         self.map = m
         self._binn = Binn()
         self._binn.prepare(m, seed)
-        grid = OccupancyMap.from_blocked(m.blocked, 1.0, (0.0, 0.0), m.name)
-        self.fmap = learn_random(grid, 0.0, missions=self.params["missions"], seed=seed, field={"sigma": self.params["sigma"]})
+        self.fmap = learn_point_robot(m.blocked, m.name, self.params["missions"], seed, self.params["sigma"])
         # the feature graph's all-pairs tables are part of preprocessing, not of a query
         tables = self.fmap.prepare_planning()
         return {"feature_neurons": len(self.fmap.neurons), "r_rep": self.fmap.representativeness(), "tables": tables}

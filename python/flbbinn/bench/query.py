@@ -113,15 +113,15 @@ def missions_tradeoff(map_path: str, missions: list[int], queries: int, seed: in
     benchmark's point-robot setting (robot radius 0, sigma = -1.5, as `flbbinn bench`'s
     FLBBINN adapter learns): random queries in the largest free region, each length
     divided by the 8-connected optimum over the same free cells."""
-    from ..featuremap import largest_region, learn_random
-    from ..maps import OccupancyMap, load_map
+    from ..featuremap import largest_region
+    from ..maps import load_map
+    from .adapters import learn_point_robot
 
     g = load_map(map_path)
-    grid = OccupancyMap.from_blocked(g.blocked, 1.0, (0.0, 0.0), g.source)
     out = []
     for k in missions:
         t = time.perf_counter()
-        fmap = learn_random(grid, 0.0, missions=k, seed=seed, field={"sigma": -1.5})
+        fmap = learn_point_robot(np.ascontiguousarray(g.blocked), g.source, k, seed)
         learn_s = time.perf_counter() - t
         fmap.prepare_planning()
         blocked = np.ascontiguousarray(fmap.landscape() < 0)

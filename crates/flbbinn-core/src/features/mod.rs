@@ -151,6 +151,8 @@ pub struct FeatureSet {
 #[derive(Debug, Clone)]
 struct Tables {
     ids: Vec<usize>,
+    /// The dense index of every neuron id (`usize::MAX` for removed ones).
+    dense: Vec<usize>,
     cells: Vec<Cell>,
     paths: crate::search::graph::AllPairs,
 }
@@ -175,11 +177,13 @@ struct Sight {
 const STAY: u8 = u8::MAX;
 
 impl Sight {
-    /// `None` when the rows would hold more than [`MAX_SIGHT_ENTRIES`] entries.
-    /// `rep` tells the cells that see a neuron (they have a representative).
-    fn new(field: &Field, width: usize, height: usize, cells: &[Cell], rep: &[u32]) -> Option<Self> {
+    /// `None` when the rows would hold more than [`MAX_SIGHT_ENTRIES`] entries. `free`
+    /// blocks the cells of negative activity; `rep` tells the cells that see a neuron
+    /// (they have a representative).
+    fn new(free: &crate::grid::Grid, cells: &[Cell], rep: &[u32]) -> Option<Self> {
         use crate::grid::NEIGHBORS8;
         use rayon::prelude::*;
+        let (width, height) = (free.width(), free.height());
         if cells.len() > u16::MAX as usize {
             return None;
         }
@@ -191,7 +195,7 @@ impl Sight {
                     c,
                     width,
                     height,
-                    |c| field.activity(c) >= 0.0,
+                    |c| !free.is_blocked(c),
                     |c| v.push((c.1 * width + c.0) as u32),
                 );
                 v
@@ -201,15 +205,11 @@ impl Sight {
         if total > MAX_SIGHT_ENTRIES {
             return None;
         }
-        let mask: Vec<bool> = (0..width * height)
-            .map(|k| field.activity((k % width, k / width)) < 0.0)
-            .collect();
-        let grid = crate::grid::Grid::from_blocked(width, height, 1.0, (0.0, 0.0), mask).ok()?;
         let seers: Vec<Cell> = (0..width * height)
             .filter(|&k| rep[k] != NONE)
             .map(|k| (k % width, k / width))
             .collect();
-        let d = crate::search::dijkstra::distances(&grid, &seers);
+        let d = crate::search::dijkstra::distances(free, &seers);
         let toward: Vec<u8> = (0..width * height)
             .into_par_iter()
             .map(|k| {
@@ -217,21 +217,9 @@ impl Sight {
                     return STAY;
                 }
                 let c = (k % width, k / width);
-                let mut best = (f64::INFINITY, STAY);
-                for (m, &(dx, dy)) in NEIGHBORS8.iter().enumerate() {
-                    if grid.step_allowed(c, dx, dy) {
-                        let n = (c.1 as i64 + dy) as usize * width + (c.0 as i64 + dx) as usize;
-                        let step = if dx != 0 && dy != 0 {
-                            std::f64::consts::SQRT_2
-                        } else {
-                            1.0
-                        };
-                        if d[n] + step < best.0 {
-                            best = (d[n] + step, m as u8);
-                        }
-                    }
-                }
-                best.1
+                let n = crate::search::dijkstra::downhill(free, &d, c).expect("a finite distance has a way down");
+                let step = ((n % width) as i64 - c.0 as i64, (n / width) as i64 - c.1 as i64);
+                NEIGHBORS8.iter().position(|&m| m == step).expect("a move") as u8
             })
             .collect();
         let mut offsets = vec![0u32; width * height + 1];
@@ -361,7 +349,10 @@ impl FeatureSet {
         if build || (self.sight_auto && plans >= SIGHT_AFTER_PLANS) {
             let t = self.tables()?;
             self.sight
-                .get_or_init(|| Sight::new(field, self.width, self.height, &t.cells, &self.rep))
+                .get_or_init(|| {
+                    let (free, _) = self.window(field, (0, 0), (self.width - 1, self.height - 1))?;
+                    Sight::new(&free, &t.cells, &self.rep)
+                })
                 .as_ref()
         } else {
             self.sight.get().and_then(Option::as_ref)
@@ -385,6 +376,7 @@ impl FeatureSet {
                     .collect();
                 Some(Tables {
                     ids: live.iter().map(|&(id, _)| id).collect(),
+                    dense,
                     cells: live.iter().map(|&(_, c)| c).collect(),
                     paths: crate::search::graph::AllPairs::new(&adj),
                 })
@@ -952,10 +944,7 @@ impl FeatureSet {
     fn bridge_round(&mut self, field: &Field, ratio: f64) -> Option<usize> {
         let (w, ht) = (self.width, self.height);
         let tables = self.tables()?;
-        let mut dense = vec![usize::MAX; self.slots.len()];
-        for (v, &id) in tables.ids.iter().enumerate() {
-            dense[id] = v;
-        }
+        let dense = &tables.dense;
         // the shortest meeting of every two touching regions: (way length, a, b)
         let mut best: BTreeMap<(usize, usize), (f64, Cell, Cell)> = BTreeMap::new();
         for j in 0..ht {
@@ -1365,10 +1354,7 @@ impl FeatureSet {
         // answer is a lookup; so it is between a cell and a neuron with the sight rows;
         // only two cells walk a sight line.
         let cell_sees = |c: Cell, i: usize| match (tables, sight) {
-            (Some(t), Some(v)) => t
-                .ids
-                .binary_search(&i)
-                .is_ok_and(|d| v.of(c.1 * self.width + c.0).binary_search(&(d as u16)).is_ok()),
+            (Some(t), Some(v)) => v.of(c.1 * self.width + c.0).binary_search(&(t.dense[i] as u16)).is_ok(),
             _ => cells_see_each_other(field, c, self.slots[i].expect("live feature neuron")),
         };
         let sees = |a: usize, b: usize| match (nodes[a].1, nodes[b].1) {

@@ -44,17 +44,25 @@ pub fn shortest_path(grid: &Grid, start: Cell, goal: Cell) -> Option<(Vec<Cell>,
     let mut path = vec![start];
     let mut c = start;
     while c != goal {
-        let mut best = (f64::INFINITY, c);
-        for (n, step) in grid.moves(c) {
-            let v = dist[n] + step;
-            if v < best.0 {
-                best = (v, grid.cell_of(n));
-            }
-        }
-        c = best.1;
+        c = grid.cell_of(downhill(grid, &dist, c).expect("a finite distance has a way down"));
         path.push(c);
     }
     Some((path, d0))
+}
+
+/// The neighbour of `c` (its index) that a shortest way to the sources of `dist` (from
+/// [`distances`]) takes next: the least `dist[n] + step` over the moves from `c` (ties:
+/// the first move in [`crate::grid::NEIGHBORS8`] order); `None` when no move leads to
+/// a finite distance.
+pub fn downhill(grid: &Grid, dist: &[f64], c: Cell) -> Option<usize> {
+    let mut best = (f64::INFINITY, None);
+    for (n, step) in grid.moves(c) {
+        let v = dist[n] + step;
+        if v < best.0 {
+            best = (v, Some(n));
+        }
+    }
+    best.1
 }
 
 /// The shortest 8-connected path from `start` to the nearest cell that `accept` takes
