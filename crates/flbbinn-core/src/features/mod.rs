@@ -132,7 +132,7 @@ pub struct FeatureSet {
     tables: std::sync::OnceLock<Option<Tables>>,
     /// For every cell, the feature neurons it sees (see [`Sight`]), built by
     /// [`FeatureSet::prepare_planning`] or by a plan of a static set once
-    /// [`SIGHT_AFTER_PLANS`] plans met the same neurons.
+    /// [`SIGHT_AFTER_PLANS`] plans over the same neurons asked for them.
     sight: std::sync::OnceLock<Option<Sight>>,
     /// Whether plans build [`Sight`] themselves: true until the landscape first changes
     /// (a world that keeps changing would rebuild it after every change).
@@ -265,8 +265,8 @@ impl Sight {
     }
 }
 
-/// A static set's plans build the sight rows themselves once this many plans met the
-/// same neurons.
+/// A static set's plans build the sight rows themselves once this many plans over the
+/// same neurons asked for them.
 pub const SIGHT_AFTER_PLANS: usize = 4;
 
 /// Above this many entries (2 bytes each, beside 4 bytes of offsets a cell) plans do
@@ -342,8 +342,9 @@ impl FeatureSet {
     }
 
     /// The sight rows over the tables' neurons: built now when `build` (or, for a set
-    /// whose landscape never changed, once [`SIGHT_AFTER_PLANS`] plans met the same
-    /// neurons), else only if already there.
+    /// whose landscape never changed, once [`SIGHT_AFTER_PLANS`] plans over the same
+    /// neurons asked for them), else only if already there. A plan asks only when it
+    /// routes through the graph or joins a far end.
     fn sight_rows(&self, field: &Field, build: bool) -> Option<&Sight> {
         let plans = self.plans.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         if build || (self.sight_auto && plans >= SIGHT_AFTER_PLANS) {
@@ -1312,14 +1313,19 @@ impl FeatureSet {
         }
         // An end that sees no feature neuron (a place the robots never came near) joins
         // the graph, or the other end, by a short way through non-negative cells.
-        let tables = if self.params.connect_nearest == 0 {
-            self.tables()
-        } else {
-            None
+        // the tables and sight rows, asked for only by a plan that needs them (a plan
+        // after a change that needs neither builds neither)
+        let tables = || {
+            if self.params.connect_nearest == 0 {
+                self.tables()
+            } else {
+                None
+            }
         };
-        let sight = tables.and_then(|_| self.sight_rows(field, false));
-        let (head, c1) = self.join(field, sight, start, goal);
-        let (mut tail, c2) = self.join(field, sight, goal, start);
+        let sight_once = std::cell::OnceCell::new();
+        let sight = || *sight_once.get_or_init(|| tables().and_then(|_| self.sight_rows(field, false)));
+        let (head, c1) = self.join(field, &sight, start, goal);
+        let (mut tail, c2) = self.join(field, &sight, goal, start);
         tail.reverse();
         let (s, g) = (*head.last().expect("non-empty"), tail[0]);
         let plain = |cells: &[Cell]| cells.iter().map(|&c| (c, None)).collect::<Vec<(Cell, Option<usize>)>>();
@@ -1333,7 +1339,7 @@ impl FeatureSet {
         } else if cells_see_each_other(field, s, g) {
             nodes.extend(plain(&tail));
         } else {
-            let route = match (tables, sight) {
+            let route = match (tables(), sight()) {
                 (Some(t), Some(v)) => Self::route_by_sight(t, v, self.width, s, g)?,
                 (Some(t), None) => Self::route_by_table(t, field, s, g)?,
                 _ => self.route_by_search(field, s, g)?,
@@ -1353,7 +1359,7 @@ impl FeatureSet {
         // them (kept so through every change), so between two of the route's neurons the
         // answer is a lookup; so it is between a cell and a neuron with the sight rows;
         // only two cells walk a sight line.
-        let cell_sees = |c: Cell, i: usize| match (tables, sight) {
+        let cell_sees = |c: Cell, i: usize| match (tables(), sight()) {
             (Some(t), Some(v)) => v.of(c.1 * self.width + c.0).binary_search(&(t.dense[i] as u16)).is_ok(),
             _ => cells_see_each_other(field, c, self.slots[i].expect("live feature neuron")),
         };
@@ -1528,7 +1534,13 @@ impl FeatureSet {
     /// cells, within [`FeatureParams::join_radius`] cells of `p`) that sees a feature
     /// neuron or (when `other` is that near) `other`; just `[p]` when `p` sees a neuron
     /// itself or no such cell is near.
-    fn join(&self, field: &Field, sight: Option<&Sight>, p: Cell, other: Cell) -> (Vec<Cell>, usize) {
+    fn join<'s>(
+        &'s self,
+        field: &Field,
+        sight: &dyn Fn() -> Option<&'s Sight>,
+        p: Cell,
+        other: Cell,
+    ) -> (Vec<Cell>, usize) {
         // A cell sees some feature neuron exactly when it has a representative (the
         // nearest neuron it sees, kept up to date by every change of the set), so the
         // search asks the representation instead of walking sight lines to every neuron.
@@ -1544,7 +1556,7 @@ impl FeatureSet {
         }
         // a far `other`: the way to the nearest cell that sees a neuron is known (not
         // bounded by the radius, and never longer than the windows' way)
-        if let (false, Some(v)) = (near, sight) {
+        if let Some(v) = if near { None } else { sight() } {
             let path = v.walk(self.width, p);
             let walked = path.len();
             return (path, walked);
