@@ -209,6 +209,7 @@ fn feature_params_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<core::features
                 "chain" => p.chain = v.extract()?,
                 "join_radius" => p.join_radius = v.extract()?,
                 "connect_nearest" => p.connect_nearest = v.extract()?,
+                "corners" => p.corners = v.extract()?,
                 other => return Err(PyKeyError::new_err(format!("unknown feature parameter {other:?}"))),
             }
         }
@@ -327,6 +328,18 @@ impl FeatureMap {
         py.detach(|| set.prepare_planning(landscape))
     }
 
+    /// Switches the feature parameter `corners`: plans also route through the free
+    /// space's convex corners (the learned neurons stay as they are).
+    fn set_corners(&mut self, on: bool) {
+        self.set.set_corners(on);
+    }
+
+    /// Whether plans also route through the free space's convex corners (asked for by
+    /// the feature parameter `corners` and built: up to 2048 neurons and corners).
+    fn plans_use_corners(&self) -> bool {
+        self.set.plans_use_corners()
+    }
+
     /// Cells represented by a feature neuron.
     fn represented_by(&self, id: usize) -> Vec<(usize, usize)> {
         self.set.represented_by(id)
@@ -349,8 +362,9 @@ impl FeatureMap {
         Ok((p.waypoints, p.via, p.length))
     }
 
-    /// Like `plan`, as a dict: waypoints, via, length (cells) and searched_cells (grid
-    /// cells its local searches looked at; 0 for a plan over the feature graph alone).
+    /// Like `plan`, as a dict: waypoints, via, length (cells), searched_cells (grid
+    /// cells its local searches looked at; 0 for a plan over the feature graph alone)
+    /// and corners (waypoints that are corners of the free space, not neurons).
     fn plan_info<'py>(
         &self,
         py: Python<'py>,
@@ -363,6 +377,7 @@ impl FeatureMap {
         d.set_item("via", p.via)?;
         d.set_item("length", p.length)?;
         d.set_item("searched_cells", p.searched_cells)?;
+        d.set_item("corners", p.corners)?;
         Ok(d)
     }
 }

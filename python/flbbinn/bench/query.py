@@ -205,12 +205,18 @@ def main() -> None:
     ap.add_argument("--missions", type=int, default=4, help="random learning missions on each --map")
     ap.add_argument("--missions-sweep", type=int, nargs="+", metavar="K", help="also tabulate learning time against plan quality for these numbers of missions on each --map")
     ap.add_argument("--sweep-queries", type=int, default=100, help="queries a row of the missions table")
+    ap.add_argument("--corners", action="store_true", help="also plan each --map's queries with the free space's corners in the graph (feature parameter corners)")
     ap.add_argument("--out")
     a = ap.parse_args()
     rows = [run(a.scenario, *learn_scenario(a.scenario), a.queries, a.seed)]
     for m in a.map:
         fmap, learn_s, size = learn_map(m, a.missions, a.seed)
-        rows.append(run(m.rsplit("/", 1)[-1], fmap, learn_s, size, a.queries, a.seed))
+        name = m.rsplit("/", 1)[-1]
+        rows.append(run(name, fmap, learn_s, size, a.queries, a.seed))
+        if a.corners:
+            # the same neurons, the same queries, with the free space's corners in the graph
+            fmap.set_corners(True)
+            rows.append(run(name + ", corners", fmap, learn_s, size, a.queries, a.seed))
     md = to_markdown(rows, a.missions)
     if a.missions_sweep:
         trade = [r for m in a.map for r in missions_tradeoff(m, a.missions_sweep, a.sweep_queries, a.seed)]

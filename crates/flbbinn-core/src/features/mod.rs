@@ -39,6 +39,15 @@ pub struct FeatureParams {
     /// neurons they see (0, the default, is the paper's rule: every one they see).
     /// Fewer sight lines to walk, at some cost to the length of the plan.
     pub connect_nearest: usize,
+    /// Our addition: plans also route through the convex corners of the free space
+    /// (every free cell with a blocked diagonal neighbour whose two orthogonal
+    /// neighbours between are free: where a taut way bends), joined to every corner and
+    /// neuron they see. With them no plan is longer than the 8-connected optimum through
+    /// the same cells (property-tested, not proven). Off by default (the paper plans over
+    /// the learned neurons alone). Used while the feature neurons and corners together
+    /// are at most [`MAX_TABLE_NEURONS`] and their sight rows fit [`MAX_SIGHT_ENTRIES`];
+    /// beyond that, and with `connect_nearest` > 0, plans use the neurons alone.
+    pub corners: bool,
 }
 
 impl Default for FeatureParams {
@@ -51,6 +60,7 @@ impl Default for FeatureParams {
             chain: true,
             join_radius: 60,
             connect_nearest: 0,
+            corners: false,
         }
     }
 }
@@ -134,6 +144,9 @@ pub struct FeatureSet {
     /// [`FeatureSet::prepare_planning`] or by a plan of a static set once
     /// [`SIGHT_AFTER_PLANS`] plans over the same neurons asked for them.
     sight: std::sync::OnceLock<Option<Sight>>,
+    /// With [`FeatureParams::corners`]: the tables and sight rows over the feature
+    /// neurons and the free space's convex corners together (built like `sight`).
+    completed: std::sync::OnceLock<Option<Completed>>,
     /// Whether plans build [`Sight`] themselves: true until the landscape first changes
     /// (a world that keeps changing would rebuild it after every change).
     sight_auto: bool,
@@ -147,9 +160,11 @@ pub struct FeatureSet {
     kept: Vec<u64>,
 }
 
-/// The feature graph's all-pairs shortest ways, over the live neurons in id order.
+/// The feature graph's all-pairs shortest ways, over the live neurons in id order (and,
+/// in [`Completed`], the corners after them).
 #[derive(Debug, Clone)]
 struct Tables {
+    /// The feature id of every dense index ([`NOT_A_NEURON`] for a corner).
     ids: Vec<usize>,
     /// The dense index of every neuron id (`usize::MAX` for removed ones).
     dense: Vec<usize>,
@@ -171,6 +186,37 @@ struct Sight {
     offsets: Vec<u32>,
     neurons: Vec<u16>,
     toward: Vec<u8>,
+    /// The free cells (activity >= 0) as bits, row-major: a sight line between two
+    /// cells reads 1/64 of the memory the landscape's activities take (a plan's first
+    /// sight lines are mostly cache misses otherwise).
+    free: Vec<u64>,
+}
+
+/// The planning graph of [`FeatureParams::corners`]: the live feature neurons and the
+/// convex corners of the free space, in Morton order of their cells (the vertices a
+/// cell sees are then near each other in the tables' rows, which a query reads), every
+/// two that see each other joined by their distance, with the sight rows over all of
+/// them.
+#[derive(Debug, Clone)]
+struct Completed {
+    tables: Tables,
+    sight: Sight,
+}
+
+/// The id of a vertex of [`Completed`] that is a corner, not a feature neuron.
+const NOT_A_NEURON: usize = usize::MAX;
+
+/// The Morton (Z-order) code of a cell: its coordinates' bits interleaved.
+fn morton(c: Cell) -> u64 {
+    let spread = |v: usize| {
+        let mut x = v as u64 & 0xffff_ffff;
+        x = (x | (x << 16)) & 0x0000_ffff_0000_ffff;
+        x = (x | (x << 8)) & 0x00ff_00ff_00ff_00ff;
+        x = (x | (x << 4)) & 0x0f0f_0f0f_0f0f_0f0f;
+        x = (x | (x << 2)) & 0x3333_3333_3333_3333;
+        (x | (x << 1)) & 0x5555_5555_5555_5555
+    };
+    spread(c.0) | (spread(c.1) << 1)
 }
 
 /// No step: the cell sees a neuron, or no way leads to one.
@@ -178,10 +224,14 @@ const STAY: u8 = u8::MAX;
 
 impl Sight {
     /// `None` when the rows would hold more than [`MAX_SIGHT_ENTRIES`] entries. `free`
-    /// blocks the cells of negative activity; `rep` tells the cells that see a neuron
-    /// (they have a representative).
-    fn new(free: &crate::grid::Grid, cells: &[Cell], rep: &[u32]) -> Option<Self> {
-        use crate::grid::NEIGHBORS8;
+    /// blocks the cells of negative activity.
+    fn new(free: &crate::grid::Grid, cells: &[Cell]) -> Option<Self> {
+        Self::seen(free, cells).map(|seen| Self::from_seen(free, &seen))
+    }
+
+    /// The cells (indices) each of `cells` sees, by shadowcasting; `None` when they are
+    /// more than `u16` can number or hold more than [`MAX_SIGHT_ENTRIES`] entries.
+    fn seen(free: &crate::grid::Grid, cells: &[Cell]) -> Option<Vec<Vec<u32>>> {
         use rayon::prelude::*;
         let (width, height) = (free.width(), free.height());
         if cells.len() > u16::MAX as usize {
@@ -202,11 +252,27 @@ impl Sight {
             })
             .collect();
         let total: usize = seen.iter().map(Vec::len).sum();
-        if total > MAX_SIGHT_ENTRIES {
-            return None;
+        (total <= MAX_SIGHT_ENTRIES).then_some(seen)
+    }
+
+    /// The rows from what every vertex sees ([`Sight::seen`]), and the steps toward the
+    /// cells whose rows are not empty.
+    fn from_seen(free: &crate::grid::Grid, seen: &[Vec<u32>]) -> Self {
+        use crate::grid::NEIGHBORS8;
+        use rayon::prelude::*;
+        let (width, height) = (free.width(), free.height());
+        let total: usize = seen.iter().map(Vec::len).sum();
+        let mut offsets = vec![0u32; width * height + 1];
+        for v in seen {
+            for &k in v {
+                offsets[k as usize + 1] += 1;
+            }
+        }
+        for k in 0..width * height {
+            offsets[k + 1] += offsets[k];
         }
         let seers: Vec<Cell> = (0..width * height)
-            .filter(|&k| rep[k] != NONE)
+            .filter(|&k| offsets[k + 1] > offsets[k])
             .map(|k| (k % width, k / width))
             .collect();
         let d = crate::search::dijkstra::distances(free, &seers);
@@ -222,15 +288,6 @@ impl Sight {
                 NEIGHBORS8.iter().position(|&m| m == step).expect("a move") as u8
             })
             .collect();
-        let mut offsets = vec![0u32; width * height + 1];
-        for v in &seen {
-            for &k in v {
-                offsets[k as usize + 1] += 1;
-            }
-        }
-        for k in 0..width * height {
-            offsets[k + 1] += offsets[k];
-        }
         let mut fill = offsets.clone();
         let mut neurons = vec![0u16; total];
         // neuron by neuron in increasing order, so every row comes out sorted
@@ -240,10 +297,26 @@ impl Sight {
                 fill[k as usize] += 1;
             }
         }
-        Some(Self {
+        let mut bits = vec![0u64; (width * height).div_ceil(64)];
+        for k in 0..width * height {
+            if !free.is_blocked(free.cell_of(k)) {
+                bits[k / 64] |= 1 << (k % 64);
+            }
+        }
+        Self {
             offsets,
             neurons,
             toward,
+            free: bits,
+        }
+    }
+
+    /// Whether the segment between the centres of `a` and `b` is clear: the same answer
+    /// as [`cells_see_each_other`] on the landscape the rows were built from.
+    fn clear(&self, width: usize, a: Cell, b: Cell) -> bool {
+        crate::visibility::centres_clear(a, b, |c| {
+            let k = c.1 * width + c.0;
+            self.free[k / 64] >> (k % 64) & 1 == 1
         })
     }
 
@@ -321,6 +394,7 @@ impl FeatureSet {
             free: std::sync::atomic::AtomicUsize::new(usize::MAX),
             tables: std::sync::OnceLock::new(),
             sight: std::sync::OnceLock::new(),
+            completed: std::sync::OnceLock::new(),
             sight_auto: true,
             plans: std::sync::atomic::AtomicUsize::new(0),
             epoch: 1,
@@ -332,13 +406,104 @@ impl FeatureSet {
     /// the first plan of a static set otherwise; after a change of the landscape only
     /// here), so that a caller can time it as preprocessing. Returns whether plans use
     /// the tables (they do up to [`MAX_TABLE_NEURONS`] neurons and with
-    /// `connect_nearest` = 0).
+    /// `connect_nearest` = 0); with [`FeatureParams::corners`], those over the neurons
+    /// and the corners when they fit, else those over the neurons alone.
     pub fn prepare_planning(&self, field: &Field) -> bool {
+        if self.completed(field, true).is_some() {
+            return true;
+        }
         let tables = self.params.connect_nearest == 0 && self.tables().is_some();
         if tables {
             self.sight_rows(field, true);
         }
         tables
+    }
+
+    /// Whether plans route through the free space's corners too: asked for (see
+    /// [`FeatureParams::corners`]) and built, by [`FeatureSet::prepare_planning`] or by
+    /// plans of a static set.
+    pub fn plans_use_corners(&self) -> bool {
+        self.completed.get().is_some_and(Option::is_some)
+    }
+
+    /// The planning graph over the neurons and the corners (built when `build`, or as the
+    /// sight rows are), if [`FeatureParams::corners`] asks for it and it fits.
+    fn completed(&self, field: &Field, build: bool) -> Option<&Completed> {
+        if !self.params.corners || self.params.connect_nearest != 0 {
+            return None;
+        }
+        let plans = self.plans.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        if !(build || (self.sight_auto && plans >= SIGHT_AFTER_PLANS)) {
+            return self.completed.get().and_then(Option::as_ref);
+        }
+        self.completed.get_or_init(|| self.build_completed(field)).as_ref()
+    }
+
+    fn build_completed(&self, field: &Field) -> Option<Completed> {
+        let (w, h) = (self.width, self.height);
+        let (free, _) = self.window(field, (0, 0), (w - 1, h - 1))?;
+        // (cell, feature id) of every vertex: the neurons, then the corners
+        let mut vertices: Vec<(Cell, usize)> = self.neurons().into_iter().map(|(id, c)| (c, id)).collect();
+        let mut taken = vec![false; w * h];
+        for &(c, _) in &vertices {
+            taken[c.1 * w + c.0] = true;
+        }
+        let open = |x: i64, y: i64| x >= 0 && y >= 0 && x < w as i64 && y < h as i64 && !free.is_blocked_i(x, y);
+        for (k, &taken) in taken.iter().enumerate() {
+            let (x, y) = ((k % w) as i64, (k / w) as i64);
+            if taken || !open(x, y) {
+                continue;
+            }
+            // a blocked diagonal neighbour (on the map) whose two orthogonal neighbours are free
+            let corner = [(1, 1), (1, -1), (-1, 1), (-1, -1)].iter().any(|&(dx, dy)| {
+                free.contains(x + dx, y + dy) && !open(x + dx, y + dy) && open(x + dx, y) && open(x, y + dy)
+            });
+            if corner {
+                vertices.push(((x as usize, y as usize), NOT_A_NEURON));
+            }
+        }
+        if vertices.len() > MAX_TABLE_NEURONS {
+            return None;
+        }
+        vertices.sort_by_key(|&(c, _)| morton(c));
+        let cells: Vec<Cell> = vertices.iter().map(|&(c, _)| c).collect();
+        const NO: u32 = u32::MAX;
+        let mut at = vec![NO; w * h];
+        for (v, c) in cells.iter().enumerate() {
+            at[c.1 * w + c.0] = v as u32;
+        }
+        let seen = Sight::seen(&free, &cells)?;
+        // every two vertices that see each other (two neurons do exactly when the feature
+        // matrix joins them)
+        let adj: Vec<Vec<(usize, f64)>> = seen
+            .iter()
+            .enumerate()
+            .map(|(v, ks)| {
+                ks.iter()
+                    .filter_map(|&k| match at[k as usize] {
+                        NO => None,
+                        u if u as usize == v => None,
+                        u => Some((u as usize, dist(cells[v], cells[u as usize]))),
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut dense = vec![usize::MAX; self.slots.len()];
+        for (v, &(_, id)) in vertices.iter().enumerate() {
+            if id != NOT_A_NEURON {
+                dense[id] = v;
+            }
+        }
+        let sight = Sight::from_seen(&free, &seen);
+        Some(Completed {
+            tables: Tables {
+                ids: vertices.iter().map(|&(_, id)| id).collect(),
+                dense,
+                paths: crate::search::graph::AllPairs::new(&adj),
+                cells,
+            },
+            sight,
+        })
     }
 
     /// The sight rows over the tables' neurons: built now when `build` (or, for a set
@@ -352,7 +517,7 @@ impl FeatureSet {
             self.sight
                 .get_or_init(|| {
                     let (free, _) = self.window(field, (0, 0), (self.width - 1, self.height - 1))?;
-                    Sight::new(&free, &t.cells, &self.rep)
+                    Sight::new(&free, &t.cells)
                 })
                 .as_ref()
         } else {
@@ -389,11 +554,20 @@ impl FeatureSet {
     fn graph_changed(&mut self) {
         self.tables = std::sync::OnceLock::new();
         self.sight = std::sync::OnceLock::new();
+        self.completed = std::sync::OnceLock::new();
         self.plans.store(0, std::sync::atomic::Ordering::Relaxed);
     }
 
     pub fn params(&self) -> &FeatureParams {
         &self.params
+    }
+
+    /// Switches [`FeatureParams::corners`] (the learned set stays as it is).
+    pub fn set_corners(&mut self, on: bool) {
+        if self.params.corners != on {
+            self.params.corners = on;
+            self.completed = std::sync::OnceLock::new();
+        }
     }
 
     /// Live feature neurons as (id, cell), in id order.
@@ -491,6 +665,7 @@ impl FeatureSet {
     pub fn landscape_changed(&mut self) {
         self.epoch += 1;
         self.sight = std::sync::OnceLock::new();
+        self.completed = std::sync::OnceLock::new();
         self.sight_auto = false;
         self.free.store(usize::MAX, std::sync::atomic::Ordering::Relaxed);
     }
@@ -1221,6 +1396,7 @@ impl Clone for FeatureSet {
             free: std::sync::atomic::AtomicUsize::new(self.free.load(std::sync::atomic::Ordering::Relaxed)),
             tables: self.tables.clone(),
             sight: self.sight.clone(),
+            completed: self.completed.clone(),
             sight_auto: self.sight_auto,
             plans: std::sync::atomic::AtomicUsize::new(self.plans.load(std::sync::atomic::Ordering::Relaxed)),
             epoch: self.epoch,
@@ -1246,6 +1422,8 @@ pub enum PlanFailure {
 pub struct Plan {
     pub waypoints: Vec<Cell>,
     pub via: Vec<usize>,
+    /// Waypoints that are corners of the free space ([`FeatureParams::corners`]).
+    pub corners: usize,
     pub length: f64,
     /// Grid cells the local searches of [`FeatureParams::join_radius`] looked at (0 for
     /// a plan over the feature graph alone): with the feature neurons, what it cost.
@@ -1286,6 +1464,7 @@ impl FeatureSet {
                     _ => Ok(Plan {
                         waypoints: w,
                         via: Vec::new(),
+                        corners: 0,
                         length,
                         searched_cells: searched,
                     }),
@@ -1303,10 +1482,21 @@ impl FeatureSet {
         if !on(goal) {
             return Err(PlanFailure::GoalBlocked);
         }
-        if cells_see_each_other(field, start, goal) {
+        // the sight rows' free bits when they are built already (asking for them here
+        // would build the tables for plans that need none)
+        let built = match self.completed.get() {
+            Some(Some(c)) if self.params.corners => Some(&c.sight),
+            _ => self.sight.get().and_then(Option::as_ref),
+        };
+        let clear = |a: Cell, b: Cell| match built {
+            Some(v) => v.clear(self.width, a, b),
+            None => cells_see_each_other(field, a, b),
+        };
+        if clear(start, goal) {
             return Ok(Plan {
                 waypoints: vec![start, goal],
                 via: Vec::new(),
+                corners: 0,
                 length: dist(start, goal),
                 searched_cells: 0,
             });
@@ -1315,41 +1505,61 @@ impl FeatureSet {
         // the graph, or the other end, by a short way through non-negative cells.
         // the tables and sight rows, asked for only by a plan that needs them (a plan
         // after a change that needs neither builds neither)
-        let tables = || {
-            if self.params.connect_nearest == 0 {
-                self.tables()
-            } else {
-                None
-            }
+        // With `corners`, the graph over the neurons and the corners, when built; else
+        // the tables and sight rows over the neurons, asked for only by a plan that needs
+        // them (a plan after a change that needs neither builds neither).
+        let completed = self.completed(field, false);
+        let tables = || match completed {
+            Some(c) => Some(&c.tables),
+            None if self.params.connect_nearest == 0 => self.tables(),
+            None => None,
         };
         let sight_once = std::cell::OnceCell::new();
-        let sight = || *sight_once.get_or_init(|| tables().and_then(|_| self.sight_rows(field, false)));
-        let (head, c1) = self.join(field, &sight, start, goal);
-        let (mut tail, c2) = self.join(field, &sight, goal, start);
+        let sight = || {
+            *sight_once.get_or_init(|| match completed {
+                Some(c) => Some(&c.sight),
+                None => tables().and_then(|_| self.sight_rows(field, false)),
+            })
+        };
+        let (head, c1) = self.join(field, &sight, completed.is_some(), start, goal);
+        let (mut tail, c2) = self.join(field, &sight, completed.is_some(), goal, start);
         tail.reverse();
         let (s, g) = (*head.last().expect("non-empty"), tail[0]);
-        let plain = |cells: &[Cell]| cells.iter().map(|&c| (c, None)).collect::<Vec<(Cell, Option<usize>)>>();
+        // (cell, feature id, dense index in the tables)
+        type Node = (Cell, Option<usize>, Option<usize>);
+        let plain = |cells: &[Cell]| cells.iter().map(|&c| (c, None, None)).collect::<Vec<Node>>();
         let mut nodes = plain(&head);
-        if cells_see_each_other(field, s, goal) {
+        if clear(s, goal) {
             // the way out of the start already sees the goal
-            nodes.push((goal, None));
-        } else if cells_see_each_other(field, start, g) {
+            nodes.push((goal, None, None));
+        } else if clear(start, g) {
             nodes = plain(&[start]);
             nodes.extend(plain(&tail));
-        } else if cells_see_each_other(field, s, g) {
+        } else if clear(s, g) {
             nodes.extend(plain(&tail));
         } else {
-            let route = match (tables(), sight()) {
-                (Some(t), Some(v)) => Self::route_by_sight(t, v, self.width, s, g)?,
-                (Some(t), None) => Self::route_by_table(t, field, s, g)?,
-                _ => self.route_by_search(field, s, g)?,
-            };
-            nodes.extend(
-                route
-                    .into_iter()
-                    .map(|i| (self.slots[i].expect("live feature neuron"), Some(i))),
-            );
-            nodes.extend(tail.iter().map(|&c| (c, None)));
+            match (tables(), sight()) {
+                (Some(t), v) => {
+                    let route = match v {
+                        Some(v) => Self::route_by_sight(t, v, self.width, s, g)?,
+                        None => Self::route_by_table(t, field, s, g)?,
+                    };
+                    nodes.extend(
+                        route
+                            .into_iter()
+                            .map(|v| (t.cells[v], Some(t.ids[v]).filter(|&i| i != NOT_A_NEURON), Some(v))),
+                    );
+                }
+                _ => {
+                    let route = self.route_by_search(field, s, g)?;
+                    nodes.extend(
+                        route
+                            .into_iter()
+                            .map(|i| (self.slots[i].expect("live feature neuron"), Some(i), None)),
+                    );
+                }
+            }
+            nodes.extend(tail.iter().map(|&c| (c, None, None)));
         }
         // String pulling: from each kept point, jump to the farthest of the next
         // PULL_AHEAD points it sees. Dropping a vertex whose neighbours see each other
@@ -1357,17 +1567,24 @@ impl FeatureSet {
         // pair: a 3 000-cell way through the 512 x 512 maze has a hundred vertices.)
         // Two feature neurons see each other exactly when the feature matrix connects
         // them (kept so through every change), so between two of the route's neurons the
-        // answer is a lookup; so it is between a cell and a neuron with the sight rows;
-        // only two cells walk a sight line.
-        let cell_sees = |c: Cell, i: usize| match (tables(), sight()) {
-            (Some(t), Some(v)) => v.of(c.1 * self.width + c.0).binary_search(&(t.dense[i] as u16)).is_ok(),
-            _ => cells_see_each_other(field, c, self.slots[i].expect("live feature neuron")),
-        };
-        let sees = |a: usize, b: usize| match (nodes[a].1, nodes[b].1) {
-            (Some(i), Some(h)) => self.adj[i].contains_key(&h),
-            (None, Some(h)) => cell_sees(nodes[a].0, h),
-            (Some(i), None) => cell_sees(nodes[b].0, i),
-            (None, None) => cells_see_each_other(field, nodes[a].0, nodes[b].0),
+        // answer is a lookup; so it is between a cell and a vertex of the tables with the
+        // sight rows; only two cells (or vertices without rows) walk a sight line.
+        let sees = |a: usize, b: usize| {
+            let ((ca, ia, da), (cb, ib, db)) = (nodes[a], nodes[b]);
+            if let (Some(i), Some(h)) = (ia, ib) {
+                return self.adj[i].contains_key(&h);
+            }
+            match sight() {
+                Some(v) => {
+                    let row = |c: Cell, d: usize| v.of(c.1 * self.width + c.0).binary_search(&(d as u16)).is_ok();
+                    match (da, db) {
+                        (_, Some(d)) => row(ca, d),
+                        (Some(d), None) => row(cb, d),
+                        (None, None) => v.clear(self.width, ca, cb),
+                    }
+                }
+                None => cells_see_each_other(field, ca, cb),
+            }
         };
         let mut kept = vec![0];
         let mut at = 0;
@@ -1381,17 +1598,23 @@ impl FeatureSet {
         }
         let waypoints: Vec<Cell> = kept.iter().map(|&k| nodes[k].0).collect();
         let via: Vec<usize> = kept.iter().filter_map(|&k| nodes[k].1).collect();
+        let corners = kept
+            .iter()
+            .filter(|&&k| nodes[k].1.is_none() && nodes[k].2.is_some())
+            .count();
         let length = waypoints.windows(2).map(|w| dist(w[0], w[1])).sum();
         Ok(Plan {
             waypoints,
             via,
+            corners,
             length,
             searched_cells: c1 + c2,
         })
     }
 
-    /// The feature neurons of the shortest way from `s` to `g` (which do not see each
-    /// other) through the neurons each sees, read from the all-pairs tables. With `h(v)`
+    /// The vertices (dense indices of the tables) of the shortest way from `s` to `g`
+    /// (which do not see each other) through the neurons each sees, read from the
+    /// all-pairs tables. With `h(v)`
     /// the shortest way from neuron v to `g` through a neuron `g` sees (the tables' rows
     /// of those neurons), the best way is the least `|s - v| + h(v)` over the neurons v
     /// that `s` sees: tried in that order, the first that `s` sees is it. Every way
@@ -1462,7 +1685,7 @@ impl FeatureSet {
         }
         let (_, v) = best.ok_or(PlanFailure::NoPath)?;
         let path = t.paths.path(v, exit[v]).expect("h(v) is finite");
-        Ok(path.into_iter().map(|v| t.ids[v]).collect())
+        Ok(path)
     }
 
     /// The same route as [`FeatureSet::route_by_table`], with the neurons `s` and `g`
@@ -1477,20 +1700,39 @@ impl FeatureSet {
     ) -> std::result::Result<Vec<usize>, PlanFailure> {
         let (vs, vg) = (sight.of(s.1 * width + s.0), sight.of(g.1 * width + g.0));
         let ds: Vec<f64> = vs.iter().map(|&v| dist(s, t.cells[v as usize])).collect();
+        // Every way through j is at least |s - j| + |j - g|: the neurons g sees are taken
+        // in that order and the rest skipped once it passes the best way (each skipped
+        // one is a table row less to read). Of equal ways the one first in row order is
+        // kept, as a plain scan of the rows would.
+        let mut order: Vec<(f64, usize)> = vg
+            .iter()
+            .enumerate()
+            .map(|(pj, &j)| {
+                let c = t.cells[j as usize];
+                (dist(s, c) + dist(c, g), pj)
+            })
+            .collect();
+        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        // (length, position in vg, position in vs)
         let mut best: Option<(f64, usize, usize)> = None;
-        for &j in vg {
-            let (j, row) = (j as usize, t.paths.to(j as usize));
-            let dj = dist(t.cells[j], g);
-            for (&v, &dv) in vs.iter().zip(&ds) {
+        for (bound, pj) in order {
+            // a margin for rounding: the bound is a sum of other distances
+            if best.is_some_and(|(b, _, _)| bound - 1e-9 > b) {
+                break;
+            }
+            let j = vg[pj] as usize;
+            let (row, dj) = (t.paths.to(j), dist(t.cells[j], g));
+            for (pv, (&v, &dv)) in vs.iter().zip(&ds).enumerate() {
                 let d = dv + row[v as usize] + dj;
-                if d.is_finite() && best.is_none_or(|(b, _, _)| d < b) {
-                    best = Some((d, v as usize, j));
+                if d.is_finite() && best.is_none_or(|(b, bj, bv)| d < b || (d == b && (pj, pv) < (bj, bv))) {
+                    best = Some((d, pj, pv));
                 }
             }
         }
+        let best = best.map(|(d, pj, pv)| (d, vs[pv] as usize, vg[pj] as usize));
         let (_, v, j) = best.ok_or(PlanFailure::NoPath)?;
         let path = t.paths.path(v, j).expect("d(v, j) is finite");
-        Ok(path.into_iter().map(|v| t.ids[v]).collect())
+        Ok(path)
     }
 
     /// The same route by Dijkstra over the feature graph with both ends joined (each
@@ -1532,19 +1774,24 @@ impl FeatureSet {
 
     /// The cells from `p` to the nearest cell (by 8-connected path through non-negative
     /// cells, within [`FeatureParams::join_radius`] cells of `p`) that sees a feature
-    /// neuron or (when `other` is that near) `other`; just `[p]` when `p` sees a neuron
-    /// itself or no such cell is near.
+    /// neuron (or, with `corners`, a corner of the planning graph) or (when `other` is
+    /// that near) `other`; just `[p]` when `p` sees one itself or no such cell is near.
     fn join<'s>(
         &'s self,
         field: &Field,
         sight: &dyn Fn() -> Option<&'s Sight>,
+        corners: bool,
         p: Cell,
         other: Cell,
     ) -> (Vec<Cell>, usize) {
         // A cell sees some feature neuron exactly when it has a representative (the
         // nearest neuron it sees, kept up to date by every change of the set), so the
         // search asks the representation instead of walking sight lines to every neuron.
-        let sees_a_neuron = |c: Cell| self.rep[c.1 * self.width + c.0] != NONE;
+        // With the corners, a cell joins when its row holds a corner too.
+        let sees_a_neuron = |c: Cell| {
+            let k = c.1 * self.width + c.0;
+            self.rep[k] != NONE || (corners && sight().is_some_and(|v| !v.of(k).is_empty()))
+        };
         let r = self.params.join_radius;
         // `other` is looked for only when it lies within the radius of `p`: a sight line
         // from every cell looked at to a far end cost most of a plan's time (maze512:

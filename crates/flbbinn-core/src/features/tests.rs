@@ -427,7 +427,10 @@ proptest! {
                     continue;
                 }
                 let by_sight = FeatureSet::route_by_sight(tables, sight, g.width(), a, b);
-                match (FeatureSet::route_by_table(tables, &f, a, b), set.route_by_search(&f, a, b)) {
+                // the tables' routes are dense indices; the search's feature ids
+                let ids = |r: Vec<usize>| r.into_iter().map(|v| tables.ids[v]).collect::<Vec<usize>>();
+                let by_sight = by_sight.map(ids);
+                match (FeatureSet::route_by_table(tables, &f, a, b).map(ids), set.route_by_search(&f, a, b)) {
                     (Ok(r1), Ok(r2)) => {
                         let (l1, l2) = (route_len(&set, &r1, a, b), route_len(&set, &r2, a, b));
                         prop_assert!((l1 - l2).abs() < 1e-9, "{a:?} -> {b:?}: tables {l1}, search {l2}");
@@ -664,4 +667,66 @@ fn bridged_graphs_have_no_detour_between_touching_regions() {
         }
     }
     assert!(bridged > 0, "no world needed a bridge: the test shows nothing");
+}
+
+/// A 24 x 24 map of scattered blocked cells (a fifth to a third of them): many corners.
+fn scattered(seed: u64) -> (Grid, Field) {
+    let mut g = Grid::new(24, 24, 1.0, (0.0, 0.0)).unwrap();
+    let mut s = seed.wrapping_mul(2862933555777941757).wrapping_add(7);
+    let mut rnd = |n: u64| {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 33) % n
+    };
+    let density = 20 + rnd(15);
+    for k in 0..g.len() {
+        if rnd(100) < density {
+            g.set_blocked(g.cell_of(k), true);
+        }
+    }
+    let f = safety(&g);
+    (g, f)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// With the corners of the free space in the planning graph, no plan is longer than
+    /// the 8-connected optimum through the same cells (activity >= 0), every segment is
+    /// clear and the plan runs from the start to the goal; with a learned set, with no
+    /// neurons at all, on rectangles and on scattered cells.
+    #[test]
+    fn plans_through_corners_are_no_longer_than_8_connected(seed in 0u64..100_000, missions in 0usize..6, kind in 0u8..2) {
+        let (g, f) = if kind == 0 { world(seed) } else { scattered(seed) };
+        let params = FeatureParams { corners: true, ..FeatureParams::default() };
+        let mut set = FeatureSet::new(g.width(), g.height(), params).unwrap();
+        learn(&g, &f, &mut set, seed ^ 0xc0de, missions, |_| {});
+        prop_assert!(set.prepare_planning(&f));
+        prop_assert!(set.plans_use_corners());
+        let mask: Vec<bool> = (0..g.len()).map(|k| f.activity(g.cell_of(k)) < 0.0).collect();
+        let free_grid = Grid::from_blocked(g.width(), g.height(), 1.0, (0.0, 0.0), mask).unwrap();
+        let free: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0).collect();
+        prop_assume!(free.len() > 2);
+        let mut compared = 0;
+        for k in 0..60 {
+            let a = free[(k * 7919 + seed as usize) % free.len()];
+            let d = dijkstra::distances(&free_grid, &[a]);
+            // mostly a goal in the start's region (scattered cells leave many regions)
+            let reach: Vec<Cell> = free.iter().copied().filter(|&c| d[free_grid.index(c)].is_finite()).collect();
+            let b = if k % 4 == 0 { free[(k * 104_729 + 13) % free.len()] } else { reach[(k * 104_729 + 13) % reach.len()] };
+            let opt = d[free_grid.index(b)];
+            match set.plan(&f, a, b) {
+                Ok(p) => {
+                    prop_assert!(opt.is_finite(), "{a:?} -> {b:?}: planned across regions");
+                    prop_assert!(p.length <= opt + 1e-9, "{a:?} -> {b:?}: {} > 8-connected {}", p.length, opt);
+                    prop_assert_eq!(p.waypoints[0], a);
+                    prop_assert_eq!(*p.waypoints.last().unwrap(), b);
+                    for w in p.waypoints.windows(2) {
+                        prop_assert!(cells_see_each_other(&f, w[0], w[1]), "{:?} -> {:?} not clear", w[0], w[1]);
+                    }
+                    compared += 1;
+                }
+                Err(e) => prop_assert!(!opt.is_finite(), "{a:?} -> {b:?}: {e:?} with an 8-connected way {opt}"),
+            }
+        }
+        prop_assert!(compared > 0);
+    }
 }
