@@ -201,3 +201,43 @@ def test_bridging_detours_keeps_plans_clear_and_refuses_a_ratio_below_one(learne
         after.append(length)
     # more neurons and connections: the ways through the graph get no longer overall
     assert sum(after) <= sum(before) + 1e-9
+
+
+def test_plans_through_corners_are_no_longer_than_8_connected_and_round_trip(learned, tmp_path):
+    """With the free space's corners in the graph (feature parameter corners), no plan is
+    longer than the 8-connected optimum through the same cells; without them some are
+    on this map; the parameter survives a save and load."""
+    sc, fmap, d = learned
+    from flbbinn import _core
+
+    feats = {"th_theta_deg": 30.0, "th1": 3.0, "th2": 5.0, "corners": True}
+    featuremap.save(tmp_path / "fc.json", fmap, sc.map, 0.3, {**sc.spec.parameters.model_dump(), "beta": 1.0}, feats)
+    back, doc = featuremap.load(tmp_path / "fc.json", sc.map)
+    assert doc["feature_parameters"]["corners"] is True and not back.plans_use_corners()
+    blocked = np.ascontiguousarray(back.landscape() < 0)
+    free = np.argwhere(~blocked)
+    rng = np.random.default_rng(7)
+    longer_without, planned = 0, 0
+    for _ in range(150):
+        (j0, i0), (j1, i1) = free[rng.choice(len(free), size=2, replace=False)]
+        a, b = (int(i0), int(j0)), (int(i1), int(j1))
+        d8 = _core.grid_distances(blocked, [a])[b[1], b[0]]
+        if not np.isfinite(d8):
+            continue
+        info = back.plan_info(a, b)
+        assert info["waypoints"][0] == a and info["waypoints"][-1] == b
+        assert info["length"] <= d8 + 1e-9
+        planned += 1
+        longer_without += fmap.plan(a, b)[2] > d8 + 1e-9
+    assert planned >= 100 and back.plans_use_corners()
+    assert longer_without > 0
+
+
+@needs_shared
+def test_plan_command_with_corners(maps_dir):
+    args = ("plan", maps_dir / "movingai" / "den312d.map", "51,59", "55,22", "--cells", "--sigma", "-1.5", "--missions", "2")
+    r = cli(*args, "--corners")
+    assert r.returncode == 0, r.stderr
+    assert "corners" in r.stdout
+    plain, corners = (json.loads(cli(*args, *extra, "--json").stdout)["length_m"] for extra in ((), ("--corners",)))
+    assert corners <= plain + 1e-9

@@ -302,6 +302,7 @@ def plan(
     seed: int = typer.Option(0, help="Seed of the random learning missions."),
     missions: int = typer.Option(8, help="Random BINN missions to learn from when no feature map is given."),
     sigma: float = typer.Option(-0.5, help="Safety threshold sigma of the landscape when learning here: -0.5 keeps a one-cell ring around obstacles, -1.5 none (point robot)."),
+    corners: bool = typer.Option(False, "--corners", help="Plan also through the free space's convex corners (never longer than the 8-connected optimum; our addition)."),
 ) -> None:
     """Plan a path with the feature matrix (Algorithm 3). Exit 0 with a path, 1 when no
     path exists, 2 on invalid input."""
@@ -336,8 +337,11 @@ def plan(
         else:
             console.print(f"no feature map given: learning one from {missions} random BINN missions (seed {seed})", highlight=False)
             fmap = featuremap.learn_random(grid, radius_m, missions, seed, field={"sigma": sigma})
+        if corners:
+            fmap.set_corners(True)
         try:
-            waypoints, via, length = fmap.plan(tuple(s), tuple(g))
+            info = fmap.plan_info(tuple(s), tuple(g))
+            waypoints, via, length = info["waypoints"], info["via"], info["length"]
         except PlanningError as e:
             raise type(e)(f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})") from None
     except PlanningError as e:
@@ -349,7 +353,8 @@ def plan(
     if json_out:
         print(_json.dumps({"path": path, "length_m": length_m}))
     else:
-        out.print(f"path of {len(path)} waypoints via {len(via)} feature neurons, {length_m:.2f} m: {path}", highlight=False)
+        via_corners = f" and {info['corners']} corners" if fmap.plans_use_corners() else ""
+        out.print(f"path of {len(path)} waypoints via {len(via)} feature neurons{via_corners}, {length_m:.2f} m: {path}", highlight=False)
 
 
 def _summary(doc: dict) -> None:

@@ -183,6 +183,11 @@ class FeaturesSpec(_Strict):
     connect_nearest: Annotated[int, Field(ge=0, le=1_000_000)] = 0
     """A plan's ends join only their k nearest visible feature neurons (our addition, a
     speed knob; 0 is the paper's rule: every one they see)."""
+    corners: bool = False
+    """Plans also route through the convex corners of the free space (our addition; off
+    is the paper's rule: the learned neurons alone). With them no plan is longer than
+    the 8-connected optimum through the same cells (property-tested), at the cost of a
+    larger planning graph (up to 2048 neurons and corners; beyond, the neurons alone)."""
     query_start: Point | None = None
     query_target: Point | None = None
 

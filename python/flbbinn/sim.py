@@ -30,7 +30,7 @@ def landscape_parameters(scenario: Scenario) -> dict:
 
 def feature_parameters(scenario: Scenario) -> dict:
     fs = scenario.spec.features
-    return {"th_theta_deg": fs.th_theta_deg, "th1": fs.th1, "th2": fs.th2, "join_radius": fs.join_radius, "connect_nearest": fs.connect_nearest}
+    return {"th_theta_deg": fs.th_theta_deg, "th1": fs.th1, "th2": fs.th2, "join_radius": fs.join_radius, "connect_nearest": fs.connect_nearest, "corners": fs.corners}
 
 
 def feature_map_for(scenario: Scenario) -> _core.FeatureMap:

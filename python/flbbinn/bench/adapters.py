@@ -111,17 +111,25 @@ class Flbbinn(Planner):
     random BINN missions on the map (steady fields), with the safety landscape at
     sigma = -1.5 (no ring: the same point-robot clearance as the other planners)."""
 
-    def __init__(self, missions: int = 8, sigma: float = -1.5):
-        super().__init__("flbbinn", "feature matrix after K random BINN missions, parts of a free region joined; BINN when the graph has no way; sigma = -1.5 (no safety ring, point robot)", {"missions": missions, "sigma": sigma, "fallback": "binn"})
+    def __init__(self, missions: int = 8, sigma: float = -1.5, corners: bool = False):
+        note = "feature matrix after K random BINN missions, parts of a free region joined, detours bridged; BINN when the graph has no way; sigma = -1.5 (no safety ring, point robot)"
+        if corners:
+            note += "; plans also through the free space's convex corners (feature parameter corners)"
+        super().__init__("flbbinn+corners" if corners else "flbbinn", note, {"missions": missions, "sigma": sigma, "fallback": "binn", **({"corners": True} if corners else {})})
+        self.corners = corners
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
         self.map = m
         self._binn = Binn()
         self._binn.prepare(m, seed)
         self.fmap = learn_point_robot(m.blocked, m.name, self.params["missions"], seed, self.params["sigma"])
+        self.fmap.set_corners(self.corners)
         # the feature graph's all-pairs tables are part of preprocessing, not of a query
         tables = self.fmap.prepare_planning()
-        return {"feature_neurons": len(self.fmap.neurons), "r_rep": self.fmap.representativeness(), "tables": tables}
+        info = {"feature_neurons": len(self.fmap.neurons), "r_rep": self.fmap.representativeness(), "tables": tables}
+        if self.corners:
+            info["corners"] = self.fmap.plans_use_corners()
+        return info
 
     def plan(self, start, goal, budget_s):
         try:
@@ -435,6 +443,7 @@ def _dedup(pts: list) -> list:
 def all_planners(missions: int = 8) -> list[Planner]:
     return [
         Flbbinn(missions),
+        Flbbinn(missions, corners=True),
         Binn(),
         Dijkstra8(),
         AnyAngle(),

@@ -113,7 +113,7 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     ).fetchall()
     notes = dict(con.execute("SELECT name, note FROM planners").fetchall())
     con.close()
-    planners = sorted({r["planner"] for r in runs}, key=lambda p: (p != "flbbinn", p))
+    planners = sorted({r["planner"] for r in runs}, key=lambda p: (not p.startswith("flbbinn"), p))
     kinds = sorted({r["kind"] for r in runs})
     L: list[str] = []
     a = L.append
@@ -164,11 +164,13 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
             a(f"| {p} | {s['success']}/{s['ran']} | {s['invalid']} | {_f(_med(s['ratio_opt']))} | {_f(_med(s['ratio_ref']))} | "
               f"{_f(_med(s['time']) * 1e3 if _med(s['time']) is not None else None, '{:.3g} ms')} | {_f(pp['time_s'] if pp else None, '{:.3g} s')}{extra} | {_f(peak, '{:.0f} MB')} |")
         a("")
-    sp = speedups(runs)
-    if sp:
-        a("## FLBBINN against dijkstra8 (median planning time ratio, per map, over the queries both solved)")
+    for of in [p for p in planners if p.startswith("flbbinn")]:
+        sp = speedups(runs, of)
+        if not sp:
+            continue
+        a(f"## {of} against dijkstra8 (median planning time ratio, per map, over the queries both solved)")
         a("")
-        a("| map | size | dijkstra8 / flbbinn | queries both solved |")
+        a(f"| map | size | dijkstra8 / {of} | queries both solved |")
         a("| --- | --- | --- | --- |")
         for name, kind, w, h, free in maps:
             if name in sp:

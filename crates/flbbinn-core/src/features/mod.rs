@@ -426,14 +426,15 @@ impl FeatureSet {
         self.completed.get().is_some_and(Option::is_some)
     }
 
-    /// The planning graph over the neurons and the corners (built when `build`, or as the
-    /// sight rows are), if [`FeatureParams::corners`] asks for it and it fits.
+    /// The planning graph over the neurons and the corners, if [`FeatureParams::corners`]
+    /// asks for it and it fits: built when `build` or, for a set whose landscape never
+    /// changed, by the first plan that routes (a caller who asked for corners wants them
+    /// from the first plan on; a world that keeps changing builds it only when asked).
     fn completed(&self, field: &Field, build: bool) -> Option<&Completed> {
         if !self.params.corners || self.params.connect_nearest != 0 {
             return None;
         }
-        let plans = self.plans.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        if !(build || (self.sight_auto && plans >= SIGHT_AFTER_PLANS)) {
+        if !(build || self.sight_auto) {
             return self.completed.get().and_then(Option::as_ref);
         }
         self.completed.get_or_init(|| self.build_completed(field)).as_ref()
@@ -1508,21 +1509,22 @@ impl FeatureSet {
         // With `corners`, the graph over the neurons and the corners, when built; else
         // the tables and sight rows over the neurons, asked for only by a plan that needs
         // them (a plan after a change that needs neither builds neither).
-        let completed = self.completed(field, false);
-        let tables = || match completed {
+        let completed_once = std::cell::OnceCell::new();
+        let completed = || *completed_once.get_or_init(|| self.completed(field, false));
+        let tables = || match completed() {
             Some(c) => Some(&c.tables),
             None if self.params.connect_nearest == 0 => self.tables(),
             None => None,
         };
         let sight_once = std::cell::OnceCell::new();
         let sight = || {
-            *sight_once.get_or_init(|| match completed {
+            *sight_once.get_or_init(|| match completed() {
                 Some(c) => Some(&c.sight),
                 None => tables().and_then(|_| self.sight_rows(field, false)),
             })
         };
-        let (head, c1) = self.join(field, &sight, completed.is_some(), start, goal);
-        let (mut tail, c2) = self.join(field, &sight, completed.is_some(), goal, start);
+        let (head, c1) = self.join(field, &sight, self.params.corners, start, goal);
+        let (mut tail, c2) = self.join(field, &sight, self.params.corners, goal, start);
         tail.reverse();
         let (s, g) = (*head.last().expect("non-empty"), tail[0]);
         // (cell, feature id, dense index in the tables)

@@ -699,8 +699,13 @@ proptest! {
         let params = FeatureParams { corners: true, ..FeatureParams::default() };
         let mut set = FeatureSet::new(g.width(), g.height(), params).unwrap();
         learn(&g, &f, &mut set, seed ^ 0xc0de, missions, |_| {});
-        prop_assert!(set.prepare_planning(&f));
-        prop_assert!(set.plans_use_corners());
+        // built when asked, or by the first plan that routes
+        let prepared = seed % 2 == 0;
+        if prepared {
+            prop_assert!(set.prepare_planning(&f));
+            prop_assert!(set.plans_use_corners());
+        }
+        let mut routed = false;
         let mask: Vec<bool> = (0..g.len()).map(|k| f.activity(g.cell_of(k)) < 0.0).collect();
         let free_grid = Grid::from_blocked(g.width(), g.height(), 1.0, (0.0, 0.0), mask).unwrap();
         let free: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0).collect();
@@ -723,10 +728,12 @@ proptest! {
                         prop_assert!(cells_see_each_other(&f, w[0], w[1]), "{:?} -> {:?} not clear", w[0], w[1]);
                     }
                     compared += 1;
+                    routed |= p.waypoints.len() > 2;
                 }
                 Err(e) => prop_assert!(!opt.is_finite(), "{a:?} -> {b:?}: {e:?} with an 8-connected way {opt}"),
             }
         }
         prop_assert!(compared > 0);
+        prop_assert!(prepared || !routed || set.plans_use_corners(), "plans routed without the corners");
     }
 }
