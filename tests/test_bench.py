@@ -73,6 +73,8 @@ def test_adapters_agree_on_a_map_whose_optimum_is_known():
         if name in got:
             assert opt8 - 1e-9 <= got[name] <= 1.2 * opt8, name
     assert got["flbbinn"] >= ref - 1e-9
+    # through the corners: between the any-angle reference and the 8-connected optimum
+    assert ref - 1e-9 <= got["flbbinn+corners"] <= opt8 + 1e-9
     # Polyanya is optimal in the continuous plane: round the corners, 0.01 cells off them
     if "polyanya" in got:
         assert got["polyanya"] == pytest.approx(2 * math.hypot(1.49, 2.51) + 1.02, abs=1e-4)
@@ -173,6 +175,9 @@ def test_missions_tradeoff_tabulates_learning_against_plan_quality(maps_dir):
         assert r["no_path"] < r["queries"]
         # any-angle plans can be shorter than the 8-connected optimum, never by more than 1 - 0.9238
         assert 0.92 <= r["ratio_median"] <= r["ratio_p90"] <= r["ratio_max"]
+        # with the corners in the graph none is longer than the 8-connected optimum
+        c = r["corners"]
+        assert c["no_path"] == 0 and c["share_le_1"] == 1.0 and 0.92 <= c["ratio_median"] <= c["ratio_max"] <= 1 + 1e-9
     # more missions see more of the map
     assert rows[1]["representativeness"] >= rows[0]["representativeness"]
     md = tradeoff_markdown(rows)

@@ -440,10 +440,16 @@ def _dedup(pts: list) -> list:
     return out
 
 
+#: Learning missions of the flbbinn+corners planner: with the corners in the graph the
+#: plans' length no longer depends on how much the missions covered (docs/benchmarks/query.md,
+#: second table), so it learns from fewer.
+CORNERS_MISSIONS = 2
+
+
 def all_planners(missions: int = 8) -> list[Planner]:
     return [
         Flbbinn(missions),
-        Flbbinn(missions, corners=True),
+        Flbbinn(CORNERS_MISSIONS, corners=True),
         Binn(),
         Dijkstra8(),
         AnyAngle(),

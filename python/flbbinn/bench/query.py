@@ -127,20 +127,35 @@ def missions_tradeoff(map_path: str, missions: list[int], queries: int, seed: in
         blocked = np.ascontiguousarray(fmap.landscape() < 0)
         rng = np.random.default_rng(seed + 1)
         cells = np.argwhere(largest_region(blocked, rng))
-        ratio, t_q, fails = [], [], 0
-        for a, b in random_pairs(cells, rng, queries):
-            length, plan_s = timed_plan(fmap, a, b)
-            if length is None:
-                fails += 1
-                continue
-            t_q.append(plan_s)
-            ratio.append(length / _core.grid_distances(blocked, [a])[b[1], b[0]])
-        r = np.array(ratio)
+        pairs = list(random_pairs(cells, rng, queries))
+        opt = [_core.grid_distances(blocked, [a])[b[1], b[0]] for a, b in pairs]
+
+        def measure():
+            ratio, t_q, fails = [], [], 0
+            for (a, b), o in zip(pairs, opt):
+                length, plan_s = timed_plan(fmap, a, b)
+                if length is None:
+                    fails += 1
+                    continue
+                t_q.append(plan_s)
+                ratio.append(length / o)
+            return np.array(ratio), t_q, fails
+
+        r, t_q, fails = measure()
+        # the same queries with the free space's corners in the graph
+        fmap.set_corners(True)
+        t = time.perf_counter()
+        fmap.prepare_planning()
+        corners_prepare_s = time.perf_counter() - t
+        rc, t_qc, fails_c = measure()
+        fmap.set_corners(False)
         out.append({
             "map": map_path.rsplit("/", 1)[-1], "missions": k, "learning_s": learn_s, "feature_neurons": len(fmap.neurons),
             "representativeness": fmap.representativeness(), "queries": queries, "no_path": fails,
             "ratio_median": float(np.median(r)), "ratio_p90": float(np.percentile(r, 90)), "ratio_max": float(r.max()),
             "query_median_s": float(np.median(t_q)),
+            "corners": {"prepare_s": corners_prepare_s, "no_path": fails_c, "ratio_median": float(np.median(rc)), "ratio_max": float(rc.max()),
+                        "share_le_1": float((rc <= 1 + 1e-9).mean()), "query_median_s": float(np.median(t_qc))},
         })
     return out
 
@@ -151,15 +166,19 @@ def tradeoff_markdown(rows: list[dict]) -> str:
         "",
         "The benchmark's point-robot setting (robot radius 0, sigma = -1.5, as `flbbinn bench` learns), "
         "K seeded random missions, then random queries in the largest free region; length divided by the "
-        "8-connected optimum over the same free cells.",
+        "8-connected optimum over the same free cells. *With corners*: the same neurons and queries with the free space's "
+        "convex corners in the planning graph (feature parameter `corners`); 'tables' is its preprocessing.",
         "",
-        "| map | missions K | learning (s) | feature neurons | R_rep | no path | length / 8-conn. median | 90th percentile | max | query median |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| map | missions K | learning (s) | feature neurons | R_rep | no path | length / 8-conn. median | 90th percentile | max | query median "
+        "| with corners: tables | no path | median | max | share <= 1 | query median |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
+        c = r["corners"]
         lines.append(
             f"| {r['map']} | {r['missions']} | {r['learning_s']:.1f} | {r['feature_neurons']} | {r['representativeness']:.3f} | "
-            f"{r['no_path']}/{r['queries']} | {r['ratio_median']:.3f} | {r['ratio_p90']:.3f} | {r['ratio_max']:.3f} | {r['query_median_s'] * 1e6:.0f} µs |"
+            f"{r['no_path']}/{r['queries']} | {r['ratio_median']:.3f} | {r['ratio_p90']:.3f} | {r['ratio_max']:.3f} | {r['query_median_s'] * 1e6:.0f} µs "
+            f"| {c['prepare_s']:.2f} s | {c['no_path']}/{r['queries']} | {c['ratio_median']:.3f} | {c['ratio_max']:.3f} | {100 * c['share_le_1']:.0f} % | {c['query_median_s'] * 1e6:.0f} µs |"
         )
     return "\n".join(lines) + "\n"
 
@@ -192,7 +211,7 @@ def to_markdown(rows: list[dict], missions: int) -> str:
             f"{r['flbbinn_median_s'] * 1e6:.0f} µs | {r['dijkstra8_median_s'] * 1e6:.0f} µs | {r['speedup']:.1f}x | "
             f"{r['no_path']} | {lr['median']:.3f} ({lr['min']:.3f}-{lr['max']:.3f}) | {100 * lr['share_le_1']:.0f} % | {ref} |"
         )
-    lines += ["", "Regenerate with `python -m flbbinn.bench.query --map ../shared/maps/movingai/den312d.map --map ../shared/maps/movingai/AR0011SR.map --map ../shared/maps/movingai/maze512-32-9.map --missions-sweep 2 4 8 --out docs/benchmarks/query.md` (the reading notes below are written by hand)."]
+    lines += ["", "Regenerate with `python -m flbbinn.bench.query --map ../shared/maps/movingai/den312d.map --map ../shared/maps/movingai/AR0011SR.map --map ../shared/maps/movingai/maze512-32-9.map --corners --missions-sweep 2 4 8 --out docs/benchmarks/query.md` (the reading notes below are written by hand)."]
     return "\n".join(lines) + "\n"
 
 
