@@ -112,6 +112,10 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
         (experiment,),
     ).fetchall()
     notes = dict(con.execute("SELECT name, note FROM planners").fetchall())
+    # the variant through corners learns from its own number of missions
+    cm = {json.loads(q).get("missions") for (q,) in con.execute(
+        "SELECT DISTINCT p.params FROM runs r JOIN planners p ON p.id = r.planner_id WHERE r.experiment_id = ? AND p.name = 'flbbinn+corners'", (experiment,))} - {None}
+    corner_missions = f" (flbbinn+corners: {', '.join(str(k) for k in sorted(cm))})" if cm else ""
     con.close()
     planners = sorted({r["planner"] for r in runs}, key=lambda p: (not p.startswith("flbbinn"), p))
     kinds = sorted({r["kind"] for r in runs})
@@ -121,7 +125,7 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     a("")
     a(f"flbbinn {exp['version']} on {exp['host']}, started {exp['started']}, {'finished ' + exp['finished'] if exp['finished'] else 'NOT finished'}. "
       f"{config['per_map']} queries a map, planning budget {config['budget_s']} s (OMPL, fast marching), FLBBINN learning from "
-      f"{config['missions']} random BINN missions a map, seed {config['seed']}. Every path was checked by one validator "
+      f"{config['missions']} random BINN missions a map{corner_missions}, seed {config['seed']}. Every path was checked by one validator "
       "(`flbbinn.bench.validate`: starts and ends at the query's cell centres, no segment meets a blocked cell's closed "
       "square, so no corner cutting); an invalid path counts as a failure. All planners plan for a point robot on the map's "
       "own cells (FLBBINN's safety landscape at sigma = -1.5: no clearance ring).")
@@ -196,14 +200,16 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
               f"{_f(float(np.mean(rt)) if rt else None)} | {_f(float(np.mean(rm)) if rm else None)} | "
               f"{_f(float(np.mean([r[10] for r in rows])), '{:.1f}')} | {_f(float(np.mean([r[11] for r in rows])), '{:.1f}')} | {sum(r[12] for r in rows)}/{len(rows)} |")
         a("")
-    fl = [x for x in prep if x["planner"] == "flbbinn" and x["time_s"] > 0]
-    if len(fl) >= 2:
+    for of in [p for p in planners if p.startswith("flbbinn")]:
+        fl = [x for x in prep if x["planner"] == of and x["time_s"] > 0]
+        if len(fl) < 2:
+            continue
         xs = np.log([x["free_cells"] for x in fl])
         ys = np.log([x["time_s"] for x in fl])
         k, c = np.polyfit(xs, ys, 1)
-        a("## FLBBINN's learning cost against map size")
+        a(f"## {of}: learning cost against map size")
         a("")
-        a(f"Fitted over {len(fl)} maps: learning time ≈ {math.exp(c):.3g} s × (free cells)^{k:.2f}; "
+        a(f"Preprocessing (learning and planning tables), fitted over {len(fl)} maps: time ≈ {math.exp(c):.3g} s × (free cells)^{k:.2f}; "
           + "; ".join(f"{x['map']} {x['free_cells']} free cells {x['time_s']:.2f} s" for x in sorted(fl, key=lambda x: x["free_cells"])) + ".")
         a("")
     # plots
@@ -244,7 +250,9 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     )
     per_kind("planning-time.png", lambda r: r["plan_time_s"] * 1e3, lambda r: r["failure"] not in NOT_RUN, "planning time per query", log=True, ylabel="planning time (ms)")
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    for p in planners:
+    # more planners than the default cycle has colours: a colour and a marker each
+    colours = plt.get_cmap("tab20").colors
+    for k, p in enumerate(planners):
         pts = []
         for name, kind, w, h, free in maps:
             t = _med(r["plan_time_s"] for r in runs if r["map"] == name and r["planner"] == p and r["failure"] not in NOT_RUN)
@@ -252,7 +260,7 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
                 pts.append((free, t * 1e3))
         if pts:
             pts.sort()
-            ax.plot(*zip(*pts), "o-", label=p, ms=4)
+            ax.plot(*zip(*pts), "osD^v<>ph*X"[k % 11] + "-", color=colours[(2 * k) % 20 + (2 * k) // 20 % 2], label=p, ms=4)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("free cells of the map")
