@@ -339,6 +339,10 @@ def plan(
             fmap = featuremap.learn_random(grid, radius_m, missions, seed, field={"sigma": sigma})
         if corners:
             fmap.set_corners(True)
+            # built now, so that a map whose corners do not fit is told at once
+            fmap.prepare_planning()
+            if not fmap.plans_use_corners():
+                console.print("the map's corners do not fit the planning tables (2048 neurons and corners, 2^24 sight entries): planning over the feature neurons alone", highlight=False)
         try:
             info = fmap.plan_info(tuple(s), tuple(g))
             waypoints, via, length = info["waypoints"], info["via"], info["length"]

@@ -145,7 +145,9 @@ pub struct FeatureSet {
     /// [`SIGHT_AFTER_PLANS`] plans over the same neurons asked for them.
     sight: std::sync::OnceLock<Option<Sight>>,
     /// With [`FeatureParams::corners`]: the tables and sight rows over the feature
-    /// neurons and the free space's convex corners together (built like `sight`).
+    /// neurons and the free space's convex corners together (built by
+    /// [`FeatureSet::prepare_planning`] or, while the landscape never changed, by the
+    /// first plan that routes).
     completed: std::sync::OnceLock<Option<Completed>>,
     /// Whether plans build [`Sight`] themselves: true until the landscape first changes
     /// (a world that keeps changing would rebuild it after every change).
@@ -160,8 +162,8 @@ pub struct FeatureSet {
     kept: Vec<u64>,
 }
 
-/// The feature graph's all-pairs shortest ways, over the live neurons in id order (and,
-/// in [`Completed`], the corners after them).
+/// The feature graph's all-pairs shortest ways, over the live neurons in id order (in
+/// [`Completed`], over the neurons and the corners in Morton order).
 #[derive(Debug, Clone)]
 struct Tables {
     /// The feature id of every dense index ([`NOT_A_NEURON`] for a corner).
@@ -1523,8 +1525,9 @@ impl FeatureSet {
                 None => tables().and_then(|_| self.sight_rows(field, false)),
             })
         };
-        let (head, c1) = self.join(field, &sight, self.params.corners, start, goal);
-        let (mut tail, c2) = self.join(field, &sight, self.params.corners, goal, start);
+        let corner_rows = || completed().map(|c| &c.sight);
+        let (head, c1) = self.join(field, &sight, &corner_rows, start, goal);
+        let (mut tail, c2) = self.join(field, &sight, &corner_rows, goal, start);
         tail.reverse();
         let (s, g) = (*head.last().expect("non-empty"), tail[0]);
         // (cell, feature id, dense index in the tables)
@@ -1776,13 +1779,14 @@ impl FeatureSet {
 
     /// The cells from `p` to the nearest cell (by 8-connected path through non-negative
     /// cells, within [`FeatureParams::join_radius`] cells of `p`) that sees a feature
-    /// neuron (or, with `corners`, a corner of the planning graph) or (when `other` is
-    /// that near) `other`; just `[p]` when `p` sees one itself or no such cell is near.
+    /// neuron (or, with `corner_rows`, the rows of [`Completed`], a corner) or (when
+    /// `other` is that near) `other`; just `[p]` when `p` sees one itself or no such
+    /// cell is near.
     fn join<'s>(
         &'s self,
         field: &Field,
         sight: &dyn Fn() -> Option<&'s Sight>,
-        corners: bool,
+        corner_rows: &dyn Fn() -> Option<&'s Sight>,
         p: Cell,
         other: Cell,
     ) -> (Vec<Cell>, usize) {
@@ -1792,7 +1796,7 @@ impl FeatureSet {
         // With the corners, a cell joins when its row holds a corner too.
         let sees_a_neuron = |c: Cell| {
             let k = c.1 * self.width + c.0;
-            self.rep[k] != NONE || (corners && sight().is_some_and(|v| !v.of(k).is_empty()))
+            self.rep[k] != NONE || corner_rows().is_some_and(|v| !v.of(k).is_empty())
         };
         let r = self.params.join_radius;
         // `other` is looked for only when it lies within the radius of `p`: a sight line
