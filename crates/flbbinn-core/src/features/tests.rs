@@ -737,3 +737,66 @@ proptest! {
         prop_assert!(prepared || !routed || set.plans_use_corners(), "plans routed without the corners");
     }
 }
+
+/// After a change of the world the corner graph is dropped (plans keep to the neurons
+/// and stay clear in the new landscape) until asked for again, and then it follows the
+/// new landscape: no plan longer than its 8-connected optimum.
+#[test]
+fn the_corner_graph_follows_a_change_of_the_world() {
+    let (mut g, f) = world(11);
+    let mut set = FeatureSet::new(
+        g.width(),
+        g.height(),
+        FeatureParams {
+            corners: true,
+            ..FeatureParams::default()
+        },
+    )
+    .unwrap();
+    learn(&g, &f, &mut set, 5, 8, |_| {});
+    assert!(set.prepare_planning(&f) && set.plans_use_corners());
+    // told only that the landscape changed: the corners may have moved
+    set.landscape_changed();
+    assert!(!set.plans_use_corners());
+    assert!(set.prepare_planning(&f) && set.plans_use_corners());
+    // a wall across the middle, with a gap
+    for j in 3..27 {
+        g.set_blocked((20, j), true);
+    }
+    let f = safety(&g);
+    set.world_changed(&f, (0, 0), (39, 29));
+    assert!(!set.plans_use_corners());
+    let free: Vec<Cell> = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .filter(|&c| f.activity(c) >= 0.0)
+        .collect();
+    let mask: Vec<bool> = (0..g.len()).map(|k| f.activity(g.cell_of(k)) < 0.0).collect();
+    let free_grid = Grid::from_blocked(g.width(), g.height(), 1.0, (0.0, 0.0), mask).unwrap();
+    let pairs: Vec<(Cell, Cell)> = (0..80)
+        .map(|k| (free[(k * 7919) % free.len()], free[(k * 104_729 + 17) % free.len()]))
+        .collect();
+    for round in 0..2 {
+        if round == 1 {
+            assert!(set.prepare_planning(&f) && set.plans_use_corners());
+        }
+        let mut longer = 0;
+        for &(a, b) in &pairs {
+            let opt = dijkstra::distances(&free_grid, &[a])[free_grid.index(b)];
+            let Ok(p) = set.plan(&f, a, b) else { continue };
+            for w in p.waypoints.windows(2) {
+                assert!(
+                    cells_see_each_other(&f, w[0], w[1]),
+                    "round {round}: {:?} -> {:?} not clear",
+                    w[0],
+                    w[1]
+                );
+            }
+            longer += (p.length > opt + 1e-9) as usize;
+        }
+        // after a change plans build no corner graph themselves
+        assert_eq!(set.plans_use_corners(), round == 1);
+        if round == 1 {
+            assert_eq!(longer, 0);
+        }
+    }
+}
