@@ -187,7 +187,8 @@ class FeaturesSpec(_Strict):
     """Plans also route through the convex corners of the free space (our addition; off
     is the paper's rule: the learned neurons alone). With them no plan is longer than
     the 8-connected optimum through the same cells (property-tested), at the cost of a
-    larger planning graph (up to 2048 neurons and corners; beyond, the neurons alone)."""
+    larger planning graph (read from tables up to 2048 neurons and corners, searched per
+    query beyond)."""
     query_start: Point | None = None
     query_target: Point | None = None
 

@@ -335,7 +335,8 @@ impl FeatureMap {
     }
 
     /// Whether plans also route through the free space's convex corners (asked for by
-    /// the feature parameter `corners` and built: up to 2048 neurons and corners).
+    /// the feature parameter `corners` and built: from tables up to 2048 neurons and
+    /// corners, searched per query beyond, up to 2^26 edges).
     fn plans_use_corners(&self) -> bool {
         self.set.plans_use_corners()
     }

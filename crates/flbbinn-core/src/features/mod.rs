@@ -44,9 +44,10 @@ pub struct FeatureParams {
     /// neighbours between are free: where a taut way bends), joined to every corner and
     /// neuron they see. With them no plan is longer than the 8-connected optimum through
     /// the same cells (property-tested, not proven). Off by default (the paper plans over
-    /// the learned neurons alone). Used while the feature neurons and corners together
-    /// are at most [`MAX_TABLE_NEURONS`] and their sight rows fit [`MAX_SIGHT_ENTRIES`];
-    /// beyond that, and with `connect_nearest` > 0, plans use the neurons alone.
+    /// the learned neurons alone). Up to [`MAX_TABLE_NEURONS`] neurons and corners
+    /// together, with sight rows up to [`MAX_SIGHT_ENTRIES`], plans read all-pairs tables;
+    /// beyond, they search the corner graph per query (up to [`MAX_CORNER_EDGES`]
+    /// edges); beyond that, and with `connect_nearest` > 0, plans use the neurons alone.
     pub corners: bool,
 }
 
@@ -200,9 +201,94 @@ struct Sight {
 /// two that see each other joined by their distance, with the sight rows over all of
 /// them.
 #[derive(Debug, Clone)]
-struct Completed {
-    tables: Tables,
-    sight: Sight,
+enum Completed {
+    /// Up to [`MAX_TABLE_NEURONS`] vertices with rows up to [`MAX_SIGHT_ENTRIES`].
+    Tabled { tables: Tables, sight: Sight },
+    /// Larger: searched per query.
+    Searched(CornerSearch),
+}
+
+impl Completed {
+    fn tabled(&self) -> Option<(&Tables, &Sight)> {
+        match self {
+            Completed::Tabled { tables, sight } => Some((tables, sight)),
+            Completed::Searched(_) => None,
+        }
+    }
+
+    fn searched(&self) -> Option<&CornerSearch> {
+        match self {
+            Completed::Searched(c) => Some(c),
+            Completed::Tabled { .. } => None,
+        }
+    }
+}
+
+/// The free cells of `free` as bits, row-major.
+fn free_bits(free: &crate::grid::Grid) -> Vec<u64> {
+    let mut bits = vec![0u64; free.len().div_ceil(64)];
+    for (k, word) in bits.iter_mut().enumerate() {
+        for b in 0..64.min(free.len() - 64 * k) {
+            if !free.is_blocked(free.cell_of(64 * k + b)) {
+                *word |= 1 << b;
+            }
+        }
+    }
+    bits
+}
+
+fn bit(bits: &[u64], k: usize) -> bool {
+    bits[k / 64] >> (k % 64) & 1 == 1
+}
+
+/// [`crate::visibility::centres_clear`] over free cells kept as bits.
+fn bits_clear(bits: &[u64], width: usize, a: Cell, b: Cell) -> bool {
+    crate::visibility::centres_clear(a, b, |c| bit(bits, c.1 * width + c.0))
+}
+
+/// The corner graph when it is too large for all-pairs tables or sight rows (more than
+/// [`MAX_TABLE_NEURONS`] vertices, or rows over [`MAX_SIGHT_ENTRIES`]): the same
+/// vertices and edges as compressed adjacency, searched per query
+/// ([`FeatureSet::route_by_corner_search`]); a query finds the vertices its ends see by
+/// shadowcasting from them.
+#[derive(Debug, Clone)]
+struct CornerSearch {
+    cells: Vec<Cell>,
+    /// The feature id of every vertex ([`NOT_A_NEURON`] for a corner).
+    ids: Vec<usize>,
+    /// The vertex at every cell (`u32::MAX` where none).
+    at: Vec<u32>,
+    offsets: Vec<u32>,
+    edges: Vec<u32>,
+    free: Vec<u64>,
+}
+
+/// Above this many edges (4 bytes each) the corner graph is not built and plans use the
+/// neurons alone.
+pub const MAX_CORNER_EDGES: usize = 1 << 26;
+
+impl CornerSearch {
+    /// The vertices `p` sees, with their distances.
+    fn visible(&self, width: usize, height: usize, p: Cell) -> Vec<(usize, f64)> {
+        let mut out = Vec::new();
+        visible_from(
+            p,
+            width,
+            height,
+            |c| bit(&self.free, c.1 * width + c.0),
+            |c| {
+                let v = self.at[c.1 * width + c.0];
+                if v != u32::MAX {
+                    out.push((v as usize, dist(p, c)));
+                }
+            },
+        );
+        out
+    }
+
+    fn neighbours(&self, v: usize) -> &[u32] {
+        &self.edges[self.offsets[v] as usize..self.offsets[v + 1] as usize]
+    }
 }
 
 /// The id of a vertex of [`Completed`] that is a corner, not a feature neuron.
@@ -299,27 +385,18 @@ impl Sight {
                 fill[k as usize] += 1;
             }
         }
-        let mut bits = vec![0u64; (width * height).div_ceil(64)];
-        for k in 0..width * height {
-            if !free.is_blocked(free.cell_of(k)) {
-                bits[k / 64] |= 1 << (k % 64);
-            }
-        }
         Self {
             offsets,
             neurons,
             toward,
-            free: bits,
+            free: free_bits(free),
         }
     }
 
     /// Whether the segment between the centres of `a` and `b` is clear: the same answer
     /// as [`cells_see_each_other`] on the landscape the rows were built from.
     fn clear(&self, width: usize, a: Cell, b: Cell) -> bool {
-        crate::visibility::centres_clear(a, b, |c| {
-            let k = c.1 * width + c.0;
-            self.free[k / 64] >> (k % 64) & 1 == 1
-        })
+        bits_clear(&self.free, width, a, b)
     }
 
     /// The cells from `p` along the steps of `toward` to the nearest cell that sees a
@@ -408,8 +485,8 @@ impl FeatureSet {
     /// the first plan of a static set otherwise; after a change of the landscape only
     /// here), so that a caller can time it as preprocessing. Returns whether plans use
     /// the tables (they do up to [`MAX_TABLE_NEURONS`] neurons and with
-    /// `connect_nearest` = 0); with [`FeatureParams::corners`], those over the neurons
-    /// and the corners when they fit, else those over the neurons alone.
+    /// `connect_nearest` = 0) or, with [`FeatureParams::corners`], the corner graph
+    /// (tabled or searched per query, see [`FeatureSet::plans_use_corners`]).
     pub fn prepare_planning(&self, field: &Field) -> bool {
         if self.completed(field, true).is_some() {
             return true;
@@ -465,9 +542,6 @@ impl FeatureSet {
                 vertices.push(((x as usize, y as usize), NOT_A_NEURON));
             }
         }
-        if vertices.len() > MAX_TABLE_NEURONS {
-            return None;
-        }
         vertices.sort_by_key(|&(c, _)| morton(c));
         let cells: Vec<Cell> = vertices.iter().map(|&(c, _)| c).collect();
         const NO: u32 = u32::MAX;
@@ -475,7 +549,14 @@ impl FeatureSet {
         for (v, c) in cells.iter().enumerate() {
             at[c.1 * w + c.0] = v as u32;
         }
-        let seen = Sight::seen(&free, &cells)?;
+        let seen = if vertices.len() <= MAX_TABLE_NEURONS {
+            Sight::seen(&free, &cells)
+        } else {
+            None
+        };
+        let Some(seen) = seen else {
+            return Self::corner_search(&free, vertices, at).map(Completed::Searched);
+        };
         // every two vertices that see each other (two neurons do exactly when the feature
         // matrix joins them)
         let adj: Vec<Vec<(usize, f64)>> = seen
@@ -498,7 +579,7 @@ impl FeatureSet {
             }
         }
         let sight = Sight::from_seen(&free, &seen);
-        Some(Completed {
+        Some(Completed::Tabled {
             tables: Tables {
                 ids: vertices.iter().map(|&(_, id)| id).collect(),
                 dense,
@@ -506,6 +587,56 @@ impl FeatureSet {
                 cells,
             },
             sight,
+        })
+    }
+
+    /// The corner graph as adjacency (see [`CornerSearch`]): each vertex's view, by
+    /// shadowcasting, gives its edges. `None` over [`MAX_CORNER_EDGES`] edges.
+    fn corner_search(free: &crate::grid::Grid, vertices: Vec<(Cell, usize)>, at: Vec<u32>) -> Option<CornerSearch> {
+        use rayon::prelude::*;
+        let (w, h) = (free.width(), free.height());
+        if vertices.len() >= u32::MAX as usize {
+            return None;
+        }
+        let lists: Vec<Vec<u32>> = vertices
+            .par_iter()
+            .enumerate()
+            .map(|(v, &(c, _))| {
+                let mut out = Vec::new();
+                visible_from(
+                    c,
+                    w,
+                    h,
+                    |q| !free.is_blocked(q),
+                    |q| {
+                        let u = at[q.1 * w + q.0];
+                        if u != u32::MAX && u as usize != v {
+                            out.push(u);
+                        }
+                    },
+                );
+                out.sort_unstable();
+                out
+            })
+            .collect();
+        let total: usize = lists.iter().map(Vec::len).sum();
+        if total > MAX_CORNER_EDGES {
+            return None;
+        }
+        let mut offsets = Vec::with_capacity(lists.len() + 1);
+        offsets.push(0u32);
+        let mut edges = Vec::with_capacity(total);
+        for l in &lists {
+            edges.extend_from_slice(l);
+            offsets.push(edges.len() as u32);
+        }
+        Some(CornerSearch {
+            cells: vertices.iter().map(|&(c, _)| c).collect(),
+            ids: vertices.iter().map(|&(_, id)| id).collect(),
+            at,
+            offsets,
+            edges,
+            free: free_bits(free),
         })
     }
 
@@ -1488,11 +1619,12 @@ impl FeatureSet {
         // the sight rows' free bits when they are built already (asking for them here
         // would build the tables for plans that need none)
         let built = match self.completed.get() {
-            Some(Some(c)) if self.params.corners => Some(&c.sight),
-            _ => self.sight.get().and_then(Option::as_ref),
+            Some(Some(Completed::Tabled { sight, .. })) if self.params.corners => Some(&sight.free),
+            Some(Some(Completed::Searched(c))) if self.params.corners => Some(&c.free),
+            _ => self.sight.get().and_then(Option::as_ref).map(|v| &v.free),
         };
         let clear = |a: Cell, b: Cell| match built {
-            Some(v) => v.clear(self.width, a, b),
+            Some(bits) => bits_clear(bits, self.width, a, b),
             None => cells_see_each_other(field, a, b),
         };
         if clear(start, goal) {
@@ -1504,30 +1636,34 @@ impl FeatureSet {
                 searched_cells: 0,
             });
         }
-        // An end that sees no feature neuron (a place the robots never came near) joins
-        // the graph, or the other end, by a short way through non-negative cells.
-        // the tables and sight rows, asked for only by a plan that needs them (a plan
-        // after a change that needs neither builds neither)
         // With `corners`, the graph over the neurons and the corners, when built; else
         // the tables and sight rows over the neurons, asked for only by a plan that needs
-        // them (a plan after a change that needs neither builds neither).
+        // them (a plan after a change that needs neither builds neither). A corner graph
+        // searched per query has neither tables nor rows.
         let completed_once = std::cell::OnceCell::new();
         let completed = || *completed_once.get_or_init(|| self.completed(field, false));
         let tables = || match completed() {
-            Some(c) => Some(&c.tables),
+            Some(c) => c.tabled().map(|(t, _)| t),
             None if self.params.connect_nearest == 0 => self.tables(),
             None => None,
         };
         let sight_once = std::cell::OnceCell::new();
         let sight = || {
             *sight_once.get_or_init(|| match completed() {
-                Some(c) => Some(&c.sight),
+                Some(c) => c.tabled().map(|(_, v)| v),
                 None => tables().and_then(|_| self.sight_rows(field, false)),
             })
         };
-        let corner_rows = || completed().map(|c| &c.sight);
-        let (head, c1) = self.join(field, &sight, &corner_rows, start, goal);
-        let (mut tail, c2) = self.join(field, &sight, &corner_rows, goal, start);
+        let corner_rows = || completed().and_then(Completed::tabled).map(|(_, v)| v);
+        // the vertices an end of a searched corner graph sees (one shadowcast each)
+        let (seen_s, seen_g) = (std::cell::OnceCell::new(), std::cell::OnceCell::new());
+        let searched = || completed().and_then(Completed::searched);
+        let sees_corner = |p: Cell| {
+            let cell = if p == start { &seen_s } else { &seen_g };
+            searched().is_some_and(|c| !cell.get_or_init(|| c.visible(self.width, self.height, p)).is_empty())
+        };
+        let (head, c1) = self.join(field, &sight, &corner_rows, &sees_corner, start, goal);
+        let (mut tail, c2) = self.join(field, &sight, &corner_rows, &sees_corner, goal, start);
         tail.reverse();
         let (s, g) = (*head.last().expect("non-empty"), tail[0]);
         // (cell, feature id, dense index in the tables)
@@ -1543,8 +1679,24 @@ impl FeatureSet {
         } else if clear(s, g) {
             nodes.extend(plain(&tail));
         } else {
-            match (tables(), sight()) {
-                (Some(t), v) => {
+            match (tables(), sight(), searched()) {
+                (_, _, Some(c)) => {
+                    // the ends' views: found already when an end saw a corner itself
+                    let view = |p: Cell, end: Cell, cell: &std::cell::OnceCell<Vec<(usize, f64)>>| {
+                        if p == end {
+                            cell.get_or_init(|| c.visible(self.width, self.height, p)).clone()
+                        } else {
+                            c.visible(self.width, self.height, p)
+                        }
+                    };
+                    let route = Self::route_by_corner_search(c, &view(s, start, &seen_s), &view(g, goal, &seen_g), g)?;
+                    nodes.extend(
+                        route
+                            .into_iter()
+                            .map(|v| (c.cells[v], Some(c.ids[v]).filter(|&i| i != NOT_A_NEURON), Some(v))),
+                    );
+                }
+                (Some(t), v, None) => {
                     let route = match v {
                         Some(v) => Self::route_by_sight(t, v, self.width, s, g)?,
                         None => Self::route_by_table(t, field, s, g)?,
@@ -1555,7 +1707,7 @@ impl FeatureSet {
                             .map(|v| (t.cells[v], Some(t.ids[v]).filter(|&i| i != NOT_A_NEURON), Some(v))),
                     );
                 }
-                _ => {
+                (None, _, None) => {
                     let route = self.route_by_search(field, s, g)?;
                     nodes.extend(
                         route
@@ -1740,6 +1892,63 @@ impl FeatureSet {
         Ok(path)
     }
 
+    /// The vertices of the shortest way from the vertices `from_s` (with their distances
+    /// from the start) to `g` through the vertices `to_g` sees (with their distances to
+    /// it), by A* over the corner graph with the straight line to `g` as heuristic
+    /// (consistent, so the first time the goal's bound is reached the way is optimal):
+    /// the same optimum as the tables' routes over the same graph.
+    fn route_by_corner_search(
+        c: &CornerSearch,
+        from_s: &[(usize, f64)],
+        to_g: &[(usize, f64)],
+        g: Cell,
+    ) -> std::result::Result<Vec<usize>, PlanFailure> {
+        let n = c.cells.len();
+        let mut exit = vec![f64::INFINITY; n];
+        for &(j, d) in to_g {
+            exit[j] = d;
+        }
+        let mut cost = vec![f64::INFINITY; n];
+        let mut prev = vec![u32::MAX; n];
+        let mut heap = std::collections::BinaryHeap::new();
+        for &(v, d) in from_s {
+            if d < cost[v] {
+                cost[v] = d;
+                heap.push(MinItem(d + dist(c.cells[v], g), v));
+            }
+        }
+        let mut best: Option<(f64, usize)> = None;
+        while let Some(MinItem(f, v)) = heap.pop() {
+            if best.is_some_and(|(b, _)| f >= b) {
+                break;
+            }
+            if f > cost[v] + dist(c.cells[v], g) {
+                continue;
+            }
+            let through = cost[v] + exit[v];
+            if best.is_none_or(|(b, _)| through < b) {
+                best = Some((through, v));
+            }
+            for &u in c.neighbours(v) {
+                let u = u as usize;
+                let nd = cost[v] + dist(c.cells[v], c.cells[u]);
+                if nd < cost[u] {
+                    cost[u] = nd;
+                    prev[u] = v as u32;
+                    heap.push(MinItem(nd + dist(c.cells[u], g), u));
+                }
+            }
+        }
+        let (_, mut v) = best.filter(|(b, _)| b.is_finite()).ok_or(PlanFailure::NoPath)?;
+        let mut path = vec![v];
+        while prev[v] != u32::MAX {
+            v = prev[v] as usize;
+            path.push(v);
+        }
+        path.reverse();
+        Ok(path)
+    }
+
     /// The same route by Dijkstra over the feature graph with both ends joined (each
     /// end to every neuron it sees, or to its `connect_nearest` nearest).
     fn route_by_search(&self, field: &Field, s: Cell, g: Cell) -> std::result::Result<Vec<usize>, PlanFailure> {
@@ -1787,6 +1996,7 @@ impl FeatureSet {
         field: &Field,
         sight: &dyn Fn() -> Option<&'s Sight>,
         corner_rows: &dyn Fn() -> Option<&'s Sight>,
+        sees_corner: &dyn Fn(Cell) -> bool,
         p: Cell,
         other: Cell,
     ) -> (Vec<Cell>, usize) {
@@ -1804,7 +2014,7 @@ impl FeatureSet {
         // two thirds), and the way to a far end goes through the graph anyway.
         let near = other.0.abs_diff(p.0) <= r && other.1.abs_diff(p.1) <= r;
         let sees = |c: Cell| c == other || sees_a_neuron(c) || (near && cells_see_each_other(field, c, other));
-        if r == 0 || sees_a_neuron(p) {
+        if r == 0 || sees_a_neuron(p) || sees_corner(p) {
             return (vec![p], 0);
         }
         // a far `other`: the way to the nearest cell that sees a neuron is known (not

@@ -800,3 +800,81 @@ fn the_corner_graph_follows_a_change_of_the_world() {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+    /// The corner graph searched per query (for graphs too large for tables) gives ways
+    /// as short as the tables' over the same vertices, and plans through it keep the
+    /// bound by the 8-connected optimum.
+    #[test]
+    fn searched_corner_routes_are_as_short_as_the_tables(seed in 0u64..100_000, kind in 0u8..2) {
+        let (g, f) = if kind == 0 { world(seed) } else { scattered(seed) };
+        let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams { corners: true, ..FeatureParams::default() }).unwrap();
+        learn(&g, &f, &mut set, seed ^ 0xabc, 3, |_| {});
+        let tabled = set.build_completed(&f).expect("a small corner graph");
+        let (t, v) = tabled.tabled().expect("tables");
+        let (free, _) = set.window(&f, (0, 0), (g.width() - 1, g.height() - 1)).unwrap();
+        let vertices: Vec<(Cell, usize)> = t.cells.iter().copied().zip(t.ids.iter().copied()).collect();
+        let mut at = vec![u32::MAX; g.len()];
+        for (k, &(c, _)) in vertices.iter().enumerate() {
+            at[c.1 * g.width() + c.0] = k as u32;
+        }
+        let searched = FeatureSet::corner_search(&free, vertices, at).expect("few edges");
+        let cells: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0).collect();
+        prop_assume!(cells.len() > 2);
+        let len = |cells: &[Cell], r: &[usize], a: Cell, b: Cell| {
+            let mut pts = vec![a];
+            pts.extend(r.iter().map(|&v| cells[v]));
+            pts.push(b);
+            pts.windows(2).map(|w| dist(w[0], w[1])).sum::<f64>()
+        };
+        for k in 0..40 {
+            let (a, b) = (cells[(k * 7919 + seed as usize) % cells.len()], cells[(k * 104_729 + 5) % cells.len()]);
+            if cells_see_each_other(&f, a, b) {
+                continue;
+            }
+            let (va, vb) = (searched.visible(g.width(), g.height(), a), searched.visible(g.width(), g.height(), b));
+            // the views are the sight rows
+            let row = |p: Cell| v.of(p.1 * g.width() + p.0).iter().map(|&x| x as usize).collect::<Vec<usize>>();
+            let mut seen: Vec<usize> = va.iter().map(|&(x, _)| x).collect();
+            seen.sort_unstable();
+            prop_assert_eq!(&seen, &row(a));
+            let by_table = FeatureSet::route_by_sight(t, v, g.width(), a, b);
+            let by_search = FeatureSet::route_by_corner_search(&searched, &va, &vb, b);
+            match (by_table, by_search) {
+                (Ok(r1), Ok(r2)) => {
+                    let (l1, l2) = (len(&t.cells, &r1, a, b), len(&searched.cells, &r2, a, b));
+                    prop_assert!((l1 - l2).abs() < 1e-9, "{a:?} -> {b:?}: tables {l1}, search {l2}");
+                    for w in r2.windows(2) {
+                        prop_assert!(searched.neighbours(w[0]).contains(&(w[1] as u32)));
+                    }
+                }
+                (Err(e1), Err(e2)) => prop_assert_eq!(e1, e2),
+                (x, y) => prop_assert!(false, "tables {:?}, search {:?}", x, y),
+            }
+        }
+        // whole plans over the searched graph (as a map too large for the tables gets)
+        let mut big = set.clone();
+        big.completed = std::sync::OnceLock::new();
+        prop_assert!(big.completed.set(Some(Completed::Searched(searched))).is_ok());
+        prop_assert!(big.plans_use_corners());
+        let mask: Vec<bool> = (0..g.len()).map(|k| f.activity(g.cell_of(k)) < 0.0).collect();
+        let free_grid = Grid::from_blocked(g.width(), g.height(), 1.0, (0.0, 0.0), mask).unwrap();
+        for k in 0..40 {
+            let a = cells[(k * 31 + seed as usize) % cells.len()];
+            let d = dijkstra::distances(&free_grid, &[a]);
+            let reach: Vec<Cell> = cells.iter().copied().filter(|&c| d[free_grid.index(c)].is_finite()).collect();
+            let b = reach[(k * 104_729 + 13) % reach.len()];
+            let opt = d[free_grid.index(b)];
+            let p = big.plan(&f, a, b);
+            prop_assert!(p.is_ok(), "{a:?} -> {b:?}: {p:?}");
+            let p = p.unwrap();
+            prop_assert!(p.length <= opt + 1e-9, "{a:?} -> {b:?}: {} > 8-connected {}", p.length, opt);
+            prop_assert_eq!(p.waypoints[0], a);
+            prop_assert_eq!(*p.waypoints.last().unwrap(), b);
+            for w in p.waypoints.windows(2) {
+                prop_assert!(cells_see_each_other(&f, w[0], w[1]), "{:?} -> {:?} not clear", w[0], w[1]);
+            }
+        }
+    }
+}
