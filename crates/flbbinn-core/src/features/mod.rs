@@ -1666,7 +1666,7 @@ impl FeatureSet {
         let (mut tail, c2) = self.join(field, &sight, &corner_rows, &sees_corner, goal, start);
         tail.reverse();
         let (s, g) = (*head.last().expect("non-empty"), tail[0]);
-        // (cell, feature id, dense index in the tables)
+        // (cell, feature id, index in the tables or the searched corner graph)
         type Node = (Cell, Option<usize>, Option<usize>);
         let plain = |cells: &[Cell]| cells.iter().map(|&c| (c, None, None)).collect::<Vec<Node>>();
         let mut nodes = plain(&head);
@@ -1740,7 +1740,7 @@ impl FeatureSet {
                         (None, None) => v.clear(self.width, ca, cb),
                     }
                 }
-                None => cells_see_each_other(field, ca, cb),
+                None => clear(ca, cb),
             }
         };
         let mut kept = vec![0];
