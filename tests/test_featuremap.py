@@ -231,6 +231,8 @@ def test_plans_through_corners_are_no_longer_than_8_connected_and_round_trip(lea
         longer_without += fmap.plan(a, b)[2] > d8 + 1e-9
     assert planned >= 100 and back.plans_use_corners()
     assert longer_without > 0
+    # the corners count with the neurons a plan uses (the scenario's query reports them)
+    assert back.corner_count() > 0 and fmap.corner_count() == 0
 
 
 @needs_shared

@@ -151,14 +151,15 @@ def query(scenario: Scenario, fmap, start_m=None, target_m=None) -> dict:
     flb = _single(scenario, s, g, fmap)
     try:
         p = fmap.plan_info(tuple(sc), tuple(gc))
-        flb["plan"] = {"via": p["via"], "path_m": [list(m.cell_center(i, j)) for i, j in p["waypoints"]], "length_m": p["length"] * m.resolution_m, "searched_cells": p["searched_cells"]}
+        flb["plan"] = {"via": p["via"], "corners": p["corners"], "path_m": [list(m.cell_center(i, j)) for i, j in p["waypoints"]], "length_m": p["length"] * m.resolution_m, "searched_cells": p["searched_cells"]}
     except PlanningError as e:
         flb["plan"] = None
         flb["failure"], flb["message"] = type(e).__name__, str(e)
     if flb["fallback"] is None:
-        # FLBBINN plans with the feature neurons (and the cells a local join looked at);
-        # a fallback climbs the whole grid
-        flb["neurons"] = len(fmap.neurons) + (flb["plan"] or {}).get("searched_cells", 0)
+        # FLBBINN plans with the feature neurons (and, with `corners`, the corners of its
+        # planning graph, and the cells a local join looked at); a fallback climbs the
+        # whole grid
+        flb["neurons"] = len(fmap.neurons) + fmap.corner_count() + (flb["plan"] or {}).get("searched_cells", 0)
     out["flbbinn"] = flb
     out["binn"] = _single(scenario, s, g)
     return out

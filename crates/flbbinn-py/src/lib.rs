@@ -341,6 +341,12 @@ impl FeatureMap {
         self.set.plans_use_corners()
     }
 
+    /// The corners in the planning graph beside the feature neurons (0 while plans use
+    /// none).
+    fn corner_count(&self) -> usize {
+        self.set.corner_count()
+    }
+
     /// Cells represented by a feature neuron.
     fn represented_by(&self, id: usize) -> Vec<(usize, usize)> {
         self.set.represented_by(id)

@@ -505,6 +505,16 @@ impl FeatureSet {
         self.completed.get().is_some_and(Option::is_some)
     }
 
+    /// The corners in the planning graph beside the neurons (0 while plans use none).
+    pub fn corner_count(&self) -> usize {
+        let (ids, n) = match self.completed.get() {
+            Some(Some(Completed::Tabled { tables, .. })) => (&tables.ids, tables.cells.len()),
+            Some(Some(Completed::Searched(c))) => (&c.ids, c.cells.len()),
+            _ => return 0,
+        };
+        n - ids.iter().filter(|&&i| i != NOT_A_NEURON).count()
+    }
+
     /// The planning graph over the neurons and the corners, if [`FeatureParams::corners`]
     /// asks for it and it fits: built when `build` or, for a set whose landscape never
     /// changed, by the first plan that routes (a caller who asked for corners wants them
