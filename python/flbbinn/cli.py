@@ -342,7 +342,7 @@ def plan(
             # built now, so that a map whose corners do not fit is told at once
             fmap.prepare_planning()
             if not fmap.plans_use_corners():
-                console.print("the map's corner graph is too large (over 2^26 edges): planning over the feature neurons alone", highlight=False)
+                console.print("the corners cannot be used here (a corner graph of over 2^26 edges, or the feature map's connect_nearest set): planning over the feature neurons alone", highlight=False)
         try:
             info = fmap.plan_info(tuple(s), tuple(g))
             waypoints, via, length = info["waypoints"], info["via"], info["length"]
