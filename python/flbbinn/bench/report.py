@@ -118,6 +118,7 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     corner_missions = f" (flbbinn+corners: {', '.join(str(k) for k in sorted(cm))})" if cm else ""
     con.close()
     planners = sorted({r["planner"] for r in runs}, key=lambda p: (not p.startswith("flbbinn"), p))
+    variants = [p for p in planners if p.startswith("flbbinn")]
     kinds = sorted({r["kind"] for r in runs})
     L: list[str] = []
     a = L.append
@@ -168,7 +169,7 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
             a(f"| {p} | {s['success']}/{s['ran']} | {s['invalid']} | {_f(_med(s['ratio_opt']))} | {_f(_med(s['ratio_ref']))} | "
               f"{_f(_med(s['time']) * 1e3 if _med(s['time']) is not None else None, '{:.3g} ms')} | {_f(pp['time_s'] if pp else None, '{:.3g} s')}{extra} | {_f(peak, '{:.0f} MB')} |")
         a("")
-    for of in [p for p in planners if p.startswith("flbbinn")]:
+    for of in variants:
         sp = speedups(runs, of)
         if not sp:
             continue
@@ -200,7 +201,7 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
               f"{_f(float(np.mean(rt)) if rt else None)} | {_f(float(np.mean(rm)) if rm else None)} | "
               f"{_f(float(np.mean([r[10] for r in rows])), '{:.1f}')} | {_f(float(np.mean([r[11] for r in rows])), '{:.1f}')} | {sum(r[12] for r in rows)}/{len(rows)} |")
         a("")
-    for of in [p for p in planners if p.startswith("flbbinn")]:
+    for of in variants:
         fl = [x for x in prep if x["planner"] == of and x["time_s"] > 0]
         if len(fl) < 2:
             continue

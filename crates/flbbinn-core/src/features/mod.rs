@@ -224,6 +224,34 @@ impl Completed {
     }
 }
 
+/// For every one of `cells` (index v), `keep(v, k)` of the index k of every cell it sees
+/// (shadowcasting from it, in parallel), where that is not `None`.
+fn views(free: &crate::grid::Grid, cells: &[Cell], keep: impl Fn(usize, u32) -> Option<u32> + Sync) -> Vec<Vec<u32>> {
+    use rayon::prelude::*;
+    let (width, height) = (free.width(), free.height());
+    cells
+        .par_iter()
+        .enumerate()
+        .map(|(v, &c)| {
+            let mut out = Vec::new();
+            visible_from(
+                c,
+                width,
+                height,
+                |q| !free.is_blocked(q),
+                |q| out.extend(keep(v, (q.1 * width + q.0) as u32)),
+            );
+            out
+        })
+        .collect()
+}
+
+/// The vertex at cell index `k` (`at`: a vertex per cell, `u32::MAX` where none) when it
+/// is another than `v`: an edge of `v` in the corner graph.
+fn other_vertex(at: &[u32], v: usize, k: u32) -> Option<u32> {
+    Some(at[k as usize]).filter(|&u| u != u32::MAX && u as usize != v)
+}
+
 /// The free cells of `free` as bits, row-major.
 fn free_bits(free: &crate::grid::Grid) -> Vec<u64> {
     let mut bits = vec![0u64; free.len().div_ceil(64)];
@@ -320,25 +348,10 @@ impl Sight {
     /// The cells (indices) each of `cells` sees, by shadowcasting; `None` when they are
     /// more than `u16` can number or hold more than [`MAX_SIGHT_ENTRIES`] entries.
     fn seen(free: &crate::grid::Grid, cells: &[Cell]) -> Option<Vec<Vec<u32>>> {
-        use rayon::prelude::*;
-        let (width, height) = (free.width(), free.height());
         if cells.len() > u16::MAX as usize {
             return None;
         }
-        let seen: Vec<Vec<u32>> = cells
-            .par_iter()
-            .map(|&c| {
-                let mut v = Vec::new();
-                visible_from(
-                    c,
-                    width,
-                    height,
-                    |c| !free.is_blocked(c),
-                    |c| v.push((c.1 * width + c.0) as u32),
-                );
-                v
-            })
-            .collect();
+        let seen = views(free, cells, |_, k| Some(k));
         let total: usize = seen.iter().map(Vec::len).sum();
         (total <= MAX_SIGHT_ENTRIES).then_some(seen)
     }
@@ -554,31 +567,32 @@ impl FeatureSet {
         }
         vertices.sort_by_key(|&(c, _)| morton(c));
         let cells: Vec<Cell> = vertices.iter().map(|&(c, _)| c).collect();
-        const NO: u32 = u32::MAX;
-        let mut at = vec![NO; w * h];
+        let mut at = vec![u32::MAX; w * h];
         for (v, c) in cells.iter().enumerate() {
             at[c.1 * w + c.0] = v as u32;
         }
-        let seen = if vertices.len() <= MAX_TABLE_NEURONS {
-            Sight::seen(&free, &cells)
-        } else {
-            None
+        // What every vertex sees: all of it when the tables may hold the graph (the sight
+        // rows are made of it), else only the vertices. Either gives the edges: every two
+        // vertices that see each other (two neurons do exactly when the feature matrix
+        // joins them).
+        let seen = (cells.len() <= MAX_TABLE_NEURONS).then(|| views(&free, &cells, |_, k| Some(k)));
+        let lists: Vec<Vec<u32>> = match &seen {
+            Some(seen) => seen
+                .iter()
+                .enumerate()
+                .map(|(v, ks)| ks.iter().filter_map(|&k| other_vertex(&at, v, k)).collect())
+                .collect(),
+            None => views(&free, &cells, |v, k| other_vertex(&at, v, k)),
         };
-        let Some(seen) = seen else {
-            return Self::corner_search(&free, vertices, at).map(Completed::Searched);
+        let Some(seen) = seen.filter(|s| s.iter().map(Vec::len).sum::<usize>() <= MAX_SIGHT_ENTRIES) else {
+            return Self::corner_search(&free, vertices, at, lists).map(Completed::Searched);
         };
-        // every two vertices that see each other (two neurons do exactly when the feature
-        // matrix joins them)
-        let adj: Vec<Vec<(usize, f64)>> = seen
+        let adj: Vec<Vec<(usize, f64)>> = lists
             .iter()
             .enumerate()
-            .map(|(v, ks)| {
-                ks.iter()
-                    .filter_map(|&k| match at[k as usize] {
-                        NO => None,
-                        u if u as usize == v => None,
-                        u => Some((u as usize, dist(cells[v], cells[u as usize]))),
-                    })
+            .map(|(v, us)| {
+                us.iter()
+                    .map(|&u| (u as usize, dist(cells[v], cells[u as usize])))
                     .collect()
             })
             .collect();
@@ -600,35 +614,17 @@ impl FeatureSet {
         })
     }
 
-    /// The corner graph as adjacency (see [`CornerSearch`]): each vertex's view, by
-    /// shadowcasting, gives its edges. `None` over [`MAX_CORNER_EDGES`] edges.
-    fn corner_search(free: &crate::grid::Grid, vertices: Vec<(Cell, usize)>, at: Vec<u32>) -> Option<CornerSearch> {
-        use rayon::prelude::*;
-        let (w, h) = (free.width(), free.height());
-        if vertices.len() >= u32::MAX as usize {
-            return None;
+    /// The corner graph as adjacency (see [`CornerSearch`]) from every vertex's list of
+    /// the vertices it sees ([`other_vertex`]). `None` over [`MAX_CORNER_EDGES`] edges.
+    fn corner_search(
+        free: &crate::grid::Grid,
+        vertices: Vec<(Cell, usize)>,
+        at: Vec<u32>,
+        mut lists: Vec<Vec<u32>>,
+    ) -> Option<CornerSearch> {
+        for l in &mut lists {
+            l.sort_unstable();
         }
-        let lists: Vec<Vec<u32>> = vertices
-            .par_iter()
-            .enumerate()
-            .map(|(v, &(c, _))| {
-                let mut out = Vec::new();
-                visible_from(
-                    c,
-                    w,
-                    h,
-                    |q| !free.is_blocked(q),
-                    |q| {
-                        let u = at[q.1 * w + q.0];
-                        if u != u32::MAX && u as usize != v {
-                            out.push(u);
-                        }
-                    },
-                );
-                out.sort_unstable();
-                out
-            })
-            .collect();
         let total: usize = lists.iter().map(Vec::len).sum();
         if total > MAX_CORNER_EDGES {
             return None;
@@ -1665,13 +1661,20 @@ impl FeatureSet {
             })
         };
         let corner_rows = || completed().and_then(Completed::tabled).map(|(_, v)| v);
-        // the vertices an end of a searched corner graph sees (one shadowcast each)
-        let (seen_s, seen_g) = (std::cell::OnceCell::new(), std::cell::OnceCell::new());
+        // the vertices a cell sees in a searched corner graph (one shadowcast; kept for
+        // the start and the goal, which a join asks and the route then reads)
         let searched = || completed().and_then(Completed::searched);
-        let sees_corner = |p: Cell| {
-            let cell = if p == start { &seen_s } else { &seen_g };
-            searched().is_some_and(|c| !cell.get_or_init(|| c.visible(self.width, self.height, p)).is_empty())
+        let ends = [(start, std::cell::OnceCell::new()), (goal, std::cell::OnceCell::new())];
+        let view = |c: &CornerSearch, p: Cell| -> std::borrow::Cow<'_, [(usize, f64)]> {
+            match ends.iter().find(|(e, _)| *e == p) {
+                Some((_, kept)) => kept
+                    .get_or_init(|| c.visible(self.width, self.height, p))
+                    .as_slice()
+                    .into(),
+                None => c.visible(self.width, self.height, p).into(),
+            }
         };
+        let sees_corner = |p: Cell| searched().is_some_and(|c| !view(c, p).is_empty());
         let (head, c1) = self.join(field, &sight, &corner_rows, &sees_corner, start, goal);
         let (mut tail, c2) = self.join(field, &sight, &corner_rows, &sees_corner, goal, start);
         tail.reverse();
@@ -1679,6 +1682,10 @@ impl FeatureSet {
         // (cell, feature id, index in the tables or the searched corner graph)
         type Node = (Cell, Option<usize>, Option<usize>);
         let plain = |cells: &[Cell]| cells.iter().map(|&c| (c, None, None)).collect::<Vec<Node>>();
+        // vertex v of the tables or the searched graph, whose ids name its neuron
+        let vertex = |cells: &[Cell], ids: &[usize], v: usize| -> Node {
+            (cells[v], Some(ids[v]).filter(|&i| i != NOT_A_NEURON), Some(v))
+        };
         let mut nodes = plain(&head);
         if clear(s, goal) {
             // the way out of the start already sees the goal
@@ -1691,31 +1698,15 @@ impl FeatureSet {
         } else {
             match (tables(), sight(), searched()) {
                 (_, _, Some(c)) => {
-                    // the ends' views: found already when an end saw a corner itself
-                    let view = |p: Cell, end: Cell, cell: &std::cell::OnceCell<Vec<(usize, f64)>>| {
-                        if p == end {
-                            cell.get_or_init(|| c.visible(self.width, self.height, p)).clone()
-                        } else {
-                            c.visible(self.width, self.height, p)
-                        }
-                    };
-                    let route = Self::route_by_corner_search(c, &view(s, start, &seen_s), &view(g, goal, &seen_g), g)?;
-                    nodes.extend(
-                        route
-                            .into_iter()
-                            .map(|v| (c.cells[v], Some(c.ids[v]).filter(|&i| i != NOT_A_NEURON), Some(v))),
-                    );
+                    let route = Self::route_by_corner_search(c, &view(c, s), &view(c, g), g)?;
+                    nodes.extend(route.into_iter().map(|v| vertex(&c.cells, &c.ids, v)));
                 }
                 (Some(t), v, None) => {
                     let route = match v {
                         Some(v) => Self::route_by_sight(t, v, self.width, s, g)?,
                         None => Self::route_by_table(t, field, s, g)?,
                     };
-                    nodes.extend(
-                        route
-                            .into_iter()
-                            .map(|v| (t.cells[v], Some(t.ids[v]).filter(|&i| i != NOT_A_NEURON), Some(v))),
-                    );
+                    nodes.extend(route.into_iter().map(|v| vertex(&t.cells, &t.ids, v)));
                 }
                 (None, _, None) => {
                     let route = self.route_by_search(field, s, g)?;

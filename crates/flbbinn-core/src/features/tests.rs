@@ -819,7 +819,9 @@ proptest! {
         for (k, &(c, _)) in vertices.iter().enumerate() {
             at[c.1 * g.width() + c.0] = k as u32;
         }
-        let searched = FeatureSet::corner_search(&free, vertices, at).expect("few edges");
+        let cells: Vec<Cell> = vertices.iter().map(|&(c, _)| c).collect();
+        let lists = views(&free, &cells, |v, k| other_vertex(&at, v, k));
+        let searched = FeatureSet::corner_search(&free, vertices, at, lists).expect("few edges");
         let cells: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0).collect();
         prop_assume!(cells.len() > 2);
         let len = |cells: &[Cell], r: &[usize], a: Cell, b: Cell| {
