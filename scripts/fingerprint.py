@@ -134,11 +134,22 @@ def bench_section(out: dict, planners: list[str]) -> None:
             out[f"bench/{p}"] = digest([[repr(v) for v in r] for r in rows if r[0] == p])
 
 
+def reproduce_section(out: dict) -> None:
+    import tempfile
+
+    from flbbinn import reproduce
+
+    with tempfile.TemporaryDirectory() as d:
+        doc = reproduce.reproduce(Path(d), quick=True, scenarios=ROOT / "scenarios" / "paper")
+        for k, v in strip_timings(doc).items():
+            out[f"reproduce/{k}"] = digest(strip_timings(v))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path)
     ap.add_argument("--compare", nargs=2, type=Path)
-    ap.add_argument("--only", choices=["plans", "scenarios", "bench"], help="one section only")
+    ap.add_argument("--only", choices=["plans", "scenarios", "bench", "reproduce"], help="one section only")
     ap.add_argument("--scenarios", nargs="*", default=["static", "moving", "sudden", "house-open", "house-closed", "real-map", "static-a5"])
     a = ap.parse_args()
     if a.compare:
@@ -155,6 +166,8 @@ def main() -> int:
         scenarios_section(out, a.scenarios)
     if a.only in (None, "bench"):
         bench_section(out, ["flbbinn", "flbbinn+corners", "binn"])
+    if a.only in (None, "reproduce"):
+        reproduce_section(out)
     text = json.dumps(out, indent=1, sort_keys=True)
     if a.out:
         a.out.write_text(text + "\n")
