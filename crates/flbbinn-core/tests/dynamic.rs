@@ -2,7 +2,9 @@
 
 mod common;
 use common::{config, robot, walled};
-use flbbinn_core::features::{safety_field, FeatureParams, FeatureSet};
+use flbbinn_core::features::{FeatureParams, FeatureSet};
+use flbbinn_core::field::safety_field;
+use flbbinn_core::plan::PlanIndex;
 use flbbinn_core::field::FieldParams;
 use flbbinn_core::grid::{Cell, Grid};
 use flbbinn_core::sim::{run_dynamic, Door, Dynamics, EventKind, Features, MovingDisc, Sudden, Trigger};
@@ -131,7 +133,8 @@ fn learned_room() -> (Grid, FeatureSet, Field) {
     let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
     let robots = [robot(3.5, 3.5), robot(32.5, 20.5)];
     let targets = [(32.5, 3.5), (3.5, 20.5), (18.5, 4.5), (18.5, 19.5)];
-    let mut f = Features::learning(&mut set, &mut land);
+    let mut index = PlanIndex::new();
+    let mut f = Features::learning(&mut set, &mut index, &mut land);
     let out = run_dynamic(
         &g,
         &Dynamics::default(),
@@ -186,7 +189,8 @@ fn feature_neurons_and_edges_under_a_new_obstacle_go_and_come_back() {
         }],
         ..Dynamics::default()
     };
-    let mut f = Features::planning(&mut set, &mut land);
+    let mut index = PlanIndex::new();
+    let mut f = Features::planning(&mut set, &mut index, &mut land);
     let one = [robot(3.5, 3.5)];
     run_dynamic(&g, &d, &one, &[(4.5, 5.5)], &config(10.0, 20.0), Some(&mut f), |_| true).unwrap();
     assert!(
@@ -246,7 +250,8 @@ fn feature_neurons_and_edges_under_a_new_obstacle_go_and_come_back() {
         }],
         ..Dynamics::default()
     };
-    let mut f = Features::planning(&mut set, &mut land);
+    let mut index = PlanIndex::new();
+    let mut f = Features::planning(&mut set, &mut index, &mut land);
     let out = run_dynamic(&g, &d, &one, &[(4.5, 5.5)], &config(10.0, 20.0), Some(&mut f), |_| true).unwrap();
     assert!(out
         .events
@@ -280,7 +285,8 @@ fn a_sudden_obstacle_on_the_planned_path_makes_the_robot_replan() {
         for planning in [true, false] {
             let mut s2 = set.clone();
             let mut l2 = land.clone();
-            let mut f = Features::planning(&mut s2, &mut l2);
+            let mut index = PlanIndex::new();
+            let mut f = Features::planning(&mut s2, &mut index, &mut l2);
             let out = run_dynamic(
                 &g,
                 &d,

@@ -141,7 +141,7 @@ fn blocks() -> (Grid, [RobotSpec; 2], [(f64, f64); 6]) {
 }
 
 fn safety(g: &Grid) -> Field {
-    flbbinn_core::features::safety_field(
+    flbbinn_core::field::safety_field(
         &g.inflated(0.3),
         FieldParams {
             a: 10.0,
@@ -155,11 +155,13 @@ fn safety(g: &Grid) -> Field {
 #[test]
 fn robots_learn_feature_neurons_while_they_rescue() {
     use flbbinn_core::features::{FeatureParams, FeatureSet};
+    use flbbinn_core::plan::PlanIndex;
     use flbbinn_core::sim::{run_learning, Features};
     let (g, robots, targets) = blocks();
     let mut landscape = safety(&g);
     let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
-    let mut learning = Features::learning(&mut set, &mut landscape);
+    let mut index = PlanIndex::new();
+    let mut learning = Features::learning(&mut set, &mut index, &mut landscape);
     let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut learning), |_| {
         true
     })
@@ -178,23 +180,26 @@ fn robots_learn_feature_neurons_while_they_rescue() {
 #[test]
 fn robots_follow_feature_plans_and_fall_back_to_binn() {
     use flbbinn_core::features::{FeatureParams, FeatureSet};
+    use flbbinn_core::plan::PlanIndex;
     use flbbinn_core::sim::{run_learning, Features};
     use flbbinn_core::visibility::segment_clear;
     let (g, robots, targets) = blocks();
     let mut landscape = safety(&g);
     let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+    let mut index = PlanIndex::new();
     let binn = run_learning(
         &g,
         &robots,
         &targets,
         &config(10.0, 400.0),
-        Some(&mut Features::learning(&mut set, &mut landscape)),
+        Some(&mut Features::learning(&mut set, &mut index, &mut landscape)),
         |_| true,
     )
     .unwrap();
     assert!(binn.success);
     // the same mission again, planned over what was learned
-    let mut planning = Features::planning(&mut set, &mut landscape);
+    let mut index = PlanIndex::new();
+    let mut planning = Features::planning(&mut set, &mut index, &mut landscape);
     let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut planning), |_| {
         true
     })
@@ -235,7 +240,8 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
     for (k, &goal) in targets.iter().enumerate() {
         let one = [robots[k % 2]];
         let b = run(&g, &one, &[goal], &config(10.0, 400.0), |_| true).unwrap();
-        let mut planning = Features::planning(&mut set, &mut landscape);
+        let mut index = PlanIndex::new();
+        let mut planning = Features::planning(&mut set, &mut index, &mut landscape);
         let f = run_learning(&g, &one, &[goal], &config(10.0, 400.0), Some(&mut planning), |_| true).unwrap();
         assert!(b.success && f.success);
         eprintln!(
@@ -257,7 +263,8 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
         ..FeatureParams::default()
     };
     let mut empty = FeatureSet::new(g.width(), g.height(), paper).unwrap();
-    let mut none = Features::planning(&mut empty, &mut landscape);
+    let mut index = PlanIndex::new();
+    let mut none = Features::planning(&mut empty, &mut index, &mut landscape);
     let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut none), |_| true).unwrap();
     assert!(out.success);
     assert!(out.events.iter().any(|e| e.kind == EventKind::Fallback));

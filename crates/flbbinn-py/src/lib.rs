@@ -194,6 +194,7 @@ type PlanTuple = (Vec<(usize, usize)>, Vec<usize>, f64);
 struct FeatureMap {
     set: core::features::FeatureSet,
     landscape: core::Field,
+    index: core::plan::PlanIndex,
 }
 
 fn feature_params_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<core::features::FeatureParams> {
@@ -233,11 +234,15 @@ impl FeatureMap {
         let g = grid_from(blocked, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
         let fp = params_from(params)?;
         let landscape = py
-            .detach(|| core::features::safety_field(&g, fp))
+            .detach(|| core::field::safety_field(&g, fp))
             .map_err(|e| to_py(py, e))?;
         let set = core::features::FeatureSet::new(g.width(), g.height(), feature_params_from(features)?)
             .map_err(|e| to_py(py, e))?;
-        Ok(Self { set, landscape })
+        Ok(Self {
+            set,
+            landscape,
+            index: core::plan::PlanIndex::new(),
+        })
     }
 
     /// A feature map made of the given neuron cells, in order (loading a saved or edited
@@ -252,7 +257,7 @@ impl FeatureMap {
         features: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let g = grid_from(blocked, 1.0, (0.0, 0.0)).map_err(|e| to_py(py, e))?;
-        let landscape = core::features::safety_field(&g, params_from(params)?).map_err(|e| to_py(py, e))?;
+        let landscape = core::field::safety_field(&g, params_from(params)?).map_err(|e| to_py(py, e))?;
         let set = core::features::FeatureSet::from_neurons(
             g.width(),
             g.height(),
@@ -261,7 +266,11 @@ impl FeatureMap {
             &cells,
         )
         .map_err(|e| to_py(py, e))?;
-        Ok(Self { set, landscape })
+        Ok(Self {
+            set,
+            landscape,
+            index: core::plan::PlanIndex::new(),
+        })
     }
 
     /// Offers a pose: the cell entered and the headings (radians) into and out of it.
@@ -323,9 +332,9 @@ impl FeatureMap {
     /// nearest cell that sees one (plans of an unchanged map build them otherwise), so
     /// that it can be timed as preprocessing; returns whether plans read the tables
     /// (up to 2048 neurons, and with connect_nearest = 0).
-    fn prepare_planning(&self, py: Python<'_>) -> bool {
-        let (set, landscape) = (&self.set, &self.landscape);
-        py.detach(|| set.prepare_planning(landscape))
+    fn prepare_planning(&mut self, py: Python<'_>) -> bool {
+        let (set, landscape, index) = (&self.set, &self.landscape, &mut self.index);
+        py.detach(|| index.prepare(set, landscape))
     }
 
     /// Switches the feature parameter `corners`: plans also route through the free
@@ -338,13 +347,13 @@ impl FeatureMap {
     /// the feature parameter `corners` and built: from tables up to 2048 neurons and
     /// corners, searched per query beyond, up to 2^26 edges).
     fn plans_use_corners(&self) -> bool {
-        self.set.plans_use_corners()
+        self.index.uses_corners(&self.set)
     }
 
     /// The corners in the planning graph beside the feature neurons (0 while plans use
     /// none).
     fn corner_count(&self) -> usize {
-        self.set.corner_count()
+        self.index.corner_count(&self.set)
     }
 
     /// Cells represented by a feature neuron.
@@ -364,7 +373,7 @@ impl FeatureMap {
 
     /// Plans over the feature matrix between two cells; returns (waypoints, via ids,
     /// length in cells) or raises PlanningError naming the failure.
-    fn plan(&self, py: Python<'_>, start: (usize, usize), goal: (usize, usize)) -> PyResult<PlanTuple> {
+    fn plan(&mut self, py: Python<'_>, start: (usize, usize), goal: (usize, usize)) -> PyResult<PlanTuple> {
         let p = self.plan_or_raise(py, start, goal)?;
         Ok((p.waypoints, p.via, p.length))
     }
@@ -373,7 +382,7 @@ impl FeatureMap {
     /// cells its local searches looked at; 0 for a plan over the feature graph alone)
     /// and corners (waypoints that are corners of the free space, not neurons).
     fn plan_info<'py>(
-        &self,
+        &mut self,
         py: Python<'py>,
         start: (usize, usize),
         goal: (usize, usize),
@@ -391,13 +400,13 @@ impl FeatureMap {
 
 impl FeatureMap {
     fn plan_or_raise(
-        &self,
+        &mut self,
         py: Python<'_>,
         start: (usize, usize),
         goal: (usize, usize),
-    ) -> PyResult<core::features::Plan> {
-        use core::features::PlanFailure;
-        match self.set.plan(&self.landscape, start, goal) {
+    ) -> PyResult<core::plan::Plan> {
+        use core::plan::PlanFailure;
+        match core::plan::plan(&self.set, &mut self.index, &self.landscape, start, goal) {
             Ok(p) => Ok(p),
             Err(f) => {
                 let (class, msg) = match f {
@@ -659,6 +668,7 @@ fn simulate<'py>(
     let mut fm = feature_map.as_ref().map(|f| f.borrow_mut());
     let mut learning = fm.as_deref_mut().map(|f| core::sim::Features {
         set: &mut f.set,
+        index: &mut f.index,
         landscape: &mut f.landscape,
         learn,
         plan,

@@ -14,6 +14,7 @@
 mod excite;
 pub mod kernel;
 pub mod params;
+pub mod safety;
 
 use rayon::prelude::*;
 
@@ -22,6 +23,7 @@ use crate::grid::{Cell, Grid, NEIGHBORS8};
 use crate::search::MinItem as HeapItem;
 use kernel::{Consts, INPUT_FREE, INPUT_INHIBIT, INPUT_TARGET, TINY};
 pub use params::FieldParams;
+pub use safety::safety_field;
 
 /// Bytes the field needs per neuron (two state arrays, double-buffered, plus inputs).
 pub const BYTES_PER_NEURON: u64 = 8 * 4 + 2 + 1;

@@ -15,12 +15,9 @@
 use std::collections::BinaryHeap;
 
 use super::MinItem;
+use crate::geom::dist;
 use crate::grid::Cell;
 use crate::visibility::centres_clear;
-
-fn dist(a: Cell, b: Cell) -> f64 {
-    ((a.0 as f64 - b.0 as f64).powi(2) + (a.1 as f64 - b.1 as f64).powi(2)).sqrt()
-}
 
 /// Shortest clear polyline from `start` to `goal` over `free` (row-major from the
 /// bottom row, `width * height`): the vertices (start and goal included) and the length

@@ -3,6 +3,7 @@
 pub mod anyangle;
 pub mod dijkstra;
 pub mod graph;
+pub mod local;
 
 use std::cmp::Ordering;
 
@@ -33,4 +34,41 @@ pub(crate) fn walk_back(prev: &[usize], source: usize, target: usize) -> Vec<usi
     }
     path.reverse();
     path
+}
+
+/// Disjoint sets of `0..n` (union by linking, path halving): the parts of a graph.
+#[derive(Debug, Clone)]
+pub struct UnionFind {
+    parent: Vec<usize>,
+}
+
+impl UnionFind {
+    pub fn new(n: usize) -> Self {
+        Self {
+            parent: (0..n).collect(),
+        }
+    }
+
+    /// Adds a singleton set; returns its element.
+    pub fn push(&mut self) -> usize {
+        self.parent.push(self.parent.len());
+        self.parent.len() - 1
+    }
+
+    /// The representative of `v`'s set.
+    pub fn root(&mut self, mut v: usize) -> usize {
+        while self.parent[v] != v {
+            self.parent[v] = self.parent[self.parent[v]];
+            v = self.parent[v];
+        }
+        v
+    }
+
+    /// Joins the sets of `a` and `b` (`a`'s root is linked below `b`'s).
+    pub fn unite(&mut self, a: usize, b: usize) {
+        let (a, b) = (self.root(a), self.root(b));
+        if a != b {
+            self.parent[a] = b;
+        }
+    }
 }

@@ -3,71 +3,8 @@
 
 use crate::grid::Grid;
 
-pub type P2 = (f64, f64);
-
-fn sub(a: P2, b: P2) -> P2 {
-    (a.0 - b.0, a.1 - b.1)
-}
-fn dot(a: P2, b: P2) -> f64 {
-    a.0 * b.0 + a.1 * b.1
-}
-fn norm(a: P2) -> f64 {
-    dot(a, a).sqrt()
-}
-
-/// Distance from point `p` to segment `ab`.
-pub fn point_segment(p: P2, a: P2, b: P2) -> f64 {
-    let ab = sub(b, a);
-    let l2 = dot(ab, ab);
-    let t = if l2 > 0.0 {
-        (dot(sub(p, a), ab) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    norm(sub(p, (a.0 + t * ab.0, a.1 + t * ab.1)))
-}
-
-fn orient(a: P2, b: P2, c: P2) -> f64 {
-    (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0)
-}
-
-/// Whether segments `ab` and `cd` properly or improperly intersect.
-fn segments_intersect(a: P2, b: P2, c: P2, d: P2) -> bool {
-    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
-    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
-        return true;
-    }
-    (d1 == 0.0 && point_segment(a, c, d) == 0.0)
-        || (d2 == 0.0 && point_segment(b, c, d) == 0.0)
-        || (d3 == 0.0 && point_segment(c, a, b) == 0.0)
-        || (d4 == 0.0 && point_segment(d, a, b) == 0.0)
-}
-
-/// Distance between segments `ab` and `cd`.
-pub fn segment_segment(a: P2, b: P2, c: P2, d: P2) -> f64 {
-    if segments_intersect(a, b, c, d) {
-        return 0.0;
-    }
-    point_segment(a, c, d)
-        .min(point_segment(b, c, d))
-        .min(point_segment(c, a, b))
-        .min(point_segment(d, a, b))
-}
-
-/// Distance from segment `ab` to the axis-aligned box `[lo, hi]`.
-pub fn segment_box(a: P2, b: P2, lo: P2, hi: P2) -> f64 {
-    let inside = |p: P2| p.0 >= lo.0 && p.0 <= hi.0 && p.1 >= lo.1 && p.1 <= hi.1;
-    if inside(a) || inside(b) {
-        return 0.0;
-    }
-    let corners = [lo, (hi.0, lo.1), hi, (lo.0, hi.1)];
-    let mut best = f64::INFINITY;
-    for e in 0..4 {
-        best = best.min(segment_segment(a, b, corners[e], corners[(e + 1) % 4]));
-    }
-    best
-}
+use crate::geom::{dot, norm, sub};
+pub use crate::geom::{point_segment, segment_box, segment_segment, P2};
 
 /// Smallest distance from segment `ab` (world metres) to a blocked cell or to the map
 /// border, looking no further than `reach_m` (returns `reach_m` when nothing is nearer).

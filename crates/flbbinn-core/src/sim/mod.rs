@@ -29,6 +29,7 @@ use std::time::Instant;
 use crate::assign;
 use crate::error::{check_range, Error, Result};
 use crate::features::FeatureSet;
+use crate::plan::{Plan, PlanFailure, PlanIndex};
 use crate::field::{Field, FieldParams};
 use crate::grid::{Cell, Grid};
 use crate::search::dijkstra;
@@ -239,6 +240,9 @@ struct RobotState {
 /// polylines planned over it (Algorithm 3).
 pub struct Features<'a> {
     pub set: &'a mut FeatureSet,
+    /// The planning index of `set` (its owner's, so that what a run builds serves the
+    /// plans after it).
+    pub index: &'a mut PlanIndex,
     /// Follows the changing obstacles of a run (and is left as the world ended).
     pub landscape: &'a mut Field,
     pub learn: bool,
@@ -254,9 +258,10 @@ pub struct Features<'a> {
 
 impl<'a> Features<'a> {
     /// Learning only: the robots climb the field and the set learns from their poses.
-    pub fn learning(set: &'a mut FeatureSet, landscape: &'a mut Field) -> Self {
+    pub fn learning(set: &'a mut FeatureSet, index: &'a mut PlanIndex, landscape: &'a mut Field) -> Self {
         Self {
             set,
+            index,
             landscape,
             learn: true,
             plan: false,
@@ -267,9 +272,10 @@ impl<'a> Features<'a> {
     }
 
     /// Planning only: the robots follow feature-matrix plans; the set stays as it is.
-    pub fn planning(set: &'a mut FeatureSet, landscape: &'a mut Field) -> Self {
+    pub fn planning(set: &'a mut FeatureSet, index: &'a mut PlanIndex, landscape: &'a mut Field) -> Self {
         Self {
             set,
+            index,
             landscape,
             learn: false,
             plan: true,
@@ -277,6 +283,11 @@ impl<'a> Features<'a> {
             changes: Vec::new(),
             recorded: Default::default(),
         }
+    }
+
+    /// Algorithm 3 over the set, from `start` to `goal` (cells of the planning grid).
+    fn plan(&mut self, start: Cell, goal: Cell) -> std::result::Result<Plan, PlanFailure> {
+        crate::plan::plan(self.set, self.index, self.landscape, start, goal)
     }
 
     /// Records the set's changes since the last call at time `t`, and its R_rep.
@@ -881,7 +892,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             })
             .collect();
         let mut choice = assign::by_activity(&act);
-        if let Some(l) = self.features.as_deref().filter(|l| l.plan) {
+        if let Some(l) = self.features.as_deref_mut().filter(|l| l.plan) {
             // FLBBINN compares feature-matrix plan lengths; the activity decides only
             // where no robot has a plan
             let clock = Instant::now();
@@ -893,8 +904,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                             if self.banned[c][i] || self.states[i].out.failed_at_s.is_some() {
                                 return None;
                             }
-                            l.set
-                                .plan(l.landscape, robot_cells[i], self.target_cells[c])
+                            l.plan(robot_cells[i], self.target_cells[c])
                                 .ok()
                                 .map(|p| p.length)
                         })
@@ -969,15 +979,12 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         }
         let mine = (0..self.target_cells.len())
             .filter(|&c| self.assigned[c] == Some(i) && self.targets[c].rescued_by.is_none());
-        let best = match self.features.as_deref().filter(|l| l.plan) {
+        let best = match self.features.as_deref_mut().filter(|l| l.plan) {
             // FLBBINN: the nearest by plan length (no plan: last)
             // each plan once, not once per comparison
             Some(l) => mine
                 .map(|c| {
-                    let len = l
-                        .set
-                        .plan(l.landscape, cell, self.target_cells[c])
-                        .map_or(f64::INFINITY, |p| p.length);
+                    let len = l.plan(cell, self.target_cells[c]).map_or(f64::INFINITY, |p| p.length);
                     (len, c)
                 })
                 .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
@@ -1016,8 +1023,8 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
     /// the robot climbs the field for this pursuit.
     fn plan_route(&mut self, i: usize, cell: Cell, c: usize) {
         let clock = Instant::now();
-        let Some(l) = self.features.as_deref() else { return };
-        let result = l.set.plan(l.landscape, cell, self.target_cells[c]);
+        let Some(l) = self.features.as_deref_mut() else { return };
+        let result = l.plan(cell, self.target_cells[c]);
         self.compute_time += clock.elapsed().as_secs_f64();
         let s = &mut self.states[i];
         s.route.clear();
@@ -1084,8 +1091,8 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                     // climbing the field after a failed plan: try the feature graph again
                     // from each new cell, so BINN only bridges to where the graph reaches
                     let clock = Instant::now();
-                    let l = self.features.as_deref().expect("planning has features");
-                    let ok = l.set.plan(l.landscape, cell, self.target_cells[c]).is_ok();
+                    let l = self.features.as_deref_mut().expect("planning has features");
+                    let ok = l.plan(cell, self.target_cells[c]).is_ok();
                     self.compute_time += clock.elapsed().as_secs_f64();
                     if ok {
                         self.states[i].binn = false;

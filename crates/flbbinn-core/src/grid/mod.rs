@@ -6,6 +6,10 @@
 //! `[ox + i*res, ox + (i+1)*res) x [oy + j*res, oy + (j+1)*res)` and its centre is at
 //! `ox + (i + 0.5) * res`. Storage is row-major from the bottom row: `index = j*width + i`.
 
+pub mod bits;
+
+pub use bits::FreeBits;
+
 use crate::error::{check_range, Error, Result};
 
 /// A cell index `(column, row)`.

@@ -1,0 +1,89 @@
+//! The thresholds of Algorithm 2's channels, and the switches of our additions to it and
+//! to Algorithm 3. [`FeatureParams::paper`] is the paper's rules: every addition off.
+
+use crate::error::{check_range, Result};
+
+/// Thresholds of the channels (distances in cells, angles in radians) and the switches
+/// of our additions. The paper's rules are every addition switched off
+/// ([`FeatureParams::paper`]); the default switches on the additions that make the
+/// learned graph hold together (`chain`, `join_radius`, `repair`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeatureParams {
+    /// Turning-angle channel threshold Th_theta (the paper leaves it open; 30 degrees).
+    pub th_theta_rad: f64,
+    /// Euclidean distance channel Th1 (paper: 3).
+    pub th1: f64,
+    /// Secondary distance fusion Th2 (paper: 5).
+    pub th2: f64,
+    /// Neurons with more than this many connections take part in the fusion (paper: 3).
+    pub fusion_degree: usize,
+    /// Our addition (`features/additions/chain.rs`): keep each robot's trajectory
+    /// covered by a chain of feature neurons that see each other, and never fuse away a
+    /// neuron whose neighbours would lose their connection. Without it the graph learned
+    /// from turning points alone falls apart into pieces wherever two consecutive turns
+    /// do not see each other.
+    pub chain: bool,
+    /// Our addition (`features/additions/repair.rs`), run once after learning by
+    /// [`crate::features::FeatureSet::repair`]: join the parts of the feature graph that
+    /// the trajectories left apart, and bridge its long detours.
+    pub repair: bool,
+    /// Our addition (`plan/additions/join.rs`): an end of a plan that sees no feature
+    /// neuron looks this far (cells) for a way through non-negative cells to one that
+    /// does, and ends this near each other are also joined by the shortest way through
+    /// the box around them; 0 keeps the paper's rule (such a plan fails and the robot
+    /// falls back to BINN).
+    pub join_radius: usize,
+    /// Our addition: a plan's ends join only the `connect_nearest` nearest feature
+    /// neurons they see (0, the default, is the paper's rule: every one they see).
+    /// Fewer sight lines to walk, at some cost to the length of the plan.
+    pub connect_nearest: usize,
+    /// Our addition (`plan/additions/corners.rs`): plans also route through the convex
+    /// corners of the free space (every free cell with a blocked diagonal neighbour
+    /// whose two orthogonal neighbours between are free: where a taut way bends), joined
+    /// to every corner and neuron they see. With them no plan is longer than the
+    /// 8-connected optimum through the same cells (property-tested, not proven). Off by
+    /// default (the paper plans over the learned neurons alone). With `connect_nearest`
+    /// > 0 plans use the neurons alone.
+    pub corners: bool,
+}
+
+impl Default for FeatureParams {
+    fn default() -> Self {
+        Self {
+            chain: true,
+            repair: true,
+            join_radius: 60,
+            ..Self::paper()
+        }
+    }
+}
+
+impl FeatureParams {
+    /// The paper's rules: its thresholds (Th_theta, which it leaves open, at 30
+    /// degrees) and every addition of ours off.
+    pub fn paper() -> Self {
+        Self {
+            th_theta_rad: std::f64::consts::PI / 6.0,
+            th1: 3.0,
+            th2: 5.0,
+            fusion_degree: 3,
+            chain: false,
+            repair: false,
+            join_radius: 0,
+            connect_nearest: 0,
+            corners: false,
+        }
+    }
+
+    /// Whether these are the paper's rules (every addition off, whatever the thresholds).
+    pub fn is_paper(&self) -> bool {
+        !self.chain && !self.repair && self.join_radius == 0 && self.connect_nearest == 0 && !self.corners
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        check_range("th_theta_rad", self.th_theta_rad, 0.0, std::f64::consts::PI)?;
+        check_range("th1", self.th1, 0.0, 1e9)?;
+        check_range("th2", self.th2, 0.0, 1e9)?;
+        Ok(())
+    }
+}

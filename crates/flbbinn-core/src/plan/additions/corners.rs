@@ -1,0 +1,272 @@
+//! Our addition to Algorithm 3 (switch [`FeatureParams::corners`]): plans also route
+//! through the convex corners of the free space, joined to every corner and neuron they
+//! see. With them no plan is longer than the 8-connected optimum through the same cells
+//! (property-tested, not proven).
+//!
+//! Up to [`MAX_TABLE_NEURONS`] neurons and corners together, with sight rows up to
+//! [`MAX_SIGHT_ENTRIES`], plans read all-pairs tables ([`CornerGraph::Tabled`]); beyond,
+//! they search the corner graph per query ([`CornerGraph::Searched`], up to
+//! [`MAX_CORNER_EDGES`] edges); beyond that plans use the neurons alone.
+//!
+//! [`FeatureParams::corners`]: crate::features::FeatureParams::corners
+
+use crate::features::FeatureSet;
+use crate::field::safety::free_grid;
+use crate::field::Field;
+use crate::geom::{dist, morton};
+use crate::grid::{Cell, FreeBits, Grid};
+use crate::plan::index::{views, Sight, Tables, MAX_SIGHT_ENTRIES, MAX_TABLE_NEURONS, NOT_A_NEURON};
+use crate::plan::PlanFailure;
+use crate::search::MinItem;
+use crate::visibility::visible_from;
+
+/// Above this many edges (4 bytes each) the corner graph is not built and plans use the
+/// neurons alone.
+pub const MAX_CORNER_EDGES: usize = 1 << 26;
+
+/// The planning graph of [`FeatureParams::corners`](crate::features::FeatureParams::corners):
+/// the live feature neurons and the convex corners of the free space, in Morton order of
+/// their cells (the vertices a cell sees are then near each other in the tables' rows,
+/// which a query reads), every two that see each other joined by their distance, with
+/// the sight rows over all of them.
+#[derive(Debug, Clone)]
+pub(crate) enum CornerGraph {
+    /// Up to [`MAX_TABLE_NEURONS`] vertices with rows up to [`MAX_SIGHT_ENTRIES`].
+    Tabled { tables: Tables, sight: Sight },
+    /// Larger: searched per query.
+    Searched(CornerSearch),
+}
+
+/// The corner graph when it is too large for all-pairs tables or sight rows: the same
+/// vertices and edges as compressed adjacency, searched per query
+/// ([`CornerSearch::route`]); a query finds the vertices its ends see by shadowcasting
+/// from them.
+#[derive(Debug, Clone)]
+pub(crate) struct CornerSearch {
+    pub cells: Vec<Cell>,
+    /// The feature id of every vertex ([`NOT_A_NEURON`] for a corner).
+    pub ids: Vec<usize>,
+    /// The vertex at every cell (`u32::MAX` where none).
+    at: Vec<u32>,
+    offsets: Vec<u32>,
+    edges: Vec<u32>,
+    pub free: FreeBits,
+    width: usize,
+    height: usize,
+}
+
+/// The vertex at cell index `k` (`at`: a vertex per cell, `u32::MAX` where none) when it
+/// is another than `v`: an edge of `v` in the corner graph.
+pub(crate) fn other_vertex(at: &[u32], v: usize, k: u32) -> Option<u32> {
+    Some(at[k as usize]).filter(|&u| u != u32::MAX && u as usize != v)
+}
+
+/// Whether `(x, y)` of `free` is a convex corner of the free space: a free cell with a
+/// blocked diagonal neighbour (on the map) whose two orthogonal neighbours between are
+/// free (where a taut way bends).
+fn is_corner(free: &Grid, x: i64, y: i64) -> bool {
+    let (w, h) = (free.width() as i64, free.height() as i64);
+    let open = |x: i64, y: i64| x >= 0 && y >= 0 && x < w && y < h && !free.is_blocked_i(x, y);
+    open(x, y)
+        && [(1, 1), (1, -1), (-1, 1), (-1, -1)].iter().any(|&(dx, dy)| {
+            free.contains(x + dx, y + dy) && !open(x + dx, y + dy) && open(x + dx, y) && open(x, y + dy)
+        })
+}
+
+impl CornerGraph {
+    /// The graph over the set's neurons and the landscape's corners; `None` when it
+    /// has more than [`MAX_CORNER_EDGES`] edges.
+    pub fn build(set: &FeatureSet, field: &Field) -> Option<Self> {
+        let (w, h) = (set.width(), set.height());
+        let free = free_grid(field)?;
+        // (cell, feature id) of every vertex: the neurons, then the corners
+        let mut vertices: Vec<(Cell, usize)> = set.neurons().into_iter().map(|(id, c)| (c, id)).collect();
+        let mut taken = vec![false; w * h];
+        for &(c, _) in &vertices {
+            taken[c.1 * w + c.0] = true;
+        }
+        for (k, &taken) in taken.iter().enumerate() {
+            let (x, y) = ((k % w) as i64, (k / w) as i64);
+            if !taken && is_corner(&free, x, y) {
+                vertices.push(((x as usize, y as usize), NOT_A_NEURON));
+            }
+        }
+        vertices.sort_by_key(|&(c, _)| morton(c));
+        let cells: Vec<Cell> = vertices.iter().map(|&(c, _)| c).collect();
+        let mut at = vec![u32::MAX; w * h];
+        for (v, c) in cells.iter().enumerate() {
+            at[c.1 * w + c.0] = v as u32;
+        }
+        // What every vertex sees: all of it when the tables may hold the graph (the sight
+        // rows are made of it), else only the vertices. Either gives the edges: every two
+        // vertices that see each other (two neurons do exactly when the feature matrix
+        // joins them).
+        let seen = (cells.len() <= MAX_TABLE_NEURONS).then(|| views(&free, &cells, |_, k| Some(k)));
+        let lists: Vec<Vec<u32>> = match &seen {
+            Some(seen) => seen
+                .iter()
+                .enumerate()
+                .map(|(v, ks)| ks.iter().filter_map(|&k| other_vertex(&at, v, k)).collect())
+                .collect(),
+            None => views(&free, &cells, |v, k| other_vertex(&at, v, k)),
+        };
+        let Some(seen) = seen.filter(|s| s.iter().map(Vec::len).sum::<usize>() <= MAX_SIGHT_ENTRIES) else {
+            return CornerSearch::new(&free, vertices, at, lists).map(CornerGraph::Searched);
+        };
+        let adj: Vec<Vec<(usize, f64)>> = lists
+            .iter()
+            .enumerate()
+            .map(|(v, us)| {
+                us.iter()
+                    .map(|&u| (u as usize, dist(cells[v], cells[u as usize])))
+                    .collect()
+            })
+            .collect();
+        let sight = Sight::from_seen(&free, &seen);
+        Some(CornerGraph::Tabled {
+            tables: Tables {
+                ids: vertices.iter().map(|&(_, id)| id).collect(),
+                paths: crate::search::graph::AllPairs::new(&adj),
+                cells,
+            },
+            sight,
+        })
+    }
+
+    pub fn tabled(&self) -> Option<(&Tables, &Sight)> {
+        match self {
+            CornerGraph::Tabled { tables, sight } => Some((tables, sight)),
+            CornerGraph::Searched(_) => None,
+        }
+    }
+
+    pub fn searched(&self) -> Option<&CornerSearch> {
+        match self {
+            CornerGraph::Searched(c) => Some(c),
+            CornerGraph::Tabled { .. } => None,
+        }
+    }
+
+    /// The free cells the graph was built over.
+    pub fn free(&self) -> &FreeBits {
+        match self {
+            CornerGraph::Tabled { sight, .. } => &sight.free,
+            CornerGraph::Searched(c) => &c.free,
+        }
+    }
+
+    /// The corners among the vertices.
+    pub fn corner_count(&self) -> usize {
+        let (ids, n) = match self {
+            CornerGraph::Tabled { tables, .. } => (&tables.ids, tables.cells.len()),
+            CornerGraph::Searched(c) => (&c.ids, c.cells.len()),
+        };
+        n - ids.iter().filter(|&&i| i != NOT_A_NEURON).count()
+    }
+}
+
+impl CornerSearch {
+    /// The corner graph as adjacency from every vertex's list of the vertices it sees
+    /// ([`other_vertex`]). `None` over [`MAX_CORNER_EDGES`] edges.
+    pub(crate) fn new(free: &Grid, vertices: Vec<(Cell, usize)>, at: Vec<u32>, mut lists: Vec<Vec<u32>>) -> Option<Self> {
+        for l in &mut lists {
+            l.sort_unstable();
+        }
+        let total: usize = lists.iter().map(Vec::len).sum();
+        if total > MAX_CORNER_EDGES {
+            return None;
+        }
+        let mut offsets = Vec::with_capacity(lists.len() + 1);
+        offsets.push(0u32);
+        let mut edges = Vec::with_capacity(total);
+        for l in &lists {
+            edges.extend_from_slice(l);
+            offsets.push(edges.len() as u32);
+        }
+        Some(CornerSearch {
+            cells: vertices.iter().map(|&(c, _)| c).collect(),
+            ids: vertices.iter().map(|&(_, id)| id).collect(),
+            at,
+            offsets,
+            edges,
+            free: FreeBits::of(free),
+            width: free.width(),
+            height: free.height(),
+        })
+    }
+
+    /// The vertices `p` sees, with their distances.
+    pub fn visible(&self, p: Cell) -> Vec<(usize, f64)> {
+        let mut out = Vec::new();
+        let width = self.width;
+        visible_from(
+            p,
+            width,
+            self.height,
+            |c| self.free.is_free(c),
+            |c| {
+                let v = self.at[c.1 * width + c.0];
+                if v != u32::MAX {
+                    out.push((v as usize, dist(p, c)));
+                }
+            },
+        );
+        out
+    }
+
+    pub(crate) fn neighbours(&self, v: usize) -> &[u32] {
+        &self.edges[self.offsets[v] as usize..self.offsets[v + 1] as usize]
+    }
+
+    /// The vertices of the shortest way from the vertices `from_s` (with their distances
+    /// from the start) to `g` through the vertices `to_g` sees (with their distances to
+    /// it), by A* over the corner graph with the straight line to `g` as heuristic
+    /// (consistent, so the first time the goal's bound is reached the way is optimal):
+    /// the same optimum as the tables' routes over the same graph.
+    pub fn route(&self, from_s: &[(usize, f64)], to_g: &[(usize, f64)], g: Cell) -> Result<Vec<usize>, PlanFailure> {
+        let n = self.cells.len();
+        let mut exit = vec![f64::INFINITY; n];
+        for &(j, d) in to_g {
+            exit[j] = d;
+        }
+        let mut cost = vec![f64::INFINITY; n];
+        let mut prev = vec![u32::MAX; n];
+        let mut heap = std::collections::BinaryHeap::new();
+        for &(v, d) in from_s {
+            if d < cost[v] {
+                cost[v] = d;
+                heap.push(MinItem(d + dist(self.cells[v], g), v));
+            }
+        }
+        let mut best: Option<(f64, usize)> = None;
+        while let Some(MinItem(f, v)) = heap.pop() {
+            if best.is_some_and(|(b, _)| f >= b) {
+                break;
+            }
+            if f > cost[v] + dist(self.cells[v], g) {
+                continue;
+            }
+            let through = cost[v] + exit[v];
+            if best.is_none_or(|(b, _)| through < b) {
+                best = Some((through, v));
+            }
+            for &u in self.neighbours(v) {
+                let u = u as usize;
+                let nd = cost[v] + dist(self.cells[v], self.cells[u]);
+                if nd < cost[u] {
+                    cost[u] = nd;
+                    prev[u] = v as u32;
+                    heap.push(MinItem(nd + dist(self.cells[u], g), u));
+                }
+            }
+        }
+        let (_, mut v) = best.filter(|(b, _)| b.is_finite()).ok_or(PlanFailure::NoPath)?;
+        let mut path = vec![v];
+        while prev[v] != u32::MAX {
+            v = prev[v] as usize;
+            path.push(v);
+        }
+        path.reverse();
+        Ok(path)
+    }
+}

@@ -1,0 +1,230 @@
+//! Fast path planning over the feature matrix, Algorithm 3 of Li & Yang (2024): straight
+//! when start and goal see each other; otherwise each joins the feature neurons it sees,
+//! the feature graph is searched for the shortest way, and the way is shortened by
+//! string pulling. Every segment of the result is collision-free through the landscape.
+//!
+//! * this file: Algorithm 3 ([`plan`]) and its string pulling;
+//! * [`route`]: the shortest way through the graph (the paper's search, and the same
+//!   optimum read from the index);
+//! * [`index`]: the planning index (ours: tables, sight rows, the corner graph), owned
+//!   apart from the learned set;
+//! * [`additions`]: ours, each behind a switch of
+//!   [`FeatureParams`](crate::features::FeatureParams): local joins (`join_radius`) and
+//!   corners (`corners`).
+
+pub mod additions;
+pub mod index;
+pub mod route;
+
+use std::cell::OnceCell;
+
+use crate::features::FeatureSet;
+use crate::field::Field;
+use crate::geom::dist;
+use crate::grid::Cell;
+use crate::visibility::cells_see_each_other;
+use additions::corners::CornerSearch;
+use additions::join::{join, with_local_way};
+use index::NOT_A_NEURON;
+pub use index::PlanIndex;
+
+/// How many of the next vertices of a plan string pulling tries to reach from each
+/// kept one.
+pub const PULL_AHEAD: usize = 32;
+
+/// Why a feature-matrix plan failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanFailure {
+    /// The start is off the map or has negative activity.
+    StartBlocked,
+    /// The goal is off the map or has negative activity.
+    GoalBlocked,
+    /// No chain of collision-free segments through the feature graph joins them.
+    NoPath,
+}
+
+/// A plan over the feature matrix: waypoints (cells, start and goal included), the
+/// feature neurons it uses (ids) and its length in cells.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    pub waypoints: Vec<Cell>,
+    pub via: Vec<usize>,
+    /// Waypoints that are corners of the free space
+    /// ([`FeatureParams::corners`](crate::features::FeatureParams::corners)).
+    pub corners: usize,
+    pub length: f64,
+    /// Grid cells the local searches of `join_radius` looked at (0 for a plan over the
+    /// feature graph alone): with the feature neurons, what it cost.
+    pub searched_cells: usize,
+}
+
+/// Algorithm 3 from `start` to `goal` over `set`, its checks reading `field` (the
+/// landscape the set was learned on, as it is now), with `index` brought to the set's
+/// state first and its parts built as the plan needs them.
+pub fn plan(set: &FeatureSet, index: &mut PlanIndex, field: &Field, start: Cell, goal: Cell) -> Result<Plan, PlanFailure> {
+    index.follow(set);
+    let graph = plan_graph(set, index, field, start, goal);
+    with_local_way(set, field, start, goal, graph)
+}
+
+/// (cell, feature id, index in the tables or the searched corner graph)
+type Node = (Cell, Option<usize>, Option<usize>);
+
+fn plan_graph(set: &FeatureSet, index: &PlanIndex, field: &Field, start: Cell, goal: Cell) -> Result<Plan, PlanFailure> {
+    let on = |c: Cell| c.0 < set.width() && c.1 < set.height() && field.activity(c) >= 0.0;
+    if !on(start) {
+        return Err(PlanFailure::StartBlocked);
+    }
+    if !on(goal) {
+        return Err(PlanFailure::GoalBlocked);
+    }
+    let params = set.params();
+    // the free bits of the sight rows or the corner graph when they are built already
+    // (asking for them here would build the tables for plans that need none)
+    let built = match index.built_corner_graph() {
+        Some(c) if params.corners => Some(c.free()),
+        _ => index.built_sight().map(|v| &v.free),
+    };
+    let clear = |a: Cell, b: Cell| match built {
+        Some(bits) => bits.clear(a, b),
+        None => cells_see_each_other(field, a, b),
+    };
+    if clear(start, goal) {
+        return Ok(Plan {
+            waypoints: vec![start, goal],
+            via: Vec::new(),
+            corners: 0,
+            length: dist(start, goal),
+            searched_cells: 0,
+        });
+    }
+    // With `corners`, the graph over the neurons and the corners, when built; else the
+    // tables and sight rows over the neurons, asked for only by a plan that needs them
+    // (a plan after a change that needs neither builds neither). A corner graph
+    // searched per query has neither tables nor rows.
+    let corner_once = OnceCell::new();
+    let corner_graph = || *corner_once.get_or_init(|| index.corner_graph(set, field, false));
+    let tables = || match corner_graph() {
+        Some(c) => c.tabled().map(|(t, _)| t),
+        None if params.connect_nearest == 0 => index.tables(set),
+        None => None,
+    };
+    let sight_once = OnceCell::new();
+    let sight = || {
+        *sight_once.get_or_init(|| match corner_graph() {
+            Some(c) => c.tabled().map(|(_, v)| v),
+            None => tables().and_then(|_| index.sight(set, field, false)),
+        })
+    };
+    let corner_rows = || corner_graph().and_then(|c| c.tabled()).map(|(_, v)| v);
+    // the vertices a cell sees in a searched corner graph (one shadowcast; kept for the
+    // start and the goal, which a join asks and the route then reads)
+    let searched = || corner_graph().and_then(|c| c.searched());
+    let ends = [(start, OnceCell::new()), (goal, OnceCell::new())];
+    let view = |c: &CornerSearch, p: Cell| -> std::borrow::Cow<'_, [(usize, f64)]> {
+        match ends.iter().find(|(e, _)| *e == p) {
+            Some((_, kept)) => kept.get_or_init(|| c.visible(p)).as_slice().into(),
+            None => c.visible(p).into(),
+        }
+    };
+    let sees_corner = |p: Cell| searched().is_some_and(|c| !view(c, p).is_empty());
+    let (head, c1) = join(set, field, &sight, &corner_rows, &sees_corner, start, goal);
+    let (mut tail, c2) = join(set, field, &sight, &corner_rows, &sees_corner, goal, start);
+    tail.reverse();
+    let (s, g) = (*head.last().expect("non-empty"), tail[0]);
+    let plain = |cells: &[Cell]| cells.iter().map(|&c| (c, None, None)).collect::<Vec<Node>>();
+    // vertex v of the tables or the searched graph, whose ids name its neuron
+    let vertex = |cells: &[Cell], ids: &[usize], v: usize| -> Node {
+        (cells[v], Some(ids[v]).filter(|&i| i != NOT_A_NEURON), Some(v))
+    };
+    let mut nodes = plain(&head);
+    if clear(s, goal) {
+        // the way out of the start already sees the goal
+        nodes.push((goal, None, None));
+    } else if clear(start, g) {
+        nodes = plain(&[start]);
+        nodes.extend(plain(&tail));
+    } else if clear(s, g) {
+        nodes.extend(plain(&tail));
+    } else {
+        match (tables(), sight(), searched()) {
+            (_, _, Some(c)) => {
+                let r = c.route(&view(c, s), &view(c, g), g)?;
+                nodes.extend(r.into_iter().map(|v| vertex(&c.cells, &c.ids, v)));
+            }
+            (Some(t), v, None) => {
+                let r = match v {
+                    Some(v) => route::by_sight(t, v, s, g)?,
+                    None => route::by_table(t, field, s, g)?,
+                };
+                nodes.extend(r.into_iter().map(|v| vertex(&t.cells, &t.ids, v)));
+            }
+            (None, _, None) => {
+                let r = route::by_search(set, field, s, g)?;
+                nodes.extend(
+                    r.into_iter()
+                        .map(|i| (set.cell(i).expect("live feature neuron"), Some(i), None)),
+                );
+            }
+        }
+        nodes.extend(tail.iter().map(|&c| (c, None, None)));
+    }
+    // Two feature neurons see each other exactly when the feature matrix connects them
+    // (kept so through every change), so between two of the route's neurons the answer
+    // is a lookup; so it is between a cell and a vertex of the tables with the sight
+    // rows; only two cells (or vertices without rows) walk a sight line.
+    let sees = |a: usize, b: usize| {
+        let ((ca, ia, da), (cb, ib, db)) = (nodes[a], nodes[b]);
+        if let (Some(i), Some(h)) = (ia, ib) {
+            return set.connected(i, h);
+        }
+        match sight() {
+            Some(v) => {
+                let row = |c: Cell, d: usize| v.of(c).binary_search(&(d as u16)).is_ok();
+                match (da, db) {
+                    (_, Some(d)) => row(ca, d),
+                    (Some(d), None) => row(cb, d),
+                    (None, None) => v.clear(ca, cb),
+                }
+            }
+            None => clear(ca, cb),
+        }
+    };
+    let kept = pull_string(nodes.len(), sees);
+    let waypoints: Vec<Cell> = kept.iter().map(|&k| nodes[k].0).collect();
+    let via: Vec<usize> = kept.iter().filter_map(|&k| nodes[k].1).collect();
+    let corners = kept
+        .iter()
+        .filter(|&&k| nodes[k].1.is_none() && nodes[k].2.is_some())
+        .count();
+    let length = waypoints.windows(2).map(|w| dist(w[0], w[1])).sum();
+    Ok(Plan {
+        waypoints,
+        via,
+        corners,
+        length,
+        searched_cells: c1 + c2,
+    })
+}
+
+/// String pulling of a way of `n` vertices whose neighbours see each other: from each
+/// kept vertex, a jump to the farthest of the next [`PULL_AHEAD`] it sees. Dropping a
+/// vertex whose neighbours see each other never lengthens the way. (Looking at every
+/// later vertex cost a sight line per pair: a 3 000-cell way through the 512 x 512
+/// maze has a hundred vertices.) Returns the indices kept, first and last included.
+fn pull_string(n: usize, sees: impl Fn(usize, usize) -> bool) -> Vec<usize> {
+    let mut kept = vec![0];
+    let mut at = 0;
+    while at + 1 < n {
+        let next = (at + 1..n.min(at + 1 + PULL_AHEAD))
+            .rev()
+            .find(|&j| j == at + 1 || sees(at, j))
+            .expect("the next vertex is always visible");
+        kept.push(next);
+        at = next;
+    }
+    kept
+}
+
+#[cfg(test)]
+mod tests;
