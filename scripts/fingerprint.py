@@ -42,7 +42,14 @@ def digest(obj) -> str:
     return hashlib.sha256(json.dumps(obj, sort_keys=True, default=repr).encode()).hexdigest()[:16]
 
 
+#: the words and the numbers of an event as results files held them before events
+#: carried typed fields (which repeat what the words say)
+EVENT_KEYS = {"time_s", "kind", "robot", "target", "detail"}
+
+
 def strip_timings(obj):
+    if isinstance(obj, dict) and "kind" in obj and "detail" in obj:
+        obj = {k: v for k, v in obj.items() if k in EVENT_KEYS}
     if isinstance(obj, dict):
         return {k: strip_timings(v) for k, v in obj.items() if k not in TIMING_KEYS and not k.endswith("_wall_s")}
     if isinstance(obj, list):

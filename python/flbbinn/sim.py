@@ -78,11 +78,10 @@ def world_at(scenario: Scenario, t: float, events: list[dict]) -> np.ndarray:
     for e in events:
         if e["kind"] != "world" or e["time_s"] > t + 1e-9:
             continue
-        words = e["detail"].split()
-        if e["detail"].startswith("sudden obstacle ") and words[3] == "appeared":
-            appeared[int(words[2])] = True
-        elif words[0] == "door":
-            doors[int(words[1])] = words[2] == "opened"
+        if e["change"] == "sudden":
+            appeared[e["index"]] = True
+        elif e["change"] == "door":
+            doors[e["index"]] = bool(e["open"])
     dyn = _core.dynamic_cover(m.width, m.height, m.resolution_m, tuple(m.origin_m), scenario.dynamics, float(t), appeared, doors)
     return m.blocked | dyn
 

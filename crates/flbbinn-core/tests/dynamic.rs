@@ -7,7 +7,7 @@ use flbbinn_core::field::safety_field;
 use flbbinn_core::plan::PlanIndex;
 use flbbinn_core::field::FieldParams;
 use flbbinn_core::grid::{Cell, Grid};
-use flbbinn_core::sim::{run_dynamic, Door, Dynamics, EventKind, Features, MovingDisc, Sudden, Trigger};
+use flbbinn_core::sim::{run, Door, Dynamics, EventKind, Features, MovingDisc, Problem, Sudden, Trigger, WorldChange};
 use flbbinn_core::Field;
 
 fn landscape(g: &Grid) -> Field {
@@ -87,7 +87,7 @@ fn robots_keep_out_of_a_moving_disc_at_every_period() {
     };
     let robots = [robot(2.5, 10.5), robot(2.5, 5.5)];
     let targets = [(37.5, 10.5), (37.5, 5.5)];
-    let out = run_dynamic(&g, &d, &robots, &targets, &config(10.0, 300.0), None, |_| true).unwrap();
+    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 300.0)).with_dynamics(&d), None, |_| true).unwrap().0;
     assert!(out.success, "{:?}", out.events);
     for r in &out.robots {
         for &(t, x, y) in &r.trajectory {
@@ -102,7 +102,7 @@ fn robots_keep_out_of_a_moving_disc_at_every_period() {
     assert!(out
         .events
         .iter()
-        .any(|e| e.kind == EventKind::World && e.detail.contains("stopped")));
+        .any(|e| matches!(e.kind, EventKind::World(WorldChange::Disc { moving: false, .. }))));
     // and the disc was in their way: some robot passed close to it
     let closest = out
         .robots
@@ -135,16 +135,7 @@ fn learned_room() -> (Grid, FeatureSet, Field) {
     let targets = [(32.5, 3.5), (3.5, 20.5), (18.5, 4.5), (18.5, 19.5)];
     let mut index = PlanIndex::new();
     let mut f = Features::learning(&mut set, &mut index, &mut land);
-    let out = run_dynamic(
-        &g,
-        &Dynamics::default(),
-        &robots,
-        &targets,
-        &config(10.0, 400.0),
-        Some(&mut f),
-        |_| true,
-    )
-    .unwrap();
+    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 400.0)).with_dynamics(&Dynamics::default()), Some(&mut f), |_| true).unwrap().0;
     assert!(out.success);
     (g, set, land)
 }
@@ -192,7 +183,7 @@ fn feature_neurons_and_edges_under_a_new_obstacle_go_and_come_back() {
     let mut index = PlanIndex::new();
     let mut f = Features::planning(&mut set, &mut index, &mut land);
     let one = [robot(3.5, 3.5)];
-    run_dynamic(&g, &d, &one, &[(4.5, 5.5)], &config(10.0, 20.0), Some(&mut f), |_| true).unwrap();
+    run(&Problem::new(&g, &one, &[(4.5, 5.5)], &config(10.0, 20.0)).with_dynamics(&d), Some(&mut f), |_| true).unwrap().0;
     assert!(
         set.cell(victim.0).is_none(),
         "the neuron under the obstacle is still there"
@@ -252,11 +243,11 @@ fn feature_neurons_and_edges_under_a_new_obstacle_go_and_come_back() {
     };
     let mut index = PlanIndex::new();
     let mut f = Features::planning(&mut set, &mut index, &mut land);
-    let out = run_dynamic(&g, &d, &one, &[(4.5, 5.5)], &config(10.0, 20.0), Some(&mut f), |_| true).unwrap();
+    let out = run(&Problem::new(&g, &one, &[(4.5, 5.5)], &config(10.0, 20.0)).with_dynamics(&d), Some(&mut f), |_| true).unwrap().0;
     assert!(out
         .events
         .iter()
-        .any(|e| e.kind == EventKind::World && e.detail == "door 0 opened"));
+        .any(|e| e.kind == EventKind::World(WorldChange::Door { index: 0, open: true })));
     assert!(set.edges(a).any(|(h, _)| h == b), "the edge did not come back");
     let fresh = landscape(&plan);
     for k in 0..g.len() {
@@ -287,22 +278,13 @@ fn a_sudden_obstacle_on_the_planned_path_makes_the_robot_replan() {
             let mut l2 = land.clone();
             let mut index = PlanIndex::new();
             let mut f = Features::planning(&mut s2, &mut index, &mut l2);
-            let out = run_dynamic(
-                &g,
-                &d,
-                &[robot(start.0, start.1)],
-                &[goal],
-                &config(10.0, 200.0),
-                planning.then_some(&mut f),
-                |_| true,
-            )
-            .unwrap();
+            let out = run(&Problem::new(&g, &[robot(start.0, start.1)], &[goal], &config(10.0, 200.0)).with_dynamics(&d), planning.then_some(&mut f), |_| true).unwrap().0;
             assert!(out.success, "{trigger:?} planning={planning}: {:?}", out.events);
             assert!(out.collisions.is_empty());
             let appeared = out
                 .events
                 .iter()
-                .find(|e| e.kind == EventKind::World)
+                .find(|e| matches!(e.kind, EventKind::World(_)))
                 .expect("the obstacle appeared")
                 .time_s;
             assert!(appeared > 0.5 && appeared < out.end_time_s);
@@ -316,7 +298,7 @@ fn a_sudden_obstacle_on_the_planned_path_makes_the_robot_replan() {
                 let plans: Vec<f64> = out
                     .events
                     .iter()
-                    .filter(|e| matches!(e.kind, EventKind::Plan | EventKind::Fallback))
+                    .filter(|e| matches!(e.kind, EventKind::Plan { .. } | EventKind::Fallback { .. }))
                     .map(|e| e.time_s)
                     .collect();
                 assert!(
@@ -391,12 +373,12 @@ fn nothing_appears_on_a_robot_and_no_door_closes_on_one() {
                 ..Dynamics::default()
             }
         };
-        let out = run_dynamic(&g, &d, &robots, &[(27.5, 5.5)], &config(10.0, 100.0), None, |_| true).unwrap();
+        let out = run(&Problem::new(&g, &robots, &[(27.5, 5.5)], &config(10.0, 100.0)).with_dynamics(&d), None, |_| true).unwrap().0;
         assert!(out.success && out.collisions.is_empty(), "{:?}", out.collisions);
         let at = out
             .events
             .iter()
-            .find(|e| e.kind == EventKind::World)
+            .find(|e| matches!(e.kind, EventKind::World(_)))
             .expect("it happened")
             .time_s;
         // the robot was in the cells at 7 s; it waited until the robot had gone

@@ -4,7 +4,7 @@ mod common;
 use common::{config, robot, walled};
 use flbbinn_core::field::FieldParams;
 use flbbinn_core::grid::Grid;
-use flbbinn_core::sim::{run, EventKind, RobotSpec};
+use flbbinn_core::sim::{run, EventKind, Problem, RobotSpec};
 use flbbinn_core::{Error, Field};
 
 #[test]
@@ -16,15 +16,14 @@ fn two_robots_rescue_everything_deterministically() {
     let robots = [robot(2.5, 2.5), robot(27.5, 27.5)];
     let targets = [(5.5, 25.5), (25.5, 5.5), (20.5, 15.5), (10.5, 10.5)];
     let cfg = config(10.0, 300.0);
-    let a = run(&g, &robots, &targets, &cfg, |_| true).unwrap();
+    let a = run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true).unwrap().0;
     assert!(a.success, "{:?}", a.events);
     assert!(a.collisions.is_empty());
     assert!(a.targets.iter().all(|t| t.rescued_by.is_some()));
     assert!(a.min_clearance_m > 0.0);
-    let b = run(&g, &robots, &targets, &cfg, |_| true).unwrap();
-    assert_eq!(a.robots, b.robots);
-    assert_eq!(a.targets, b.targets);
-    assert_eq!(a.events, b.events);
+    let b = run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true).unwrap().0;
+    // wall-clock timings are apart: the whole outcome repeats, bit for bit
+    assert_eq!(a, b);
 }
 
 #[test]
@@ -33,7 +32,7 @@ fn robots_swapping_places_never_collide() {
     // each robot's target is the other's start
     let robots = [robot(2.5, 3.5), robot(9.5, 3.5)];
     let targets = [(9.5, 3.5), (2.5, 3.5)];
-    let out = run(&g, &robots, &targets, &config(10.0, 120.0), |_| true).unwrap();
+    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 120.0)), None, |_| true).unwrap().0;
     assert!(out.collisions.is_empty(), "{:?}", out.collisions);
     assert!(out.success, "{:?}", out.events);
 }
@@ -45,7 +44,7 @@ fn a_failed_robot_gives_its_target_to_another() {
     r0.fail_at_s = Some(1.0);
     let robots = [r0, robot(21.5, 5.5)];
     let targets = [(6.5, 5.5), (19.5, 5.5)];
-    let out = run(&g, &robots, &targets, &config(10.0, 200.0), |_| true).unwrap();
+    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 200.0)), None, |_| true).unwrap().0;
     assert!((out.robots[0].failed_at_s.unwrap() - 1.0).abs() < 1e-9);
     assert!(out
         .events
@@ -78,10 +77,10 @@ fn a_robot_at_a_true_local_maximum_reports_a_stall() {
     // which comes from the target, and gets there before the plateau forms.
     let mut slow = robot(start.0, start.1);
     slow.speed_mps = 0.02;
-    let out = run(&g, &[slow], &[g.cell_center(target)], &config(5.0, 200.0), |_| true).unwrap();
+    let out = run(&Problem::new(&g, &[slow], &[g.cell_center(target)], &config(5.0, 200.0)), None, |_| true).unwrap().0;
     assert!(!out.success);
     assert!(out.robots[0].stalls >= 1);
-    assert!(out.events.iter().any(|e| e.kind == EventKind::Stall));
+    assert!(out.events.iter().any(|e| matches!(e.kind, EventKind::Stall { .. })));
     // it waited at the maximum (as plain BINN does) instead of wandering off
     let far = out.robots[0]
         .trajectory
@@ -97,11 +96,11 @@ fn unreachable_and_occupied_are_errors_before_anything_runs() {
     for i in 1..19 {
         g.set_blocked((i, 10), true);
     }
-    let e = run(&g, &[robot(5.5, 5.5)], &[(5.5, 15.5)], &config(10.0, 1e6), |_| true).unwrap_err();
+    let e = run(&Problem::new(&g, &[robot(5.5, 5.5)], &[(5.5, 15.5)], &config(10.0, 1e6)), None, |_| true).unwrap_err();
     assert!(matches!(e, Error::Unreachable { index: 0, .. }), "{e}");
-    let e = run(&g, &[robot(0.5, 5.5)], &[(5.5, 3.5)], &config(10.0, 10.0), |_| true).unwrap_err();
+    let e = run(&Problem::new(&g, &[robot(0.5, 5.5)], &[(5.5, 3.5)], &config(10.0, 10.0)), None, |_| true).unwrap_err();
     assert_eq!(e.to_string(), "robots[0].start (0, 5) is inside an obstacle");
-    let e = run(&g, &[robot(5.5, 5.5)], &[(55.5, 3.5)], &config(10.0, 10.0), |_| true).unwrap_err();
+    let e = run(&Problem::new(&g, &[robot(5.5, 5.5)], &[(55.5, 3.5)], &config(10.0, 10.0)), None, |_| true).unwrap_err();
     assert_eq!(e.to_string(), "targets[0] (55, 3) is outside the 20x20 map");
 }
 
@@ -109,7 +108,7 @@ fn unreachable_and_occupied_are_errors_before_anything_runs() {
 fn a_progress_callback_can_cancel() {
     let g = walled(20, 20);
     let mut calls = 0;
-    let e = run(&g, &[robot(2.5, 2.5)], &[(17.5, 17.5)], &config(10.0, 100.0), |_| {
+    let e = run(&Problem::new(&g, &[robot(2.5, 2.5)], &[(17.5, 17.5)], &config(10.0, 100.0)), None, |_| {
         calls += 1;
         calls < 5
     })
@@ -156,16 +155,15 @@ fn safety(g: &Grid) -> Field {
 fn robots_learn_feature_neurons_while_they_rescue() {
     use flbbinn_core::features::{FeatureParams, FeatureSet};
     use flbbinn_core::plan::PlanIndex;
-    use flbbinn_core::sim::{run_learning, Features};
+    use flbbinn_core::sim::Features;
     let (g, robots, targets) = blocks();
     let mut landscape = safety(&g);
     let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
     let mut index = PlanIndex::new();
     let mut learning = Features::learning(&mut set, &mut index, &mut landscape);
-    let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut learning), |_| {
+    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 400.0)), Some(&mut learning), |_| {
         true
-    })
-    .unwrap();
+    }).unwrap().0;
     assert!(out.success);
     let h = learning.history.clone();
     assert!(!h.is_empty());
@@ -181,45 +179,36 @@ fn robots_learn_feature_neurons_while_they_rescue() {
 fn robots_follow_feature_plans_and_fall_back_to_binn() {
     use flbbinn_core::features::{FeatureParams, FeatureSet};
     use flbbinn_core::plan::PlanIndex;
-    use flbbinn_core::sim::{run_learning, Features};
+    use flbbinn_core::sim::Features;
     use flbbinn_core::visibility::segment_clear;
     let (g, robots, targets) = blocks();
     let mut landscape = safety(&g);
     let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
     let mut index = PlanIndex::new();
-    let binn = run_learning(
-        &g,
-        &robots,
-        &targets,
-        &config(10.0, 400.0),
-        Some(&mut Features::learning(&mut set, &mut index, &mut landscape)),
-        |_| true,
-    )
-    .unwrap();
+    let binn = run(&Problem::new(&g, &robots, &targets, &config(10.0, 400.0)), Some(&mut Features::learning(&mut set, &mut index, &mut landscape)), |_| true).unwrap().0;
     assert!(binn.success);
     // the same mission again, planned over what was learned
     let mut index = PlanIndex::new();
     let mut planning = Features::planning(&mut set, &mut index, &mut landscape);
-    let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut planning), |_| {
+    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 400.0)), Some(&mut planning), |_| {
         true
-    })
-    .unwrap();
+    }).unwrap().0;
     assert!(
         out.success,
         "{:?}",
         out.events
             .iter()
-            .filter(|e| e.kind == EventKind::Stall)
+            .filter(|e| matches!(e.kind, EventKind::Stall { .. }))
             .collect::<Vec<_>>()
     );
     assert!(out.collisions.is_empty());
-    let plans = out.events.iter().filter(|e| e.kind == EventKind::Plan).count();
+    let plans = out.events.iter().filter(|e| matches!(e.kind, EventKind::Plan { .. })).count();
     assert!(plans >= targets.len() - 1, "{plans} plans");
     // a robot that never climbed the field moved only along clear segments of its plans
     let climbed = |i: usize| {
         out.events
             .iter()
-            .any(|e| e.kind == EventKind::Fallback && e.robot == Some(i))
+            .any(|e| matches!(e.kind, EventKind::Fallback { .. }) && e.robot == Some(i))
     };
     assert!((0..robots.len()).any(|i| !climbed(i)));
     for (_, r) in out.robots.iter().enumerate().filter(|&(i, _)| !climbed(i)) {
@@ -239,10 +228,10 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
     let mut faster = 0;
     for (k, &goal) in targets.iter().enumerate() {
         let one = [robots[k % 2]];
-        let b = run(&g, &one, &[goal], &config(10.0, 400.0), |_| true).unwrap();
+        let b = run(&Problem::new(&g, &one, &[goal], &config(10.0, 400.0)), None, |_| true).unwrap().0;
         let mut index = PlanIndex::new();
         let mut planning = Features::planning(&mut set, &mut index, &mut landscape);
-        let f = run_learning(&g, &one, &[goal], &config(10.0, 400.0), Some(&mut planning), |_| true).unwrap();
+        let f = run(&Problem::new(&g, &one, &[goal], &config(10.0, 400.0)), Some(&mut planning), |_| true).unwrap().0;
         assert!(b.success && f.success);
         eprintln!(
             "query {k}: BINN {:.1} m {:.1} s, FLBBINN {:.1} m {:.1} s",
@@ -265,7 +254,7 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
     let mut empty = FeatureSet::new(g.width(), g.height(), paper).unwrap();
     let mut index = PlanIndex::new();
     let mut none = Features::planning(&mut empty, &mut index, &mut landscape);
-    let out = run_learning(&g, &robots, &targets, &config(10.0, 400.0), Some(&mut none), |_| true).unwrap();
+    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 400.0)), Some(&mut none), |_| true).unwrap().0;
     assert!(out.success);
-    assert!(out.events.iter().any(|e| e.kind == EventKind::Fallback));
+    assert!(out.events.iter().any(|e| matches!(e.kind, EventKind::Fallback { .. })));
 }

@@ -676,7 +676,8 @@ fn simulate<'py>(
         changes: Vec::new(),
         recorded: Default::default(),
     });
-    let result = core::sim::run_dynamic(&grid, &dynamics, &specs, &targets, &config, learning.as_mut(), |p| {
+    let problem = core::sim::Problem::new(&grid, &specs, &targets, &config).with_dynamics(&dynamics);
+    let result = core::sim::run(&problem, learning.as_mut(), |p| {
         let Some(cb) = &progress else { return true };
         // report about once a simulated second, and let Ctrl-C through
         if p.time_s - last_report < 1.0 && p.rescued < p.targets {
@@ -698,8 +699,8 @@ fn simulate<'py>(
     if let Some(e) = py_err {
         return Err(e);
     }
-    let o = result.map_err(|e| to_py(py, e))?;
-    let d = outcome_to_dict(py, &o)?;
+    let (o, timings) = result.map_err(|e| to_py(py, e))?;
+    let d = outcome_to_dict(py, &o, &timings)?;
     if let Some(l) = learning {
         d.set_item(
             "representativeness",
@@ -713,7 +714,11 @@ fn simulate<'py>(
     Ok(d)
 }
 
-fn outcome_to_dict<'py>(py: Python<'py>, o: &core::sim::Outcome) -> PyResult<Bound<'py, PyDict>> {
+fn outcome_to_dict<'py>(
+    py: Python<'py>,
+    o: &core::sim::Outcome,
+    timings: &core::sim::Timings,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let robots = PyList::empty(py);
     for r in &o.robots {
@@ -755,10 +760,11 @@ fn outcome_to_dict<'py>(py: Python<'py>, o: &core::sim::Outcome) -> PyResult<Bou
     for e in &o.events {
         let ed = PyDict::new(py);
         ed.set_item("time_s", e.time_s)?;
-        ed.set_item("kind", format!("{:?}", e.kind).to_lowercase())?;
+        ed.set_item("kind", e.kind.name())?;
         ed.set_item("robot", e.robot)?;
         ed.set_item("target", e.target)?;
-        ed.set_item("detail", &e.detail)?;
+        ed.set_item("detail", e.detail())?;
+        event_fields(&ed, &e.kind)?;
         evs.append(ed)?;
     }
     d.set_item("events", evs)?;
@@ -768,12 +774,66 @@ fn outcome_to_dict<'py>(py: Python<'py>, o: &core::sim::Outcome) -> PyResult<Bou
     d.set_item("neurons", o.neurons)?;
     d.set_item("fields", o.fields)?;
     d.set_item("neuron_updates", o.neuron_updates)?;
-    d.set_item("compute_time_s", o.compute_time_s)?;
+    d.set_item("compute_time_s", timings.compute_s)?;
     d.set_item("distance_m", o.distance_m.clone())?;
     d.set_item("optimal_assignment", o.optimal_assignment.clone())?;
     d.set_item("optimal_cost_m", o.optimal_cost_m)?;
     d.set_item("activity_cost_m", o.activity_cost_m)?;
     Ok(d)
+}
+
+/// The typed fields of an event beside its words: `cell` of a stall; `other` and
+/// `distance_m` of a collision; `segments`, `neurons` and `length_m` of a plan; `cause`
+/// of a fallback (the plan failure's name, or "kept_failing"); and, of a world change,
+/// `change` ("sudden", "door" or "disc") with `index` and `open` (a door), `moving` and
+/// `at_m` (a disc) or `cells` (a sudden obstacle).
+fn event_fields(d: &Bound<'_, PyDict>, kind: &core::sim::EventKind) -> PyResult<()> {
+    use core::sim::{EventKind as K, FallbackCause, WorldChange as W};
+    match kind {
+        K::Assigned | K::Pursue | K::Rescued | K::Failure => {}
+        K::Stall { cell } => d.set_item("cell", *cell)?,
+        K::Collision { other, distance_m } => {
+            d.set_item("other", *other)?;
+            d.set_item("distance_m", *distance_m)?;
+        }
+        K::Plan {
+            segments,
+            neurons,
+            length_m,
+        } => {
+            d.set_item("segments", *segments)?;
+            d.set_item("neurons", *neurons)?;
+            d.set_item("length_m", *length_m)?;
+        }
+        K::Fallback { cause } => {
+            let name = match cause {
+                FallbackCause::Plan(core::plan::PlanFailure::StartBlocked) => "start_blocked",
+                FallbackCause::Plan(core::plan::PlanFailure::GoalBlocked) => "goal_blocked",
+                FallbackCause::Plan(core::plan::PlanFailure::NoPath) => "no_path",
+                FallbackCause::KeptFailing => "kept_failing",
+            };
+            d.set_item("cause", name)?;
+        }
+        K::World(w) => match *w {
+            W::SuddenAppeared { index, cells } => {
+                d.set_item("change", "sudden")?;
+                d.set_item("index", index)?;
+                d.set_item("cells", cells)?;
+            }
+            W::Door { index, open } => {
+                d.set_item("change", "door")?;
+                d.set_item("index", index)?;
+                d.set_item("open", open)?;
+            }
+            W::Disc { index, moving, at_m } => {
+                d.set_item("change", "disc")?;
+                d.set_item("index", index)?;
+                d.set_item("moving", moving)?;
+                d.set_item("at_m", at_m)?;
+            }
+        },
+    }
+    Ok(())
 }
 
 /// Field update benchmark: `repeats` synchronous steps on a free width x height field

@@ -1,6 +1,7 @@
 //! The collision checker. It is independent of every planner: it knows only the
 //! original occupancy grid, the robots' radii and the motions they made.
 
+use super::outcome::{Collision, Event, EventKind};
 use crate::grid::Grid;
 
 use crate::geom::{dot, norm, sub};
@@ -105,5 +106,45 @@ mod tests {
         let d = obstacle_distance(&g, (1.5, 2.5), (2.2, 2.5), 3.0);
         assert!((d - 0.8).abs() < 1e-12, "{d}");
         assert_eq!(obstacle_distance(&g, (1.5, 2.5), (-0.1, 2.5), 3.0), 0.0);
+    }
+}
+
+/// The independent check of a period's motions, against the world as it is and
+/// against every other robot; what it finds is recorded as collisions.
+impl<'r, 'f, 'a> super::mission::Mission<'r, 'f, 'a> {
+    /// The independent collision check of this period's motions.
+    pub(super) fn check(&mut self, motions: &[Motion], period_end: f64) {
+        let res = self.grid.resolution_m();
+        for (i, m) in motions.iter().enumerate() {
+            let r = self.robots[i].radius_m;
+            for w in m.windows(2) {
+                let d = obstacle_distance(&self.world, (w[0].1, w[0].2), (w[1].1, w[1].2), r + 2.0 * res);
+                self.min_clearance = self.min_clearance.min(d - r);
+                if d < r - 1e-9 || (r == 0.0 && d == 0.0) {
+                    self.record_collision(w[1].0, i, None, d);
+                }
+            }
+            for (j, other) in motions.iter().enumerate().skip(i + 1) {
+                let d = motion_distance(m, other);
+                if d < r + self.robots[j].radius_m - 1e-9 {
+                    self.record_collision(period_end, i, Some(j), d);
+                }
+            }
+        }
+    }
+
+    pub(super) fn record_collision(&mut self, time_s: f64, robot: usize, other: Option<usize>, distance_m: f64) {
+        self.collisions.push(Collision {
+            time_s,
+            robot,
+            other,
+            distance_m,
+        });
+        self.events.push(Event {
+            time_s,
+            kind: EventKind::Collision { other, distance_m },
+            robot: Some(robot),
+            target: None,
+        });
     }
 }

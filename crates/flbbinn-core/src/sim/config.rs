@@ -1,0 +1,108 @@
+//! What a run is given besides the map: the robots, the time model (how many field
+//! updates fit in a control period: the model of on-board compute) and the run's
+//! thresholds. `validate` is the one source of their limits.
+
+use super::collision::P2;
+use crate::error::{check_range, Error, Result};
+use crate::field::FieldParams;
+
+/// A robot: omnidirectional point with a disc footprint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotSpec {
+    pub start_m: P2,
+    pub speed_mps: f64,
+    pub radius_m: f64,
+    /// When set, the robot breaks down at this time: it stops where it is (an
+    /// obstacle to the others) and its targets are assigned again.
+    pub fail_at_s: Option<f64>,
+}
+
+/// How many field updates fit in a control period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ComputeModel {
+    /// A fixed number of synchronous updates per second of every field.
+    UpdatesPerSecond(f64),
+    /// A budget of neuron-updates per second shared by all fields.
+    NeuronUpdatesPerSecond(f64),
+    /// Every field is solved to its steady state (targets and obstacles as inputs) before
+    /// the robots move, and stays there: converged BINN, for static worlds and for
+    /// learning runs on large maps where propagating activity would dominate the run.
+    /// Robots keep clear of each other through the move check alone. Each solve runs
+    /// until no neuron changes by more than `tolerance` (relative) in a sweep
+    /// ([`Field::solve_steady`]); [`ComputeModel::STEADY_TOLERANCE`] by default.
+    Steady { tolerance: f64 },
+}
+
+impl ComputeModel {
+    /// The steady solves' default tolerance.
+    pub const STEADY_TOLERANCE: f64 = 1e-12;
+}
+
+/// The time model of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeModel {
+    pub control_period_s: f64,
+    pub compute: ComputeModel,
+    pub max_time_s: f64,
+}
+
+impl Default for TimeModel {
+    fn default() -> Self {
+        Self {
+            control_period_s: 0.1,
+            compute: ComputeModel::UpdatesPerSecond(20.0),
+            max_time_s: 600.0,
+        }
+    }
+}
+
+/// Everything a run needs besides the map, robots and targets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    pub field: FieldParams,
+    pub time: TimeModel,
+    /// Waiting this long with positive activity and no better neighbour is a stall.
+    pub stall_timeout_s: f64,
+    /// Extra gap kept between robot footprints when choosing a move (m).
+    pub robot_margin_m: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            field: FieldParams::default(),
+            time: TimeModel::default(),
+            stall_timeout_s: 5.0,
+            robot_margin_m: 0.05,
+        }
+    }
+}
+
+impl RobotSpec {
+    /// Checks the robot's numbers; `i` names it in the error.
+    pub fn validate(&self, i: usize) -> Result<()> {
+        check_range("speed_mps", self.speed_mps, 1e-6, 1e3)?;
+        check_range("radius_m", self.radius_m, 0.0, 1e3)?;
+        if let Some(f) = self.fail_at_s {
+            check_range("fail_at_s", f, 0.0, 1e9)
+                .map_err(|_| Error::InvalidScenario(format!("robots[{i}].fail_at_s = {f} must be a time >= 0")))?;
+        }
+        Ok(())
+    }
+}
+
+impl SimConfig {
+    pub fn validate(&self) -> Result<()> {
+        self.field.validate()?;
+        check_range("control_period_s", self.time.control_period_s, 1e-4, 60.0)?;
+        check_range("max_time_s", self.time.max_time_s, 0.0, 1e7)?;
+        match self.time.compute {
+            ComputeModel::UpdatesPerSecond(r) => check_range("updates_per_s", r, 1e-6, 1e6)?,
+            ComputeModel::NeuronUpdatesPerSecond(r) => check_range("neuron_updates_per_s", r, 1.0, 1e13)?,
+            ComputeModel::Steady { tolerance } => check_range("steady_tolerance", tolerance, 1e-15, 1e-2)?,
+        }
+        check_range("stall_timeout_s", self.stall_timeout_s, 0.0, 1e6)?;
+        check_range("robot_margin_m", self.robot_margin_m, 0.0, 1e3)?;
+        Ok(())
+    }
+}

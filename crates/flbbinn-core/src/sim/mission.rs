@@ -1,0 +1,483 @@
+//! One run in progress: the world, the fields, the robots and what has been recorded;
+//! its set-up, its control period, and its end.
+
+use std::time::Instant;
+
+use super::collision::{Motion, P2};
+use super::dynamic::{Dynamics, WorldState};
+use super::outcome::{Collision, Event, EventKind, Outcome, RobotOutcome, TargetOutcome, Timings};
+use super::world::{dynamic_cover, Cover};
+use super::{ComputeModel, Features, RobotSpec, SimConfig};
+use crate::assign;
+use crate::error::{Error, Result};
+use crate::field::Field;
+use crate::grid::{Cell, Grid};
+use crate::search::dijkstra;
+
+/// A robot's state between periods.
+pub(super) struct RobotState {
+    pub(super) pos: P2,
+    /// The neighbour cell a BINN step is heading for.
+    pub(super) waypoint: Option<Cell>,
+    pub(super) pursuit: Option<usize>,
+    pub(super) waited_s: f64,
+    /// FLBBINN: the rest of the polyline (world points, cell centres) and the target it
+    /// was planned for; `binn` once the feature graph failed for the current pursuit.
+    pub(super) route: std::collections::VecDeque<P2>,
+    pub(super) route_for: Option<usize>,
+    pub(super) binn: bool,
+    pub(super) heading: Option<f64>,
+    pub(super) out: RobotOutcome,
+}
+
+/// One run in progress: the world, the fields, the robots and what has been recorded.
+pub(super) struct Mission<'r, 'f, 'a> {
+    /// The static obstacles.
+    pub(super) grid: &'r Grid,
+    pub(super) dynamics: &'r Dynamics,
+    /// Static and changing obstacles as they are now: the collision checker reads it.
+    pub(super) world: Grid,
+    /// Static obstacles and the cells moving discs sweep in the next lookahead: `plan`
+    /// is this inflated.
+    pub(super) plan_src: Grid,
+    /// `plan_src` inflated by the largest robot radius: fields and moves use it.
+    pub(super) plan: Grid,
+    pub(super) max_r: f64,
+    /// Which sudden obstacles have appeared and which doors are open.
+    pub(super) state: WorldState,
+    /// Sudden obstacles whose trigger fired but that wait for a robot to move away.
+    pub(super) pending: Vec<bool>,
+    pub(super) cover: Cover,
+    /// Disc motion last period, to report its changes.
+    pub(super) discs_moving: Vec<bool>,
+    pub(super) robots: &'r [RobotSpec],
+    pub(super) config: &'r SimConfig,
+    pub(super) features: Option<&'f mut Features<'a>>,
+    pub(super) target_cells: Vec<Cell>,
+    pub(super) fields: Vec<Field>,
+    pub(super) states: Vec<RobotState>,
+    pub(super) targets: Vec<TargetOutcome>,
+    pub(super) assigned: Vec<Option<usize>>,
+    pub(super) banned: Vec<Vec<bool>>,
+    pub(super) events: Vec<Event>,
+    pub(super) collisions: Vec<Collision>,
+    pub(super) min_clearance: f64,
+    pub(super) neuron_updates: u64,
+    pub(super) timings: Timings,
+    pub(super) update_acc: f64,
+    pub(super) last_update_t: f64,
+    pub(super) t: f64,
+    pub(super) periods: u64,
+    pub(super) rescued_count: usize,
+    pub(super) distance_m: Vec<Vec<f64>>,
+    pub(super) optimal_assignment: Vec<Option<usize>>,
+    pub(super) optimal_cost_m: f64,
+}
+
+impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
+    pub(super) fn new(
+        grid: &'r Grid,
+        dynamics: &'r Dynamics,
+        robots: &'r [RobotSpec],
+        targets: &[P2],
+        config: &'r SimConfig,
+        features: Option<&'f mut Features<'a>>,
+    ) -> Result<Self> {
+        config.validate()?;
+        if robots.is_empty() {
+            return Err(Error::InvalidScenario("no robots".into()));
+        }
+        let mut max_r: f64 = 0.0;
+        for (i, r) in robots.iter().enumerate() {
+            r.validate(i)?;
+            max_r = max_r.max(r.radius_m);
+        }
+        dynamics.validate(grid)?;
+        // One consistent inflation for the robot footprint: the field and the moves use it.
+        let mut plan = grid.inflated(max_r);
+        if let Some(l) = &features {
+            if (l.set.width(), l.set.height()) != (plan.width(), plan.height())
+                || (l.landscape.width(), l.landscape.height()) != (plan.width(), plan.height())
+            {
+                return Err(Error::InvalidScenario(
+                    "the feature set and its landscape must have the map's size".into(),
+                ));
+            }
+        }
+        let mut target_cells = Vec::with_capacity(targets.len());
+        for (c, &t) in targets.iter().enumerate() {
+            target_cells.push(free_cell(&plan, &format!("targets[{c}]"), t)?);
+        }
+        let mut start_cells = Vec::with_capacity(robots.len());
+        for (i, r) in robots.iter().enumerate() {
+            start_cells.push(free_cell(&plan, &format!("robots[{i}].start"), r.start_m)?);
+        }
+        // The changing obstacles as they are at the start.
+        let mut world = grid.clone();
+        let mut plan_src = grid.clone();
+        let state = WorldState {
+            appeared: dynamics
+                .sudden
+                .iter()
+                .map(|s| Dynamics::fires(&s.trigger, 0.0, (f64::NAN, f64::NAN), (f64::NAN, f64::NAN)))
+                .collect(),
+            doors_open: dynamics.doors.iter().map(|d| d.open_at(0.0)).collect(),
+        };
+        let mut cover = Cover::default();
+        let (_, pc) = dynamic_cover(grid, dynamics, 0.0, &state, &mut cover, &mut world, &mut plan_src);
+        plan_src.reinflate(max_r, &mut plan, &pc);
+        // Reachability and path distances, once, before anything runs: in the world as it
+        // is at the start, and where the changing obstacles cut a target off then, in the
+        // static map (a closed door may open later).
+        let res = grid.resolution_m();
+        let static_plan = (!dynamics.is_empty()).then(|| grid.inflated(max_r));
+        let mut distance_m = Vec::with_capacity(targets.len());
+        for (c, &tc) in target_cells.iter().enumerate() {
+            let d = dijkstra::distances(&plan, &[tc]);
+            let mut row: Vec<f64> = start_cells.iter().map(|&s| d[plan.index(s)] * res).collect();
+            if let Some(sp) = static_plan.as_ref().filter(|_| row.iter().any(|v| !v.is_finite())) {
+                let d = dijkstra::distances(sp, &[tc]);
+                for (v, &s) in row.iter_mut().zip(&start_cells) {
+                    if !v.is_finite() {
+                        *v = d[sp.index(s)] * res;
+                    }
+                }
+            }
+            if row.iter().all(|v| !v.is_finite()) {
+                return Err(Error::Unreachable {
+                    index: c,
+                    x: tc.0,
+                    y: tc.1,
+                });
+            }
+            distance_m.push(row);
+        }
+        let (optimal_assignment, optimal_cost_m) = assign::optimal(&distance_m);
+
+        let clock = Instant::now();
+        let mut neuron_updates = 0u64;
+        let mut fields = Vec::with_capacity(targets.len());
+        for &tc in &target_cells {
+            let mut f = Field::new(&plan, config.field)?;
+            f.set_targets(&[tc])?;
+            fields.push(f);
+        }
+        if let ComputeModel::Steady { tolerance } = config.time.compute {
+            // one solve per target, independent: side by side on the cores
+            neuron_updates += solve_all_steady(fields.iter_mut(), tolerance)? * plan.len() as u64;
+        }
+        let states = robots
+            .iter()
+            .zip(&start_cells)
+            .map(|(r, &c)| {
+                let centre = plan.cell_center(c);
+                RobotState {
+                    pos: r.start_m,
+                    waypoint: (centre != r.start_m).then_some(c),
+                    pursuit: None,
+                    waited_s: 0.0,
+                    route: Default::default(),
+                    route_for: None,
+                    binn: false,
+                    heading: None,
+                    out: RobotOutcome {
+                        trajectory: vec![(0.0, r.start_m.0, r.start_m.1)],
+                        rescued: Vec::new(),
+                        path_length_m: 0.0,
+                        mission_time_s: 0.0,
+                        idle_time_s: 0.0,
+                        stalls: 0,
+                        failed_at_s: None,
+                    },
+                }
+            })
+            .collect();
+        let q = targets.len();
+        let mut m = Self {
+            grid,
+            dynamics,
+            world,
+            plan_src,
+            plan,
+            max_r,
+            pending: vec![false; dynamics.sudden.len()],
+            state,
+            cover,
+            discs_moving: dynamics.discs.iter().map(|d| d.moving(0.0)).collect(),
+            robots,
+            config,
+            features,
+            target_cells,
+            fields,
+            states,
+            targets: targets
+                .iter()
+                .map(|&p| TargetOutcome {
+                    position_m: p,
+                    rescued_by: None,
+                    time_s: None,
+                    first_assigned_to: None,
+                })
+                .collect(),
+            assigned: vec![None; q],
+            banned: vec![vec![false; robots.len()]; q],
+            events: Vec::new(),
+            collisions: Vec::new(),
+            min_clearance: f64::INFINITY,
+            neuron_updates,
+            timings: Timings {
+                compute_s: clock.elapsed().as_secs_f64(),
+            },
+            update_acc: 0.0,
+            last_update_t: 0.0,
+            t: 0.0,
+            periods: 0,
+            rescued_count: 0,
+            distance_m,
+            optimal_assignment,
+            optimal_cost_m,
+        };
+        // the landscape starts from the world as it is now (a previous run in a changing
+        // world may have left it in another state)
+        let stale: Vec<Cell> = match m.features.as_deref() {
+            Some(l) => (0..m.plan.len())
+                .map(|k| m.plan.cell_of(k))
+                .filter(|&c| (l.landscape.input(c) == crate::field::kernel::INPUT_INHIBIT) != m.plan.is_blocked(c))
+                .collect(),
+            None => Vec::new(),
+        };
+        m.landscape_follows(&stale)?;
+        if let Some(l) = m.features.as_deref_mut() {
+            l.record(0.0);
+        }
+        // A robot starting on a target rescues it at once.
+        m.rescue(0.0);
+        Ok(m)
+    }
+
+    pub(super) fn dt(&self) -> f64 {
+        self.config.time.control_period_s
+    }
+
+    /// One control period.
+    pub(super) fn step(&mut self) -> Result<()> {
+        let period_end = (self.periods + 1) as f64 * self.dt();
+        self.breakdowns();
+        let clock = Instant::now();
+        self.advance_fields(period_end)?;
+        self.assign();
+        self.timings.compute_s += clock.elapsed().as_secs_f64();
+        let mut motions: Vec<Motion> = Vec::with_capacity(self.robots.len());
+        let mut learned = false;
+        let mut reassign = false;
+        for i in 0..self.robots.len() {
+            let (motion, l, r) = self.move_robot(i, period_end);
+            motions.push(motion);
+            learned |= l;
+            reassign |= r;
+        }
+        if reassign {
+            // A rescue changes who is nearest.
+            self.reopen();
+        }
+        self.check(&motions, period_end);
+        self.periods += 1;
+        self.t = self.periods as f64 * self.dt();
+        if !self.dynamics.is_empty() {
+            let clock = Instant::now();
+            self.world_moves(&motions)?;
+            self.timings.compute_s += clock.elapsed().as_secs_f64();
+        }
+        if let Some(l) = self.features.as_deref_mut() {
+            if learned {
+                l.record(self.t);
+            }
+        }
+        let t = self.t;
+        for s in self.states.iter_mut() {
+            s.out.trajectory.push((t, s.pos.0, s.pos.1));
+        }
+        Ok(())
+    }
+
+    /// Breakdowns: the robot stops for good and gives its targets back.
+    fn breakdowns(&mut self) {
+        let t = self.t;
+        for i in 0..self.robots.len() {
+            let s = &mut self.states[i];
+            if s.out.failed_at_s.is_none() && self.robots[i].fail_at_s.is_some_and(|f| f <= t + 1e-9) {
+                s.out.failed_at_s = Some(t);
+                s.pursuit = None;
+                s.waypoint = None;
+                s.route.clear();
+                for a in self.assigned.iter_mut() {
+                    if *a == Some(i) {
+                        *a = None;
+                    }
+                }
+                self.events.push(Event {
+                    time_s: t,
+                    kind: EventKind::Failure,
+                    robot: Some(i),
+                    target: None,
+                });
+            }
+        }
+    }
+
+    pub(super) fn active(&self) -> Vec<usize> {
+        (0..self.target_cells.len())
+            .filter(|&c| self.targets[c].rescued_by.is_none())
+            .collect()
+    }
+
+    /// Field inputs and compute: as many synchronous updates as the compute model allows.
+    fn advance_fields(&mut self, period_end: f64) -> Result<()> {
+        let active = self.active();
+        let neurons = self.plan.len();
+        let rate = match self.config.time.compute {
+            ComputeModel::UpdatesPerSecond(r) => r,
+            ComputeModel::NeuronUpdatesPerSecond(b) => b / (neurons * active.len().max(1)) as f64,
+            ComputeModel::Steady { .. } => return Ok(()),
+        };
+        self.update_acc += rate * self.dt();
+        let n = self.update_acc.floor() as usize;
+        self.update_acc -= n as f64;
+        for &c in &active {
+            let pursuer = self.states.iter().position(|s| s.pursuit == Some(c));
+            let others: Vec<Cell> = self
+                .states
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| Some(*i) != pursuer && pursuer.is_some())
+                .filter_map(|(_, s)| self.plan.world_to_cell("robot", s.pos).ok())
+                .collect();
+            self.fields[c].set_inhibitory(&others)?;
+            if n > 0 {
+                self.fields[c].advance(period_end - self.last_update_t, n)?;
+            }
+        }
+        if n > 0 {
+            self.neuron_updates += (n * neurons * active.len()) as u64;
+            self.last_update_t = period_end;
+        }
+        Ok(())
+    }
+
+    pub(super) fn event(&mut self, kind: EventKind, robot: usize, target: Option<usize>) {
+        self.events.push(Event {
+            time_s: self.t,
+            kind,
+            robot: Some(robot),
+            target,
+        });
+    }
+
+    pub(super) fn rescue(&mut self, t: f64) {
+        rescue_at(
+            &self.plan,
+            &self.target_cells,
+            &mut self.states,
+            &mut self.targets,
+            &mut self.events,
+            &mut self.rescued_count,
+            t,
+        );
+    }
+
+    pub(super) fn finish(self) -> (Outcome, Timings) {
+        let activity_cost_m = self
+            .targets
+            .iter()
+            .enumerate()
+            .filter_map(|(c, o)| o.first_assigned_to.map(|i| self.distance_m[c][i]))
+            .fold(0.0, |a, b| a + b); // not sum(): an empty f64 sum is -0.0
+        let success = self.rescued_count == self.target_cells.len() && self.collisions.is_empty();
+        let outcome = Outcome {
+            robots: self.states.into_iter().map(|s| s.out).collect(),
+            targets: self.targets,
+            collisions: self.collisions,
+            events: self.events,
+            success,
+            end_time_s: self.t,
+            min_clearance_m: self.min_clearance,
+            neurons: self.plan.len(),
+            fields: self.target_cells.len(),
+            neuron_updates: self.neuron_updates,
+            distance_m: self.distance_m,
+            optimal_assignment: self.optimal_assignment,
+            optimal_cost_m: self.optimal_cost_m,
+            activity_cost_m,
+        };
+        (outcome, self.timings)
+    }
+}
+
+/// The free planning-grid cell of a world point, or a typed error naming `what`.
+pub(super) fn free_cell(plan: &Grid, what: &str, p: P2) -> Result<Cell> {
+    let cell = plan.world_to_cell(what, p)?;
+    if plan.is_blocked(cell) {
+        return Err(Error::Occupied {
+            what: what.to_string(),
+            x: cell.0,
+            y: cell.1,
+        });
+    }
+    Ok(cell)
+}
+
+pub(super) fn robot_cells_now(plan: &Grid, p: P2) -> Cell {
+    let (x, y) = plan.world_to_cell_i(p);
+    (x as usize, y as usize)
+}
+
+/// Rescues every unrescued target whose cell centre a robot stands on.
+pub(super) fn rescue_at(
+    plan: &Grid,
+    target_cells: &[Cell],
+    states: &mut [RobotState],
+    targets: &mut [TargetOutcome],
+    events: &mut Vec<Event>,
+    count: &mut usize,
+    t: f64,
+) {
+    for (i, s) in states.iter_mut().enumerate() {
+        if s.waypoint.is_some() {
+            continue;
+        }
+        let cell = robot_cells_now(plan, s.pos);
+        if plan.cell_center(cell) != s.pos {
+            continue;
+        }
+        for (c, &tc) in target_cells.iter().enumerate() {
+            if tc == cell && targets[c].rescued_by.is_none() {
+                targets[c].rescued_by = Some(i);
+                targets[c].time_s = Some(t);
+                s.out.rescued.push((c, t));
+                s.out.mission_time_s = t;
+                *count += 1;
+                if s.pursuit == Some(c) || s.pursuit.is_none_or(|p| targets[p].rescued_by.is_some()) {
+                    s.pursuit = None;
+                }
+                events.push(Event {
+                    time_s: t,
+                    kind: EventKind::Rescued,
+                    robot: Some(i),
+                    target: Some(c),
+                });
+            }
+        }
+    }
+}
+
+/// Solves fields to their steady state side by side (rayon); returns the sweeps they
+/// took together.
+pub(super) fn solve_all_steady<'a>(fields: impl Iterator<Item = &'a mut Field>, tolerance: f64) -> Result<u64> {
+    use rayon::prelude::*;
+    let mut fields: Vec<&mut Field> = fields.collect();
+    let sweeps = fields
+        .par_iter_mut()
+        .map(|f| f.solve_steady(tolerance, 100_000).map(|r| r.sweeps as u64))
+        .collect::<Result<Vec<u64>>>()?;
+    Ok(sweeps.into_iter().sum())
+}

@@ -1,0 +1,262 @@
+//! Robot motion in a control period: BINN steps toward the command neuron (12), or
+//! FLBBINN polylines over the feature set (Algorithm 3) with replanning and the fallback
+//! to BINN; moves that would close in on another robot wait; a robot that waits too long
+//! with positive activity stalls.
+
+use std::time::Instant;
+
+use super::collision::{segment_segment, Motion, P2};
+use super::mission::{robot_cells_now, Mission};
+use super::outcome::{Event, EventKind, FallbackCause};
+use crate::geom::dist_m;
+use crate::grid::Cell;
+use crate::visibility::segment_clear;
+
+impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
+    /// Moves robot `i` through one period. Returns its motion, whether the feature set
+    /// changed and whether a target was rescued.
+    pub(super) fn move_robot(&mut self, i: usize, period_end: f64) -> (Motion, bool, bool) {
+        let spec = self.robots[i];
+        let (t, dt) = (self.t, self.dt());
+        let mut budget = spec.speed_mps * dt;
+        let full = budget;
+        let mut motion: Motion = vec![(t, self.states[i].pos.0, self.states[i].pos.1)];
+        let mut waiting_with_activity = false;
+        let mut learned = false;
+        let mut rescued = false;
+        let failed = self.states[i].out.failed_at_s.is_some();
+        let planning = self.features.as_deref().is_some_and(|f| f.plan);
+        let mut replans = 0;
+        loop {
+            if failed {
+                break;
+            }
+            {
+                // a plan belongs to one pursuit
+                let s = &mut self.states[i];
+                if s.route_for != s.pursuit {
+                    s.route.clear();
+                    s.route_for = None;
+                    s.binn = false;
+                }
+            }
+            if self.states[i].waypoint.is_none() && self.states[i].route.is_empty() {
+                let cell = robot_cells_now(&self.plan, self.states[i].pos);
+                self.pursue(i, cell);
+                let Some(c) = self.states[i].pursuit else { break };
+                if planning && self.states[i].binn && self.states[i].heading.is_some() && replans == 0 {
+                    // climbing the field after a failed plan: try the feature graph again
+                    // from each new cell, so BINN only bridges to where the graph reaches
+                    let clock = Instant::now();
+                    let l = self.features.as_deref_mut().expect("planning has features");
+                    let ok = l.plan(cell, self.target_cells[c]).is_ok();
+                    self.timings.compute_s += clock.elapsed().as_secs_f64();
+                    if ok {
+                        self.states[i].binn = false;
+                    }
+                }
+                if planning && !self.states[i].binn {
+                    if replans > 2 {
+                        self.states[i].binn = true;
+                        let cause = FallbackCause::KeptFailing;
+                        self.event(EventKind::Fallback { cause }, i, Some(c));
+                    } else {
+                        replans += 1;
+                        self.plan_route(i, cell, c);
+                        continue;
+                    }
+                }
+                match self.binn_step(i, cell, c) {
+                    Some(l) => learned |= l,
+                    None => {
+                        waiting_with_activity = self.fields[c].key(cell).ln_positive().is_some();
+                        break;
+                    }
+                }
+            }
+            let w = match self.states[i].waypoint {
+                Some(w) => self.plan.cell_center(w),
+                None => {
+                    // FLBBINN: the segment ahead must still be clear, and free of robots
+                    if !self.route_clear(i) {
+                        self.states[i].route.clear();
+                        continue;
+                    }
+                    let p = self.states[i].pos;
+                    let w = self.states[i].route[0];
+                    let d = dist_m(w, p);
+                    let s = (budget / d).min(1.0);
+                    if !self.clear_of_robots(i, p, (p.0 + s * (w.0 - p.0), p.1 + s * (w.1 - p.1))) {
+                        waiting_with_activity = true;
+                        break;
+                    }
+                    w
+                }
+            };
+            let p = self.states[i].pos;
+            let d = dist_m(w, p);
+            if d <= budget {
+                let s = &mut self.states[i];
+                s.pos = w;
+                if s.waypoint.take().is_none() {
+                    s.route.pop_front();
+                }
+                s.waited_s = 0.0;
+                budget -= d;
+                let tt = t + (full - budget) / spec.speed_mps;
+                motion.push((tt, w.0, w.1));
+                let before = self.rescued_count;
+                self.rescue(tt);
+                rescued |= self.rescued_count > before;
+                if budget <= 1e-12 {
+                    break;
+                }
+            } else {
+                let s = budget / d;
+                self.states[i].pos = (p.0 + s * (w.0 - p.0), p.1 + s * (w.1 - p.1));
+                budget = 0.0;
+                motion.push((period_end, self.states[i].pos.0, self.states[i].pos.1));
+                break;
+            }
+        }
+        let q = self.target_cells.len();
+        let s = &mut self.states[i];
+        s.out.path_length_m += full - budget;
+        if self.rescued_count < q && !failed {
+            s.out.idle_time_s += budget / spec.speed_mps;
+        }
+        if waiting_with_activity {
+            s.waited_s += dt;
+            if s.waited_s >= self.config.stall_timeout_s {
+                let c = s.pursuit.take().expect("a waiting robot pursues a target");
+                s.route.clear();
+                s.out.stalls += 1;
+                s.waited_s = 0.0;
+                self.assigned[c] = None;
+                self.banned[c][i] = true;
+                let cell = robot_cells_now(&self.plan, s.pos);
+                self.events.push(Event {
+                    time_s: period_end,
+                    kind: EventKind::Stall { cell },
+                    robot: Some(i),
+                    target: Some(c),
+                });
+            }
+        }
+        if motion.last().map(|m| m.0) != Some(period_end) {
+            motion.push((period_end, self.states[i].pos.0, self.states[i].pos.1));
+        }
+        (motion, learned, rescued)
+    }
+
+    /// BINN: sets robot `i`'s waypoint to the command neuron of target `c`'s field, and
+    /// offers the pose to the feature set when learning. `None` when no allowed
+    /// neighbour beats the robot's cell; otherwise whether the feature set changed.
+    fn binn_step(&mut self, i: usize, cell: Cell, c: usize) -> Option<bool> {
+        let here = self.plan.cell_center(cell);
+        let others = self.others(i);
+        let r = self.robots[i].radius_m + self.config.robot_margin_m;
+        let plan = &self.plan;
+        let n = self.fields[c].command_neuron(cell, |n, dx, dy| {
+            if !plan.step_allowed(cell, dx, dy) {
+                return false;
+            }
+            let to = plan.cell_center(n);
+            others
+                .iter()
+                .all(|&(p, w, rj)| segment_segment(here, to, p, w) >= r + rj)
+        })?;
+        let s = &mut self.states[i];
+        s.waypoint = Some(n);
+        s.waited_s = 0.0;
+        let theta = (n.1 as f64 - cell.1 as f64).atan2(n.0 as f64 - cell.0 as f64);
+        let mut learned = false;
+        if let (Some(l), Some(prev)) = (self.features.as_deref_mut(), s.heading) {
+            if l.learn {
+                let o = l.set.offer_from(l.landscape, i, cell, prev, theta);
+                learned = o.added || o.replaced || o.removed > 0;
+            }
+        }
+        s.heading = Some(theta);
+        Some(learned)
+    }
+
+    /// Where the other robots are and are heading this period: (position, next point, radius).
+    fn others(&self, i: usize) -> Vec<(P2, P2, f64)> {
+        self.states
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(j, s)| {
+                let next = s
+                    .waypoint
+                    .map(|w| self.plan.cell_center(w))
+                    .or_else(|| s.route.front().copied())
+                    .unwrap_or(s.pos);
+                (s.pos, next, self.robots[j].radius_m)
+            })
+            .collect()
+    }
+
+    /// Whether robot `i` may move straight from `from` to `to` without closing in on
+    /// another robot's footprint (with the margin).
+    fn clear_of_robots(&self, i: usize, from: P2, to: P2) -> bool {
+        let r = self.robots[i].radius_m + self.config.robot_margin_m;
+        self.others(i)
+            .iter()
+            .all(|&(p, w, rj)| segment_segment(from, to, p, w) >= r + rj)
+    }
+
+    /// FLBBINN: whether the polyline ahead of robot `i` is still clear in the landscape.
+    fn route_clear(&self, i: usize) -> bool {
+        let Some(l) = self.features.as_deref() else {
+            return false;
+        };
+        let s = &self.states[i];
+        let mut from = self.to_cells(s.pos);
+        s.route.iter().all(|&p| {
+            let to = self.to_cells(p);
+            let ok = segment_clear(l.landscape, from, to);
+            from = to;
+            ok
+        })
+    }
+
+    /// A world point in continuous cell coordinates of the planning grid.
+    fn to_cells(&self, p: P2) -> (f64, f64) {
+        let (o, r) = (self.plan.origin_m(), self.plan.resolution_m());
+        ((p.0 - o.0) / r, (p.1 - o.1) / r)
+    }
+
+    /// FLBBINN: plans robot `i`'s polyline to target `c` over the feature set; on failure
+    /// the robot climbs the field for this pursuit.
+    pub(super) fn plan_route(&mut self, i: usize, cell: Cell, c: usize) {
+        let clock = Instant::now();
+        let Some(l) = self.features.as_deref_mut() else { return };
+        let result = l.plan(cell, self.target_cells[c]);
+        self.timings.compute_s += clock.elapsed().as_secs_f64();
+        let s = &mut self.states[i];
+        s.route.clear();
+        s.route_for = Some(c);
+        match result {
+            Ok(p) => {
+                if self.plan.cell_center(cell) != s.pos {
+                    s.route.push_back(self.plan.cell_center(cell));
+                }
+                s.route
+                    .extend(p.waypoints[1..].iter().map(|&w| self.plan.cell_center(w)));
+                let kind = EventKind::Plan {
+                    segments: p.waypoints.len() - 1,
+                    neurons: p.via.len(),
+                    length_m: p.length * self.plan.resolution_m(),
+                };
+                self.event(kind, i, Some(c));
+            }
+            Err(e) => {
+                s.binn = true;
+                let cause = FallbackCause::Plan(e);
+                self.event(EventKind::Fallback { cause }, i, Some(c));
+            }
+        }
+    }
+}

@@ -1,0 +1,187 @@
+//! What a run produced: per robot and target, the collisions the checker counted, and
+//! every event, typed. Wall-clock timings are apart ([`Timings`]), so two outcomes of the
+//! same problem compare equal.
+
+use super::collision::P2;
+use crate::grid::Cell;
+use crate::plan::PlanFailure;
+
+/// What happened during a run, with what it happened to.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EventKind {
+    /// The activity comparison (or, planning, the plan lengths) gave a robot a target.
+    Assigned,
+    /// A robot set out for one of its targets.
+    Pursue,
+    Rescued,
+    /// A robot waited `stall_timeout_s` with positive activity and no allowed move from
+    /// `cell`; its target is given back.
+    Stall { cell: Cell },
+    /// A robot broke down; its targets are assigned again.
+    Failure,
+    /// The checker found a robot closer than its radius to an obstacle (`other` = None)
+    /// or than both radii to another robot.
+    Collision { other: Option<usize>, distance_m: f64 },
+    /// A robot planned a polyline over the feature set.
+    Plan { segments: usize, neurons: usize, length_m: f64 },
+    /// The robot climbs the field (BINN) for this pursuit instead of planning.
+    Fallback { cause: FallbackCause },
+    /// The world changed.
+    World(WorldChange),
+}
+
+/// Why a robot fell back to BINN.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FallbackCause {
+    /// The feature-matrix plan failed.
+    Plan(PlanFailure),
+    /// Plans kept failing to be followed (their segments blocked again and again).
+    KeptFailing,
+}
+
+/// A change of the world (`index` numbers the obstacle in its list of the dynamics).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WorldChange {
+    /// A sudden obstacle of `cells` cells appeared.
+    SuddenAppeared { index: usize, cells: usize },
+    /// A door opened or closed.
+    Door { index: usize, open: bool },
+    /// A moving obstacle started or stopped, its centre at `at_m`.
+    Disc { index: usize, moving: bool, at_m: P2 },
+}
+
+impl EventKind {
+    /// The kind's name in results files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            EventKind::Assigned => "assigned",
+            EventKind::Pursue => "pursue",
+            EventKind::Rescued => "rescued",
+            EventKind::Stall { .. } => "stall",
+            EventKind::Failure => "failure",
+            EventKind::Collision { .. } => "collision",
+            EventKind::Plan { .. } => "plan",
+            EventKind::Fallback { .. } => "fallback",
+            EventKind::World(_) => "world",
+        }
+    }
+}
+
+/// One event: when, to which robot and target, and what.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    pub time_s: f64,
+    pub kind: EventKind,
+    pub robot: Option<usize>,
+    pub target: Option<usize>,
+}
+
+impl Event {
+    /// The event in words, for people (results files keep it beside the typed fields).
+    pub fn detail(&self) -> String {
+        match &self.kind {
+            EventKind::Assigned | EventKind::Pursue | EventKind::Rescued => String::new(),
+            EventKind::Stall { cell } => format!("no allowed move from cell ({}, {})", cell.0, cell.1),
+            EventKind::Failure => "robot broke down; its targets are reassigned".into(),
+            EventKind::Collision { other: None, distance_m } => format!("{distance_m:.3} m from an obstacle"),
+            EventKind::Collision {
+                other: Some(j),
+                distance_m,
+            } => format!("{distance_m:.3} m from robot {j}"),
+            EventKind::Plan {
+                segments,
+                neurons,
+                length_m,
+            } => format!("{segments} segments via {neurons} feature neurons, {length_m:.2} m"),
+            EventKind::Fallback {
+                cause: FallbackCause::Plan(e),
+            } => format!("{e:?}: climbs the field instead"),
+            EventKind::Fallback {
+                cause: FallbackCause::KeptFailing,
+            } => "the plan kept failing: climbs the field instead".into(),
+            EventKind::World(WorldChange::SuddenAppeared { index, cells }) => {
+                format!("sudden obstacle {index} appeared ({cells} cells)")
+            }
+            EventKind::World(WorldChange::Door { index, open }) => {
+                format!("door {index} {}", if *open { "opened" } else { "closed" })
+            }
+            EventKind::World(WorldChange::Disc { index, moving, at_m }) => {
+                let what = if *moving { "started" } else { "stopped" };
+                format!("moving obstacle {index} {what} at ({:.2}, {:.2})", at_m.0, at_m.1)
+            }
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotOutcome {
+    /// (t s, x m, y m), one sample per control period.
+    pub trajectory: Vec<(f64, f64, f64)>,
+    /// (target index, time s) in rescue order.
+    pub rescued: Vec<(usize, f64)>,
+    pub path_length_m: f64,
+    /// Time of this robot's last rescue (0 when it rescued none).
+    pub mission_time_s: f64,
+    /// Time this robot stood still while targets remained.
+    pub idle_time_s: f64,
+    pub stalls: usize,
+    /// When the robot broke down, if it did.
+    pub failed_at_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetOutcome {
+    pub position_m: P2,
+    pub rescued_by: Option<usize>,
+    pub time_s: Option<f64>,
+    /// The robot the activity comparison first gave this target to.
+    pub first_assigned_to: Option<usize>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collision {
+    pub time_s: f64,
+    pub robot: usize,
+    /// The other robot, or `None` for an obstacle.
+    pub other: Option<usize>,
+    pub distance_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    pub robots: Vec<RobotOutcome>,
+    pub targets: Vec<TargetOutcome>,
+    pub collisions: Vec<Collision>,
+    pub events: Vec<Event>,
+    /// Every target rescued and no collision.
+    pub success: bool,
+    pub end_time_s: f64,
+    /// Smallest gap between a robot's footprint and an obstacle or the map border (m).
+    pub min_clearance_m: f64,
+    /// Neurons of one field (the whole grid) and the number of fields used.
+    pub neurons: usize,
+    pub fields: usize,
+    pub neuron_updates: u64,
+    /// Path distance (m) from robot i's start to target c: `distance_m[c][i]`.
+    pub distance_m: Vec<Vec<f64>>,
+    pub optimal_assignment: Vec<Option<usize>>,
+    pub optimal_cost_m: f64,
+    /// Cost on the same matrix of the activity comparison's first assignment.
+    pub activity_cost_m: f64,
+}
+
+/// The wall-clock cost of a run (apart from its [`Outcome`], which a seed fixes).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Timings {
+    /// Seconds spent on the fields, the assignment, the plans and the world's changes.
+    pub compute_s: f64,
+}
+
+/// Progress reported once a period; return `false` to cancel the run.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    pub time_s: f64,
+    pub max_time_s: f64,
+    pub rescued: usize,
+    pub targets: usize,
+}
