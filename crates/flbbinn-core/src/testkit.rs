@@ -40,7 +40,14 @@ pub fn safety(g: &Grid) -> Field {
 }
 
 /// Walks shortest paths between pseudo-random free cells and offers every pose.
-pub fn learn(g: &Grid, f: &Field, set: &mut FeatureSet, seed: u64, missions: usize, mut after: impl FnMut(&FeatureSet)) {
+pub fn learn(
+    g: &Grid,
+    f: &Field,
+    set: &mut FeatureSet,
+    seed: u64,
+    missions: usize,
+    mut after: impl FnMut(&FeatureSet),
+) {
     let free: Vec<Cell> = (0..g.len())
         .map(|k| g.cell_of(k))
         .filter(|&c| f.activity(c) >= 0.0 && !g.is_blocked(c))

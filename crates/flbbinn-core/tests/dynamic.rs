@@ -4,9 +4,9 @@ mod common;
 use common::{config, robot, walled};
 use flbbinn_core::features::{FeatureParams, FeatureSet};
 use flbbinn_core::field::safety_field;
-use flbbinn_core::plan::PlanIndex;
 use flbbinn_core::field::FieldParams;
 use flbbinn_core::grid::{Cell, Grid};
+use flbbinn_core::plan::PlanIndex;
 use flbbinn_core::sim::{run, Door, Dynamics, EventKind, Features, MovingDisc, Problem, Sudden, Trigger, WorldChange};
 use flbbinn_core::Field;
 
@@ -87,7 +87,13 @@ fn robots_keep_out_of_a_moving_disc_at_every_period() {
     };
     let robots = [robot(2.5, 10.5), robot(2.5, 5.5)];
     let targets = [(37.5, 10.5), (37.5, 5.5)];
-    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 300.0)).with_dynamics(&d), None, |_| true).unwrap().0;
+    let out = run(
+        &Problem::new(&g, &robots, &targets, &config(10.0, 300.0)).with_dynamics(&d),
+        None,
+        |_| true,
+    )
+    .unwrap()
+    .0;
     assert!(out.success, "{:?}", out.events);
     for r in &out.robots {
         for &(t, x, y) in &r.trajectory {
@@ -135,7 +141,13 @@ fn learned_room() -> (Grid, FeatureSet, Field) {
     let targets = [(32.5, 3.5), (3.5, 20.5), (18.5, 4.5), (18.5, 19.5)];
     let mut index = PlanIndex::new();
     let mut f = Features::learning(&mut set, &mut index, &mut land);
-    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 400.0)).with_dynamics(&Dynamics::default()), Some(&mut f), |_| true).unwrap().0;
+    let out = run(
+        &Problem::new(&g, &robots, &targets, &config(10.0, 400.0)).with_dynamics(&Dynamics::default()),
+        Some(&mut f),
+        |_| true,
+    )
+    .unwrap()
+    .0;
     assert!(out.success);
     (g, set, land)
 }
@@ -183,7 +195,9 @@ fn feature_neurons_and_edges_under_a_new_obstacle_go_and_come_back() {
     let mut index = PlanIndex::new();
     let mut f = Features::planning(&mut set, &mut index, &mut land);
     let one = [robot(3.5, 3.5)];
-    run(&Problem::new(&g, &one, &[(4.5, 5.5)], &config(10.0, 20.0)).with_dynamics(&d), Some(&mut f), |_| true).unwrap().0;
+    let cfg = config(10.0, 20.0);
+    let problem = Problem::new(&g, &one, &[(4.5, 5.5)], &cfg).with_dynamics(&d);
+    run(&problem, Some(&mut f), |_| true).unwrap();
     assert!(
         set.cell(victim.0).is_none(),
         "the neuron under the obstacle is still there"
@@ -243,7 +257,13 @@ fn feature_neurons_and_edges_under_a_new_obstacle_go_and_come_back() {
     };
     let mut index = PlanIndex::new();
     let mut f = Features::planning(&mut set, &mut index, &mut land);
-    let out = run(&Problem::new(&g, &one, &[(4.5, 5.5)], &config(10.0, 20.0)).with_dynamics(&d), Some(&mut f), |_| true).unwrap().0;
+    let out = run(
+        &Problem::new(&g, &one, &[(4.5, 5.5)], &config(10.0, 20.0)).with_dynamics(&d),
+        Some(&mut f),
+        |_| true,
+    )
+    .unwrap()
+    .0;
     assert!(out
         .events
         .iter()
@@ -278,7 +298,13 @@ fn a_sudden_obstacle_on_the_planned_path_makes_the_robot_replan() {
             let mut l2 = land.clone();
             let mut index = PlanIndex::new();
             let mut f = Features::planning(&mut s2, &mut index, &mut l2);
-            let out = run(&Problem::new(&g, &[robot(start.0, start.1)], &[goal], &config(10.0, 200.0)).with_dynamics(&d), planning.then_some(&mut f), |_| true).unwrap().0;
+            let out = run(
+                &Problem::new(&g, &[robot(start.0, start.1)], &[goal], &config(10.0, 200.0)).with_dynamics(&d),
+                planning.then_some(&mut f),
+                |_| true,
+            )
+            .unwrap()
+            .0;
             assert!(out.success, "{trigger:?} planning={planning}: {:?}", out.events);
             assert!(out.collisions.is_empty());
             let appeared = out
@@ -373,7 +399,13 @@ fn nothing_appears_on_a_robot_and_no_door_closes_on_one() {
                 ..Dynamics::default()
             }
         };
-        let out = run(&Problem::new(&g, &robots, &[(27.5, 5.5)], &config(10.0, 100.0)).with_dynamics(&d), None, |_| true).unwrap().0;
+        let out = run(
+            &Problem::new(&g, &robots, &[(27.5, 5.5)], &config(10.0, 100.0)).with_dynamics(&d),
+            None,
+            |_| true,
+        )
+        .unwrap()
+        .0;
         assert!(out.success && out.collisions.is_empty(), "{:?}", out.collisions);
         let at = out
             .events

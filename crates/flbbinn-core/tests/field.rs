@@ -348,7 +348,7 @@ proptest! {
         for j in 0..h {
             for i in 0..w {
                 let z = f.activity((i, j));
-                prop_assert!(z <= 1.0 && z >= -1.0);
+                prop_assert!((-1.0..=1.0).contains(&z));
                 prop_assert_eq!(z < 0.0, g.is_blocked((i, j)), "({}, {}) {}", i, j, z);
             }
         }

@@ -16,12 +16,16 @@ fn two_robots_rescue_everything_deterministically() {
     let robots = [robot(2.5, 2.5), robot(27.5, 27.5)];
     let targets = [(5.5, 25.5), (25.5, 5.5), (20.5, 15.5), (10.5, 10.5)];
     let cfg = config(10.0, 300.0);
-    let a = run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true).unwrap().0;
+    let a = run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true)
+        .unwrap()
+        .0;
     assert!(a.success, "{:?}", a.events);
     assert!(a.collisions.is_empty());
     assert!(a.targets.iter().all(|t| t.rescued_by.is_some()));
     assert!(a.min_clearance_m > 0.0);
-    let b = run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true).unwrap().0;
+    let b = run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true)
+        .unwrap()
+        .0;
     // wall-clock timings are apart: the whole outcome repeats, bit for bit
     assert_eq!(a, b);
 }
@@ -32,7 +36,11 @@ fn robots_swapping_places_never_collide() {
     // each robot's target is the other's start
     let robots = [robot(2.5, 3.5), robot(9.5, 3.5)];
     let targets = [(9.5, 3.5), (2.5, 3.5)];
-    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 120.0)), None, |_| true).unwrap().0;
+    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 120.0)), None, |_| {
+        true
+    })
+    .unwrap()
+    .0;
     assert!(out.collisions.is_empty(), "{:?}", out.collisions);
     assert!(out.success, "{:?}", out.events);
 }
@@ -44,7 +52,11 @@ fn a_failed_robot_gives_its_target_to_another() {
     r0.fail_at_s = Some(1.0);
     let robots = [r0, robot(21.5, 5.5)];
     let targets = [(6.5, 5.5), (19.5, 5.5)];
-    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 200.0)), None, |_| true).unwrap().0;
+    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 200.0)), None, |_| {
+        true
+    })
+    .unwrap()
+    .0;
     assert!((out.robots[0].failed_at_s.unwrap() - 1.0).abs() < 1e-9);
     assert!(out
         .events
@@ -77,7 +89,13 @@ fn a_robot_at_a_true_local_maximum_reports_a_stall() {
     // which comes from the target, and gets there before the plateau forms.
     let mut slow = robot(start.0, start.1);
     slow.speed_mps = 0.02;
-    let out = run(&Problem::new(&g, &[slow], &[g.cell_center(target)], &config(5.0, 200.0)), None, |_| true).unwrap().0;
+    let out = run(
+        &Problem::new(&g, &[slow], &[g.cell_center(target)], &config(5.0, 200.0)),
+        None,
+        |_| true,
+    )
+    .unwrap()
+    .0;
     assert!(!out.success);
     assert!(out.robots[0].stalls >= 1);
     assert!(out.events.iter().any(|e| matches!(e.kind, EventKind::Stall { .. })));
@@ -96,11 +114,26 @@ fn unreachable_and_occupied_are_errors_before_anything_runs() {
     for i in 1..19 {
         g.set_blocked((i, 10), true);
     }
-    let e = run(&Problem::new(&g, &[robot(5.5, 5.5)], &[(5.5, 15.5)], &config(10.0, 1e6)), None, |_| true).unwrap_err();
+    let e = run(
+        &Problem::new(&g, &[robot(5.5, 5.5)], &[(5.5, 15.5)], &config(10.0, 1e6)),
+        None,
+        |_| true,
+    )
+    .unwrap_err();
     assert!(matches!(e, Error::Unreachable { index: 0, .. }), "{e}");
-    let e = run(&Problem::new(&g, &[robot(0.5, 5.5)], &[(5.5, 3.5)], &config(10.0, 10.0)), None, |_| true).unwrap_err();
+    let e = run(
+        &Problem::new(&g, &[robot(0.5, 5.5)], &[(5.5, 3.5)], &config(10.0, 10.0)),
+        None,
+        |_| true,
+    )
+    .unwrap_err();
     assert_eq!(e.to_string(), "robots[0].start (0, 5) is inside an obstacle");
-    let e = run(&Problem::new(&g, &[robot(5.5, 5.5)], &[(55.5, 3.5)], &config(10.0, 10.0)), None, |_| true).unwrap_err();
+    let e = run(
+        &Problem::new(&g, &[robot(5.5, 5.5)], &[(55.5, 3.5)], &config(10.0, 10.0)),
+        None,
+        |_| true,
+    )
+    .unwrap_err();
     assert_eq!(e.to_string(), "targets[0] (55, 3) is outside the 20x20 map");
 }
 
@@ -108,10 +141,14 @@ fn unreachable_and_occupied_are_errors_before_anything_runs() {
 fn a_progress_callback_can_cancel() {
     let g = walled(20, 20);
     let mut calls = 0;
-    let e = run(&Problem::new(&g, &[robot(2.5, 2.5)], &[(17.5, 17.5)], &config(10.0, 100.0)), None, |_| {
-        calls += 1;
-        calls < 5
-    })
+    let e = run(
+        &Problem::new(&g, &[robot(2.5, 2.5)], &[(17.5, 17.5)], &config(10.0, 100.0)),
+        None,
+        |_| {
+            calls += 1;
+            calls < 5
+        },
+    )
     .unwrap_err();
     assert_eq!(e, Error::Cancelled);
     assert_eq!(calls, 5);
@@ -161,9 +198,13 @@ fn robots_learn_feature_neurons_while_they_rescue() {
     let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
     let mut index = PlanIndex::new();
     let mut learning = Features::learning(&mut set, &mut index, &mut landscape);
-    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 400.0)), Some(&mut learning), |_| {
-        true
-    }).unwrap().0;
+    let out = run(
+        &Problem::new(&g, &robots, &targets, &config(10.0, 400.0)),
+        Some(&mut learning),
+        |_| true,
+    )
+    .unwrap()
+    .0;
     assert!(out.success);
     let h = learning.history.clone();
     assert!(!h.is_empty());
@@ -185,14 +226,24 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
     let mut landscape = safety(&g);
     let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
     let mut index = PlanIndex::new();
-    let binn = run(&Problem::new(&g, &robots, &targets, &config(10.0, 400.0)), Some(&mut Features::learning(&mut set, &mut index, &mut landscape)), |_| true).unwrap().0;
+    let binn = run(
+        &Problem::new(&g, &robots, &targets, &config(10.0, 400.0)),
+        Some(&mut Features::learning(&mut set, &mut index, &mut landscape)),
+        |_| true,
+    )
+    .unwrap()
+    .0;
     assert!(binn.success);
     // the same mission again, planned over what was learned
     let mut index = PlanIndex::new();
     let mut planning = Features::planning(&mut set, &mut index, &mut landscape);
-    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 400.0)), Some(&mut planning), |_| {
-        true
-    }).unwrap().0;
+    let out = run(
+        &Problem::new(&g, &robots, &targets, &config(10.0, 400.0)),
+        Some(&mut planning),
+        |_| true,
+    )
+    .unwrap()
+    .0;
     assert!(
         out.success,
         "{:?}",
@@ -202,7 +253,11 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
             .collect::<Vec<_>>()
     );
     assert!(out.collisions.is_empty());
-    let plans = out.events.iter().filter(|e| matches!(e.kind, EventKind::Plan { .. })).count();
+    let plans = out
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::Plan { .. }))
+        .count();
     assert!(plans >= targets.len() - 1, "{plans} plans");
     // a robot that never climbed the field moved only along clear segments of its plans
     let climbed = |i: usize| {
@@ -228,10 +283,18 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
     let mut faster = 0;
     for (k, &goal) in targets.iter().enumerate() {
         let one = [robots[k % 2]];
-        let b = run(&Problem::new(&g, &one, &[goal], &config(10.0, 400.0)), None, |_| true).unwrap().0;
+        let b = run(&Problem::new(&g, &one, &[goal], &config(10.0, 400.0)), None, |_| true)
+            .unwrap()
+            .0;
         let mut index = PlanIndex::new();
         let mut planning = Features::planning(&mut set, &mut index, &mut landscape);
-        let f = run(&Problem::new(&g, &one, &[goal], &config(10.0, 400.0)), Some(&mut planning), |_| true).unwrap().0;
+        let f = run(
+            &Problem::new(&g, &one, &[goal], &config(10.0, 400.0)),
+            Some(&mut planning),
+            |_| true,
+        )
+        .unwrap()
+        .0;
         assert!(b.success && f.success);
         eprintln!(
             "query {k}: BINN {:.1} m {:.1} s, FLBBINN {:.1} m {:.1} s",
@@ -254,7 +317,13 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
     let mut empty = FeatureSet::new(g.width(), g.height(), paper).unwrap();
     let mut index = PlanIndex::new();
     let mut none = Features::planning(&mut empty, &mut index, &mut landscape);
-    let out = run(&Problem::new(&g, &robots, &targets, &config(10.0, 400.0)), Some(&mut none), |_| true).unwrap().0;
+    let out = run(
+        &Problem::new(&g, &robots, &targets, &config(10.0, 400.0)),
+        Some(&mut none),
+        |_| true,
+    )
+    .unwrap()
+    .0;
     assert!(out.success);
     assert!(out.events.iter().any(|e| matches!(e.kind, EventKind::Fallback { .. })));
 }

@@ -20,6 +20,10 @@ pub(crate) const NONE: u32 = u32::MAX;
 /// 12 bytes: 50 MB at 2048): plans search it instead, and detours are not bridged.
 pub const MAX_TABLE_NEURONS: usize = 2048;
 
+/// The live neurons as (id, cell), each id's dense index (`usize::MAX` for removed
+/// ids), and the shortest ways between them: [`FeatureSet::all_pairs`].
+pub type GraphTables = (Vec<(usize, Cell)>, Vec<usize>, AllPairs);
+
 /// The learned feature neurons, their connections and the cells they represent. It holds
 /// what Algorithm 2 learns and nothing else: the indices that make plans fast live in
 /// [`crate::plan::PlanIndex`], which follows the set by its [`FeatureSet::versions`].
@@ -201,7 +205,7 @@ impl FeatureSet {
     /// Shortest ways through the feature graph between all live neurons, in id order,
     /// with each id's dense index (`usize::MAX` for removed ids); `None` above
     /// [`MAX_TABLE_NEURONS`] neurons.
-    pub fn all_pairs(&self) -> Option<(Vec<(usize, Cell)>, Vec<usize>, AllPairs)> {
+    pub fn all_pairs(&self) -> Option<GraphTables> {
         let live = self.neurons();
         if live.len() > MAX_TABLE_NEURONS {
             return None;

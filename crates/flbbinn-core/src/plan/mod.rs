@@ -25,8 +25,8 @@ use crate::grid::Cell;
 use crate::visibility::cells_see_each_other;
 use additions::corners::CornerSearch;
 use additions::join::{join, with_local_way};
-use index::NOT_A_NEURON;
 pub use index::PlanIndex;
+use index::NOT_A_NEURON;
 
 /// How many of the next vertices of a plan string pulling tries to reach from each
 /// kept one.
@@ -61,7 +61,13 @@ pub struct Plan {
 /// Algorithm 3 from `start` to `goal` over `set`, its checks reading `field` (the
 /// landscape the set was learned on, as it is now), with `index` brought to the set's
 /// state first and its parts built as the plan needs them.
-pub fn plan(set: &FeatureSet, index: &mut PlanIndex, field: &Field, start: Cell, goal: Cell) -> Result<Plan, PlanFailure> {
+pub fn plan(
+    set: &FeatureSet,
+    index: &mut PlanIndex,
+    field: &Field,
+    start: Cell,
+    goal: Cell,
+) -> Result<Plan, PlanFailure> {
     index.follow(set);
     let graph = plan_graph(set, index, field, start, goal);
     with_local_way(set, field, start, goal, graph)
@@ -70,7 +76,13 @@ pub fn plan(set: &FeatureSet, index: &mut PlanIndex, field: &Field, start: Cell,
 /// (cell, feature id, index in the tables or the searched corner graph)
 type Node = (Cell, Option<usize>, Option<usize>);
 
-fn plan_graph(set: &FeatureSet, index: &PlanIndex, field: &Field, start: Cell, goal: Cell) -> Result<Plan, PlanFailure> {
+fn plan_graph(
+    set: &FeatureSet,
+    index: &PlanIndex,
+    field: &Field,
+    start: Cell,
+    goal: Cell,
+) -> Result<Plan, PlanFailure> {
     let on = |c: Cell| c.0 < set.width() && c.1 < set.height() && field.activity(c) >= 0.0;
     if !on(start) {
         return Err(PlanFailure::StartBlocked);

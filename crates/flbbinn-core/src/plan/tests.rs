@@ -52,7 +52,10 @@ fn plans_are_chains_of_clear_segments() {
         .map(|k| g.cell_of(k))
         .find(|&c| f.activity(c) < 0.0)
         .unwrap();
-    assert_eq!(plan(&set, &mut ix, &f, blocked, free[0]), Err(PlanFailure::StartBlocked));
+    assert_eq!(
+        plan(&set, &mut ix, &f, blocked, free[0]),
+        Err(PlanFailure::StartBlocked)
+    );
     assert_eq!(plan(&set, &mut ix, &f, free[0], blocked), Err(PlanFailure::GoalBlocked));
 }
 
@@ -83,7 +86,10 @@ fn an_end_that_sees_no_neuron_joins_the_graph_by_a_short_clear_way() {
         !cells_see_each_other(&f, start, (15, 9)),
         "the test needs a hidden start"
     );
-    assert_eq!(plan(&set, &mut PlanIndex::new(), &f, start, goal), Err(PlanFailure::NoPath));
+    assert_eq!(
+        plan(&set, &mut PlanIndex::new(), &f, start, goal),
+        Err(PlanFailure::NoPath)
+    );
     let set = FeatureSet::from_neurons(40, 20, FeatureParams::default(), &f, &cells).unwrap();
     let p = plan(&set, &mut PlanIndex::new(), &f, start, goal).expect("joined");
     assert_eq!((p.waypoints[0], *p.waypoints.last().unwrap()), (start, goal));
@@ -281,7 +287,10 @@ fn an_end_deeper_in_an_unseen_pocket_than_join_radius_still_joins() {
     assert!(ix.prepare(&set, &f) && ix_changed.prepare(&changed, &f));
     // a changed landscape's rows, once asked for, go again at its next change
     changed.landscape_changed();
-    for (set, ix, how) in [(&set, &mut ix, "the walk"), (&changed, &mut ix_changed, "growing windows")] {
+    for (set, ix, how) in [
+        (&set, &mut ix, "the walk"),
+        (&changed, &mut ix_changed, "growing windows"),
+    ] {
         let p = plan(set, ix, &f, start, goal).unwrap_or_else(|e| panic!("{how}: {e:?}"));
         assert_eq!((p.waypoints[0], *p.waypoints.last().unwrap()), (start, goal));
         for w in p.waypoints.windows(2) {

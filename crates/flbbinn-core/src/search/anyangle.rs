@@ -115,8 +115,8 @@ mod tests {
             let b = cells[(rnd() % cells.len() as u64) as usize];
             let got = shortest(w, h, &free, a, b);
             let mut g = Grid::new(w, h, 1.0, (0.0, 0.0)).unwrap();
-            for k in 0..w * h {
-                g.set_blocked((k % w, k / w), !free[k]);
+            for (k, &fr) in free.iter().enumerate() {
+                g.set_blocked((k % w, k / w), !fr);
             }
             let d8 = dijkstra::distances(&g, &[a])[b.1 * w + b.0];
             // brute force: Floyd-Warshall over the visibility graph of all free centres

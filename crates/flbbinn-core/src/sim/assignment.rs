@@ -45,9 +45,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                             if self.banned[c][i] || self.states[i].out.failed_at_s.is_some() {
                                 return None;
                             }
-                            l.plan(robot_cells[i], self.target_cells[c])
-                                .ok()
-                                .map(|p| p.length)
+                            l.plan(robot_cells[i], self.target_cells[c]).ok().map(|p| p.length)
                         })
                         .collect()
                 })

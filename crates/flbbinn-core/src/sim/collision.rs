@@ -79,36 +79,6 @@ pub fn motion_distance(m1: &Motion, m2: &Motion) -> f64 {
     best
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn geometry_primitives() {
-        assert!((point_segment((0.0, 1.0), (-1.0, 0.0), (1.0, 0.0)) - 1.0).abs() < 1e-12);
-        assert_eq!(segment_segment((0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)), 0.0);
-        assert!((segment_box((0.0, 0.0), (0.0, 2.0), (1.0, 0.0), (2.0, 1.0)) - 1.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn crossing_robots_meet() {
-        let m1 = vec![(0.0, 0.0, 0.0), (1.0, 1.0, 1.0)];
-        let m2 = vec![(0.0, 1.0, 0.0), (1.0, 0.0, 1.0)];
-        assert!(motion_distance(&m1, &m2) < 1e-12);
-        let m3 = vec![(0.0, 5.0, 0.0), (1.0, 5.0, 1.0)];
-        assert!((motion_distance(&m1, &m3) - 4.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn obstacle_distance_sees_cells_and_border() {
-        let mut g = Grid::new(5, 5, 1.0, (0.0, 0.0)).unwrap();
-        g.set_blocked((3, 2), true);
-        let d = obstacle_distance(&g, (1.5, 2.5), (2.2, 2.5), 3.0);
-        assert!((d - 0.8).abs() < 1e-12, "{d}");
-        assert_eq!(obstacle_distance(&g, (1.5, 2.5), (-0.1, 2.5), 3.0), 0.0);
-    }
-}
-
 /// The independent check of a period's motions, against the world as it is and
 /// against every other robot; what it finds is recorded as collisions.
 impl<'r, 'f, 'a> super::mission::Mission<'r, 'f, 'a> {
@@ -146,5 +116,35 @@ impl<'r, 'f, 'a> super::mission::Mission<'r, 'f, 'a> {
             robot: Some(robot),
             target: None,
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn geometry_primitives() {
+        assert!((point_segment((0.0, 1.0), (-1.0, 0.0), (1.0, 0.0)) - 1.0).abs() < 1e-12);
+        assert_eq!(segment_segment((0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)), 0.0);
+        assert!((segment_box((0.0, 0.0), (0.0, 2.0), (1.0, 0.0), (2.0, 1.0)) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn crossing_robots_meet() {
+        let m1 = vec![(0.0, 0.0, 0.0), (1.0, 1.0, 1.0)];
+        let m2 = vec![(0.0, 1.0, 0.0), (1.0, 0.0, 1.0)];
+        assert!(motion_distance(&m1, &m2) < 1e-12);
+        let m3 = vec![(0.0, 5.0, 0.0), (1.0, 5.0, 1.0)];
+        assert!((motion_distance(&m1, &m3) - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn obstacle_distance_sees_cells_and_border() {
+        let mut g = Grid::new(5, 5, 1.0, (0.0, 0.0)).unwrap();
+        g.set_blocked((3, 2), true);
+        let d = obstacle_distance(&g, (1.5, 2.5), (2.2, 2.5), 3.0);
+        assert!((d - 0.8).abs() < 1e-12, "{d}");
+        assert_eq!(obstacle_distance(&g, (1.5, 2.5), (-0.1, 2.5), 3.0), 0.0);
     }
 }

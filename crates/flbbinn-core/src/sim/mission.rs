@@ -30,6 +30,31 @@ pub(super) struct RobotState {
     pub(super) out: RobotOutcome,
 }
 
+impl RobotState {
+    /// A robot at rest at its start, in cell `c` whose centre is `centre`.
+    fn at_start(r: &RobotSpec, centre: P2, c: Cell) -> Self {
+        RobotState {
+            pos: r.start_m,
+            waypoint: (centre != r.start_m).then_some(c),
+            pursuit: None,
+            waited_s: 0.0,
+            route: Default::default(),
+            route_for: None,
+            binn: false,
+            heading: None,
+            out: RobotOutcome {
+                trajectory: vec![(0.0, r.start_m.0, r.start_m.1)],
+                rescued: Vec::new(),
+                path_length_m: 0.0,
+                mission_time_s: 0.0,
+                idle_time_s: 0.0,
+                stalls: 0,
+                failed_at_s: None,
+            },
+        }
+    }
+}
+
 /// One run in progress: the world, the fields, the robots and what has been recorded.
 pub(super) struct Mission<'r, 'f, 'a> {
     /// The static obstacles.
@@ -126,32 +151,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let mut cover = Cover::default();
         let (_, pc) = dynamic_cover(grid, dynamics, 0.0, &state, &mut cover, &mut world, &mut plan_src);
         plan_src.reinflate(max_r, &mut plan, &pc);
-        // Reachability and path distances, once, before anything runs: in the world as it
-        // is at the start, and where the changing obstacles cut a target off then, in the
-        // static map (a closed door may open later).
-        let res = grid.resolution_m();
-        let static_plan = (!dynamics.is_empty()).then(|| grid.inflated(max_r));
-        let mut distance_m = Vec::with_capacity(targets.len());
-        for (c, &tc) in target_cells.iter().enumerate() {
-            let d = dijkstra::distances(&plan, &[tc]);
-            let mut row: Vec<f64> = start_cells.iter().map(|&s| d[plan.index(s)] * res).collect();
-            if let Some(sp) = static_plan.as_ref().filter(|_| row.iter().any(|v| !v.is_finite())) {
-                let d = dijkstra::distances(sp, &[tc]);
-                for (v, &s) in row.iter_mut().zip(&start_cells) {
-                    if !v.is_finite() {
-                        *v = d[sp.index(s)] * res;
-                    }
-                }
-            }
-            if row.iter().all(|v| !v.is_finite()) {
-                return Err(Error::Unreachable {
-                    index: c,
-                    x: tc.0,
-                    y: tc.1,
-                });
-            }
-            distance_m.push(row);
-        }
+        let distance_m = distance_matrix(grid, &plan, dynamics, max_r, &start_cells, &target_cells)?;
         let (optimal_assignment, optimal_cost_m) = assign::optimal(&distance_m);
 
         let clock = Instant::now();
@@ -169,28 +169,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let states = robots
             .iter()
             .zip(&start_cells)
-            .map(|(r, &c)| {
-                let centre = plan.cell_center(c);
-                RobotState {
-                    pos: r.start_m,
-                    waypoint: (centre != r.start_m).then_some(c),
-                    pursuit: None,
-                    waited_s: 0.0,
-                    route: Default::default(),
-                    route_for: None,
-                    binn: false,
-                    heading: None,
-                    out: RobotOutcome {
-                        trajectory: vec![(0.0, r.start_m.0, r.start_m.1)],
-                        rescued: Vec::new(),
-                        path_length_m: 0.0,
-                        mission_time_s: 0.0,
-                        idle_time_s: 0.0,
-                        stalls: 0,
-                        failed_at_s: None,
-                    },
-                }
-            })
+            .map(|(r, &c)| RobotState::at_start(r, plan.cell_center(c), c))
             .collect();
         let q = targets.len();
         let mut m = Self {
@@ -480,4 +459,42 @@ pub(super) fn solve_all_steady<'a>(fields: impl Iterator<Item = &'a mut Field>, 
         .map(|f| f.solve_steady(tolerance, 100_000).map(|r| r.sweeps as u64))
         .collect::<Result<Vec<u64>>>()?;
     Ok(sweeps.into_iter().sum())
+}
+
+/// Reachability and path distances (m), once, before anything runs: `[target][robot]`
+/// in the world as it is at the start (`plan`), and where the changing obstacles cut a
+/// target off then, in the static map (a closed door may open later). A target no robot
+/// can reach either way is an error.
+fn distance_matrix(
+    grid: &Grid,
+    plan: &Grid,
+    dynamics: &Dynamics,
+    max_r: f64,
+    start_cells: &[Cell],
+    target_cells: &[Cell],
+) -> Result<Vec<Vec<f64>>> {
+    let res = grid.resolution_m();
+    let static_plan = (!dynamics.is_empty()).then(|| grid.inflated(max_r));
+    let mut distance_m = Vec::with_capacity(target_cells.len());
+    for (c, &tc) in target_cells.iter().enumerate() {
+        let d = dijkstra::distances(plan, &[tc]);
+        let mut row: Vec<f64> = start_cells.iter().map(|&s| d[plan.index(s)] * res).collect();
+        if let Some(sp) = static_plan.as_ref().filter(|_| row.iter().any(|v| !v.is_finite())) {
+            let d = dijkstra::distances(sp, &[tc]);
+            for (v, &s) in row.iter_mut().zip(start_cells) {
+                if !v.is_finite() {
+                    *v = d[sp.index(s)] * res;
+                }
+            }
+        }
+        if row.iter().all(|v| !v.is_finite()) {
+            return Err(Error::Unreachable {
+                index: c,
+                x: tc.0,
+                y: tc.1,
+            });
+        }
+        distance_m.push(row);
+    }
+    Ok(distance_m)
 }

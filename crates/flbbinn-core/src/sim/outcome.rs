@@ -16,16 +16,27 @@ pub enum EventKind {
     Rescued,
     /// A robot waited `stall_timeout_s` with positive activity and no allowed move from
     /// `cell`; its target is given back.
-    Stall { cell: Cell },
+    Stall {
+        cell: Cell,
+    },
     /// A robot broke down; its targets are assigned again.
     Failure,
     /// The checker found a robot closer than its radius to an obstacle (`other` = None)
     /// or than both radii to another robot.
-    Collision { other: Option<usize>, distance_m: f64 },
+    Collision {
+        other: Option<usize>,
+        distance_m: f64,
+    },
     /// A robot planned a polyline over the feature set.
-    Plan { segments: usize, neurons: usize, length_m: f64 },
+    Plan {
+        segments: usize,
+        neurons: usize,
+        length_m: f64,
+    },
     /// The robot climbs the field (BINN) for this pursuit instead of planning.
-    Fallback { cause: FallbackCause },
+    Fallback {
+        cause: FallbackCause,
+    },
     /// The world changed.
     World(WorldChange),
 }
@@ -83,7 +94,10 @@ impl Event {
             EventKind::Assigned | EventKind::Pursue | EventKind::Rescued => String::new(),
             EventKind::Stall { cell } => format!("no allowed move from cell ({}, {})", cell.0, cell.1),
             EventKind::Failure => "robot broke down; its targets are reassigned".into(),
-            EventKind::Collision { other: None, distance_m } => format!("{distance_m:.3} m from an obstacle"),
+            EventKind::Collision {
+                other: None,
+                distance_m,
+            } => format!("{distance_m:.3} m from an obstacle"),
             EventKind::Collision {
                 other: Some(j),
                 distance_m,

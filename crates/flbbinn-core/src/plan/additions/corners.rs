@@ -168,7 +168,12 @@ impl CornerGraph {
 impl CornerSearch {
     /// The corner graph as adjacency from every vertex's list of the vertices it sees
     /// ([`other_vertex`]). `None` over [`MAX_CORNER_EDGES`] edges.
-    pub(crate) fn new(free: &Grid, vertices: Vec<(Cell, usize)>, at: Vec<u32>, mut lists: Vec<Vec<u32>>) -> Option<Self> {
+    pub(crate) fn new(
+        free: &Grid,
+        vertices: Vec<(Cell, usize)>,
+        at: Vec<u32>,
+        mut lists: Vec<Vec<u32>>,
+    ) -> Option<Self> {
         for l in &mut lists {
             l.sort_unstable();
         }

@@ -79,7 +79,8 @@ pub(crate) fn join<'s>(
     // nearest neuron it sees, kept up to date by every change of the set), so the
     // search asks the representation instead of walking sight lines to every neuron.
     // With the corners, a cell joins when its row holds a corner too.
-    let sees_a_neuron = |c: Cell| set.sees_a_neuron(c.1 * set.width() + c.0) || corner_rows().is_some_and(|v| !v.of(c).is_empty());
+    let sees_a_neuron =
+        |c: Cell| set.sees_a_neuron(c.1 * set.width() + c.0) || corner_rows().is_some_and(|v| !v.of(c).is_empty());
     let r = set.params().join_radius;
     // `other` is looked for only when it lies within the radius of `p`: a sight line
     // from every cell looked at to a far end cost most of a plan's time (maze512:
