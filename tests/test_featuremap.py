@@ -175,13 +175,13 @@ def test_robots_follow_the_feature_matrix_in_the_simulator(learned):
     assert q["flbbinn"]["mission_time_s"] < q["binn"]["mission_time_s"]
     assert q["flbbinn"]["path_length_m"] <= q["binn"]["path_length_m"] + 1e-9
     with pytest.raises(ValueError, match="feature_map"):
-        _core.simulate(np.zeros((5, 5), bool), 1.0, (0.0, 0.0), [{"start_m": (0.5, 0.5), "speed_mps": 1.0, "radius_m": 0.0}], [(3.5, 3.5)], plan=True)
+        _core.simulate(np.zeros((5, 5), bool), 1.0, (0.0, 0.0), [_core.Robot((0.5, 0.5), radius_m=0.0)], [(3.5, 3.5)], _core.SimConfig(), plan=True)
 
 
 def test_bridging_detours_keeps_plans_clear_and_refuses_a_ratio_below_one(learned):
     sc, fmap, d = learned
     back, _ = featuremap.load(d / "fm.json", sc.map)
-    with pytest.raises(ValueError, match="ratio 0.5 must be"):
+    with pytest.raises(ValueError, match="ratio = 0.5: must be"):
         back.bridge_detours(0.5)
     land = back.landscape()
     free = np.argwhere(land >= 0)

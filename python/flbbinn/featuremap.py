@@ -128,6 +128,8 @@ def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: i
     if len(free) == 0:
         raise MapError(f"{grid.source}: no free cell for a robot of radius {radius_m} m")
     cells = np.argwhere(largest_region(blocked, rng))
+    time = _core.TimeModel(control_period_s=0.1, steady=True, steady_tolerance=LEARNING_TOLERANCE, max_time_s=20.0 * (grid.width + grid.height) * grid.resolution_m)
+    config = _core.SimConfig(params=_core.FieldParams(a=10.0), time=time)
     for k in range(missions):
         pick = cells[rng.choice(len(cells), size=6, replace=False)]
         pts = [grid.cell_center(int(i), int(j)) for j, i in pick]
@@ -135,10 +137,9 @@ def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: i
             np.ascontiguousarray(grid.blocked),
             grid.resolution_m,
             tuple(grid.origin_m),
-            [{"start_m": p, "speed_mps": 1.0, "radius_m": radius_m} for p in pts[:2]],
+            [_core.Robot(p, speed_mps=1.0, radius_m=radius_m) for p in pts[:2]],
             pts[2:],
-            params={"A": 10.0},
-            time={"control_period_s": 0.1, "steady": True, "steady_tolerance": LEARNING_TOLERANCE, "max_time_s": 20.0 * (grid.width + grid.height) * grid.resolution_m},
+            config,
             feature_map=fmap,
         )
         if progress:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
@@ -26,7 +27,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from . import _core
 from ._io import read_yaml
-from .errors import MapError, MapTooLargeError, ScenarioError
+from .errors import MapError, MapTooLargeError, ParameterError, ScenarioError
 from .maps import OCCUPIED, OccupancyMap, load_map
 
 SCHEMA = "flbbinn/scenario"
@@ -100,25 +101,33 @@ class CellsObstacle(_Strict):
 Obstacle = Union[RectObstacle, PolygonObstacle, CellsObstacle]
 
 
+# The numbers of robots, parameters and time are typed here and checked by the core
+# (its `validate` is the one source of their limits), which names the value; the
+# loader puts each error at its place in the file (`_core_run`).
+
+
 class RobotSpec(_Strict):
     start: Point
-    speed_mps: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] = 1.0
-    radius_m: Annotated[float, Field(ge=0, le=100, allow_inf_nan=False)] = 0.3
+    speed_mps: float = 1.0
+    radius_m: float = 0.3
     name: str | None = None
-    fail_at_s: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
+    fail_at_s: float | None = None
     """The robot breaks down at this time (its targets are then reassigned)."""
 
 
 class Parameters(_Strict):
     """Equation (7); defaults are the paper's (beta = 0 is plain BINN)."""
 
-    A: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 5.0
-    B: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 1.0
-    D: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 1.0
-    mu: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 1.0
-    E: Annotated[float, Field(ge=0, le=1e9, allow_inf_nan=False)] = 70.0
-    sigma: Annotated[float, Field(le=0, ge=-1e6, allow_inf_nan=False)] = -0.5
-    beta: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 0.0
+    A: float = 5.0
+    B: float = 1.0
+    D: float = 1.0
+    mu: float = 1.0
+    E: float = 70.0
+    sigma: float = -0.5
+    beta: float = 0.0
+
+    def to_core(self) -> _core.FieldParams:
+        return _core.FieldParams(a=self.A, b=self.B, d=self.D, mu=self.mu, e=self.E, sigma=self.sigma, beta=self.beta)
 
 
 class TimeSpec(_Strict):
@@ -128,20 +137,21 @@ class TimeSpec(_Strict):
     converged BINN, for static worlds and large maps; ``steady_tolerance``, default
     1e-12, is the relative change per sweep at which a solve stops)."""
 
-    control_period_s: Annotated[float, Field(gt=0, le=60, allow_inf_nan=False)] = 0.1
-    updates_per_s: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] | None = None
-    neuron_updates_per_s: Annotated[float, Field(gt=0, le=1e13, allow_inf_nan=False)] | None = None
+    control_period_s: float = 0.1
+    updates_per_s: float | None = None
+    neuron_updates_per_s: float | None = None
     steady: bool = False
-    steady_tolerance: Annotated[float, Field(ge=1e-15, le=1e-2, allow_inf_nan=False)] | None = None
-    max_time_s: Annotated[float, Field(gt=0, le=1e7, allow_inf_nan=False)] = 600.0
+    steady_tolerance: float | None = None
+    max_time_s: float = 600.0
 
-    @model_validator(mode="after")
-    def _one_model(self):
-        if sum([self.updates_per_s is not None, self.neuron_updates_per_s is not None, self.steady]) > 1:
-            raise ValueError("give one of updates_per_s, neuron_updates_per_s and steady")
-        if self.steady_tolerance is not None and not self.steady:
-            raise ValueError("steady_tolerance applies only with steady: true")
-        return self
+    def to_core(self) -> _core.TimeModel:
+        """The core's time model (`ScenarioError` when more than one compute model is
+        given, `ParameterError` naming a value out of range)."""
+        d = {"control_period_s": self.control_period_s, "max_time_s": self.max_time_s, "steady": self.steady}
+        for k in ("updates_per_s", "neuron_updates_per_s", "steady_tolerance"):
+            if getattr(self, k) is not None:
+                d[k] = getattr(self, k)
+        return _core.TimeModel(**d)
 
     def core_dict(self) -> dict:
         d: dict[str, float] = {"control_period_s": self.control_period_s, "max_time_s": self.max_time_s}
@@ -283,11 +293,22 @@ class ScenarioSpec(_Strict):
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
 
+@dataclass(frozen=True)
+class CoreRun:
+    """A scenario in the core's types, converted once when it is loaded."""
+
+    config: _core.SimConfig
+    robots: list[_core.Robot]
+    dynamics: _core.Dynamics | None
+
+
 class Scenario:
     """A validated scenario: the spec, the built map and every position in world metres."""
 
-    def __init__(self, spec: ScenarioSpec, grid: OccupancyMap, robots_m, targets_m, path: Path | None, query_m=None, dynamics=None):
+    def __init__(self, spec: ScenarioSpec, grid: OccupancyMap, robots_m, targets_m, path: Path | None, query_m=None, dynamics=None, core: CoreRun | None = None):
         self.spec = spec
+        #: the scenario in the core's types (`simulate`'s arguments)
+        self.core = core
         #: the changing obstacles in the core's form (world metres, cells), or None
         self.dynamics: dict | None = dynamics
         self.map = grid
@@ -403,11 +424,12 @@ def build_scenario(data: dict, path: Path | None = None, root=None) -> Scenario:
             _place(spec, grid, fs.query_target, ("features", "query_target"), probs),
         )
     dynamics = _build_dynamics(spec, grid, probs)
+    core = _core_run(spec, robots_m, dynamics, probs)
     probs.raise_if_any()
     _check_memory(grid, max(1, len(targets_m)))
     _check_reachable(spec, grid, robots_m, targets_m, probs)
     probs.raise_if_any()
-    return Scenario(spec, grid, robots_m, targets_m, path, query_m, dynamics)
+    return Scenario(spec, grid, robots_m, targets_m, path, query_m, dynamics, core)
 
 
 def world_of(data: dict, path: Path | None = None) -> Scenario:
@@ -416,8 +438,9 @@ def world_of(data: dict, path: Path | None = None) -> Scenario:
     probs = _Problems(path, None)
     spec, grid = _validated_map(data, path, probs)
     dynamics = _build_dynamics(spec, grid, probs)
+    core = _core_run(spec, [], dynamics, probs)
     probs.raise_if_any()
-    return Scenario(spec, grid, [], [], path, None, dynamics)
+    return Scenario(spec, grid, [], [], path, None, dynamics, core)
 
 
 def _build_map(spec: ScenarioSpec, base: Path, probs: _Problems) -> OccupancyMap | None:
@@ -595,6 +618,62 @@ def _build_dynamics(spec: ScenarioSpec, grid: OccupancyMap, probs: _Problems) ->
         loc = ("dynamic", "doors", k)
         out["doors"].append({"cells": cells(door.shapes, loc), "open": door.open, "toggles_s": list(door.toggles_s)})
     return out
+
+
+#: where in a scenario file each of the core's named values lives
+_CORE_PLACES = {
+    **{k: ("parameters", {"a": "A", "b": "B", "d": "D", "e": "E"}.get(k, k)) for k in ("a", "b", "d", "e", "A", "B", "D", "E", "mu", "sigma", "beta")},
+    **{k: ("time", k) for k in ("control_period_s", "max_time_s", "updates_per_s", "neuron_updates_per_s", "steady_tolerance")},
+    "stall_timeout_s": ("stall_timeout_s",),
+    "robot_margin_m": ("robot_margin_m",),
+    "dynamic.lookahead_s": ("dynamic", "lookahead_s"),
+}
+
+
+def _checked(probs: _Problems, where: tuple, make):
+    """`make()`, with a core error put at its place: the place of the value it names
+    (`_CORE_PLACES`, or under `where`), else `where`. None when it failed."""
+    try:
+        return make()
+    except ParameterError as e:
+        name = getattr(e, "name", None)
+        if where[0] == "robots" or name not in _CORE_PLACES:
+            place = where + ((name,) if name else ())
+        else:
+            place = _CORE_PLACES[name]
+        probs.add(place, str(e))
+    except ScenarioError as e:
+        probs.add(where, str(e))
+    return None
+
+
+def _core_run(spec: ScenarioSpec, robots_m, dynamics: dict | None, probs: _Problems) -> CoreRun | None:
+    """The scenario in the core's types: every number checked by the core, its errors
+    put at their places in the file (None after earlier problems)."""
+    if probs.items:
+        return None
+    params = _checked(probs, ("parameters",), spec.parameters.to_core)
+    time = _checked(probs, ("time",), spec.time.to_core)
+    config = _checked(probs, ("time",), lambda: _core.SimConfig(params=params, time=time, stall_timeout_s=spec.stall_timeout_s, robot_margin_m=spec.robot_margin_m)) if params and time else None
+    robots = [
+        _checked(probs, ("robots", i), lambda r=r, p=p: _core.Robot(tuple(p), speed_mps=r.speed_mps, radius_m=r.radius_m, fail_at_s=r.fail_at_s))
+        for i, (r, p) in enumerate(zip(spec.robots, robots_m))
+        if p is not None
+    ]
+    dyn = _checked(probs, ("dynamic",), lambda: core_dynamics(dynamics)) if dynamics is not None else None
+    if config is None or None in robots:
+        return None
+    return CoreRun(config, robots, dyn)
+
+
+def core_dynamics(d: dict) -> _core.Dynamics:
+    """The changing obstacles of a scenario (its `dynamics`) as the core's `Dynamics`."""
+    return _core.Dynamics(
+        discs=[_core.Disc(x["from_m"], x["to_m"], speed_mps=x["speed_mps"], lambda_m2=x["lambda_m2"], start_s=x["start_s"]) for x in d["discs"]],
+        sudden=[_core.Sudden(x["cells"], **{k: v for k, v in x.items() if k != "cells"}) for x in d["sudden"]],
+        doors=[_core.Door(x["cells"], open=x["open"], toggles_s=x["toggles_s"]) for x in d["doors"]],
+        lookahead_s=d["lookahead_s"],
+    )
 
 
 def _points_in_polygon(x: np.ndarray, y: np.ndarray, poly: np.ndarray) -> np.ndarray:

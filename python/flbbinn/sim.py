@@ -42,26 +42,19 @@ def feature_map_for(scenario: Scenario) -> _core.FeatureMap:
 def simulate(scenario: Scenario, progress: Progress | None = None, feature_map=None) -> dict:
     """Runs the scenario in the core and returns its raw outcome (a dict). With a
     feature map, the robots learn into it as they go."""
-    spec = scenario.spec
-    robots = [
-        {"start_m": p, "speed_mps": r.speed_mps, "radius_m": r.radius_m, "fail_at_s": r.fail_at_s}
-        for p, r in zip(scenario.robots_m, spec.robots)
-    ]
+    core = scenario.core
     t0 = time.perf_counter()
     out = _core.simulate(
         np.ascontiguousarray(scenario.map.blocked),
         scenario.map.resolution_m,
         tuple(scenario.map.origin_m),
-        robots,
+        core.robots,
         [tuple(t) for t in scenario.targets_m],
-        params=spec.parameters.model_dump(),
-        time=spec.time.core_dict(),
-        stall_timeout_s=spec.stall_timeout_s,
-        robot_margin_m=spec.robot_margin_m,
+        core.config,
+        dynamics=core.dynamics,
         progress=progress,
         feature_map=feature_map,
-        dynamics=scenario.dynamics,
-    )
+    ).to_dict()
     out["wall_time_s"] = time.perf_counter() - t0
     return out
 
@@ -82,7 +75,7 @@ def world_at(scenario: Scenario, t: float, events: list[dict]) -> np.ndarray:
             appeared[e["index"]] = True
         elif e["change"] == "door":
             doors[e["index"]] = bool(e["open"])
-    dyn = _core.dynamic_cover(m.width, m.height, m.resolution_m, tuple(m.origin_m), scenario.dynamics, float(t), appeared, doors)
+    dyn = scenario.core.dynamics.cover((m.height, m.width), m.resolution_m, tuple(m.origin_m), float(t), (appeared, doors))
     return m.blocked | dyn
 
 
@@ -106,20 +99,19 @@ def _single(scenario: Scenario, start_m, target_m, fmap=None) -> dict:
     changing obstacles change again, on the same schedule, from the robot's start."""
     m = scenario.map
     robot = scenario.spec.robots[0]
+    core = scenario.core
     raw = _core.simulate(
         np.ascontiguousarray(m.blocked),
         m.resolution_m,
         tuple(m.origin_m),
-        [{"start_m": tuple(start_m), "speed_mps": robot.speed_mps, "radius_m": robot.radius_m}],
+        [_core.Robot(tuple(start_m), speed_mps=robot.speed_mps, radius_m=robot.radius_m)],
         [tuple(target_m)],
-        params=scenario.spec.parameters.model_dump(),
-        time=scenario.spec.time.core_dict(),
-        stall_timeout_s=scenario.spec.stall_timeout_s,
+        _core.SimConfig(params=scenario.spec.parameters.to_core(), time=scenario.spec.time.to_core(), stall_timeout_s=scenario.spec.stall_timeout_s),
+        dynamics=core.dynamics,
         feature_map=fmap,
         learn=False,
         plan=fmap is not None,
-        dynamics=scenario.dynamics,
-    )
+    ).to_dict()
     r = raw["robots"][0]
     return {
         "success": bool(raw["success"]),

@@ -38,12 +38,10 @@ def run_instance(m: BenchMap, rng: np.random.Generator, robots: int = 3, targets
         np.ascontiguousarray(m.blocked),
         1.0,
         (0.0, 0.0),
-        [{"start_m": p, "speed_mps": 1.0, "radius_m": 0.0} for p in pts[:robots]],
+        [_core.Robot(p, speed_mps=1.0, radius_m=0.0) for p in pts[:robots]],
         pts[robots:],
-        params={"A": 10.0},
-        time={"control_period_s": 0.5, "steady": True, "max_time_s": 20.0 * (m.width + m.height)},
-        stall_timeout_s=5.0,
-    )
+        _core.SimConfig(params=_core.FieldParams(a=10.0), time=_core.TimeModel(control_period_s=0.5, steady=True, max_time_s=20.0 * (m.width + m.height)), stall_timeout_s=5.0),
+    ).to_dict()
     dist = raw["distance_m"]
     act = [t["first_assigned_to"] for t in raw["targets"]]
     a, o = per_robot(dist, act, robots), per_robot(dist, raw["optimal_assignment"], robots)

@@ -79,15 +79,26 @@ impl Default for SimConfig {
 }
 
 impl RobotSpec {
-    /// Checks the robot's numbers; `i` names it in the error.
-    pub fn validate(&self, i: usize) -> Result<()> {
+    /// Checks the robot's numbers (`InvalidParameter` names the first out of range).
+    pub fn check(&self) -> Result<()> {
         check_range("speed_mps", self.speed_mps, 1e-6, 1e3)?;
         check_range("radius_m", self.radius_m, 0.0, 1e3)?;
         if let Some(f) = self.fail_at_s {
-            check_range("fail_at_s", f, 0.0, 1e9)
-                .map_err(|_| Error::InvalidScenario(format!("robots[{i}].fail_at_s = {f} must be a time >= 0")))?;
+            check_range("fail_at_s", f, 0.0, 1e9)?;
         }
         Ok(())
+    }
+
+    /// [`RobotSpec::check`] for robot `i` of a run (its breakdown time named by place).
+    pub fn validate(&self, i: usize) -> Result<()> {
+        self.check().map_err(|e| match e {
+            Error::InvalidParameter {
+                name: "fail_at_s",
+                value,
+                ..
+            } => Error::InvalidScenario(format!("robots[{i}].fail_at_s = {value} must be a time >= 0")),
+            e => e,
+        })
     }
 }
 

@@ -1,0 +1,222 @@
+//! A learned feature map (`flbbinn_core::features`, Algorithm 2) with the planning over
+//! it (`flbbinn_core::plan`, Algorithm 3) as `FeatureMap`: the learned set, the safety
+//! landscape its checks read, and the planning index, held together.
+
+use numpy::{PyArray2, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{cell, grid_from, to_2d};
+use crate::errors::{bad_value, plan_to_py, IntoPy};
+use crate::params::{feature_params, field_params, FeatureParams};
+use flbbinn_core as core;
+
+/// (waypoint cells, feature-neuron ids used, length in cells).
+type PlanTuple = (Vec<(usize, usize)>, Vec<usize>, f64);
+
+/// A learned feature map: feature neurons, the feature matrix and representation,
+/// over the safety landscape of a grid (equation (7) with obstacles as the only
+/// inputs), with the index its plans read.
+#[pyclass(module = "flbbinn._core")]
+pub struct FeatureMap {
+    pub(crate) set: core::features::FeatureSet,
+    pub(crate) landscape: core::Field,
+    pub(crate) index: core::plan::PlanIndex,
+}
+
+impl FeatureMap {
+    fn end(&self, py: Python<'_>, what: &str, c: (i64, i64)) -> PyResult<(usize, usize)> {
+        cell(py, self.set.width(), self.set.height(), what, c)
+    }
+
+    fn plan_or_raise(&mut self, py: Python<'_>, start: (i64, i64), goal: (i64, i64)) -> PyResult<core::plan::Plan> {
+        let (s, g) = (self.end(py, "start", start)?, self.end(py, "goal", goal)?);
+        core::plan::plan(&self.set, &mut self.index, &self.landscape, s, g).map_err(|f| plan_to_py(py, f, s, g))
+    }
+}
+
+#[pymethods]
+impl FeatureMap {
+    /// An empty feature map. `blocked` is the planning grid (already inflated); `params`
+    /// the field parameters of the safety landscape (sigma and beta set its clearance),
+    /// a `FieldParams` or a dict; `features` the channel thresholds and switches, a
+    /// `FeatureParams` or a dict (th_theta_deg, th1, th2 in cells, ...).
+    #[new]
+    #[pyo3(signature = (blocked, params=None, features=None))]
+    fn new(
+        py: Python<'_>,
+        blocked: PyReadonlyArray2<'_, bool>,
+        params: Option<&Bound<'_, PyAny>>,
+        features: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let fp = field_params(py, params)?;
+        let features = feature_params(py, features)?;
+        let g = grid_from(py, blocked, 1.0, (0.0, 0.0))?;
+        let landscape = py.detach(|| core::field::safety_field(&g, fp)).py(py)?;
+        let set = core::features::FeatureSet::new(g.width(), g.height(), features).py(py)?;
+        Ok(Self {
+            set,
+            landscape,
+            index: core::plan::PlanIndex::new(),
+        })
+    }
+
+    /// A feature map made of the given neuron cells, in order (loading a saved or edited
+    /// map): the matrix and the representation are rebuilt against the landscape.
+    #[staticmethod]
+    #[pyo3(signature = (blocked, cells, params=None, features=None))]
+    fn from_neurons(
+        py: Python<'_>,
+        blocked: PyReadonlyArray2<'_, bool>,
+        cells: Vec<(i64, i64)>,
+        params: Option<&Bound<'_, PyAny>>,
+        features: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let fp = field_params(py, params)?;
+        let features = feature_params(py, features)?;
+        let g = grid_from(py, blocked, 1.0, (0.0, 0.0))?;
+        let neurons = crate::convert::cells(py, g.width(), g.height(), "feature neuron", &cells)?;
+        let landscape = core::field::safety_field(&g, fp).py(py)?;
+        let set =
+            core::features::FeatureSet::from_neurons(g.width(), g.height(), features, &landscape, &neurons).py(py)?;
+        Ok(Self {
+            set,
+            landscape,
+            index: core::plan::PlanIndex::new(),
+        })
+    }
+
+    /// Offers a pose to Algorithm 2's channels: the cell entered and the headings
+    /// (radians) into and out of it. Returns whether the set changed.
+    fn offer(&mut self, py: Python<'_>, at: (i64, i64), theta_prev: f64, theta_cur: f64) -> PyResult<bool> {
+        let c = self.end(py, "cell", at)?;
+        let o = self.set.offer(&self.landscape, c, theta_prev, theta_cur);
+        Ok(o.added || o.replaced || o.removed > 0)
+    }
+
+    /// Feature neurons as (id, i, j).
+    #[getter]
+    fn neurons(&self) -> Vec<(usize, usize, usize)> {
+        self.set.neurons().into_iter().map(|(id, c)| (id, c.0, c.1)).collect()
+    }
+
+    /// The channel thresholds and switches.
+    #[getter]
+    fn params(&self) -> FeatureParams {
+        FeatureParams(*self.set.params())
+    }
+
+    /// The dense feature matrix L(g, h) (18) over the live neurons (in `neurons` order),
+    /// in cells: their distance when connected, else 0.
+    fn matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let (ids, m) = self.set.matrix();
+        let n = ids.len();
+        if n == 0 {
+            return PyArray2::zeros(py, [0, 0], false);
+        }
+        to_2d(py, &m, n)
+    }
+
+    /// R_rep (17): represented cells over the cells with safety activity >= 0.
+    fn representativeness(&self) -> f64 {
+        self.set.representativeness(&self.landscape)
+    }
+
+    /// Joins the parts of the feature graph whose represented cells touch (our
+    /// addition, run after learning); returns the number of neurons added.
+    fn connect_components(&mut self, py: Python<'_>) -> usize {
+        let (set, landscape) = (&mut self.set, &self.landscape);
+        py.detach(|| set.connect_components(landscape))
+    }
+
+    /// Bridges the feature graph's detours: where the cells of two neurons touch and
+    /// the graph's way between them is over `ratio` times the way through the touching
+    /// cells, that way becomes new neurons (our addition, run after learning); returns
+    /// the number of neurons added.
+    #[pyo3(signature = (ratio=1.5))]
+    fn bridge_detours(&mut self, py: Python<'_>, ratio: f64) -> PyResult<usize> {
+        if !(ratio >= 1.0 && ratio.is_finite()) {
+            let v = ratio.into_pyobject(py)?;
+            return Err(bad_value(py, "ratio", v.as_any(), "must be a finite number >= 1"));
+        }
+        let (set, landscape) = (&mut self.set, &self.landscape);
+        Ok(py.detach(|| set.bridge_detours(landscape, ratio)))
+    }
+
+    /// With the feature parameter `repair` (our addition; off in the paper's rules):
+    /// `connect_components`, then `bridge_detours(1.5)`. Returns the neurons added.
+    fn repair(&mut self, py: Python<'_>) -> usize {
+        let (set, landscape) = (&mut self.set, &self.landscape);
+        py.detach(|| set.repair(landscape))
+    }
+
+    /// Builds what plans read now (the planning index: the all-pairs tables of the
+    /// feature graph and the cells' sight rows, or with `corners` the corner graph;
+    /// plans build them on first use otherwise), so that it can be timed as
+    /// preprocessing; returns whether plans read the tables or the corner graph.
+    fn prepare_planning(&mut self, py: Python<'_>) -> bool {
+        let (set, landscape, index) = (&self.set, &self.landscape, &mut self.index);
+        py.detach(|| index.prepare(set, landscape))
+    }
+
+    /// Switches the feature parameter `corners`: plans also route through the free
+    /// space's convex corners (the learned neurons stay as they are).
+    fn set_corners(&mut self, on: bool) {
+        self.set.set_corners(on);
+    }
+
+    /// Whether plans also route through the free space's convex corners (asked for by
+    /// the feature parameter `corners` and built: tabled up to 2048 neurons and corners,
+    /// searched per query beyond, up to 2^26 edges).
+    fn plans_use_corners(&self) -> bool {
+        self.index.uses_corners(&self.set)
+    }
+
+    /// The corners in the planning graph beside the feature neurons (0 while plans use
+    /// none).
+    fn corner_count(&self) -> usize {
+        self.index.corner_count(&self.set)
+    }
+
+    /// Cells represented by a feature neuron.
+    fn represented_by(&self, id: usize) -> Vec<(usize, usize)> {
+        self.set.represented_by(id)
+    }
+
+    /// Safety-landscape activity (height, width).
+    fn landscape<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_2d(py, &self.landscape.activity_grid(), self.landscape.width())
+    }
+
+    /// Plans over the feature matrix between two cells (Algorithm 3); returns
+    /// (waypoints, via ids, length in cells) or raises a `PlanningError` naming the
+    /// failure (`StartBlockedError`, `GoalBlockedError`, `NoPathError`).
+    fn plan(&mut self, py: Python<'_>, start: (i64, i64), goal: (i64, i64)) -> PyResult<PlanTuple> {
+        let p = self.plan_or_raise(py, start, goal)?;
+        Ok((p.waypoints, p.via, p.length))
+    }
+
+    /// Like `plan`, as a dict: waypoints, via, length (cells), searched_cells (grid
+    /// cells its local searches looked at; 0 for a plan over the feature graph alone)
+    /// and corners (waypoints that are corners of the free space, not neurons).
+    fn plan_info<'py>(&mut self, py: Python<'py>, start: (i64, i64), goal: (i64, i64)) -> PyResult<Bound<'py, PyDict>> {
+        let p = self.plan_or_raise(py, start, goal)?;
+        let d = PyDict::new(py);
+        d.set_item("waypoints", p.waypoints)?;
+        d.set_item("via", p.via)?;
+        d.set_item("length", p.length)?;
+        d.set_item("searched_cells", p.searched_cells)?;
+        d.set_item("corners", p.corners)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "FeatureMap({} x {}, {} feature neurons, R_rep {:.3})",
+            self.set.width(),
+            self.set.height(),
+            self.set.len(),
+            self.set.representativeness(&self.landscape)
+        )
+    }
+}

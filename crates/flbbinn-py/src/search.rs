@@ -1,0 +1,62 @@
+//! Grids and search (`flbbinn_core::grid`, `flbbinn_core::search`): the one inflation
+//! rule, exact 8-connected distances and the any-angle reference.
+
+use numpy::{PyArray2, PyReadonlyArray2};
+use pyo3::prelude::*;
+
+use crate::convert::{cell, cells, grid_from, to_2d};
+use flbbinn_core as core;
+
+/// The blocked mask inflated for a robot of `radius_m` (the core's one inflation rule).
+#[pyfunction]
+pub fn inflate<'py>(
+    py: Python<'py>,
+    blocked: PyReadonlyArray2<'_, bool>,
+    resolution_m: f64,
+    radius_m: f64,
+) -> PyResult<Bound<'py, PyArray2<bool>>> {
+    let g = grid_from(py, blocked, resolution_m, (0.0, 0.0))?;
+    let f = g.inflated(radius_m);
+    Ok(to_2d(py, f.blocked_mask(), f.width()))
+}
+
+/// Bytes a field over a width x height grid needs.
+#[pyfunction]
+pub fn field_memory_estimate(width: usize, height: usize) -> u64 {
+    core::Field::memory_estimate(width, height)
+}
+
+/// 8-connected path distances (cells) from the nearest of `sources`; inf where
+/// unreachable.
+#[pyfunction]
+pub fn grid_distances<'py>(
+    py: Python<'py>,
+    blocked: PyReadonlyArray2<'_, bool>,
+    sources: Vec<(i64, i64)>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let g = grid_from(py, blocked, 1.0, (0.0, 0.0))?;
+    let sources = cells(py, g.width(), g.height(), "source", &sources)?;
+    let d = py.detach(|| core::search::dijkstra::distances(&g, &sources));
+    Ok(to_2d(py, &d, g.width()))
+}
+
+/// A path of cells and its length in cells.
+type Polyline = (Vec<(usize, usize)>, f64);
+
+/// The any-angle reference: the shortest polyline between the centres of `start` and
+/// `goal` (cells) with cell-centre vertices and clear segments over the cells not
+/// `blocked`, as (vertices, length in cells), or None when there is none.
+#[pyfunction]
+pub fn anyangle_reference(
+    py: Python<'_>,
+    blocked: PyReadonlyArray2<'_, bool>,
+    start: (i64, i64),
+    goal: (i64, i64),
+) -> PyResult<Option<Polyline>> {
+    let g = grid_from(py, blocked, 1.0, (0.0, 0.0))?;
+    let start = cell(py, g.width(), g.height(), "start", start)?;
+    let goal = cell(py, g.width(), g.height(), "goal", goal)?;
+    let free: Vec<bool> = (0..g.len()).map(|k| !g.is_blocked(g.cell_of(k))).collect();
+    let (w, h) = (g.width(), g.height());
+    Ok(py.detach(|| core::search::anyangle::shortest(w, h, &free, start, goal)))
+}
