@@ -320,6 +320,11 @@ impl Dynamics {
     }
 }
 
+/// What a feature map learned during a run: (time s, R_rep, feature neurons) after every
+/// period in which the set changed, and (time s, neuron id, its cell or None) when a
+/// neuron appeared or went.
+type Learning = (Vec<(f64, f64, usize)>, Vec<(f64, usize, Option<(usize, usize)>)>);
+
 /// What a run produced (`flbbinn_core::sim::Outcome`), its wall-clock cost apart, and,
 /// with a feature map that learned, the set's story. `to_dict()` gives it all as the
 /// results file's raw form.
@@ -327,8 +332,7 @@ impl Dynamics {
 pub struct Outcome {
     outcome: core::sim::Outcome,
     timings: core::sim::Timings,
-    /// (time s, R_rep, feature neurons) and (time s, neuron id, cell or None).
-    learning: Option<(Vec<(f64, f64, usize)>, Vec<(f64, usize, Option<(usize, usize)>)>)>,
+    learning: Option<Learning>,
 }
 
 #[pymethods]
