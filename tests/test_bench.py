@@ -158,7 +158,9 @@ def test_bench_quick_one_row_per_run_and_a_killed_run_resumes(tmp_path):
     rows = con.execute("SELECT activity_total, optimal_total, assigned_by_activity, targets, success FROM assignments WHERE experiment_id = 1").fetchall()
     assert len(rows) == 4 and all(o > 0 and 0 <= n <= t for a, o, n, t, ok in rows)
     # every dijkstra8 path is optimal against the .scen files, every returned path valid
-    bad = con.execute("SELECT COUNT(*) FROM runs r JOIN planners p ON p.id = r.planner_id WHERE p.name = 'dijkstra8' AND ABS(r.ratio_optimal - 1) > 1e-6").fetchone()[0]
+    bad = con.execute(
+        "SELECT COUNT(*) FROM runs r JOIN planners p ON p.id = r.planner_id WHERE p.name = 'dijkstra8' AND ABS(r.ratio_optimal - 1) > 1e-6"
+    ).fetchone()[0]
     # every invalid path is pyastar2d's (it cuts corners by design)
     invalid = con.execute("SELECT p.name FROM runs r JOIN planners p ON p.id = r.planner_id WHERE r.failure = 'invalid'").fetchall()
     assert bad == 0 and {n for (n,) in invalid} <= {"pyastar2d"}

@@ -35,7 +35,10 @@ def write(tmp_path, text):
     [
         ("{moving_obstacles: [{from: [5, 5], to: [40, 5]}]}", r"dynamic\.moving_obstacles\[0\]\.to: \(40, 5\) is outside the 30x20 map"),
         ("{moving_obstacles: [{from: [5, 5], to: [9, 5], speed_mps: 0}]}", r"dynamic\.moving_obstacles\[0\]\.speed_mps: .*greater than 0"),
-        ("{sudden_obstacles: [{shapes: [{rect: [[5, 5], [6, 6]]}], at_s: 3, trigger_line: [[1, 1], [2, 2]]}]}", r"sudden_obstacles\[0\]: give exactly one of at_s, trigger_line, trigger_region"),
+        (
+            "{sudden_obstacles: [{shapes: [{rect: [[5, 5], [6, 6]]}], at_s: 3, trigger_line: [[1, 1], [2, 2]]}]}",
+            r"sudden_obstacles\[0\]: give exactly one of at_s, trigger_line, trigger_region",
+        ),
         ("{sudden_obstacles: [{shapes: [{rect: [[5, 5], [6, 6]]}]}]}", r"sudden_obstacles\[0\]: give exactly one of .*got none"),
         ("{sudden_obstacles: [{shapes: [{rect: [[50, 5], [60, 6]]}], at_s: 1}]}", r"sudden_obstacles\[0\]\.shapes\[0\]\.rect: .* lies outside the 30x20 map"),
         ("{doors: [{shapes: [{cells: [[5, 5]]}], toggles_s: [5, 3]}]}", r"doors\[0\]\.toggles_s: \[5\.0, 3\.0\] must be increasing"),
@@ -50,7 +53,9 @@ def test_bad_dynamic_obstacles_are_named_with_their_place(tmp_path, dynamic, mes
 
 def test_a_door_that_closes_makes_the_robot_wait_for_it_to_open(tmp_path):
     # a wall across the room with one door; closed from 0 to 20 s, then open
-    text = BASE + """obstacles:
+    text = (
+        BASE
+        + """obstacles:
   - rect: [[15, 1], [15, 8]]
   - rect: [[15, 12], [15, 20]]
 dynamic:
@@ -62,13 +67,14 @@ time: {max_time_s: 200}
 stall_timeout_s: 60
 parameters: {A: 10}
 """
+    )
     sc = load_scenario(write(tmp_path, text))
     doc = run(sc)
     assert doc["totals"]["success"], doc["events"]
     assert doc["totals"]["collisions"] == 0
     assert any(e["kind"] == "world" and e["detail"] == "door 0 opened" and abs(e["time_s"] - 20) < 0.11 for e in doc["events"])
     # nobody passes the door column while it is closed
-    for t, x, y in doc["robots"][0]["trajectory"]:
+    for t, x, _y in doc["robots"][0]["trajectory"]:
         if t < 20:
             assert x < 14.0
     assert doc["targets"][0]["time_s"] > 20 + 12

@@ -47,7 +47,11 @@ def test_reproduce_quick_writes_every_table_and_names_every_difference(tmp_path)
     assert all(v["collisions"] == 0 for v in t3.values())
     assert t3["-1.5"]["min_clearance_m"] <= min(t3["-0.5"]["min_clearance_m"], t3["-0.1"]["min_clearance_m"])
     # elsewhere, without --scenarios, it says where it looked, exit code 2, nothing written
-    bad = subprocess.run([sys.executable, "-m", "flbbinn.cli", "reproduce", "--quick", "--scenarios", str(tmp_path), "--out", str(tmp_path / "x")], capture_output=True, text=True)
+    bad = subprocess.run(
+        [sys.executable, "-m", "flbbinn.cli", "reproduce", "--quick", "--scenarios", str(tmp_path), "--out", str(tmp_path / "x")],
+        capture_output=True,
+        text=True,
+    )
     assert bad.returncode == 2 and "--scenarios DIR" in bad.stderr and not (tmp_path / "x" / "REPRODUCTION.md").exists()
     # every figure the report links exists
     for f in ["figures/parameters.png", "figures/random-ratios.png"] + [p for v in doc["figures"].values() if isinstance(v, list) for p in v]:

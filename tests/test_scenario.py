@@ -89,10 +89,14 @@ def test_malformed_yaml_names_the_line(tmp_path):
 
 def test_unreachable_target_is_reported_fast(tmp_path):
     # a target sealed inside a box of obstacles on a 400x400 map
-    text = BASE.replace("size: [70, 70]", "size: [400, 400]").replace(
-        "  - rect: [[10, 10], [20, 20]]",
-        "  - rect: [[100, 100], [120, 100]]\n  - rect: [[100, 120], [120, 120]]\n  - rect: [[100, 100], [100, 120]]\n  - rect: [[120, 100], [120, 120]]",
-    ).replace("- [60, 60]", "- [110, 110]")
+    text = (
+        BASE.replace("size: [70, 70]", "size: [400, 400]")
+        .replace(
+            "  - rect: [[10, 10], [20, 20]]",
+            "  - rect: [[100, 100], [120, 100]]\n  - rect: [[100, 120], [120, 120]]\n  - rect: [[100, 100], [100, 120]]\n  - rect: [[120, 100], [120, 120]]",
+        )
+        .replace("- [60, 60]", "- [110, 110]")
+    )
     t = time.perf_counter()
     with pytest.raises(ScenarioError, match=r"targets\[0\]: \(110, 110\) is unreachable"):
         load_scenario(write(tmp_path, text))
@@ -105,9 +109,12 @@ def test_map_too_large_is_refused_with_an_estimate(tmp_path):
 
 
 def test_map_sources(tmp_path):
-    rows = BASE.replace("map: {size: [70, 70]}", "map:\n  rows: ['.....', '.@@..', '.....']").replace(
-        "obstacles:\n  - rect: [[10, 10], [20, 20]]\n", ""
-    ).replace("[5, 5]", "[5, 3]").replace("[60, 60]", "[3, 1]")
+    rows = (
+        BASE.replace("map: {size: [70, 70]}", "map:\n  rows: ['.....', '.@@..', '.....']")
+        .replace("obstacles:\n  - rect: [[10, 10], [20, 20]]\n", "")
+        .replace("[5, 5]", "[5, 3]")
+        .replace("[60, 60]", "[3, 1]")
+    )
     sc = load_scenario(write(tmp_path, rows))
     assert sc.map.blocked[1, 1] and sc.map.blocked[1, 2] and not sc.map.blocked[0, 1]
     with pytest.raises(ScenarioError, match="map.file"):
@@ -117,9 +124,12 @@ def test_map_sources(tmp_path):
 
 
 def test_generator_is_seeded(tmp_path):
-    g = BASE.replace("map: {size: [70, 70]}", "map: {generator: {size: [70, 70], count: 25}}").replace(
-        "obstacles:\n  - rect: [[10, 10], [20, 20]]\n", ""
-    ).replace("[1, 1]", "[2, 2]").replace("[5, 5]", "[3, 2]")
+    g = (
+        BASE.replace("map: {size: [70, 70]}", "map: {generator: {size: [70, 70], count: 25}}")
+        .replace("obstacles:\n  - rect: [[10, 10], [20, 20]]\n", "")
+        .replace("[1, 1]", "[2, 2]")
+        .replace("[5, 5]", "[3, 2]")
+    )
     a = b = c = None
     try:
         a = load_scenario(write(tmp_path, g.replace("version: 1", "version: 1\nseed: 4"), "a.yaml")).map.blocked

@@ -8,36 +8,13 @@
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("flbbinn")
-except PackageNotFoundError:  # pragma: no cover
-    __version__ = "0.0.0"
-
 from . import errors
 from ._core import FeatureMap, Field
+from ._version import __version__
 from .errors import FlbbinnError
 from .maps import OccupancyMap, load_map, read_movingai, read_ros, read_scen, write_movingai, write_ros
 from .scenario import Scenario, load_scenario
-
-
-def run(scenario: Scenario, progress=None) -> dict:
-    """Runs a scenario and returns its results document (see ``flbbinn.results``)."""
-    return run_with_features(scenario, progress)[0]
-
-
-def run_with_features(scenario: Scenario, progress=None):
-    """Runs a scenario; returns (results document, learned FeatureMap or None)."""
-    from . import results, sim
-
-    fs = scenario.spec.features
-    fmap = sim.feature_map_for(scenario) if fs is not None and fs.enabled else None
-    raw = sim.simulate(scenario, progress, fmap)
-    feats = results.features_section(scenario, fmap, raw) if fmap is not None else None
-    q = sim.query(scenario, fmap) if fmap is not None and scenario.query_m is not None else None
-    return results.build(scenario, raw, feats, q), fmap
-
+from .sim import run, run_with_features
 
 __all__ = [
     "FeatureMap",
@@ -45,6 +22,7 @@ __all__ = [
     "FlbbinnError",
     "OccupancyMap",
     "Scenario",
+    "__version__",
     "errors",
     "load_map",
     "load_scenario",

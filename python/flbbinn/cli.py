@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 import sys
 import tempfile
@@ -12,7 +13,16 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from .errors import FlbbinnError
+from . import featuremap, plots, sim
+from . import reproduce as rep
+from . import results as res
+from .bench import db as bdb
+from .bench import report as brep
+from .bench import run as brun
+from .errors import FlbbinnError, PlanningError
+from .maps import load_map
+from .scenario import FeaturesSpec, load_scenario
+from .sim import run_with_features
 
 app = typer.Typer(
     help="flbbinn: bio-inspired neural network planning for multi-robot rescue (Li & Yang, IEEE TIE 2024).",
@@ -32,8 +42,6 @@ def _fail(e: Exception, code: int = 2) -> None:
 @app.command()
 def validate(scenario: Path = typer.Argument(..., help="Scenario YAML file to check.")) -> None:
     """Check a scenario file and report every problem with its place. Exit 0 when valid."""
-    from .scenario import load_scenario
-
     try:
         sc = load_scenario(scenario)
     except FlbbinnError as e:
@@ -50,37 +58,43 @@ def run(
     scenario: Path = typer.Argument(..., help="Scenario YAML file to run."),
     out_dir: Path = typer.Option(Path("out"), "--out", "-o", help="Directory for results.json and the figures."),
     figures: bool = typer.Option(True, help="Write the figures (trajectories, activity heat map and 3-D surface)."),
-    animate: bool = typer.Option(False, "--animate", help="Also write DIR/run.gif: robots, changing obstacles, the activity landscape and feature neurons over the run."),
+    animate: bool = typer.Option(
+        False, "--animate", help="Also write DIR/run.gif: robots, changing obstacles, the activity landscape and feature neurons over the run."
+    ),
     frames: int = typer.Option(80, "--frames", min=2, max=2000, help="Frames of the animation."),
 ) -> None:
     """Run a scenario: progress, a summary table, DIR/results.json and figures.
 
     Exit code 0 only when every target was rescued with no collision, 1 when the run
     completed without that, 2 on invalid input."""
-    from . import results as res
-    from . import sim
-    from .scenario import load_scenario
 
     try:
         sc = load_scenario(scenario)
     except FlbbinnError as e:
         _fail(e)
-    console.print(f"{sc.name}: {sc.map.width}x{sc.map.height} map, {len(sc.robots_m)} robots, {len(sc.targets_m)} targets; {sc.spec.time.describe()}", highlight=False)
-    with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"), TimeElapsedColumn(), console=console, transient=False) as bar:
+    console.print(
+        f"{sc.name}: {sc.map.width}x{sc.map.height} map, {len(sc.robots_m)} robots, {len(sc.targets_m)} targets; {sc.spec.time.describe()}", highlight=False
+    )
+    with Progress(
+        TextColumn("[progress.description]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.fields[info]}"),
+        TimeElapsedColumn(),
+        console=console,
+        transient=False,
+    ) as bar:
         task = bar.add_task("simulating", total=sc.spec.time.max_time_s, info="")
 
         def progress(t, tmax, rescued, total):
             bar.update(task, completed=t, info=f"t={t:6.1f} s  rescued {rescued}/{total}")
 
         try:
-            from . import run_with_features
-
             doc, fmap = run_with_features(sc, progress)
         except FlbbinnError as e:
             _fail(e)
         except KeyboardInterrupt:
             console.print("cancelled; nothing written", style="yellow")
-            raise typer.Exit(130)
+            raise typer.Exit(130) from None
         bar.update(task, completed=sc.spec.time.max_time_s)
     # everything goes to a scratch folder first, then moves in: no half-written output
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -88,8 +102,6 @@ def run(
     try:
         res.write(tmp / "results.json", doc)
         if figures:
-            from . import plots
-
             plots.trajectories(sc, doc, tmp / "trajectories.png")
             if fmap is not None:
                 plots.feature_neurons(sc, doc, fmap.landscape(), tmp / "features.png")
@@ -97,8 +109,6 @@ def run(
             plots.landscape_heatmap(sc, act, ln_pos, tmp / "landscape.png")
             plots.landscape_surface(sc, ln_pos, tmp / "landscape3d.png")
         if animate:
-            from . import plots
-
             with Progress(TextColumn("animating"), BarColumn(), TextColumn("{task.completed}/{task.total} frames"), console=console) as bar:
                 task = bar.add_task("a", total=frames)
                 plots.animate(sc, doc, tmp / "run.gif", frames=frames, progress=lambda k, n: bar.update(task, completed=k))
@@ -114,9 +124,6 @@ def run(
 def _learn_from(scenario: Path):
     """Loads a scenario (learning switched on if it was not) and runs it; returns the
     scenario and the feature map its robots learned."""
-    from . import run_with_features
-    from .scenario import FeaturesSpec, load_scenario
-
     sc = load_scenario(scenario)
     if sc.spec.features is None or not sc.spec.features.enabled:
         sc.spec = sc.spec.model_copy(update={"features": FeaturesSpec()})
@@ -132,7 +139,6 @@ def learn(
 ) -> None:
     """Run a scenario with feature learning and write the learned feature map (JSON,
     schema flbbinn/feature-map v1), which `flbbinn plan` and the API load back."""
-    from . import featuremap, sim
 
     try:
         sc, fmap = _learn_from(scenario)
@@ -153,9 +159,6 @@ def compare(
     """After learning, solve random queries by FLBBINN and by BINN; report success,
     path length and mission time for both (mean, median, spread), their ratios, and
     FLBBINN's plan length over the exact any-angle reference at the same clearance."""
-    import json as _json
-
-    from . import sim
 
     try:
         sc, fmap = _learn_from(scenario)
@@ -174,15 +177,21 @@ def compare(
     out.print(t)
     r = rep["ratio_flbbinn_over_binn"]
     if r["path_length"]["n"]:
-        out.print(f"FLBBINN / BINN: path length median {r['path_length']['median']:.3f}, mission time median {r['mission_time']['median']:.3f} (over {r['path_length']['n']} queries both solved)", highlight=False)
+        out.print(
+            f"FLBBINN / BINN: path length median {r['path_length']['median']:.3f}, mission time median {r['mission_time']['median']:.3f} (over {r['path_length']['n']} queries both solved)",
+            highlight=False,
+        )
     rr = rep["ratio_flbbinn_over_reference"]
     if rr["n"]:
-        out.print(f"FLBBINN plan / any-angle reference: median {rr['median']:.3f}, mean {rr['mean']:.3f}, max {rr['max']:.3f} (over {rr['n']} planned queries)", highlight=False)
+        out.print(
+            f"FLBBINN plan / any-angle reference: median {rr['median']:.3f}, mean {rr['mean']:.3f}, max {rr['max']:.3f} (over {rr['n']} planned queries)",
+            highlight=False,
+        )
     if rep["flbbinn_fallbacks_to_binn"]:
         out.print(f"FLBBINN fell back to BINN in {rep['flbbinn_fallbacks_to_binn']} of {queries} queries (no path through the feature graph)", highlight=False)
     out.print(f"clearance: FLBBINN {rep['clearance']['flbbinn']}; BINN {rep['clearance']['binn']}", highlight=False)
     if out_file:
-        out_file.write_text(_json.dumps(rep, indent=1) + "\n")
+        out_file.write_text(json.dumps(rep, indent=1) + "\n")
 
 
 @app.command()
@@ -196,11 +205,12 @@ def reproduce(
     scenario's figures) with the paper's numbers beside ours, into DIR/REPRODUCTION.md.
     Exit 0 when it ran (direction checks that went against the paper are listed there
     and printed), 2 on error."""
-    from . import reproduce as rep
 
     n = seeds if seeds is not None else (3 if quick else 20)
     total = 6 + 5 * n + 3
-    with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console) as bar:
+    with Progress(
+        TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console
+    ) as bar:
         task = bar.add_task("reproducing", total=total)
 
         def progress(label: str) -> None:
@@ -212,7 +222,7 @@ def reproduce(
             _fail(e)
         except KeyboardInterrupt:
             console.print("cancelled; nothing written", style="yellow")
-            raise typer.Exit(130)
+            raise typer.Exit(130) from None
     out.print(f"wrote {out_dir / 'REPRODUCTION.md'} ({doc['wall_time_s']:.0f} s)", highlight=False)
     for name, why in rep.against_paper(doc).items():
         out.print(f"against the paper's direction: {name}: {why}", highlight=False)
@@ -237,26 +247,37 @@ def bench(
     report one. Exit 0 when it ran, 2 on error."""
     if ctx.invoked_subcommand is not None:
         return
-    from .bench import run as brun
 
-    with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console) as bar:
+    with Progress(
+        TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console
+    ) as bar:
         task = bar.add_task("bench", total=None)
 
         def progress(done, total, label):
             bar.update(task, completed=done, total=total, description=f"bench {label}")
 
         try:
-            exp = brun.bench(db, maps, quick=quick, per_map=queries, budget_s=budget, seed=seed, planners=planner or None, progress=progress, note=lambda m: console.print(m, highlight=False, markup=False))
+            exp = brun.bench(
+                db,
+                maps,
+                quick=quick,
+                per_map=queries,
+                budget_s=budget,
+                seed=seed,
+                planners=planner or None,
+                progress=progress,
+                note=lambda m: console.print(m, highlight=False, markup=False),
+            )
         except FlbbinnError as e:
             _fail(e)
     out.print(f"experiment {exp} written to {db}; `flbbinn bench report {db} --out DIR` makes its report", highlight=False)
 
 
 @bench_app.command("export")
-def bench_export(db: Path = typer.Argument(..., help="Results database."), csv_dir: Path = typer.Option(..., "--csv", help="Folder for one CSV per table.")) -> None:
+def bench_export(
+    db: Path = typer.Argument(..., help="Results database."), csv_dir: Path = typer.Option(..., "--csv", help="Folder for one CSV per table.")
+) -> None:
     """Write every table of the results database as CSV."""
-    from .bench import db as bdb
-
     if not db.is_file():
         _fail(FlbbinnError(f"{db}: no such results database"))
     for f in bdb.export_csv(db, csv_dir):
@@ -270,7 +291,6 @@ def bench_report(
     experiment: int = typer.Option(None, "--experiment", help="Experiment id (default: the latest finished)."),
 ) -> None:
     """A markdown report with tables and plots of one experiment."""
-    from .bench import report as brep
 
     if not db.is_file():
         _fail(FlbbinnError(f"{db}: no such results database"))
@@ -296,21 +316,24 @@ def plan(
     goal: str = typer.Argument(..., help="Goal 'x,y' (world metres, or cells with --cells)."),
     feature_map: Path = typer.Option(None, "--feature-map", "-f", help="Feature map file from `flbbinn learn` (default: learn one first)."),
     json_out: bool = typer.Option(False, "--json", help='Print {"path": [[x, y], ...], "length_m": ...} only.'),
-    cells: bool = typer.Option(False, "--cells", help="START, GOAL and the path in the map file's own cells: (i, j) is the centre of cell (i, j); for MovingAI x = column, y = row from the top."),
+    cells: bool = typer.Option(
+        False,
+        "--cells",
+        help="START, GOAL and the path in the map file's own cells: (i, j) is the centre of cell (i, j); for MovingAI x = column, y = row from the top.",
+    ),
     radius_m: float = typer.Option(0.3, "--radius", help="Robot radius (m) when learning a feature map here."),
     unknown: str = typer.Option("obstacle", help="Unknown cells of a ROS map: obstacle or free."),
     seed: int = typer.Option(0, help="Seed of the random learning missions."),
     missions: int = typer.Option(8, help="Random BINN missions to learn from when no feature map is given."),
-    sigma: float = typer.Option(-0.5, help="Safety threshold sigma of the landscape when learning here: -0.5 keeps a one-cell ring around obstacles, -1.5 none (point robot)."),
-    corners: bool = typer.Option(False, "--corners", help="Plan also through the free space's convex corners (never longer than the 8-connected optimum; our addition)."),
+    sigma: float = typer.Option(
+        -0.5, help="Safety threshold sigma of the landscape when learning here: -0.5 keeps a one-cell ring around obstacles, -1.5 none (point robot)."
+    ),
+    corners: bool = typer.Option(
+        False, "--corners", help="Plan also through the free space's convex corners (never longer than the 8-connected optimum; our addition)."
+    ),
 ) -> None:
     """Plan a path with the feature matrix (Algorithm 3). Exit 0 with a path, 1 when no
     path exists, 2 on invalid input."""
-    import json as _json
-
-    from . import featuremap
-    from .errors import PlanningError
-    from .maps import load_map
 
     try:
         grid = load_map(map_file, unknown)  # type: ignore[arg-type]
@@ -342,7 +365,10 @@ def plan(
             # built now, so that a map whose corners do not fit is told at once
             fmap.prepare_planning()
             if not fmap.plans_use_corners():
-                console.print("the corners cannot be used here (a corner graph of over 2^26 edges, or the feature map's connect_nearest set): planning over the feature neurons alone", highlight=False)
+                console.print(
+                    "the corners cannot be used here (a corner graph of over 2^26 edges, or the feature map's connect_nearest set): planning over the feature neurons alone",
+                    highlight=False,
+                )
         try:
             info = fmap.plan_info(tuple(s), tuple(g))
             waypoints, via, length = info["waypoints"], info["via"], info["length"]
@@ -355,7 +381,7 @@ def plan(
     path = [from_cell(c) for c in waypoints]
     length_m = length * grid.resolution_m
     if json_out:
-        print(_json.dumps({"path": path, "length_m": length_m}))
+        print(json.dumps({"path": path, "length_m": length_m}))
     else:
         via_corners = f" and {info['corners']} corners" if fmap.plans_use_corners() else ""
         out.print(f"path of {len(path)} waypoints via {len(via)} feature neurons{via_corners}, {length_m:.2f} m: {path}", highlight=False)

@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from . import _core
+from ._io import atomic_write
 from .errors import FlbbinnError, MapError
-from .maps import OccupancyMap, _atomic_write
-from .sim import planning_blocked
+from .maps import OccupancyMap, planning_blocked
 
 SCHEMA = "flbbinn/feature-map"
 VERSION = 1
@@ -55,13 +55,11 @@ def save(path: str | os.PathLike, fmap, grid: OccupancyMap, radius_m: float, fie
         "robot_radius_m": radius_m,
         "landscape_parameters": field,
         "feature_parameters": features,
-        "feature_neurons": [
-            {"number": k + 1, "cell": [i, j], "position_m": list(grid.cell_center(i, j))} for k, (_, i, j) in enumerate(fmap.neurons)
-        ],
+        "feature_neurons": [{"number": k + 1, "cell": [i, j], "position_m": list(grid.cell_center(i, j))} for k, (_, i, j) in enumerate(fmap.neurons)],
         "feature_matrix_m": (fmap.matrix() * grid.resolution_m).tolist(),
         "representativeness": fmap.representativeness(),
     }
-    _atomic_write(path, lambda f: f.write((json.dumps(doc, indent=1) + "\n").encode()))
+    atomic_write(path, lambda f: f.write((json.dumps(doc, indent=1) + "\n").encode()))
     return path
 
 
@@ -110,7 +108,16 @@ def largest_region(blocked: np.ndarray, rng: np.random.Generator, tries: int = 8
 LEARNING_TOLERANCE = 1e-6
 
 
-def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: int = 0, field: dict | None = None, features: dict | None = None, progress=None, connect: bool = True):
+def learn_random(
+    grid: OccupancyMap,
+    radius_m: float,
+    missions: int = 4,
+    seed: int = 0,
+    field: dict | None = None,
+    features: dict | None = None,
+    progress=None,
+    connect: bool = True,
+):
     """Learns a feature map from `missions` seeded random plain-BINN missions: each puts
     two robots and four targets at random free cells of the largest free region. The
     missions run on converged fields (the steady state of each target's field), since
@@ -128,7 +135,9 @@ def learn_random(grid: OccupancyMap, radius_m: float, missions: int = 4, seed: i
     if len(free) == 0:
         raise MapError(f"{grid.source}: no free cell for a robot of radius {radius_m} m")
     cells = np.argwhere(largest_region(blocked, rng))
-    time = _core.TimeModel(control_period_s=0.1, steady=True, steady_tolerance=LEARNING_TOLERANCE, max_time_s=20.0 * (grid.width + grid.height) * grid.resolution_m)
+    time = _core.TimeModel(
+        control_period_s=0.1, steady=True, steady_tolerance=LEARNING_TOLERANCE, max_time_s=20.0 * (grid.width + grid.height) * grid.resolution_m
+    )
     config = _core.SimConfig(params=_core.FieldParams(a=10.0), time=time)
     for k in range(missions):
         pick = cells[rng.choice(len(cells), size=6, replace=False)]

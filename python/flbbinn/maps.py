@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -23,7 +22,8 @@ from typing import Literal
 import numpy as np
 import yaml
 
-from ._io import read_yaml
+from . import _core
+from ._io import atomic_write, read_yaml
 from .errors import MapFormatError
 
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1
@@ -53,7 +53,7 @@ class OccupancyMap:
         if self.unknown not in ("obstacle", "free"):
             raise MapFormatError(f"{self.source}: unknown={self.unknown!r} must be 'obstacle' or 'free'")
 
-    def cropped(self, x0: int, y0: int, width: int, height: int) -> "OccupancyMap":
+    def cropped(self, x0: int, y0: int, width: int, height: int) -> OccupancyMap:
         """The window of `width` x `height` cells whose lower-left cell is (x0, y0), in the
         same world frame (the origin moves with the window)."""
         if x0 < 0 or y0 < 0 or width < 1 or height < 1 or x0 + width > self.width or y0 + height > self.height:
@@ -124,7 +124,7 @@ def read_ros(path: str | os.PathLike, unknown: UnknownPolicy = "obstacle") -> Oc
     text, doc, _ = read_yaml(path, MapFormatError)
     if not isinstance(doc, dict):
         raise MapFormatError(f"{path}: a map_server yaml must be a mapping with image, resolution, origin")
-    lines = {k: n + 1 for n, l in enumerate(text.splitlines()) for k in [l.split(":", 1)[0].strip()] if ":" in l}
+    lines = {k: n + 1 for n, row in enumerate(text.splitlines()) for k in [row.split(":", 1)[0].strip()] if ":" in row}
 
     def req(key):
         if key not in doc:
@@ -224,22 +224,9 @@ def write_ros(m: OccupancyMap, yaml_path: str | os.PathLike, image_name: str | N
         "free_thresh": 0.196,
     }
     img_path = yaml_path.parent / image_name
-    _atomic_write(img_path, lambda f: Image.fromarray(pix[::-1]).save(f, format="PPM"))
-    _atomic_write(yaml_path, lambda f: f.write(yaml.safe_dump(doc, sort_keys=False).encode()))
+    atomic_write(img_path, lambda f: Image.fromarray(pix[::-1]).save(f, format="PPM"))
+    atomic_write(yaml_path, lambda f: f.write(yaml.safe_dump(doc, sort_keys=False).encode()))
     return yaml_path
-
-
-def _atomic_write(path: Path, writer) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            writer(f)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 # ---------------------------------------------------------------- MovingAI
@@ -293,7 +280,7 @@ def write_movingai(m: OccupancyMap, path: str | os.PathLike) -> Path:
     path = Path(path)
     rows = ["".join("@" if b else "." for b in row) for row in m.blocked[::-1]]
     text = f"type octile\nheight {m.height}\nwidth {m.width}\nmap\n" + "\n".join(rows) + "\n"
-    _atomic_write(path, lambda f: f.write(text.encode()))
+    atomic_write(path, lambda f: f.write(text.encode()))
     return path
 
 
@@ -345,3 +332,12 @@ def load_map(path: str | os.PathLike, unknown: UnknownPolicy = "obstacle") -> Oc
     if suffix == ".map":
         return read_movingai(path)
     raise MapFormatError(f"{path}: unknown map format {suffix or '(no extension)'!r}; expected .yaml (ROS map_server) or .map (MovingAI)")
+
+
+# ---------------------------------------------------------------- the planning grid
+
+
+def planning_blocked(grid: OccupancyMap, radius_m: float) -> np.ndarray:
+    """The grid the planner and the field see: obstacles inflated by the robot radius
+    (the core's one inflation rule)."""
+    return _core.inflate(np.ascontiguousarray(grid.blocked), grid.resolution_m, float(radius_m))

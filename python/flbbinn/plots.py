@@ -8,7 +8,10 @@ from pathlib import Path
 import numpy as np
 from matplotlib.patches import Circle
 
+from . import _core
+from .maps import planning_blocked
 from .scenario import Scenario
+from .sim import world_at
 
 ROBOT_COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown", "tab:pink", "tab:cyan"]
 
@@ -36,8 +39,6 @@ def _draw_map(ax, scenario: Scenario, results: dict | None = None, t: float | No
         interpolation="nearest",
     )
     if scenario.dynamics is not None and results is not None:
-        from .sim import world_at
-
         when = results["totals"]["end_time_s"] if t is None else t
         dyn = world_at(scenario, when, results["events"]) & ~m.blocked
         ax.imshow(np.ma.masked_where(~dyn, dyn), origin="lower", extent=m.extent_m(), cmap="Oranges", vmin=0, vmax=1.3, interpolation="nearest")
@@ -170,8 +171,7 @@ def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, pa
         ax.plot(*q["target_m"], "*", ms=14, color="gold", mec="k")
         ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
     ax.set_title(
-        f"{scenario.name}: {len(pos)} feature neurons, R_rep = {feats['final_representativeness']:.3f} "
-        "(shaded: the safety ring, activity < 0)",
+        f"{scenario.name}: {len(pos)} feature neurons, R_rep = {feats['final_representativeness']:.3f} (shaded: the safety ring, activity < 0)",
         fontsize=9,
     )
     fig.tight_layout()
@@ -187,9 +187,6 @@ def animate(scenario: Scenario, results: dict, path: Path, frames: int = 80, fps
     appear and go. `frames` evenly spaced instants from the start to the end."""
     plt = _mpl()
     from matplotlib.animation import PillowWriter
-
-    from . import _core
-    from .sim import planning_blocked, world_at
 
     m = scenario.map
     end = max(results["totals"]["end_time_s"], 1e-9)

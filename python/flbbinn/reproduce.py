@@ -30,14 +30,17 @@ import math
 import shutil
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
-from . import __version__, _core, plots, results, sim
+from . import _core, plots, results, sim
 from ._io import read_yaml
+from ._version import __version__
 from .errors import FlbbinnError, ScenarioError
+from .featuremap import largest_region
+from .maps import planning_blocked
 from .scenario import Scenario, build_scenario, world_of
 
 SCHEMA = "flbbinn/reproduction"
@@ -83,9 +86,7 @@ def _load_data(path: Path) -> dict:
 
 def run_one(sc: Scenario) -> tuple[dict, object]:
     """The mission with learning and the query, FLBBINN and BINN."""
-    from . import run_with_features
-
-    return run_with_features(sc)
+    return sim.run_with_features(sc)
 
 
 def _reference(sc: Scenario, fmap, doc: dict) -> float | None:
@@ -134,8 +135,6 @@ def summary_row(sc: Scenario, doc: dict, fmap) -> dict:
 def _free_choices(sc: Scenario, fmap, rng: np.random.Generator, n: int, spacing: float = 3.0) -> list[tuple[int, int]]:
     """`n` cells at FLBBINN's clearance, in the largest such region, clear of every
     changing obstacle (and one cell around it) at any time, `spacing` cells apart."""
-    from .featuremap import largest_region
-
     m = sc.map
     land = fmap.landscape()
     ok = largest_region(np.ascontiguousarray(land < 0), rng) & (land >= 0)
@@ -181,8 +180,6 @@ def random_variant(path: Path, seed: int) -> Scenario:
     free cells and, where its static obstacles are rectangles on a map of its own size
     (the convex blocks of static, moving and sudden), each block moved by up to two
     cells. The house keeps its walls (moving them would close or open its doors)."""
-    from .sim import feature_map_for
-
     data = _load_data(path)
     rng = np.random.default_rng(seed)
     data = copy.deepcopy(data)
@@ -200,7 +197,7 @@ def random_variant(path: Path, seed: int) -> Scenario:
                 ob["rect"] = [[x0 + dx, y0 + dy], [x1 + dx, y1 + dy]]
     # the map and its landscape first (the old positions may now be blocked)
     base = world_of(data, path)
-    fmap = feature_map_for(base)
+    fmap = sim.feature_map_for(base)
     n_r, n_t = len(data["robots"]), len(data["targets"])
     cells = _free_choices(base, fmap, rng, n_r + n_t + 2)
     for r, c in zip(data["robots"], cells[:n_r]):
@@ -250,8 +247,6 @@ def sigma_study(path: Path, sigmas: list[float], queries: int, seed: int, progre
     """For each sigma: learn on the real map with the safety landscape at that sigma,
     then the same `queries` random start-goal pairs (free at the strictest clearance, so
     every sigma gets the same ones), each run by one robot following the feature matrix."""
-    from . import run_with_features
-
     base = build_scenario(_load_data(path), path)
     rng = np.random.default_rng(seed)
     strict = _with_sigma(path, max(sigmas))
@@ -272,7 +267,7 @@ def sigma_study(path: Path, sigmas: list[float], queries: int, seed: int, progre
     out: dict = {"queries": queries, "seed": seed, "pairs": [[list(a), list(b)] for a, b in pairs], "sigma": {}}
     for s_ in sigmas:
         sc = _with_sigma(path, s_)
-        _, fmap = run_with_features(sc)
+        _, fmap = sim.run_with_features(sc)
         runs = []
         for a, b in pairs:
             r = sim._single(sc, base.map.cell_center(*a), base.map.cell_center(*b), fmap)
@@ -310,7 +305,7 @@ def parameter_figure(path: Path, out: Path) -> dict:
     m = sc.map
     fig, axes = plt.subplots(2, 2, figsize=(10, 9.4))
     info = {}
-    blocked = sim.planning_blocked(m, max(r.radius_m for r in sc.spec.robots))
+    blocked = planning_blocked(m, max(r.radius_m for r in sc.spec.robots))
     for ax, (a, mu) in zip(axes.flat, PARAMETER_SETS):
         params = {**sc.spec.parameters.model_dump(), "A": a, "mu": mu}
         f = _core.Field(blocked, params)
@@ -347,7 +342,15 @@ def ratio_figure(tables: dict, out: Path) -> None:
     names = [n for n in TABLE1 if n in tables]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for ax, key, label in zip(axes, ("time_ratio_flbbinn_over_binn", "path_ratio_flbbinn_over_binn"), ("time", "path length")):
-        data = [[r["flbbinn"]["mission_time_s" if key.startswith("time") else "path_length_m"] / r["binn"]["mission_time_s" if key.startswith("time") else "path_length_m"] for r in tables[n]["runs"] if r["binn"]["success"] and r["flbbinn"]["success"]] for n in names]
+        data = [
+            [
+                r["flbbinn"]["mission_time_s" if key.startswith("time") else "path_length_m"]
+                / r["binn"]["mission_time_s" if key.startswith("time") else "path_length_m"]
+                for r in tables[n]["runs"]
+                if r["binn"]["success"] and r["flbbinn"]["success"]
+            ]
+            for n in names
+        ]
         ax.boxplot([d if d else [np.nan] for d in data], tick_labels=names, showmeans=True)
         ax.axhline(1.0, color="k", lw=0.8, ls=":")
         ax.set_ylabel(f"FLBBINN / BINN {label}")
@@ -439,11 +442,17 @@ def against_paper(doc: dict) -> dict[str, str]:
             if not c["shorter_path"]:
                 parts.append(f"Its query path is longer ({f['path_length_m']:.1f} m against {b['path_length_m']:.1f} m): " + _why_longer(r))
             if not c["lower_time"]:
-                parts.append(f"Its query takes longer ({f['mission_time_s']:.1f} s against {b['mission_time_s']:.1f} s): the longer path costs more than BINN's wait for activity ({b['mission_time_s'] - b['path_length_m']:.1f} s).")
+                parts.append(
+                    f"Its query takes longer ({f['mission_time_s']:.1f} s against {b['mission_time_s']:.1f} s): the longer path costs more than BINN's wait for activity ({b['mission_time_s'] - b['path_length_m']:.1f} s)."
+                )
         if c.get("lower_mean_time_random") is False:
             t = doc["table1_random"][name]
             ft, bt = t["flbbinn"]["mission_time_s"], t["binn"]["mission_time_s"]
-            worse = [x["seed"] for x in t["runs"] if x["binn"]["success"] and x["flbbinn"]["success"] and x["flbbinn"]["mission_time_s"] > x["binn"]["mission_time_s"]]
+            worse = [
+                x["seed"]
+                for x in t["runs"]
+                if x["binn"]["success"] and x["flbbinn"]["success"] and x["flbbinn"]["mission_time_s"] > x["binn"]["mission_time_s"]
+            ]
             fb = [x["seed"] for x in t["runs"] if x["flbbinn"]["fallback"]]
             parts.append(
                 f"Over the random variants its mean time is not lower ({_ms(ft)} s against {_ms(bt)} s): FLBBINN was slower "
@@ -486,7 +495,9 @@ def _why_longer(row: dict) -> str:
             "each method met the changing obstacles at different places and times"
         )
     if not parts or (ref and plan and plan <= 1.05 * ref):
-        parts.append("FLBBINN keeps out of the safety ring (beta = 1, sigma = -0.5, one cell beside every obstacle) while plain BINN (beta = 0) may pass right beside the obstacles")
+        parts.append(
+            "FLBBINN keeps out of the safety ring (beta = 1, sigma = -0.5, one cell beside every obstacle) while plain BINN (beta = 0) may pass right beside the obstacles"
+        )
     return "; ".join(parts) + "."
 
 
@@ -495,21 +506,27 @@ def markdown(doc: dict) -> str:
     a = L.append
     a("# Reproduction of Li & Yang, IEEE TIE 2024, by flbbinn")
     a("")
-    a(f"flbbinn {doc['flbbinn_version']}, {'quick run (' + str(len(doc['seeds'])) + ' seeds)' if doc['quick'] else 'full run (' + str(len(doc['seeds'])) + ' seeds)'}, "
-      f"{doc['wall_time_s']:.0f} s on this machine. Every number below is in `reproduction.json` (schema "
-      f"`{SCHEMA}` v{VERSION}); each scenario's full results.json is written to `runs/` beside this file (the copy in the repository, docs/reproduction, leaves them out).")
+    a(
+        f"flbbinn {doc['flbbinn_version']}, {'quick run (' + str(len(doc['seeds'])) + ' seeds)' if doc['quick'] else 'full run (' + str(len(doc['seeds'])) + ' seeds)'}, "
+        f"{doc['wall_time_s']:.0f} s on this machine. Every number below is in `reproduction.json` (schema "
+        f"`{SCHEMA}` v{VERSION}); each scenario's full results.json is written to `runs/` beside this file (the copy in the repository, docs/reproduction, leaves them out)."
+    )
     a("")
-    a("How we read the paper (SPEC.md and docs/design.md): the obstacle layouts are ours (the paper's figures are missing; "
-      "each scenario file describes its layout). A scenario's two robots rescue its targets with plain BINN while the feature "
-      "set is learned; then its query (a new robot, a new target) is run by one robot from rest, once following the feature "
-      "matrix (FLBBINN) and once climbing the BINN field, in the simulator with the same time model (field updates at 20 per "
-      "second, control period 0.1 s, speed 1 m/s), the scenario's changing obstacles changing again on the same schedule. "
-      "BINN's time includes waiting for activity to reach the robot; FLBBINN plans at once. The paper's numbers come from its "
-      "own layouts, so the lengths differ; the comparison is about direction.")
+    a(
+        "How we read the paper (SPEC.md and docs/design.md): the obstacle layouts are ours (the paper's figures are missing; "
+        "each scenario file describes its layout). A scenario's two robots rescue its targets with plain BINN while the feature "
+        "set is learned; then its query (a new robot, a new target) is run by one robot from rest, once following the feature "
+        "matrix (FLBBINN) and once climbing the BINN field, in the simulator with the same time model (field updates at 20 per "
+        "second, control period 0.1 s, speed 1 m/s), the scenario's changing obstacles changing again on the same schedule. "
+        "BINN's time includes waiting for activity to reach the robot; FLBBINN plans at once. The paper's numbers come from its "
+        "own layouts, so the lengths differ; the comparison is about direction."
+    )
     a("")
     a("## Table I: the five scenarios, BINN against FLBBINN (the query)")
     a("")
-    a("| scenario | BINN neurons / path m / time s | FLBBINN neurons / path m / time s | paper BINN | paper FLBBINN | any-angle ref. m | cells searched | FLBBINN notes |")
+    a(
+        "| scenario | BINN neurons / path m / time s | FLBBINN neurons / path m / time s | paper BINN | paper FLBBINN | any-angle ref. m | cells searched | FLBBINN notes |"
+    )
     a("| --- | --- | --- | --- | --- | --- | --- | --- |")
     rows = list(doc["table1"].items())
     for name, r in rows:
@@ -519,16 +536,20 @@ def markdown(doc: dict) -> str:
         if f["fallback"]:
             note.append("fell back to BINN part of the way")
         note.append(f"{f['replans']} plan(s), R_rep {f['r_rep']:.2f}")
-        a(f"| {name} | {b['neurons']} / {_fmt(b['path_length_m'])} / {_fmt(b['mission_time_s'])} | "
-          f"{f['feature_neurons']} / {_fmt(f['path_length_m'])} / {_fmt(f['mission_time_s'])} | "
-          f"{p['binn'][0]} / {p['binn'][1]} / {p['binn'][2]} | {p['flbbinn'][0]} / {p['flbbinn'][1]} / {p['flbbinn'][2]} | "
-          f"{_fmt(r.get('reference_m'))} | {f['searched_cells']} | {'; '.join(note)} |")
+        a(
+            f"| {name} | {b['neurons']} / {_fmt(b['path_length_m'])} / {_fmt(b['mission_time_s'])} | "
+            f"{f['feature_neurons']} / {_fmt(f['path_length_m'])} / {_fmt(f['mission_time_s'])} | "
+            f"{p['binn'][0]} / {p['binn'][1]} / {p['binn'][2]} | {p['flbbinn'][0]} / {p['flbbinn'][1]} / {p['flbbinn'][2]} | "
+            f"{_fmt(r.get('reference_m'))} | {f['searched_cells']} | {'; '.join(note)} |"
+        )
     a("")
-    a("Neurons as the paper counts them (SPEC section 5): FLBBINN's are its feature neurons |N_F|, BINN's every cell of one "
-      "field. *Cells searched*: grid cells a local join of the first plan looked at (our addition, docs/design.md: an end "
-      "that sees no feature neuron, or ends close together whose graph plan bends far from the straight line, are joined by "
-      "the shortest way through the box around them); 0 means the plan used the feature graph alone. The any-angle "
-      "reference is the exact shortest path at FLBBINN's clearance in the world as the run ended.")
+    a(
+        "Neurons as the paper counts them (SPEC section 5): FLBBINN's are its feature neurons |N_F|, BINN's every cell of one "
+        "field. *Cells searched*: grid cells a local join of the first plan looked at (our addition, docs/design.md: an end "
+        "that sees no feature neuron, or ends close together whose graph plan bends far from the straight line, are joined by "
+        "the shortest way through the box around them); 0 means the plan used the feature graph alone. The any-angle "
+        "reference is the exact shortest path at FLBBINN's clearance in the world as the run ended."
+    )
     a("")
     a("### The differences, scenario by scenario")
     a("")
@@ -537,17 +558,23 @@ def markdown(doc: dict) -> str:
     a("")
     a(f"## Table I over random positions ({len(doc['seeds'])} seeds a scenario: mean ± std over the runs that succeeded)")
     a("")
-    a("Robots, targets and the query's ends at random free cells; on the maps of convex blocks (static, moving, sudden) every "
-      "block moved by up to two cells; the house keeps its walls.")
+    a(
+        "Robots, targets and the query's ends at random free cells; on the maps of convex blocks (static, moving, sudden) every "
+        "block moved by up to two cells; the house keeps its walls."
+    )
     a("")
-    a("| scenario | BINN success | BINN path m | BINN time s | FLBBINN success | FLBBINN neurons | FLBBINN path m | FLBBINN time s | time ratio F/B | fallbacks | collisions B / F |")
+    a(
+        "| scenario | BINN success | BINN path m | BINN time s | FLBBINN success | FLBBINN neurons | FLBBINN path m | FLBBINN time s | time ratio F/B | fallbacks | collisions B / F |"
+    )
     a("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for name, t in doc["table1_random"].items():
         n = len(t["seeds"])
         b, f = t["binn"], t["flbbinn"]
-        a(f"| {name} | {b['success']}/{n} | {_ms(b['path_length_m'])} | {_ms(b['mission_time_s'])} | {f['success']}/{n} | "
-          f"{_ms(f['neurons'])} | {_ms(f['path_length_m'])} | {_ms(f['mission_time_s'])} | {_ms(t['time_ratio_flbbinn_over_binn'], 2)} | "
-          f"{f['fallbacks']} | {b['collisions']} / {f['collisions']} |")
+        a(
+            f"| {name} | {b['success']}/{n} | {_ms(b['path_length_m'])} | {_ms(b['mission_time_s'])} | {f['success']}/{n} | "
+            f"{_ms(f['neurons'])} | {_ms(f['path_length_m'])} | {_ms(f['mission_time_s'])} | {_ms(t['time_ratio_flbbinn_over_binn'], 2)} | "
+            f"{f['fallbacks']} | {b['collisions']} / {f['collisions']} |"
+        )
     a("")
     a("![FLBBINN over BINN per query, random variants](figures/random-ratios.png)")
     a("")
@@ -555,13 +582,19 @@ def markdown(doc: dict) -> str:
     p = PAPER["real-map"]
     a("## Table II: the real map")
     a("")
-    a("The Willow Garage office map (0.1 m cells) cropped to 324 x 103 cells (33,372 neurons, the paper's count), three robots, "
-      "six targets, then a query across the map.")
+    a(
+        "The Willow Garage office map (0.1 m cells) cropped to 324 x 103 cells (33,372 neurons, the paper's count), three robots, "
+        "six targets, then a query across the map."
+    )
     a("")
     a("| method | neurons | path m | time s | paper neurons / path m / time s |")
     a("| --- | --- | --- | --- | --- |")
-    a(f"| BINN | {r['binn']['neurons']} | {_fmt(r['binn']['path_length_m'])} | {_fmt(r['binn']['mission_time_s'])} | {p['binn'][0]} / {p['binn'][1]} / {p['binn'][2]} |")
-    a(f"| FLBBINN | {r['flbbinn']['feature_neurons']} | {_fmt(r['flbbinn']['path_length_m'])} | {_fmt(r['flbbinn']['mission_time_s'])} | {p['flbbinn'][0]} / {p['flbbinn'][1]} / {p['flbbinn'][2]} |")
+    a(
+        f"| BINN | {r['binn']['neurons']} | {_fmt(r['binn']['path_length_m'])} | {_fmt(r['binn']['mission_time_s'])} | {p['binn'][0]} / {p['binn'][1]} / {p['binn'][2]} |"
+    )
+    a(
+        f"| FLBBINN | {r['flbbinn']['feature_neurons']} | {_fmt(r['flbbinn']['path_length_m'])} | {_fmt(r['flbbinn']['mission_time_s'])} | {p['flbbinn'][0]} / {p['flbbinn'][1]} / {p['flbbinn'][2]} |"
+    )
     a("")
     a(_difference("real-map", r, doc["checks"]["real-map"]))
     a("")
@@ -571,21 +604,27 @@ def markdown(doc: dict) -> str:
     a("| sigma | feature neurons | success | travel distance m (mean ± std) | min clearance m | collisions | fallbacks | paper distance m |")
     a("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for s_, v in t3["sigma"].items():
-        a(f"| {s_} | {v['feature_neurons']} | {v['success']}/{t3['queries']} | {_ms(v['path_length_m'], 2)} | {_fmt(v['min_clearance_m'], 3)} | "
-          f"{v['collisions']} | {v['fallbacks']} | {PAPER_SIGMA[float(s_)]} |")
+        a(
+            f"| {s_} | {v['feature_neurons']} | {v['success']}/{t3['queries']} | {_ms(v['path_length_m'], 2)} | {_fmt(v['min_clearance_m'], 3)} | "
+            f"{v['collisions']} | {v['fallbacks']} | {PAPER_SIGMA[float(s_)]} |"
+        )
     a("")
-    a("Clearance is measured by the simulator's collision checker from the robot's 0.3 m footprint to the nearest obstacle "
-      "cell of the map. sigma sets the width of FLBBINN's safety ring (SPEC section 4): none at -1.5, one cell at -0.5, two "
-      "cells at -0.1. On this map a cell is 0.1 m, so the rings are 0 to 0.2 m wide and change the paths far less than the "
-      "paper's (its sigma = -0.1 path is 28 % longer than at -0.5); the direction, longer paths and more clearance as sigma "
-      "rises, is what to compare.")
+    a(
+        "Clearance is measured by the simulator's collision checker from the robot's 0.3 m footprint to the nearest obstacle "
+        "cell of the map. sigma sets the width of FLBBINN's safety ring (SPEC section 4): none at -1.5, one cell at -0.5, two "
+        "cells at -0.1. On this map a cell is 0.1 m, so the rings are 0 to 0.2 m wide and change the paths far less than the "
+        "paper's (its sigma = -0.1 path is 28 % longer than at -0.5); the direction, longer paths and more clearance as sigma "
+        "rises, is what to compare."
+    )
     a("")
     a("## The parameter figure")
     a("")
     a("![activity landscapes for (A, mu)](figures/parameters.png)")
     a("")
-    a("Larger A makes activity fall faster with distance from a target (steeper cones, deeper valleys); larger mu spreads it "
-      "further. At A = 10, mu = 5 the lateral gain exceeds A and free space settles on a plateau (SPEC section 1).")
+    a(
+        "Larger A makes activity fall faster with distance from a target (steeper cones, deeper valleys); larger mu spreads it "
+        "further. At A = 10, mu = 5 the lateral gain exceeds A and free space settles on a plateau (SPEC section 1)."
+    )
     a("")
     a("## Figures of every scenario")
     a("")
@@ -620,10 +659,12 @@ def _difference(name: str, r: dict, check: dict) -> str:
     if not (f["success"] and b["success"]):
         who = [k.upper() for k, v in (("binn", b), ("flbbinn", f)) if not v["success"]]
         return f"- **{name}**: {' and '.join(who)} did not reach the query target within the time limit."
-    s = (f"- **{name}**: FLBBINN plans with {f['feature_neurons']} feature neurons against BINN's {b['neurons']} "
-         f"(paper {p['flbbinn'][0]} against {p['binn'][0]}); its time is {f['mission_time_s']:.1f} s against "
-         f"{b['mission_time_s']:.1f} s ({f['mission_time_s'] / b['mission_time_s']:.2f} of BINN's; paper "
-         f"{p['flbbinn'][2] / p['binn'][2]:.2f}). ")
+    s = (
+        f"- **{name}**: FLBBINN plans with {f['feature_neurons']} feature neurons against BINN's {b['neurons']} "
+        f"(paper {p['flbbinn'][0]} against {p['binn'][0]}); its time is {f['mission_time_s']:.1f} s against "
+        f"{b['mission_time_s']:.1f} s ({f['mission_time_s'] / b['mission_time_s']:.2f} of BINN's; paper "
+        f"{p['flbbinn'][2] / p['binn'][2]:.2f}). "
+    )
     if b["mission_time_s"] - b["path_length_m"] > 1.0:
         s += f"BINN stood {b['mission_time_s'] - b['path_length_m']:.1f} s while activity spread to its robot. "
     if check["shorter_path"]:

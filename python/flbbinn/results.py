@@ -23,10 +23,11 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 
-from . import __version__
+from ._io import atomic_write
+from ._version import __version__
+from .errors import FlbbinnError
 from .scenario import Scenario
 
 SCHEMA = "flbbinn/results"
@@ -123,29 +124,13 @@ def build(scenario: Scenario, out: dict, features: dict | None = None, query: di
 
 def write(path: str | os.PathLike, results: dict) -> Path:
     """Writes results.json whole or not at all."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".results.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(results, f, indent=1, allow_nan=False)
-            f.write("\n")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; results are for sharing
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    text = json.dumps(results, indent=1, allow_nan=False) + "\n"
+    return atomic_write(path, lambda f: f.write(text.encode()))
 
 
 def read(path: str | os.PathLike) -> dict:
     with open(path) as f:
         doc = json.load(f)
     if doc.get("schema") != SCHEMA or doc.get("version") != VERSION:
-        from .errors import FlbbinnError
-
         raise FlbbinnError(f"{path}: not a {SCHEMA} v{VERSION} file")
     return doc

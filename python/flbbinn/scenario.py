@@ -19,7 +19,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import yaml
@@ -28,7 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from . import _core
 from ._io import read_yaml
 from .errors import MapError, MapTooLargeError, ParameterError, ScenarioError
-from .maps import OCCUPIED, OccupancyMap, load_map
+from .maps import OCCUPIED, OccupancyMap, load_map, planning_blocked
 
 SCHEMA = "flbbinn/scenario"
 VERSION = 1
@@ -98,7 +98,7 @@ class CellsObstacle(_Strict):
     cells: list[Point]
 
 
-Obstacle = Union[RectObstacle, PolygonObstacle, CellsObstacle]
+Obstacle = RectObstacle | PolygonObstacle | CellsObstacle
 
 
 # The numbers of robots, parameters and time are typed here and checked by the core
@@ -305,7 +305,9 @@ class CoreRun:
 class Scenario:
     """A validated scenario: the spec, the built map and every position in world metres."""
 
-    def __init__(self, spec: ScenarioSpec, grid: OccupancyMap, robots_m, targets_m, path: Path | None, query_m=None, dynamics=None, core: CoreRun | None = None):
+    def __init__(
+        self, spec: ScenarioSpec, grid: OccupancyMap, robots_m, targets_m, path: Path | None, query_m=None, dynamics=None, core: CoreRun | None = None
+    ):
         self.spec = spec
         #: the scenario in the core's types (`simulate`'s arguments)
         self.core = core
@@ -654,7 +656,11 @@ def _core_run(spec: ScenarioSpec, robots_m, dynamics: dict | None, probs: _Probl
         return None
     params = _checked(probs, ("parameters",), spec.parameters.to_core)
     time = _checked(probs, ("time",), spec.time.to_core)
-    config = _checked(probs, ("time",), lambda: _core.SimConfig(params=params, time=time, stall_timeout_s=spec.stall_timeout_s, robot_margin_m=spec.robot_margin_m)) if params and time else None
+    config = (
+        _checked(probs, ("time",), lambda: _core.SimConfig(params=params, time=time, stall_timeout_s=spec.stall_timeout_s, robot_margin_m=spec.robot_margin_m))
+        if params and time
+        else None
+    )
     robots = [
         _checked(probs, ("robots", i), lambda r=r, p=p: _core.Robot(tuple(p), speed_mps=r.speed_mps, radius_m=r.radius_m, fail_at_s=r.fail_at_s))
         for i, (r, p) in enumerate(zip(spec.robots, robots_m))
@@ -714,8 +720,6 @@ def _check_reachable(spec, grid: OccupancyMap, robots_m, targets_m, probs: _Prob
     """A target no robot can reach is reported at load time, never waited for."""
     if not targets_m:
         return
-    from .sim import planning_blocked
-
     blocked = planning_blocked(grid, max(r.radius_m for r in spec.robots))
     starts = [grid.world_to_cell(*p) for p in robots_m]
     dist = _core.grid_distances(blocked, [tuple(s) for s in starts])

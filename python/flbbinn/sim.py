@@ -3,20 +3,31 @@
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
-from . import _core
-from .maps import OccupancyMap
+from . import _core, results
+from .errors import PlanningError
+from .maps import planning_blocked
 from .scenario import Scenario
 
 Progress = Callable[[float, float, int, int], object]
 
 
-def planning_blocked(grid: OccupancyMap, radius_m: float) -> np.ndarray:
-    """The grid the planner and the field see: obstacles inflated by the robot radius."""
-    return _core.inflate(np.ascontiguousarray(grid.blocked), grid.resolution_m, float(radius_m))
+def run(scenario: Scenario, progress: Progress | None = None) -> dict:
+    """Runs a scenario and returns its results document (see ``flbbinn.results``)."""
+    return run_with_features(scenario, progress)[0]
+
+
+def run_with_features(scenario: Scenario, progress: Progress | None = None) -> tuple[dict, _core.FeatureMap | None]:
+    """Runs a scenario; returns (results document, learned FeatureMap or None)."""
+    fs = scenario.spec.features
+    fmap = feature_map_for(scenario) if fs is not None and fs.enabled else None
+    raw = simulate(scenario, progress, fmap)
+    feats = results.features_section(scenario, fmap, raw) if fmap is not None else None
+    q = query(scenario, fmap) if fmap is not None and scenario.query_m is not None else None
+    return results.build(scenario, raw, feats, q), fmap
 
 
 def landscape_parameters(scenario: Scenario) -> dict:
@@ -30,7 +41,14 @@ def landscape_parameters(scenario: Scenario) -> dict:
 
 def feature_parameters(scenario: Scenario) -> dict:
     fs = scenario.spec.features
-    return {"th_theta_deg": fs.th_theta_deg, "th1": fs.th1, "th2": fs.th2, "join_radius": fs.join_radius, "connect_nearest": fs.connect_nearest, "corners": fs.corners}
+    return {
+        "th_theta_deg": fs.th_theta_deg,
+        "th1": fs.th1,
+        "th2": fs.th2,
+        "join_radius": fs.join_radius,
+        "connect_nearest": fs.connect_nearest,
+        "corners": fs.corners,
+    }
 
 
 def feature_map_for(scenario: Scenario) -> _core.FeatureMap:
@@ -133,8 +151,6 @@ def query(scenario: Scenario, fmap, start_m=None, target_m=None) -> dict:
     following the feature-matrix plan (replanning when a segment ahead is blocked,
     BINN where the feature graph has no path) and once with plain BINN. Defaults to
     the scenario's own query."""
-    from .errors import PlanningError
-
     m = scenario.map
     s, g = (start_m, target_m) if start_m is not None else scenario.query_m
     sc, gc = m.world_to_cell(*s), m.world_to_cell(*g)
@@ -142,7 +158,13 @@ def query(scenario: Scenario, fmap, start_m=None, target_m=None) -> dict:
     flb = _single(scenario, s, g, fmap)
     try:
         p = fmap.plan_info(tuple(sc), tuple(gc))
-        flb["plan"] = {"via": p["via"], "corners": p["corners"], "path_m": [list(m.cell_center(i, j)) for i, j in p["waypoints"]], "length_m": p["length"] * m.resolution_m, "searched_cells": p["searched_cells"]}
+        flb["plan"] = {
+            "via": p["via"],
+            "corners": p["corners"],
+            "path_m": [list(m.cell_center(i, j)) for i, j in p["waypoints"]],
+            "length_m": p["length"] * m.resolution_m,
+            "searched_cells": p["searched_cells"],
+        }
     except PlanningError as e:
         flb["plan"] = None
         flb["failure"], flb["message"] = type(e).__name__, str(e)
@@ -185,6 +207,7 @@ def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) ->
 
     def ratio(key: str) -> dict:
         return stats_of([r["flbbinn"][key] / r["binn"][key] for r in both if r["binn"][key]])
+
     with_ref = [r for r in rows if r["flbbinn"].get("success") and r["flbbinn"].get("plan") and r["reference"]["success"]]
     return {
         "queries": queries,
@@ -196,16 +219,21 @@ def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) ->
         "ratio_flbbinn_over_binn": {"path_length": ratio("path_length_m"), "mission_time": ratio("mission_time_s")},
         # the plan's polyline against the exact shortest clear polyline between the same
         # cell centres (>= 1 by construction); the driven path adds the start's offset
-        "ratio_flbbinn_over_reference": stats_of([r["flbbinn"]["plan"]["length_m"] / r["reference"]["path_length_m"] for r in with_ref if r["reference"]["path_length_m"]]),
+        "ratio_flbbinn_over_reference": stats_of(
+            [r["flbbinn"]["plan"]["length_m"] / r["reference"]["path_length_m"] for r in with_ref if r["reference"]["path_length_m"]]
+        ),
         "reference": "exact shortest polyline with cell-centre vertices whose segments touch only cells with safety activity >= 0",
         "neurons": {"flbbinn": len(fmap.neurons), "binn": int(m.width * m.height)},
         "clearance": {
             "flbbinn": f"segments clear of the safety ring (beta {scenario.spec.features.beta:g}, sigma "
             f"{scenario.spec.features.sigma if scenario.spec.features.sigma is not None else scenario.spec.parameters.sigma:g})",
-            "binn": f"climbs its target field (beta {scenario.spec.parameters.beta:g}, sigma {scenario.spec.parameters.sigma:g}): "
-            "no ring when beta = 0",
+            "binn": f"climbs its target field (beta {scenario.spec.parameters.beta:g}, sigma {scenario.spec.parameters.sigma:g}): no ring when beta = 0",
         },
-        "runs": [{k: v for k, v in r.items() if k in ("start_m", "target_m", "reference")} | {m_: {k: v for k, v in r[m_].items() if k != "path_m"} for m_ in ("flbbinn", "binn")} for r in rows],
+        "runs": [
+            {k: v for k, v in r.items() if k in ("start_m", "target_m", "reference")}
+            | {m_: {k: v for k, v in r[m_].items() if k != "path_m"} for m_ in ("flbbinn", "binn")}
+            for r in rows
+        ],
     }
 
 

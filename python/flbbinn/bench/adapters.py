@@ -13,14 +13,20 @@ runner skips it with a note; nothing here imports a peer at module load.
 
 from __future__ import annotations
 
+import json
 import math
+import shutil
+import subprocess
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from .. import _core
 from ..errors import PlanningError
+from ..featuremap import learn_random
+from ..maps import OccupancyMap
 
 
 class PlanFailed(Exception):
@@ -99,8 +105,6 @@ def learn_point_robot(blocked: np.ndarray, name: str, missions: int, seed: int, 
     """The feature map FLBBINN's bench adapter plans over: `missions` seeded random BINN
     missions on the map's own cells (1 m cells, a point robot, the safety landscape at
     `sigma`), parts joined and detours bridged (`featuremap.learn_random`)."""
-    from ..featuremap import learn_random
-    from ..maps import OccupancyMap
 
     grid = OccupancyMap.from_blocked(blocked, 1.0, (0.0, 0.0), name)
     return learn_random(grid, 0.0, missions=missions, seed=seed, field={"sigma": sigma})
@@ -115,7 +119,11 @@ class Flbbinn(Planner):
         note = "feature matrix after K random BINN missions, parts of a free region joined, detours bridged; BINN when the graph has no way; sigma = -1.5 (no safety ring, point robot)"
         if corners:
             note += "; plans also through the free space's convex corners (feature parameter corners)"
-        super().__init__("flbbinn+corners" if corners else "flbbinn", note, {"missions": missions, "sigma": sigma, "fallback": "binn", **({"corners": True} if corners else {})})
+        super().__init__(
+            "flbbinn+corners" if corners else "flbbinn",
+            note,
+            {"missions": missions, "sigma": sigma, "fallback": "binn", **({"corners": True} if corners else {})},
+        )
         self.corners = corners
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
@@ -224,7 +232,9 @@ class AnyAngle(Planner):
     only free cells. O(free^2): skipped above `max_free` free cells."""
 
     def __init__(self, max_free: int = 20_000):
-        super().__init__("anyangle", "exact shortest polyline over free cell centres (flbbinn's reference); maps up to 20 000 free cells", {"max_free": max_free})
+        super().__init__(
+            "anyangle", "exact shortest polyline over free cell centres (flbbinn's reference); maps up to 20 000 free cells", {"max_free": max_free}
+        )
 
     def plan(self, start, goal, budget_s):
         m = self.map
@@ -382,13 +392,13 @@ class Polyanya(Planner):
     0.01 margin. Planning time is measured inside its process (the pipe is not counted)."""
 
     def __init__(self, margin: float = 0.01):
-        super().__init__("polyanya", "Polyanya on a navigation mesh of the free space (obstacles grown by 0.01 cells); time measured in its own process", {"margin": margin})
+        super().__init__(
+            "polyanya", "Polyanya on a navigation mesh of the free space (obstacles grown by 0.01 cells); time measured in its own process", {"margin": margin}
+        )
         self.proc = None
 
     @staticmethod
     def binary() -> str | None:
-        import shutil
-        from pathlib import Path
 
         root = Path(__file__).resolve().parents[3]
         for c in (root / "target" / "release" / "flbbinn-polyanya", root / "target" / "debug" / "flbbinn-polyanya"):
@@ -402,8 +412,6 @@ class Polyanya(Planner):
         return None
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
-        import json
-        import subprocess
 
         self.map = m
         self.proc = subprocess.Popen([self.binary()], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
@@ -416,7 +424,6 @@ class Polyanya(Planner):
         return json.loads(line)
 
     def plan(self, start, goal, budget_s):
-        import json
 
         m = self.map
         m.check_ends(start, goal)

@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from .. import _core
+from ..featuremap import largest_region
 from .adapters import BenchMap
 
 
@@ -29,7 +30,6 @@ def per_robot(dist: list[list[float]], choice: list, robots: int) -> list[float]
 
 
 def run_instance(m: BenchMap, rng: np.random.Generator, robots: int = 3, targets: int = 6) -> dict:
-    from ..featuremap import largest_region
 
     cells = np.argwhere(largest_region(m.blocked, rng))
     pick = cells[rng.choice(len(cells), size=robots + targets, replace=False)]
@@ -40,7 +40,11 @@ def run_instance(m: BenchMap, rng: np.random.Generator, robots: int = 3, targets
         (0.0, 0.0),
         [_core.Robot(p, speed_mps=1.0, radius_m=0.0) for p in pts[:robots]],
         pts[robots:],
-        _core.SimConfig(params=_core.FieldParams(a=10.0), time=_core.TimeModel(control_period_s=0.5, steady=True, max_time_s=20.0 * (m.width + m.height)), stall_timeout_s=5.0),
+        _core.SimConfig(
+            params=_core.FieldParams(a=10.0),
+            time=_core.TimeModel(control_period_s=0.5, steady=True, max_time_s=20.0 * (m.width + m.height)),
+            stall_timeout_s=5.0,
+        ),
     ).to_dict()
     dist = raw["distance_m"]
     act = [t["first_assigned_to"] for t in raw["targets"]]

@@ -11,9 +11,12 @@ it has finished, appends a new experiment.
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import sqlite3
 from pathlib import Path
+
+from ..errors import FlbbinnError
 
 SCHEMA_VERSION = 1
 
@@ -117,8 +120,6 @@ def connect(path: str | Path) -> sqlite3.Connection:
         con.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
         con.commit()
     elif int(row[0]) != SCHEMA_VERSION:
-        from ..errors import FlbbinnError
-
         raise FlbbinnError(f"{path}: results database schema {row[0]}, this flbbinn writes {SCHEMA_VERSION}")
     return con
 
@@ -137,8 +138,6 @@ def upsert(con: sqlite3.Connection, table: str, key: dict, values: dict | None =
 
 def experiment(con: sqlite3.Connection, name: str, config: dict, version: str, host: str, now: str) -> tuple[int, bool]:
     """(id, resumed): the unfinished experiment of this configuration, or a new one."""
-    import hashlib
-
     text = json.dumps(config, sort_keys=True)
     h = hashlib.sha256(text.encode()).hexdigest()[:16]
     row = con.execute("SELECT id FROM experiments WHERE config_hash = ? AND finished IS NULL ORDER BY id DESC", (h,)).fetchone()

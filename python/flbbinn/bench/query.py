@@ -12,7 +12,12 @@ import time
 
 import numpy as np
 
-from .. import _core, load_scenario, run_with_features
+from .. import _core
+from ..featuremap import largest_region, learn_random
+from ..maps import load_map
+from ..scenario import load_scenario
+from ..sim import run_with_features
+from .adapters import learn_point_robot
 
 
 def learn_scenario(scenario_path: str):
@@ -25,9 +30,6 @@ def learn_scenario(scenario_path: str):
 
 def learn_map(map_path: str, missions: int, seed: int, radius_m: float = 0.4):
     """A feature map learned from `missions` seeded random BINN missions on a map file."""
-    from ..featuremap import learn_random
-    from ..maps import load_map
-
     grid = load_map(map_path)
     t = time.perf_counter()
     fmap = learn_random(grid, radius_m, missions=missions, seed=seed)
@@ -68,7 +70,6 @@ def run(name: str, fmap, learn_s: float, size: str, queries: int, seed: int) -> 
     rng = np.random.default_rng(seed)
     t_f, t_d, ratio, ratio_ref, fails = [], [], [], [], 0
     # queries between cells of the largest connected free region, so that every query has an answer
-    from ..featuremap import largest_region
 
     comp = largest_region(blocked, rng)
     cells = np.argwhere(comp)
@@ -113,9 +114,6 @@ def missions_tradeoff(map_path: str, missions: list[int], queries: int, seed: in
     benchmark's point-robot setting (robot radius 0, sigma = -1.5, as `flbbinn bench`'s
     FLBBINN adapter learns): random queries in the largest free region, each length
     divided by the 8-connected optimum over the same free cells."""
-    from ..featuremap import largest_region
-    from ..maps import load_map
-    from .adapters import learn_point_robot
 
     g = load_map(map_path)
     out = []
@@ -130,7 +128,7 @@ def missions_tradeoff(map_path: str, missions: list[int], queries: int, seed: in
         pairs = list(random_pairs(cells, rng, queries))
         opt = [_core.grid_distances(blocked, [a])[b[1], b[0]] for a, b in pairs]
 
-        def measure():
+        def measure(pairs=pairs, opt=opt, fmap=fmap):
             ratio, t_q, fails = [], [], 0
             for (a, b), o in zip(pairs, opt):
                 length, plan_s = timed_plan(fmap, a, b)
@@ -149,14 +147,29 @@ def missions_tradeoff(map_path: str, missions: list[int], queries: int, seed: in
         corners_prepare_s = time.perf_counter() - t
         rc, t_qc, fails_c = measure()
         fmap.set_corners(False)
-        out.append({
-            "map": map_path.rsplit("/", 1)[-1], "missions": k, "learning_s": learn_s, "feature_neurons": len(fmap.neurons),
-            "representativeness": fmap.representativeness(), "queries": queries, "no_path": fails,
-            "ratio_median": float(np.median(r)), "ratio_p90": float(np.percentile(r, 90)), "ratio_max": float(r.max()),
-            "query_median_s": float(np.median(t_q)),
-            "corners": {"prepare_s": corners_prepare_s, "no_path": fails_c, "ratio_median": float(np.median(rc)), "ratio_max": float(rc.max()),
-                        "share_le_1": float((rc <= 1 + 1e-9).mean()), "query_median_s": float(np.median(t_qc))},
-        })
+        out.append(
+            {
+                "map": map_path.rsplit("/", 1)[-1],
+                "missions": k,
+                "learning_s": learn_s,
+                "feature_neurons": len(fmap.neurons),
+                "representativeness": fmap.representativeness(),
+                "queries": queries,
+                "no_path": fails,
+                "ratio_median": float(np.median(r)),
+                "ratio_p90": float(np.percentile(r, 90)),
+                "ratio_max": float(r.max()),
+                "query_median_s": float(np.median(t_q)),
+                "corners": {
+                    "prepare_s": corners_prepare_s,
+                    "no_path": fails_c,
+                    "ratio_median": float(np.median(rc)),
+                    "ratio_max": float(rc.max()),
+                    "share_le_1": float((rc <= 1 + 1e-9).mean()),
+                    "query_median_s": float(np.median(t_qc)),
+                },
+            }
+        )
     return out
 
 
@@ -211,7 +224,10 @@ def to_markdown(rows: list[dict], missions: int) -> str:
             f"{r['flbbinn_median_s'] * 1e6:.0f} µs | {r['dijkstra8_median_s'] * 1e6:.0f} µs | {r['speedup']:.1f}x | "
             f"{r['no_path']} | {lr['median']:.3f} ({lr['min']:.3f}-{lr['max']:.3f}) | {100 * lr['share_le_1']:.0f} % | {ref} |"
         )
-    lines += ["", "Regenerate with `python -m flbbinn.bench.query --map ../shared/maps/movingai/den312d.map --map ../shared/maps/movingai/AR0011SR.map --map ../shared/maps/movingai/maze512-32-9.map --corners --missions-sweep 2 4 8 --out docs/benchmarks/query.md` (the reading notes below are written by hand)."]
+    lines += [
+        "",
+        "Regenerate with `python -m flbbinn.bench.query --map ../shared/maps/movingai/den312d.map --map ../shared/maps/movingai/AR0011SR.map --map ../shared/maps/movingai/maze512-32-9.map --corners --missions-sweep 2 4 8 --out docs/benchmarks/query.md` (the reading notes below are written by hand).",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -222,9 +238,17 @@ def main() -> None:
     ap.add_argument("--scenario", default="scenarios/paper/static.yaml", help="scenario whose robots learn the feature map")
     ap.add_argument("--map", action="append", default=[], help="a map file to learn by random missions (repeatable)")
     ap.add_argument("--missions", type=int, default=4, help="random learning missions on each --map")
-    ap.add_argument("--missions-sweep", type=int, nargs="+", metavar="K", help="also tabulate learning time against plan quality for these numbers of missions on each --map")
+    ap.add_argument(
+        "--missions-sweep",
+        type=int,
+        nargs="+",
+        metavar="K",
+        help="also tabulate learning time against plan quality for these numbers of missions on each --map",
+    )
     ap.add_argument("--sweep-queries", type=int, default=100, help="queries a row of the missions table")
-    ap.add_argument("--corners", action="store_true", help="also plan each --map's queries with the free space's corners in the graph (feature parameter corners)")
+    ap.add_argument(
+        "--corners", action="store_true", help="also plan each --map's queries with the free space's corners in the graph (feature parameter corners)"
+    )
     ap.add_argument("--out")
     a = ap.parse_args()
     rows = [run(a.scenario, *learn_scenario(a.scenario), a.queries, a.seed)]

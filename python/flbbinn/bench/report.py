@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import FlbbinnError
+from ..plots import _mpl
 from . import db as dbm
 from .adapters import FALLBACK_NOTE
 
@@ -55,7 +57,9 @@ def summarise(runs: list[dict]) -> dict:
     """Per planner: counts, median ratios, median planning time."""
     out: dict = {}
     for r in runs:
-        s = out.setdefault(r["planner"], {"n": 0, "ran": 0, "success": 0, "invalid": 0, "ratio_opt": [], "ratio_ref": [], "time": [], "failures": {}, "fallback": 0})
+        s = out.setdefault(
+            r["planner"], {"n": 0, "ran": 0, "success": 0, "invalid": 0, "ratio_opt": [], "ratio_ref": [], "time": [], "failures": {}, "fallback": 0}
+        )
         s["n"] += 1
         if r["failure"]:
             s["failures"][r["failure"]] = s["failures"].get(r["failure"], 0) + 1
@@ -88,7 +92,6 @@ def speedups(runs: list[dict], of: str = "flbbinn", against: str = "dijkstra8") 
 
 
 def report(db_path: str | Path, out: str | Path, experiment: int | None = None) -> Path:
-    from ..plots import _mpl
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -96,11 +99,14 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     if experiment is None:
         row = con.execute("SELECT id FROM experiments ORDER BY (finished IS NULL), id DESC").fetchone()
         if row is None:
-            from ..errors import FlbbinnError
-
             raise FlbbinnError(f"{db_path}: no experiment in the database")
         experiment = int(row[0])
-    exp = dict(zip(["id", "name", "config", "version", "host", "started", "finished"], con.execute("SELECT id, name, config, flbbinn_version, host, started, finished FROM experiments WHERE id = ?", (experiment,)).fetchone()))
+    exp = dict(
+        zip(
+            ["id", "name", "config", "version", "host", "started", "finished"],
+            con.execute("SELECT id, name, config, flbbinn_version, host, started, finished FROM experiments WHERE id = ?", (experiment,)).fetchone(),
+        )
+    )
     config = json.loads(exp["config"])
     runs = _runs(con, experiment)
     prep = _prep(con, experiment)
@@ -113,8 +119,13 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     ).fetchall()
     notes = dict(con.execute("SELECT name, note FROM planners").fetchall())
     # the variant through corners learns from its own number of missions
-    cm = {json.loads(q).get("missions") for (q,) in con.execute(
-        "SELECT DISTINCT p.params FROM runs r JOIN planners p ON p.id = r.planner_id WHERE r.experiment_id = ? AND p.name = 'flbbinn+corners'", (experiment,))} - {None}
+    cm = {
+        json.loads(q).get("missions")
+        for (q,) in con.execute(
+            "SELECT DISTINCT p.params FROM runs r JOIN planners p ON p.id = r.planner_id WHERE r.experiment_id = ? AND p.name = 'flbbinn+corners'",
+            (experiment,),
+        )
+    } - {None}
     corner_missions = f" (flbbinn+corners: {', '.join(str(k) for k in sorted(cm))})" if cm else ""
     con.close()
     planners = sorted({r["planner"] for r in runs}, key=lambda p: (not p.startswith("flbbinn"), p))
@@ -124,12 +135,14 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     a = L.append
     a(f"# flbbinn bench: experiment {exp['id']} ({exp['name']})")
     a("")
-    a(f"flbbinn {exp['version']} on {exp['host']}, started {exp['started']}, {'finished ' + exp['finished'] if exp['finished'] else 'NOT finished'}. "
-      f"{config['per_map']} queries a map, planning budget {config['budget_s']} s (OMPL, fast marching), FLBBINN learning from "
-      f"{config['missions']} random BINN missions a map{corner_missions}, seed {config['seed']}. Every path was checked by one validator "
-      "(`flbbinn.bench.validate`: starts and ends at the query's cell centres, no segment meets a blocked cell's closed "
-      "square, so no corner cutting); an invalid path counts as a failure. All planners plan for a point robot on the map's "
-      "own cells (FLBBINN's safety landscape at sigma = -1.5: no clearance ring).")
+    a(
+        f"flbbinn {exp['version']} on {exp['host']}, started {exp['started']}, {'finished ' + exp['finished'] if exp['finished'] else 'NOT finished'}. "
+        f"{config['per_map']} queries a map, planning budget {config['budget_s']} s (OMPL, fast marching), FLBBINN learning from "
+        f"{config['missions']} random BINN missions a map{corner_missions}, seed {config['seed']}. Every path was checked by one validator "
+        "(`flbbinn.bench.validate`: starts and ends at the query's cell centres, no segment meets a blocked cell's closed "
+        "square, so no corner cutting); an invalid path counts as a failure. All planners plan for a point robot on the map's "
+        "own cells (FLBBINN's safety landscape at sigma = -1.5: no clearance ring)."
+    )
     a("")
     for name, why in skipped:
         a(f"- skipped **{name}**: {why}")
@@ -145,8 +158,10 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
         fails = ", ".join(f"{k} {v}" for k, v in sorted(s["failures"].items())) or "–"
         if s["fallback"]:
             fails += f" (and {s['fallback']} planned by the BINN fallback)"
-        a(f"| {p} | {s['ran']} | {s['success']}/{s['ran']} | {fails} | {_f(_med(s['ratio_opt']))} | {_f(_med(s['ratio_ref']))} | "
-          f"{_f(_med(s['time']) * 1e3 if _med(s['time']) is not None else None, '{:.3g} ms')} | {notes.get(p, '')} |")
+        a(
+            f"| {p} | {s['ran']} | {s['success']}/{s['ran']} | {fails} | {_f(_med(s['ratio_opt']))} | {_f(_med(s['ratio_ref']))} | "
+            f"{_f(_med(s['time']) * 1e3 if _med(s['time']) is not None else None, '{:.3g} ms')} | {notes.get(p, '')} |"
+        )
     a("")
     a("## Per map")
     a("")
@@ -166,8 +181,10 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
             peak = max([r["peak_rss_mb"] or 0 for r in rs if r["planner"] == p] + [pp["peak_rss_mb"] if pp else 0])
             info = json.loads(pp["info"]) if pp else {}
             extra = f" ({info['feature_neurons']} neurons, R_rep {info['r_rep']:.2f})" if "feature_neurons" in info else ""
-            a(f"| {p} | {s['success']}/{s['ran']} | {s['invalid']} | {_f(_med(s['ratio_opt']))} | {_f(_med(s['ratio_ref']))} | "
-              f"{_f(_med(s['time']) * 1e3 if _med(s['time']) is not None else None, '{:.3g} ms')} | {_f(pp['time_s'] if pp else None, '{:.3g} s')}{extra} | {_f(peak, '{:.0f} MB')} |")
+            a(
+                f"| {p} | {s['success']}/{s['ran']} | {s['invalid']} | {_f(_med(s['ratio_opt']))} | {_f(_med(s['ratio_ref']))} | "
+                f"{_f(_med(s['time']) * 1e3 if _med(s['time']) is not None else None, '{:.3g} ms')} | {_f(pp['time_s'] if pp else None, '{:.3g} s')}{extra} | {_f(peak, '{:.0f} MB')} |"
+            )
         a("")
     for of in variants:
         sp = speedups(runs, of)
@@ -177,7 +194,7 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
         a("")
         a(f"| map | size | dijkstra8 / {of} | queries both solved |")
         a("| --- | --- | --- | --- |")
-        for name, kind, w, h, free in maps:
+        for name, _kind, w, h, _free in maps:
             if name in sp:
                 r, n, tot = sp[name]
                 a(f"| {name} | {w} x {h} | {r:.1f}x | {n}/{tot} |")
@@ -185,11 +202,15 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     if assigns:
         a("## Multi-robot instances: assignment by activity against the Hungarian optimum")
         a("")
-        a("Random robots and targets on the map (point robots, converged BINN fields). Costs on the path-distance matrix "
-          "(robot start to target): the activity comparison's first choice of equations (9)-(11) against the Hungarian "
-          "optimum with each robot at most ceil(targets / robots) targets; *driven*: what the robots then drove.")
+        a(
+            "Random robots and targets on the map (point robots, converged BINN fields). Costs on the path-distance matrix "
+            "(robot start to target): the activity comparison's first choice of equations (9)-(11) against the Hungarian "
+            "optimum with each robot at most ceil(targets / robots) targets; *driven*: what the robots then drove."
+        )
         a("")
-        a("| map | instances | robots / targets | assigned at once | activity / optimal, total (mean) | activity / optimal, largest robot (mean) | driven total m (mean) | driven largest robot m (mean) | success |")
+        a(
+            "| map | instances | robots / targets | assigned at once | activity / optimal, total (mean) | activity / optimal, largest robot (mean) | driven total m (mean) | driven largest robot m (mean) | success |"
+        )
         a("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
         by: dict = {}
         for row in assigns:
@@ -197,9 +218,11 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
         for name, rows in by.items():
             rt = [r[6] / r[8] for r in rows if r[8]]
             rm = [r[7] / r[9] for r in rows if r[9]]
-            a(f"| {name} | {len(rows)} | {rows[0][3]} / {rows[0][4]} | {sum(r[5] for r in rows)}/{sum(r[4] for r in rows)} | "
-              f"{_f(float(np.mean(rt)) if rt else None)} | {_f(float(np.mean(rm)) if rm else None)} | "
-              f"{_f(float(np.mean([r[10] for r in rows])), '{:.1f}')} | {_f(float(np.mean([r[11] for r in rows])), '{:.1f}')} | {sum(r[12] for r in rows)}/{len(rows)} |")
+            a(
+                f"| {name} | {len(rows)} | {rows[0][3]} / {rows[0][4]} | {sum(r[5] for r in rows)}/{sum(r[4] for r in rows)} | "
+                f"{_f(float(np.mean(rt)) if rt else None)} | {_f(float(np.mean(rm)) if rm else None)} | "
+                f"{_f(float(np.mean([r[10] for r in rows])), '{:.1f}')} | {_f(float(np.mean([r[11] for r in rows])), '{:.1f}')} | {sum(r[12] for r in rows)}/{len(rows)} |"
+            )
         a("")
     for of in variants:
         fl = [x for x in prep if x["planner"] == of and x["time_s"] > 0]
@@ -210,12 +233,16 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
         k, c = np.polyfit(xs, ys, 1)
         a(f"## {of}: learning cost against map size")
         a("")
-        a(f"Preprocessing (learning and planning tables), fitted over {len(fl)} maps: time ≈ {math.exp(c):.3g} s × (free cells)^{k:.2f}; "
-          + "; ".join(f"{x['map']} {x['free_cells']} free cells {x['time_s']:.2f} s" for x in sorted(fl, key=lambda x: x["free_cells"])) + ".")
+        a(
+            f"Preprocessing (learning and planning tables), fitted over {len(fl)} maps: time ≈ {math.exp(c):.3g} s × (free cells)^{k:.2f}; "
+            + "; ".join(f"{x['map']} {x['free_cells']} free cells {x['time_s']:.2f} s" for x in sorted(fl, key=lambda x: x["free_cells"]))
+            + "."
+        )
         a("")
     # plots
     plt = _mpl()
     figs = []
+
     def per_kind(file: str, value, keep, title: str, log: bool = False, ylabel: str | None = None, one: bool = False, empty_note: str = "no runs") -> None:
         """One box plot a map kind of `value(run)` per planner over the runs `keep` takes."""
         fig, axes = plt.subplots(1, len(kinds), figsize=(5.5 * len(kinds), 4.2), squeeze=False)
@@ -249,13 +276,20 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
         one=True,
         empty_note="no reference length on these maps:\nno .scen optimum, and the any-angle\nreference runs up to 20 000 free cells",
     )
-    per_kind("planning-time.png", lambda r: r["plan_time_s"] * 1e3, lambda r: r["failure"] not in NOT_RUN, "planning time per query", log=True, ylabel="planning time (ms)")
+    per_kind(
+        "planning-time.png",
+        lambda r: r["plan_time_s"] * 1e3,
+        lambda r: r["failure"] not in NOT_RUN,
+        "planning time per query",
+        log=True,
+        ylabel="planning time (ms)",
+    )
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     # more planners than the default cycle has colours: a colour and a marker each
     colours = plt.get_cmap("tab20").colors
     for k, p in enumerate(planners):
         pts = []
-        for name, kind, w, h, free in maps:
+        for name, _kind, _w, _h, free in maps:
             t = _med(r["plan_time_s"] for r in runs if r["map"] == name and r["planner"] == p and r["failure"] not in NOT_RUN)
             if t:
                 pts.append((free, t * 1e3))
@@ -279,14 +313,20 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
         a("")
     a("## Reading it")
     a("")
-    a("- *success* counts valid paths; *invalid* paths (a blocked cell touched, a corner cut, a wrong end) are failures, "
-      "as are `no_path`, `timeout` (no path within the budget) and `error`; `too_large` (the any-angle reference above "
-      "20 000 free cells) means not run and is left out of the counts.")
-    a("- *length / opt* divides by the MovingAI `.scen` optimum (8-connected, sqrt(2) diagonals, no corner cutting), so "
-      "any-angle planners go below 1; *length / ref* divides by the exact any-angle reference (flbbinn's, cell-centre "
-      "vertices), run on maps of up to 20 000 free cells; continuous planners (RRT*, fast marching) may go below 1.")
-    a("- Planning time is per query, after the planner's preprocessing (FLBBINN's learning, the dijkstra8 graph), which is "
-      "timed apart. Peak memory is the planner process's peak resident memory above what it inherited.")
+    a(
+        "- *success* counts valid paths; *invalid* paths (a blocked cell touched, a corner cut, a wrong end) are failures, "
+        "as are `no_path`, `timeout` (no path within the budget) and `error`; `too_large` (the any-angle reference above "
+        "20 000 free cells) means not run and is left out of the counts."
+    )
+    a(
+        "- *length / opt* divides by the MovingAI `.scen` optimum (8-connected, sqrt(2) diagonals, no corner cutting), so "
+        "any-angle planners go below 1; *length / ref* divides by the exact any-angle reference (flbbinn's, cell-centre "
+        "vertices), run on maps of up to 20 000 free cells; continuous planners (RRT*, fast marching) may go below 1."
+    )
+    a(
+        "- Planning time is per query, after the planner's preprocessing (FLBBINN's learning, the dijkstra8 graph), which is "
+        "timed apart. Peak memory is the planner process's peak resident memory above what it inherited."
+    )
     p = out / "README.md"
     p.write_text("\n".join(L) + "\n")
     return p

@@ -27,8 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .._version import __version__
+from ..errors import FlbbinnError
+from ..featuremap import largest_region
+from ..maps import load_map, read_scen
 from . import db as dbm
 from .adapters import BenchMap, PlanFailed, Planner, all_planners
+from .assignment import run_instance
 from .validate import check_path, length
 
 QUICK_MAPS = ["empty-32-32", "maze-32-32-2", "random-32-32-20", "room-32-32-4"]
@@ -44,7 +49,6 @@ class Query:
 
 
 def shared_maps(shared: Path | None = None) -> Path:
-    from ..errors import FlbbinnError
 
     cands = [shared] if shared else [Path(os.environ["FLBBINN_SHARED"]) / "maps"] if "FLBBINN_SHARED" in os.environ else []
     cands += [Path.cwd().parent / "shared" / "maps", Path(__file__).resolve().parents[3].parent / "shared" / "maps"]
@@ -62,8 +66,6 @@ def _scen_for(map_path: Path) -> Path | None:
 
 
 def load_maps(maps_dir: Path, quick: bool, per_map: int, seed: int) -> list[tuple[BenchMap, list[Query]]]:
-    from ..featuremap import largest_region
-    from ..maps import load_map, read_scen
 
     out = []
     for f in sorted((maps_dir / "movingai").glob("*.map")):
@@ -179,8 +181,6 @@ INSTANCE_MAX_FREE = 70_000
 
 def assignment_instances(con, exp_id: int, maps, n: int, seed: int, progress=None, note=print) -> None:
     """`n` random multi-robot instances a map (up to INSTANCE_MAX_FREE free cells)."""
-    from .assignment import run_instance
-
     for m, _ in maps:
         if m.free > INSTANCE_MAX_FREE:
             continue
@@ -192,17 +192,43 @@ def assignment_instances(con, exp_id: int, maps, n: int, seed: int, progress=Non
                 continue
             con.execute(
                 "INSERT INTO assignments VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (exp_id, map_id, k, row["robots"], row["targets"], json.dumps(row["cells"]), row["assigned_by_activity"], row["activity_total"], row["activity_max"], row["optimal_total"], row["optimal_max"], row["driven_total"], row["driven_max"], int(row["success"])),
+                (
+                    exp_id,
+                    map_id,
+                    k,
+                    row["robots"],
+                    row["targets"],
+                    json.dumps(row["cells"]),
+                    row["assigned_by_activity"],
+                    row["activity_total"],
+                    row["activity_max"],
+                    row["optimal_total"],
+                    row["optimal_max"],
+                    row["driven_total"],
+                    row["driven_max"],
+                    int(row["success"]),
+                ),
             )
             con.commit()
         if progress:
             progress(None, None, f"assignment instances on {m.name}")
 
 
-def bench(db_path: Path, maps_dir: Path | None = None, quick: bool = False, per_map: int | None = None, budget_s: float | None = None, missions: int | None = None, seed: int = 0, planners: list[str] | None = None, progress=None, note=print, instances: int | None = None) -> int:
+def bench(
+    db_path: Path,
+    maps_dir: Path | None = None,
+    quick: bool = False,
+    per_map: int | None = None,
+    budget_s: float | None = None,
+    missions: int | None = None,
+    seed: int = 0,
+    planners: list[str] | None = None,
+    progress=None,
+    note=print,
+    instances: int | None = None,
+) -> int:
     """Runs the benchmark into `db_path`; returns the experiment id. `instances`
     multi-robot instances a map (default 3; --quick 1) measure the assignment."""
-    from .. import __version__
 
     maps_dir = shared_maps(maps_dir)
     per_map = per_map or (3 if quick else 10)
@@ -210,7 +236,16 @@ def bench(db_path: Path, maps_dir: Path | None = None, quick: bool = False, per_
     missions = missions or (4 if quick else 8)
     instances = (1 if quick else 3) if instances is None else instances
     chosen = [p for p in all_planners(missions) if planners is None or p.name in planners]
-    config = {"quick": quick, "per_map": per_map, "budget_s": budget_s, "missions": missions, "seed": seed, "planners": [p.name for p in chosen], "maps": str(maps_dir), "instances": instances}
+    config = {
+        "quick": quick,
+        "per_map": per_map,
+        "budget_s": budget_s,
+        "missions": missions,
+        "seed": seed,
+        "planners": [p.name for p in chosen],
+        "maps": str(maps_dir),
+        "instances": instances,
+    }
     con = dbm.connect(db_path)
     exp_id, resumed = dbm.experiment(con, "quick" if quick else "full", config, __version__, platform.node(), datetime.now(timezone.utc).isoformat())
     if resumed:
@@ -228,8 +263,24 @@ def bench(db_path: Path, maps_dir: Path | None = None, quick: bool = False, per_
     plan_ids = {p.name: dbm.upsert(con, "planners", {"name": p.name, "params": json.dumps(p.params, sort_keys=True)}, {"note": p.note}) for p in runnable}
     jobs, total = [], 0
     for m, qs in maps:
-        map_id = dbm.upsert(con, "maps", {"name": m.name}, {"kind": m.kind, "source": m.source, "width": m.width, "height": m.height, "free_cells": m.free, "resolution_m": m.resolution_m})
-        qids = [(dbm.upsert(con, "queries", {"map_id": map_id, "sx": q.start[0], "sy": q.start[1], "gx": q.goal[0], "gy": q.goal[1]}, {"bucket": q.bucket, "optimal_length": q.optimal, "source": q.source}), q) for q in qs]
+        map_id = dbm.upsert(
+            con,
+            "maps",
+            {"name": m.name},
+            {"kind": m.kind, "source": m.source, "width": m.width, "height": m.height, "free_cells": m.free, "resolution_m": m.resolution_m},
+        )
+        qids = [
+            (
+                dbm.upsert(
+                    con,
+                    "queries",
+                    {"map_id": map_id, "sx": q.start[0], "sy": q.start[1], "gx": q.goal[0], "gy": q.goal[1]},
+                    {"bucket": q.bucket, "optimal_length": q.optimal, "source": q.source},
+                ),
+                q,
+            )
+            for q in qs
+        ]
         for p in runnable:
             done = {r[0] for r in con.execute("SELECT query_id FROM runs WHERE experiment_id = ? AND planner_id = ?", (exp_id, plan_ids[p.name]))}
             todo = [(qid, q) for qid, q in qids if qid not in done]
@@ -284,4 +335,3 @@ def fill_reference_ratios(con, exp_id: int) -> None:
         (exp_id,),
     )
     con.commit()
-
