@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import flbbinn
-from conftest import SCENARIOS, needs_shared
+from conftest import SCENARIOS
 from flbbinn.errors import OutOfMapError, ParameterError
 
 
@@ -27,7 +27,6 @@ def test_field_from_python_bounds_and_steady_state():
     assert np.isneginf(lp[blocked]).all()
 
 
-@needs_shared
 def test_a_converged_field_is_steady_far_from_its_target(maps_dir):
     """AR0011SR, goal (392, 79): a solve that judged small activity by absolute change
     stopped (change 1.6e-14) with a room at 1e-145 that one more step raised to 1e-54,
@@ -50,7 +49,6 @@ def test_a_converged_field_is_steady_far_from_its_target(maps_dir):
     assert reached and cells[-1] == (392, 79)
 
 
-@needs_shared
 @pytest.mark.parametrize("name", ["maze512-32-9.map", "AR0011SR.map"])
 def test_fields_solved_to_the_learning_tolerance_are_climbed_without_a_stall(maps_dir, name):
     """Learning missions solve their fields to 1e-6 (not 1e-12): the climb from random

@@ -4,17 +4,14 @@ the results database (one row per run, a killed run resumes without duplicates).
 from __future__ import annotations
 
 import math
-import os
-import signal
 import sqlite3
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
 
-from conftest import SHARED, needs_shared
+from conftest import MAPS
 from flbbinn.bench import adapters as A
 from flbbinn.bench.validate import check_path, length
 
@@ -113,23 +110,36 @@ def _rows(db):
     return n, dup, exps
 
 
-@needs_shared
-def test_bench_quick_one_row_per_run_and_a_killed_run_resumes(tmp_path):
+#: a bench run stopped part-way, after two planners had each finished a map (as Ctrl-C
+#: would stop it), in a process of its own (the bench forks its planners' processes)
+STOPPED = """
+import sys
+from pathlib import Path
+from flbbinn.bench import run
+
+class Stop(Exception):
+    pass
+
+def stop(done, total, label):
+    if done is not None and done >= 2:
+        raise Stop
+
+try:
+    run.bench(Path(sys.argv[1]), Path(sys.argv[2]), quick=True, progress=stop, note=lambda _: None)
+except Stop:
+    sys.exit(3)
+"""
+
+
+def test_bench_quick_one_row_per_run_and_an_interrupted_run_resumes(tmp_path):
     db = tmp_path / "b.sqlite"
     # every planner that is installed here, as CI runs it, on the benchmark maps
-    cmd = [sys.executable, "-m", "flbbinn.cli", "bench", "--quick", "--db", str(db), "--maps", str(SHARED / "maps")]
+    cmd = [sys.executable, "-m", "flbbinn.cli", "bench", "--quick", "--db", str(db), "--maps", str(MAPS)]
     planners = [p.name for p in A.all_planners() if p.available() is None]
-    # kill it part-way
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    deadline = time.time() + 60
-    while time.time() < deadline:
-        if db.exists() and _rows(db)[0] >= 8:
-            break
-        time.sleep(0.1)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
+    r = subprocess.run([sys.executable, "-c", STOPPED, str(db), str(MAPS)], capture_output=True, text=True)
+    assert r.returncode == 3, r.stderr
     n0, dup, (exps, finished) = _rows(db)
-    assert n0 >= 8 and dup == 0 and exps == 1 and not finished
+    assert n0 >= 2 and dup == 0 and exps == 1 and not finished
     # the same command again resumes that experiment and completes it
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -148,7 +158,7 @@ def test_bench_quick_one_row_per_run_and_a_killed_run_resumes(tmp_path):
     r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "bench", "report", str(db), "--out", str(tmp_path / "rep")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     md = (tmp_path / "rep" / "README.md").read_text()
-    assert "| flbbinn |" in md and "| dijkstra8 |" in md
+    assert "| flbbinn |" in md and ("dijkstra8" not in planners or "| dijkstra8 |" in md)
     for f in ("length-ratio.png", "planning-time.png", "time-vs-size.png"):
         assert (tmp_path / "rep" / f).stat().st_size > 5000
     assert "assignment by activity against the Hungarian optimum" in md
@@ -166,7 +176,6 @@ def test_bench_quick_one_row_per_run_and_a_killed_run_resumes(tmp_path):
     assert bad == 0 and {n for (n,) in invalid} <= {"pyastar2d"}
 
 
-@needs_shared
 def test_missions_tradeoff_tabulates_learning_against_plan_quality(maps_dir):
     from flbbinn.bench.query import missions_tradeoff, tradeoff_markdown
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import flbbinn
-from conftest import SCENARIOS, needs_shared
+from conftest import SCENARIOS
 from flbbinn import featuremap
 from flbbinn.errors import FlbbinnError, MapError, NoPathError, StartBlockedError
 
@@ -96,7 +96,6 @@ def test_learn_and_plan_commands(learned, tmp_path):
     assert r.returncode == 2
 
 
-@needs_shared
 def test_plan_on_a_movingai_map_in_its_own_cells(maps_dir):
     r = cli("plan", maps_dir / "movingai" / "den312d.map", "51,59", "55,22", "--cells", "--json", "--sigma", "-1.5", "--missions", "12")
     assert r.returncode == 0, r.stderr
@@ -235,7 +234,6 @@ def test_plans_through_corners_are_no_longer_than_8_connected_and_round_trip(lea
     assert back.corner_count() > 0 and fmap.corner_count() == 0
 
 
-@needs_shared
 def test_plan_command_with_corners(maps_dir):
     args = ("plan", maps_dir / "movingai" / "den312d.map", "51,59", "55,22", "--cells", "--sigma", "-1.5", "--missions", "2")
     r = cli(*args, "--corners")

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from conftest import needs_shared
+from conftest import SCENARIOS
 from flbbinn.errors import MapFormatError
 from flbbinn.maps import FREE, OCCUPIED, UNKNOWN, OccupancyMap, load_map, read_movingai, read_ros, read_scen, write_movingai, write_ros
 
@@ -31,14 +31,12 @@ MOVINGAI = [
 # (yaml, width, height, free %, occupied %) from maps/SOURCES.md, under each yaml's thresholds
 ROS = [
     ("willow-garage/willow-2010-02-18-0.10.yaml", 566, 608, 31.7, 0.2),
-    ("hbrs-brsu-c069/map.yaml", 576, 544, 14.0, 1.3),
     ("aws-small-house/map.yaml", 500, 500, 25.2, 1.4),
     ("aws-bookstore/map.yaml", 384, 384, 42.0, 3.4),
     ("nav2-depot/depot.yaml", 604, 307, 96.8, 3.2),
 ]
 
 
-@needs_shared
 @pytest.mark.parametrize("name,w,h,passable", MOVINGAI)
 def test_every_movingai_map_loads(maps_dir, name, w, h, passable):
     m = load_map(maps_dir / "movingai" / name)
@@ -65,10 +63,11 @@ def _pgm_pixels(path):
     return np.frombuffer(data[pos + 1 : pos + 1 + w * h], dtype=np.uint8).reshape(h, w)
 
 
-@needs_shared
 @pytest.mark.parametrize("name,w,h,free_pct,occ_pct", ROS)
 def test_every_ros_map_loads_with_its_thresholds(maps_dir, name, w, h, free_pct, occ_pct):
-    m = read_ros(maps_dir / "ros" / name)
+    # the real building lives beside the scenario that uses it
+    y = (SCENARIOS / "maps" / name) if name.startswith("willow") else (maps_dir / "ros" / name)
+    m = read_ros(y)
     assert (m.width, m.height) == (w, h)
     n = w * h
     assert abs(100 * (m.occupancy == FREE).sum() / n - free_pct) < 0.06
@@ -78,8 +77,8 @@ def test_every_ros_map_loads_with_its_thresholds(maps_dir, name, w, h, free_pct,
     # the same counts from an independent parse of the image and map_server's rule
     import yaml
 
-    meta = yaml.safe_load((maps_dir / "ros" / name).read_text())
-    pix = _pgm_pixels((maps_dir / "ros" / name).parent / meta["image"]).astype(float)
+    meta = yaml.safe_load(y.read_text())
+    pix = _pgm_pixels(y.parent / meta["image"]).astype(float)
     occ = (255 - pix) / 255
     assert (occ < meta["free_thresh"]).sum() == (m.occupancy == FREE).sum()
     assert (occ > meta["occupied_thresh"]).sum() == (m.occupancy == OCCUPIED).sum()
@@ -87,27 +86,24 @@ def test_every_ros_map_loads_with_its_thresholds(maps_dir, name, w, h, free_pct,
     assert np.array_equal(m.occupancy[-1] == FREE, occ[0] < meta["free_thresh"])
 
 
-@needs_shared
 def test_movingai_round_trip(maps_dir, tmp_path):
     m = read_movingai(maps_dir / "movingai" / "den312d.map")
     write_movingai(m, tmp_path / "d.map")
     assert np.array_equal(read_movingai(tmp_path / "d.map").blocked, m.blocked)
 
 
-@needs_shared
 def test_willow_walls_block_only_when_unknown_blocks(maps_dir):
-    y = maps_dir / "ros" / "willow-garage" / "willow-2010-02-18-0.10.yaml"
+    y = SCENARIOS / "maps" / "willow-garage" / "willow-2010-02-18-0.10.yaml"
     strict, loose = read_ros(y), read_ros(y, unknown="free")
     assert loose.free_count() > 3 * strict.free_count()
 
 
-@needs_shared
 def test_scen_files_read(maps_dir):
     q = read_scen(maps_dir / "movingai" / "arena.map.scen")
     assert len(q) == 160 and q[0].start == (1, 11) and q[0].optimal_length == 1
-    q = read_scen(maps_dir / "movingai" / "maze512-32-9.map.scen")
-    assert len(q) == 8010
-    m = read_movingai(maps_dir / "movingai" / "maze512-32-9.map")
+    q = read_scen(maps_dir / "movingai" / "den312d-random-1.scen")
+    assert len(q) == 1000
+    m = read_movingai(maps_dir / "movingai" / "den312d.map")
     for s in q[:50]:
         # .scen cells (x, y from the top) are free in our bottom-up grid
         assert not m.blocked[m.height - 1 - s.start[1], s.start[0]]

@@ -7,14 +7,9 @@ import json
 import subprocess
 import sys
 
-import pytest
-
 from conftest import ROOT
 
 
-# the real-map scenario names its map by a path relative to the repository:
-# ../shared/maps beside it
-@pytest.mark.skipif(not (ROOT.parent / "shared" / "maps").is_dir(), reason="../shared/maps (the benchmark maps) not beside the repository")
 def test_reproduce_quick_writes_every_table_and_names_every_difference(tmp_path):
     out = tmp_path / "rep"
     # from the repository's root, as the README runs it (the scenarios are not installed)

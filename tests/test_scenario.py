@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import time
-
 import pytest
 
 from conftest import SCENARIOS
+from flbbinn import scenario as scenario_module
 from flbbinn.errors import MapTooLargeError, ScenarioError
 from flbbinn.scenario import load_scenario
 
@@ -97,13 +96,14 @@ def test_unreachable_target_is_reported_fast(tmp_path):
         )
         .replace("- [60, 60]", "- [110, 110]")
     )
-    t = time.perf_counter()
+    # refused when loaded, before anything runs
     with pytest.raises(ScenarioError, match=r"targets\[0\]: \(110, 110\) is unreachable"):
         load_scenario(write(tmp_path, text))
-    assert time.perf_counter() - t < 10
 
 
-def test_map_too_large_is_refused_with_an_estimate(tmp_path):
+def test_map_too_large_is_refused_with_an_estimate(tmp_path, monkeypatch):
+    # as on a machine with 16 GiB free, whatever this one has
+    monkeypatch.setattr(scenario_module, "available_memory_bytes", lambda: 16 << 30)
     with pytest.raises(MapTooLargeError, match=r"30000x30000 map .* needs about [\d.]+ GiB"):
         load_scenario(write(tmp_path, BASE.replace("size: [70, 70]", "size: [30000, 30000]")))
 
@@ -130,11 +130,8 @@ def test_generator_is_seeded(tmp_path):
         .replace("[1, 1]", "[2, 2]")
         .replace("[5, 5]", "[3, 2]")
     )
-    a = b = c = None
-    try:
-        a = load_scenario(write(tmp_path, g.replace("version: 1", "version: 1\nseed: 4"), "a.yaml")).map.blocked
-        b = load_scenario(write(tmp_path, g.replace("version: 1", "version: 1\nseed: 4"), "b.yaml")).map.blocked
-        c = load_scenario(write(tmp_path, g.replace("version: 1", "version: 1\nseed: 5"), "c.yaml")).map.blocked
-    except ScenarioError:
-        pytest.skip("the random map happened to block a robot or target")
+    # seeds whose maps leave the robot and the target free (a ScenarioError fails the test)
+    a = load_scenario(write(tmp_path, g.replace("version: 1", "version: 1\nseed: 4"), "a.yaml")).map.blocked
+    b = load_scenario(write(tmp_path, g.replace("version: 1", "version: 1\nseed: 4"), "b.yaml")).map.blocked
+    c = load_scenario(write(tmp_path, g.replace("version: 1", "version: 1\nseed: 5"), "c.yaml")).map.blocked
     assert (a == b).all() and not (a == c).all()

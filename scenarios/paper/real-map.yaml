@@ -1,5 +1,5 @@
 # The paper's real-world experiment (Li & Yang 2024, Sec. V-B; SPEC section 6) on a real
-# building: the Willow Garage office map (../shared/maps/ros/willow-garage, 0.1 m cells,
+# building: the Willow Garage office map (scenarios/maps/willow-garage, 0.1 m cells,
 # walls mostly "unknown" grey, read as obstacles), cropped to the 324 x 103 cells
 # (32.4 m x 10.3 m, 33,372 neurons, the paper's count) whose lower-left cell is the
 # file's cell (180, 150): offices and corridors, the free space one connected region.
@@ -19,7 +19,7 @@ description: Paper real-world experiment on a 324x103 crop of the Willow Garage 
 seed: 1
 coordinates: cell
 map:
-  file: ../../../shared/maps/ros/willow-garage/willow-2010-02-18-0.10.yaml
+  file: ../maps/willow-garage/willow-2010-02-18-0.10.yaml
   crop: [180, 150, 324, 103]
   unknown: obstacle
 robots:

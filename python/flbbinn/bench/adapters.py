@@ -101,36 +101,46 @@ def _needs(module: str) -> str | None:
 FALLBACK_NOTE = "fell back to BINN (no way through the feature graph)"
 
 
-def learn_point_robot(blocked: np.ndarray, name: str, missions: int, seed: int, sigma: float = -1.5):
+def learn_point_robot(blocked: np.ndarray, name: str, missions: int, seed: int, sigma: float = -1.5, paper: bool = False):
     """The feature map FLBBINN's bench adapter plans over: `missions` seeded random BINN
     missions on the map's own cells (1 m cells, a point robot, the safety landscape at
-    `sigma`), parts joined and detours bridged (`featuremap.learn_random`)."""
+    `sigma`), parts joined and detours bridged (`featuremap.learn_random`); with `paper`,
+    by the paper's rules (every addition of ours off: no chains, no repair, no joins)."""
 
     grid = OccupancyMap.from_blocked(blocked, 1.0, (0.0, 0.0), name)
+    if paper:
+        rules = _core.FeatureParams.paper()
+        features = {"th_theta_deg": rules.th_theta_deg, "th1": rules.th1, "th2": rules.th2, "chain": False, "repair": False, "join_radius": 0}
+        return learn_random(grid, 0.0, missions=missions, seed=seed, field={"sigma": sigma}, features=features, connect=False)
     return learn_random(grid, 0.0, missions=missions, seed=seed, field={"sigma": sigma})
 
 
 class Flbbinn(Planner):
     """Feature-matrix planning (Algorithm 3) after learning from `missions` seeded
     random BINN missions on the map (steady fields), with the safety landscape at
-    sigma = -1.5 (no ring: the same point-robot clearance as the other planners)."""
+    sigma = -1.5 (no ring: the same point-robot clearance as the other planners). With
+    `paper`, learned and planned by the paper's rules (every addition of ours off)."""
 
-    def __init__(self, missions: int = 8, sigma: float = -1.5, corners: bool = False):
-        note = "feature matrix after K random BINN missions, parts of a free region joined, detours bridged; BINN when the graph has no way; sigma = -1.5 (no safety ring, point robot)"
+    def __init__(self, missions: int = 8, sigma: float = -1.5, corners: bool = False, paper: bool = False):
+        if paper and corners:
+            raise ValueError("corners are ours: the paper's rules have none")
+        if paper:
+            note = "feature matrix after K random BINN missions by the paper's rules (no chains, no repair, no local joins); BINN when the graph has no way; sigma = -1.5 (no safety ring, point robot)"
+        else:
+            note = "feature matrix after K random BINN missions, parts of a free region joined, detours bridged; BINN when the graph has no way; sigma = -1.5 (no safety ring, point robot)"
         if corners:
             note += "; plans also through the free space's convex corners (feature parameter corners)"
-        super().__init__(
-            "flbbinn+corners" if corners else "flbbinn",
-            note,
-            {"missions": missions, "sigma": sigma, "fallback": "binn", **({"corners": True} if corners else {})},
-        )
+        name = "flbbinn-paper" if paper else "flbbinn+corners" if corners else "flbbinn"
+        extra = {"corners": True} if corners else {"rules": "paper"} if paper else {}
+        super().__init__(name, note, {"missions": missions, "sigma": sigma, "fallback": "binn", **extra})
         self.corners = corners
+        self.paper = paper
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
         self.map = m
         self._binn = Binn()
         self._binn.prepare(m, seed)
-        self.fmap = learn_point_robot(m.blocked, m.name, self.params["missions"], seed, self.params["sigma"])
+        self.fmap = learn_point_robot(m.blocked, m.name, self.params["missions"], seed, self.params["sigma"], paper=self.paper)
         self.fmap.set_corners(self.corners)
         # the feature graph's all-pairs tables are part of preprocessing, not of a query
         tables = self.fmap.prepare_planning()

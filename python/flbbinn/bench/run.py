@@ -19,6 +19,7 @@ import json
 import multiprocessing as mp
 import os
 import platform
+import queue
 import resource
 import time
 from dataclasses import dataclass
@@ -299,11 +300,11 @@ def bench(
         while proc.is_alive() or not ticks.empty():
             try:
                 ticks.get(timeout=0.2)
-                done += 1
-                if progress:
-                    progress(done, total, f"{p.name} on {m.name}")
-            except Exception:  # noqa: BLE001 - queue.Empty
-                pass
+            except queue.Empty:
+                continue
+            done += 1
+            if progress:
+                progress(done, total, f"{p.name} on {m.name}")
         proc.join()
         if proc.exitcode != 0:
             note(f"{p.name} on {m.name} ended with exit code {proc.exitcode}; its missing runs are recorded as errors")
