@@ -35,6 +35,21 @@ impl FeatureMap {
     }
 }
 
+/// The planning grid of `blocked`, its safety landscape (solved without the GIL) and the
+/// feature parameters, from a `FeatureMap`'s arguments.
+fn landscape_of(
+    py: Python<'_>,
+    blocked: PyReadonlyArray2<'_, bool>,
+    params: Option<&Bound<'_, PyAny>>,
+    features: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(core::Grid, core::Field, core::features::FeatureParams)> {
+    let fp = field_params(py, params)?;
+    let features = feature_params(py, features)?;
+    let g = grid_from(py, blocked, 1.0, (0.0, 0.0))?;
+    let landscape = py.detach(|| core::field::safety_field(&g, fp)).py(py)?;
+    Ok((g, landscape, features))
+}
+
 #[pymethods]
 impl FeatureMap {
     /// An empty feature map. `blocked` is the planning grid (already inflated); `params`
@@ -49,10 +64,7 @@ impl FeatureMap {
         params: Option<&Bound<'_, PyAny>>,
         features: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let fp = field_params(py, params)?;
-        let features = feature_params(py, features)?;
-        let g = grid_from(py, blocked, 1.0, (0.0, 0.0))?;
-        let landscape = py.detach(|| core::field::safety_field(&g, fp)).py(py)?;
+        let (g, landscape, features) = landscape_of(py, blocked, params, features)?;
         let set = core::features::FeatureSet::new(g.width(), g.height(), features).py(py)?;
         Ok(Self {
             set,
@@ -72,11 +84,8 @@ impl FeatureMap {
         params: Option<&Bound<'_, PyAny>>,
         features: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let fp = field_params(py, params)?;
-        let features = feature_params(py, features)?;
-        let g = grid_from(py, blocked, 1.0, (0.0, 0.0))?;
+        let (g, landscape, features) = landscape_of(py, blocked, params, features)?;
         let neurons = crate::convert::cells(py, g.width(), g.height(), "feature neuron", &cells)?;
-        let landscape = core::field::safety_field(&g, fp).py(py)?;
         let set =
             core::features::FeatureSet::from_neurons(g.width(), g.height(), features, &landscape, &neurons).py(py)?;
         Ok(Self {

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import subprocess
 import time
@@ -409,11 +410,14 @@ class Polyanya(Planner):
 
     @staticmethod
     def binary() -> str | None:
-
-        root = Path(__file__).resolve().parents[3]
-        for c in (root / "target" / "release" / "flbbinn-polyanya", root / "target" / "debug" / "flbbinn-polyanya"):
-            if c.is_file():
-                return str(c)
+        """$FLBBINN_POLYANYA, else the binary cargo built in the source tree (the one this
+        package was installed from in place, or the current folder's), else on PATH."""
+        if os.environ.get("FLBBINN_POLYANYA"):
+            return os.environ["FLBBINN_POLYANYA"]
+        for root in (Path(__file__).resolve().parents[3], Path.cwd()):
+            for c in (root / "target" / "release" / "flbbinn-polyanya", root / "target" / "debug" / "flbbinn-polyanya"):
+                if c.is_file():
+                    return str(c)
         return shutil.which("flbbinn-polyanya")
 
     def available(self):
@@ -422,7 +426,6 @@ class Polyanya(Planner):
         return None
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
-
         self.map = m
         self.proc = subprocess.Popen([self.binary()], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
         blocked = np.flatnonzero(m.blocked.ravel()).tolist()
@@ -434,7 +437,6 @@ class Polyanya(Planner):
         return json.loads(line)
 
     def plan(self, start, goal, budget_s):
-
         m = self.map
         m.check_ends(start, goal)
         self.proc.stdin.write(json.dumps([start[0], start[1], goal[0], goal[1]]) + "\n")

@@ -92,7 +92,6 @@ def speedups(runs: list[dict], of: str = "flbbinn", against: str = "dijkstra8") 
 
 
 def report(db_path: str | Path, out: str | Path, experiment: int | None = None) -> Path:
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     con = dbm.connect(db_path)

@@ -50,7 +50,6 @@ class Query:
 
 
 def shared_maps(shared: Path | None = None) -> Path:
-
     cands = [shared] if shared else [Path(os.environ["FLBBINN_SHARED"]) / "maps"] if "FLBBINN_SHARED" in os.environ else []
     cands += [Path.cwd().parent / "shared" / "maps", Path(__file__).resolve().parents[3].parent / "shared" / "maps"]
     for c in cands:
@@ -67,7 +66,6 @@ def _scen_for(map_path: Path) -> Path | None:
 
 
 def load_maps(maps_dir: Path, quick: bool, per_map: int, seed: int) -> list[tuple[BenchMap, list[Query]]]:
-
     out = []
     for f in sorted((maps_dir / "movingai").glob("*.map")):
         if quick and f.stem not in QUICK_MAPS:
