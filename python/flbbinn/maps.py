@@ -87,15 +87,25 @@ class OccupancyMap:
     def free_count(self) -> int:
         return int((~self.blocked).sum())
 
-    # the one world <-> cell conversion on the Python side; the core mirrors it
-    def cell_center(self, i: float, j: float) -> tuple[float, float]:
+    # The one world <-> cell conversion on the Python side; the core's Grid mirrors it.
+    # Cell (i, j) spans [i, i + 1) x [j, j + 1) in grid coordinates; numpy arrays of
+    # coordinates convert element-wise.
+    def cell_center(self, i, j):
+        """World position (m) of the centre of cell (i, j)."""
         return (self.origin_m[0] + (i + 0.5) * self.resolution_m, self.origin_m[1] + (j + 0.5) * self.resolution_m)
 
+    def world_to_grid(self, x: float, y: float) -> tuple[float, float]:
+        """Continuous grid coordinates of a world point."""
+        return ((x - self.origin_m[0]) / self.resolution_m, (y - self.origin_m[1]) / self.resolution_m)
+
+    def grid_to_world(self, gx: float, gy: float) -> tuple[float, float]:
+        """The world point (m) of continuous grid coordinates."""
+        return (self.origin_m[0] + gx * self.resolution_m, self.origin_m[1] + gy * self.resolution_m)
+
     def world_to_cell(self, x: float, y: float) -> tuple[int, int]:
-        return (
-            math.floor((x - self.origin_m[0]) / self.resolution_m),
-            math.floor((y - self.origin_m[1]) / self.resolution_m),
-        )
+        """The cell containing a world point (which may lie off the map)."""
+        gx, gy = self.world_to_grid(x, y)
+        return (math.floor(gx), math.floor(gy))
 
     def contains_cell(self, i: int, j: int) -> bool:
         return 0 <= i < self.width and 0 <= j < self.height

@@ -144,7 +144,7 @@ def _free_choices(sc: Scenario, fmap, rng: np.random.Generator, n: int, spacing:
             for i, j in s_["cells"]:
                 keep_out[max(j - 1, 0) : j + 2, max(i - 1, 0) : i + 2] = True
         jj, ii = np.mgrid[0 : m.height, 0 : m.width]
-        px, py = m.origin_m[0] + (ii + 0.5) * m.resolution_m, m.origin_m[1] + (jj + 0.5) * m.resolution_m
+        px, py = m.cell_center(ii, jj)
         for d in sc.dynamics["discs"]:
             (ax, ay), (bx, by) = d["from_m"], d["to_m"]
             vx, vy = bx - ax, by - ay

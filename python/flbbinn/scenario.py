@@ -510,7 +510,7 @@ def generate_rectangles(g: GeneratorSpec, scenario_seed: int, resolution_m: floa
 def _to_grid(spec: ScenarioSpec, grid: OccupancyMap, p) -> tuple[float, float]:
     """Continuous cell coordinates (cell (i, j) spans [i, i+1)) of a position."""
     if spec.coordinates == "world":
-        return ((p[0] - grid.origin_m[0]) / grid.resolution_m, (p[1] - grid.origin_m[1]) / grid.resolution_m)
+        return grid.world_to_grid(p[0], p[1])
     off = 1.0 if spec.coordinates == "cell1" else 0.0
     return (p[0] - off + 0.5, p[1] - off + 0.5)
 
@@ -528,7 +528,7 @@ def _place(spec, grid: OccupancyMap, p, loc, probs: _Problems):
     if grid.blocked[j, i]:
         probs.add(loc, f"{_fmt(p)} is inside an obstacle")
         return None
-    return (grid.origin_m[0] + gx * grid.resolution_m, grid.origin_m[1] + gy * grid.resolution_m)
+    return grid.grid_to_world(gx, gy)
 
 
 def _cells_in_rect(spec, grid: OccupancyMap, a, b):
@@ -581,7 +581,7 @@ def _world(spec: ScenarioSpec, grid: OccupancyMap, p, loc, probs: _Problems) -> 
     if not grid.contains_cell(math.floor(gx), math.floor(gy)):
         probs.add(loc, f"{_fmt(p)} is outside the {grid.width}x{grid.height} map")
         return None
-    return (grid.origin_m[0] + gx * grid.resolution_m, grid.origin_m[1] + gy * grid.resolution_m)
+    return grid.grid_to_world(gx, gy)
 
 
 def _build_dynamics(spec: ScenarioSpec, grid: OccupancyMap, probs: _Problems) -> dict | None:

@@ -161,6 +161,16 @@ impl Grid {
         )
     }
 
+    /// The world box (m) cell `c` covers: its lower-left and upper-right corners.
+    #[inline]
+    pub fn cell_box(&self, c: Cell) -> ((f64, f64), (f64, f64)) {
+        let lo = (
+            self.origin_m.0 + c.0 as f64 * self.resolution_m,
+            self.origin_m.1 + c.1 as f64 * self.resolution_m,
+        );
+        (lo, (lo.0 + self.resolution_m, lo.1 + self.resolution_m))
+    }
+
     /// Continuous cell coordinates of a world point (cell `(i, j)` spans `[i, i+1)`).
     #[inline]
     pub fn world_to_grid(&self, p: (f64, f64)) -> (f64, f64) {

@@ -26,9 +26,9 @@ pub fn obstacle_distance(grid: &Grid, a: P2, b: P2, reach_m: f64) -> f64 {
     let hi = grid.world_to_cell_i((a.0.max(b.0) + reach_m, a.1.max(b.1) + reach_m));
     for j in lo.1.max(0)..=hi.1.min(grid.height() as i64 - 1) {
         for i in lo.0.max(0)..=hi.0.min(grid.width() as i64 - 1) {
-            if grid.is_blocked((i as usize, j as usize)) {
-                let blo = (ox + i as f64 * res, oy + j as f64 * res);
-                let bhi = (blo.0 + res, blo.1 + res);
+            let c = (i as usize, j as usize);
+            if grid.is_blocked(c) {
+                let (blo, bhi) = grid.cell_box(c);
                 best = best.min(segment_box(a, b, blo, bhi));
             }
         }

@@ -213,19 +213,13 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             return false;
         };
         let s = &self.states[i];
-        let mut from = self.to_cells(s.pos);
+        let mut from = self.plan.world_to_grid(s.pos);
         s.route.iter().all(|&p| {
-            let to = self.to_cells(p);
+            let to = self.plan.world_to_grid(p);
             let ok = segment_clear(l.landscape, from, to);
             from = to;
             ok
         })
-    }
-
-    /// A world point in continuous cell coordinates of the planning grid.
-    fn to_cells(&self, p: P2) -> (f64, f64) {
-        let (o, r) = (self.plan.origin_m(), self.plan.resolution_m());
-        ((p.0 - o.0) / r, (p.1 - o.1) / r)
     }
 
     /// FLBBINN: plans robot `i`'s polyline to target `c` over the feature set; on failure

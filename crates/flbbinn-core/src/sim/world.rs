@@ -160,13 +160,10 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
 
     /// Whether a robot's footprint (with the move margin) overlaps any of `cells`.
     fn robot_on(&self, cells: &[Cell]) -> bool {
-        let res = self.grid.resolution_m();
-        let o = self.grid.origin_m();
         self.states.iter().zip(self.robots).any(|(s, r)| {
             let reach = r.radius_m + self.config.robot_margin_m;
-            cells.iter().any(|&(i, j)| {
-                let lo = (o.0 + i as f64 * res, o.1 + j as f64 * res);
-                let hi = (lo.0 + res, lo.1 + res);
+            cells.iter().any(|&c| {
+                let (lo, hi) = self.grid.cell_box(c);
                 collision::segment_box(s.pos, s.pos, lo, hi) < reach
             })
         })
