@@ -561,33 +561,24 @@ impl Field {
 
     /// Neurons in order of path distance from the targets (then every other neuron).
     fn sweep_order(&self) -> Vec<usize> {
-        let mut dist = vec![f64::INFINITY; self.z.len()];
-        let mut heap = std::collections::BinaryHeap::new();
-        for k in self.map_indices() {
-            if self.input[k] == INPUT_TARGET {
-                dist[k] = 0.0;
-                heap.push(HeapItem(0.0, k));
-            }
-        }
+        let targets = self
+            .map_indices()
+            .filter(|&k| self.input[k] == INPUT_TARGET)
+            .map(|k| (k, 0.0));
         let mut order = Vec::with_capacity(self.width * self.height);
         let mut seen = vec![false; self.z.len()];
-        while let Some(HeapItem(d, k)) = heap.pop() {
-            if seen[k] || d > dist[k] {
-                continue;
-            }
-            seen[k] = true;
-            order.push(k);
-            if self.input[k] == INPUT_INHIBIT {
-                continue;
-            }
-            for (nk, step) in self.around(k) {
-                let nd = d + step;
-                if nd < dist[nk] {
-                    dist[nk] = nd;
-                    heap.push(HeapItem(nd, nk));
-                }
-            }
-        }
+        crate::search::generic::shortest_paths(
+            self.z.len(),
+            targets.collect::<Vec<_>>(),
+            |_| 0.0,
+            // obstacles are reached but pass nothing on
+            |k| self.around(k).filter(move |_| self.input[k] != INPUT_INHIBIT),
+            |k, _, _, _| {
+                seen[k] = true;
+                order.push(k);
+                crate::search::generic::Visit::Expand
+            },
+        );
         order.extend(self.map_indices().filter(|&k| !seen[k]));
         order
     }

@@ -1,37 +1,24 @@
 //! Exact 8-connected shortest paths on a grid: unit orthogonal steps, sqrt 2 diagonal
 //! steps, no corner cutting (the metric of the MovingAI `.scen` optimal lengths).
 
-use std::collections::BinaryHeap;
-
-use super::MinItem as Item;
-
+use super::generic::{shortest_paths, Visit};
 use crate::grid::{Cell, Grid};
 
 /// Path distance (in cells) from the nearest source to every cell; `inf` where
 /// unreachable or blocked.
 pub fn distances(grid: &Grid, sources: &[Cell]) -> Vec<f64> {
-    let mut dist = vec![f64::INFINITY; grid.len()];
-    let mut heap = BinaryHeap::new();
-    for &s in sources {
-        if !grid.is_blocked(s) {
-            let k = grid.index(s);
-            dist[k] = 0.0;
-            heap.push(Item(0.0, k));
-        }
-    }
-    while let Some(Item(d, k)) = heap.pop() {
-        if d > dist[k] {
-            continue;
-        }
-        for (n, step) in grid.moves(grid.cell_of(k)) {
-            let nd = d + step;
-            if nd < dist[n] {
-                dist[n] = nd;
-                heap.push(Item(nd, n));
-            }
-        }
-    }
-    dist
+    let sources = sources
+        .iter()
+        .filter(|&&s| !grid.is_blocked(s))
+        .map(|&s| (grid.index(s), 0.0));
+    shortest_paths(
+        grid.len(),
+        sources,
+        |_| 0.0,
+        |k| grid.moves(grid.cell_of(k)),
+        |_, _, _, _| Visit::Expand,
+    )
+    .dist
 }
 
 /// Shortest 8-connected path between two cells (inclusive), with its length in cells.
@@ -72,34 +59,22 @@ pub fn nearest(grid: &Grid, start: Cell, mut accept: impl FnMut(Cell) -> bool) -
     if grid.is_blocked(start) {
         return None;
     }
-    let mut dist = vec![f64::INFINITY; grid.len()];
-    let mut prev = vec![usize::MAX; grid.len()];
-    let mut heap = BinaryHeap::new();
-    let s = grid.index(start);
-    dist[s] = 0.0;
-    heap.push(Item(0.0, s));
-    while let Some(Item(d, k)) = heap.pop() {
-        if d > dist[k] {
-            continue;
-        }
-        let c = grid.cell_of(k);
-        if accept(c) {
-            let path = super::walk_back(&prev, s, k)
-                .into_iter()
-                .map(|v| grid.cell_of(v))
-                .collect();
-            return Some((path, d));
-        }
-        for (n, step) in grid.moves(c) {
-            let nd = d + step;
-            if nd < dist[n] {
-                dist[n] = nd;
-                prev[n] = k;
-                heap.push(Item(nd, n));
+    let mut found = None;
+    let tree = shortest_paths(
+        grid.len(),
+        [(grid.index(start), 0.0)],
+        |_| 0.0,
+        |k| grid.moves(grid.cell_of(k)),
+        |k, d, _, _| {
+            if accept(grid.cell_of(k)) {
+                found = Some((k, d));
+                return Visit::Stop;
             }
-        }
-    }
-    None
+            Visit::Expand
+        },
+    );
+    let (k, d) = found?;
+    Some((tree.path_to(k).into_iter().map(|v| grid.cell_of(v)).collect(), d))
 }
 
 #[cfg(test)]

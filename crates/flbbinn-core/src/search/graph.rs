@@ -1,39 +1,20 @@
 //! Shortest paths on small weighted graphs (the feature graph): Dijkstra with a binary
 //! heap over adjacency lists of non-negative weights.
 
-use std::collections::BinaryHeap;
-
-use super::MinItem as Item;
+use super::generic::{shortest_paths, Visit};
 
 /// Shortest path from `source` to `target`: the vertices in order and the total weight,
 /// or `None` when `target` is unreachable. `adj[v]` lists `(u, w)` with `w >= 0`.
 pub fn dijkstra(adj: &[Vec<(usize, f64)>], source: usize, target: usize) -> Option<(Vec<usize>, f64)> {
-    let n = adj.len();
-    let mut dist = vec![f64::INFINITY; n];
-    let mut prev = vec![usize::MAX; n];
-    let mut heap = BinaryHeap::new();
-    dist[source] = 0.0;
-    heap.push(Item(0.0, source));
-    while let Some(Item(d, v)) = heap.pop() {
-        if d > dist[v] {
-            continue;
-        }
-        if v == target {
-            break;
-        }
-        for &(u, w) in &adj[v] {
-            let nd = d + w;
-            if nd < dist[u] {
-                dist[u] = nd;
-                prev[u] = v;
-                heap.push(Item(nd, u));
-            }
-        }
-    }
-    if !dist[target].is_finite() {
-        return None;
-    }
-    Some((super::walk_back(&prev, source, target), dist[target]))
+    let tree = shortest_paths(
+        adj.len(),
+        [(source, 0.0)],
+        |_| 0.0,
+        |v| adj[v].iter().copied(),
+        |v, _, _, _| if v == target { Visit::Stop } else { Visit::Expand },
+    );
+    let d = tree.dist[target];
+    d.is_finite().then(|| (tree.path_to(target), d))
 }
 
 /// Shortest paths between every pair of vertices of a small undirected graph: one
@@ -55,27 +36,17 @@ impl AllPairs {
         let rows: Vec<(Vec<f64>, Vec<u32>)> = (0..n)
             .into_par_iter()
             .map(|t| {
-                let mut dist = vec![f64::INFINITY; n];
-                let mut prev = vec![u32::MAX; n];
-                let mut heap = BinaryHeap::new();
-                dist[t] = 0.0;
-                prev[t] = t as u32;
-                heap.push(Item(0.0, t));
-                while let Some(Item(d, v)) = heap.pop() {
-                    if d > dist[v] {
-                        continue;
-                    }
-                    for &(u, w) in &adj[v] {
-                        let nd = d + w;
-                        if nd < dist[u] {
-                            dist[u] = nd;
-                            prev[u] = v as u32;
-                            heap.push(Item(nd, u));
-                        }
-                    }
-                }
+                let tree = shortest_paths(
+                    n,
+                    [(t, 0.0)],
+                    |_| 0.0,
+                    |v| adj[v].iter().copied(),
+                    |_, _, _, _| Visit::Expand,
+                );
                 // from t outward, prev[u] is u's neighbour toward t
-                (dist, prev)
+                let mut prev: Vec<u32> = tree.prev.iter().map(|&p| p as u32).collect();
+                prev[t] = t as u32;
+                (tree.dist, prev)
             })
             .collect();
         let mut dist = Vec::with_capacity(n * n);

@@ -2,6 +2,7 @@
 
 pub mod anyangle;
 pub mod dijkstra;
+pub mod generic;
 pub mod graph;
 pub mod local;
 

@@ -11,8 +11,9 @@ use crate::field::safety::free_grid;
 use crate::field::Field;
 use crate::geom::dist;
 use crate::grid::Cell;
+use crate::search::generic::{shortest_paths, Visit};
 use crate::search::local::pull;
-use crate::search::{MinItem, UnionFind};
+use crate::search::UnionFind;
 use crate::visibility::cells_see_each_other;
 
 /// Rounds of [`FeatureSet::bridge_detours`] at most.
@@ -58,54 +59,48 @@ impl FeatureSet {
         let Some(grid) = free_grid(field) else {
             return 0;
         };
-        // multi-source search from every represented cell, labelled by part
+        // multi-source search from every represented cell, labelled by part: a cell takes
+        // the part of the cell its way comes from, known once it is settled
         let len = w * ht;
-        let mut dist = vec![f64::INFINITY; len];
         let mut label = vec![usize::MAX; len];
-        let mut prev = vec![usize::MAX; len];
-        let mut done = vec![false; len];
-        let mut heap = std::collections::BinaryHeap::new();
-        for k in 0..len {
+        let mut sources = Vec::new();
+        for (k, l) in label.iter_mut().enumerate() {
             let r = self.rep[k];
             if r != NONE && !grid.is_blocked(grid.cell_of(k)) {
-                dist[k] = 0.0;
-                label[k] = parts.root(r as usize);
-                heap.push(MinItem(0.0, k));
+                *l = parts.root(r as usize);
+                sources.push((k, 0.0));
             }
         }
         // per pair of parts: (length, the two meeting cells)
         let mut best: BTreeMap<(usize, usize), (f64, usize, usize)> = BTreeMap::new();
-        while let Some(MinItem(d, k)) = heap.pop() {
-            if done[k] || d > dist[k] {
-                continue;
-            }
-            done[k] = true;
-            for (nk, step) in grid.moves(grid.cell_of(k)) {
-                if done[nk] {
-                    if label[nk] != label[k] {
+        let mut done = vec![false; len];
+        let tree = shortest_paths(
+            len,
+            sources,
+            |_| 0.0,
+            |k| grid.moves(grid.cell_of(k)),
+            |k, d, _, tree| {
+                done[k] = true;
+                if tree.prev[k] != usize::MAX {
+                    label[k] = label[tree.prev[k]];
+                }
+                // where two parts' searches meet: a way between them through k and nk
+                for (nk, step) in grid.moves(grid.cell_of(k)) {
+                    if done[nk] && label[nk] != label[k] {
                         let key = (label[k].min(label[nk]), label[k].max(label[nk]));
-                        let total = d + step + dist[nk];
+                        let total = d + step + tree.dist[nk];
                         let (a, b) = if label[k] < label[nk] { (k, nk) } else { (nk, k) };
                         if best.get(&key).is_none_or(|o| total < o.0) {
                             best.insert(key, (total, a, b));
                         }
                     }
-                    continue;
                 }
-                if d + step < dist[nk] {
-                    dist[nk] = d + step;
-                    label[nk] = label[k];
-                    prev[nk] = k;
-                    heap.push(MinItem(d + step, nk));
-                }
-            }
-        }
-        let trace = |mut k: usize| {
-            let mut cells = vec![k];
-            while prev[k] != usize::MAX {
-                k = prev[k];
-                cells.push(k);
-            }
+                Visit::Expand
+            },
+        );
+        let trace = |k: usize| {
+            let mut cells = tree.path_to(k);
+            cells.reverse();
             cells
         };
         let mut pairs: Vec<(f64, usize, usize)> = best.into_values().collect();
@@ -228,28 +223,24 @@ impl FeatureSet {
     /// Whether the feature graph joins `g` and `h` by a way no longer than `limit`
     /// (Dijkstra from `g`, stopped at `h` or beyond `limit`).
     fn graph_distance_within(&self, g: usize, h: usize, limit: f64) -> bool {
-        let mut best = BTreeMap::new();
-        let mut heap = std::collections::BinaryHeap::new();
-        best.insert(g, 0.0);
-        heap.push(MinItem(0.0, g));
-        while let Some(MinItem(d, v)) = heap.pop() {
-            if d > limit {
-                return false;
-            }
-            if v == h {
-                return true;
-            }
-            if best.get(&v).is_some_and(|&b| d > b) {
-                continue;
-            }
-            for (&u, &w) in &self.adj[v] {
-                let nd = d + w;
-                if best.get(&u).is_none_or(|&b| nd < b) {
-                    best.insert(u, nd);
-                    heap.push(MinItem(nd, u));
+        let mut within = false;
+        shortest_paths(
+            self.slots.len(),
+            [(g, 0.0)],
+            |_| 0.0,
+            |v| self.adj[v].iter().map(|(&u, &w)| (u, w)),
+            |v, d, _, _| {
+                if d > limit {
+                    return Visit::Stop;
                 }
-            }
-        }
-        false
+                within = v == h;
+                if within {
+                    Visit::Stop
+                } else {
+                    Visit::Expand
+                }
+            },
+        );
+        within
     }
 }

@@ -17,7 +17,7 @@ use crate::geom::{dist, morton};
 use crate::grid::{Cell, FreeBits, Grid};
 use crate::plan::index::{views, Sight, Tables, MAX_SIGHT_ENTRIES, MAX_TABLE_NEURONS, NOT_A_NEURON};
 use crate::plan::PlanFailure;
-use crate::search::MinItem;
+use crate::search::generic::{shortest_paths, Visit};
 use crate::visibility::visible_from;
 
 /// Above this many edges (4 bytes each) the corner graph is not built and plans use the
@@ -234,44 +234,30 @@ impl CornerSearch {
         for &(j, d) in to_g {
             exit[j] = d;
         }
-        let mut cost = vec![f64::INFINITY; n];
-        let mut prev = vec![u32::MAX; n];
-        let mut heap = std::collections::BinaryHeap::new();
-        for &(v, d) in from_s {
-            if d < cost[v] {
-                cost[v] = d;
-                heap.push(MinItem(d + dist(self.cells[v], g), v));
-            }
-        }
+        // the best way found so far: (length, the vertex it leaves the graph at)
         let mut best: Option<(f64, usize)> = None;
-        while let Some(MinItem(f, v)) = heap.pop() {
-            if best.is_some_and(|(b, _)| f >= b) {
-                break;
-            }
-            if f > cost[v] + dist(self.cells[v], g) {
-                continue;
-            }
-            let through = cost[v] + exit[v];
-            if best.is_none_or(|(b, _)| through < b) {
-                best = Some((through, v));
-            }
-            for &u in self.neighbours(v) {
-                let u = u as usize;
-                let nd = cost[v] + dist(self.cells[v], self.cells[u]);
-                if nd < cost[u] {
-                    cost[u] = nd;
-                    prev[u] = v as u32;
-                    heap.push(MinItem(nd + dist(self.cells[u], g), u));
+        let tree = shortest_paths(
+            n,
+            from_s.iter().copied(),
+            |v| dist(self.cells[v], g),
+            |v| {
+                self.neighbours(v)
+                    .iter()
+                    .map(move |&u| (u as usize, dist(self.cells[v], self.cells[u as usize])))
+            },
+            |v, d, key, _| {
+                // no way through a vertex is shorter than its key
+                if best.is_some_and(|(b, _)| key >= b) {
+                    return Visit::Stop;
                 }
-            }
-        }
-        let (_, mut v) = best.filter(|(b, _)| b.is_finite()).ok_or(PlanFailure::NoPath)?;
-        let mut path = vec![v];
-        while prev[v] != u32::MAX {
-            v = prev[v] as usize;
-            path.push(v);
-        }
-        path.reverse();
-        Ok(path)
+                let through = d + exit[v];
+                if best.is_none_or(|(b, _)| through < b) {
+                    best = Some((through, v));
+                }
+                Visit::Expand
+            },
+        );
+        let (_, v) = best.filter(|(b, _)| b.is_finite()).ok_or(PlanFailure::NoPath)?;
+        Ok(tree.path_to(v))
     }
 }
