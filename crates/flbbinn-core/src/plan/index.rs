@@ -3,10 +3,10 @@
 //! Python `FeatureMap`), and follows the set by its versions, so nothing in
 //! [`FeatureSet`] is a cache.
 //!
-//! * [`Tables`]: the feature graph's all-pairs shortest ways.
-//! * [`Sight`]: for every cell, the feature neurons it sees, and for a cell that sees
+//! * `Tables`: the feature graph's all-pairs shortest ways.
+//! * `Sight`: for every cell, the feature neurons it sees, and for a cell that sees
 //!   none the first step toward the nearest cell that does.
-//! * With [`FeatureParams::corners`], the corner graph ([`CornerGraph`]).
+//! * With [`FeatureParams::corners`], the corner graph (`CornerGraph`).
 //!
 //! Each part is built when [`PlanIndex::prepare`] asks or on its first use by a plan.
 //! The rule for a world that changes: once the set's landscape has changed (its
@@ -29,7 +29,7 @@ use crate::visibility::visible_from;
 pub use crate::features::MAX_TABLE_NEURONS;
 
 /// Above this many entries (2 bytes each, beside 4 bytes of offsets a cell) plans do
-/// without [`Sight`] and walk sight lines to the neurons that might be seen.
+/// without the sight rows and walk sight lines to the neurons that might be seen.
 pub const MAX_SIGHT_ENTRIES: usize = 1 << 24;
 
 /// The feature graph's all-pairs shortest ways, over the live neurons in id order (in

@@ -1,8 +1,8 @@
 //! The routers of Algorithm 3: the shortest way from a start to a goal that do not see
 //! each other, through the feature neurons each sees and the feature graph.
 //!
-//! [`by_search`] is the paper's loop written as a correct Dijkstra over the feature
-//! graph with both ends joined to the neurons they see. [`by_table`] and [`by_sight`]
+//! `by_search` is the paper's loop written as a correct Dijkstra over the feature
+//! graph with both ends joined to the neurons they see. `by_table` and `by_sight`
 //! are ours: the same optimum read from the planning index's all-pairs tables and sight
 //! rows ([`super::index`]) instead of searched (equal ways may break ties differently).
 

@@ -29,7 +29,7 @@ pub enum ComputeModel {
     /// learning runs on large maps where propagating activity would dominate the run.
     /// Robots keep clear of each other through the move check alone. Each solve runs
     /// until no neuron changes by more than `tolerance` (relative) in a sweep
-    /// ([`Field::solve_steady`]); [`ComputeModel::STEADY_TOLERANCE`] by default.
+    /// ([`crate::field::Field::solve_steady`]); [`ComputeModel::STEADY_TOLERANCE`] by default.
     Steady { tolerance: f64 },
 }
 

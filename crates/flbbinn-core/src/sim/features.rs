@@ -6,7 +6,7 @@ use crate::grid::Cell;
 use crate::plan::{Plan, PlanFailure, PlanIndex};
 
 /// A feature set used during a run, on the run's planning grid, with its checks reading
-/// `landscape` (see [`crate::features::safety_field`]). With `learn`, every cell a robot
+/// `landscape` (see [`crate::field::safety_field`]). With `learn`, every cell a robot
 /// enters on a BINN step is offered to the set (Algorithm 2); with `plan`, robots follow
 /// polylines planned over it (Algorithm 3).
 pub struct Features<'a> {

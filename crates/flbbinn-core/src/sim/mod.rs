@@ -14,7 +14,7 @@
 //!    field of the target it pursues, waits when no allowed neighbour beats its cell,
 //!    and reports a stall when it has waited with positive activity for
 //!    `stall_timeout_s` (its target is then given back for reassignment). With
-//!    [`Features::plan`] a robot instead plans a polyline over the feature set
+//!    `Features::plan` a robot instead plans a polyline over the feature set
 //!    (Algorithm 3) and follows it; it plans again when a segment ahead is no longer
 //!    clear in the landscape, and climbs the field (BINN) when the feature graph has
 //!    no path;

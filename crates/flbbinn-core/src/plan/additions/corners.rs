@@ -4,8 +4,8 @@
 //! (property-tested, not proven).
 //!
 //! Up to [`MAX_TABLE_NEURONS`] neurons and corners together, with sight rows up to
-//! [`MAX_SIGHT_ENTRIES`], plans read all-pairs tables ([`CornerGraph::Tabled`]); beyond,
-//! they search the corner graph per query ([`CornerGraph::Searched`], up to
+//! [`MAX_SIGHT_ENTRIES`], plans read all-pairs tables (`CornerGraph::Tabled`); beyond,
+//! they search the corner graph per query (`CornerGraph::Searched`, up to
 //! [`MAX_CORNER_EDGES`] edges); beyond that plans use the neurons alone.
 //!
 //! [`FeatureParams::corners`]: crate::features::FeatureParams::corners
