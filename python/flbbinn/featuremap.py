@@ -145,7 +145,7 @@ def learn_random(
         _core.simulate(
             np.ascontiguousarray(grid.blocked),
             grid.resolution_m,
-            tuple(grid.origin_m),
+            grid.origin_m,
             [_core.Robot(p, speed_mps=1.0, radius_m=radius_m) for p in pts[:2]],
             pts[2:],
             config,

@@ -46,6 +46,7 @@ class OccupancyMap:
 
     def __post_init__(self) -> None:
         self.occupancy = np.asarray(self.occupancy, dtype=np.int8)
+        self.origin_m = (float(self.origin_m[0]), float(self.origin_m[1]))
         if self.occupancy.ndim != 2 or 0 in self.occupancy.shape:
             raise MapFormatError(f"{self.source}: occupancy must be a non-empty 2-D array")
         if not (math.isfinite(self.resolution_m) and self.resolution_m > 0):
@@ -66,7 +67,7 @@ class OccupancyMap:
     @classmethod
     def from_blocked(cls, blocked: np.ndarray, resolution_m: float = 1.0, origin_m=(0.0, 0.0), source="<memory>"):
         occ = np.where(np.asarray(blocked, dtype=bool), OCCUPIED, FREE).astype(np.int8)
-        return cls(occ, resolution_m, tuple(origin_m), source=source)
+        return cls(occ, resolution_m, (origin_m[0], origin_m[1]), source=source)
 
     @property
     def width(self) -> int:

@@ -8,9 +8,9 @@ from collections.abc import Callable
 import numpy as np
 
 from . import _core, results
-from .errors import PlanningError
+from .errors import PlanningError, ScenarioError
 from .maps import planning_blocked
-from .scenario import Scenario
+from .scenario import CoreRun, FeaturesSpec, Scenario
 
 Progress = Callable[[float, float, int, int], object]
 
@@ -30,9 +30,24 @@ def run_with_features(scenario: Scenario, progress: Progress | None = None) -> t
     return results.build(scenario, raw, feats, q), fmap
 
 
+def features_of(scenario: Scenario) -> FeaturesSpec:
+    """The scenario's `features` block (`ScenarioError` when it has none)."""
+    fs = scenario.spec.features
+    if fs is None:
+        raise ScenarioError(f"{scenario.name}: the scenario has no features block")
+    return fs
+
+
+def core_of(scenario: Scenario) -> CoreRun:
+    """The scenario in the core's types (`ScenarioError` for one that was not loaded)."""
+    if scenario.core is None:
+        raise ScenarioError(f"{scenario.name}: the scenario was not built by load_scenario or build_scenario")
+    return scenario.core
+
+
 def landscape_parameters(scenario: Scenario) -> dict:
     """Field parameters of the scenario's safety landscape (its beta and sigma)."""
-    fs = scenario.spec.features
+    fs = features_of(scenario)
     params = {**scenario.spec.parameters.model_dump(), "beta": fs.beta}
     if fs.sigma is not None:
         params["sigma"] = fs.sigma
@@ -40,7 +55,8 @@ def landscape_parameters(scenario: Scenario) -> dict:
 
 
 def feature_parameters(scenario: Scenario) -> dict:
-    fs = scenario.spec.features
+    """The scenario's channel thresholds and switches, as the core names them."""
+    fs = features_of(scenario)
     return {
         "th_theta_deg": fs.th_theta_deg,
         "th1": fs.th1,
@@ -60,14 +76,14 @@ def feature_map_for(scenario: Scenario) -> _core.FeatureMap:
 def simulate(scenario: Scenario, progress: Progress | None = None, feature_map=None) -> dict:
     """Runs the scenario in the core and returns its raw outcome (a dict). With a
     feature map, the robots learn into it as they go."""
-    core = scenario.core
+    core = core_of(scenario)
     t0 = time.perf_counter()
     out = _core.simulate(
         np.ascontiguousarray(scenario.map.blocked),
         scenario.map.resolution_m,
-        tuple(scenario.map.origin_m),
+        scenario.map.origin_m,
         core.robots,
-        [tuple(t) for t in scenario.targets_m],
+        [(t[0], t[1]) for t in scenario.targets_m],
         core.config,
         dynamics=core.dynamics,
         progress=progress,
@@ -82,7 +98,8 @@ def world_at(scenario: Scenario, t: float, events: list[dict]) -> np.ndarray:
     of a run whose events are `events`: static ones, moving discs by equation (6),
     sudden ones that had appeared by then, the doors closed then (from the events)."""
     m = scenario.map
-    if scenario.dynamics is None:
+    dynamics = core_of(scenario).dynamics
+    if scenario.dynamics is None or dynamics is None:
         return m.blocked.copy()
     appeared = [False] * len(scenario.dynamics["sudden"])
     doors = [bool(d["open"]) for d in scenario.dynamics["doors"]]
@@ -93,7 +110,7 @@ def world_at(scenario: Scenario, t: float, events: list[dict]) -> np.ndarray:
             appeared[e["index"]] = True
         elif e["change"] == "door":
             doors[e["index"]] = bool(e["open"])
-    dyn = scenario.core.dynamics.cover((m.height, m.width), m.resolution_m, tuple(m.origin_m), float(t), (appeared, doors))
+    dyn = dynamics.cover((m.height, m.width), m.resolution_m, m.origin_m, float(t), (appeared, doors))
     return m.blocked | dyn
 
 
@@ -105,7 +122,7 @@ def landscape(scenario: Scenario, targets: list[int] | None = None) -> tuple[np.
     blocked = planning_blocked(scenario.map, max(r.radius_m for r in spec.robots))
     f = _core.Field(blocked, spec.parameters.model_dump())
     idx = range(len(scenario.targets_m)) if targets is None else targets
-    f.set_targets([tuple(scenario.map.world_to_cell(*scenario.targets_m[c])) for c in idx])
+    f.set_targets([scenario.map.world_to_cell(*scenario.targets_m[c]) for c in idx])
     f.solve_steady(1e-12, 100_000)
     return f.activity(), f.ln_positive()
 
@@ -117,11 +134,11 @@ def _single(scenario: Scenario, start_m, target_m, fmap=None) -> dict:
     changing obstacles change again, on the same schedule, from the robot's start."""
     m = scenario.map
     robot = scenario.spec.robots[0]
-    core = scenario.core
+    core = core_of(scenario)
     raw = _core.simulate(
         np.ascontiguousarray(m.blocked),
         m.resolution_m,
-        tuple(m.origin_m),
+        m.origin_m,
         [_core.Robot(tuple(start_m), speed_mps=robot.speed_mps, radius_m=robot.radius_m)],
         [tuple(target_m)],
         _core.SimConfig(params=scenario.spec.parameters.to_core(), time=scenario.spec.time.to_core(), stall_timeout_s=scenario.spec.stall_timeout_s),
@@ -186,7 +203,7 @@ def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) ->
     blocked = planning_blocked(m, max(r.radius_m for r in scenario.spec.robots))
     land = fmap.landscape()
     start_cell = m.world_to_cell(*scenario.robots_m[0])
-    reach = np.isfinite(_core.grid_distances(blocked, [tuple(start_cell)]))
+    reach = np.isfinite(_core.grid_distances(blocked, [start_cell]))
     cells = np.argwhere(reach & (land >= 0))
     rows = []
     for k in range(queries):
@@ -225,8 +242,8 @@ def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) ->
         "reference": "exact shortest polyline with cell-centre vertices whose segments touch only cells with safety activity >= 0",
         "neurons": {"flbbinn": len(fmap.neurons), "binn": int(m.width * m.height)},
         "clearance": {
-            "flbbinn": f"segments clear of the safety ring (beta {scenario.spec.features.beta:g}, sigma "
-            f"{scenario.spec.features.sigma if scenario.spec.features.sigma is not None else scenario.spec.parameters.sigma:g})",
+            "flbbinn": f"segments clear of the safety ring (beta {features_of(scenario).beta:g}, sigma "
+            f"{features_of(scenario).sigma if features_of(scenario).sigma is not None else scenario.spec.parameters.sigma:g})",
             "binn": f"climbs its target field (beta {scenario.spec.parameters.beta:g}, sigma {scenario.spec.parameters.sigma:g}): no ring when beta = 0",
         },
         "runs": [
