@@ -135,3 +135,28 @@ def test_generator_is_seeded(tmp_path):
     b = load_scenario(write(tmp_path, g.replace("version: 1", "version: 1\nseed: 4"), "b.yaml")).map.blocked
     c = load_scenario(write(tmp_path, g.replace("version: 1", "version: 1\nseed: 5"), "c.yaml")).map.blocked
     assert (a == b).all() and not (a == c).all()
+
+
+@pytest.mark.parametrize(
+    "robot,needle",
+    [
+        ("speed_mps: 5000", r"s.yaml:9: robots\[1\].speed_mps: parameter speed_mps = 5000: must lie in"),
+        ("speed_mps: 0", r"robots\[1\].speed_mps"),
+        ("radius_m: -1", r"robots\[1\].radius_m"),
+        ("fail_at_s: -2", r"robots\[1\].fail_at_s"),
+    ],
+)
+def test_robot_limits_are_the_cores_and_named_at_their_line(tmp_path, robot, needle):
+    # the core's validate is the one source of the limits; the loader names the place
+    with pytest.raises(ScenarioError, match=needle):
+        load_scenario(write(tmp_path, BASE.replace("  - start: [5, 5]", f"  - {{start: [5, 5], {robot}}}")))
+    # the core takes a speed up to 1000 m/s (the schema used to stop at 100)
+    sc = load_scenario(write(tmp_path, BASE.replace("  - start: [5, 5]", "  - {start: [5, 5], speed_mps: 500}")))
+    assert sc.core is not None and sc.core.robots[1].speed_mps == 500
+
+
+def test_time_limits_are_the_cores(tmp_path):
+    with pytest.raises(ScenarioError, match=r"time.control_period_s: parameter control_period_s = 0"):
+        load_scenario(write(tmp_path, BASE + "time: {control_period_s: 0}\n"))
+    with pytest.raises(ScenarioError, match="give one of updates_per_s, neuron_updates_per_s and steady"):
+        load_scenario(write(tmp_path, BASE + "time: {steady: true, updates_per_s: 3}\n"))
