@@ -78,11 +78,18 @@ def load(path: str | os.PathLike, grid: OccupancyMap):
     if (m["width"], m["height"]) != (grid.width, grid.height) or m["planning_grid_sha256"] != fingerprint(blocked):
         raise MapError(f"{path}: the feature map was learned on another map ({m['width']}x{m['height']} {m.get('source')}), not on {grid.source}")
     try:
-        cells = [tuple(int(v) for v in n["cell"]) for n in doc["feature_neurons"]]
+        cells = [_cell(n["cell"]) for n in doc["feature_neurons"]]
     except (KeyError, TypeError, ValueError) as e:
         raise FlbbinnError(f"{path}: malformed feature_neurons: {e}") from e
     fmap = _core.FeatureMap.from_neurons(blocked, cells, doc["landscape_parameters"], doc["feature_parameters"])
     return fmap, doc
+
+
+def _cell(v) -> tuple[int, int]:
+    """A feature neuron's cell [i, j] from a file."""
+    if len(v) != 2:
+        raise ValueError(f"a cell is [i, j], not {v!r}")
+    return (int(v[0]), int(v[1]))
 
 
 def largest_region(blocked: np.ndarray, rng: np.random.Generator, tries: int = 8) -> np.ndarray:
@@ -98,6 +105,8 @@ def largest_region(blocked: np.ndarray, rng: np.random.Generator, tries: int = 8
             best = reach
         if best.sum() > 0.5 * len(free):
             break
+    if best is None:
+        raise MapError(f"largest_region: {tries} tries on a map with {len(free)} free cells")
     return best
 
 

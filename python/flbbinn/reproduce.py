@@ -94,10 +94,10 @@ def _reference(sc: Scenario, fmap, doc: dict) -> float | None:
     as the run ended (cells with safety activity < 0 are obstacles)."""
     land = fmap.landscape()
     m = sc.map
-    s, g = (m.world_to_cell(*p) for p in sc.query_m)
+    s, g = (m.world_to_cell(*p) for p in sc.query_m)  # type: ignore[union-attr]
     if m.width * m.height > 40_000:
         return None
-    ref = _core.anyangle_reference(np.ascontiguousarray(land < 0), tuple(s), tuple(g))
+    ref = _core.anyangle_reference(np.ascontiguousarray(land < 0), s, g)
     return ref[1] * m.resolution_m if ref else None
 
 
@@ -268,6 +268,8 @@ def sigma_study(path: Path, sigmas: list[float], queries: int, seed: int, progre
     for s_ in sigmas:
         sc = _with_sigma(path, s_)
         _, fmap = sim.run_with_features(sc)
+        if fmap is None:
+            raise ScenarioError(f"{path}: the sigma study needs a scenario that learns (a features block)")
         runs = []
         for a, b in pairs:
             r = sim._single(sc, base.map.cell_center(*a), base.map.cell_center(*b), fmap)
@@ -309,7 +311,7 @@ def parameter_figure(path: Path, out: Path) -> dict:
     for ax, (a, mu) in zip(axes.flat, PARAMETER_SETS):
         params = {**sc.spec.parameters.model_dump(), "A": a, "mu": mu}
         f = _core.Field(blocked, params)
-        f.set_targets([tuple(m.world_to_cell(*t)) for t in sc.targets_m])
+        f.set_targets([m.world_to_cell(*t) for t in sc.targets_m])
         rep = f.solve_steady(1e-12, 100_000)
         lg, floor = plots._log10_positive(f.ln_positive())
         im = ax.imshow(lg, origin="lower", extent=m.extent_m(), cmap="magma", interpolation="nearest")

@@ -19,7 +19,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Final, Literal
 
 import numpy as np
 import yaml
@@ -30,7 +30,7 @@ from ._io import read_yaml
 from .errors import MapError, MapTooLargeError, ParameterError, ScenarioError
 from .maps import OCCUPIED, OccupancyMap, load_map, planning_blocked
 
-SCHEMA = "flbbinn/scenario"
+SCHEMA: Final = "flbbinn/scenario"
 VERSION = 1
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -147,7 +147,7 @@ class TimeSpec(_Strict):
     def to_core(self) -> _core.TimeModel:
         """The core's time model (`ScenarioError` when more than one compute model is
         given, `ParameterError` naming a value out of range)."""
-        d = {"control_period_s": self.control_period_s, "max_time_s": self.max_time_s, "steady": self.steady}
+        d: dict[str, Any] = {"control_period_s": self.control_period_s, "max_time_s": self.max_time_s, "steady": self.steady}
         for k in ("updates_per_s", "neuron_updates_per_s", "steady_tolerance"):
             if getattr(self, k) is not None:
                 d[k] = getattr(self, k)
@@ -363,7 +363,8 @@ def _line_of(root, loc: tuple) -> int | None:
 
 class _Problems:
     def __init__(self, path: Path | None, root):
-        self.path, self.root, self.items = path, root, []
+        self.path, self.root = path, root
+        self.items: list[str] = []
 
     def add(self, loc: tuple, msg: str) -> None:
         where = _loc(loc)
@@ -409,6 +410,7 @@ def _validated_map(data: dict, path: Path | None, probs: _Problems):
     base = path.parent if path else Path.cwd()
     grid = _build_map(spec, base, probs)
     probs.raise_if_any()
+    assert grid is not None  # built, or its problems were raised
     _apply_obstacles(spec, grid, probs)
     return spec, grid
 
@@ -479,6 +481,7 @@ def _build_map(spec: ScenarioSpec, base: Path, probs: _Problems) -> OccupancyMap
                 return None
         return grid
     g = m.generator
+    assert g is not None  # the schema takes exactly one of size, rows, file and generator
     _check_size(g.size[0], g.size[1], ("map", "generator", "size"), probs)
     if g.min_side > g.max_side:
         probs.add(("map", "generator"), f"min_side {g.min_side} exceeds max_side {g.max_side}")
@@ -611,8 +614,10 @@ def _build_dynamics(spec: ScenarioSpec, grid: OccupancyMap, probs: _Problems) ->
         else:
             key, pts = ("line_m", so.trigger_line) if so.trigger_line is not None else ("region_m", so.trigger_region)
             where = "trigger_line" if key == "line_m" else "trigger_region"
-            ends = [_world(spec, grid, p, loc + (where, n), probs) for n, p in enumerate(pts)]
-            if key == "region_m" and None not in ends:
+            assert pts is not None  # the schema takes exactly one trigger
+            found = [_world(spec, grid, p, loc + (where, n), probs) for n, p in enumerate(pts)]
+            ends = [e for e in found if e is not None]
+            if key == "region_m" and len(ends) == 2:
                 ends = [(min(ends[0][0], ends[1][0]), min(ends[0][1], ends[1][1])), (max(ends[0][0], ends[1][0]), max(ends[0][1], ends[1][1]))]
             item[key] = tuple(ends)
         out["sudden"].append(item)
@@ -722,7 +727,7 @@ def _check_reachable(spec, grid: OccupancyMap, robots_m, targets_m, probs: _Prob
         return
     blocked = planning_blocked(grid, max(r.radius_m for r in spec.robots))
     starts = [grid.world_to_cell(*p) for p in robots_m]
-    dist = _core.grid_distances(blocked, [tuple(s) for s in starts])
+    dist = _core.grid_distances(blocked, starts)
     for c, p in enumerate(targets_m):
         i, j = grid.world_to_cell(*p)
         if blocked[j, i]:

@@ -74,6 +74,8 @@ class Planner:
     prep_info: dict = field(default_factory=dict)
     #: a remark on the last successful plan, stored as the run's message
     run_message: str | None = None
+    #: a peer that times itself in its own process sets this after each plan
+    reported_time_s: float | None = None
 
     def available(self) -> str | None:
         """None when it can run here, else why not."""
@@ -406,7 +408,7 @@ class Polyanya(Planner):
         super().__init__(
             "polyanya", "Polyanya on a navigation mesh of the free space (obstacles grown by 0.01 cells); time measured in its own process", {"margin": margin}
         )
-        self.proc = None
+        self.proc: subprocess.Popen | None = None
 
     @staticmethod
     def binary() -> str | None:
@@ -427,11 +429,15 @@ class Polyanya(Planner):
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
         self.map = m
-        self.proc = subprocess.Popen([self.binary()], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+        binary = self.binary()
+        if binary is None:
+            raise RuntimeError(self.available())
+        proc = self.proc = subprocess.Popen([binary], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+        assert proc.stdin is not None and proc.stdout is not None  # both piped
         blocked = np.flatnonzero(m.blocked.ravel()).tolist()
-        self.proc.stdin.write(json.dumps({"width": m.width, "height": m.height, "blocked": blocked, "margin": self.params["margin"]}) + "\n")
-        self.proc.stdin.flush()
-        line = self.proc.stdout.readline()
+        proc.stdin.write(json.dumps({"width": m.width, "height": m.height, "blocked": blocked, "margin": self.params["margin"]}) + "\n")
+        proc.stdin.flush()
+        line = proc.stdout.readline()
         if not line:
             raise RuntimeError("flbbinn-polyanya ended while building the mesh")
         return json.loads(line)

@@ -133,6 +133,7 @@ def upsert(con: sqlite3.Connection, table: str, key: dict, values: dict | None =
     cols = {**key, **(values or {})}
     cur = con.execute(f"INSERT INTO {table} ({', '.join(cols)}) VALUES ({', '.join('?' * len(cols))})", tuple(cols.values()))
     con.commit()
+    assert cur.lastrowid is not None  # an INSERT gives the row an id
     return int(cur.lastrowid)
 
 
@@ -148,6 +149,7 @@ def experiment(con: sqlite3.Connection, name: str, config: dict, version: str, h
         (name, h, text, version, host, now),
     )
     con.commit()
+    assert cur.lastrowid is not None  # an INSERT gives the row an id
     return int(cur.lastrowid), False
 
 

@@ -251,7 +251,8 @@ def main() -> None:
     )
     ap.add_argument("--out")
     a = ap.parse_args()
-    rows = [run(a.scenario, *learn_scenario(a.scenario), a.queries, a.seed)]
+    fmap, learn_s, size = learn_scenario(a.scenario)
+    rows = [run(a.scenario, fmap, learn_s, size, a.queries, a.seed)]
     for m in a.map:
         fmap, learn_s, size = learn_map(m, a.missions, a.seed)
         name = m.rsplit("/", 1)[-1]

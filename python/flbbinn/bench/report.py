@@ -49,6 +49,10 @@ def _med(v) -> float | None:
     return float(np.median(v)) if v else None
 
 
+def _ms(seconds: float | None) -> float | None:
+    return seconds * 1e3 if seconds is not None else None
+
+
 def _f(v, fmt="{:.3f}") -> str:
     return fmt.format(v) if v is not None and math.isfinite(v) else "–"
 
@@ -159,7 +163,7 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
             fails += f" (and {s['fallback']} planned by the BINN fallback)"
         a(
             f"| {p} | {s['ran']} | {s['success']}/{s['ran']} | {fails} | {_f(_med(s['ratio_opt']))} | {_f(_med(s['ratio_ref']))} | "
-            f"{_f(_med(s['time']) * 1e3 if _med(s['time']) is not None else None, '{:.3g} ms')} | {notes.get(p, '')} |"
+            f"{_f(_ms(_med(s['time'])), '{:.3g} ms')} | {notes.get(p, '')} |"
         )
     a("")
     a("## Per map")
@@ -182,7 +186,7 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
             extra = f" ({info['feature_neurons']} neurons, R_rep {info['r_rep']:.2f})" if "feature_neurons" in info else ""
             a(
                 f"| {p} | {s['success']}/{s['ran']} | {s['invalid']} | {_f(_med(s['ratio_opt']))} | {_f(_med(s['ratio_ref']))} | "
-                f"{_f(_med(s['time']) * 1e3 if _med(s['time']) is not None else None, '{:.3g} ms')} | {_f(pp['time_s'] if pp else None, '{:.3g} s')}{extra} | {_f(peak, '{:.0f} MB')} |"
+                f"{_f(_ms(_med(s['time'])), '{:.3g} ms')} | {_f(pp['time_s'] if pp else None, '{:.3g} s')}{extra} | {_f(peak, '{:.0f} MB')} |"
             )
         a("")
     for of in variants:

@@ -151,7 +151,7 @@ def _child(db_path: str, exp_id: int, planner: Planner, pid: int, m: BenchMap, m
                 fail, msg = "error", f"{type(e).__name__}: {e}"
         dt = time.perf_counter() - t
         # a peer that times itself in its own process (polyanya) reports that time
-        dt = getattr(planner, "reported_time_s", None) or dt
+        dt = planner.reported_time_s or dt
         planner.reported_time_s = None
         valid, L, ratio = 0, None, None
         if path is not None:
@@ -281,8 +281,8 @@ def bench(
             for q in qs
         ]
         for p in runnable:
-            done = {r[0] for r in con.execute("SELECT query_id FROM runs WHERE experiment_id = ? AND planner_id = ?", (exp_id, plan_ids[p.name]))}
-            todo = [(qid, q) for qid, q in qids if qid not in done]
+            ran = {r[0] for r in con.execute("SELECT query_id FROM runs WHERE experiment_id = ? AND planner_id = ?", (exp_id, plan_ids[p.name]))}
+            todo = [(qid, q) for qid, q in qids if qid not in ran]
             if todo:
                 jobs.append((p, m, map_id, todo))
                 total += len(todo)
