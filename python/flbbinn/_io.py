@@ -7,7 +7,7 @@ import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import yaml
 
@@ -33,7 +33,7 @@ def atomic_write(path: str | os.PathLike, writer: Callable[[IO[bytes]], object])
     return path
 
 
-def read_yaml(path: str | os.PathLike, error: type[Exception]):
+def read_yaml(path: str | os.PathLike, error: type[Exception]) -> tuple[str, Any, yaml.Node | None]:
     """Reads a YAML file; returns (text, data, node tree). Any failure raises `error`
     with the file and, for a syntax error, its line and column."""
     path = Path(path)

@@ -33,12 +33,14 @@ def fingerprint(blocked: np.ndarray) -> str:
     return hashlib.sha256(f"{b.shape[1]}x{b.shape[0]}:".encode() + b.tobytes()).hexdigest()
 
 
-def empty(grid: OccupancyMap, radius_m: float, field: dict | None = None, features: dict | None = None):
+def empty(grid: OccupancyMap, radius_m: float, field: dict | None = None, features: dict | None = None) -> _core.FeatureMap:
     """An empty feature map over a map's planning grid."""
     return _core.FeatureMap(planning_blocked(grid, radius_m), {**DEFAULT_FIELD, **(field or {})}, {**DEFAULT_FEATURES, **(features or {})})
 
 
-def save(path: str | os.PathLike, fmap, grid: OccupancyMap, radius_m: float, field: dict, features: dict) -> Path:
+def save(path: str | os.PathLike, fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict, features: dict) -> Path:
+    """Writes `fmap`, learned on `grid` for a robot of `radius_m` with the landscape
+    parameters `field` and the feature parameters `features`, as a feature-map file."""
     path = Path(path)
     blocked = planning_blocked(grid, radius_m)
     doc = {
@@ -63,7 +65,7 @@ def save(path: str | os.PathLike, fmap, grid: OccupancyMap, radius_m: float, fie
     return path
 
 
-def load(path: str | os.PathLike, grid: OccupancyMap):
+def load(path: str | os.PathLike, grid: OccupancyMap) -> tuple[_core.FeatureMap, dict]:
     """Loads a feature map for `grid`; returns (FeatureMap, the document)."""
     path = Path(path)
     try:

@@ -65,7 +65,7 @@ class OccupancyMap:
         return OccupancyMap(occ, self.resolution_m, origin, self.unknown, f"{self.source}[crop {x0},{y0} {width}x{height}]", meta)
 
     @classmethod
-    def from_blocked(cls, blocked: np.ndarray, resolution_m: float = 1.0, origin_m=(0.0, 0.0), source="<memory>"):
+    def from_blocked(cls, blocked: np.ndarray, resolution_m: float = 1.0, origin_m: tuple[float, float] = (0.0, 0.0), source: str = "<memory>") -> OccupancyMap:
         occ = np.where(np.asarray(blocked, dtype=bool), OCCUPIED, FREE).astype(np.int8)
         return cls(occ, resolution_m, (origin_m[0], origin_m[1]), source=source)
 

@@ -25,6 +25,7 @@ import math
 import os
 from pathlib import Path
 
+from . import _core
 from ._io import atomic_write
 from ._version import __version__
 from .errors import FlbbinnError
@@ -45,7 +46,7 @@ def _clean(v):
     return v
 
 
-def features_section(scenario: Scenario, fmap, raw: dict) -> dict:
+def features_section(scenario: Scenario, fmap: _core.FeatureMap, raw: dict) -> dict:
     """The learned feature set: neurons (id, cell, position), the feature matrix in
     metres over the neurons in that order, and R_rep over time."""
     m = scenario.map

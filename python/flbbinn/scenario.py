@@ -415,7 +415,9 @@ def _validated_map(data: dict, path: Path | None, probs: _Problems):
     return spec, grid
 
 
-def build_scenario(data: dict, path: Path | None = None, root=None) -> Scenario:
+def build_scenario(data: dict, path: Path | None = None, root: yaml.Node | None = None) -> Scenario:
+    """Validates scenario data (as a file holds it) and builds it; `path` names the file
+    in errors and anchors relative map files, `root` (its YAML node tree) gives lines."""
     probs = _Problems(path, root)
     spec, grid = _validated_map(data, path, probs)
     robots_m = [_place(spec, grid, r.start, ("robots", i, "start"), probs) for i, r in enumerate(spec.robots)]
@@ -495,7 +497,7 @@ def _check_size(w: int, h: int, loc, probs: _Problems) -> None:
         probs.add(loc, f"{w}x{h} = {w * h} cells is more than the 2^30 flbbinn handles")
 
 
-def generate_rectangles(g: GeneratorSpec, scenario_seed: int, resolution_m: float, origin_m) -> OccupancyMap:
+def generate_rectangles(g: GeneratorSpec, scenario_seed: int, resolution_m: float, origin_m: tuple[float, float]) -> OccupancyMap:
     """Random rectangles from a seeded numpy Generator; the same seed gives the same map."""
     rng = np.random.default_rng(g.seed if g.seed is not None else scenario_seed)
     w, h = g.size

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 
 import numpy as np
 
@@ -13,6 +13,8 @@ from .maps import planning_blocked
 from .scenario import CoreRun, FeaturesSpec, Scenario
 
 Progress = Callable[[float, float, int, int], object]
+#: a world position (x, y) in metres
+Point = tuple[float, float]
 
 
 def run(scenario: Scenario, progress: Progress | None = None) -> dict:
@@ -73,7 +75,7 @@ def feature_map_for(scenario: Scenario) -> _core.FeatureMap:
     return _core.FeatureMap(blocked, landscape_parameters(scenario), feature_parameters(scenario))
 
 
-def simulate(scenario: Scenario, progress: Progress | None = None, feature_map=None) -> dict:
+def simulate(scenario: Scenario, progress: Progress | None = None, feature_map: _core.FeatureMap | None = None) -> dict:
     """Runs the scenario in the core and returns its raw outcome (a dict). With a
     feature map, the robots learn into it as they go."""
     core = core_of(scenario)
@@ -127,7 +129,7 @@ def landscape(scenario: Scenario, targets: list[int] | None = None) -> tuple[np.
     return f.activity(), f.ln_positive()
 
 
-def _single(scenario: Scenario, start_m, target_m, fmap=None) -> dict:
+def _single(scenario: Scenario, start_m: Point, target_m: Point, fmap: _core.FeatureMap | None = None) -> dict:
     """One robot (the scenario's first robot's kind) from rest at `start_m` to
     `target_m`: climbing the BINN field, or, with a feature map, following
     feature-matrix plans (BINN where the feature graph has no path). The scenario's
@@ -139,8 +141,8 @@ def _single(scenario: Scenario, start_m, target_m, fmap=None) -> dict:
         np.ascontiguousarray(m.blocked),
         m.resolution_m,
         m.origin_m,
-        [_core.Robot(tuple(start_m), speed_mps=robot.speed_mps, radius_m=robot.radius_m)],
-        [tuple(target_m)],
+        [_core.Robot((start_m[0], start_m[1]), speed_mps=robot.speed_mps, radius_m=robot.radius_m)],
+        [(target_m[0], target_m[1])],
         _core.SimConfig(params=scenario.spec.parameters.to_core(), time=scenario.spec.time.to_core(), stall_timeout_s=scenario.spec.stall_timeout_s),
         dynamics=core.dynamics,
         feature_map=fmap,
@@ -163,18 +165,23 @@ def _single(scenario: Scenario, start_m, target_m, fmap=None) -> dict:
     }
 
 
-def query(scenario: Scenario, fmap, start_m=None, target_m=None) -> dict:
+def query(scenario: Scenario, fmap: _core.FeatureMap, start_m: Point | None = None, target_m: Point | None = None) -> dict:
     """A query run twice in the simulator, each time by one robot from rest: once
     following the feature-matrix plan (replanning when a segment ahead is blocked,
     BINN where the feature graph has no path) and once with plain BINN. Defaults to
     the scenario's own query."""
     m = scenario.map
-    s, g = (start_m, target_m) if start_m is not None else scenario.query_m
+    if start_m is not None and target_m is not None:
+        s, g = start_m, target_m
+    elif scenario.query_m is not None:
+        s, g = scenario.query_m
+    else:
+        raise ScenarioError(f"{scenario.name}: no query (features.query_start and query_target) and none given")
     sc, gc = m.world_to_cell(*s), m.world_to_cell(*g)
     out: dict = {"start_m": list(s), "target_m": list(g)}
     flb = _single(scenario, s, g, fmap)
     try:
-        p = fmap.plan_info(tuple(sc), tuple(gc))
+        p = fmap.plan_info(sc, gc)
         flb["plan"] = {
             "via": p["via"],
             "corners": p["corners"],
@@ -195,7 +202,7 @@ def query(scenario: Scenario, fmap, start_m=None, target_m=None) -> dict:
     return out
 
 
-def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) -> dict:
+def compare(scenario: Scenario, fmap: _core.FeatureMap, queries: int, seed: int, progress: Callable[[int, int], object] | None = None) -> dict:
     """`queries` seeded random start-goal pairs in free space (cells with safety
     activity >= 0 in the robots' free region), each solved by FLBBINN and by BINN."""
     rng = np.random.default_rng(seed)
@@ -254,7 +261,8 @@ def compare(scenario: Scenario, fmap, queries: int, seed: int, progress=None) ->
     }
 
 
-def stats_of(values) -> dict:
+def stats_of(values: Iterable[float]) -> dict:
+    """n, mean, median, std, min and max of `values` (just n = 0 when there are none)."""
     v = np.asarray(values, dtype=float)
     if v.size == 0:
         return {"n": 0}
