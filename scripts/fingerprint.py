@@ -102,7 +102,7 @@ def plans_section(out: dict) -> None:
         out[f"{name}/corners/prepared"] = digest([plan_record(fmap3, s, g) for s, g in qs] + [fmap3.corner_count()])
         if paper:
             grid = OccupancyMap.from_blocked(blocked, 1.0, (0.0, 0.0), name)
-            fp = learn_random(grid, 0.0, missions=k, seed=0, field={"sigma": -1.5}, features={"chain": False, "join_radius": 0}, connect=False)
+            fp = learn_random(grid, 0.0, missions=k, seed=0, field={"sigma": -1.5}, features={"chain": False, "repair": False, "join_radius": 0})
             out[f"{name}/paper/learned"] = digest([fp.neurons, fp.matrix().tolist()])
             out[f"{name}/paper/plans"] = digest([plan_record(fp, s, g) for s, g in qs])
         print(f"{name}: {time.perf_counter() - t0:.1f} s", file=sys.stderr)

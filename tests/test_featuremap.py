@@ -241,3 +241,16 @@ def test_plan_command_with_corners(maps_dir):
     assert "corners" in r.stdout
     plain, corners = (json.loads(cli(*args, *extra, "--json").stdout)["length_m"] for extra in ((), ("--corners",)))
     assert corners <= plain + 1e-9
+
+
+def test_learning_repairs_the_graph_by_the_switch_alone(maps_dir):
+    """`learn_random` repairs the learned graph (our addition) exactly when the feature
+    parameter `repair` is on: off, the set is what the missions left."""
+    m = flbbinn.read_movingai(maps_dir / "movingai" / "den312d.map")
+    on = featuremap.learn_random(m, 0.0, missions=2, seed=0, field={"sigma": -1.5})
+    off = featuremap.learn_random(m, 0.0, missions=2, seed=0, field={"sigma": -1.5}, features={"repair": False})
+    assert on.params.repair and not off.params.repair
+    # the repair joined parts and bridged detours with neurons of its own
+    assert len(on.neurons) > len(off.neurons)
+    # off, asking for the repair does nothing
+    assert off.repair() == 0

@@ -33,9 +33,12 @@ def fingerprint(blocked: np.ndarray) -> str:
     return hashlib.sha256(f"{b.shape[1]}x{b.shape[0]}:".encode() + b.tobytes()).hexdigest()
 
 
-def empty(grid: OccupancyMap, radius_m: float, field: dict | None = None, features: dict | None = None) -> _core.FeatureMap:
-    """An empty feature map over a map's planning grid."""
-    return _core.FeatureMap(planning_blocked(grid, radius_m), {**DEFAULT_FIELD, **(field or {})}, {**DEFAULT_FEATURES, **(features or {})})
+def empty(grid: OccupancyMap, radius_m: float, field: dict | None = None, features: dict | _core.FeatureParams | None = None) -> _core.FeatureMap:
+    """An empty feature map over a map's planning grid; `features` a `FeatureParams`, or a
+    dict of its names over `DEFAULT_FEATURES`."""
+    if not isinstance(features, _core.FeatureParams):
+        features = {**DEFAULT_FEATURES, **(features or {})}
+    return _core.FeatureMap(planning_blocked(grid, radius_m), {**DEFAULT_FIELD, **(field or {})}, features)
 
 
 def save(path: str | os.PathLike, fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict, features: dict) -> Path:
@@ -125,20 +128,18 @@ def learn_random(
     missions: int = 4,
     seed: int = 0,
     field: dict | None = None,
-    features: dict | None = None,
+    features: dict | _core.FeatureParams | None = None,
     progress=None,
-    connect: bool = True,
 ):
     """Learns a feature map from `missions` seeded random plain-BINN missions: each puts
     two robots and four targets at random free cells of the largest free region. The
     missions run on converged fields (the steady state of each target's field), since
     on a large map waiting for activity to spread would dominate the learning time and
     change nothing the robots learn in a static world (solved to
-    `LEARNING_TOLERANCE`). With `connect` (our addition),
-    the parts of the feature graph the trajectories left apart are then joined where
-    the cells they represent touch (`FeatureMap.connect_components`), and detours of
-    more than 1.5 x the way through touching cells are bridged
-    (`FeatureMap.bridge_detours`)."""
+    `LEARNING_TOLERANCE`). With the feature parameter `repair` (our addition, on by
+    default, off in the paper's rules), the parts of the feature graph the trajectories
+    left apart are then joined where the cells they represent touch, and detours of more
+    than 1.5 x the way through touching cells are bridged (`FeatureMap.repair`)."""
     rng = np.random.default_rng(seed)
     fmap = empty(grid, radius_m, field, features)
     blocked = planning_blocked(grid, radius_m)
@@ -164,7 +165,5 @@ def learn_random(
         )
         if progress:
             progress(k + 1, missions, len(fmap.neurons), fmap.representativeness())
-    if connect:
-        fmap.connect_components()
-        fmap.bridge_detours()
+    fmap.repair()
     return fmap

@@ -631,11 +631,10 @@ def _build_dynamics(spec: ScenarioSpec, grid: OccupancyMap, probs: _Problems) ->
 
 #: where in a scenario file each of the core's named values lives
 _CORE_PLACES = {
-    **{k: ("parameters", {"a": "A", "b": "B", "d": "D", "e": "E"}.get(k, k)) for k in ("a", "b", "d", "e", "A", "B", "D", "E", "mu", "sigma", "beta")},
+    **{k: ("parameters", k) for k in ("A", "B", "D", "E", "mu", "sigma", "beta")},
     **{k: ("time", k) for k in ("control_period_s", "max_time_s", "updates_per_s", "neuron_updates_per_s", "steady_tolerance")},
     "stall_timeout_s": ("stall_timeout_s",),
     "robot_margin_m": ("robot_margin_m",),
-    "dynamic.lookahead_s": ("dynamic", "lookahead_s"),
 }
 
 

@@ -25,9 +25,6 @@ pub fn grid_from(
 /// A row-major `width * height` vector as a `(height, width)` array.
 pub fn to_2d<'py, T: numpy::Element + Clone>(py: Python<'py>, v: &[T], w: usize) -> Bound<'py, PyArray2<T>> {
     let rows: Vec<Vec<T>> = v.chunks(w.max(1)).map(|r| r.to_vec()).collect();
-    if rows.is_empty() {
-        return PyArray2::from_vec2(py, &[Vec::<T>::new()]).expect("empty");
-    }
     PyArray2::from_vec2(py, &rows).expect("rectangular")
 }
 

@@ -109,13 +109,9 @@ def learn_point_robot(blocked: np.ndarray, name: str, missions: int, seed: int, 
     missions on the map's own cells (1 m cells, a point robot, the safety landscape at
     `sigma`), parts joined and detours bridged (`featuremap.learn_random`); with `paper`,
     by the paper's rules (every addition of ours off: no chains, no repair, no joins)."""
-
     grid = OccupancyMap.from_blocked(blocked, 1.0, (0.0, 0.0), name)
-    if paper:
-        rules = _core.FeatureParams.paper()
-        features = {"th_theta_deg": rules.th_theta_deg, "th1": rules.th1, "th2": rules.th2, "chain": False, "repair": False, "join_radius": 0}
-        return learn_random(grid, 0.0, missions=missions, seed=seed, field={"sigma": sigma}, features=features, connect=False)
-    return learn_random(grid, 0.0, missions=missions, seed=seed, field={"sigma": sigma})
+    features = _core.FeatureParams.paper() if paper else None
+    return learn_random(grid, 0.0, missions=missions, seed=seed, field={"sigma": sigma}, features=features)
 
 
 class Flbbinn(Planner):
