@@ -21,8 +21,7 @@ def learned(tmp_path_factory):
     doc, fmap = flbbinn.run_with_features(sc)
     d = tmp_path_factory.mktemp("fm")
     field = {**sc.spec.parameters.model_dump(), "beta": 1.0}
-    feats = {"th_theta_deg": 30.0, "th1": 3.0, "th2": 5.0}
-    featuremap.save(d / "fm.json", fmap, sc.map, 0.3, field, feats)
+    featuremap.save(d / "fm.json", fmap, sc.map, 0.3, field)
     flbbinn.write_ros(sc.map, d / "map.yaml")
     return sc, fmap, d
 
@@ -209,8 +208,11 @@ def test_plans_through_corners_are_no_longer_than_8_connected_and_round_trip(lea
     sc, fmap, d = learned
     from flbbinn import _core
 
-    feats = {"th_theta_deg": 30.0, "th1": 3.0, "th2": 5.0, "corners": True}
-    featuremap.save(tmp_path / "fc.json", fmap, sc.map, 0.3, {**sc.spec.parameters.model_dump(), "beta": 1.0}, feats)
+    fmap.set_corners(True)
+    try:
+        featuremap.save(tmp_path / "fc.json", fmap, sc.map, 0.3, {**sc.spec.parameters.model_dump(), "beta": 1.0})
+    finally:
+        fmap.set_corners(False)
     back, doc = featuremap.load(tmp_path / "fc.json", sc.map)
     assert doc["feature_parameters"]["corners"] is True and not back.plans_use_corners()
     blocked = np.ascontiguousarray(back.landscape() < 0)

@@ -73,8 +73,8 @@ def test_bad_parameters(tmp_path, params, needle):
 
 def test_steady_tolerance_is_checked_and_reaches_the_core(tmp_path):
     sc = load_scenario(write(tmp_path, BASE + "time: {steady: true, steady_tolerance: 1.0e-6}\n"))
-    assert sc.spec.time.core_dict()["steady_tolerance"] == 1e-6
-    assert "steady_tolerance" not in load_scenario(write(tmp_path, BASE + "time: {steady: true}\n")).spec.time.core_dict()
+    assert sc.spec.time.to_core().compute == ("steady", 1e-6)
+    assert load_scenario(write(tmp_path, BASE + "time: {steady: true}\n")).spec.time.to_core().compute == ("steady", 1e-12)
     with pytest.raises(ScenarioError, match="time.steady_tolerance"):
         load_scenario(write(tmp_path, BASE + "time: {steady: true, steady_tolerance: 0.5}\n"))
     with pytest.raises(ScenarioError, match="steady_tolerance applies only with steady"):

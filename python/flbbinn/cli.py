@@ -6,6 +6,7 @@ import json
 import shutil
 import sys
 import tempfile
+from enum import Enum
 from pathlib import Path
 
 import typer
@@ -13,15 +14,15 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from . import featuremap, plots, sim
+from . import _core, featuremap, plots, sim
 from . import reproduce as rep
 from . import results as res
 from .bench import db as bdb
 from .bench import report as brep
 from .bench import run as brun
-from .errors import FlbbinnError, PlanningError
+from .errors import FlbbinnError, PlanningError, ScenarioError
 from .maps import load_map
-from .scenario import FeaturesSpec, load_scenario
+from .scenario import FeaturesSpec, Scenario, load_scenario, rules_of, with_rules
 from .sim import run_with_features
 
 app = typer.Typer(
@@ -32,6 +33,26 @@ app = typer.Typer(
 )
 console = Console(stderr=True)
 out = Console()
+
+
+class Rules(str, Enum):
+    """``--rules``: the paper's Algorithms 2 and 3 as written, or ours (with our additions)."""
+
+    paper = "paper"
+    flbbinn = "flbbinn"
+
+
+RULES_HELP = "Feature learning and planning by the paper's rules (every addition of ours off) or ours (flbbinn); default: the scenario's features.rules."
+
+
+def _load(scenario: Path, rules: Rules | None) -> Scenario:
+    """A scenario file, with `--rules` over its features.rules when given."""
+    sc = load_scenario(scenario)
+    if rules is None:
+        return sc
+    if sc.spec.features is None:
+        raise ScenarioError(f"{scenario}: --rules {rules.value}, but the scenario learns nothing (it has no features block)")
+    return with_rules(sc, rules.value)
 
 
 def _fail(e: Exception, code: int = 2) -> None:
@@ -62,6 +83,7 @@ def run(
         False, "--animate", help="Also write DIR/run.gif: robots, changing obstacles, the activity landscape and feature neurons over the run."
     ),
     frames: int = typer.Option(80, "--frames", min=2, max=2000, help="Frames of the animation."),
+    rules: Rules = typer.Option(None, "--rules", help=RULES_HELP),
 ) -> None:
     """Run a scenario: progress, a summary table, DIR/results.json and figures.
 
@@ -69,7 +91,7 @@ def run(
     completed without that, 2 on invalid input."""
 
     try:
-        sc = load_scenario(scenario)
+        sc = _load(scenario, rules)
     except FlbbinnError as e:
         _fail(e)
     console.print(
@@ -121,14 +143,16 @@ def run(
     raise typer.Exit(0 if doc["totals"]["success"] else 1)
 
 
-def _learn_from(scenario: Path):
-    """Loads a scenario (learning switched on if it was not) and runs it; returns the
-    scenario and the feature map its robots learned."""
+def _learn_from(scenario: Path, rules: Rules | None = None) -> tuple[Scenario, _core.FeatureMap]:
+    """Loads a scenario (learning switched on if it was not, by `rules` when given) and
+    runs it; returns the scenario and the feature map its robots learned."""
     sc = load_scenario(scenario)
     if sc.spec.features is None or not sc.spec.features.enabled:
         sc.spec = sc.spec.model_copy(update={"features": FeaturesSpec()})
+    if rules is not None:
+        sc = with_rules(sc, rules.value)
     with console.status("learning while the robots rescue"):
-        _, fmap = run_with_features(sc)
+        _, fmap = sim.run_learning(sc)
     return sc, fmap
 
 
@@ -136,14 +160,15 @@ def _learn_from(scenario: Path):
 def learn(
     scenario: Path = typer.Argument(..., help="Scenario YAML file; its robots learn while they rescue."),
     out_file: Path = typer.Option(Path("feature-map.json"), "--out", "-o", help="Feature map file to write."),
+    rules: Rules = typer.Option(None, "--rules", help=RULES_HELP),
 ) -> None:
     """Run a scenario with feature learning and write the learned feature map (JSON,
     schema flbbinn/feature-map v1), which `flbbinn plan` and the API load back."""
 
     try:
-        sc, fmap = _learn_from(scenario)
+        sc, fmap = _learn_from(scenario, rules)
         radius = max(r.radius_m for r in sc.spec.robots)
-        featuremap.save(out_file, fmap, sc.map, radius, sim.landscape_parameters(sc), sim.feature_parameters(sc))
+        featuremap.save(out_file, fmap, sc.map, radius, sim.landscape_parameters(sc))
     except FlbbinnError as e:
         _fail(e)
     out.print(f"{len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f}; wrote {out_file}", highlight=False)
@@ -155,13 +180,14 @@ def compare(
     queries: int = typer.Option(20, "--queries", "-n", min=1, help="Random start-goal pairs in free space."),
     seed: int = typer.Option(0, help="Seed of the random pairs."),
     out_file: Path = typer.Option(None, "--out", "-o", help="Write the report as JSON here too."),
+    rules: Rules = typer.Option(None, "--rules", help=RULES_HELP),
 ) -> None:
     """After learning, solve random queries by FLBBINN and by BINN; report success,
     path length and mission time for both (mean, median, spread), their ratios, and
     FLBBINN's plan length over the exact any-angle reference at the same clearance."""
 
     try:
-        sc, fmap = _learn_from(scenario)
+        sc, fmap = _learn_from(scenario, rules)
         with Progress(TextColumn("queries"), BarColumn(), TextColumn("{task.completed}/{task.total}"), console=console) as bar:
             task = bar.add_task("q", total=queries)
             rep = sim.compare(sc, fmap, queries, seed, lambda k, n: bar.update(task, completed=k))
@@ -331,6 +357,11 @@ def plan(
     corners: bool = typer.Option(
         False, "--corners", help="Plan also through the free space's convex corners (never longer than the 8-connected optimum; our addition)."
     ),
+    rules: Rules = typer.Option(
+        None,
+        "--rules",
+        help="Learn here by the paper's rules (every addition of ours off) or ours (flbbinn, the default); with --feature-map, the file's rules must match.",
+    ),
 ) -> None:
     """Plan a path with the feature matrix (Algorithm 3). Exit 0 with a path, 1 when no
     path exists, 2 on invalid input."""
@@ -355,11 +386,19 @@ def plan(
         for what, c in (("START", s), ("GOAL", g)):
             if not grid.contains_cell(*c):
                 raise PlanningError(f"{what} {c} is outside the {grid.width}x{grid.height} map")
+        if rules is Rules.paper and corners:
+            raise typer.BadParameter("--corners is an addition of ours: the paper's rules (--rules paper) have none")
         if feature_map is not None:
             fmap, _ = featuremap.load(feature_map, grid)
+            if rules is not None and rules_of(fmap.params) != rules.value:
+                raise typer.BadParameter(f"--rules {rules.value}, but {feature_map} was learned by the {rules_of(fmap.params)} rules")
         else:
-            console.print(f"no feature map given: learning one from {missions} random BINN missions (seed {seed})", highlight=False)
-            fmap = featuremap.learn_random(grid, radius_m, missions, seed, field={"sigma": sigma})
+            paper = rules is Rules.paper
+            console.print(
+                f"no feature map given: learning one from {missions} random BINN missions (seed {seed}){' by the paper rules' if paper else ''}",
+                highlight=False,
+            )
+            fmap = featuremap.learn_random(grid, radius_m, missions, seed, field={"sigma": sigma}, features=_core.FeatureParams.paper() if paper else None)
         if corners:
             fmap.set_corners(True)
             # built now, so that a map whose corners do not fit is told at once
@@ -418,6 +457,7 @@ def _summary(doc: dict) -> None:
 
 
 def main() -> None:
+    """The `flbbinn` command line."""
     try:
         app()
     except FlbbinnError as e:  # pragma: no cover - commands handle their own

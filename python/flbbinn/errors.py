@@ -1,7 +1,7 @@
 """The exceptions of flbbinn: one base class, one subclass per kind of failure.
 
 The Rust core's error enum is mapped to these classes in one place
-(``crates/flbbinn-py/src/lib.rs``, ``to_py``)."""
+(``crates/flbbinn-py/src/errors.rs``)."""
 
 from __future__ import annotations
 
@@ -62,6 +62,11 @@ class NoPathError(PlanningError):
     """No collision-free path joins start and goal."""
 
 
+class IncompleteError(NoPathError):
+    """By the paper's rules (feature parameter ``plan_incomplete`` off) the feature
+    matrix is not established before R_rep = 1: no plan, the robot uses BINN."""
+
+
 class CancelledError(FlbbinnError):
     """A long computation was cancelled."""
 
@@ -70,6 +75,7 @@ __all__ = [
     "CancelledError",
     "FlbbinnError",
     "GoalBlockedError",
+    "IncompleteError",
     "NoPathError",
     "PlanningError",
     "StartBlockedError",

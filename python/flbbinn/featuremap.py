@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ from . import _core
 from ._io import atomic_write
 from .errors import FlbbinnError, MapError
 from .maps import OccupancyMap, planning_blocked
+from .scenario import feature_params_dict, rules_of
 
 SCHEMA = "flbbinn/feature-map"
 VERSION = 1
@@ -29,6 +31,7 @@ DEFAULT_FEATURES = {"th_theta_deg": 30.0, "th1": 3.0, "th2": 5.0}
 
 
 def fingerprint(blocked: np.ndarray) -> str:
+    """The SHA-256 of a blocked mask and its size: a feature-map file names the map it was learned on by it."""
     b = np.ascontiguousarray(blocked, dtype=np.uint8)
     return hashlib.sha256(f"{b.shape[1]}x{b.shape[0]}:".encode() + b.tobytes()).hexdigest()
 
@@ -41,9 +44,10 @@ def empty(grid: OccupancyMap, radius_m: float, field: dict | None = None, featur
     return _core.FeatureMap(planning_blocked(grid, radius_m), {**DEFAULT_FIELD, **(field or {})}, features)
 
 
-def save(path: str | os.PathLike, fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict, features: dict) -> Path:
+def save(path: str | os.PathLike, fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict) -> Path:
     """Writes `fmap`, learned on `grid` for a robot of `radius_m` with the landscape
-    parameters `field` and the feature parameters `features`, as a feature-map file."""
+    parameters `field`, as a feature-map file (with every feature parameter of `fmap`
+    and the rules they make up: ``paper`` when every addition is off)."""
     path = Path(path)
     blocked = planning_blocked(grid, radius_m)
     doc = {
@@ -59,7 +63,8 @@ def save(path: str | os.PathLike, fmap: _core.FeatureMap, grid: OccupancyMap, ra
         },
         "robot_radius_m": radius_m,
         "landscape_parameters": field,
-        "feature_parameters": features,
+        "rules": rules_of(fmap.params),
+        "feature_parameters": feature_params_dict(fmap.params),
         "feature_neurons": [{"number": k + 1, "cell": [i, j], "position_m": list(grid.cell_center(i, j))} for k, (_, i, j) in enumerate(fmap.neurons)],
         "feature_matrix_m": (fmap.matrix() * grid.resolution_m).tolist(),
         "representativeness": fmap.representativeness(),
@@ -129,8 +134,8 @@ def learn_random(
     seed: int = 0,
     field: dict | None = None,
     features: dict | _core.FeatureParams | None = None,
-    progress=None,
-):
+    progress: Callable[[int, int, int, float], None] | None = None,
+) -> _core.FeatureMap:
     """Learns a feature map from `missions` seeded random plain-BINN missions: each puts
     two robots and four targets at random free cells of the largest free region. The
     missions run on converged fields (the steady state of each target's field), since

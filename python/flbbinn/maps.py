@@ -17,7 +17,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Literal, overload
 
 import numpy as np
 import yaml
@@ -66,15 +66,19 @@ class OccupancyMap:
 
     @classmethod
     def from_blocked(cls, blocked: np.ndarray, resolution_m: float = 1.0, origin_m: tuple[float, float] = (0.0, 0.0), source: str = "<memory>") -> OccupancyMap:
+        """A map from a boolean (height, width) array, bottom row first: True blocked,
+        False free; `resolution_m` metres a cell, the lower-left corner at `origin_m`."""
         occ = np.where(np.asarray(blocked, dtype=bool), OCCUPIED, FREE).astype(np.int8)
         return cls(occ, resolution_m, (origin_m[0], origin_m[1]), source=source)
 
     @property
     def width(self) -> int:
+        """Cells across (i)."""
         return int(self.occupancy.shape[1])
 
     @property
     def height(self) -> int:
+        """Cells down (j)."""
         return int(self.occupancy.shape[0])
 
     @property
@@ -86,12 +90,17 @@ class OccupancyMap:
         return b
 
     def free_count(self) -> int:
+        """How many cells are free (unknown ones by the map's policy)."""
         return int((~self.blocked).sum())
 
     # The one world <-> cell conversion on the Python side; the core's Grid mirrors it.
     # Cell (i, j) spans [i, i + 1) x [j, j + 1) in grid coordinates; numpy arrays of
     # coordinates convert element-wise.
-    def cell_center(self, i, j):
+    @overload
+    def cell_center(self, i: float, j: float) -> tuple[float, float]: ...
+    @overload
+    def cell_center(self, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+    def cell_center(self, i: float | np.ndarray, j: float | np.ndarray) -> tuple[float | np.ndarray, float | np.ndarray]:
         """World position (m) of the centre of cell (i, j)."""
         return (self.origin_m[0] + (i + 0.5) * self.resolution_m, self.origin_m[1] + (j + 0.5) * self.resolution_m)
 
@@ -109,6 +118,7 @@ class OccupancyMap:
         return (math.floor(gx), math.floor(gy))
 
     def contains_cell(self, i: int, j: int) -> bool:
+        """Whether cell (i, j) is on the map."""
         return 0 <= i < self.width and 0 <= j < self.height
 
     def extent_m(self) -> tuple[float, float, float, float]:

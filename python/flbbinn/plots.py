@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -180,7 +181,7 @@ def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, pa
     return path
 
 
-def animate(scenario: Scenario, results: dict, path: Path, frames: int = 80, fps: int = 8, progress=None) -> Path:
+def animate(scenario: Scenario, results: dict, path: Path, frames: int = 80, fps: int = 8, progress: Callable[[int, int], None] | None = None) -> Path:
     """A GIF of a run: the activity landscape of the targets still waiting (steady state
     in the world of that moment, log scale), static and changing obstacles, the robots
     with their trails, the targets (gold once rescued) and the feature neurons as they

@@ -84,9 +84,9 @@ def _load_data(path: Path) -> dict:
     return data
 
 
-def run_one(sc: Scenario) -> tuple[dict, object]:
+def run_one(sc: Scenario) -> tuple[dict, _core.FeatureMap]:
     """The mission with learning and the query, FLBBINN and BINN."""
-    return sim.run_with_features(sc)
+    return sim.run_learning(sc)
 
 
 def _reference(sc: Scenario, fmap, doc: dict) -> float | None:
@@ -101,7 +101,7 @@ def _reference(sc: Scenario, fmap, doc: dict) -> float | None:
     return ref[1] * m.resolution_m if ref else None
 
 
-def summary_row(sc: Scenario, doc: dict, fmap) -> dict:
+def summary_row(sc: Scenario, doc: dict, fmap: _core.FeatureMap) -> dict:
     """One scenario's query, BINN against FLBBINN."""
     q = doc["query"]
     row = {"scenario": sc.name, "mission_success": doc["totals"]["success"], "mission_collisions": doc["totals"]["collisions"]}
@@ -216,6 +216,8 @@ def _stats(values) -> dict:
 
 
 def random_table(path: Path, seeds: list[int], progress: Progress | None = None) -> dict:
+    """The scenario at `path` over one random variant a seed: every run's row and the
+    mean, spread and success of each method."""
     rows = []
     for s in seeds:
         sc = random_variant(path, s)
@@ -272,7 +274,7 @@ def sigma_study(path: Path, sigmas: list[float], queries: int, seed: int, progre
             raise ScenarioError(f"{path}: the sigma study needs a scenario that learns (a features block)")
         runs = []
         for a, b in pairs:
-            r = sim._single(sc, base.map.cell_center(*a), base.map.cell_center(*b), fmap)
+            r = sim.drive(sc, base.map.cell_center(*a), base.map.cell_center(*b), fmap)
             runs.append({k: r[k] for k in ("success", "path_length_m", "mission_time_s", "min_clearance_m", "collisions", "fallback")})
         ok = [r for r in runs if r["success"]]
         out["sigma"][str(s_)] = {
@@ -328,7 +330,9 @@ def parameter_figure(path: Path, out: Path) -> dict:
     return info
 
 
-def scenario_figures(sc: Scenario, doc: dict, fmap, figdir: Path) -> list[str]:
+def scenario_figures(sc: Scenario, doc: dict, fmap: _core.FeatureMap, figdir: Path) -> list[str]:
+    """A scenario's feature neurons, trajectories and landscape figures in `figdir`;
+    returns their paths relative to the report."""
     name = sc.name
     files = [figdir / f"{name}-features.png", figdir / f"{name}-trajectories.png", figdir / f"{name}-landscape.png"]
     plots.feature_neurons(sc, doc, fmap.landscape(), files[0])
@@ -504,6 +508,7 @@ def _why_longer(row: dict) -> str:
 
 
 def markdown(doc: dict) -> str:
+    """REPRODUCTION.md from the reproduction document."""
     L: list[str] = []
     a = L.append
     a("# Reproduction of Li & Yang, IEEE TIE 2024, by flbbinn")

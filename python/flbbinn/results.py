@@ -65,6 +65,8 @@ def features_section(scenario: Scenario, fmap: _core.FeatureMap, raw: dict) -> d
 
 
 def build(scenario: Scenario, out: dict, features: dict | None = None, query: dict | None = None) -> dict:
+    """The results document (schema flbbinn/results) of a scenario's run: the core's
+    outcome `out`, the learned features' section and the query's runs, in world units."""
     robots = []
     for i, r in enumerate(out["robots"]):
         robots.append(
@@ -130,6 +132,7 @@ def write(path: str | os.PathLike, results: dict) -> Path:
 
 
 def read(path: str | os.PathLike) -> dict:
+    """A results.json, checked to be this schema and version."""
     with open(path) as f:
         doc = json.load(f)
     if doc.get("schema") != SCHEMA or doc.get("version") != VERSION:

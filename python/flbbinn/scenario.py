@@ -15,6 +15,7 @@ whose centres lie inside. Polygons cover the cells whose centres lie inside.
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 from dataclasses import dataclass
@@ -127,6 +128,7 @@ class Parameters(_Strict):
     beta: float = 0.0
 
     def to_core(self) -> _core.FieldParams:
+        """The core's field parameters."""
         return _core.FieldParams(a=self.A, b=self.B, d=self.D, mu=self.mu, e=self.E, sigma=self.sigma, beta=self.beta)
 
 
@@ -153,25 +155,33 @@ class TimeSpec(_Strict):
                 d[k] = getattr(self, k)
         return _core.TimeModel(**d)
 
-    def core_dict(self) -> dict:
-        d: dict[str, float] = {"control_period_s": self.control_period_s, "max_time_s": self.max_time_s}
-        if self.steady:
-            d["steady"] = True
-            if self.steady_tolerance is not None:
-                d["steady_tolerance"] = self.steady_tolerance
-        elif self.neuron_updates_per_s is not None:
-            d["neuron_updates_per_s"] = self.neuron_updates_per_s
-        else:
-            d["updates_per_s"] = self.updates_per_s if self.updates_per_s is not None else 20.0
-        return d
-
     def describe(self) -> str:
-        d = self.core_dict()
-        if self.steady:
+        """The time model in words, as the core reads it (results.json's `time_model`)."""
+        kind, value = self.to_core().compute
+        if kind == "steady":
             return f"period {self.control_period_s} s, fields at their steady state"
-        if "neuron_updates_per_s" in d:
-            return f"period {self.control_period_s} s, compute budget {d['neuron_updates_per_s']:.3g} neuron-updates/s shared by all fields"
-        return f"period {self.control_period_s} s, {d['updates_per_s']:g} field updates/s"
+        if kind == "neuron_updates_per_s":
+            return f"period {self.control_period_s} s, compute budget {value:.3g} neuron-updates/s shared by all fields"
+        return f"period {self.control_period_s} s, {value:g} field updates/s"
+
+
+#: The switches of our additions to Algorithms 2 and 3 (each off in the paper's rules).
+ADDITIONS = ("chain", "repair", "join_radius", "connect_nearest", "corners", "plan_incomplete")
+#: Every feature parameter, as the core's FeatureParams names them.
+FEATURE_KEYS = ("th_theta_deg", "th1", "th2", "fusion_degree", *ADDITIONS)
+
+
+def feature_params_dict(p: _core.FeatureParams) -> dict:
+    """Every feature parameter of `p` by name (a feature-map file's
+    ``feature_parameters``); the thresholds to nine decimals, as written."""
+    d = {k: getattr(p, k) for k in FEATURE_KEYS}
+    d["th_theta_deg"] = round(d["th_theta_deg"], 9)
+    return d
+
+
+def rules_of(p: _core.FeatureParams) -> str:
+    """``paper`` when every addition of `p` is off, else ``flbbinn``."""
+    return "paper" if p.is_paper else "flbbinn"
 
 
 class FeaturesSpec(_Strict):
@@ -179,21 +189,40 @@ class FeaturesSpec(_Strict):
     afterwards with the feature matrix and, for comparison, with plain BINN.
     Thresholds are in cells. The checks read the safety landscape: equation (7) with the
     obstacles as its only inputs, whose negative ring (the clearance) is set by
-    ``sigma`` and ``beta``."""
+    ``sigma`` and ``beta``.
+
+    ``rules`` picks the method: ``flbbinn`` (the default) is ours, the paper's
+    Algorithms 2 and 3 with our additions on; ``paper`` is the paper's rules, every
+    addition off. Each addition is also a switch of its own (``chain``, ``repair``,
+    ``join_radius``, ``connect_nearest``, ``corners``, ``plan_incomplete``; unset: as the
+    rules have it); with ``rules: paper`` switching one on is an error (ablations of
+    ours switch them off under ``rules: flbbinn``)."""
 
     enabled: bool = True
+    rules: Literal["flbbinn", "paper"] = "flbbinn"
     th_theta_deg: Annotated[float, Field(ge=0, le=180, allow_inf_nan=False)] = 30.0
     th1: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = 3.0
     th2: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = 5.0
     beta: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 1.0
     sigma: Annotated[float, Field(le=0, ge=-1e6, allow_inf_nan=False)] | None = None
-    join_radius: Annotated[int, Field(ge=0, le=100_000)] = 60
+    chain: bool | None = None
+    """Each trajectory stays covered by a chain of feature neurons that see each other
+    (our addition, on under ``rules: flbbinn``)."""
+    repair: bool | None = None
+    """After learning, the feature graph's parts are joined and its long detours
+    bridged (our addition, on under ``rules: flbbinn``)."""
+    join_radius: Annotated[int, Field(ge=0, le=100_000)] | None = None
     """Cells a plan's end that sees no feature neuron may search for a way to one (our
-    addition; 0 is the paper's rule: such a plan fails and the robot falls back to BINN)."""
-    connect_nearest: Annotated[int, Field(ge=0, le=1_000_000)] = 0
+    addition, 60 under ``rules: flbbinn``; 0 is the paper's rule: such a plan fails and
+    the robot falls back to BINN)."""
+    connect_nearest: Annotated[int, Field(ge=0, le=1_000_000)] | None = None
     """A plan's ends join only their k nearest visible feature neurons (our addition, a
-    speed knob; 0 is the paper's rule: every one they see)."""
-    corners: bool = False
+    speed knob; 0, the default, is the paper's rule: every one they see)."""
+    plan_incomplete: bool | None = None
+    """Plans follow the feature matrix before R_rep reaches 1 (our addition, on under
+    ``rules: flbbinn``; the paper establishes the matrix at R_rep = 1 and its robots
+    use BINN until then)."""
+    corners: bool | None = None
     """Plans also route through the convex corners of the free space (our addition; off
     is the paper's rule: the learned neurons alone). With them no plan is longer than
     the 8-connected optimum through the same cells (property-tested), at the cost of a
@@ -206,7 +235,21 @@ class FeaturesSpec(_Strict):
     def _both(self):
         if (self.query_start is None) != (self.query_target is None):
             raise ValueError("give both query_start and query_target, or neither")
+        if self.rules == "paper":
+            on = [k for k in ADDITIONS if getattr(self, k)]
+            if on:
+                raise ValueError(
+                    f"{', '.join(f'{k} = {getattr(self, k)}' for k in on)}: an addition of ours, and rules: paper has every "
+                    "addition off (switch additions off under rules: flbbinn for an ablation)"
+                )
         return self
+
+    def to_core(self) -> _core.FeatureParams:
+        """The core's feature parameters: the rules' switches, then those set here."""
+        base = _core.FeatureParams.paper() if self.rules == "paper" else _core.FeatureParams()
+        d = feature_params_dict(base) | {"th_theta_deg": self.th_theta_deg, "th1": self.th1, "th2": self.th2}
+        d |= {k: getattr(self, k) for k in ADDITIONS if getattr(self, k) is not None}
+        return _core.FeatureParams(**d)
 
 
 class MovingObstacle(_Strict):
@@ -268,6 +311,7 @@ class DynamicSpec(_Strict):
     lookahead_s: Annotated[float, Field(ge=0, le=1e4, allow_inf_nan=False)] = 1.0
 
     def is_empty(self) -> bool:
+        """Whether nothing in the world changes."""
         return not (self.moving_obstacles or self.sudden_obstacles or self.doors)
 
 
@@ -306,7 +350,15 @@ class Scenario:
     """A validated scenario: the spec, the built map and every position in world metres."""
 
     def __init__(
-        self, spec: ScenarioSpec, grid: OccupancyMap, robots_m, targets_m, path: Path | None, query_m=None, dynamics=None, core: CoreRun | None = None
+        self,
+        spec: ScenarioSpec,
+        grid: OccupancyMap,
+        robots_m: list[tuple[float, float]],
+        targets_m: list[tuple[float, float]],
+        path: Path | None,
+        query_m: tuple[tuple[float, float], tuple[float, float]] | None = None,
+        dynamics: dict | None = None,
+        core: CoreRun | None = None,
     ):
         self.spec = spec
         #: the scenario in the core's types (`simulate`'s arguments)
@@ -322,6 +374,7 @@ class Scenario:
 
     @property
     def name(self) -> str:
+        """The scenario's name (its file's `name`)."""
         return self.spec.name
 
     def to_dict(self) -> dict:
@@ -380,6 +433,24 @@ class _Problems:
 
 
 # ---------------------------------------------------------------- loading
+
+
+def with_rules(scenario: Scenario, rules: str) -> Scenario:
+    """`scenario` with its features block's ``rules`` set to `rules` (``paper`` or
+    ``flbbinn``; a scenario without a features block gains one). `ScenarioError` when
+    the scenario switches on an addition that the paper's rules have off."""
+    fs = scenario.spec.features
+    data = (fs.model_dump(by_alias=True, exclude_unset=True) if fs is not None else {}) | {"rules": rules}
+    try:
+        new = FeaturesSpec.model_validate(data)
+    except ValidationError as e:
+        where = scenario.path or scenario.name
+        raise ScenarioError(
+            f"{where}: features with rules: {rules}: " + "; ".join(err["msg"] for err in e.errors()), [str(err["msg"]) for err in e.errors()]
+        ) from None
+    out = copy.copy(scenario)
+    out.spec = scenario.spec.model_copy(update={"features": new})
+    return out
 
 
 def load_scenario(path: str | os.PathLike) -> Scenario:
@@ -702,6 +773,7 @@ def _points_in_polygon(x: np.ndarray, y: np.ndarray, poly: np.ndarray) -> np.nda
 
 
 def available_memory_bytes() -> int:
+    """The memory this machine has free now (MemAvailable), in bytes."""
     try:
         with open("/proc/meminfo") as f:
             for line in f:

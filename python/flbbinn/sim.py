@@ -10,7 +10,7 @@ import numpy as np
 from . import _core, results
 from .errors import PlanningError, ScenarioError
 from .maps import planning_blocked
-from .scenario import CoreRun, FeaturesSpec, Scenario
+from .scenario import CoreRun, FeaturesSpec, Scenario, rules_of
 
 Progress = Callable[[float, float, int, int], object]
 #: a world position (x, y) in metres
@@ -27,9 +27,24 @@ def run_with_features(scenario: Scenario, progress: Progress | None = None) -> t
     fs = scenario.spec.features
     fmap = feature_map_for(scenario) if fs is not None and fs.enabled else None
     raw = simulate(scenario, progress, fmap)
-    feats = results.features_section(scenario, fmap, raw) if fmap is not None else None
+    feats = None
+    if fmap is not None:
+        # our addition `repair` (a no-op by the paper's rules): the graph's parts joined
+        # and its long detours bridged once the robots are done
+        repaired = fmap.repair()
+        feats = results.features_section(scenario, fmap, raw) | {"rules": rules_of(fmap.params), "repair_added_neurons": repaired}
     q = query(scenario, fmap) if fmap is not None and scenario.query_m is not None else None
     return results.build(scenario, raw, feats, q), fmap
+
+
+def run_learning(scenario: Scenario, progress: Progress | None = None) -> tuple[dict, _core.FeatureMap]:
+    """`run_with_features` for a scenario that learns: its results document and the
+    learned FeatureMap (`ScenarioError` when it has no enabled features block)."""
+    features_of(scenario)
+    doc, fmap = run_with_features(scenario, progress)
+    if fmap is None:
+        raise ScenarioError(f"{scenario.path or scenario.name}: features.enabled is false: the scenario learns nothing")
+    return doc, fmap
 
 
 def features_of(scenario: Scenario) -> FeaturesSpec:
@@ -56,17 +71,9 @@ def landscape_parameters(scenario: Scenario) -> dict:
     return params
 
 
-def feature_parameters(scenario: Scenario) -> dict:
-    """The scenario's channel thresholds and switches, as the core names them."""
-    fs = features_of(scenario)
-    return {
-        "th_theta_deg": fs.th_theta_deg,
-        "th1": fs.th1,
-        "th2": fs.th2,
-        "join_radius": fs.join_radius,
-        "connect_nearest": fs.connect_nearest,
-        "corners": fs.corners,
-    }
+def feature_parameters(scenario: Scenario) -> _core.FeatureParams:
+    """The scenario's channel thresholds and switches (its rules and what it sets)."""
+    return features_of(scenario).to_core()
 
 
 def feature_map_for(scenario: Scenario) -> _core.FeatureMap:
@@ -129,7 +136,7 @@ def landscape(scenario: Scenario, targets: list[int] | None = None) -> tuple[np.
     return f.activity(), f.ln_positive()
 
 
-def _single(scenario: Scenario, start_m: Point, target_m: Point, fmap: _core.FeatureMap | None = None) -> dict:
+def drive(scenario: Scenario, start_m: Point, target_m: Point, fmap: _core.FeatureMap | None = None) -> dict:
     """One robot (the scenario's first robot's kind) from rest at `start_m` to
     `target_m`: climbing the BINN field, or, with a feature map, following
     feature-matrix plans (BINN where the feature graph has no path). The scenario's
@@ -143,20 +150,23 @@ def _single(scenario: Scenario, start_m: Point, target_m: Point, fmap: _core.Fea
         m.origin_m,
         [_core.Robot((start_m[0], start_m[1]), speed_mps=robot.speed_mps, radius_m=robot.radius_m)],
         [(target_m[0], target_m[1])],
-        _core.SimConfig(params=scenario.spec.parameters.to_core(), time=scenario.spec.time.to_core(), stall_timeout_s=scenario.spec.stall_timeout_s),
+        core.config,
         dynamics=core.dynamics,
         feature_map=fmap,
         learn=False,
         plan=fmap is not None,
     ).to_dict()
     r = raw["robots"][0]
+    fallbacks = [e for e in raw["events"] if e["kind"] == "fallback"]
     return {
         "success": bool(raw["success"]),
         "path_m": [[x, y] for _, x, y in r["trajectory"]],
         "path_length_m": r["path_length_m"],
         "mission_time_s": r["mission_time_s"] if raw["success"] else None,
         "idle_time_s": r["idle_time_s"],
-        "fallback": "binn" if any(e["kind"] == "fallback" for e in raw["events"]) else None,
+        "fallback": "binn" if fallbacks else None,
+        # why the first fallback came: no_path, incomplete (R_rep < 1 by the paper's rules), ...
+        "fallback_cause": fallbacks[0]["cause"] if fallbacks else None,
         "neurons": raw["neurons"],
         "replans": sum(e["kind"] == "plan" for e in raw["events"]),
         "min_clearance_m": raw["min_clearance_m"],
@@ -165,21 +175,23 @@ def _single(scenario: Scenario, start_m: Point, target_m: Point, fmap: _core.Fea
     }
 
 
-def query(scenario: Scenario, fmap: _core.FeatureMap, start_m: Point | None = None, target_m: Point | None = None) -> dict:
-    """A query run twice in the simulator, each time by one robot from rest: once
-    following the feature-matrix plan (replanning when a segment ahead is blocked,
-    BINN where the feature graph has no path) and once with plain BINN. Defaults to
-    the scenario's own query."""
-    m = scenario.map
+def query_ends(scenario: Scenario, start_m: Point | None = None, target_m: Point | None = None) -> tuple[Point, Point]:
+    """`start_m` and `target_m` when given, else the scenario's own query."""
     if start_m is not None and target_m is not None:
-        s, g = start_m, target_m
-    elif scenario.query_m is not None:
-        s, g = scenario.query_m
-    else:
-        raise ScenarioError(f"{scenario.name}: no query (features.query_start and query_target) and none given")
+        return start_m, target_m
+    if scenario.query_m is not None:
+        return scenario.query_m
+    raise ScenarioError(f"{scenario.name}: no query (features.query_start and query_target) and none given")
+
+
+def follow_query(scenario: Scenario, fmap: _core.FeatureMap, s: Point, g: Point) -> dict:
+    """The FLBBINN half of a query: one robot from rest at `s` following feature-matrix
+    plans to `g` (replanning when a segment ahead is blocked, BINN where the matrix has
+    no path), with its first plan and the neurons it used: the feature neurons, the
+    corners and the grid cells a local join searched (every cell when it fell back)."""
+    m = scenario.map
     sc, gc = m.world_to_cell(*s), m.world_to_cell(*g)
-    out: dict = {"start_m": list(s), "target_m": list(g)}
-    flb = _single(scenario, s, g, fmap)
+    flb = drive(scenario, s, g, fmap)
     try:
         p = fmap.plan_info(sc, gc)
         flb["plan"] = {
@@ -197,9 +209,20 @@ def query(scenario: Scenario, fmap: _core.FeatureMap, start_m: Point | None = No
         # planning graph, and the cells a local join looked at); a fallback climbs the
         # whole grid
         flb["neurons"] = len(fmap.neurons) + fmap.corner_count() + (flb["plan"] or {}).get("searched_cells", 0)
-    out["flbbinn"] = flb
-    out["binn"] = _single(scenario, s, g)
-    return out
+    flb["feature_neurons"] = len(fmap.neurons)
+    flb["corner_neurons"] = fmap.corner_count()
+    flb["searched_cells"] = (flb["plan"] or {}).get("searched_cells", 0)
+    flb["rules"] = rules_of(fmap.params)
+    flb["r_rep"] = fmap.representativeness()
+    return flb
+
+
+def query(scenario: Scenario, fmap: _core.FeatureMap, start_m: Point | None = None, target_m: Point | None = None) -> dict:
+    """A query run twice in the simulator, each time by one robot from rest: once
+    following the feature-matrix plan (`follow_query`) and once with plain BINN.
+    Defaults to the scenario's own query."""
+    s, g = query_ends(scenario, start_m, target_m)
+    return {"start_m": list(s), "target_m": list(g), "flbbinn": follow_query(scenario, fmap, s, g), "binn": drive(scenario, s, g)}
 
 
 def compare(scenario: Scenario, fmap: _core.FeatureMap, queries: int, seed: int, progress: Callable[[int, int], object] | None = None) -> dict:

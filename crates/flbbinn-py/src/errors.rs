@@ -19,6 +19,7 @@ pyo3::import_exception!(flbbinn.errors, CancelledError);
 pyo3::import_exception!(flbbinn.errors, StartBlockedError);
 pyo3::import_exception!(flbbinn.errors, GoalBlockedError);
 pyo3::import_exception!(flbbinn.errors, NoPathError);
+pyo3::import_exception!(flbbinn.errors, IncompleteError);
 
 /// `err` with attributes set on its exception value.
 fn with(py: Python<'_>, err: PyErr, attrs: &[(&str, Py<PyAny>)]) -> PyErr {
@@ -100,6 +101,9 @@ pub fn plan_to_py(py: Python<'_>, f: PlanFailure, start: (usize, usize), goal: (
         )),
         PlanFailure::NoPath => NoPathError::new_err(format!(
             "no collision-free chain of feature neurons joins {start:?} and {goal:?}"
+        )),
+        PlanFailure::Incomplete => IncompleteError::new_err(format!(
+            "the feature matrix is not established (R_rep < 1): by the paper's rules a plan from {start:?} to {goal:?} waits for R_rep = 1 and the robot uses BINN"
         )),
     };
     with(py, err, &[("start", obj(py, start)), ("goal", obj(py, goal))])

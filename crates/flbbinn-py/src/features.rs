@@ -174,6 +174,13 @@ impl FeatureMap {
         self.set.set_corners(on);
     }
 
+    /// Switches the feature parameter `plan_incomplete`: plans follow the feature matrix
+    /// before R_rep reaches 1 (ours), or wait for R_rep = 1 as the paper's rules do (the
+    /// learned neurons stay as they are).
+    fn set_plan_incomplete(&mut self, on: bool) {
+        self.set.set_plan_incomplete(on);
+    }
+
     /// Whether plans also route through the free space's convex corners (asked for by
     /// the feature parameter `corners` and built: tabled up to 2048 neurons and corners,
     /// searched per query beyond, up to 2^26 edges).

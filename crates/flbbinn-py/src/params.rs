@@ -91,7 +91,7 @@ pub struct FeatureParams(pub core::features::FeatureParams);
 #[pymethods]
 impl FeatureParams {
     #[new]
-    #[pyo3(signature = (*, th_theta_deg = 30.0, th1 = 3.0, th2 = 5.0, fusion_degree = 3, chain = true, repair = true, join_radius = 60, connect_nearest = 0, corners = false))]
+    #[pyo3(signature = (*, th_theta_deg = 30.0, th1 = 3.0, th2 = 5.0, fusion_degree = 3, chain = true, repair = true, join_radius = 60, connect_nearest = 0, corners = false, plan_incomplete = true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -104,6 +104,7 @@ impl FeatureParams {
         join_radius: usize,
         connect_nearest: usize,
         corners: bool,
+        plan_incomplete: bool,
     ) -> PyResult<Self> {
         let p = core::features::FeatureParams {
             th_theta_rad: th_theta_deg.to_radians(),
@@ -115,6 +116,7 @@ impl FeatureParams {
             join_radius,
             connect_nearest,
             corners,
+            plan_incomplete,
         };
         p.validate().py(py)?;
         Ok(Self(p))
@@ -171,6 +173,12 @@ impl FeatureParams {
     fn corners(&self) -> bool {
         self.0.corners
     }
+    /// Ours: plans over the feature matrix before R_rep reaches 1 (the paper's robots
+    /// use BINN until then).
+    #[getter]
+    fn plan_incomplete(&self) -> bool {
+        self.0.plan_incomplete
+    }
     /// Whether every addition is off.
     #[getter]
     fn is_paper(&self) -> bool {
@@ -181,8 +189,8 @@ impl FeatureParams {
         let p = &self.0;
         let b = |v: bool| if v { "True" } else { "False" };
         format!(
-            "FeatureParams(th_theta_deg={}, th1={}, th2={}, fusion_degree={}, chain={}, repair={}, join_radius={}, connect_nearest={}, corners={})",
-            p.th_theta_rad.to_degrees(),
+            "FeatureParams(th_theta_deg={}, th1={}, th2={}, fusion_degree={}, chain={}, repair={}, join_radius={}, connect_nearest={}, corners={}, plan_incomplete={})",
+            (p.th_theta_rad.to_degrees() * 1e9).round() / 1e9,
             p.th1,
             p.th2,
             p.fusion_degree,
@@ -190,7 +198,8 @@ impl FeatureParams {
             b(p.repair),
             p.join_radius,
             p.connect_nearest,
-            b(p.corners)
+            b(p.corners),
+            b(p.plan_incomplete)
         )
     }
 }
@@ -284,12 +293,13 @@ pub fn feature_params(py: Python<'_>, arg: Option<&Bound<'_, PyAny>>) -> PyResul
             "join_radius" => p.join_radius = count(py, &key, &v)?,
             "connect_nearest" => p.connect_nearest = count(py, &key, &v)?,
             "corners" => p.corners = flag(py, &key, &v)?,
+            "plan_incomplete" => p.plan_incomplete = flag(py, &key, &v)?,
             _ => {
                 return Err(bad_value(
                     py,
                     &key,
                     &v,
-                    "is not a feature parameter (th_theta_deg, th1, th2, fusion_degree, chain, repair, join_radius, connect_nearest, corners)",
+                    "is not a feature parameter (th_theta_deg, th1, th2, fusion_degree, chain, repair, join_radius, connect_nearest, corners, plan_incomplete)",
                 ))
             }
         }

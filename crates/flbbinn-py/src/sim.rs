@@ -126,6 +126,16 @@ impl TimeModel {
     fn max_time_s(&self) -> f64 {
         self.0.max_time_s
     }
+    /// The compute model as (kind, value): ("updates_per_s", rate), ("neuron_updates_per_s",
+    /// budget) or ("steady", tolerance).
+    #[getter]
+    fn compute(&self) -> (&'static str, f64) {
+        match self.0.compute {
+            ComputeModel::UpdatesPerSecond(r) => ("updates_per_s", r),
+            ComputeModel::NeuronUpdatesPerSecond(b) => ("neuron_updates_per_s", b),
+            ComputeModel::Steady { tolerance } => ("steady", tolerance),
+        }
+    }
     fn __repr__(&self) -> String {
         format!(
             "TimeModel(control_period_s={}, max_time_s={}, compute={:?})",
@@ -560,6 +570,7 @@ fn event_fields(d: &Bound<'_, PyDict>, kind: &core::sim::EventKind) -> PyResult<
                 FallbackCause::Plan(core::plan::PlanFailure::StartBlocked) => "start_blocked",
                 FallbackCause::Plan(core::plan::PlanFailure::GoalBlocked) => "goal_blocked",
                 FallbackCause::Plan(core::plan::PlanFailure::NoPath) => "no_path",
+                FallbackCause::Plan(core::plan::PlanFailure::Incomplete) => "incomplete",
                 FallbackCause::KeptFailing => "kept_failing",
             };
             d.set_item("cause", name)?;

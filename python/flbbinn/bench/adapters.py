@@ -29,6 +29,11 @@ from ..errors import PlanningError
 from ..featuremap import learn_random
 from ..maps import OccupancyMap
 
+#: A cell (i, j): column, row.
+Cell = tuple[int, int]
+#: A plan's points in cell-centre coordinates.
+Waypoints = list[tuple[float, float]]
+
 
 class PlanFailed(Exception):
     """A planner returned no path: `kind` is one of no_path, start_blocked,
@@ -49,14 +54,17 @@ class BenchMap:
 
     @property
     def width(self) -> int:
+        """Cells across (i)."""
         return self.blocked.shape[1]
 
     @property
     def height(self) -> int:
+        """Cells down (j)."""
         return self.blocked.shape[0]
 
     @property
     def free(self) -> int:
+        """How many cells are free."""
         return int((~self.blocked).sum())
 
     def check_ends(self, start: tuple[int, int], goal: tuple[int, int]) -> None:
@@ -82,10 +90,15 @@ class Planner:
         return None
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
+        """Preprocessing on map `m` (timed apart from the queries), seeded by `seed`;
+        returns what it built, for the run's record."""
         self.map = m
         return {}
 
-    def plan(self, start: tuple[int, int], goal: tuple[int, int], budget_s: float) -> list:
+    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
+        """The path from cell `start` to cell `goal` as points in cell-centre
+        coordinates, within `budget_s` seconds where the planner takes a budget; raises
+        `PlanFailed` with its reason."""
         raise NotImplementedError
 
 
@@ -104,7 +117,7 @@ def _needs(module: str) -> str | None:
 FALLBACK_NOTE = "fell back to BINN (no way through the feature graph)"
 
 
-def learn_point_robot(blocked: np.ndarray, name: str, missions: int, seed: int, sigma: float = -1.5, paper: bool = False):
+def learn_point_robot(blocked: np.ndarray, name: str, missions: int, seed: int, sigma: float = -1.5, paper: bool = False) -> _core.FeatureMap:
     """The feature map FLBBINN's bench adapter plans over: `missions` seeded random BINN
     missions on the map's own cells (1 m cells, a point robot, the safety landscape at
     `sigma`), parts joined and detours bridged (`featuremap.learn_random`); with `paper`,
@@ -148,9 +161,9 @@ class Flbbinn(Planner):
             info["corners"] = self.fmap.plans_use_corners()
         return info
 
-    def plan(self, start, goal, budget_s):
+    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
         try:
-            wps, _, _ = self.fmap.plan(tuple(start), tuple(goal))
+            wps, _, _ = self.fmap.plan(start, goal)
         except PlanningError as e:
             kind = {"StartBlockedError": "start_blocked", "GoalBlockedError": "goal_blocked"}.get(type(e).__name__, "no_path")
             if kind != "no_path":
@@ -170,13 +183,13 @@ class Binn(Planner):
     def __init__(self):
         super().__init__("binn", "steady field of the goal, then climbing it (12); time includes the field solve", {"A": 10.0})
 
-    def plan(self, start, goal, budget_s):
+    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
         m = self.map
         m.check_ends(start, goal)
         f = _core.Field(np.ascontiguousarray(m.blocked), {"A": self.params["A"]})
-        f.set_targets([tuple(goal)])
+        f.set_targets([goal])
         f.solve_steady(1e-12, 100_000)
-        cells, reached = f.climb(tuple(start))
+        cells, reached = f.climb(start)
         if not reached:
             raise PlanFailed("no_path", f"stalled at {cells[-1]} (no neighbour more active)")
         return [(float(i), float(j)) for i, j in cells]
@@ -192,7 +205,7 @@ class Dijkstra8(Planner):
     def __init__(self):
         super().__init__("dijkstra8", "scipy.sparse.csgraph.dijkstra on the 8-connected graph, no corner cutting (the .scen optimum)")
 
-    def available(self):
+    def available(self) -> str | None:
         return _needs("scipy")
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
@@ -219,7 +232,7 @@ class Dijkstra8(Planner):
         self.graph = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(h * w, h * w)).tocsr()
         return {"edges": int(self.graph.nnz)}
 
-    def plan(self, start, goal, budget_s):
+    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
         from scipy.sparse.csgraph import dijkstra
 
         m = self.map
@@ -245,12 +258,12 @@ class AnyAngle(Planner):
             "anyangle", "exact shortest polyline over free cell centres (flbbinn's reference); maps up to 20 000 free cells", {"max_free": max_free}
         )
 
-    def plan(self, start, goal, budget_s):
+    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
         m = self.map
         if m.free > self.params["max_free"]:
             raise PlanFailed("too_large", f"{m.free} free cells > {self.params['max_free']}")
         m.check_ends(start, goal)
-        ref = _core.anyangle_reference(np.ascontiguousarray(m.blocked), tuple(start), tuple(goal))
+        ref = _core.anyangle_reference(np.ascontiguousarray(m.blocked), start, goal)
         if ref is None:
             raise PlanFailed("no_path")
         return [(float(i), float(j)) for i, j in ref[0]]
@@ -270,10 +283,10 @@ class Ompl(Planner):
     def __init__(self, name: str):
         super().__init__(name, f"OMPL {self.ALGOS[name]}, fixed time budget, grid validity checker (0.05-cell margin)", {"algorithm": self.ALGOS[name]})
 
-    def available(self):
+    def available(self) -> str | None:
         return _needs("ompl")
 
-    def plan(self, start, goal, budget_s):
+    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
         from ompl import base as ob
         from ompl import geometric as og
         from ompl import util as ou
@@ -327,10 +340,10 @@ class Fmm(Planner):
     def __init__(self):
         super().__init__("skfmm", "scikit-fmm travel time from the goal, then steepest descent over 8 neighbours")
 
-    def available(self):
+    def available(self) -> str | None:
         return _needs("skfmm")
 
-    def plan(self, start, goal, budget_s):
+    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
         import skfmm
 
         m = self.map
@@ -374,7 +387,7 @@ class PyAstar(Planner):
     def __init__(self):
         super().__init__("pyastar2d", "pyastar2d, allow_diagonal: cuts corners, diagonals cost 1 (invalid paths are expected)")
 
-    def available(self):
+    def available(self) -> str | None:
         return _needs("pyastar2d")
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
@@ -382,7 +395,7 @@ class PyAstar(Planner):
         self.weights = np.where(m.blocked, np.inf, 1.0).astype(np.float32)
         return {}
 
-    def plan(self, start, goal, budget_s):
+    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
         import pyastar2d
 
         m = self.map
@@ -418,7 +431,7 @@ class Polyanya(Planner):
                     return str(c)
         return shutil.which("flbbinn-polyanya")
 
-    def available(self):
+    def available(self) -> str | None:
         if self.binary() is None:
             return "the flbbinn-polyanya binary is not built (cargo build --release -p flbbinn-bench)"
         return None
@@ -438,12 +451,15 @@ class Polyanya(Planner):
             raise RuntimeError("flbbinn-polyanya ended while building the mesh")
         return json.loads(line)
 
-    def plan(self, start, goal, budget_s):
+    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
         m = self.map
         m.check_ends(start, goal)
-        self.proc.stdin.write(json.dumps([start[0], start[1], goal[0], goal[1]]) + "\n")
-        self.proc.stdin.flush()
-        line = self.proc.stdout.readline()
+        proc = self.proc
+        if proc is None or proc.stdin is None or proc.stdout is None:
+            raise PlanFailed("error", "flbbinn-polyanya is not running (prepare first)")
+        proc.stdin.write(json.dumps([start[0], start[1], goal[0], goal[1]]) + "\n")
+        proc.stdin.flush()
+        line = proc.stdout.readline()
         if not line:
             raise PlanFailed("error", "flbbinn-polyanya ended")
         ans = json.loads(line)
@@ -468,6 +484,8 @@ CORNERS_MISSIONS = 2
 
 
 def all_planners(missions: int = 8) -> list[Planner]:
+    """Every planner `flbbinn bench` compares, FLBBINN learning from `missions` random
+    missions (its paper-rules variant, `Flbbinn(paper=True)`, is asked for by name)."""
     return [
         Flbbinn(missions),
         Flbbinn(CORNERS_MISSIONS, corners=True),

@@ -30,6 +30,8 @@ def per_robot(dist: list[list[float]], choice: list, robots: int) -> list[float]
 
 
 def run_instance(m: BenchMap, rng: np.random.Generator, robots: int = 3, targets: int = 6) -> dict:
+    """One random instance: `robots` robots and `targets` targets in the largest free
+    region, assigned by comparing activity and by the optimum, then simulated."""
     cells = np.argwhere(largest_region(m.blocked, rng))
     pick = cells[rng.choice(len(cells), size=robots + targets, replace=False)]
     pts = [(int(i) + 0.5, int(j) + 0.5) for j, i in pick]

@@ -110,6 +110,7 @@ TABLES = ["experiments", "planners", "maps", "queries", "preprocess", "runs", "a
 
 
 def connect(path: str | Path) -> sqlite3.Connection:
+    """The benchmark database at `path` (created with its schema when new)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     con = sqlite3.connect(path, timeout=60)

@@ -20,7 +20,7 @@ from .. import _core
 BYTES_PER_NEURON = 17
 
 
-def numpy_step(z: np.ndarray, inp: np.ndarray, dt: float, A=5.0, B=1.0, D=1.0, mu=1.0, E=70.0) -> np.ndarray:
+def numpy_step(z: np.ndarray, inp: np.ndarray, dt: float, A: float = 5.0, B: float = 1.0, D: float = 1.0, mu: float = 1.0, E: float = 70.0) -> np.ndarray:
     """The exact step of plain BINN (beta = 0) on a zero-padded array, vectorised."""
     p = np.maximum(z, 0.0)
     wd = mu / np.sqrt(2.0)
@@ -35,6 +35,7 @@ def numpy_step(z: np.ndarray, inp: np.ndarray, dt: float, A=5.0, B=1.0, D=1.0, m
 
 
 def time_numpy(n: int, repeats: int) -> list[float]:
+    """The seconds of each of `repeats` numpy updates of an n x n field (after three to warm up)."""
     z = np.zeros((n + 2, n + 2))
     inp = np.zeros((n, n), dtype=np.int8)
     inp[n // 2, n // 2] = 1
@@ -48,7 +49,7 @@ def time_numpy(n: int, repeats: int) -> list[float]:
     return times
 
 
-def run(sizes=(70, 512, 2048), threads: int | None = None) -> dict:
+def run(sizes: tuple[int, ...] = (70, 512, 2048), threads: int | None = None) -> dict:
     """Median time of one update over many (each timed alone), for every contender."""
     threads = threads or os.cpu_count() or 1
     bw = float(np.median([_core.bench_memory_bandwidth(256 << 20, 3, threads) for _ in range(5)]))
@@ -74,6 +75,7 @@ def run(sizes=(70, 512, 2048), threads: int | None = None) -> dict:
 
 
 def to_markdown(r: dict) -> str:
+    """The benchmark's table and the machine it ran on, as markdown."""
     lines = [
         "# Field update benchmark",
         "",
@@ -107,6 +109,7 @@ def to_markdown(r: dict) -> str:
 
 
 def main() -> None:
+    """The command line: ``python -m flbbinn.bench.field_update``."""
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--out", help="write the markdown table here too")
     ap.add_argument("--sizes", default="70,512,2048")

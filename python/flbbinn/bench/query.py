@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -16,19 +17,19 @@ from .. import _core
 from ..featuremap import largest_region, learn_random
 from ..maps import load_map
 from ..scenario import load_scenario
-from ..sim import run_with_features
+from ..sim import run_learning
 from .adapters import learn_point_robot
 
 
-def learn_scenario(scenario_path: str):
-    """The feature map the scenario's robots learn, and the learning time (s)."""
+def learn_scenario(scenario_path: str) -> tuple[_core.FeatureMap, float, str]:
+    """The feature map the scenario's robots learn, the learning time (s) and the map's size."""
     sc = load_scenario(scenario_path)
     t = time.perf_counter()
-    _, fmap = run_with_features(sc)
+    _, fmap = run_learning(sc)
     return fmap, time.perf_counter() - t, f"{sc.map.width}x{sc.map.height}"
 
 
-def learn_map(map_path: str, missions: int, seed: int, radius_m: float = 0.4):
+def learn_map(map_path: str, missions: int, seed: int, radius_m: float = 0.4) -> tuple[_core.FeatureMap, float, str]:
     """A feature map learned from `missions` seeded random BINN missions on a map file."""
     grid = load_map(map_path)
     t = time.perf_counter()
@@ -36,14 +37,14 @@ def learn_map(map_path: str, missions: int, seed: int, radius_m: float = 0.4):
     return fmap, time.perf_counter() - t, f"{grid.width}x{grid.height}"
 
 
-def random_pairs(cells: np.ndarray, rng: np.random.Generator, n: int):
+def random_pairs(cells: np.ndarray, rng: np.random.Generator, n: int) -> Iterator[tuple[tuple[int, int], tuple[int, int]]]:
     """`n` queries: two distinct cells each of `cells` (rows of (j, i)), as (i, j) pairs."""
     for _ in range(n):
         (j0, i0), (j1, i1) = cells[rng.choice(len(cells), size=2, replace=False)]
         yield (int(i0), int(j0)), (int(i1), int(j1))
 
 
-def timed_plan(fmap, a, b) -> tuple[float | None, float]:
+def timed_plan(fmap: _core.FeatureMap, a: tuple[int, int], b: tuple[int, int]) -> tuple[float | None, float]:
     """The length of FLBBINN's plan (None when the graph has no way) and its time (s)."""
     t0 = time.perf_counter()
     try:
@@ -57,7 +58,9 @@ def timed_plan(fmap, a, b) -> tuple[float | None, float]:
 REFERENCE_MAX_FREE = 20_000
 
 
-def run(name: str, fmap, learn_s: float, size: str, queries: int, seed: int) -> dict:
+def run(name: str, fmap: _core.FeatureMap, learn_s: float, size: str, queries: int, seed: int) -> dict:
+    """`queries` seeded random queries on `fmap`, each planned by FLBBINN and by the
+    full-grid Dijkstra: times, length ratios, failures (one table row)."""
     # the all-pairs tables and the cells' sight rows: preprocessing, timed apart
     t = time.perf_counter()
     fmap.prepare_planning()
@@ -174,6 +177,7 @@ def missions_tradeoff(map_path: str, missions: list[int], queries: int, seed: in
 
 
 def tradeoff_markdown(rows: list[dict]) -> str:
+    """The missions trade-off table as markdown."""
     lines = [
         "## Learning missions against plan quality",
         "",
@@ -197,6 +201,7 @@ def tradeoff_markdown(rows: list[dict]) -> str:
 
 
 def to_markdown(rows: list[dict], missions: int) -> str:
+    """The query-latency table as markdown."""
     lines = [
         "# Query latency: FLBBINN against 8-connected Dijkstra",
         "",
@@ -232,6 +237,7 @@ def to_markdown(rows: list[dict], missions: int) -> str:
 
 
 def main() -> None:
+    """The command line: ``python -m flbbinn.bench.query``."""
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--queries", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)

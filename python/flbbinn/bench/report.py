@@ -96,6 +96,8 @@ def speedups(runs: list[dict], of: str = "flbbinn", against: str = "dijkstra8") 
 
 
 def report(db_path: str | Path, out: str | Path, experiment: int | None = None) -> Path:
+    """Writes the report (README.md, the plots) of one experiment of the database
+    (the latest when None) into `out`; returns the README's path."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     con = dbm.connect(db_path)

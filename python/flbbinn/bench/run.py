@@ -21,7 +21,9 @@ import os
 import platform
 import queue
 import resource
+import sqlite3
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -37,6 +39,11 @@ from .adapters import BenchMap, PlanFailed, Planner, all_planners
 from .assignment import run_instance
 from .validate import check_path, length
 
+#: progress(done, total, label): runs finished of `total` (both None for a note on a phase)
+Progress = Callable[[int | None, int | None, str], None]
+#: a line for the user (a skipped planner, a resumed experiment)
+Note = Callable[[str], None]
+
 QUICK_MAPS = ["empty-32-32", "maze-32-32-2", "random-32-32-20", "room-32-32-4"]
 
 
@@ -50,6 +57,7 @@ class Query:
 
 
 def shared_maps(shared: Path | None = None) -> Path:
+    """The benchmark maps' folder: `shared`, else $FLBBINN_SHARED/maps, else ../shared/maps."""
     cands = [shared] if shared else [Path(os.environ["FLBBINN_SHARED"]) / "maps"] if "FLBBINN_SHARED" in os.environ else []
     cands += [Path.cwd().parent / "shared" / "maps", Path(__file__).resolve().parents[3].parent / "shared" / "maps"]
     for c in cands:
@@ -66,6 +74,8 @@ def _scen_for(map_path: Path) -> Path | None:
 
 
 def load_maps(maps_dir: Path, quick: bool, per_map: int, seed: int) -> list[tuple[BenchMap, list[Query]]]:
+    """Every MovingAI and ROS map under `maps_dir` with `per_map` queries each (their
+    .scen's, else seeded random ones); with `quick`, the smaller maps only."""
     out = []
     for f in sorted((maps_dir / "movingai").glob("*.map")):
         if quick and f.stem not in QUICK_MAPS:
@@ -178,7 +188,9 @@ def _child(db_path: str, exp_id: int, planner: Planner, pid: int, m: BenchMap, m
 INSTANCE_MAX_FREE = 70_000
 
 
-def assignment_instances(con, exp_id: int, maps, n: int, seed: int, progress=None, note=print) -> None:
+def assignment_instances(
+    con: sqlite3.Connection, exp_id: int, maps: list[tuple[BenchMap, list[Query]]], n: int, seed: int, progress: Progress | None = None, note: Note = print
+) -> None:
     """`n` random multi-robot instances a map (up to INSTANCE_MAX_FREE free cells)."""
     for m, _ in maps:
         if m.free > INSTANCE_MAX_FREE:
@@ -222,8 +234,8 @@ def bench(
     missions: int | None = None,
     seed: int = 0,
     planners: list[str] | None = None,
-    progress=None,
-    note=print,
+    progress: Progress | None = None,
+    note: Note = print,
     instances: int | None = None,
 ) -> int:
     """Runs the benchmark into `db_path`; returns the experiment id. `instances`
@@ -324,7 +336,7 @@ def bench(
     return exp_id
 
 
-def fill_reference_ratios(con, exp_id: int) -> None:
+def fill_reference_ratios(con: sqlite3.Connection, exp_id: int) -> None:
     """length / the any-angle reference's length on the same query, where it ran."""
     con.execute(
         """UPDATE runs SET ratio_reference = length / (

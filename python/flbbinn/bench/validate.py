@@ -13,6 +13,7 @@ diagonal step beside one blocked cell is refused exactly as in the MovingAI rule
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,7 +57,7 @@ def _segment_hits(blocked: np.ndarray, a: tuple[float, float], b: tuple[float, f
     return (int(ii[hit[0]]), int(jj[hit[0]])) if hit.size else None
 
 
-def check_path(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], path, tol: float = 1e-6) -> Verdict:
+def check_path(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], path: Sequence[Sequence[float]], tol: float = 1e-6) -> Verdict:
     """Whether `path` (points in cell-centre coordinates) is a valid way from the centre
     of cell `start` to the centre of cell `goal` through the free cells of `blocked`."""
     pts = [(float(p[0]), float(p[1])) for p in path]
@@ -82,6 +83,7 @@ def check_path(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int
     return Verdict(True)
 
 
-def length(path) -> float:
+def length(path: Sequence[Sequence[float]]) -> float:
+    """The polyline's Euclidean length (in the points' unit)."""
     p = np.asarray(path, dtype=float)
     return float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) > 1 else 0.0

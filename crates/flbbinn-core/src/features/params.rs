@@ -45,6 +45,11 @@ pub struct FeatureParams {
     /// default (the paper plans over the learned neurons alone). With `connect_nearest`
     /// > 0 plans use the neurons alone.
     pub corners: bool,
+    /// Our addition: plans over the feature matrix before the representativeness R_rep
+    /// reaches 1. The paper establishes the matrix "upon completion of the feature
+    /// learning process (R_rep = 1)" (Sec. IV-C); until then its robots climb the BINN
+    /// field, which is what a plan does with this off ([`PlanFailure::Incomplete`](crate::plan::PlanFailure::Incomplete)).
+    pub plan_incomplete: bool,
 }
 
 impl Default for FeatureParams {
@@ -53,6 +58,7 @@ impl Default for FeatureParams {
             chain: true,
             repair: true,
             join_radius: 60,
+            plan_incomplete: true,
             ..Self::paper()
         }
     }
@@ -72,12 +78,18 @@ impl FeatureParams {
             join_radius: 0,
             connect_nearest: 0,
             corners: false,
+            plan_incomplete: false,
         }
     }
 
     /// Whether these are the paper's rules (every addition off, whatever the thresholds).
     pub fn is_paper(&self) -> bool {
-        !self.chain && !self.repair && self.join_radius == 0 && self.connect_nearest == 0 && !self.corners
+        !self.chain
+            && !self.repair
+            && self.join_radius == 0
+            && self.connect_nearest == 0
+            && !self.corners
+            && !self.plan_incomplete
     }
 
     pub fn validate(&self) -> Result<()> {

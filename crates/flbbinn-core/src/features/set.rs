@@ -133,6 +133,11 @@ impl FeatureSet {
         self.params.corners = on;
     }
 
+    /// Switches [`FeatureParams::plan_incomplete`] (the learned set stays as it is).
+    pub fn set_plan_incomplete(&mut self, on: bool) {
+        self.params.plan_incomplete = on;
+    }
+
     /// (graph version, landscape version): the first changes with every change of the
     /// neurons or their connections, the second with every change of the landscape.
     /// A landscape version above 0 means the world has changed since the set began.

@@ -41,6 +41,10 @@ pub enum PlanFailure {
     GoalBlocked,
     /// No chain of collision-free segments through the feature graph joins them.
     NoPath,
+    /// The feature matrix is not established: R_rep < 1 and
+    /// [`FeatureParams::plan_incomplete`](crate::features::FeatureParams::plan_incomplete)
+    /// is off (the paper's rule; its robots use BINN until R_rep = 1).
+    Incomplete,
 }
 
 /// A plan over the feature matrix: waypoints (cells, start and goal included), the
@@ -91,6 +95,9 @@ fn plan_graph(
         return Err(PlanFailure::GoalBlocked);
     }
     let params = set.params();
+    if !params.plan_incomplete && !set.all_represented(field) {
+        return Err(PlanFailure::Incomplete);
+    }
     // the free bits of the sight rows or the corner graph when they are built already
     // (asking for them here would build the tables for plans that need none)
     let built = match index.built_corner_graph() {

@@ -506,3 +506,67 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_papers_rules_plan_only_over_an_established_matrix() {
+    let (g, f) = world(1);
+    let free: Vec<Cell> = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .filter(|&c| f.activity(c) >= 0.0)
+        .collect();
+    let one = [free[free.len() / 2]];
+    let (a, b) = (free[0], free[free.len() - 1]);
+    let paper = FeatureParams::paper();
+    let set = FeatureSet::from_neurons(g.width(), g.height(), paper, &f, &one).unwrap();
+    assert!(set.representativeness(&f) < 1.0, "the test needs an incomplete set");
+    assert_eq!(
+        plan(&set, &mut PlanIndex::new(), &f, a, b),
+        Err(PlanFailure::Incomplete)
+    );
+    // the blocked-end checks come first
+    let blocked = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .find(|&c| f.activity(c) < 0.0)
+        .unwrap();
+    assert_eq!(
+        plan(&set, &mut PlanIndex::new(), &f, blocked, b),
+        Err(PlanFailure::StartBlocked)
+    );
+    // our switch alone lets the same set plan (or fail for want of a way, not of R_rep)
+    let early = FeatureParams {
+        plan_incomplete: true,
+        ..paper
+    };
+    let set = FeatureSet::from_neurons(g.width(), g.height(), early, &f, &one).unwrap();
+    assert_ne!(
+        plan(&set, &mut PlanIndex::new(), &f, a, b),
+        Err(PlanFailure::Incomplete)
+    );
+}
+
+#[test]
+fn the_papers_rules_are_every_addition_off() {
+    let paper = FeatureParams::paper();
+    assert!(paper.is_paper());
+    assert!(!FeatureParams::default().is_paper());
+    let one_on = [
+        FeatureParams { chain: true, ..paper },
+        FeatureParams { repair: true, ..paper },
+        FeatureParams {
+            join_radius: 1,
+            ..paper
+        },
+        FeatureParams {
+            connect_nearest: 1,
+            ..paper
+        },
+        FeatureParams { corners: true, ..paper },
+        FeatureParams {
+            plan_incomplete: true,
+            ..paper
+        },
+    ];
+    for p in one_on {
+        assert!(!p.is_paper(), "{p:?} counts as the paper's rules");
+    }
+}
