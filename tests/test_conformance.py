@@ -1,5 +1,5 @@
 """One conformance test for every planner: FLBBINN (our rules, the paper's rules,
-corners), BINN and every peer installed here go through the same checks on the same
+corners), Chi et al., BINN and every peer installed here go through the same checks on the same
 queries, as the bench checks them: a returned path runs from the start to the goal
 through free cells without cutting a corner, and is never shorter than the exact
 any-angle optimum; a failure is typed."""
@@ -49,7 +49,7 @@ def test_every_planner_returns_valid_paths_or_typed_failures(room, planner):
         assert ref is not None
         # no polyline through free cell centres is shorter than the exact any-angle path;
         # the continuous planners (Polyanya, OMPL) may cut in between the centres
-        if planner.name.startswith(("flbbinn", "binn", "dijkstra8", "anyangle", "skfmm")):
+        if planner.name.startswith(("flbbinn", "binn", "chi", "dijkstra8", "anyangle", "skfmm")):
             assert length(path) >= ref[1] - 1e-9, f"{planner.name} {s} -> {g}: {length(path)} < {ref[1]}"
         solved += 1
     # every planner that plans on grids solves these small open rooms

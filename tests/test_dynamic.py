@@ -7,11 +7,12 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 from conftest import SCENARIOS
 from flbbinn import run, sim
 from flbbinn.errors import ScenarioError
-from flbbinn.scenario import load_scenario
+from flbbinn.scenario import build_scenario, load_scenario
 
 BASE = """schema: flbbinn/scenario
 version: 1
@@ -81,16 +82,18 @@ parameters: {A: 10}
 
 
 def _eq6(sc, t):
-    """The moving disc's cells by equation (6), written out here from the scenario."""
-    d = sc.dynamics["discs"][0]
-    (ax, ay), (bx, by) = d["from_m"], d["to_m"]
-    length = math.hypot(bx - ax, by - ay)
-    s = min(max(t - d["start_s"], 0) * d["speed_mps"] / length, 1.0)
-    cx, cy = ax + s * (bx - ax), ay + s * (by - ay)
+    """The moving discs' cells by equation (6), written out here from the scenario."""
     m = sc.map
     jj, ii = np.mgrid[0 : m.height, 0 : m.width]
     px, py = m.origin_m[0] + (ii + 0.5) * m.resolution_m, m.origin_m[1] + (jj + 0.5) * m.resolution_m
-    return ((px - cx) ** 2 + (py - cy) ** 2) / d["lambda_m2"] < 1.0
+    out = np.zeros((m.height, m.width), dtype=bool)
+    for d in sc.dynamics["discs"]:
+        (ax, ay), (bx, by) = d["from_m"], d["to_m"]
+        length = math.hypot(bx - ax, by - ay)
+        s = min(max(t - d["start_s"], 0) * d["speed_mps"] / length, 1.0)
+        cx, cy = ax + s * (bx - ax), ay + s * (by - ay)
+        out |= ((px - cx) ** 2 + (py - cy) ** 2) / d["lambda_m2"] < 1.0
+    return out
 
 
 def test_moving_scenario_follows_equation_6_and_robots_keep_clear():
@@ -106,7 +109,36 @@ def test_moving_scenario_follows_equation_6_and_robots_keep_clear():
             i, j = sc.map.world_to_cell(x, y)
             assert not sim.world_at(sc, t, doc["events"])[j, i], (t, x, y)
     stop = [e for e in doc["events"] if e["kind"] == "world" and "stopped" in e["detail"]]
-    assert stop and abs(stop[0]["time_s"] - 61.3) < 0.5
+    assert len(stop) == 4 and all(abs(e["time_s"] - 14.0) < 0.15 for e in stop)
+
+
+def test_moving_bar_closes_the_gap_into_a_u_before_the_query_robot_gets_there():
+    """The paper's moving scenario: the bar stops spanning (20, 45)-(50, 39) and closes
+    the gap between C and D before the query's robot can reach it, so BINN's query goes
+    another, far longer way than in the same map without the bar (and than in the
+    static scenario)."""
+    path = SCENARIOS / "paper" / "moving.yaml"
+    sc = load_scenario(path)
+    q = run(sc)["query"]
+    data = yaml.safe_load(path.read_text())
+    data["dynamic"]["moving_obstacles"] = []
+    still = run(build_scenario(data, path))["query"]
+    static = run(load_scenario(SCENARIOS / "paper" / "static.yaml"))["query"]
+    stopped = max(e["time_s"] for e in q["binn"]["world_events"] if "stopped" in e["detail"])
+    # the gap between C (x to 44) and D (x from 52) at y 39-42 (cell1) is shut across then
+    world = sim.world_at(sc, stopped, q["binn"]["world_events"])
+    assert all(world[38:42, i].any() for i in range(44, 51))
+    # ... before a robot from the query's start could be there at its speed
+    (sx, sy), speed = q["start_m"], sc.spec.robots[0].speed_mps
+    assert stopped < math.hypot(47.5 - sx, 39.5 - sy) / speed / 2
+    for k in ("binn", "flbbinn"):
+        assert q[k]["success"] and q[k]["collisions"] == 0
+    # without the bar the way runs through the gap; with it, round E in the west
+    through_gap = lambda p: any(44 <= x <= 52 and 38 <= y <= 43 for x, y in p)  # noqa: E731
+    assert through_gap(still["binn"]["path_m"]) and not through_gap(q["binn"]["path_m"])
+    assert min(x for x, _ in q["binn"]["path_m"]) < 10
+    assert q["binn"]["path_length_m"] > still["binn"]["path_length_m"] + 30
+    assert q["binn"]["path_length_m"] > static["binn"]["path_length_m"] + 30
 
 
 def test_sudden_obstacles_appear_and_robots_go_round_them():

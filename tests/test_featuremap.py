@@ -178,14 +178,27 @@ def test_robots_follow_the_feature_matrix_in_the_simulator(learned):
 
 def test_bridging_detours_keeps_plans_clear_and_refuses_a_ratio_below_one(learned):
     sc, fmap, d = learned
-    back, _ = featuremap.load(d / "fm.json", sc.map)
+    # over the graph alone (no local joins: a join is taken or not by how far the graph's
+    # way bends, so with one a plan can get longer when the graph gets shorter)
+    doc = json.loads((d / "fm.json").read_text())
+    doc["feature_parameters"]["join_radius"] = 0
+    (d / "fm-nojoin.json").write_text(json.dumps(doc))
+    back, _ = featuremap.load(d / "fm-nojoin.json", sc.map)
     with pytest.raises(ValueError, match="ratio = 0.5: must be"):
         back.bridge_detours(0.5)
     land = back.landscape()
     free = np.argwhere(land >= 0)
     rng = np.random.default_rng(3)
     pairs = [(tuple(int(v) for v in free[a][::-1]), tuple(int(v) for v in free[b][::-1])) for a, b in rng.integers(len(free), size=(40, 2))]
-    before = [back.plan(a, b)[2] for a, b in pairs]
+    planned = []
+    for a, b in pairs:
+        try:
+            planned.append(((a, b), back.plan(a, b)[2]))
+        except NoPathError:  # an end that sees no neuron: no plan without a local join
+            continue
+    assert len(planned) >= 20
+    pairs = [q for q, _ in planned]
+    before = [length for _, length in planned]
     added = back.bridge_detours(1.0)
     assert added > 0 and len(back.neurons) == len(fmap.neurons) + added
     after = []

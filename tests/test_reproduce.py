@@ -1,5 +1,7 @@
-"""`flbbinn reproduce --quick`: every table of the paper regenerated, in the paper's direction
-where we reach it, and every place we do not named with its reason."""
+"""`flbbinn reproduce --quick`: every table of the paper regenerated with the paper's
+numbers, the paper's method as written and ours side by side; every sentence that
+states a direction agrees with the numbers beside it; every claim of the paper that is
+not reproduced is listed."""
 
 from __future__ import annotations
 
@@ -7,48 +9,114 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from conftest import ROOT
+from flbbinn.reproduce.methods import FLBBINN_METHODS, LABELS, METHODS, direction
+from flbbinn.reproduce.paper import implied_waits, robot_speed
 
 
-def test_reproduce_quick_writes_every_table_and_names_every_difference(tmp_path):
-    out = tmp_path / "rep"
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rep") / "rep"
     # from the repository's root, as the README runs it (the scenarios are not installed)
     r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "reproduce", "--quick", "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr + r.stdout
-    doc = json.loads((out / "reproduction.json").read_text())
-    assert doc["schema"] == "flbbinn/reproduction" and doc["version"] == 1 and doc["quick"]
-    md = (out / "REPRODUCTION.md").read_text()
-    for title in ("Table I:", "Table I over random positions", "Table II", "Table III", "parameter figure"):
+    return out, json.loads((out / "reproduction.json").read_text()), (out / "REPRODUCTION.md").read_text()
+
+
+def test_every_table_shows_the_papers_method_beside_ours(quick):
+    out, doc, md = quick
+    assert doc["schema"] == "flbbinn/reproduction" and doc["version"] == 2 and doc["quick"]
+    for title in ("Table I: the worked example", "Table I by the paper's protocol", "Table II", "Table III", "parameter figure", "Fig. 4"):
         assert title in md
     # the paper's numbers beside ours
     assert "4900 / 60.4 / 52.6" in md and "33372 / 49.2 / 75.4" in md
     assert set(doc["table1"]) == {"static", "moving", "sudden", "house-open", "house-closed"}
     for name, row in list(doc["table1"].items()) + [("real-map", doc["table2"])]:
-        # the paper's direction on neurons: far fewer, everywhere
-        assert row["flbbinn"]["feature_neurons"] * 10 <= row["binn"]["neurons"], name
-        assert row["binn"]["success"] and row["flbbinn"]["success"], name
-        assert row["binn"]["collisions"] == 0 and row["flbbinn"]["collisions"] == 0
-    # FLBBINN's mean query time is lower than BINN's in most scenarios ...
-    checks = doc["checks"]
-    assert sum(c["lower_time"] for c in checks.values()) >= 4, checks
-    # ... and every scenario that goes against the paper is named with a reason
-    against = md.split("## Where our results go against the paper's direction")[1].split("## Direction checks")[0]
-    for name, c in checks.items():
-        bad = not (c["fewer_neurons"] and c["lower_time"] and c["shorter_path"] and c.get("lower_mean_time_random", True))
-        assert (f"**{name}**" in against) == bad, (name, c)
-    # Table III: three sigmas, the same queries, no collision; sigma -1.5 keeps the least clearance
-    t3 = doc["table3"]["sigma"]
-    assert set(t3) == {"-1.5", "-0.5", "-0.1"}
-    assert all(v["collisions"] == 0 for v in t3.values())
-    assert t3["-1.5"]["min_clearance_m"] <= min(t3["-0.5"]["min_clearance_m"], t3["-0.1"]["min_clearance_m"])
-    # elsewhere, without --scenarios, it says where it looked, exit code 2, nothing written
+        for k in METHODS:
+            r = row[k]
+            if k != "chi":  # Chi et al.'s plans keep no ring and may touch an obstacle
+                assert r["success"] and r["collisions"] == 0, (name, k)
+            # neurons counted the same way for all: what the plan used, each part in its own field
+            if r["feature_neurons"] is None or r["fallback"] or r["repaired_neurons"]:
+                assert r["neurons"] == row["grid_neurons"], (name, k)
+            else:
+                assert r["neurons"] == r["feature_neurons"] + r["corner_neurons"] + r["searched_cells"], (name, k)
+        assert row["paper"]["rules"] == "paper" and row["ours"]["rules"] == "flbbinn"
+    for t in doc["table1_random"].values():
+        assert set(METHODS) <= set(t["summary"])
+        assert len(t["rows"]) == len(doc["seeds"])
+    for e in doc["table3"]["sigma"].values():
+        assert {"paper", "paper_early", "ours"} <= set(e)
+    # every figure the report links exists
+    figs = [doc["figures"]["parameters"], doc["figures"]["random"], doc["figures"]["sigma"]]
+    figs += [p for v in doc["figures"].values() if isinstance(v, list) for p in v]
+    for f in figs:
+        assert (out / f).stat().st_size > 10_000, f
+        assert f in md
+
+
+def test_every_direction_sentence_agrees_with_its_numbers(quick):
+    _, doc, md = quick
+    rows = dict(doc["table1"]) | {"real-map": doc["table2"]}
+    for name, row in rows.items():
+        for k in FLBBINN_METHODS:
+            d = direction(row, k)
+            text = doc["sentences"][name][k]
+            assert text in md
+            assert doc["claims"][name][k]["lower_time"] == d["lower_time"]
+            f, b = row[k], row["binn"]
+            if f["path_length_m"] < b["path_length_m"] - 1e-9:
+                assert "its path is shorter" in text
+            elif f["path_length_m"] > b["path_length_m"] + 1e-9:
+                assert "its path is longer" in text
+            assert ("took less time" in text) == d["lower_time"], (name, k, text)
+            assert ("used far fewer neurons" in text) == d["fewer_neurons"], (name, k, text)
+            assert ("never established" in text) == (f["fallback_cause"] == "incomplete")
+    # each claim of the paper not reproduced is listed, with the paper's rules among them
+    for k in FLBBINN_METHODS:
+        for claim, words in (("fewer_neurons", "far fewer neurons"), ("lower_time", "less time"), ("shorter_path", "a path no longer")):
+            bad = [n for n, r in rows.items() if not direction(r, k)[claim]]
+            head = f"{LABELS[k]}, the worked example: not {words} than BINN in "
+            listed = [f for f in doc["findings"] if f.startswith(head)]
+            assert listed == ([head + f"{len(bad)} of {len(rows)} scenarios: " + listed[0].split("scenarios: ", 1)[1]] if bad else []), (k, claim)
+            for n in bad:
+                assert n in listed[0]
+    section = md.split("## Where the paper's claims are not reproduced")[1].split("## Direction checks")[0]
+    for f in doc["findings"]:
+        assert f in section
+
+
+def test_time_model_is_calibrated_once_and_reported(quick):
+    _, doc, md = quick
+    tm = doc["time_model"]
+    assert tm["speed_mps"] == robot_speed() == 1.4
+    # the static query's BINN waits as long as the paper implies (the calibration), within 0.2 s
+    assert abs(tm["waits"]["static"]["ours_s"] - implied_waits()["static"]) < 0.2
+    # a larger network waits longer under the same budget
+    assert tm["waits"]["real-map"]["ours_s"] > 5 * tm["waits"]["static"]["ours_s"]
+    assert "the paper's implied wait" in md
+
+
+def test_table3_says_how_clearance_follows_sigma(quick):
+    _, doc, md = quick
+    t3 = doc["table3"]
+    assert set(t3["sigma"]) == {"-1.5", "-0.5", "-0.1"}
+    for e in t3["sigma"].values():
+        for k in ("paper", "paper_early", "ours"):
+            assert e[k]["collisions"] == 0
+            assert len(e[k]["runs"]) == t3["reps"]
+    for k in ("ours",):
+        clear = [t3["sigma"][s][k]["mean_min_clearance_m"] for s in ("-1.5", "-0.5", "-0.1")]
+        rises = all(b >= a - 1e-9 for a, b in zip(clear, clear[1:])) and clear[-1] > clear[0] + 1e-3
+        assert any(("the mean min clearance rises" in n) == rises for n in doc["table3_notes"] if n.startswith("FLBBINN, ours:"))
+
+
+def test_reproduce_elsewhere_names_where_it_looked(tmp_path):
     bad = subprocess.run(
         [sys.executable, "-m", "flbbinn.cli", "reproduce", "--quick", "--scenarios", str(tmp_path), "--out", str(tmp_path / "x")],
         capture_output=True,
         text=True,
     )
     assert bad.returncode == 2 and "--scenarios DIR" in bad.stderr and not (tmp_path / "x" / "REPRODUCTION.md").exists()
-    # every figure the report links exists
-    for f in ["figures/parameters.png", "figures/random-ratios.png"] + [p for v in doc["figures"].values() if isinstance(v, list) for p in v]:
-        assert (out / f).stat().st_size > 10_000, f
-        assert f in md

@@ -35,7 +35,10 @@ def test_paper_rules_are_every_addition_off_and_ours_are_on():
     assert (p.th1, p.th2, round(p.th_theta_deg, 9)) == (ours.th1, ours.th2, round(ours.th_theta_deg, 9))
 
 
-@pytest.mark.parametrize("addition", ["chain: true", "repair: true", "join_radius: 60", "connect_nearest: 4", "corners: true", "plan_incomplete: true"])
+@pytest.mark.parametrize(
+    "addition",
+    ["chain: true", "repair: true", "join_radius: 60", "connect_nearest: 4", "corners: true", "plan_incomplete: true", "replan_after_fallback: true"],
+)
 def test_an_addition_switched_on_under_the_papers_rules_is_refused(tmp_path, addition):
     text = STATIC.read_text().replace("features:\n", f"features:\n  rules: paper\n  {addition}\n", 1)
     p = tmp_path / "s.yaml"

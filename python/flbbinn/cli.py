@@ -223,17 +223,16 @@ def compare(
 @app.command()
 def reproduce(
     out_dir: Path = typer.Option(Path("reproduction"), "--out", "-o", help="Directory for REPRODUCTION.md, reproduction.json, runs/ and figures/."),
-    quick: bool = typer.Option(False, "--quick", help="3 random seeds a scenario and 5 sigma queries instead of 20 and 20 (for CI)."),
+    quick: bool = typer.Option(False, "--quick", help="3 random seeds a scenario and 5 Table III runs a sigma instead of 20 and 20 (for CI)."),
     seeds: int = typer.Option(None, "--seeds", min=1, help="Random seeds a scenario (overrides --quick's and the full run's)."),
     scenarios: Path = typer.Option(None, "--scenarios", help="Folder of the paper's scenario files (default: ./scenarios/paper)."),
 ) -> None:
-    """Regenerate every result of the paper (Tables I-III, the parameter figure, every
-    scenario's figures) with the paper's numbers beside ours, into DIR/REPRODUCTION.md.
-    Exit 0 when it ran (direction checks that went against the paper are listed there
-    and printed), 2 on error."""
+    """Regenerate every result of the paper (Tables I-III, the parameter figure, Fig. 4,
+    every scenario's figures) with the paper's numbers, the paper's method as written and
+    ours side by side, into DIR/REPRODUCTION.md. Exit 0 when it ran (where the paper's
+    claims are not reproduced is listed there and printed), 2 on error."""
 
-    n = seeds if seeds is not None else (3 if quick else 20)
-    total = 6 + 5 * n + 3
+    total = rep.steps(quick, seeds)
     with Progress(
         TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console
     ) as bar:
@@ -250,8 +249,8 @@ def reproduce(
             console.print("cancelled; nothing written", style="yellow")
             raise typer.Exit(130) from None
     out.print(f"wrote {out_dir / 'REPRODUCTION.md'} ({doc['wall_time_s']:.0f} s)", highlight=False)
-    for name, why in rep.against_paper(doc).items():
-        out.print(f"against the paper's direction: {name}: {why}", highlight=False)
+    for f in doc["findings"]:
+        out.print(f"not reproduced: {f}", highlight=False)
 
 
 bench_app = typer.Typer(help="FLBBINN against the planners people use, on the benchmark maps.", invoke_without_command=True, no_args_is_help=False)

@@ -137,10 +137,11 @@ def landscape_surface(scenario: Scenario, ln_pos: np.ndarray, path: Path) -> Pat
     return path
 
 
-def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, path: Path) -> Path:
+def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, path: Path, label: str = "FLBBINN") -> Path:
     """Feature neurons numbered on the map with the edges of the feature matrix, the
     safety ring they keep out of, the robots' trajectories, and the query's heuristic
-    (FLBBINN) path beside its BINN path, like the paper's figures."""
+    (FLBBINN, named `label` in the legend) path beside its BINN path, like the paper's
+    figures; the title names the rules the features were learned by."""
     plt = _mpl()
     m = scenario.map
     fig, ax = plt.subplots(figsize=(6.8, 6.8 * m.height / max(m.width, 1) + 0.6))
@@ -167,12 +168,12 @@ def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, pa
             ax.plot(b[:, 0], b[:, 1], "--", color="tab:purple", lw=1.5, label=f"BINN {q['binn']['path_length_m']:.1f} m")
         if q["flbbinn"].get("success"):
             f = np.array(q["flbbinn"]["path_m"])
-            ax.plot(f[:, 0], f[:, 1], "-", color="tab:green", lw=2.2, label=f"FLBBINN {q['flbbinn']['path_length_m']:.1f} m")
+            ax.plot(f[:, 0], f[:, 1], "-", color="tab:green", lw=2.2, label=f"{label} {q['flbbinn']['path_length_m']:.1f} m")
         ax.plot(*q["start_m"], "s", ms=9, color="tab:green", mec="k")
         ax.plot(*q["target_m"], "*", ms=14, color="gold", mec="k")
         ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
     ax.set_title(
-        f"{scenario.name}: {len(pos)} feature neurons, R_rep = {feats['final_representativeness']:.3f} (shaded: the safety ring, activity < 0)",
+        f"{scenario.name}{' (the paper rules)' if feats.get('rules') == 'paper' else ''}: {len(pos)} feature neurons, R_rep = {feats['final_representativeness']:.3f} (shaded: the safety ring, activity < 0)",
         fontsize=9,
     )
     fig.tight_layout()

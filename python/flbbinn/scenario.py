@@ -166,7 +166,7 @@ class TimeSpec(_Strict):
 
 
 #: The switches of our additions to Algorithms 2 and 3 (each off in the paper's rules).
-ADDITIONS = ("chain", "repair", "join_radius", "connect_nearest", "corners", "plan_incomplete")
+ADDITIONS = ("chain", "repair", "join_radius", "connect_nearest", "corners", "plan_incomplete", "replan_after_fallback")
 #: Every feature parameter, as the core's FeatureParams names them.
 FEATURE_KEYS = ("th_theta_deg", "th1", "th2", "fusion_degree", *ADDITIONS)
 
@@ -194,7 +194,8 @@ class FeaturesSpec(_Strict):
     ``rules`` picks the method: ``flbbinn`` (the default) is ours, the paper's
     Algorithms 2 and 3 with our additions on; ``paper`` is the paper's rules, every
     addition off. Each addition is also a switch of its own (``chain``, ``repair``,
-    ``join_radius``, ``connect_nearest``, ``corners``, ``plan_incomplete``; unset: as the
+    ``join_radius``, ``connect_nearest``, ``corners``, ``plan_incomplete``,
+    ``replan_after_fallback``; unset: as the
     rules have it); with ``rules: paper`` switching one on is an error (ablations of
     ours switch them off under ``rules: flbbinn``)."""
 
@@ -222,6 +223,10 @@ class FeaturesSpec(_Strict):
     """Plans follow the feature matrix before R_rep reaches 1 (our addition, on under
     ``rules: flbbinn``; the paper establishes the matrix at R_rep = 1 and its robots
     use BINN until then)."""
+    replan_after_fallback: bool | None = None
+    """A robot that fell back to BINN tries the feature matrix again every control
+    period (our addition, on under ``rules: flbbinn``; the paper's robot climbs BINN
+    for the rest of the way)."""
     corners: bool | None = None
     """Plans also route through the convex corners of the free space (our addition; off
     is the paper's rule: the learned neurons alone). With them no plan is longer than

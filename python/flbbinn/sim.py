@@ -22,8 +22,9 @@ def run(scenario: Scenario, progress: Progress | None = None) -> dict:
     return run_with_features(scenario, progress)[0]
 
 
-def run_with_features(scenario: Scenario, progress: Progress | None = None) -> tuple[dict, _core.FeatureMap | None]:
-    """Runs a scenario; returns (results document, learned FeatureMap or None)."""
+def run_with_features(scenario: Scenario, progress: Progress | None = None, with_query: bool = True) -> tuple[dict, _core.FeatureMap | None]:
+    """Runs a scenario; returns (results document, learned FeatureMap or None). With
+    `with_query` (and a query in the scenario) the document holds the query's two runs."""
     fs = scenario.spec.features
     fmap = feature_map_for(scenario) if fs is not None and fs.enabled else None
     raw = simulate(scenario, progress, fmap)
@@ -33,15 +34,15 @@ def run_with_features(scenario: Scenario, progress: Progress | None = None) -> t
         # and its long detours bridged once the robots are done
         repaired = fmap.repair()
         feats = results.features_section(scenario, fmap, raw) | {"rules": rules_of(fmap.params), "repair_added_neurons": repaired}
-    q = query(scenario, fmap) if fmap is not None and scenario.query_m is not None else None
+    q = query(scenario, fmap) if with_query and fmap is not None and scenario.query_m is not None else None
     return results.build(scenario, raw, feats, q), fmap
 
 
-def run_learning(scenario: Scenario, progress: Progress | None = None) -> tuple[dict, _core.FeatureMap]:
+def run_learning(scenario: Scenario, progress: Progress | None = None, with_query: bool = True) -> tuple[dict, _core.FeatureMap]:
     """`run_with_features` for a scenario that learns: its results document and the
     learned FeatureMap (`ScenarioError` when it has no enabled features block)."""
     features_of(scenario)
-    doc, fmap = run_with_features(scenario, progress)
+    doc, fmap = run_with_features(scenario, progress, with_query)
     if fmap is None:
         raise ScenarioError(f"{scenario.path or scenario.name}: features.enabled is false: the scenario learns nothing")
     return doc, fmap
@@ -169,6 +170,9 @@ def drive(scenario: Scenario, start_m: Point, target_m: Point, fmap: _core.Featu
         "fallback_cause": fallbacks[0]["cause"] if fallbacks else None,
         "neurons": raw["neurons"],
         "replans": sum(e["kind"] == "plan" for e in raw["events"]),
+        # our repair of the feature set during the run (feature parameter repair): the
+        # neurons each one added
+        "repairs": [e["added"] for e in raw["events"] if e["kind"] == "repair"],
         "min_clearance_m": raw["min_clearance_m"],
         "collisions": len(raw["collisions"]),
         "world_events": [e for e in raw["events"] if e["kind"] == "world"],
@@ -188,10 +192,12 @@ def follow_query(scenario: Scenario, fmap: _core.FeatureMap, s: Point, g: Point)
     """The FLBBINN half of a query: one robot from rest at `s` following feature-matrix
     plans to `g` (replanning when a segment ahead is blocked, BINN where the matrix has
     no path), with its first plan and the neurons it used: the feature neurons, the
-    corners and the grid cells a local join searched (every cell when it fell back)."""
+    corners and the grid cells a local join searched (every cell when it fell back).
+    The robot plans over a copy of `fmap`: the world's changes on its way (which the
+    feature set follows) leave `fmap` as it was."""
     m = scenario.map
     sc, gc = m.world_to_cell(*s), m.world_to_cell(*g)
-    flb = drive(scenario, s, g, fmap)
+    flb = drive(scenario, s, g, fmap.copy())
     try:
         p = fmap.plan_info(sc, gc)
         flb["plan"] = {

@@ -37,8 +37,8 @@ obstacles:
   - rect: [[45, 10], [46, 28]]
   - rect: [[45, 50], [62, 51]]
 robots:
-  - {name: R1, start: [1, 35], speed_mps: 1.0, radius_m: 0.3}
-  - {name: R2, start: [70, 35], speed_mps: 1.0, radius_m: 0.3}
+  - {name: R1, start: [1, 35], speed_mps: 1.4, radius_m: 0.3}
+  - {name: R2, start: [70, 35], speed_mps: 1.4, radius_m: 0.3}
 targets:
   - [12, 12]
   - [59, 12]
@@ -48,7 +48,7 @@ targets:
 parameters: {A: 10, B: 1, D: 1, mu: 1, E: 70, sigma: -0.5, beta: 0}
 time:
   control_period_s: 0.1
-  updates_per_s: 20
+  neuron_updates_per_s: 26300   # calibrated: python -m flbbinn.reproduce.calibrate
   max_time_s: 600
 stall_timeout_s: 5
 # Learning while the two robots rescue, then the query: a new robot in the hall at

@@ -1,17 +1,24 @@
 # The paper's moving-obstacle scenario (Li & Yang 2024, Sec. V-A; SPEC section 6).
 #
 # The static scenario's map, robots, targets and query (see static.yaml for the layout
-# of the eight blocks A-H), plus one moving obstacle: a disc by equation (6),
-# Gamma = |p - c|^2 / lambda < 1 with lambda = 30 m^2 (radius 5.5 m), whose centre moves
-# at 0.5 m/s from (20, 45) down to (50, 39), where it stops (61 s after the start). There
-# it fills the gap between the long bar C (28-44, 40-42) and the vertical bar D (52-56,
-# 32-40): C, the disc and D form a U open to the south that a robot heading north-east
-# must go around. On its way the disc rolls over bar C. Robots keep out of its way: the
-# planning grid blocks what the disc sweeps in the next second (dynamic.lookahead_s).
+# of the eight blocks A-H), with one more static wall W (57-70, 38-40) from bar D to the
+# map's east edge, and the moving obstacle. The paper: "Moving obstacles move downward
+# and stop at positions ranging from (20,45) to (50,39) ... [they] fully block the gap
+# before the robot navigates through it and thereby form U-shaped obstacles. The robot
+# has to move away from the target". Our layout (the paper's figures are missing): the
+# obstacle is a bar of four discs by equation (6) (lambda = 30 m^2, radius 5.5 m, each
+# overlapping the next) that moves down 7 m at 0.5 m/s and stops after 14 s spanning
+# (20, 45)-(50, 39), from block E over bar C to bar D. Without it the way north from the
+# query's start (35, 2) to its target (60, 52) runs through the gap between C and D
+# (W closes the way east of D); with it, E, the bar, C, D and W form a U open to the
+# south, closed 14 s after the start, long before a robot from (35, 2) reaches it, so
+# the robot turns away from the target and goes round E in the west. On its way the
+# bar rolls over C. Robots keep out of its way: the planning grid blocks what the
+# discs sweep in the next second (dynamic.lookahead_s).
 schema: flbbinn/scenario
 version: 1
 name: moving
-description: Paper moving-obstacle scenario, the static map plus a disc moving from (20, 45) to (50, 39).
+description: Paper moving-obstacle scenario, the static map with wall W plus a bar of four discs moving down to span (20, 45)-(50, 39), closing a U.
 seed: 1
 coordinates: cell1
 map:
@@ -26,9 +33,10 @@ obstacles:
   - rect: [[30, 52], [36, 62]]   # F
   - rect: [[58, 54], [66, 58]]   # G
   - rect: [[4, 20], [10, 24]]    # H
+  - rect: [[57, 38], [70, 40]]   # W: D continues east to the edge (ours)
 robots:
-  - {name: R1, start: [1, 35], speed_mps: 1.0, radius_m: 0.3}
-  - {name: R2, start: [70, 35], speed_mps: 1.0, radius_m: 0.3}
+  - {name: R1, start: [1, 35], speed_mps: 1.4, radius_m: 0.3}
+  - {name: R2, start: [70, 35], speed_mps: 1.4, radius_m: 0.3}
 targets:
   - [8, 35]
   - [15, 15]
@@ -43,7 +51,7 @@ targets:
 parameters: {A: 10, B: 1, D: 1, mu: 1, E: 70, sigma: -0.5, beta: 0}
 time:
   control_period_s: 0.1
-  updates_per_s: 20        # on-board compute: 20 synchronous updates of every field per second
+  neuron_updates_per_s: 26300   # calibrated: python -m flbbinn.reproduce.calibrate
   max_time_s: 400
 stall_timeout_s: 5
 # Feature learning while the two robots rescue (Algorithm 2), then the paper's query:
@@ -60,4 +68,8 @@ features:
 dynamic:
   lookahead_s: 1.0
   moving_obstacles:
-    - {from: [20, 45], to: [50, 39], speed_mps: 0.5, lambda_m2: 30}
+    # the bar: four discs moving down together, stopping on the line (20, 45)-(50, 39)
+    - {from: [20, 52], to: [20, 45], speed_mps: 0.5, lambda_m2: 30}
+    - {from: [30, 50], to: [30, 43], speed_mps: 0.5, lambda_m2: 30}
+    - {from: [40, 48], to: [40, 41], speed_mps: 0.5, lambda_m2: 30}
+    - {from: [50, 46], to: [50, 39], speed_mps: 0.5, lambda_m2: 30}

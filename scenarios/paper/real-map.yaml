@@ -23,9 +23,9 @@ map:
   crop: [180, 150, 324, 103]
   unknown: obstacle
 robots:
-  - {name: R1, start: [8, 50], speed_mps: 1.0, radius_m: 0.3}
-  - {name: R2, start: [150, 58], speed_mps: 1.0, radius_m: 0.3}
-  - {name: R3, start: [233, 40], speed_mps: 1.0, radius_m: 0.3}
+  - {name: R1, start: [8, 50], speed_mps: 1.4, radius_m: 0.3}
+  - {name: R2, start: [150, 58], speed_mps: 1.4, radius_m: 0.3}
+  - {name: R3, start: [233, 40], speed_mps: 1.4, radius_m: 0.3}
 targets:
   - [60, 50]
   - [95, 10]
@@ -36,8 +36,8 @@ targets:
 parameters: {A: 10, B: 1, D: 1, mu: 1, E: 70, sigma: -0.5, beta: 0}
 time:
   control_period_s: 0.1
-  updates_per_s: 20
-  max_time_s: 600
+  neuron_updates_per_s: 26300   # calibrated: python -m flbbinn.reproduce.calibrate
+  max_time_s: 1500
 stall_timeout_s: 5
 features:
   th_theta_deg: 30

@@ -40,8 +40,8 @@ obstacles:
   - rect: [[58, 54], [66, 58]]   # G
   - rect: [[4, 20], [10, 24]]    # H
 robots:
-  - {name: R1, start: [1, 35], speed_mps: 1.0, radius_m: 0.3}
-  - {name: R2, start: [70, 35], speed_mps: 1.0, radius_m: 0.3}
+  - {name: R1, start: [1, 35], speed_mps: 1.4, radius_m: 0.3}
+  - {name: R2, start: [70, 35], speed_mps: 1.4, radius_m: 0.3}
 targets:
   - [8, 35]
   - [15, 15]
@@ -56,6 +56,6 @@ targets:
 parameters: {A: 5, B: 1, D: 1, mu: 1, E: 70, sigma: -0.5, beta: 0}
 time:
   control_period_s: 0.1
-  updates_per_s: 20        # on-board compute: 20 synchronous updates of every field per second
+  neuron_updates_per_s: 26300   # calibrated: python -m flbbinn.reproduce.calibrate
   max_time_s: 400
 stall_timeout_s: 5

@@ -174,6 +174,20 @@ impl FeatureMap {
         self.set.set_corners(on);
     }
 
+    /// An independent copy (the learned set and the landscape; its planning index is
+    /// rebuilt on first use). A run in a changing world changes the map it plans over:
+    /// run each on a copy to start every run from the same learned map.
+    fn copy(&self) -> Self {
+        Self {
+            set: self.set.clone(),
+            landscape: self.landscape.clone(),
+            index: core::plan::PlanIndex::new(),
+        }
+    }
+    fn __copy__(&self) -> Self {
+        self.copy()
+    }
+
     /// Switches the feature parameter `plan_incomplete`: plans follow the feature matrix
     /// before R_rep reaches 1 (ours), or wait for R_rep = 1 as the paper's rules do (the
     /// learned neurons stay as they are).

@@ -91,7 +91,7 @@ pub struct FeatureParams(pub core::features::FeatureParams);
 #[pymethods]
 impl FeatureParams {
     #[new]
-    #[pyo3(signature = (*, th_theta_deg = 30.0, th1 = 3.0, th2 = 5.0, fusion_degree = 3, chain = true, repair = true, join_radius = 60, connect_nearest = 0, corners = false, plan_incomplete = true))]
+    #[pyo3(signature = (*, th_theta_deg = 30.0, th1 = 3.0, th2 = 5.0, fusion_degree = 3, chain = true, repair = true, join_radius = 60, connect_nearest = 0, corners = false, plan_incomplete = true, replan_after_fallback = true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -105,6 +105,7 @@ impl FeatureParams {
         connect_nearest: usize,
         corners: bool,
         plan_incomplete: bool,
+        replan_after_fallback: bool,
     ) -> PyResult<Self> {
         let p = core::features::FeatureParams {
             th_theta_rad: th_theta_deg.to_radians(),
@@ -117,6 +118,7 @@ impl FeatureParams {
             connect_nearest,
             corners,
             plan_incomplete,
+            replan_after_fallback,
         };
         p.validate().py(py)?;
         Ok(Self(p))
@@ -179,6 +181,11 @@ impl FeatureParams {
     fn plan_incomplete(&self) -> bool {
         self.0.plan_incomplete
     }
+    /// Ours: a robot that fell back to BINN tries the feature matrix again each period.
+    #[getter]
+    fn replan_after_fallback(&self) -> bool {
+        self.0.replan_after_fallback
+    }
     /// Whether every addition is off.
     #[getter]
     fn is_paper(&self) -> bool {
@@ -189,7 +196,7 @@ impl FeatureParams {
         let p = &self.0;
         let b = |v: bool| if v { "True" } else { "False" };
         format!(
-            "FeatureParams(th_theta_deg={}, th1={}, th2={}, fusion_degree={}, chain={}, repair={}, join_radius={}, connect_nearest={}, corners={}, plan_incomplete={})",
+            "FeatureParams(th_theta_deg={}, th1={}, th2={}, fusion_degree={}, chain={}, repair={}, join_radius={}, connect_nearest={}, corners={}, plan_incomplete={}, replan_after_fallback={})",
             (p.th_theta_rad.to_degrees() * 1e9).round() / 1e9,
             p.th1,
             p.th2,
@@ -199,7 +206,8 @@ impl FeatureParams {
             p.join_radius,
             p.connect_nearest,
             b(p.corners),
-            b(p.plan_incomplete)
+            b(p.plan_incomplete),
+            b(p.replan_after_fallback)
         )
     }
 }
@@ -294,12 +302,13 @@ pub fn feature_params(py: Python<'_>, arg: Option<&Bound<'_, PyAny>>) -> PyResul
             "connect_nearest" => p.connect_nearest = count(py, &key, &v)?,
             "corners" => p.corners = flag(py, &key, &v)?,
             "plan_incomplete" => p.plan_incomplete = flag(py, &key, &v)?,
+            "replan_after_fallback" => p.replan_after_fallback = flag(py, &key, &v)?,
             _ => {
                 return Err(bad_value(
                     py,
                     &key,
                     &v,
-                    "is not a feature parameter (th_theta_deg, th1, th2, fusion_degree, chain, repair, join_radius, connect_nearest, corners, plan_incomplete)",
+                    "is not a feature parameter (th_theta_deg, th1, th2, fusion_degree, chain, repair, join_radius, connect_nearest, corners, plan_incomplete, replan_after_fallback)",
                 ))
             }
         }

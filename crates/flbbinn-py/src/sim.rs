@@ -433,16 +433,9 @@ pub fn simulate(
     let mut py_err: Option<PyErr> = None;
     let mut last_report = -1.0;
     let mut fm = feature_map.as_ref().map(|f| f.borrow_mut());
-    let mut features = fm.as_deref_mut().map(|f| core::sim::Features {
-        set: &mut f.set,
-        index: &mut f.index,
-        landscape: &mut f.landscape,
-        learn,
-        plan,
-        history: Vec::new(),
-        changes: Vec::new(),
-        recorded: Default::default(),
-    });
+    let mut features = fm
+        .as_deref_mut()
+        .map(|f| core::sim::Features::new(&mut f.set, &mut f.index, &mut f.landscape, learn, plan));
     let problem = core::sim::Problem::new(&grid, &specs, &targets, &config).with_dynamics(&dynamics);
     let result = core::sim::run(&problem, features.as_mut(), |p| {
         let Some(cb) = &progress else { return true };
@@ -593,6 +586,7 @@ fn event_fields(d: &Bound<'_, PyDict>, kind: &core::sim::EventKind) -> PyResult<
                 d.set_item("at_m", at_m)?;
             }
         },
+        K::Repair { added } => d.set_item("added", *added)?,
     }
     Ok(())
 }

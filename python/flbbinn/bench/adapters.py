@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _core
+from ..baselines.chi import chi_map
 from ..errors import PlanningError
 from ..featuremap import learn_random
 from ..maps import OccupancyMap
@@ -170,6 +171,41 @@ class Flbbinn(Planner):
                 raise PlanFailed(kind, str(e)) from None
             # as the paper's robots do: no way through the feature graph, so BINN
             # climbs the goal's field (its solve counts in this query's time)
+            self.run_message = FALLBACK_NOTE
+            return self._binn.plan(start, goal, budget_s)
+        return [(float(i), float(j)) for i, j in wps]
+
+
+class Chi(Planner):
+    """Chi et al.'s feature matrix (`baselines.chi`): the neurons FLBBINN learns by the
+    paper's rules from `missions` random BINN missions, joined wherever the segment
+    between two is clear of the map's obstacles (a point robot: no growth, no ring);
+    shortest path over it; BINN when it has no way."""
+
+    def __init__(self, missions: int = 8):
+        super().__init__(
+            "chi",
+            "Chi et al.'s matrix over the paper-rules neurons of K random BINN missions: segments clear of obstacles, no ring; BINN when it has no way",
+            {"missions": missions, "fallback": "binn"},
+        )
+
+    def prepare(self, m: BenchMap, seed: int) -> dict:
+        self.map = m
+        self._binn = Binn()
+        self._binn.prepare(m, seed)
+        learned = learn_point_robot(m.blocked, m.name, self.params["missions"], seed, paper=True)
+        grid = OccupancyMap.from_blocked(m.blocked, 1.0, (0.0, 0.0), m.name)
+        self.fmap = chi_map(grid, 0.0, [(i, j) for _, i, j in learned.neurons])
+        tables = self.fmap.prepare_planning()
+        return {"feature_neurons": len(self.fmap.neurons), "r_rep": self.fmap.representativeness(), "tables": tables}
+
+    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
+        try:
+            wps, _, _ = self.fmap.plan(start, goal)
+        except PlanningError as e:
+            kind = {"StartBlockedError": "start_blocked", "GoalBlockedError": "goal_blocked"}.get(type(e).__name__, "no_path")
+            if kind != "no_path":
+                raise PlanFailed(kind, str(e)) from None
             self.run_message = FALLBACK_NOTE
             return self._binn.plan(start, goal, budget_s)
         return [(float(i), float(j)) for i, j in wps]
@@ -489,6 +525,7 @@ def all_planners(missions: int = 8) -> list[Planner]:
     return [
         Flbbinn(missions),
         Flbbinn(CORNERS_MISSIONS, corners=True),
+        Chi(missions),
         Binn(),
         Dijkstra8(),
         AnyAngle(),

@@ -50,6 +50,11 @@ pub struct FeatureParams {
     /// learning process (R_rep = 1)" (Sec. IV-C); until then its robots climb the BINN
     /// field, which is what a plan does with this off ([`PlanFailure::Incomplete`](crate::plan::PlanFailure::Incomplete)).
     pub plan_incomplete: bool,
+    /// Our addition: a robot that fell back to BINN tries the feature matrix again every
+    /// control period, and follows it again as soon as it has a way (a moving obstacle
+    /// that blocked the only edge has passed, or BINN has brought the robot to where the
+    /// graph reaches). The paper's robot climbs BINN for the rest of the way.
+    pub replan_after_fallback: bool,
 }
 
 impl Default for FeatureParams {
@@ -59,6 +64,7 @@ impl Default for FeatureParams {
             repair: true,
             join_radius: 60,
             plan_incomplete: true,
+            replan_after_fallback: true,
             ..Self::paper()
         }
     }
@@ -79,6 +85,7 @@ impl FeatureParams {
             connect_nearest: 0,
             corners: false,
             plan_incomplete: false,
+            replan_after_fallback: false,
         }
     }
 
@@ -90,6 +97,7 @@ impl FeatureParams {
             && self.connect_nearest == 0
             && !self.corners
             && !self.plan_incomplete
+            && !self.replan_after_fallback
     }
 
     pub fn validate(&self) -> Result<()> {

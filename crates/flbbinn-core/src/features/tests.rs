@@ -324,3 +324,31 @@ fn bridged_graphs_have_no_detour_between_touching_regions() {
     }
     assert!(bridged > 0, "no world needed a bridge: the test shows nothing");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    /// Our chain addition: one robot driving through non-negative cells leaves one part of
+    /// the feature graph, however far the distance channel (Th1) keeps neurons apart. (It
+    /// once restarted unjoined wherever a neuron within Th1 of the chain's last cell did
+    /// not see the robot's cell: the real map's graph fell into 7 parts at sigma = -1.5.)
+    #[test]
+    fn one_robots_chain_is_one_part_of_the_graph(seed in 0u64..10_000, th1 in 1.0f64..12.0) {
+        let (g, f) = world(seed);
+        let mut free_grid = g.clone();
+        for k in 0..g.len() {
+            let c = g.cell_of(k);
+            free_grid.set_blocked(c, f.activity(c) < 0.0);
+        }
+        let free: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| !free_grid.is_blocked(c)).collect();
+        let (a, b) = (free[(seed as usize * 7919) % free.len()], free[(seed as usize * 104_729 + 13) % free.len()]);
+        let Some((path, _)) = dijkstra::shortest_path(&free_grid, a, b) else { return Ok(()) };
+        let params = FeatureParams { th1, th2: 0.0, repair: false, ..FeatureParams::default() };
+        let mut set = FeatureSet::new(g.width(), g.height(), params).unwrap();
+        let h = |p: Cell, q: Cell| (q.1 as f64 - p.1 as f64).atan2(q.0 as f64 - p.0 as f64);
+        for w in path.windows(3) {
+            set.offer_from(&f, 0, w[1], h(w[0], w[1]), h(w[1], w[2]));
+        }
+        let n_parts = parts(&set).values().collect::<std::collections::BTreeSet<_>>().len();
+        prop_assert!(n_parts <= 1, "{} parts from one trajectory of {} cells", n_parts, path.len());
+    }
+}

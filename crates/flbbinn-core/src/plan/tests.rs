@@ -565,6 +565,10 @@ fn the_papers_rules_are_every_addition_off() {
             plan_incomplete: true,
             ..paper
         },
+        FeatureParams {
+            replan_after_fallback: true,
+            ..paper
+        },
     ];
     for p in one_on {
         assert!(!p.is_paper(), "{p:?} counts as the paper's rules");

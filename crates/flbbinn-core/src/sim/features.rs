@@ -25,39 +25,65 @@ pub struct Features<'a> {
     pub changes: Vec<(f64, usize, Option<Cell>)>,
     /// The live neurons as last recorded in `changes`.
     pub recorded: std::collections::BTreeMap<usize, Cell>,
+    /// The neurons each repair during the run added (see [`Features::plan`]).
+    pub repairs: Vec<usize>,
+    /// The set's versions after the last repair during the run.
+    repaired_at: Option<(u64, u64)>,
 }
 
 impl<'a> Features<'a> {
-    /// Learning only: the robots climb the field and the set learns from their poses.
-    pub fn learning(set: &'a mut FeatureSet, index: &'a mut PlanIndex, landscape: &'a mut Field) -> Self {
+    /// A set that the run learns into (`learn`) and plans over (`plan`).
+    pub fn new(
+        set: &'a mut FeatureSet,
+        index: &'a mut PlanIndex,
+        landscape: &'a mut Field,
+        learn: bool,
+        plan: bool,
+    ) -> Self {
         Self {
             set,
             index,
             landscape,
-            learn: true,
-            plan: false,
+            learn,
+            plan,
             history: Vec::new(),
             changes: Vec::new(),
             recorded: Default::default(),
+            repairs: Vec::new(),
+            repaired_at: None,
         }
     }
 
-    /// Planning only: the robots follow feature-matrix plans; the set stays as it is.
+    /// Learning only: the robots climb the field and the set learns from their poses.
+    pub fn learning(set: &'a mut FeatureSet, index: &'a mut PlanIndex, landscape: &'a mut Field) -> Self {
+        Self::new(set, index, landscape, true, false)
+    }
+
+    /// Planning only: the robots follow feature-matrix plans; the set stays as it is
+    /// (but for the repairs below).
     pub fn planning(set: &'a mut FeatureSet, index: &'a mut PlanIndex, landscape: &'a mut Field) -> Self {
-        Self {
-            set,
-            index,
-            landscape,
-            learn: false,
-            plan: true,
-            history: Vec::new(),
-            changes: Vec::new(),
-            recorded: Default::default(),
-        }
+        Self::new(set, index, landscape, false, true)
     }
 
     /// Algorithm 3 over the set, from `start` to `goal` (cells of the planning grid).
+    /// With [`FeatureParams::repair`](crate::features::FeatureParams::repair) (ours), a
+    /// plan that finds no way first repairs the set, once for each state of it (a change
+    /// of the world that cut the graph's only way is bridged round through
+    /// non-negative cells), and tries again; the paper's rules fall back to BINN.
     pub(super) fn plan(&mut self, start: Cell, goal: Cell) -> std::result::Result<Plan, PlanFailure> {
+        let first = crate::plan::plan(self.set, self.index, self.landscape, start, goal);
+        if first != Err(PlanFailure::NoPath)
+            || !self.set.params().repair
+            || self.repaired_at == Some(self.set.versions())
+        {
+            return first;
+        }
+        let added = self.set.repair(self.landscape);
+        self.repaired_at = Some(self.set.versions());
+        self.repairs.push(added);
+        if added == 0 {
+            return first;
+        }
         crate::plan::plan(self.set, self.index, self.landscape, start, goal)
     }
 

@@ -85,6 +85,8 @@ pub(super) struct Mission<'r, 'f, 'a> {
     pub(super) assigned: Vec<Option<usize>>,
     pub(super) banned: Vec<Vec<bool>>,
     pub(super) events: Vec<Event>,
+    /// How many of the feature set's repairs are in `events`.
+    pub(super) repairs_reported: usize,
     pub(super) collisions: Vec<Collision>,
     pub(super) min_clearance: f64,
     pub(super) neuron_updates: u64,
@@ -201,6 +203,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             assigned: vec![None; q],
             banned: vec![vec![false; robots.len()]; q],
             events: Vec::new(),
+            repairs_reported: 0,
             collisions: Vec::new(),
             min_clearance: f64::INFINITY,
             neuron_updates,
@@ -245,6 +248,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let clock = Instant::now();
         self.advance_fields(period_end)?;
         self.assign();
+        self.report_repairs(None);
         self.timings.compute_s += clock.elapsed().as_secs_f64();
         let mut motions: Vec<Motion> = Vec::with_capacity(self.robots.len());
         let mut learned = false;
@@ -341,6 +345,21 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             self.last_update_t = period_end;
         }
         Ok(())
+    }
+
+    /// The repairs of the feature set since the last call, as events of `robot`.
+    pub(super) fn report_repairs(&mut self, robot: Option<usize>) {
+        let Some(l) = self.features.as_deref() else { return };
+        let new: Vec<usize> = l.repairs[self.repairs_reported..].to_vec();
+        self.repairs_reported = l.repairs.len();
+        for added in new {
+            self.events.push(Event {
+                time_s: self.t,
+                kind: EventKind::Repair { added },
+                robot,
+                target: None,
+            });
+        }
     }
 
     pub(super) fn event(&mut self, kind: EventKind, robot: usize, target: Option<usize>) {

@@ -44,9 +44,15 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 let cell = robot_cells_now(&self.plan, self.states[i].pos);
                 self.pursue(i, cell);
                 let Some(c) = self.states[i].pursuit else { break };
-                if planning && self.states[i].binn && self.states[i].heading.is_some() && replans == 0 {
-                    // climbing the field after a failed plan: try the feature graph again
-                    // from each new cell, so BINN only bridges to where the graph reaches
+                let retry = self
+                    .features
+                    .as_deref()
+                    .is_some_and(|f| f.set.params().replan_after_fallback);
+                if planning && retry && self.states[i].binn && replans == 0 {
+                    // climbing the field after a failed plan (our addition
+                    // `replan_after_fallback`): try the feature graph again each period,
+                    // so BINN only bridges to where the graph reaches, and a robot that
+                    // waits for activity goes on by the graph once its way is clear again
                     let clock = Instant::now();
                     let l = self.features.as_deref_mut().expect("planning has features");
                     let ok = l.plan(cell, self.target_cells[c]).is_ok();
@@ -229,6 +235,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let Some(l) = self.features.as_deref_mut() else { return };
         let result = l.plan(cell, self.target_cells[c]);
         self.timings.compute_s += clock.elapsed().as_secs_f64();
+        self.report_repairs(Some(i));
         let s = &mut self.states[i];
         s.route.clear();
         s.route_for = Some(c);

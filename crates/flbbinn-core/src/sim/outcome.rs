@@ -39,6 +39,11 @@ pub enum EventKind {
     },
     /// The world changed.
     World(WorldChange),
+    /// A plan found no way and the feature set was repaired (ours: feature parameter
+    /// `repair`), adding `added` neurons.
+    Repair {
+        added: usize,
+    },
 }
 
 /// Why a robot fell back to BINN.
@@ -74,6 +79,7 @@ impl EventKind {
             EventKind::Plan { .. } => "plan",
             EventKind::Fallback { .. } => "fallback",
             EventKind::World(_) => "world",
+            EventKind::Repair { .. } => "repair",
         }
     }
 }
@@ -122,6 +128,9 @@ impl Event {
             EventKind::World(WorldChange::Disc { index, moving, at_m }) => {
                 let what = if *moving { "started" } else { "stopped" };
                 format!("moving obstacle {index} {what} at ({:.2}, {:.2})", at_m.0, at_m.1)
+            }
+            EventKind::Repair { added } => {
+                format!("no way through the feature graph: repaired it, {added} neurons added")
             }
         }
     }

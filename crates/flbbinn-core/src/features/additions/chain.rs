@@ -19,8 +19,8 @@ pub const BRIDGE_MARGIN: usize = 8;
 impl FeatureSet {
     /// [`FeatureSet::offer`] for the pose of robot `robot`, plus the chain: when the
     /// robot's cell no longer sees the feature neuron its trajectory last connected to,
-    /// the last cell that did becomes a feature neuron (unless one lies within Th1 of it,
-    /// which then takes its place if it sees the cell), so consecutive stretches of a
+    /// the last cell that did becomes a feature neuron (unless one lies within Th1 of it
+    /// that sees both the anchor and the cell, which then takes its place), so consecutive stretches of a
     /// trajectory stay joined in the feature graph. Across negative cells (a BINN path
     /// through the safety ring) the chain holds only if the cells on either side see
     /// each other.
@@ -72,14 +72,16 @@ impl FeatureSet {
             .into_iter()
             .filter(|&(_, c)| dist(c, p) <= self.params.th1)
             .min_by(|x, y| dist(x.1, p).total_cmp(&dist(y.1, p)).then(x.0.cmp(&y.0)));
+        // a neuron near p stands in for it only if it keeps the chain: it sees the
+        // anchor and the robot's cell (else the chain would restart unjoined here)
         let next = match near {
-            Some((i, c)) => cells_see_each_other(field, c, cell).then_some(i),
-            None => {
+            Some((i, c)) if (i == a || cells_see_each_other(field, c, ac)) && cells_see_each_other(field, c, cell) => i,
+            _ => {
                 out.added = true;
-                Some(self.add(field, p))
+                self.add(field, p)
             }
         };
-        self.chains[robot] = (next.or_else(|| self.representative(cell)), Some(cell));
+        self.chains[robot] = (Some(next), Some(cell));
         out
     }
 

@@ -1,0 +1,171 @@
+"""The report's figures: each scenario's worked example (the feature neurons by the
+paper's rules and by ours, with the query's paths), the parameter figure, the random
+variants' ratios per method, Fig. 4 (the same rescue at three sigma) and Fig. 6 (Chi
+et al.'s connection against FLBBINN's on a narrow gap)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .. import _core, plots, sim
+from ..baselines.chi import gap_example
+from ..maps import planning_blocked
+from ..scenario import Scenario, build_scenario
+from .methods import COMPARED, SHORT
+from .paper import TABLE1
+from .variants import load_data
+
+PARAMETER_SETS = [(10.0, 1.0), (30.0, 1.0), (10.0, 0.1), (10.0, 5.0)]
+
+
+def parameter_figure(path: Path, out: Path) -> dict:
+    """Steady landscapes of the static map with all targets for the paper's (A, mu)."""
+    plt = plots._mpl()
+    sc = build_scenario(load_data(path), path)
+    m = sc.map
+    fig, axes = plt.subplots(2, 2, figsize=(10, 9.4))
+    info = {}
+    blocked = planning_blocked(m, max(r.radius_m for r in sc.spec.robots))
+    for ax, (a, mu) in zip(axes.flat, PARAMETER_SETS):
+        params = {**sc.spec.parameters.model_dump(), "A": a, "mu": mu}
+        f = _core.Field(blocked, params)
+        f.set_targets([m.world_to_cell(*t) for t in sc.targets_m])
+        rep = f.solve_steady(1e-12, 100_000)
+        lg, floor = plots._log10_positive(f.ln_positive())
+        im = ax.imshow(lg, origin="lower", extent=m.extent_m(), cmap="magma", interpolation="nearest")
+        fig.colorbar(im, ax=ax, shrink=0.8, label="log10 ζ")
+        for t in sc.targets_m:
+            ax.plot(*t, "*", ms=8, color="cyan", mec="k")
+        finite = lg[~blocked & (lg > floor)]
+        ax.set_title(f"A = {a:g}, μ = {mu:g}: log10 ζ from {finite.min():.1f} to {finite.max():.2f}", fontsize=9)
+        info[f"A={a:g},mu={mu:g}"] = {"sweeps": rep["sweeps"], "log10_min": float(finite.min()), "log10_max": float(finite.max())}
+    fig.suptitle("Parameter study: steady activity landscapes of the static map, all ten targets", fontsize=11)
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return info
+
+
+def scenario_figures(sc: Scenario, run: dict, figdir: Path) -> list[str]:
+    """A scenario's worked example: the feature neurons learned by the paper's rules and
+    by ours (each with its query path beside BINN's), the mission's trajectories and
+    the landscape; returns their paths relative to the report."""
+    name = sc.name
+    docs, maps, row = run["docs"], run["maps"], run["row"]
+    files = [figdir / f"{name}-features-paper.png", figdir / f"{name}-features.png", figdir / f"{name}-trajectories.png", figdir / f"{name}-landscape.png"]
+    for f, rules, method in ((files[0], "paper", "paper_early"), (files[1], "ours", "ours")):
+        doc = dict(docs[rules])
+        # the query's paths as the tables have them (the paper's rules below R_rep = 1)
+        start, goal = sim.query_ends(sc)
+        q: dict = {"start_m": list(start), "target_m": list(goal)}
+        q["binn"] = {"path_m": row["binn"]["path_m"], "path_length_m": row["binn"]["path_length_m"], "success": row["binn"]["success"]}
+        q["flbbinn"] = {"path_m": row[method]["path_m"], "path_length_m": row[method]["path_length_m"], "success": row[method]["success"]}
+        doc["query"] = q
+        plots.feature_neurons(sc, doc, maps[rules].landscape(), f, label=SHORT[method])
+    plots.trajectories(sc, docs["ours"], files[2])
+    act, ln_pos = sim.landscape(sc)
+    plots.landscape_heatmap(sc, act, ln_pos, files[3])
+    return [f"figures/{f.name}" for f in files]
+
+
+def ratio_figure(tables: dict, out: Path) -> None:
+    """Per scenario and FLBBINN method, its query time and path over BINN's, over the
+    random seeds (below 1: better than BINN)."""
+    plt = plots._mpl()
+    names = [n for n in TABLE1 if n in tables]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.4))
+    colors = {"paper": "tab:orange", "paper_early": "tab:olive", "chi": "tab:purple", "ours": "tab:green"}
+    width = 0.2
+    for ax, key, label in zip(axes, ("mission_time_s", "path_length_m"), ("time", "path length")):
+        for k, m in enumerate(COMPARED):
+            data = []
+            for n in names:
+                rows = tables[n]["rows"]
+                data.append([r[m][key] / r["binn"][key] for r in rows if r[m]["success"] and r["binn"]["success"] and r["binn"][key]] or [np.nan])
+            pos = np.arange(len(names)) + (k - 1.5) * width
+            bp = ax.boxplot(data, positions=pos, widths=width * 0.9, showmeans=True, patch_artist=True, manage_ticks=False)
+            for b in bp["boxes"]:
+                b.set_facecolor(colors[m])
+                b.set_alpha(0.6)
+            ax.plot([], [], "s", color=colors[m], label=SHORT[m])
+        ax.set_xticks(np.arange(len(names)), names, rotation=20)
+        ax.axhline(1.0, color="k", lw=0.8, ls=":")
+        ax.set_ylabel(f"FLBBINN / BINN {label}")
+        ax.legend(fontsize=8)
+    fig.suptitle("Random variants: each method over BINN per query (below 1: better than BINN)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def sigma_figure(sc: Scenario, paths: dict[str, list], landscapes: dict[str, np.ndarray], out: Path) -> None:
+    """Fig. 4: the same rescue at each sigma on one map, with each sigma's safety ring."""
+    plt = plots._mpl()
+    m = sc.map
+    fig, ax = plt.subplots(figsize=(9, 9 * m.height / m.width + 1.0))
+    plots._draw_map(ax, sc)
+    colors = {"-1.5": "tab:blue", "-0.5": "tab:red", "-0.1": "tab:green"}
+    for s, p in paths.items():
+        ring = (landscapes[s] < 0) & ~m.blocked
+        ax.contour(
+            *np.meshgrid(
+                *[np.linspace(a, b, n) for (a, b), n in (((m.extent_m()[0], m.extent_m()[1]), m.width), ((m.extent_m()[2], m.extent_m()[3]), m.height))]
+            ),
+            ring.astype(float),
+            levels=[0.5],
+            colors=colors.get(s, "k"),
+            linewidths=0.5,
+            alpha=0.7,
+        )
+        if p:
+            xy = np.array(p)
+            ax.plot(xy[:, 0], xy[:, 1], "-", color=colors.get(s, "k"), lw=1.8, label=f"σ = {s}: {np.hypot(*np.diff(xy, axis=0).T).sum():.1f} m")
+    start, goal = sim.query_ends(sc)
+    ax.plot(*start, "s", ms=9, color="k")
+    ax.plot(*goal, "*", ms=14, color="gold", mec="k")
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    ax.set_title("Fig. 4: one rescue at three σ (FLBBINN, ours; thin lines: each σ's safety ring)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
+def gap_figure(cmp: dict, out: Path) -> None:
+    """Fig. 6: Chi et al.'s connection against the neural-activity connection on the
+    hand-made gap map: the same four neurons, each method's matrix and its robot's way."""
+    plt = plots._mpl()
+    grid, cells, _ = gap_example()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.9))
+    for ax, key, title in zip(axes, ("chi", "flbbinn"), ("Chi et al.: segment clear of the grown obstacles", "FLBBINN: segment clear of the safety ring too")):
+        v = cmp[key]
+        ax.imshow(np.where(grid.blocked, 0.15, 1.0), origin="lower", extent=grid.extent_m(), cmap="gray", vmin=0, vmax=1, interpolation="nearest")
+        ring = (v["landscape"] < 0) & ~grid.blocked
+        ax.imshow(np.ma.masked_where(~ring, ring), origin="lower", extent=grid.extent_m(), cmap="autumn", alpha=0.35, interpolation="nearest")
+        pos = np.array([grid.cell_center(i, j) for i, j in cells])
+        for a, b in v["edges"]:
+            ax.plot(pos[[a, b], 0], pos[[a, b], 1], "-", color="tab:cyan", lw=1.5)
+        ax.plot(pos[:, 0], pos[:, 1], "o", ms=9, mfc="tab:red", mec="k")
+        for k, p in enumerate(pos):
+            ax.annotate(f"N{k + 1}", p, xytext=(4, 4), textcoords="offset points", fontsize=9)
+        path = np.array(v["path_m"])
+        ax.plot(
+            path[:, 0],
+            path[:, 1],
+            "-",
+            color="tab:green",
+            lw=2.2,
+            label=f"{v['path_length_m']:.2f} m, clearance {v['min_clearance_m']:.2f} m, {v['narrow_passes']} narrow gap(s)",
+        )
+        ax.plot(*grid.cell_center(*cmp["start"]), "s", ms=9, color="tab:green", mec="k")
+        ax.plot(*grid.cell_center(*cmp["goal"]), "*", ms=14, color="gold", mec="k")
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.set_aspect("equal")
+    fig.suptitle("Fig. 6: N1 and N2 see each other through a 0.8 m gap (a 0.6 m robot); Chi et al. join them, FLBBINN does not", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,173 @@
+"""The methods every table compares, run on one scenario.
+
+* ``binn``: plain BINN climbs the query target's field (the paper's baseline).
+* ``paper``: FLBBINN by the paper's rules (Algorithms 2 and 3 as written, every
+  addition of ours off), learned in a mission of its own. The paper establishes the
+  feature matrix at R_rep = 1; below it the query robot uses BINN.
+* ``paper_early``: the same learned neurons, planned over before R_rep = 1 (one rule
+  of ours, ``plan_incomplete``, and nothing else): what the paper's Algorithm 3 does
+  with the paper's Algorithm 2's neurons once it is allowed to run.
+* ``chi``: Chi et al.'s feature matrix (`baselines.chi`) over the neurons the paper's
+  rules learned: joined wherever the segment is clear of the obstacles grown by the
+  robot's radius, with no activity ring.
+* ``ours``: FLBBINN by our rules (the scenario as written: chains, repair, local joins,
+  planning before R_rep = 1, trying the matrix again after a fallback).
+
+Each method's neurons are counted the same way: everything its query's plan used, the
+feature neurons, the corners and the grid cells a local join searched, each also in a
+column of its own; a FLBBINN query that fell back to BINN used every grid cell too.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import _core, sim
+from ..baselines.chi import chi_map, narrow_passes
+from ..scenario import Scenario, with_rules
+
+METHODS = ["binn", "paper", "paper_early", "chi", "ours"]
+#: the methods that plan over features, each set against BINN
+COMPARED = ["paper", "paper_early", "chi", "ours"]
+#: FLBBINN's: the paper's claims are about these
+FLBBINN_METHODS = ["paper", "paper_early", "ours"]
+LABELS = {
+    "binn": "BINN",
+    "paper": "FLBBINN, the paper's rules",
+    "paper_early": "FLBBINN, the paper's rules, planned below R_rep = 1",
+    "chi": "Chi et al.'s matrix (the paper's neurons, no ring)",
+    "ours": "FLBBINN, ours",
+}
+SHORT = {"binn": "BINN", "paper": "paper's rules", "paper_early": "paper's rules < R_rep 1", "chi": "Chi et al.", "ours": "ours"}
+
+
+def reference_m(sc: Scenario, fmap: _core.FeatureMap) -> float | None:
+    """The exact any-angle length (m) of the query at FLBBINN's clearance in the world
+    as the run ended (cells with safety activity < 0 are obstacles); None above 40 000
+    cells (the reference is O(free^2))."""
+    m = sc.map
+    if m.width * m.height > 40_000:
+        return None
+    s, g = (m.world_to_cell(*p) for p in sim.query_ends(sc))
+    ref = _core.anyangle_reference(np.ascontiguousarray(fmap.landscape() < 0), s, g)
+    return ref[1] * m.resolution_m if ref else None
+
+
+def _row(run: dict, speed: float, cells: int) -> dict:
+    """One method's query as the tables read it."""
+    t, length = run.get("mission_time_s"), run.get("path_length_m")
+    plan = run.get("plan") or {}
+    fell_back = run.get("fallback") is not None
+    # a repair during the run searched the free cells from every neuron's region
+    repaired = any(run.get("repairs") or [])
+    feature = run.get("feature_neurons")
+    return {
+        "success": bool(run["success"]),
+        "path_length_m": length,
+        "mission_time_s": t,
+        # the time not spent driving: BINN's wait for activity, and a fallback's
+        "wait_s": (t - length / speed) if t is not None and length is not None else None,
+        "collisions": run.get("collisions", 0),
+        "min_clearance_m": run.get("min_clearance_m"),
+        "world_events": len(run.get("world_events", [])),
+        "fallback": run.get("fallback"),
+        "fallback_cause": run.get("fallback_cause"),
+        "replans": run.get("replans", 0),
+        "feature_neurons": feature,
+        "corner_neurons": run.get("corner_neurons", 0),
+        "searched_cells": run.get("searched_cells", 0),
+        # everything the plan used; a method that climbs BINN (or fell back to it, or
+        # repaired its graph by a search of the free cells) used every neuron of the
+        # grid (the feature neurons are grid neurons)
+        "neurons": cells if (feature is None or fell_back or repaired) else run["neurons"],
+        "repaired_neurons": sum(run.get("repairs") or []),
+        "plan_length_m": plan.get("length_m"),
+        "r_rep": run.get("r_rep"),
+        "rules": run.get("rules"),
+        "path_m": run.get("path_m"),
+    }
+
+
+def run_methods(sc: Scenario) -> dict:
+    """Every method on the scenario's query after its learning mission(s): the
+    tables' row, with the learned feature maps and result documents behind it."""
+    ours_sc = with_rules(sc, "flbbinn")
+    paper_sc = with_rules(sc, "paper")
+    ours_doc, ours_map = sim.run_learning(ours_sc)
+    paper_doc, paper_map = sim.run_learning(paper_sc, with_query=False)
+    s, g = sim.query_ends(sc)
+    speed = sc.spec.robots[0].speed_mps
+    cells = sc.map.width * sc.map.height
+    q = ours_doc["query"]
+    runs = {"binn": q["binn"], "ours": q["flbbinn"], "paper": sim.follow_query(paper_sc, paper_map, s, g)}
+    paper_map.set_plan_incomplete(True)
+    try:
+        runs["paper_early"] = sim.follow_query(paper_sc, paper_map, s, g)
+    finally:
+        paper_map.set_plan_incomplete(False)
+    radius = max(r.radius_m for r in sc.spec.robots)
+    chi = chi_map(sc.map, radius, [(i, j) for _, i, j in paper_map.neurons])
+    runs["chi"] = sim.follow_query(paper_sc, chi, s, g)
+    row: dict = {
+        "scenario": sc.name,
+        "mission_success": ours_doc["totals"]["success"],
+        "mission_collisions": ours_doc["totals"]["collisions"],
+        "speed_mps": speed,
+        "grid_neurons": cells,
+        "reference_m": reference_m(sc, ours_map),
+        "learned": {
+            "ours": {"feature_neurons": len(ours_map.neurons), "r_rep": ours_map.representativeness(), "components": _components(ours_map)},
+            "paper": {"feature_neurons": len(paper_map.neurons), "r_rep": paper_map.representativeness(), "components": _components(paper_map)},
+        },
+    }
+    row |= {k: _row(runs[k], speed, cells) for k in METHODS}
+    for k in METHODS:
+        row[k]["narrow_passes"] = narrow_passes(sc.map, row[k]["path_m"] or [], radius)
+    row["chi"]["rules"] = "chi"
+    row["binn"]["neurons"] = cells
+    row["binn"]["feature_neurons"] = None
+    return {"row": row, "docs": {"ours": ours_doc, "paper": paper_doc}, "maps": {"ours": ours_map, "paper": paper_map}}
+
+
+def _components(fmap: _core.FeatureMap) -> int:
+    """Connected parts of the learned feature graph (its matrix's nonzero entries)."""
+    mat = fmap.matrix()
+    n = len(mat)
+    seen = [False] * n
+    parts = 0
+    for k in range(n):
+        if seen[k]:
+            continue
+        parts += 1
+        stack = [k]
+        seen[k] = True
+        while stack:
+            a = stack.pop()
+            for b in np.flatnonzero(mat[a] > 0):
+                if not seen[b]:
+                    seen[b] = True
+                    stack.append(int(b))
+    return parts
+
+
+def direction(row: dict, method: str) -> dict:
+    """The paper's claims for one FLBBINN method against BINN on one query: far fewer
+    neurons (ten times), less time, a path no longer."""
+    f, b = row[method], row["binn"]
+    both = f["success"] and b["success"]
+    return {
+        "fewer_neurons": f["neurons"] * 10 <= b["neurons"],
+        "lower_time": bool(both and f["mission_time_s"] < b["mission_time_s"]),
+        "shorter_path": bool(both and f["path_length_m"] <= b["path_length_m"] + 1e-9),
+    }
+
+
+def ratio(row: dict, method: str, key: str) -> float | None:
+    """`method`'s `key` over BINN's on one query (None unless both succeeded)."""
+    f, b = row[method], row["binn"]
+    if not (f["success"] and b["success"]) or not b[key]:
+        return None
+    v = f[key] / b[key]
+    return v if math.isfinite(v) else None
