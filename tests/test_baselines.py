@@ -50,10 +50,11 @@ def test_yuan_keeps_an_edge_a_sudden_obstacle_blocks_and_hits_it_where_flbbinn_s
     sc = load_scenario(SCENARIOS / "paper" / "sudden.yaml")
     doc, fmap = sim.run_learning(sc)
     model, info = yuan.build(sc.map, 0.3, [r["trajectory"] for r in doc["robots"]])
-    assert info["features"] >= 4 and info["edges"] > 0
+    assert info["features"] >= 4 and info["tour_edges"] > 0
     s, g = sim.query_ends(sc)
     # the frozen model plans in the static map: its plan crosses cells the L covers once it appears
-    wps, _, _ = model.plan(sc.map.world_to_cell(*s), sc.map.world_to_cell(*g))
+    wps = model.plan(sc.map.world_to_cell(*s), sc.map.world_to_cell(*g))
+    assert wps is not None
     dyn_cells = {tuple(c) for d in sc.dynamics["sudden"] for c in d["cells"]}
     crossed = False
     for (x0, y0), (x1, y1) in zip(wps, wps[1:]):

@@ -17,7 +17,7 @@ def test_run_static_scenario(tmp_path):
     r = cli("run", SCENARIOS / "paper" / "static.yaml", "--out", tmp_path / "o")
     assert r.returncode == 0, r.stderr + r.stdout
     doc = json.loads((tmp_path / "o" / "results.json").read_text())
-    assert doc["schema"] == "flbbinn/results" and doc["version"] == 1
+    assert doc["schema"] == "flbbinn/results" and doc["version"] == 2
     tot = doc["totals"]
     assert tot["success"] and tot["collisions"] == 0 and tot["rescued"] == 10
     assert tot["min_clearance_m"] > 0
@@ -26,8 +26,10 @@ def test_run_static_scenario(tmp_path):
     assert all(r["rescued"] for r in doc["robots"])
     assert doc["robots"][0]["trajectory"][0][1:] == [0.5, 34.5]
     a = doc["assignment"]
-    assert len(a["optimal"]) == 10 and all(i in (0, 1) for i in a["optimal"])
-    assert max(a["optimal"].count(0), a["optimal"].count(1)) <= 5
+    assert len(a["hungarian_capped"]) == 10 and all(i in (0, 1) for i in a["hungarian_capped"])
+    assert max(a["hungarian_capped"].count(0), a["hungarian_capped"].count(1)) <= a["cap_per_robot"] == 5
+    # the nearest-robot cost is the least any assignment can cost
+    assert a["nearest_robot_cost_m"] <= min(a["activity_cost_m"], a["hungarian_capped_cost_m"]) + 1e-9
     # feature learning: tens of neurons, a symmetric matrix with distances, R_rep in [0, 1]
     feats = doc["features"]
     assert 5 <= len(feats["feature_neurons"]) <= 60

@@ -101,6 +101,9 @@ def test_plan_on_a_movingai_map_in_its_own_cells(maps_dir):
     assert "learning one from 12 random BINN missions" in r.stderr
     doc = json.loads(r.stdout)
     assert doc["path"][0] == [51, 59] and doc["path"][-1] == [55, 22]
+    # in cells, under a key that says so
+    assert "length_m" not in doc
+    assert abs(doc["length_cells"] - sum(np.hypot(*np.subtract(a, b)) for a, b in zip(doc["path"], doc["path"][1:]))) < 1e-6
     m = flbbinn.read_movingai(maps_dir / "movingai" / "den312d.map")
     for x, y in doc["path"]:
         assert not m.blocked[m.height - 1 - y, x]
@@ -254,7 +257,7 @@ def test_plan_command_with_corners(maps_dir):
     r = cli(*args, "--corners")
     assert r.returncode == 0, r.stderr
     assert "corners" in r.stdout
-    plain, corners = (json.loads(cli(*args, *extra, "--json").stdout)["length_m"] for extra in ((), ("--corners",)))
+    plain, corners = (json.loads(cli(*args, *extra, "--json").stdout)["length_cells"] for extra in ((), ("--corners",)))
     assert corners <= plain + 1e-9
 
 

@@ -340,7 +340,7 @@ def plan(
     start: str = typer.Argument(..., help="Start 'x,y' (world metres, or cells with --cells)."),
     goal: str = typer.Argument(..., help="Goal 'x,y' (world metres, or cells with --cells)."),
     feature_map: Path = typer.Option(None, "--feature-map", "-f", help="Feature map file from `flbbinn learn` (default: learn one first)."),
-    json_out: bool = typer.Option(False, "--json", help='Print {"path": [[x, y], ...], "length_m": ...} only.'),
+    json_out: bool = typer.Option(False, "--json", help='Print {"path": [[x, y], ...], "length_m": ...} only ("length_cells" with --cells).'),
     cells: bool = typer.Option(
         False,
         "--cells",
@@ -419,7 +419,8 @@ def plan(
     path = [from_cell(c) for c in waypoints]
     length_m = length * grid.resolution_m
     if json_out:
-        print(json.dumps({"path": path, "length_m": length_m}))
+        # the key carries the unit: with --cells the path and its length are in cells
+        print(json.dumps({"path": path, "length_cells": length} if cells else {"path": path, "length_m": length_m}))
     else:
         via_corners = f" and {info['corners']} corners" if fmap.plans_use_corners() else ""
         out.print(f"path of {len(path)} waypoints via {len(via)} feature neurons{via_corners}, {length_m:.2f} m: {path}", highlight=False)
@@ -440,17 +441,22 @@ def _summary(doc: dict) -> None:
         out.print(f"feature neurons: {len(f['feature_neurons'])}, R_rep {f['final_representativeness']:.3f}", highlight=False)
     if "query" in doc:
         q = doc["query"]
-        for k in ("flbbinn", "binn"):
+        for k, label, neurons in (
+            ("flbbinn", res.query_method(q["flbbinn"]), res.query_neurons(q["flbbinn"], tot["neurons"])),
+            ("binn", "BINN", f"{tot['neurons']} grid neurons"),
+        ):
             r = q[k]
             if r.get("path_length_m") is not None and r.get("success"):
-                out.print(f"query {k}: {r['neurons']} neurons, path {r['path_length_m']:.1f} m, time {r['mission_time_s']:.1f} s", highlight=False)
+                out.print(f"query by {label}: {neurons}, path {r['path_length_m']:.1f} m, time {r['mission_time_s']:.1f} s", highlight=False)
             else:
-                out.print(f"query {k}: failed ({r.get('failure', 'not reached')})", highlight=False)
+                out.print(f"query by {label}: failed ({r.get('failure', 'not reached')})", highlight=False)
     out.print(
         f"rescued {tot['rescued']}/{tot['targets']}, collisions {tot['collisions']}, min clearance "
         f"{'n/a' if clr is None else f'{clr:.2f} m'}, neurons {tot['neurons']} x {tot['fields']} fields, "
         f"compute {tot['compute_time_s']:.2f} s (wall {tot['wall_time_s']:.2f} s)\n"
-        f"assignment cost: activity {a['activity_cost_m']:.1f} m, optimal (Hungarian) {a['optimal_cost_m']:.1f} m",
+        f"assignment cost (start-to-target path distances): activity {a['activity_cost_m']:.1f} m; every target to its nearest "
+        f"robot (the least possible) {a['nearest_robot_cost_m']:.1f} m; Hungarian with at most {a['cap_per_robot']} targets a robot "
+        f"{a['hungarian_capped_cost_m']:.1f} m",
         highlight=False,
     )
 

@@ -10,6 +10,7 @@ import numpy as np
 from matplotlib.patches import Circle
 
 from . import _core
+from . import results as res
 from .maps import planning_blocked
 from .scenario import Scenario
 from .sim import world_at
@@ -137,11 +138,12 @@ def landscape_surface(scenario: Scenario, ln_pos: np.ndarray, path: Path) -> Pat
     return path
 
 
-def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, path: Path, label: str = "FLBBINN") -> Path:
+def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, path: Path, label: str | None = None) -> Path:
     """Feature neurons numbered on the map with the edges of the feature matrix, the
     safety ring they keep out of, the robots' trajectories, and the query's heuristic
-    (FLBBINN, named `label` in the legend) path beside its BINN path, like the paper's
-    figures; the title names the rules the features were learned by."""
+    path beside its BINN path, like the paper's figures. The legend names what drove the
+    query (`label`, by default `results.query_method`: e.g. "FLBBINN (ours), then BINN
+    (no_path)" after a fallback); the title names the rules the features were learned by."""
     plt = _mpl()
     m = scenario.map
     fig, ax = plt.subplots(figsize=(6.8, 6.8 * m.height / max(m.width, 1) + 0.6))
@@ -168,6 +170,7 @@ def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, pa
             ax.plot(b[:, 0], b[:, 1], "--", color="tab:purple", lw=1.5, label=f"BINN {q['binn']['path_length_m']:.1f} m")
         if q["flbbinn"].get("success"):
             f = np.array(q["flbbinn"]["path_m"])
+            label = label or res.query_method(q["flbbinn"])
             ax.plot(f[:, 0], f[:, 1], "-", color="tab:green", lw=2.2, label=f"{label} {q['flbbinn']['path_length_m']:.1f} m")
         ax.plot(*q["start_m"], "s", ms=9, color="tab:green", mec="k")
         ax.plot(*q["target_m"], "*", ms=14, color="gold", mec="k")

@@ -1,4 +1,4 @@
-"""results.json: schema ``flbbinn/results`` version 1, written by this one serializer.
+"""results.json: schema ``flbbinn/results`` version 2, written by this one serializer.
 
 Layout (all lengths in metres, times in seconds, positions in world metres):
 
@@ -9,13 +9,21 @@ Layout (all lengths in metres, times in seconds, positions in world metres):
 ``rescued_by``, ``time_s``, ``first_assigned_to``), ``totals`` (``success``,
 ``collisions``, ``min_clearance_m``, ``neurons``, ``fields``, ``neuron_updates``,
 ``compute_time_s``, ``wall_time_s``, ``mission_time_s``, ``path_length_m``),
-``assignment`` (``activity`` and ``optimal`` robot per target, their costs on the
-path-distance matrix ``distance_m[target][robot]``), ``collisions[]``, ``events[]``;
+``assignment`` (``activity`` and ``hungarian_capped`` robot per target, their costs
+on the path-distance matrix ``distance_m[target][robot]``, and
+``nearest_robot_cost_m``, every target to its nearest robot: the least any assignment
+can cost), ``collisions[]``, ``events[]``;
 with feature learning, ``features`` (``feature_neurons`` [{number, id, cell,
 position_m}], ``feature_matrix_m``, ``representativeness`` over time, ``neuron_changes``: when each
 neuron appeared and went) and, with a
 query, ``query`` (``flbbinn`` and ``binn``, each with ``neurons``, ``path_length_m``,
-``mission_time_s``, ``path_m``).
+``mission_time_s``, ``path_m``; FLBBINN's also ``rules``, ``fallback`` and
+``fallback_cause``, ``feature_neurons``, ``corner_neurons``, ``searched_cells``).
+
+Version 2 (flbbinn 0.1, issue 19): ``assignment.optimal`` and ``optimal_cost_m`` became
+``hungarian_capped`` and ``hungarian_capped_cost_m`` (with ``cap_per_robot``): a minimum
+under a cap of ceil(targets / robots) targets a robot, which the activity assignment
+does not have, so it is no lower bound; ``nearest_robot_cost_m`` is one.
 """
 
 from __future__ import annotations
@@ -32,7 +40,7 @@ from .errors import FlbbinnError
 from .scenario import Scenario
 
 SCHEMA = "flbbinn/results"
-VERSION = 1
+VERSION = 2
 
 
 def _clean(v):
@@ -109,20 +117,63 @@ def build(scenario: Scenario, out: dict, features: dict | None = None, query: di
             "robots": robots,
             "targets": [dict(index=c, **t) for c, t in enumerate(out["targets"])],
             "totals": totals,
-            "assignment": {
-                "activity": [t["first_assigned_to"] for t in out["targets"]],
-                "activity_cost_m": out["activity_cost_m"],
-                "optimal": out["optimal_assignment"],
-                "optimal_cost_m": out["optimal_cost_m"],
-                "distance_m": out["distance_m"],
-                "note": "optimal: Hungarian on path distances from the robots' starts, each robot taking at most ceil(targets/robots)",
-            },
+            "assignment": assignment_section(out),
             "collisions": out["collisions"],
             "events": out["events"],
             **({"features": features} if features is not None else {}),
             **({"query": query} if query is not None else {}),
         }
     )
+
+
+def assignment_section(out: dict) -> dict:
+    """The assignment of a run and the references it is measured against, each named by
+    what it is: costs are sums of path distances from each robot's start to its targets."""
+    dist = out["distance_m"]
+    robots = len(dist[0]) if dist else 0
+    nearest = [min((d for d in row if math.isfinite(d)), default=math.inf) for row in dist]
+    return {
+        "activity": [t["first_assigned_to"] for t in out["targets"]],
+        "activity_cost_m": out["activity_cost_m"],
+        "hungarian_capped": out["optimal_assignment"],
+        "hungarian_capped_cost_m": out["optimal_cost_m"],
+        "cap_per_robot": -(-len(dist) // robots) if robots else 0,
+        "nearest_robot_cost_m": sum(nearest),
+        "distance_m": dist,
+        "note": (
+            "costs: sums of path distances from each robot's start to its targets; hungarian_capped: the least cost with "
+            "at most cap_per_robot targets a robot (the activity assignment has no cap, so this is no lower bound of it); "
+            "nearest_robot_cost_m: every target to its nearest robot, the least any assignment can cost"
+        ),
+    }
+
+
+def query_method(run: dict, name: str | None = None) -> str:
+    """What drove a FLBBINN query, in words: the method (`name`, else FLBBINN with its
+    rules), and BINN after a fallback with its cause (e.g. "FLBBINN (ours), then BINN
+    (no_path)")."""
+    rules = run.get("rules")
+    name = name or "FLBBINN" + (" (the paper's rules)" if rules == "paper" else " (ours)" if rules == "flbbinn" else "")
+    cause = run.get("fallback_cause")
+    if run.get("fallback") is None:
+        return name
+    if cause == "incomplete":
+        return f"BINN ({name} waits for R_rep = 1)"
+    return f"{name}, then BINN ({cause})" if run.get("replans") else f"BINN ({name}: {cause})"
+
+
+def query_neurons(run: dict, grid_neurons: int) -> str:
+    """The neurons a FLBBINN query used, named: feature neurons, corners, searched cells,
+    or the whole grid when it climbed BINN."""
+    feature = run.get("feature_neurons", run.get("neurons"))
+    if run.get("fallback") is not None:
+        return f"{grid_neurons} grid neurons (BINN; {feature} feature neurons learned)"
+    parts = [f"{feature} feature neurons"]
+    if run.get("corner_neurons"):
+        parts.append(f"{run['corner_neurons']} corners")
+    if run.get("searched_cells"):
+        parts.append(f"{run['searched_cells']} searched cells")
+    return " + ".join(parts)
 
 
 def write(path: str | os.PathLike, results: dict) -> Path:

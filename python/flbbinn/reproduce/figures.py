@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import _core, plots, sim
+from .. import _core, plots, results, sim
 from ..baselines.chi import gap_example
 from ..maps import planning_blocked
 from ..scenario import Scenario, build_scenario
@@ -61,9 +61,11 @@ def scenario_figures(sc: Scenario, run: dict, figdir: Path) -> list[str]:
         start, goal = sim.query_ends(sc)
         q: dict = {"start_m": list(start), "target_m": list(goal)}
         q["binn"] = {"path_m": row["binn"]["path_m"], "path_length_m": row["binn"]["path_length_m"], "success": row["binn"]["success"]}
-        q["flbbinn"] = {"path_m": row[method]["path_m"], "path_length_m": row[method]["path_length_m"], "success": row[method]["success"]}
+        r = row[method]
+        q["flbbinn"] = {k: r[k] for k in ("path_m", "path_length_m", "success", "rules", "fallback", "fallback_cause", "replans")}
         doc["query"] = q
-        plots.feature_neurons(sc, doc, maps[rules].landscape(), f, label=SHORT[method])
+        label = results.query_method(q["flbbinn"], "FLBBINN (the paper's rules, planned below R_rep = 1)" if method == "paper_early" else None)
+        plots.feature_neurons(sc, doc, maps[rules].landscape(), f, label=label)
     plots.trajectories(sc, docs["ours"], files[2])
     act, ln_pos = sim.landscape(sc)
     plots.landscape_heatmap(sc, act, ln_pos, files[3])

@@ -125,6 +125,8 @@ def run_methods(sc: Scenario) -> dict:
     row |= {k: _row(runs[k], speed, cells) for k in METHODS}
     for k in METHODS:
         row[k]["narrow_passes"] = narrow_passes(sc.map, row[k]["path_m"] or [], radius)
+    # the paper's learned set, planned below R_rep = 1: the paper's rules but for that one
+    row["paper_early"]["rules"] = "paper"
     row["chi"]["rules"] = "chi"
     row["binn"]["neurons"] = cells
     row["binn"]["feature_neurons"] = None

@@ -384,6 +384,14 @@ def table3_notes(t3: dict) -> list[str]:
     out = []
     sig = list(t3["sigma"])
     reps = t3["reps"]
+    y = t3.get("yuan", {})
+    if "runs" in y:
+        out.append(
+            f"Yuan et al.'s frozen model ({y['model']['features']} features from a mixture of {y['model']['components']} components fitted to "
+            f"{y['model']['poses']} tour poses, {y['model']['tour_edges']} tour transitions): {y['success']}/{reps} successes; "
+            f"{y['no_plan']} runs found no way over its features, {y['collisions']} ended in a collision (it follows its plan as made, "
+            "with no clearance and no update when the world changes)."
+        )
     parts = ", ".join(
         f"σ = {s}: {e['learned']['paper']['components']} by the paper's rules, {e['learned']['flbbinn_before_repair']['components']} by ours before the repair, "
         f"{e['learned']['flbbinn']['components']} after"

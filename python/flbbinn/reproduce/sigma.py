@@ -82,7 +82,9 @@ def dynamic_elements(sc: Scenario, route: list[tuple[int, int]], rng: np.random.
     if len(inner) < 10:
         raise ScenarioError(f"{sc.name}: the route is too short for dynamic elements")
     jj, ii = np.mgrid[0 : m.height, 0 : m.width]
-    grow_p = (math.sqrt(PERSON_LAMBDA_M2) + radius) / res
+    # a stopped person grown by its radius, the robot's and 1.5 cells more, so that no
+    # corridor is left open only through a diagonal pinhole (docs/design.md)
+    grow_p = (math.sqrt(PERSON_LAMBDA_M2) + radius) / res + 1.5
     grow_b = int(math.ceil(radius / res))
     half_box = BOX_M / res / 2
     s_cell, g_cell = route[0], route[-1]
@@ -156,7 +158,11 @@ def table3(path: Path, sigmas: list[float], reps: int, seed: int, progress: Prog
     why = yuan.available()
     if why is None:
         doc, _ = sim.run_learning(base, with_query=False)
-        model, info = yuan.build(base.map, max(r.radius_m for r in base.spec.robots), [r["trajectory"] for r in doc["robots"]], seed)
+        # the tour: the mission's robots to its targets, and a robot driven along the
+        # route to be run (its ends set by hand, as Yuan et al. set the tour's targets)
+        along = sim.drive(base, s, g)
+        tour = [r["trajectory"] for r in doc["robots"]] + [[(0.0, x, y) for x, y in along["path_m"]]]
+        model, info = yuan.build(base.map, max(r.radius_m for r in base.spec.robots), tour, seed)
         yruns = [yuan.run(with_sigma(path, -0.5, dyn, data=data), model, s, g) for dyn in dyns]
         out["yuan"] = _aggregate([_summary(r) for r in yruns]) | {"model": info, "runs": [_summary(r) for r in yruns]}
     else:
@@ -206,6 +212,8 @@ def _summary(r: dict) -> dict:
         "fallback": r.get("fallback"),
         "fallback_cause": r.get("fallback_cause"),
         "replans": r.get("replans", 0),
+        # Yuan et al.'s model: no way over its features (it has no fallback)
+        "no_plan": r.get("failure") is not None,
     }
 
 
@@ -220,4 +228,5 @@ def _aggregate(rs: list[dict]) -> dict:
         "mean_min_clearance_m": float(np.mean(clear)) if clear else None,
         "collisions": sum(r["collisions"] for r in rs),
         "fallbacks": sum(r["fallback"] is not None for r in rs),
+        "no_plan": sum(r["no_plan"] for r in rs),
     }

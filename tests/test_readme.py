@@ -1,0 +1,25 @@
+"""The README quotes runs only through tables generated from the committed results."""
+
+from __future__ import annotations
+
+import json
+import re
+
+from conftest import ROOT
+from flbbinn.reproduce import readme
+
+
+def test_the_readme_table_is_the_one_the_committed_reproduction_gives():
+    doc = json.loads((ROOT / "docs" / "reproduction" / "reproduction.json").read_text())
+    text = (ROOT / "README.md").read_text()
+    block = readme.block_of(text)
+    assert block is not None, "the README has lost its generated block"
+    assert block == readme.table(doc), "README.md's table differs from docs/reproduction: run python -m flbbinn.reproduce.readme --write"
+    # the table says which column is the paper's method as written
+    assert "the paper's method as written" in block
+
+
+def test_every_picture_the_readme_shows_exists():
+    text = (ROOT / "README.md").read_text()
+    for path in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
+        assert (ROOT / path).is_file(), path
