@@ -79,3 +79,32 @@ def test_help_on_every_command():
     for args in ([], ["run"], ["validate"]):
         r = cli(*args, "--help")
         assert r.returncode == 0 and "Usage" in r.stdout
+
+
+def test_output_places_are_checked_before_any_work(tmp_path):
+    import os
+    import stat
+    import time
+
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    t = time.perf_counter()
+    r = cli("learn", SCENARIOS / "paper" / "static.yaml", "--out", fifo)
+    assert r.returncode == 2 and "not a regular file" in r.stderr
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)  # left as it was
+    a_file = tmp_path / "f"
+    a_file.write_text("x")
+    r = cli("run", SCENARIOS / "paper" / "static.yaml", "--out", a_file)
+    assert r.returncode == 2 and "not a folder" in r.stderr and a_file.read_text() == "x"
+    r = cli("bench", "--quick", "--db", tmp_path)
+    assert r.returncode == 2 and "--db" in r.stderr
+    # refused before the work: no simulation ran (seconds, not the mission's time)
+    assert time.perf_counter() - t < 30
+
+
+def test_names_from_files_stay_inside_their_folder():
+    from flbbinn._io import safe_name
+
+    for bad in ("../../etc/x", "/abs/name", ".hidden", "a/b"):
+        s = safe_name(bad)
+        assert "/" not in s and not s.startswith(".") and s

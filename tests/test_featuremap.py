@@ -20,7 +20,7 @@ def learned(tmp_path_factory):
     sc = flbbinn.load_scenario(SCENARIOS / "paper" / "static.yaml")
     doc, fmap = flbbinn.run_with_features(sc)
     d = tmp_path_factory.mktemp("fm")
-    field = {**sc.spec.parameters.model_dump(), "beta": 1.0}
+    field = {**sc.spec.parameters.field_dict(), "beta": 1.0}
     featuremap.save(d / "fm.json", fmap, sc.map, 0.3, field)
     flbbinn.write_ros(sc.map, d / "map.yaml")
     return sc, fmap, d
@@ -226,7 +226,7 @@ def test_plans_through_corners_are_no_longer_than_8_connected_and_round_trip(lea
 
     fmap.set_corners(True)
     try:
-        featuremap.save(tmp_path / "fc.json", fmap, sc.map, 0.3, {**sc.spec.parameters.model_dump(), "beta": 1.0})
+        featuremap.save(tmp_path / "fc.json", fmap, sc.map, 0.3, {**sc.spec.parameters.field_dict(), "beta": 1.0})
     finally:
         fmap.set_corners(False)
     back, doc = featuremap.load(tmp_path / "fc.json", sc.map)
@@ -272,3 +272,25 @@ def test_learning_repairs_the_graph_by_the_switch_alone(maps_dir):
     assert len(on.neurons) > len(off.neurons)
     # off, asking for the repair does nothing
     assert off.repair() == 0
+
+
+@pytest.mark.parametrize("name", ["maze-32-32-2", "random-32-32-20"])
+def test_plan_with_no_options_answers_every_query_with_a_path(maps_dir, name):
+    """`flbbinn plan MAP START GOAL --cells` and nothing else: on maps of one-cell
+    corridors a default ring would close every door; the clearance is in metres (none on
+    a 1 m grid), and where the feature graph has no way BINN climbs the goal's field, as
+    the robots do. Every .scen query (cells from the top) with a path gets one."""
+    from flbbinn.maps import read_scen
+
+    queries = [q for q in read_scen(maps_dir / "movingai" / f"{name}-random-1.scen") if np.isfinite(q.optimal_length)][::25][:5]
+    assert len(queries) == 5
+    methods = set()
+    for q in queries:
+        r = cli("plan", maps_dir / "movingai" / f"{name}.map", f"{q.start[0]},{q.start[1]}", f"{q.goal[0]},{q.goal[1]}", "--cells", "--json")
+        assert r.returncode == 0, (q, r.stderr)
+        doc = json.loads(r.stdout)
+        assert doc["path"][0] == list(q.start) and doc["path"][-1] == list(q.goal)
+        m = flbbinn.read_movingai(maps_dir / "movingai" / f"{name}.map")
+        assert all(not m.blocked[m.height - 1 - y, x] for x, y in doc["path"])
+        methods.add(doc["method"])
+    assert methods <= {"flbbinn", "binn"}

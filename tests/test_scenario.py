@@ -160,3 +160,27 @@ def test_time_limits_are_the_cores(tmp_path):
         load_scenario(write(tmp_path, BASE + "time: {control_period_s: 0}\n"))
     with pytest.raises(ScenarioError, match="give one of updates_per_s, neuron_updates_per_s and steady"):
         load_scenario(write(tmp_path, BASE + "time: {steady: true, updates_per_s: 3}\n"))
+
+
+def test_default_parameters_avoid_the_plateau_and_the_papers_are_one_word_away(tmp_path):
+    sc = load_scenario(write(tmp_path, BASE))
+    assert sc.spec.parameters.a == 10.0 and sc.warnings == []
+    paper = load_scenario(write(tmp_path, BASE + "parameters: {preset: paper}\n"))
+    assert paper.spec.parameters.a == 5.0
+    assert any("plateau" in w for w in paper.warnings)
+    # a value given overrides the preset's; the warning follows the values, not the name
+    assert load_scenario(write(tmp_path, BASE + "parameters: {preset: paper, A: 12}\n")).warnings == []
+    assert any("plateau" in w for w in load_scenario(write(tmp_path, BASE + "parameters: {A: 6}\n")).warnings)
+
+
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        ("", r"robots\[1\]\.start: .* overlaps robot 0"),
+        ("dynamic:\n  moving_obstacles:\n    - {from: [1, 1], to: [9, 1], lambda_m2: 4}\n", r"robots\[0\]\.start: .* under a changing obstacle"),
+    ],
+)
+def test_a_collision_at_t0_is_refused_at_its_place(tmp_path, extra, needle):
+    text = BASE.replace("  - start: [5, 5]\n", "  - start: [1.2, 1]\n" if not extra else "  - start: [5, 5]\n") + extra
+    with pytest.raises(ScenarioError, match=needle):
+        load_scenario(write(tmp_path, text))

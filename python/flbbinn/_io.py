@@ -11,6 +11,8 @@ from typing import IO, Any
 
 import yaml
 
+from .errors import OutputError
+
 
 def atomic_write(path: str | os.PathLike, writer: Callable[[IO[bytes]], object]) -> Path:
     """Writes `path` whole or not at all: `writer` fills a temporary file beside it,
@@ -31,6 +33,44 @@ def atomic_write(path: str | os.PathLike, writer: Callable[[IO[bytes]], object])
             os.unlink(tmp)
         raise
     return path
+
+
+def _writable_dir(d: Path, what: str) -> None:
+    """`d` (or the nearest folder above it that exists) is a folder this process may write in."""
+    probe = d
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise OutputError(f"{what} {d}: {probe} is not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise OutputError(f"{what} {d}: {probe} is not writable")
+
+
+def check_output_dir(path: str | os.PathLike, what: str = "--out") -> Path:
+    """Before any work: `path` is (or can be made) a folder this process may write in."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise OutputError(f"{what} {p}: exists and is not a folder")
+    _writable_dir(p, what)
+    return p
+
+
+def check_output_file(path: str | os.PathLike, what: str = "--out") -> Path:
+    """Before any work: `path` is a regular file (or none yet) in a folder this process
+    may write in; never a device, a FIFO or a folder, which a write would replace."""
+    p = Path(path)
+    if p.exists() or p.is_symlink():
+        if not p.is_file() or p.is_symlink():
+            raise OutputError(f"{what} {p}: exists and is not a regular file (a device, a FIFO, a link or a folder is never replaced)")
+    _writable_dir(p.parent, what)
+    return p
+
+
+def safe_name(name: str) -> str:
+    """`name` as one file name: no folder separators, no leading dots (a scenario's name
+    cannot put a figure outside its folder)."""
+    out = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name).lstrip(".")
+    return out or "unnamed"
 
 
 def read_yaml(path: str | os.PathLike, error: type[Exception]) -> tuple[str, Any, yaml.Node | None]:

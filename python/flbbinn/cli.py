@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import sys
 import tempfile
@@ -17,10 +18,11 @@ from rich.table import Table
 from . import _core, featuremap, plots, sim
 from . import reproduce as rep
 from . import results as res
+from ._io import check_output_dir, check_output_file
 from .bench import db as bdb
 from .bench import report as brep
 from .bench import run as brun
-from .errors import FlbbinnError, PlanningError, ScenarioError
+from .errors import FlbbinnError, NoPathError, PlanningError, ScenarioError
 from .maps import load_map
 from .scenario import FeaturesSpec, Scenario, load_scenario, rules_of, with_rules
 from .sim import run_with_features
@@ -72,6 +74,8 @@ def validate(scenario: Path = typer.Argument(..., help="Scenario YAML file to ch
         f"{len(sc.robots_m)} robots, {len(sc.targets_m)} targets; {sc.spec.time.describe()}",
         highlight=False,
     )
+    for w in sc.warnings:
+        console.print(f"warning: {scenario}: {w}", style="yellow", highlight=False, markup=False)
 
 
 @app.command()
@@ -91,9 +95,12 @@ def run(
     completed without that, 2 on invalid input."""
 
     try:
+        check_output_dir(out_dir)
         sc = _load(scenario, rules)
     except FlbbinnError as e:
         _fail(e)
+    for w in sc.warnings:
+        console.print(f"warning: {scenario}: {w}", style="yellow", highlight=False, markup=False)
     console.print(
         f"{sc.name}: {sc.map.width}x{sc.map.height} map, {len(sc.robots_m)} robots, {len(sc.targets_m)} targets; {sc.spec.time.describe()}", highlight=False
     )
@@ -166,6 +173,7 @@ def learn(
     schema flbbinn/feature-map v1), which `flbbinn plan` and the API load back."""
 
     try:
+        check_output_file(out_file)
         sc, fmap = _learn_from(scenario, rules)
         radius = max(r.radius_m for r in sc.spec.robots)
         featuremap.save(out_file, fmap, sc.map, radius, sim.landscape_parameters(sc))
@@ -187,6 +195,8 @@ def compare(
     FLBBINN's plan length over the exact any-angle reference at the same clearance."""
 
     try:
+        if out_file is not None:
+            check_output_file(out_file)
         sc, fmap = _learn_from(scenario, rules)
         with Progress(TextColumn("queries"), BarColumn(), TextColumn("{task.completed}/{task.total}"), console=console) as bar:
             task = bar.add_task("q", total=queries)
@@ -232,6 +242,10 @@ def reproduce(
     ours side by side, into DIR/REPRODUCTION.md. Exit 0 when it ran (where the paper's
     claims are not reproduced is listed there and printed), 2 on error."""
 
+    try:
+        check_output_dir(out_dir)
+    except FlbbinnError as e:
+        _fail(e)
     total = rep.steps(quick, seeds)
     with Progress(
         TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console
@@ -272,7 +286,10 @@ def bench(
     report one. Exit 0 when it ran, 2 on error."""
     if ctx.invoked_subcommand is not None:
         return
-
+    try:
+        check_output_file(db, "--db")
+    except FlbbinnError as e:
+        _fail(e)
     with Progress(
         TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console
     ) as bar:
@@ -305,6 +322,10 @@ def bench_export(
     """Write every table of the results database as CSV."""
     if not db.is_file():
         _fail(FlbbinnError(f"{db}: no such results database"))
+    try:
+        check_output_dir(csv_dir, "--csv")
+    except FlbbinnError as e:
+        _fail(e)
     for f in bdb.export_csv(db, csv_dir):
         out.print(f"wrote {f}", highlight=False)
 
@@ -320,6 +341,7 @@ def bench_report(
     if not db.is_file():
         _fail(FlbbinnError(f"{db}: no such results database"))
     try:
+        check_output_dir(out_dir)
         p = brep.report(db, out_dir, experiment)
     except FlbbinnError as e:
         _fail(e)
@@ -331,6 +353,8 @@ def _point(text: str, what: str) -> tuple[float, float]:
         x, y = (float(v) for v in text.replace(" ", "").split(","))
     except ValueError:
         raise typer.BadParameter(f"{what} {text!r} must be 'x,y'") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise typer.BadParameter(f"{what} {text!r}: both numbers must be finite")
     return x, y
 
 
@@ -348,11 +372,16 @@ def plan(
     ),
     radius_m: float = typer.Option(0.3, "--radius", help="Robot radius (m) when learning a feature map here."),
     unknown: str = typer.Option("obstacle", help="Unknown cells of a ROS map: obstacle or free."),
-    seed: int = typer.Option(0, help="Seed of the random learning missions."),
-    missions: int = typer.Option(8, help="Random BINN missions to learn from when no feature map is given."),
-    sigma: float = typer.Option(
-        -0.5, help="Safety threshold sigma of the landscape when learning here: -0.5 keeps a one-cell ring around obstacles, -1.5 none (point robot)."
+    seed: int = typer.Option(0, min=0, help="Seed of the random learning missions."),
+    missions: int = typer.Option(8, min=1, help="Random BINN missions to learn from when no feature map is given."),
+    clearance_m: float = typer.Option(
+        0.1,
+        "--clearance",
+        min=0.0,
+        help="Clearance (m) the safety ring keeps beyond the robot's radius when learning here: the ring is this wide in cells "
+        "(0 to 2), so it means the same at every resolution (a 1 m grid gets none, a 0.05 m grid two cells).",
     ),
+    sigma: float = typer.Option(None, help="Safety threshold sigma itself, over --clearance: -1.5 no ring, -0.5 one cell, -0.1 two cells."),
     corners: bool = typer.Option(
         False, "--corners", help="Plan also through the free space's convex corners (never longer than the 8-connected optimum; our addition)."
     ),
@@ -387,17 +416,19 @@ def plan(
                 raise PlanningError(f"{what} {c} is outside the {grid.width}x{grid.height} map")
         if rules is Rules.paper and corners:
             raise typer.BadParameter("--corners is an addition of ours: the paper's rules (--rules paper) have none")
+        fm_doc: dict = {}
         if feature_map is not None:
-            fmap, _ = featuremap.load(feature_map, grid)
+            fmap, fm_doc = featuremap.load(feature_map, grid)
             if rules is not None and rules_of(fmap.params) != rules.value:
                 raise typer.BadParameter(f"--rules {rules.value}, but {feature_map} was learned by the {rules_of(fmap.params)} rules")
         else:
             paper = rules is Rules.paper
+            sig = sigma if sigma is not None else featuremap.sigma_for(grid.resolution_m, clearance_m)
             console.print(
-                f"no feature map given: learning one from {missions} random BINN missions (seed {seed}){' by the paper rules' if paper else ''}",
+                f"no feature map given: learning one from {missions} random BINN missions (seed {seed}, sigma {sig:g}){' by the paper rules' if paper else ''}",
                 highlight=False,
             )
-            fmap = featuremap.learn_random(grid, radius_m, missions, seed, field={"sigma": sigma}, features=_core.FeatureParams.paper() if paper else None)
+            fmap = featuremap.learn_random(grid, radius_m, missions, seed, field={"sigma": sig}, features=_core.FeatureParams.paper() if paper else None)
         if corners:
             fmap.set_corners(True)
             # built now, so that a map whose corners do not fit is told at once
@@ -407,9 +438,23 @@ def plan(
                     "the corners cannot be used here (a corner graph of over 2^26 edges, or the feature map's connect_nearest set): planning over the feature neurons alone",
                     highlight=False,
                 )
+        method = "flbbinn"
         try:
             info = fmap.plan_info(tuple(s), tuple(g))
             waypoints, via, length = info["waypoints"], info["via"], info["length"]
+        except NoPathError as e:
+            # as the robots do: no way through the feature graph, so BINN climbs the goal's field
+            why = f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})"
+            if rules is Rules.paper:
+                raise type(e)(why) from None
+            climbed = featuremap.binn_path(grid, float(fm_doc.get("robot_radius_m", radius_m)), tuple(s), tuple(g))
+            if climbed is None:
+                raise NoPathError(f"{why}; and BINN's climb stalled: no path") from None
+            console.print(f"the feature graph has no way ({type(e).__name__}): BINN climbed the goal's field instead", highlight=False)
+            waypoints, via = climbed, []
+            length = float(sum(math.dist(a, b) for a, b in zip(climbed, climbed[1:])))
+            info = {"corners": 0}
+            method = "binn"
         except PlanningError as e:
             raise type(e)(f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})") from None
     except PlanningError as e:
@@ -420,7 +465,9 @@ def plan(
     length_m = length * grid.resolution_m
     if json_out:
         # the key carries the unit: with --cells the path and its length are in cells
-        print(json.dumps({"path": path, "length_cells": length} if cells else {"path": path, "length_m": length_m}))
+        print(json.dumps(({"path": path, "length_cells": length} if cells else {"path": path, "length_m": length_m}) | {"method": method}))
+    elif method == "binn":
+        out.print(f"path of {len(path)} cells by BINN (the feature graph had no way), {length_m:.2f} m: {path}", highlight=False)
     else:
         via_corners = f" and {info['corners']} corners" if fmap.plans_use_corners() else ""
         out.print(f"path of {len(path)} waypoints via {len(via)} feature neurons{via_corners}, {length_m:.2f} m: {path}", highlight=False)

@@ -67,6 +67,11 @@ class IncompleteError(NoPathError):
     matrix is not established before R_rep = 1: no plan, the robot uses BINN."""
 
 
+class OutputError(FlbbinnError):
+    """An output place (--out, a database) cannot be written: not a folder, not a
+    regular file, or not writable. Checked before any work starts."""
+
+
 class CancelledError(FlbbinnError):
     """A long computation was cancelled."""
 
@@ -84,6 +89,7 @@ __all__ = [
     "MapTooLargeError",
     "OccupiedError",
     "OutOfMapError",
+    "OutputError",
     "ParameterError",
     "ScenarioError",
     "UnreachableError",

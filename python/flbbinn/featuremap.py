@@ -11,15 +11,18 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 from collections.abc import Callable
 from pathlib import Path
+from typing import Annotated, Any, Literal
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from . import _core
 from ._io import atomic_write
-from .errors import FlbbinnError, MapError
+from .errors import FlbbinnError, MapError, ParameterError
 from .maps import OccupancyMap, planning_blocked
 from .scenario import feature_params_dict, rules_of
 
@@ -28,6 +31,30 @@ VERSION = 1
 
 DEFAULT_FIELD = {"A": 10.0, "beta": 1.0, "sigma": -0.5}
 DEFAULT_FEATURES = {"th_theta_deg": 30.0, "th1": 3.0, "th2": 5.0}
+
+
+#: sigma of the safety landscape for a ring of 0, 1 and 2 cells (beta = 1, A = 10:
+#: docs/design.md measures the rings); a wider ring is not on offer.
+SIGMA_FOR_RING = {0: -1.5, 1: -0.5, 2: -0.1}
+
+
+def sigma_for(resolution_m: float, clearance_m: float) -> float:
+    """The sigma whose safety ring is closest to `clearance_m` metres on cells of
+    `resolution_m` (0 to 2 cells): the same clearance at every resolution, so a door the
+    robot fits through on a coarse grid is not closed by a ring a cell wide."""
+    if not (math.isfinite(clearance_m) and clearance_m >= 0):
+        raise ParameterError(f"clearance_m = {clearance_m}: must be a finite number >= 0")
+    return SIGMA_FOR_RING[min(2, round(clearance_m / resolution_m))]
+
+
+def binn_path(grid: OccupancyMap, radius_m: float, start: tuple[int, int], goal: tuple[int, int]) -> list[tuple[int, int]] | None:
+    """Plain BINN on the map's planning grid: the goal's field at its steady state (A =
+    10), climbed from `start` by the command-neuron rule; None when the climb stalls."""
+    f = _core.Field(planning_blocked(grid, radius_m), {"A": 10.0})
+    f.set_targets([goal])
+    f.solve_steady(1e-12, 100_000)
+    path, reached = f.climb(start)
+    return path if reached else None
 
 
 def fingerprint(blocked: np.ndarray) -> str:
@@ -73,33 +100,61 @@ def save(path: str | os.PathLike, fmap: _core.FeatureMap, grid: OccupancyMap, ra
     return path
 
 
+class _File(BaseModel):
+    """The parts of a feature-map file the loader reads, checked with their places."""
+
+    model_config = ConfigDict(extra="allow")
+
+    class _Map(BaseModel):
+        model_config = ConfigDict(extra="allow")
+        width: Annotated[int, Field(ge=1)]
+        height: Annotated[int, Field(ge=1)]
+        planning_grid_sha256: str
+        source: str | None = None
+
+    class _Neuron(BaseModel):
+        model_config = ConfigDict(extra="allow")
+        cell: tuple[Annotated[int, Field(ge=0, le=1 << 31)], Annotated[int, Field(ge=0, le=1 << 31)]]
+
+    schema_: Literal["flbbinn/feature-map"] = Field(alias="schema")
+    version: Literal[1]
+    map: _Map
+    robot_radius_m: Annotated[float, Field(ge=0, le=1e3, allow_inf_nan=False)]
+    landscape_parameters: dict[str, Any]
+    feature_parameters: dict[str, Any]
+    feature_neurons: list[_Neuron]
+
+
 def load(path: str | os.PathLike, grid: OccupancyMap) -> tuple[_core.FeatureMap, dict]:
-    """Loads a feature map for `grid`; returns (FeatureMap, the document)."""
+    """Loads a feature map for `grid`; returns (FeatureMap, the document). A file that is
+    not one, or a value out of its range, is a `FlbbinnError` naming the file and the
+    value's place (e.g. ``fm.json: feature_neurons[3].cell: ...``); the same neuron twice
+    is kept once."""
     path = Path(path)
     try:
         doc = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as e:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
         raise FlbbinnError(f"{path}: cannot read a feature map: {e}") from e
-    if doc.get("schema") != SCHEMA or doc.get("version") != VERSION:
+    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA or doc.get("version") != VERSION:
         raise FlbbinnError(f"{path}: not a {SCHEMA} version {VERSION} file")
-    m = doc["map"]
-    radius = float(doc["robot_radius_m"])
-    blocked = planning_blocked(grid, radius)
-    if (m["width"], m["height"]) != (grid.width, grid.height) or m["planning_grid_sha256"] != fingerprint(blocked):
-        raise MapError(f"{path}: the feature map was learned on another map ({m['width']}x{m['height']} {m.get('source')}), not on {grid.source}")
     try:
-        cells = [_cell(n["cell"]) for n in doc["feature_neurons"]]
-    except (KeyError, TypeError, ValueError) as e:
-        raise FlbbinnError(f"{path}: malformed feature_neurons: {e}") from e
-    fmap = _core.FeatureMap.from_neurons(blocked, cells, doc["landscape_parameters"], doc["feature_parameters"])
+        f = _File.model_validate(doc)
+    except ValidationError as e:
+        where = "; ".join(f"{'.'.join(str(x) if not isinstance(x, int) else f'[{x}]' for x in err['loc']).replace('.[', '[')}: {err['msg']}" for err in e.errors())
+        raise FlbbinnError(f"{path}: {where}") from None
+    radius = f.robot_radius_m
+    blocked = planning_blocked(grid, radius)
+    if (f.map.width, f.map.height) != (grid.width, grid.height) or f.map.planning_grid_sha256 != fingerprint(blocked):
+        raise MapError(f"{path}: the feature map was learned on another map ({f.map.width}x{f.map.height} {f.map.source}), not on {grid.source}")
+    cells: list[tuple[int, int]] = []
+    for k, n in enumerate(f.feature_neurons):
+        c = (int(n.cell[0]), int(n.cell[1]))
+        if not grid.contains_cell(*c):
+            raise FlbbinnError(f"{path}: feature_neurons[{k}].cell: {list(c)} is outside the {grid.width}x{grid.height} map")
+        if c not in cells:
+            cells.append(c)
+    fmap = _core.FeatureMap.from_neurons(blocked, cells, f.landscape_parameters, f.feature_parameters)
     return fmap, doc
-
-
-def _cell(v) -> tuple[int, int]:
-    """A feature neuron's cell [i, j] from a file."""
-    if len(v) != 2:
-        raise ValueError(f"a cell is [i, j], not {v!r}")
-    return (int(v[0]), int(v[1]))
 
 
 def largest_region(blocked: np.ndarray, rng: np.random.Generator, tries: int = 8) -> np.ndarray:

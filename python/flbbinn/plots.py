@@ -107,7 +107,7 @@ def landscape_heatmap(scenario: Scenario, activity: np.ndarray, ln_pos: np.ndarr
         ax.set_ylabel("y (m)")
         ax.set_aspect("equal")
     p = scenario.spec.parameters
-    fig.suptitle(f"{scenario.name}: steady activity landscape, all targets (A={p.A:g}, μ={p.mu:g}, β={p.beta:g}, σ={p.sigma:g})", fontsize=10)
+    fig.suptitle(f"{scenario.name}: steady activity landscape, all targets (A={p.a:g}, μ={p.mu:g}, β={p.beta:g}, σ={p.sigma:g})", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -213,7 +213,7 @@ def animate(scenario: Scenario, results: dict, path: Path, frames: int = 80, fps
                 cache[key] = None
             else:
                 blocked = planning_blocked(type(m).from_blocked(world, m.resolution_m, m.origin_m), radius)
-                f = _core.Field(blocked, scenario.spec.parameters.model_dump())
+                f = _core.Field(blocked, scenario.spec.parameters.field_dict())
                 f.set_targets([m.world_to_cell(*scenario.targets_m[c]) for c in waiting])
                 f.solve_steady(1e-10, 100_000)
                 cache[key] = _log10_positive(f.ln_positive())[0]

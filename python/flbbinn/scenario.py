@@ -116,10 +116,22 @@ class RobotSpec(_Strict):
     """The robot breaks down at this time (its targets are then reassigned)."""
 
 
-class Parameters(_Strict):
-    """Equation (7); defaults are the paper's (beta = 0 is plain BINN)."""
+#: The lateral gain of a free neuron's eight neighbours at full activity, per mu and B
+#: (4 + 4 / sqrt 2): where mu B times it reaches A, open space settles on a plateau
+#: with true local maxima (docs/design.md).
+LATERAL_GAIN = 4.0 + 4.0 / 2.0**0.5
+#: A where the preset leaves it: ours avoids the plateau (A = 10 > 6.83), the paper's is 5.
+PRESET_A = {"flbbinn": 10.0, "paper": 5.0}
 
-    A: float = 5.0
+
+class Parameters(_Strict):
+    """Equation (7). ``preset: flbbinn`` (the default) has A = 10, above the lateral gain
+    6.83 mu B, so free space has no plateau and no true local maximum;
+    ``preset: paper`` is the paper's A = 5. Every other value is the paper's (beta = 0:
+    plain BINN), and a value given here overrides the preset's."""
+
+    preset: Literal["flbbinn", "paper"] = "flbbinn"
+    A: float | None = None
     B: float = 1.0
     D: float = 1.0
     mu: float = 1.0
@@ -127,9 +139,28 @@ class Parameters(_Strict):
     sigma: float = -0.5
     beta: float = 0.0
 
+    @property
+    def a(self) -> float:
+        """A as given, else the preset's."""
+        return self.A if self.A is not None else PRESET_A[self.preset]
+
+    def field_dict(self) -> dict[str, float]:
+        """The field parameters by the core's names (A resolved)."""
+        return {"A": self.a, "B": self.B, "D": self.D, "mu": self.mu, "E": self.E, "sigma": self.sigma, "beta": self.beta}
+
     def to_core(self) -> _core.FieldParams:
         """The core's field parameters."""
-        return _core.FieldParams(a=self.A, b=self.B, d=self.D, mu=self.mu, e=self.E, sigma=self.sigma, beta=self.beta)
+        return _core.FieldParams(a=self.a, b=self.B, d=self.D, mu=self.mu, e=self.E, sigma=self.sigma, beta=self.beta)
+
+    def warnings(self) -> list[str]:
+        """Why these parameters may fail on a user's map: the plateau regime."""
+        gain = LATERAL_GAIN * self.mu * self.B
+        if self.a > gain:
+            return []
+        return [
+            f"parameters: A = {self.a:g} is not above the lateral gain 6.83 mu B = {gain:.2f}: open space settles on a plateau "
+            "whose true local maxima stall robots far from a target (docs/design.md); A = 10 (preset: flbbinn, the default) avoids it"
+        ]
 
 
 class TimeSpec(_Strict):
@@ -376,6 +407,8 @@ class Scenario:
         self.path = path
         #: (start, target) of the feature-matrix query in world metres, if any
         self.query_m = query_m
+        #: what may go wrong with the scenario as written (it is valid)
+        self.warnings: list[str] = []
 
     @property
     def name(self) -> str:
@@ -508,10 +541,14 @@ def build_scenario(data: dict, path: Path | None = None, root: yaml.Node | None 
     dynamics = _build_dynamics(spec, grid, probs)
     core = _core_run(spec, robots_m, dynamics, probs)
     probs.raise_if_any()
+    _check_start(spec, grid, robots_m, core, probs)
+    probs.raise_if_any()
     _check_memory(grid, max(1, len(targets_m)))
     _check_reachable(spec, grid, robots_m, targets_m, probs)
     probs.raise_if_any()
-    return Scenario(spec, grid, robots_m, targets_m, path, query_m, dynamics, core)
+    sc = Scenario(spec, grid, robots_m, targets_m, path, query_m, dynamics, core)
+    sc.warnings = spec.parameters.warnings()
+    return sc
 
 
 def world_of(data: dict, path: Path | None = None) -> Scenario:
@@ -797,6 +834,36 @@ def _check_memory(grid: OccupancyMap, fields: int) -> None:
             f"a {grid.width}x{grid.height} map with {fields} target field(s) needs about {need / 2**30:.1f} GiB; "
             f"this machine has {have / 2**30:.1f} GiB available"
         )
+
+
+def _check_start(spec: ScenarioSpec, grid: OccupancyMap, robots_m: list, core: CoreRun | None, probs: _Problems) -> None:
+    """A scenario that is a collision at t = 0 is refused: robots that overlap, or a
+    robot under a changing obstacle (a door closed at the start, a moving disc) then."""
+    for j, (b, rb) in enumerate(zip(robots_m, spec.robots)):
+        for i in range(j):
+            a, ra = robots_m[i], spec.robots[i]
+            if math.dist(a, b) < ra.radius_m + rb.radius_m:
+                probs.add(("robots", j, "start"), f"{_fmt(rb.start)} overlaps robot {i} at {_fmt(ra.start)} (their discs touch at t = 0)")
+    if core is None or core.dynamics is None:
+        return
+    d = spec.dynamic
+    closed_now = ([False] * len(d.sudden_obstacles), [door.open for door in d.doors])
+    cover = core.dynamics.cover((grid.height, grid.width), grid.resolution_m, grid.origin_m, 0.0, closed_now)
+    for j, (p, r) in enumerate(zip(robots_m, spec.robots)):
+        i0, j0 = grid.world_to_cell(p[0] - r.radius_m, p[1] - r.radius_m)
+        i1, j1 = grid.world_to_cell(p[0] + r.radius_m, p[1] + r.radius_m)
+        for cj in range(max(j0, 0), min(j1, grid.height - 1) + 1):
+            for ci in range(max(i0, 0), min(i1, grid.width - 1) + 1):
+                if not cover[cj, ci]:
+                    continue
+                x0, y0 = grid.grid_to_world(ci, cj)
+                x1, y1 = grid.grid_to_world(ci + 1, cj + 1)
+                if math.hypot(max(x0 - p[0], 0.0, p[0] - x1), max(y0 - p[1], 0.0, p[1] - y1)) < r.radius_m:
+                    probs.add(("robots", j, "start"), f"{_fmt(r.start)} is under a changing obstacle at t = 0 (a closed door or a moving obstacle)")
+                    break
+            else:
+                continue
+            break
 
 
 def _check_reachable(spec, grid: OccupancyMap, robots_m, targets_m, probs: _Problems) -> None:

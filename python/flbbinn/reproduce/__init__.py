@@ -32,6 +32,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from .. import results, sim
+from .._io import safe_name
 from .._version import __version__
 from ..baselines.chi import gap_comparison
 from ..errors import FlbbinnError
@@ -99,7 +100,7 @@ def reproduce(out_dir: Path, quick: bool = False, progress: Progress | None = No
             rows[name] = run["row"] | {"time_model": sc.spec.time.describe()}
             figs[name] = figures.scenario_figures(sc, run, figdir)
             for rules, d in run["docs"].items():
-                results.write(tmp / "runs" / f"{name}-{rules}.json", d)
+                results.write(tmp / "runs" / f"{safe_name(name)}-{rules}.json", d)
             if progress:
                 progress(name)
         speed = robot_speed()

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _core, plots, results, sim
+from .._io import safe_name
 from ..baselines.chi import gap_example
 from ..maps import planning_blocked
 from ..scenario import Scenario, build_scenario
@@ -29,7 +30,7 @@ def parameter_figure(path: Path, out: Path) -> dict:
     info = {}
     blocked = planning_blocked(m, max(r.radius_m for r in sc.spec.robots))
     for ax, (a, mu) in zip(axes.flat, PARAMETER_SETS):
-        params = {**sc.spec.parameters.model_dump(), "A": a, "mu": mu}
+        params = {**sc.spec.parameters.field_dict(), "A": a, "mu": mu}
         f = _core.Field(blocked, params)
         f.set_targets([m.world_to_cell(*t) for t in sc.targets_m])
         rep = f.solve_steady(1e-12, 100_000)
@@ -52,7 +53,7 @@ def scenario_figures(sc: Scenario, run: dict, figdir: Path) -> list[str]:
     """A scenario's worked example: the feature neurons learned by the paper's rules and
     by ours (each with its query path beside BINN's), the mission's trajectories and
     the landscape; returns their paths relative to the report."""
-    name = sc.name
+    name = safe_name(sc.name)
     docs, maps, row = run["docs"], run["maps"], run["row"]
     files = [figdir / f"{name}-features-paper.png", figdir / f"{name}-features.png", figdir / f"{name}-trajectories.png", figdir / f"{name}-landscape.png"]
     for f, rules, method in ((files[0], "paper", "paper_early"), (files[1], "ours", "ours")):

@@ -236,7 +236,11 @@ impl Grid {
     /// Offsets (dx, dy) of the cells an obstacle cell blocks when inflated by
     /// `radius_m` (empty when `radius_m <= resolution/2`: nothing changes).
     fn inflation_offsets(&self, radius_m: f64) -> Vec<(i64, i64)> {
-        let r = radius_m / self.resolution_m;
+        // Every cell centre lies within half the map's smaller side of the border, which
+        // counts as blocked: a larger radius blocks every cell as this one does, so the
+        // offsets (and their memory) stay bounded by the map whatever radius is asked.
+        let cap = self.width.min(self.height) as f64 / 2.0 + 1.0;
+        let r = (radius_m / self.resolution_m).min(cap);
         let mut offsets = Vec::new();
         if r <= 0.5 {
             return offsets;
@@ -363,6 +367,18 @@ mod tests {
         assert_eq!(p, (-2.0 + 3.5 * 0.5, 1.0 + 4.5 * 0.5));
         assert_eq!(g.world_to_cell("p", p).unwrap(), c);
         assert!(g.world_to_cell("p", (-2.1, 1.5)).is_err());
+    }
+
+    #[test]
+    fn a_huge_radius_blocks_every_cell_without_allocating_by_it() {
+        let g = Grid::new(40, 9, 0.001, (0.0, 0.0)).unwrap();
+        for r in [1e6, 1e300, f64::INFINITY] {
+            let i = g.inflated(r);
+            assert!((0..g.len()).all(|k| i.is_blocked(g.cell_of(k))), "{r}");
+        }
+        // just under half the smaller side leaves the middle row's cells free
+        let i = Grid::new(40, 9, 1.0, (0.0, 0.0)).unwrap().inflated(4.4);
+        assert!(!i.is_blocked((20, 4)) && i.is_blocked((20, 3)));
     }
 
     #[test]

@@ -1,0 +1,112 @@
+"""Bad input gets a typed error: random and mangled files through every parser either
+load or raise one of flbbinn's errors, never another exception."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from conftest import SCENARIOS
+from flbbinn import featuremap
+from flbbinn.errors import FlbbinnError
+from flbbinn.maps import OccupancyMap, read_movingai, read_ros, read_scen
+from flbbinn.scenario import load_scenario
+
+SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+STATIC = (SCENARIOS / "paper" / "static.yaml").read_text()
+MAP = "type octile\nheight 4\nwidth 5\nmap\n.....\n.@@..\n.....\n..T..\n"
+
+
+def _typed(load):
+    try:
+        load()
+    except FlbbinnError:
+        pass
+
+
+@SETTINGS
+@given(st.data())
+def test_mangled_scenarios_load_or_raise_a_typed_error(tmp_path, data):
+    lines = STATIC.splitlines()
+    k = data.draw(st.integers(0, len(lines) - 1))
+    junk = data.draw(
+        st.sampled_from(
+            [
+                "",
+                "  - [1e309, 3]",
+                "robots: 7",
+                "map: {size: [0, 3]}",
+                "time: {max_time_s: -1}",
+                "[[[",
+                "seed: -1",
+                "- {start: [nan, 1]}",
+                "features: {th1: .inf}",
+                "\t:",
+                "name: ../../x",
+            ]
+        )
+    )
+    lines[k] = junk if data.draw(st.booleans()) else lines[k] + junk
+    p = tmp_path / "s.yaml"
+    p.write_text("\n".join(lines))
+    _typed(lambda: load_scenario(p))
+
+
+@SETTINGS
+@given(st.text(alphabet="type octilehgwdma\n .@TGSW0123456789-", max_size=200))
+def test_random_movingai_maps_load_or_raise_a_typed_error(tmp_path, text):
+    p = tmp_path / "m.map"
+    p.write_text(text)
+    _typed(lambda: read_movingai(p))
+
+
+@SETTINGS
+@given(st.lists(st.sampled_from(MAP.splitlines()), max_size=10), st.integers(-3, 3))
+def test_shuffled_movingai_files_and_scens_load_or_raise_a_typed_error(tmp_path, lines, shift):
+    p = tmp_path / "m.map"
+    p.write_text("\n".join(lines))
+    _typed(lambda: read_movingai(p))
+    s = tmp_path / "m.scen"
+    s.write_text("version 1\n" + "\n".join(f"0\tm.map\t5\t4\t{shift}\t0\t3\t{shift + 2}\t2.5" for _ in lines))
+    _typed(lambda: read_scen(s))
+
+
+@SETTINGS
+@given(
+    st.dictionaries(
+        st.sampled_from(["image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode"]),
+        st.one_of(st.integers(-5, 300), st.floats(allow_nan=True), st.text(max_size=8), st.lists(st.floats(allow_nan=True), max_size=4)),
+    )
+)
+def test_random_ros_yamls_load_or_raise_a_typed_error(tmp_path, d):
+    (tmp_path / "m.pgm").write_bytes(b"P5\n4 3\n255\n" + bytes(range(0, 240, 20)))
+    p = tmp_path / "m.yaml"
+    p.write_text(json.dumps(d))
+    _typed(lambda: read_ros(p))
+
+
+@SETTINGS
+@given(
+    st.sampled_from(["feature_neurons", "map", "robot_radius_m", "landscape_parameters", "feature_parameters"]),
+    st.one_of(
+        st.none(),
+        st.integers(-10, 10),
+        st.floats(allow_nan=True),
+        st.text(max_size=5),
+        st.lists(st.integers(-3, 40), max_size=3),
+        st.just([{"cell": [1e9, 2]}]),
+        st.just({"th1": "x"}),
+    ),
+)
+def test_hand_edited_feature_maps_load_or_raise_a_typed_error(tmp_path, key, value):
+    grid = OccupancyMap.from_blocked(np.zeros((12, 12), dtype=bool), 1.0)
+    fmap = featuremap.empty(grid, 0.3)
+    fmap.offer((3, 3), 0.0, 2.0)
+    p = featuremap.save(tmp_path / "fm.json", fmap, grid, 0.3, {"sigma": -0.5})
+    doc = json.loads(p.read_text())
+    doc[key] = value
+    p.write_text(json.dumps(doc))
+    _typed(lambda: featuremap.load(p, grid))
