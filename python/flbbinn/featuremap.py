@@ -140,7 +140,9 @@ def load(path: str | os.PathLike, grid: OccupancyMap) -> tuple[_core.FeatureMap,
     try:
         f = _File.model_validate(doc)
     except ValidationError as e:
-        where = "; ".join(f"{'.'.join(str(x) if not isinstance(x, int) else f'[{x}]' for x in err['loc']).replace('.[', '[')}: {err['msg']}" for err in e.errors())
+        where = "; ".join(
+            f"{'.'.join(str(x) if not isinstance(x, int) else f'[{x}]' for x in err['loc']).replace('.[', '[')}: {err['msg']}" for err in e.errors()
+        )
         raise FlbbinnError(f"{path}: {where}") from None
     radius = f.robot_radius_m
     blocked = planning_blocked(grid, radius)
