@@ -64,6 +64,9 @@ def test_adapters_agree_on_a_map_whose_optimum_is_known():
         assert check_path(b, s, g, path).valid, p.name
         got[p.name] = length(path)
     assert got["dijkstra8"] == pytest.approx(opt8)
+    # the goal-directed A* finds the same optimum (integer micro-cell costs: 1e-6 relative)
+    if "astar8" in got:
+        assert got["astar8"] == pytest.approx(opt8, rel=1e-6)
     assert got["anyangle"] == pytest.approx(ref)
     # grid descents: 8-connected paths, no shorter than the optimum
     for name in ("skfmm", "binn"):

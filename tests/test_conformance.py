@@ -49,7 +49,7 @@ def test_every_planner_returns_valid_paths_or_typed_failures(room, planner):
         assert ref is not None
         # no polyline through free cell centres is shorter than the exact any-angle path;
         # the continuous planners (Polyanya, OMPL) may cut in between the centres
-        if planner.name.startswith(("flbbinn", "binn", "chi", "dijkstra8", "anyangle", "skfmm")):
+        if planner.name.startswith(("flbbinn", "binn", "chi", "dijkstra8", "astar8", "anyangle", "skfmm")):
             assert length(path) >= ref[1] - 1e-9, f"{planner.name} {s} -> {g}: {length(path)} < {ref[1]}"
         solved += 1
     # every planner that plans on grids solves these small open rooms

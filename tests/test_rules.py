@@ -105,13 +105,15 @@ def test_rules_on_the_command_line(tmp_path):
     assert r.returncode == 0, r.stderr
     doc = json.loads((tmp_path / "fm.json").read_text())
     assert doc["rules"] == "paper" and doc["feature_parameters"]["join_radius"] == 0
-    # a feature map learned by the paper's rules plans by them: R_rep < 1, so no plan (exit 1)
+    # a feature map learned by the paper's rules plans by them: R_rep < 1, so no plan over
+    # the matrix, and the robot's way is BINN's, as the paper's robots do
     ros = tmp_path / "map.yaml"
     from flbbinn import write_ros
 
     write_ros(load_scenario(STATIC).map, ros)
-    r = cli("plan", ros, "5,5", "60,60", "-f", tmp_path / "fm.json")
-    assert r.returncode == 1 and "R_rep" in r.stderr
+    r = cli("plan", ros, "5,5", "60,60", "-f", tmp_path / "fm.json", "--json")
+    assert r.returncode == 0 and "R_rep" in r.stderr and "IncompleteError" not in r.stdout
+    assert json.loads(r.stdout)["method"] == "binn"
     r = cli("plan", ros, "5,5", "60,60", "-f", tmp_path / "fm.json", "--rules", "flbbinn")
     assert r.returncode == 2 and "paper rules" in r.stderr
     r = cli("plan", ros, "5,5", "60,60", "--rules", "paper", "--corners")

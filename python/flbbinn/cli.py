@@ -445,12 +445,10 @@ def plan(
         except NoPathError as e:
             # as the robots do: no way through the feature graph, so BINN climbs the goal's field
             why = f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})"
-            if rules is Rules.paper:
-                raise type(e)(why) from None
             climbed = featuremap.binn_path(grid, float(fm_doc.get("robot_radius_m", radius_m)), tuple(s), tuple(g))
             if climbed is None:
                 raise NoPathError(f"{why}; and BINN's climb stalled: no path") from None
-            console.print(f"the feature graph has no way ({type(e).__name__}): BINN climbed the goal's field instead", highlight=False)
+            console.print(f"the feature matrix gave no plan ({why}): BINN climbed the goal's field instead", highlight=False)
             waypoints, via = climbed, []
             length = float(sum(math.dist(a, b) for a, b in zip(climbed, climbed[1:])))
             info = {"corners": 0}

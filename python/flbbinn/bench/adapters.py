@@ -442,35 +442,37 @@ class PyAstar(Planner):
         return [(float(c), float(r)) for r, c in path]
 
 
-class Polyanya(Planner):
-    """Polyanya (the `polyanya` crate 0.18, in the benchmark-only crate
-    `crates/flbbinn-bench`): optimal any-angle search on a navigation mesh of the free
-    space (the map's rectangle with each row's runs of blocked cells as rectangles grown
-    by 0.01 cells, triangulated and merged). Its answers hug obstacle corners at that
-    0.01 margin. Planning time is measured inside its process (the pipe is not counted)."""
+class CratePeer(Planner):
+    """A peer built by the benchmark-only crate `crates/flbbinn-bench`, run as its own
+    process and fed one JSON line a query; it times itself (the pipe is not counted).
+    Its binary is found at $FLBBINN_<NAME>, else in the `target/` of the source tree
+    this package was installed from in place or of the current folder, else on PATH."""
 
-    def __init__(self, margin: float = 0.01):
-        super().__init__(
-            "polyanya", "Polyanya on a navigation mesh of the free space (obstacles grown by 0.01 cells); time measured in its own process", {"margin": margin}
-        )
+    BINARY = ""
+    ENV = ""
+
+    def __init__(self, name: str, note: str, params: dict | None = None):
+        super().__init__(name, note, params or {})
         self.proc: subprocess.Popen | None = None
 
-    @staticmethod
-    def binary() -> str | None:
-        """$FLBBINN_POLYANYA, else the binary cargo built in the source tree (the one this
-        package was installed from in place, or the current folder's), else on PATH."""
-        if os.environ.get("FLBBINN_POLYANYA"):
-            return os.environ["FLBBINN_POLYANYA"]
+    @classmethod
+    def binary(cls) -> str | None:
+        """Where the peer's binary is (None when it is not built)."""
+        if os.environ.get(cls.ENV):
+            return os.environ[cls.ENV]
         for root in (Path(__file__).resolve().parents[3], Path.cwd()):
-            for c in (root / "target" / "release" / "flbbinn-polyanya", root / "target" / "debug" / "flbbinn-polyanya"):
+            for c in (root / "target" / "release" / cls.BINARY, root / "target" / "debug" / cls.BINARY):
                 if c.is_file():
                     return str(c)
-        return shutil.which("flbbinn-polyanya")
+        return shutil.which(cls.BINARY)
 
     def available(self) -> str | None:
         if self.binary() is None:
-            return "the flbbinn-polyanya binary is not built (cargo build --release -p flbbinn-bench)"
+            return f"the {self.BINARY} binary is not built (cargo build --release -p flbbinn-bench), or set ${self.ENV}"
         return None
+
+    def _map_line(self, m: BenchMap) -> dict:
+        return {"width": m.width, "height": m.height, "blocked": np.flatnonzero(m.blocked.ravel()).tolist()}
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
         self.map = m
@@ -479,12 +481,11 @@ class Polyanya(Planner):
             raise RuntimeError(self.available())
         proc = self.proc = subprocess.Popen([binary], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
         assert proc.stdin is not None and proc.stdout is not None  # both piped
-        blocked = np.flatnonzero(m.blocked.ravel()).tolist()
-        proc.stdin.write(json.dumps({"width": m.width, "height": m.height, "blocked": blocked, "margin": self.params["margin"]}) + "\n")
+        proc.stdin.write(json.dumps(self._map_line(m)) + "\n")
         proc.stdin.flush()
         line = proc.stdout.readline()
         if not line:
-            raise RuntimeError("flbbinn-polyanya ended while building the mesh")
+            raise RuntimeError(f"{self.BINARY} ended while reading the map")
         return json.loads(line)
 
     def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
@@ -492,17 +493,48 @@ class Polyanya(Planner):
         m.check_ends(start, goal)
         proc = self.proc
         if proc is None or proc.stdin is None or proc.stdout is None:
-            raise PlanFailed("error", "flbbinn-polyanya is not running (prepare first)")
+            raise PlanFailed("error", f"{self.BINARY} is not running (prepare first)")
         proc.stdin.write(json.dumps([start[0], start[1], goal[0], goal[1]]) + "\n")
         proc.stdin.flush()
         line = proc.stdout.readline()
         if not line:
-            raise PlanFailed("error", "flbbinn-polyanya ended")
+            raise PlanFailed("error", f"{self.BINARY} ended")
         ans = json.loads(line)
         self.reported_time_s = ans["time_s"]
         if ans["path"] is None:
             raise PlanFailed("no_path")
-        return [tuple(p) for p in ans["path"]]
+        return [(float(p[0]), float(p[1])) for p in ans["path"]]
+
+
+class Polyanya(CratePeer):
+    """Polyanya (the `polyanya` crate 0.18): optimal any-angle search on a navigation mesh
+    of the free space (the map's rectangle with each row's runs of blocked cells as
+    rectangles grown by 0.01 cells, triangulated and merged). Its answers hug obstacle
+    corners at that 0.01 margin."""
+
+    BINARY = "flbbinn-polyanya"
+    ENV = "FLBBINN_POLYANYA"
+
+    def __init__(self, margin: float = 0.01):
+        super().__init__(
+            "polyanya", "Polyanya on a navigation mesh of the free space (obstacles grown by 0.01 cells); time measured in its own process", {"margin": margin}
+        )
+
+    def _map_line(self, m: BenchMap) -> dict:
+        return super()._map_line(m) | {"margin": self.params["margin"]}
+
+
+class AStar8(CratePeer):
+    """A* on the 8-connected grid (the `pathfinding` crate): octile heuristic, stops at
+    the goal, no corner cutting, diagonals sqrt(2): the goal-directed search a user runs
+    for the 8-connected optimum, the fair baseline of a query's speed (dijkstra8 searches
+    the whole map and stays as the `.scen` optimum's check)."""
+
+    BINARY = "flbbinn-astar8"
+    ENV = "FLBBINN_ASTAR8"
+
+    def __init__(self) -> None:
+        super().__init__("astar8", "A* (pathfinding crate), octile heuristic, stops at the goal, no corner cutting; time measured in its own process")
 
 
 def _dedup(pts: list) -> list:
@@ -535,4 +567,5 @@ def all_planners(missions: int = 8) -> list[Planner]:
         Fmm(),
         PyAstar(),
         Polyanya(),
+        AStar8(),
     ]

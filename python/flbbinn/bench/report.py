@@ -80,7 +80,12 @@ def summarise(runs: list[dict]) -> dict:
     return out
 
 
-def speedups(runs: list[dict], of: str = "flbbinn", against: str = "dijkstra8") -> dict[str, tuple[float, int, int]]:
+#: The peers a speed-up is measured against: the goal-directed 8-connected A* and, for
+#: any-angle paths, Polyanya (dijkstra8 searches the whole map: only the optimum's check)
+STRONGEST = ("astar8", "polyanya")
+
+
+def speedups(runs: list[dict], of: str = "flbbinn", against: str = "astar8") -> dict[str, tuple[float, int, int]]:
     """Per map: (median planning time of `against` over that of `of`, over the queries
     both solved; how many those were; how many queries the map has)."""
     out = {}
@@ -192,17 +197,22 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
             )
         a("")
     for of in variants:
-        sp = speedups(runs, of)
-        if not sp:
+        per = {against: speedups(runs, of, against) for against in STRONGEST}
+        if not any(per.values()):
             continue
-        a(f"## {of} against dijkstra8 (median planning time ratio, per map, over the queries both solved)")
+        a(f"## {of} against the strongest peers (median planning time ratio, per map, over the queries both solved; above 1: {of} is faster)")
         a("")
-        a(f"| map | size | dijkstra8 / {of} | queries both solved |")
-        a("| --- | --- | --- | --- |")
+        a(f"| map | size | astar8 / {of} | queries | polyanya / {of} | queries |")
+        a("| --- | --- | --- | --- | --- | --- |")
         for name, _kind, w, h, _free in maps:
-            if name in sp:
-                r, n, tot = sp[name]
-                a(f"| {name} | {w} x {h} | {r:.1f}x | {n}/{tot} |")
+            cells = []
+            for against in STRONGEST:
+                if name in per[against]:
+                    r, n, tot = per[against][name]
+                    cells += [f"{r:.2f}x", f"{n}/{tot}"]
+                else:
+                    cells += ["–", "–"]
+            a(f"| {name} | {w} x {h} | {' | '.join(cells)} |")
         a("")
     if assigns:
         a("## Multi-robot instances: assignment by activity against the Hungarian optimum")
