@@ -108,3 +108,38 @@ def test_names_from_files_stay_inside_their_folder():
     for bad in ("../../etc/x", "/abs/name", ".hidden", "a/b"):
         s = safe_name(bad)
         assert "/" not in s and not s.startswith(".") and s
+
+
+def _ros_map(tmp_path):
+    """A 10 m x 6 m ROS map with a negative origin and a wall across the middle."""
+    import numpy as np
+
+    from flbbinn import OccupancyMap, write_ros
+
+    b = np.zeros((60, 100), dtype=bool)
+    b[0:40, 48:52] = True
+    return write_ros(OccupancyMap.from_blocked(b, 0.1, (-5.0, -3.0)), tmp_path / "m.yaml")
+
+
+def test_plan_takes_negative_coordinates_and_checks_the_ends_first_in_the_users_frame(tmp_path):
+    m = _ros_map(tmp_path)
+    r = cli("plan", m, "-4,-2", "4,-2", "--json", "--missions", "3")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert abs(doc["path"][0][0] + 4) < 0.1 and abs(doc["path"][-1][0] - 4) < 0.1
+    # a start in the wall, or off the map: exit 2 before any learning, in the user's words
+    for start, words in (("0,-2", "inside an obstacle"), ("-9,0", "outside the map")):
+        r = cli("plan", m, start, "4,-2")
+        assert r.returncode == 2 and words in r.stderr and start in r.stderr, r.stderr
+        assert "learning" not in r.stderr
+
+
+def test_learn_a_map_once_then_plan_with_it(tmp_path):
+    m = _ros_map(tmp_path)
+    r = cli("learn", m, "--out", tmp_path / "fm.json", "--missions", "3")
+    assert r.returncode == 0, r.stderr
+    with_file = cli("plan", m, "-4,-2", "4,-2", "--json", "-f", tmp_path / "fm.json")
+    direct = cli("plan", m, "-4,-2", "4,-2", "--json", "--missions", "3")
+    assert with_file.returncode == 0 and direct.returncode == 0
+    assert json.loads(with_file.stdout)["path"] == json.loads(direct.stdout)["path"]
+    assert "learning" not in with_file.stderr

@@ -89,8 +89,9 @@ def test_learn_and_plan_commands(learned, tmp_path):
     doc = json.loads(r.stdout)
     assert doc["path"][0] == [34.5, 1.5] and doc["path"][-1] == [59.5, 51.5]
     assert doc["length_m"] >= np.hypot(25, 50)
+    # a start inside block A is invalid input (exit 2), named in the user's frame
     r = cli("plan", d / "map.yaml", "20.5,25.5", "59.5,51.5", "--feature-map", tmp_path / "fm.json")
-    assert r.returncode == 1 and "start" in r.stderr
+    assert r.returncode == 2 and "START 20.5,25.5 (m) is inside an obstacle" in r.stderr
     r = cli("plan", d / "map.yaml", "1,2,3", "59.5,51.5")
     assert r.returncode == 2
 
@@ -98,7 +99,7 @@ def test_learn_and_plan_commands(learned, tmp_path):
 def test_plan_on_a_movingai_map_in_its_own_cells(maps_dir):
     r = cli("plan", maps_dir / "movingai" / "den312d.map", "51,59", "55,22", "--cells", "--json", "--sigma", "-1.5", "--missions", "12")
     assert r.returncode == 0, r.stderr
-    assert "learning one from 12 random BINN missions" in r.stderr
+    assert "learning from 12 random BINN missions" in r.stderr
     doc = json.loads(r.stdout)
     assert doc["path"][0] == [51, 59] and doc["path"][-1] == [55, 22]
     # in cells, under a key that says so

@@ -11,6 +11,7 @@ from enum import Enum
 from pathlib import Path
 
 import typer
+import yaml
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
@@ -22,8 +23,8 @@ from ._io import check_output_dir, check_output_file
 from .bench import db as bdb
 from .bench import report as brep
 from .bench import run as brun
-from .errors import FlbbinnError, NoPathError, PlanningError, ScenarioError
-from .maps import load_map
+from .errors import FlbbinnError, GoalBlockedError, NoPathError, PlanningError, ScenarioError, StartBlockedError
+from .maps import load_map, planning_blocked
 from .scenario import FeaturesSpec, Scenario, load_scenario, rules_of, with_rules
 from .sim import run_with_features
 
@@ -165,18 +166,33 @@ def _learn_from(scenario: Path, rules: Rules | None = None) -> tuple[Scenario, _
 
 @app.command()
 def learn(
-    scenario: Path = typer.Argument(..., help="Scenario YAML file; its robots learn while they rescue."),
+    scenario: Path = typer.Argument(
+        ...,
+        metavar="SCENARIO_OR_MAP",
+        help="Scenario YAML file (its robots learn while they rescue), or a map file (ROS map_server .yaml or MovingAI .map: seeded random BINN missions).",
+    ),
     out_file: Path = typer.Option(Path("feature-map.json"), "--out", "-o", help="Feature map file to write."),
     rules: Rules = typer.Option(None, "--rules", help=RULES_HELP),
+    radius_m: float = typer.Option(0.3, "--radius", min=0.0, help="With a map: the robot's radius (m)."),
+    missions: int = typer.Option(8, min=1, help="With a map: random BINN missions to learn from."),
+    seed: int = typer.Option(0, min=0, help="With a map: seed of the missions."),
+    clearance_m: float = typer.Option(0.1, "--clearance", min=0.0, help="With a map: the safety ring's clearance (m), as for plan."),
+    unknown: str = typer.Option("obstacle", help="With a ROS map: unknown cells are obstacle or free."),
 ) -> None:
-    """Run a scenario with feature learning and write the learned feature map (JSON,
-    schema flbbinn/feature-map v1), which `flbbinn plan` and the API load back."""
+    """Learn a feature map and write it (JSON, schema flbbinn/feature-map v1), which
+    `flbbinn plan --feature-map` and the API load back: from a scenario's run, or from
+    seeded random missions on a map (learn once, plan many times)."""
 
     try:
         check_output_file(out_file)
-        sc, fmap = _learn_from(scenario, rules)
-        radius = max(r.radius_m for r in sc.spec.robots)
-        featuremap.save(out_file, fmap, sc.map, radius, sim.landscape_parameters(sc))
+        if _is_map_file(scenario):
+            grid = load_map(scenario, unknown)  # type: ignore[arg-type]
+            fmap, field = _learn_map(grid, radius_m, missions, seed, clearance_m, None, rules)
+            featuremap.save(out_file, fmap, grid, radius_m, field)
+        else:
+            sc, fmap = _learn_from(scenario, rules)
+            radius = max(r.radius_m for r in sc.spec.robots)
+            featuremap.save(out_file, fmap, sc.map, radius, sim.landscape_parameters(sc))
     except FlbbinnError as e:
         _fail(e)
     out.print(f"{len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f}; wrote {out_file}", highlight=False)
@@ -348,6 +364,43 @@ def bench_report(
     out.print(f"wrote {p}", highlight=False)
 
 
+def _extent(grid) -> str:
+    x0, x1, y0, y1 = grid.extent_m()
+    return f"x {x0:g} to {x1:g} m, y {y0:g} to {y1:g} m"
+
+
+def _learn_map(grid, radius_m: float, missions: int, seed: int, clearance_m: float, sigma: float | None, rules: Rules | None) -> tuple[_core.FeatureMap, dict]:
+    """A feature map learned from seeded random BINN missions on `grid`, its safety ring
+    `clearance_m` wide (or at `sigma`), by `rules`; and the landscape parameters."""
+    paper = rules is Rules.paper
+    sig = sigma if sigma is not None else featuremap.sigma_for(grid.resolution_m, clearance_m)
+    field = {**featuremap.DEFAULT_FIELD, "sigma": sig}
+    console.print(f"learning from {missions} random BINN missions (seed {seed}, sigma {sig:g}){' by the paper rules' if paper else ''}", highlight=False)
+    with Progress(TextColumn("learning"), BarColumn(), TextColumn("{task.completed}/{task.total} missions"), console=console, transient=True) as bar:
+        task = bar.add_task("l", total=missions)
+        fmap = featuremap.learn_random(
+            grid,
+            radius_m,
+            missions,
+            seed,
+            field=field,
+            features=_core.FeatureParams.paper() if paper else None,
+            progress=lambda k, n, neurons, rep: bar.update(task, completed=k),
+        )
+    return fmap, field
+
+
+def _is_map_file(path: Path) -> bool:
+    """A map file (MovingAI .map, ROS map yaml) rather than a scenario file."""
+    if path.suffix == ".map":
+        return True
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):  # the scenario loader reports it
+        return False
+    return isinstance(data, dict) and "image" in data and "schema" not in data
+
+
 def _point(text: str, what: str) -> tuple[float, float]:
     try:
         x, y = (float(v) for v in text.replace(" ", "").split(","))
@@ -358,7 +411,7 @@ def _point(text: str, what: str) -> tuple[float, float]:
     return x, y
 
 
-@app.command()
+@app.command(context_settings={"ignore_unknown_options": True})
 def plan(
     map_file: Path = typer.Argument(..., metavar="MAP", help="Map file: ROS map_server .yaml or MovingAI .map."),
     start: str = typer.Argument(..., help="Start 'x,y' (world metres, or cells with --cells)."),
@@ -411,9 +464,17 @@ def plan(
             return list(grid.cell_center(i, j))
 
         s, g = to_cell(_point(start, "START")), to_cell(_point(goal, "GOAL"))
-        for what, c in (("START", s), ("GOAL", g)):
+        # the ends first, in the user's own frame, before any learning
+        frame = "cells" if cells else "m"
+        radius_here = radius_m
+        if feature_map is not None:
+            radius_here = featuremap.peek_radius(feature_map)
+        grown = planning_blocked(grid, radius_here)
+        for what, text, c in (("START", start, s), ("GOAL", goal, g)):
             if not grid.contains_cell(*c):
-                raise PlanningError(f"{what} {c} is outside the {grid.width}x{grid.height} map")
+                raise typer.BadParameter(f"{what} {text} ({frame}) is outside the map ({grid.width} x {grid.height} cells, {_extent(grid)})")
+            if grown[c[1], c[0]]:
+                raise typer.BadParameter(f"{what} {text} ({frame}) is inside an obstacle, or closer to one than the robot's radius {radius_here:g} m")
         if rules is Rules.paper and corners:
             raise typer.BadParameter("--corners is an addition of ours: the paper's rules (--rules paper) have none")
         fm_doc: dict = {}
@@ -422,13 +483,8 @@ def plan(
             if rules is not None and rules_of(fmap.params) != rules.value:
                 raise typer.BadParameter(f"--rules {rules.value}, but {feature_map} was learned by the {rules_of(fmap.params)} rules")
         else:
-            paper = rules is Rules.paper
-            sig = sigma if sigma is not None else featuremap.sigma_for(grid.resolution_m, clearance_m)
-            console.print(
-                f"no feature map given: learning one from {missions} random BINN missions (seed {seed}, sigma {sig:g}){' by the paper rules' if paper else ''}",
-                highlight=False,
-            )
-            fmap = featuremap.learn_random(grid, radius_m, missions, seed, field={"sigma": sig}, features=_core.FeatureParams.paper() if paper else None)
+            console.print("no feature map given: ", end="", highlight=False)
+            fmap, _ = _learn_map(grid, radius_m, missions, seed, clearance_m, sigma, rules)
         if corners:
             fmap.set_corners(True)
             # built now, so that a map whose corners do not fit is told at once
@@ -442,8 +498,9 @@ def plan(
         try:
             info = fmap.plan_info(tuple(s), tuple(g))
             waypoints, via, length = info["waypoints"], info["via"], info["length"]
-        except NoPathError as e:
-            # as the robots do: no way through the feature graph, so BINN climbs the goal's field
+        except (NoPathError, StartBlockedError, GoalBlockedError) as e:
+            # as the robots do: no way through the feature graph (or an end inside its safety
+            # ring, where the robot still fits), so BINN climbs the goal's field
             why = f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})"
             climbed = featuremap.binn_path(grid, float(fm_doc.get("robot_radius_m", radius_m)), tuple(s), tuple(g))
             if climbed is None:

@@ -125,6 +125,15 @@ class _File(BaseModel):
     feature_neurons: list[_Neuron]
 
 
+def peek_radius(path: str | os.PathLike) -> float:
+    """The robot radius a feature-map file was learned for (its full check is `load`'s)."""
+    try:
+        r = json.loads(Path(path).read_text()).get("robot_radius_m")
+        return float(r) if isinstance(r, (int, float)) and math.isfinite(r) and 0 <= r <= 1e3 else 0.0
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError, AttributeError):
+        return 0.0
+
+
 def load(path: str | os.PathLike, grid: OccupancyMap) -> tuple[_core.FeatureMap, dict]:
     """Loads a feature map for `grid`; returns (FeatureMap, the document). A file that is
     not one, or a value out of its range, is a `FlbbinnError` naming the file and the
