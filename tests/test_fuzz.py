@@ -110,3 +110,38 @@ def test_hand_edited_feature_maps_load_or_raise_a_typed_error(tmp_path, key, val
     doc[key] = value
     p.write_text(json.dumps(doc))
     _typed(lambda: featuremap.load(p, grid))
+
+
+def test_classes_of_bad_input_that_used_to_get_through(tmp_path):
+    import pytest
+
+    from flbbinn.errors import MapFormatError, MapTooLargeError, ScenarioError
+
+    # a key given twice (the first robots list was dropped)
+    p = tmp_path / "s.yaml"
+    p.write_text(STATIC + "\nseed: 3\n")
+    with pytest.raises(ScenarioError, match="key 'seed' given twice"):
+        load_scenario(p)
+    # yaml nested too deeply for the parser
+    p.write_text("a: " + "[" * 2000 + "]" * 2000 + "\n")
+    with pytest.raises(ScenarioError, match="nested too deeply|malformed yaml"):
+        load_scenario(p)
+    # a MovingAI header whose height is smaller than its rows (the map was cut)
+    m = tmp_path / "m.map"
+    m.write_text("type octile\nheight 2\nwidth 3\nmap\n...\n...\n...\n")
+    with pytest.raises(MapFormatError, match="height 2 but 3 rows"):
+        read_movingai(m)
+    # negate must be 0 or 1; a NaN origin; a device is not a map file
+    (tmp_path / "m.pgm").write_bytes(b"P5\n4 3\n255\n" + bytes(12))
+    y = tmp_path / "m.yaml"
+    for bad, needle in (("negate: 0.5", "negate"), ("origin: [.nan, 0, 0]", "origin")):
+        y.write_text(f"image: m.pgm\nresolution: 0.1\n{'origin: [0, 0, 0]' if 'origin' not in bad else bad}\n{bad if 'origin' not in bad else ''}\n")
+        with pytest.raises(MapFormatError, match=needle):
+            read_ros(y)
+    with pytest.raises(MapFormatError, match="not a regular file"):
+        read_movingai(__import__("pathlib").Path("/dev/zero"))
+    # a PGM header that claims a huge image is refused before a pixel is read
+    (tmp_path / "big.pgm").write_bytes(b"P5\n40000 40000\n255\n" + bytes(10))
+    y.write_text("image: big.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n")
+    with pytest.raises((MapTooLargeError, MapFormatError)):
+        read_ros(y)

@@ -184,3 +184,8 @@ def test_a_collision_at_t0_is_refused_at_its_place(tmp_path, extra, needle):
     text = BASE.replace("  - start: [5, 5]\n", "  - start: [1.2, 1]\n" if not extra else "  - start: [5, 5]\n") + extra
     with pytest.raises(ScenarioError, match=needle):
         load_scenario(write(tmp_path, text))
+
+
+def test_e_zero_is_refused_at_its_place(tmp_path):
+    with pytest.raises(ScenarioError, match=r"parameters\.E"):
+        load_scenario(write(tmp_path, BASE + "parameters: {E: 0}\n"))

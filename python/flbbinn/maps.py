@@ -24,7 +24,7 @@ import yaml
 
 from . import _core
 from ._io import atomic_write, read_yaml
-from .errors import MapFormatError
+from .errors import MapFormatError, MapTooLargeError
 
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1
 UnknownPolicy = Literal["obstacle", "free"]
@@ -166,7 +166,7 @@ def read_ros(path: str | os.PathLike, unknown: UnknownPolicy = "obstacle") -> Oc
     if res <= 0:
         raise MapFormatError(f"{_mark(path, lines.get('resolution'))}: resolution = {res!r} must be positive")
     origin = req("origin")
-    if not (isinstance(origin, list) and len(origin) in (2, 3) and all(isinstance(v, (int, float)) for v in origin)):
+    if not (isinstance(origin, list) and len(origin) in (2, 3) and all(isinstance(v, (int, float)) and math.isfinite(v) for v in origin)):
         raise MapFormatError(f"{_mark(path, lines.get('origin'))}: origin = {origin!r} must be [x, y, yaw]")
     if len(origin) == 3 and origin[2] != 0:
         raise MapFormatError(f"{_mark(path, lines.get('origin'))}: origin yaw {origin[2]} is not supported (only 0)")
@@ -174,7 +174,10 @@ def read_ros(path: str | os.PathLike, unknown: UnknownPolicy = "obstacle") -> Oc
     free_t = num("free_thresh", 0.196, 0.0, 1.0)
     if free_t > occ_t:
         raise MapFormatError(f"{path}: free_thresh {free_t} exceeds occupied_thresh {occ_t}")
-    negate = int(num("negate", 0, 0, 1))
+    negate_v = num("negate", 0, 0, 1)
+    if negate_v not in (0.0, 1.0):
+        raise MapFormatError(f"{_mark(path, lines.get('negate'))}: negate = {doc.get('negate')!r} must be 0 or 1")
+    negate = int(negate_v)
     mode = doc.get("mode", "trinary")
     if mode not in ("trinary", "scale", "raw"):
         raise MapFormatError(f"{_mark(path, lines.get('mode'))}: mode {mode!r} must be trinary, scale or raw")
@@ -193,8 +196,12 @@ def _read_image(path: Path) -> np.ndarray:
 
     if not path.exists():
         raise MapFormatError(f"{path}: image file not found")
+    _regular(path)
     try:
         with Image.open(path) as im:
+            # the header's size is checked before a pixel is read
+            if im.size[0] * im.size[1] > MAX_IMAGE_PIXELS:
+                raise MapTooLargeError(f"{path}: a {im.size[0]} x {im.size[1]} image is over {MAX_IMAGE_PIXELS} pixels")
             im.load()
             if im.mode in ("RGB", "RGBA", "LA", "P", "PA"):
                 # map_server averages the colour channels and ignores alpha
@@ -206,9 +213,21 @@ def _read_image(path: Path) -> np.ndarray:
                 arr = arr * (255.0 / max(arr.max(), 1.0))
             else:
                 raise MapFormatError(f"{path}: unsupported image mode {im.mode}")
-    except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as e:
+    except MapTooLargeError:
+        raise
+    except (UnidentifiedImageError, Image.DecompressionBombError, OSError, SyntaxError, ValueError) as e:
         raise MapFormatError(f"{path}: malformed or unsupported image: {e}") from e
     return arr
+
+
+#: The largest map image read (pixels); a header claiming more is refused unread.
+MAX_IMAGE_PIXELS = 1 << 28
+
+
+def _regular(path: Path) -> None:
+    """Maps are read from regular files only (not a device such as /dev/zero, a FIFO or a folder)."""
+    if path.exists() and not path.is_file():
+        raise MapFormatError(f"{path}: not a regular file")
 
 
 def _classify(pixels: np.ndarray, mode: str, negate: int, occ_t: float, free_t: float) -> np.ndarray:
@@ -258,6 +277,7 @@ def read_movingai(path: str | os.PathLike) -> OccupancyMap:
     ``@ O T W``. Cells are 1 m; MovingAI cell (x, y) with y counted from the top is
     our cell (x, height - 1 - y)."""
     path = Path(path)
+    _regular(path)
     try:
         lines = path.read_text().splitlines()
     except (OSError, UnicodeDecodeError) as e:
@@ -282,8 +302,9 @@ def read_movingai(path: str | os.PathLike) -> OccupancyMap:
     if h <= 0 or w <= 0:
         raise MapFormatError(f"{path}: size {w}x{h} has no cells")
     rows = lines[n + 1 : n + 1 + h]
-    if len(rows) != h:
-        raise MapFormatError(f"{path}: header says height {h} but {len(rows)} rows follow")
+    extra = [x for x in lines[n + 1 + h :] if x.strip()]
+    if len(rows) != h or extra:
+        raise MapFormatError(f"{path}: header says height {h} but {len(rows) + len(extra)} rows follow")
     occ = np.empty((h, w), dtype=np.int8)
     for r, row in enumerate(rows):
         line_no = n + 2 + r

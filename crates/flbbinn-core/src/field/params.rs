@@ -50,7 +50,8 @@ impl FieldParams {
         check_range("B", self.b, 1e-9, 1e6)?;
         check_range("D", self.d, 1e-9, 1e6)?;
         check_range("mu", self.mu, 0.0, 1e6)?;
-        check_range("E", self.e, 0.0, 1e9)?;
+        // E = 0 gives targets no pull and obstacles no push: nothing a robot could climb
+        check_range("E", self.e, 1e-9, 1e9)?;
         check_range("beta", self.beta, 0.0, 1.0)?;
         check_range("sigma", self.sigma, -1e6, 1e6)?;
         if self.sigma > 0.0 {
