@@ -850,20 +850,22 @@ def _check_start(spec: ScenarioSpec, grid: OccupancyMap, robots_m: list, core: C
     closed_now = ([False] * len(d.sudden_obstacles), [door.open for door in d.doors])
     cover = core.dynamics.cover((grid.height, grid.width), grid.resolution_m, grid.origin_m, 0.0, closed_now)
     for j, (p, r) in enumerate(zip(robots_m, spec.robots)):
-        i0, j0 = grid.world_to_cell(p[0] - r.radius_m, p[1] - r.radius_m)
-        i1, j1 = grid.world_to_cell(p[0] + r.radius_m, p[1] + r.radius_m)
-        for cj in range(max(j0, 0), min(j1, grid.height - 1) + 1):
-            for ci in range(max(i0, 0), min(i1, grid.width - 1) + 1):
-                if not cover[cj, ci]:
-                    continue
+        if _disc_meets(grid, cover, p, r.radius_m):
+            probs.add(("robots", j, "start"), f"{_fmt(r.start)} is under a changing obstacle at t = 0 (a closed door or a moving obstacle)")
+
+
+def _disc_meets(grid: OccupancyMap, cells: np.ndarray, p: tuple[float, float], radius_m: float) -> bool:
+    """Whether the disc of `radius_m` at `p` (world metres) overlaps a True cell of `cells`."""
+    i0, j0 = grid.world_to_cell(p[0] - radius_m, p[1] - radius_m)
+    i1, j1 = grid.world_to_cell(p[0] + radius_m, p[1] + radius_m)
+    for cj in range(max(j0, 0), min(j1, grid.height - 1) + 1):
+        for ci in range(max(i0, 0), min(i1, grid.width - 1) + 1):
+            if cells[cj, ci]:
                 x0, y0 = grid.grid_to_world(ci, cj)
                 x1, y1 = grid.grid_to_world(ci + 1, cj + 1)
-                if math.hypot(max(x0 - p[0], 0.0, p[0] - x1), max(y0 - p[1], 0.0, p[1] - y1)) < r.radius_m:
-                    probs.add(("robots", j, "start"), f"{_fmt(r.start)} is under a changing obstacle at t = 0 (a closed door or a moving obstacle)")
-                    break
-            else:
-                continue
-            break
+                if math.hypot(max(x0 - p[0], 0.0, p[0] - x1), max(y0 - p[1], 0.0, p[1] - y1)) < radius_m:
+                    return True
+    return False
 
 
 def _check_reachable(spec, grid: OccupancyMap, robots_m, targets_m, probs: _Problems) -> None:

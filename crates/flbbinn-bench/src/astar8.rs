@@ -9,11 +9,12 @@
 //! gx, gy]` (cells) is answered `{"path": [[i, j], ...], "time_s": t}` or `{"path": null,
 //! "time_s": t}`, the time measured here around the search alone.
 
-use std::io::{BufRead, Write};
+use std::io::BufRead;
 use std::time::Instant;
 
+use flbbinn_bench::{read_map, reply, serve, MapLine};
 use pathfinding::prelude::astar;
-use serde_json::{json, Value};
+use serde_json::json;
 
 const STRAIGHT: u64 = 1_000_000;
 const DIAGONAL: u64 = 1_414_214;
@@ -30,28 +31,22 @@ fn main() {
     let mut lines = stdin.lock().lines();
     let mut out = std::io::stdout().lock();
     let Some(Ok(first)) = lines.next() else { return };
-    let spec: Value = serde_json::from_str(&first).expect("a map line");
-    let w = spec["width"].as_u64().expect("width") as usize;
-    let h = spec["height"].as_u64().expect("height") as usize;
     let t = Instant::now();
-    let mut blocked = vec![false; w * h];
-    for k in spec["blocked"].as_array().expect("blocked") {
-        blocked[k.as_u64().expect("index") as usize] = true;
-    }
+    let MapLine {
+        width: w,
+        height: h,
+        blocked,
+        ..
+    } = read_map(&first);
     let free = |i: i64, j: i64| {
         i >= 0 && j >= 0 && (i as usize) < w && (j as usize) < h && !blocked[j as usize * w + i as usize]
     };
     let free_count = blocked.iter().filter(|b| !**b).count();
-    writeln!(
-        out,
-        "{}",
-        json!({"build_s": t.elapsed().as_secs_f64(), "free": free_count})
-    )
-    .unwrap();
-    out.flush().unwrap();
-    for line in lines {
-        let Ok(line) = line else { break };
-        let q: Vec<f64> = serde_json::from_str(&line).expect("[sx, sy, gx, gy]");
+    reply(
+        &mut out,
+        &json!({"build_s": t.elapsed().as_secs_f64(), "free": free_count}),
+    );
+    serve(lines, &mut out, |q| {
         let (s, g) = ((q[0] as usize, q[1] as usize), (q[2] as usize, q[3] as usize));
         let t = Instant::now();
         let found = astar(
@@ -75,13 +70,11 @@ fn main() {
             |&c| c == g,
         );
         let dt = t.elapsed().as_secs_f64();
-        let answer = match found {
+        match found {
             Some((path, _)) if free(s.0 as i64, s.1 as i64) => {
                 json!({"path": path.iter().map(|&(i, j)| [i as f64, j as f64]).collect::<Vec<_>>(), "time_s": dt})
             }
             _ => json!({"path": null, "time_s": dt}),
-        };
-        writeln!(out, "{answer}").unwrap();
-        out.flush().unwrap();
-    }
+        }
+    });
 }

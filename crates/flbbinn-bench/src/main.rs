@@ -11,26 +11,26 @@
 //! (i, j) is (i, j) in the answer's frame) is answered `{"path": [[x, y], ...],
 //! "time_s": t}` or `{"path": null, "time_s": t}`.
 
-use std::io::{BufRead, Write};
+use std::io::BufRead;
 use std::time::Instant;
 
+use flbbinn_bench::{read_map, reply, serve, MapLine};
 use glam::{vec2, Vec2};
 use polyanya::Triangulation;
-use serde_json::{json, Value};
+use serde_json::json;
 
 fn main() {
     let stdin = std::io::stdin();
     let mut lines = stdin.lock().lines();
     let mut out = std::io::stdout().lock();
     let Some(Ok(first)) = lines.next() else { return };
-    let spec: Value = serde_json::from_str(&first).expect("a map line");
-    let w = spec["width"].as_u64().expect("width") as usize;
-    let h = spec["height"].as_u64().expect("height") as usize;
+    let MapLine {
+        width: w,
+        height: h,
+        blocked,
+        spec,
+    } = read_map(&first);
     let margin = spec["margin"].as_f64().unwrap_or(0.01) as f32;
-    let mut blocked = vec![false; w * h];
-    for k in spec["blocked"].as_array().expect("blocked") {
-        blocked[k.as_u64().expect("index") as usize] = true;
-    }
     let t = Instant::now();
     // the mesh's frame: cell (i, j) spans [i, i + 1] x [j, j + 1]
     let mut tri = Triangulation::from_outer_edges(&[
@@ -65,16 +65,11 @@ fn main() {
     }
     mesh.bake();
     let polygons: usize = mesh.layers.iter().map(|l| l.polygons.len()).sum();
-    writeln!(
-        out,
-        "{}",
-        json!({"build_s": t.elapsed().as_secs_f64(), "polygons": polygons})
-    )
-    .unwrap();
-    out.flush().unwrap();
-    for line in lines {
-        let Ok(line) = line else { break };
-        let q: Vec<f64> = serde_json::from_str(&line).expect("[sx, sy, gx, gy]");
+    reply(
+        &mut out,
+        &json!({"build_s": t.elapsed().as_secs_f64(), "polygons": polygons}),
+    );
+    serve(lines, &mut out, |q| {
         let (from, to) = (
             vec2(q[0] as f32 + 0.5, q[1] as f32 + 0.5),
             vec2(q[2] as f32 + 0.5, q[3] as f32 + 0.5),
@@ -82,7 +77,7 @@ fn main() {
         let t = Instant::now();
         let path = mesh.path(from, to);
         let dt = t.elapsed().as_secs_f64();
-        let answer = match path {
+        match path {
             Some(p) => {
                 let mut pts = vec![[q[0], q[1]]];
                 pts.extend(p.path.iter().map(|v| [v.x as f64 - 0.5, v.y as f64 - 0.5]));
@@ -95,8 +90,6 @@ fn main() {
                 json!({"path": pts, "time_s": dt})
             }
             None => json!({"path": null, "time_s": dt}),
-        };
-        writeln!(out, "{answer}").unwrap();
-        out.flush().unwrap();
-    }
+        }
+    });
 }

@@ -128,7 +128,31 @@ def learn_point_robot(blocked: np.ndarray, name: str, missions: int, seed: int, 
     return learn_random(grid, 0.0, missions=missions, seed=seed, field={"sigma": sigma}, features=features)
 
 
-class Flbbinn(Planner):
+class MatrixPlanner(Planner):
+    """A planner over a feature matrix (`self.fmap`, built by `prepare`) with the
+    paper's fallback: where the matrix has no way, BINN climbs the goal's field (its
+    solve counts in that query's time) and the run says so."""
+
+    fmap: _core.FeatureMap
+
+    def _prepare_fallback(self, m: BenchMap, seed: int) -> None:
+        self.map = m
+        self._binn = Binn()
+        self._binn.prepare(m, seed)
+
+    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
+        try:
+            wps, _, _ = self.fmap.plan(start, goal)
+        except PlanningError as e:
+            kind = {"StartBlockedError": "start_blocked", "GoalBlockedError": "goal_blocked"}.get(type(e).__name__, "no_path")
+            if kind != "no_path":
+                raise PlanFailed(kind, str(e)) from None
+            self.run_message = FALLBACK_NOTE
+            return self._binn.plan(start, goal, budget_s)
+        return [(float(i), float(j)) for i, j in wps]
+
+
+class Flbbinn(MatrixPlanner):
     """Feature-matrix planning (Algorithm 3) after learning from `missions` seeded
     random BINN missions on the map (steady fields), with the safety landscape at
     sigma = -1.5 (no ring: the same point-robot clearance as the other planners). With
@@ -150,9 +174,7 @@ class Flbbinn(Planner):
         self.paper = paper
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
-        self.map = m
-        self._binn = Binn()
-        self._binn.prepare(m, seed)
+        self._prepare_fallback(m, seed)
         self.fmap = learn_point_robot(m.blocked, m.name, self.params["missions"], seed, self.params["sigma"], paper=self.paper)
         self.fmap.set_corners(self.corners)
         # the feature graph's all-pairs tables are part of preprocessing, not of a query
@@ -162,21 +184,8 @@ class Flbbinn(Planner):
             info["corners"] = self.fmap.plans_use_corners()
         return info
 
-    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
-        try:
-            wps, _, _ = self.fmap.plan(start, goal)
-        except PlanningError as e:
-            kind = {"StartBlockedError": "start_blocked", "GoalBlockedError": "goal_blocked"}.get(type(e).__name__, "no_path")
-            if kind != "no_path":
-                raise PlanFailed(kind, str(e)) from None
-            # as the paper's robots do: no way through the feature graph, so BINN
-            # climbs the goal's field (its solve counts in this query's time)
-            self.run_message = FALLBACK_NOTE
-            return self._binn.plan(start, goal, budget_s)
-        return [(float(i), float(j)) for i, j in wps]
 
-
-class Chi(Planner):
+class Chi(MatrixPlanner):
     """Chi et al.'s feature matrix (`baselines.chi`): the neurons FLBBINN learns by the
     paper's rules from `missions` random BINN missions, joined wherever the segment
     between two is clear of the map's obstacles (a point robot: no growth, no ring);
@@ -190,25 +199,12 @@ class Chi(Planner):
         )
 
     def prepare(self, m: BenchMap, seed: int) -> dict:
-        self.map = m
-        self._binn = Binn()
-        self._binn.prepare(m, seed)
+        self._prepare_fallback(m, seed)
         learned = learn_point_robot(m.blocked, m.name, self.params["missions"], seed, paper=True)
         grid = OccupancyMap.from_blocked(m.blocked, 1.0, (0.0, 0.0), m.name)
         self.fmap = chi_map(grid, 0.0, [(i, j) for _, i, j in learned.neurons])
         tables = self.fmap.prepare_planning()
         return {"feature_neurons": len(self.fmap.neurons), "r_rep": self.fmap.representativeness(), "tables": tables}
-
-    def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
-        try:
-            wps, _, _ = self.fmap.plan(start, goal)
-        except PlanningError as e:
-            kind = {"StartBlockedError": "start_blocked", "GoalBlockedError": "goal_blocked"}.get(type(e).__name__, "no_path")
-            if kind != "no_path":
-                raise PlanFailed(kind, str(e)) from None
-            self.run_message = FALLBACK_NOTE
-            return self._binn.plan(start, goal, budget_s)
-        return [(float(i), float(j)) for i, j in wps]
 
 
 class Binn(Planner):

@@ -118,8 +118,8 @@ def run_methods(sc: Scenario) -> dict:
         "grid_neurons": cells,
         "reference_m": reference_m(sc, ours_map),
         "learned": {
-            "ours": {"feature_neurons": len(ours_map.neurons), "r_rep": ours_map.representativeness(), "components": _components(ours_map)},
-            "paper": {"feature_neurons": len(paper_map.neurons), "r_rep": paper_map.representativeness(), "components": _components(paper_map)},
+            "ours": {"feature_neurons": len(ours_map.neurons), "r_rep": ours_map.representativeness(), "components": graph_parts(ours_map)},
+            "paper": {"feature_neurons": len(paper_map.neurons), "r_rep": paper_map.representativeness(), "components": graph_parts(paper_map)},
         },
     }
     row |= {k: _row(runs[k], speed, cells) for k in METHODS}
@@ -133,7 +133,7 @@ def run_methods(sc: Scenario) -> dict:
     return {"row": row, "docs": {"ours": ours_doc, "paper": paper_doc}, "maps": {"ours": ours_map, "paper": paper_map}}
 
 
-def _components(fmap: _core.FeatureMap) -> int:
+def graph_parts(fmap: _core.FeatureMap) -> int:
     """Connected parts of the learned feature graph (its matrix's nonzero entries)."""
     mat = fmap.matrix()
     n = len(mat)

@@ -27,7 +27,7 @@ from ..baselines import yuan
 from ..errors import FlbbinnError, ScenarioError
 from ..maps import planning_blocked
 from ..scenario import Scenario, build_scenario, with_rules
-from .methods import _components
+from .methods import graph_parts
 from .variants import load_data, stats
 
 Progress = Callable[[str], None]
@@ -178,8 +178,8 @@ def table3(path: Path, sigmas: list[float], reps: int, seed: int, progress: Prog
         d0["features"] |= {"sigma": sig, "repair": False}
         _, unrepaired = sim.run_learning(build_scenario(d0, path), with_query=False)
         entry: dict = {
-            "learned": {k: {"feature_neurons": len(f.neurons), "components": _components(f), "r_rep": f.representativeness()} for k, f in learned.items()}
-            | {"flbbinn_before_repair": {"feature_neurons": len(unrepaired.neurons), "components": _components(unrepaired)}},
+            "learned": {k: {"feature_neurons": len(f.neurons), "components": graph_parts(f), "r_rep": f.representativeness()} for k, f in learned.items()}
+            | {"flbbinn_before_repair": {"feature_neurons": len(unrepaired.neurons), "components": graph_parts(unrepaired)}},
         }
         runs: dict[str, list] = {"paper": [], "paper_early": [], "ours": []}
         for k, dyn in enumerate(dyns):
