@@ -47,6 +47,24 @@ def test_an_addition_switched_on_under_the_papers_rules_is_refused(tmp_path, add
         load_scenario(p)
 
 
+def test_the_kernel_rule_is_ours_and_off_under_the_papers_rules_or_preset(tmp_path):
+    sc = load_scenario(STATIC)
+    assert sc.spec.field_dict()["seal_corners"] and sc.core is not None
+    paper = with_rules(sc, "paper")
+    # the run's configuration follows: BINN by the paper's rules has the paper's kernel
+    assert not paper.spec.field_dict()["seal_corners"]
+    assert not sim.landscape_parameters(paper)["seal_corners"]
+    p = tmp_path / "s.yaml"
+    p.write_text(STATIC.read_text().replace("parameters: {A: 10,", "parameters: {preset: paper, A: 10,"))
+    assert not load_scenario(p).spec.field_dict()["seal_corners"]
+    p.write_text(STATIC.read_text().replace("features:\n", "features:\n  rules: paper\n", 1).replace("beta: 0}", "beta: 0, seal_corners: true}", 1))
+    with pytest.raises(ScenarioError, match="seal_corners"):
+        load_scenario(p)
+    p.write_text(STATIC.read_text().replace("beta: 0}", "beta: 0, seal_corners: true}", 1))
+    with pytest.raises(ScenarioError, match="seal_corners"):
+        with_rules(load_scenario(p), "paper")
+
+
 def test_an_addition_switched_off_under_our_rules_is_an_ablation(tmp_path):
     p = tmp_path / "s.yaml"
     p.write_text(STATIC.read_text().replace("features:\n", "features:\n  chain: false\n  join_radius: 0\n", 1))

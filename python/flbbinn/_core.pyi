@@ -42,10 +42,20 @@ _FloatGrid = npt.NDArray[np.float64]
 
 @final
 class FieldParams:
-    """Equation (7): A, B, D, mu, E, sigma, beta (beta = 0 is plain BINN, equation (2))."""
+    """Equation (7): A, B, D, mu, E, sigma, beta (beta = 0 is plain BINN, equation (2)),
+    and our kernel rule seal_corners (off: the paper's kernel)."""
 
     def __new__(
-        cls, *, a: float = 5.0, b: float = 1.0, d: float = 1.0, mu: float = 1.0, e: float = 70.0, sigma: float = ..., beta: float = 0.0
+        cls,
+        *,
+        a: float = 5.0,
+        b: float = 1.0,
+        d: float = 1.0,
+        mu: float = 1.0,
+        e: float = 70.0,
+        sigma: float = ...,
+        beta: float = 0.0,
+        seal_corners: bool = False,
     ) -> FieldParams: ...
     @property
     def a(self) -> float: ...
@@ -61,6 +71,8 @@ class FieldParams:
     def sigma(self) -> float: ...
     @property
     def beta(self) -> float: ...
+    @property
+    def seal_corners(self) -> bool: ...
 
 @final
 class FeatureParams:

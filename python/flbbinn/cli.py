@@ -502,7 +502,7 @@ def plan(
             # as the robots do: no way through the feature graph (or an end inside its safety
             # ring, where the robot still fits), so BINN climbs the goal's field
             why = f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})"
-            climbed = featuremap.binn_path(grid, float(fm_doc.get("robot_radius_m", radius_m)), tuple(s), tuple(g))
+            climbed = featuremap.binn_path(grid, float(fm_doc.get("robot_radius_m", radius_m)), tuple(s), tuple(g), rules_of(fmap.params))
             if climbed is None:
                 raise NoPathError(f"{why}; and BINN's climb stalled: no path") from None
             console.print(f"the feature matrix gave no plan ({why}): BINN climbed the goal's field instead", highlight=False)

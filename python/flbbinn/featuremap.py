@@ -24,7 +24,7 @@ from . import _core
 from ._io import atomic_write
 from .errors import FlbbinnError, MapError, ParameterError
 from .maps import OccupancyMap, planning_blocked
-from .scenario import feature_params_dict, rules_of
+from .scenario import Parameters, feature_params_dict, rules_of
 
 SCHEMA = "flbbinn/feature-map"
 VERSION = 1
@@ -47,10 +47,11 @@ def sigma_for(resolution_m: float, clearance_m: float) -> float:
     return SIGMA_FOR_RING[min(2, round(clearance_m / resolution_m))]
 
 
-def binn_path(grid: OccupancyMap, radius_m: float, start: tuple[int, int], goal: tuple[int, int]) -> list[tuple[int, int]] | None:
-    """Plain BINN on the map's planning grid: the goal's field at its steady state (A =
-    10), climbed from `start` by the command-neuron rule; None when the climb stalls."""
-    f = _core.Field(planning_blocked(grid, radius_m), {"A": 10.0})
+def binn_path(grid: OccupancyMap, radius_m: float, start: tuple[int, int], goal: tuple[int, int], rules: str = "flbbinn") -> list[tuple[int, int]] | None:
+    """Plain BINN on the map's planning grid: the goal's field at its steady state (the
+    default parameters under `rules`: A = 10, corners sealed under ours), climbed from
+    `start` by the command-neuron rule; None when the climb stalls."""
+    f = _core.Field(planning_blocked(grid, radius_m), Parameters().to_core(rules))
     f.set_targets([goal])
     f.solve_steady(1e-12, 100_000)
     path, reached = f.climb(start)
@@ -221,7 +222,8 @@ def learn_random(
     time = _core.TimeModel(
         control_period_s=0.1, steady=True, steady_tolerance=LEARNING_TOLERANCE, max_time_s=20.0 * (grid.width + grid.height) * grid.resolution_m
     )
-    config = _core.SimConfig(params=_core.FieldParams(a=10.0), time=time)
+    # the missions' fields: the default parameters under the rules being learned by
+    config = _core.SimConfig(params=Parameters().to_core(rules_of(fmap.params)), time=time)
     for k in range(missions):
         pick = cells[rng.choice(len(cells), size=6, replace=False)]
         pts = [grid.cell_center(int(i), int(j)) for j, i in pick]

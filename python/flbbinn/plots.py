@@ -213,7 +213,7 @@ def animate(scenario: Scenario, results: dict, path: Path, frames: int = 80, fps
                 cache[key] = None
             else:
                 blocked = planning_blocked(type(m).from_blocked(world, m.resolution_m, m.origin_m), radius)
-                f = _core.Field(blocked, scenario.spec.parameters.field_dict())
+                f = _core.Field(blocked, scenario.spec.field_dict())
                 f.set_targets([m.world_to_cell(*scenario.targets_m[c]) for c in waiting])
                 f.solve_steady(1e-10, 100_000)
                 cache[key] = _log10_positive(f.ln_positive())[0]

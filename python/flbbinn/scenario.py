@@ -16,6 +16,7 @@ whose centres lie inside. Polygons cover the cells whose centres lie inside.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import os
 from dataclasses import dataclass
@@ -128,7 +129,13 @@ class Parameters(_Strict):
     """Equation (7). ``preset: flbbinn`` (the default) has A = 10, above the lateral gain
     6.83 mu B, so free space has no plateau and no true local maximum;
     ``preset: paper`` is the paper's A = 5. Every other value is the paper's (beta = 0:
-    plain BINN), and a value given here overrides the preset's."""
+    plain BINN), and a value given here overrides the preset's.
+
+    ``seal_corners`` is our kernel rule (docs/design.md): a diagonal neighbour across a
+    blocked corner is not connected, as a robot may not step there, so activity cannot
+    leak through a diagonal pinhole into a place the robot cannot reach (a true local
+    maximum of the climb). Unset, it is on under ``preset: flbbinn`` and off under
+    ``preset: paper`` and under ``features.rules: paper`` (the paper's method as written)."""
 
     preset: Literal["flbbinn", "paper"] = "flbbinn"
     A: float | None = None
@@ -138,19 +145,26 @@ class Parameters(_Strict):
     E: float = 70.0
     sigma: float = -0.5
     beta: float = 0.0
+    seal_corners: bool | None = None
 
     @property
     def a(self) -> float:
         """A as given, else the preset's."""
         return self.A if self.A is not None else PRESET_A[self.preset]
 
-    def field_dict(self) -> dict[str, float]:
-        """The field parameters by the core's names (A resolved)."""
-        return {"A": self.a, "B": self.B, "D": self.D, "mu": self.mu, "E": self.E, "sigma": self.sigma, "beta": self.beta}
+    def seal(self, rules: str = "flbbinn") -> bool:
+        """``seal_corners`` as given, else on for ``preset: flbbinn`` under our rules."""
+        if self.seal_corners is not None:
+            return self.seal_corners
+        return self.preset == "flbbinn" and rules == "flbbinn"
 
-    def to_core(self) -> _core.FieldParams:
+    def field_dict(self, rules: str = "flbbinn") -> dict[str, float | bool]:
+        """The field parameters by the core's names (A and the kernel rule resolved)."""
+        return {"A": self.a, "B": self.B, "D": self.D, "mu": self.mu, "E": self.E, "sigma": self.sigma, "beta": self.beta, "seal_corners": self.seal(rules)}
+
+    def to_core(self, rules: str = "flbbinn") -> _core.FieldParams:
         """The core's field parameters."""
-        return _core.FieldParams(a=self.a, b=self.B, d=self.D, mu=self.mu, e=self.E, sigma=self.sigma, beta=self.beta)
+        return _core.FieldParams(a=self.a, b=self.B, d=self.D, mu=self.mu, e=self.E, sigma=self.sigma, beta=self.beta, seal_corners=self.seal(rules))
 
     def warnings(self) -> list[str]:
         """Why these parameters may fail on a user's map: the plateau regime."""
@@ -372,6 +386,31 @@ class ScenarioSpec(_Strict):
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
+    @model_validator(mode="after")
+    def _paper_kernel(self) -> ScenarioSpec:
+        if self.rules == "paper" and self.parameters.seal_corners:
+            raise ValueError(
+                "parameters.seal_corners = True: an addition of ours, and features.rules: paper has every addition off "
+                "(switch it off under rules: flbbinn for an ablation)"
+            )
+        return self
+
+    @property
+    def rules(self) -> str:
+        """The features block's rules (``flbbinn`` without one)."""
+        return self.features.rules if self.features is not None else "flbbinn"
+
+    def field_dict(self) -> dict[str, float | bool]:
+        """The run's field parameters by the core's names, resolved under its rules."""
+        return self.parameters.field_dict(self.rules)
+
+    def sim_config(self) -> _core.SimConfig:
+        """The core's configuration of a run: field parameters under the scenario's
+        rules, time model, stall timeout and robot gap."""
+        return _core.SimConfig(
+            params=self.parameters.to_core(self.rules), time=self.time.to_core(), stall_timeout_s=self.stall_timeout_s, robot_margin_m=self.robot_margin_m
+        )
+
 
 @dataclass(frozen=True)
 class CoreRun:
@@ -475,19 +514,25 @@ class _Problems:
 
 def with_rules(scenario: Scenario, rules: str) -> Scenario:
     """`scenario` with its features block's ``rules`` set to `rules` (``paper`` or
-    ``flbbinn``; a scenario without a features block gains one). `ScenarioError` when
-    the scenario switches on an addition that the paper's rules have off."""
+    ``flbbinn``; a scenario without a features block gains one), the field's kernel rule
+    resolved under them. `ScenarioError` when the scenario switches on an addition that
+    the paper's rules have off."""
     fs = scenario.spec.features
     data = (fs.model_dump(by_alias=True, exclude_unset=True) if fs is not None else {}) | {"rules": rules}
+    where = scenario.path or scenario.name
     try:
         new = FeaturesSpec.model_validate(data)
     except ValidationError as e:
-        where = scenario.path or scenario.name
         raise ScenarioError(
             f"{where}: features with rules: {rules}: " + "; ".join(err["msg"] for err in e.errors()), [str(err["msg"]) for err in e.errors()]
         ) from None
+    if rules == "paper" and scenario.spec.parameters.seal_corners:
+        msg = "parameters.seal_corners = True: an addition of ours, and rules: paper has every addition off"
+        raise ScenarioError(f"{where}: {msg}", [msg])
     out = copy.copy(scenario)
     out.spec = scenario.spec.model_copy(update={"features": new})
+    if scenario.core is not None:
+        out.core = dataclasses.replace(scenario.core, config=out.spec.sim_config())
     return out
 
 
@@ -744,7 +789,7 @@ def _build_dynamics(spec: ScenarioSpec, grid: OccupancyMap, probs: _Problems) ->
 
 #: where in a scenario file each of the core's named values lives
 _CORE_PLACES = {
-    **{k: ("parameters", k) for k in ("A", "B", "D", "E", "mu", "sigma", "beta")},
+    **{k: ("parameters", k) for k in ("A", "B", "D", "E", "mu", "sigma", "beta", "seal_corners")},
     **{k: ("time", k) for k in ("control_period_s", "max_time_s", "updates_per_s", "neuron_updates_per_s", "steady_tolerance")},
     "stall_timeout_s": ("stall_timeout_s",),
     "robot_margin_m": ("robot_margin_m",),
@@ -773,13 +818,9 @@ def _core_run(spec: ScenarioSpec, robots_m, dynamics: dict | None, probs: _Probl
     put at their places in the file (None after earlier problems)."""
     if probs.items:
         return None
-    params = _checked(probs, ("parameters",), spec.parameters.to_core)
+    params = _checked(probs, ("parameters",), lambda: spec.parameters.to_core(spec.rules))
     time = _checked(probs, ("time",), spec.time.to_core)
-    config = (
-        _checked(probs, ("time",), lambda: _core.SimConfig(params=params, time=time, stall_timeout_s=spec.stall_timeout_s, robot_margin_m=spec.robot_margin_m))
-        if params and time
-        else None
-    )
+    config = _checked(probs, ("time",), spec.sim_config) if params and time else None
     robots = [
         _checked(probs, ("robots", i), lambda r=r, p=p: _core.Robot(tuple(p), speed_mps=r.speed_mps, radius_m=r.radius_m, fail_at_s=r.fail_at_s))
         for i, (r, p) in enumerate(zip(spec.robots, robots_m))

@@ -66,7 +66,7 @@ def core_of(scenario: Scenario) -> CoreRun:
 def landscape_parameters(scenario: Scenario) -> dict:
     """Field parameters of the scenario's safety landscape (its beta and sigma)."""
     fs = features_of(scenario)
-    params = {**scenario.spec.parameters.field_dict(), "beta": fs.beta}
+    params = {**scenario.spec.field_dict(), "beta": fs.beta}
     if fs.sigma is not None:
         params["sigma"] = fs.sigma
     return params
@@ -130,7 +130,7 @@ def landscape(scenario: Scenario, targets: list[int] | None = None) -> tuple[np.
     ln of its positive part), both (height, width), bottom row first."""
     spec = scenario.spec
     blocked = planning_blocked(scenario.map, max(r.radius_m for r in spec.robots))
-    f = _core.Field(blocked, spec.parameters.field_dict())
+    f = _core.Field(blocked, spec.field_dict())
     idx = range(len(scenario.targets_m)) if targets is None else targets
     f.set_targets([scenario.map.world_to_cell(*scenario.targets_m[c]) for c in idx])
     f.solve_steady(1e-12, 100_000)

@@ -326,7 +326,7 @@ proptest! {
     /// the field's own update (kernel arithmetic, log domain where tiny), with random
     /// walls, targets and decay rates; only obstacles are negative.
     #[test]
-    fn steady_solve_is_a_fixed_point_of_the_update(w in 3usize..48, h in 3usize..48, seed in any::<u64>(), a in 1.0f64..14.0, n_targets in 1usize..4) {
+    fn steady_solve_is_a_fixed_point_of_the_update(w in 3usize..48, h in 3usize..48, seed in any::<u64>(), a in 1.0f64..14.0, n_targets in 1usize..4, seal in any::<bool>()) {
         let mut g = room(w, h);
         let mut s = seed | 1;
         let mut rnd = |n: usize| {
@@ -340,11 +340,18 @@ proptest! {
         }
         let targets: Vec<Cell> = (0..n_targets).map(|_| (rnd(w), rnd(h))).filter(|&c| !g.is_blocked(c)).collect();
         prop_assume!(!targets.is_empty());
-        let mut f = Field::new(&g, binn(a)).unwrap();
+        let mut f = Field::new(&g, FieldParams { seal_corners: seal, ..binn(a) }).unwrap();
         f.set_targets(&targets).unwrap();
         let rep = f.solve_steady(1e-13, 100_000).unwrap();
         prop_assert!(rep.converged, "{rep:?}");
         prop_assert!(f.residual() < 1e-9, "residual {}", f.residual());
+        // the vectorised synchronous step reads the same connections: it leaves the
+        // steady state where it is
+        let before = f.activity_grid();
+        f.step(1.0).unwrap();
+        for (k, (&z0, &z1)) in before.iter().zip(&f.activity_grid()).enumerate() {
+            prop_assert!((z1 - z0).abs() <= 1e-9 * z0.abs().max(1e-200), "cell {}: {} -> {}", k, z0, z1);
+        }
         for j in 0..h {
             for i in 0..w {
                 let z = f.activity((i, j));
@@ -357,10 +364,10 @@ proptest! {
     #[test]
     fn activity_stays_in_bounds_and_order_free(
         w in 3usize..24, h in 3usize..24, seed in 0u64..1000, density in 0.0f64..0.4,
-        a in 1.0f64..40.0, beta in 0.0f64..1.0, sigma in -1.5f64..0.0, dt in 0.001f64..5.0,
+        a in 1.0f64..40.0, beta in 0.0f64..1.0, sigma in -1.5f64..0.0, dt in 0.001f64..5.0, seal in any::<bool>(),
     ) {
         let (g, target) = scattered(w, h, seed, density);
-        let p = FieldParams { a, beta, sigma, ..FieldParams::default() };
+        let p = FieldParams { a, beta, sigma, seal_corners: seal, ..FieldParams::default() };
         let mut f = Field::new(&g, p).unwrap();
         f.set_targets(&[target]).unwrap();
         for _ in 0..20 {
@@ -390,6 +397,78 @@ proptest! {
             prop_assert!(st.residual() < 1e-9);
         }
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// With corners sealed the field's connections are the robot's moves, so at A = 10
+    /// (no plateau) a robot climbs to the target from every cell it can reach, on maps
+    /// dense enough to be full of diagonal pinholes.
+    #[test]
+    fn sealed_corners_leave_no_cell_a_robot_cannot_climb_from(
+        w in 4usize..40, h in 4usize..40, seed in 0u64..100_000, density in 0.2f64..0.45,
+    ) {
+        let (g, target) = scattered(w, h, seed, density);
+        let mut f = Field::new(&g, FieldParams { a: 10.0, seal_corners: true, ..FieldParams::default() }).unwrap();
+        f.set_targets(&[target]).unwrap();
+        prop_assert!(f.solve_steady(1e-12, 100_000).unwrap().converged);
+        let d = dijkstra::distances(&g, &[target]);
+        for (k, dk) in d.iter().enumerate() {
+            let c = g.cell_of(k);
+            if c == target || g.is_blocked(c) {
+                continue;
+            }
+            if dk.is_finite() {
+                prop_assert!(f.command_neuron(c, |_, dx, dy| g.step_allowed(c, dx, dy)).is_some(), "stall at {:?}", c);
+            } else {
+                // no move leads there, so no activity does either
+                prop_assert!(f.activity(c) <= 0.0, "{:?} unreachable but active: {}", c, f.activity(c));
+            }
+        }
+    }
+}
+
+/// The case the seal is for: two free cells that touch only at a blocked corner. The
+/// paper's kernel passes activity through it, so the cell beyond is active although no
+/// move reaches it, and a robot there sits on a maximum it cannot leave towards the
+/// target; sealed, that pocket holds no activity and every reachable cell climbs.
+#[test]
+fn a_diagonal_pinhole_leaks_activity_unless_sealed() {
+    // a room x <= 3 with the target, walls at x = 4 and x = 5 open only at (4, 2) and
+    // (5, 1), and a pocket x >= 6: (4, 2) and (5, 1) touch across (4, 1) and (5, 2),
+    // both blocked, so no move joins the pocket to the room
+    let mut g = room(9, 5);
+    for j in 0..5 {
+        g.set_blocked((4, j), j != 2);
+        g.set_blocked((5, j), j != 1);
+    }
+    let target = (1, 2);
+    let pocket = (7, 2);
+    let d = dijkstra::distances(&g, &[target]);
+    assert!(
+        !d[g.index(pocket)].is_finite(),
+        "the pocket must be unreachable by moves"
+    );
+    let solve = |seal: bool| {
+        let mut f = Field::new(
+            &g,
+            FieldParams {
+                a: 10.0,
+                seal_corners: seal,
+                ..FieldParams::default()
+            },
+        )
+        .unwrap();
+        f.set_targets(&[target]).unwrap();
+        assert!(f.solve_steady(1e-13, 100_000).unwrap().converged);
+        f
+    };
+    assert!(
+        solve(false).activity(pocket) > 0.0,
+        "the paper's kernel leaks through the pinhole"
+    );
+    assert_eq!(solve(true).activity(pocket), 0.0);
 }
 
 #[test]

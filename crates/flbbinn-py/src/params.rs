@@ -11,7 +11,8 @@ use crate::errors::{bad_value, IntoPy};
 use flbbinn_core as core;
 
 /// Parameters of the neural field, equation (7): A, B, D, mu, E, sigma and beta
-/// (beta = 0 is plain BINN, equation (2)). Defaults are the paper's values.
+/// (beta = 0 is plain BINN, equation (2)), and our kernel rule `seal_corners` (no
+/// connection across a blocked corner). Defaults are the paper's values, the rule off.
 #[pyclass(module = "flbbinn._core", name = "FieldParams", eq, from_py_object)]
 #[derive(Clone, PartialEq)]
 pub struct FieldParams(pub core::FieldParams);
@@ -20,9 +21,19 @@ pub struct FieldParams(pub core::FieldParams);
 impl FieldParams {
     /// Every value is checked (`ParameterError` names the first one out of range).
     #[new]
-    #[pyo3(signature = (*, a = 5.0, b = 1.0, d = 1.0, mu = 1.0, e = 70.0, sigma = -0.5, beta = 0.0))]
+    #[pyo3(signature = (*, a = 5.0, b = 1.0, d = 1.0, mu = 1.0, e = 70.0, sigma = -0.5, beta = 0.0, seal_corners = false))]
     #[allow(clippy::too_many_arguments)]
-    fn new(py: Python<'_>, a: f64, b: f64, d: f64, mu: f64, e: f64, sigma: f64, beta: f64) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        a: f64,
+        b: f64,
+        d: f64,
+        mu: f64,
+        e: f64,
+        sigma: f64,
+        beta: f64,
+        seal_corners: bool,
+    ) -> PyResult<Self> {
         let p = core::FieldParams {
             a,
             b,
@@ -31,6 +42,7 @@ impl FieldParams {
             e,
             sigma,
             beta,
+            seal_corners,
         };
         p.validate().py(py)?;
         Ok(Self(p))
@@ -71,12 +83,25 @@ impl FieldParams {
     fn beta(&self) -> f64 {
         self.0.beta
     }
+    /// Ours: a diagonal neighbour across a blocked corner is not connected (a robot may
+    /// not step there), so activity cannot leak through a diagonal pinhole.
+    #[getter]
+    fn seal_corners(&self) -> bool {
+        self.0.seal_corners
+    }
 
     fn __repr__(&self) -> String {
         let p = &self.0;
         format!(
-            "FieldParams(a={}, b={}, d={}, mu={}, e={}, sigma={}, beta={})",
-            p.a, p.b, p.d, p.mu, p.e, p.sigma, p.beta
+            "FieldParams(a={}, b={}, d={}, mu={}, e={}, sigma={}, beta={}, seal_corners={})",
+            p.a,
+            p.b,
+            p.d,
+            p.mu,
+            p.e,
+            p.sigma,
+            p.beta,
+            if p.seal_corners { "True" } else { "False" }
         )
     }
 }
@@ -251,6 +276,10 @@ pub fn field_params(py: Python<'_>, arg: Option<&Bound<'_, PyAny>>) -> PyResult<
         let key: String = k
             .extract()
             .map_err(|_| bad_value(py, "params", &k, "names must be strings"))?;
+        if key == "seal_corners" {
+            p.seal_corners = flag(py, &key, &v)?;
+            continue;
+        }
         let x = number(py, &key, &v)?;
         match key.as_str() {
             "A" | "a" => p.a = x,
@@ -265,7 +294,7 @@ pub fn field_params(py: Python<'_>, arg: Option<&Bound<'_, PyAny>>) -> PyResult<
                     py,
                     &key,
                     &v,
-                    "is not a field parameter (A, B, D, mu, E, sigma, beta)",
+                    "is not a field parameter (A, B, D, mu, E, sigma, beta, seal_corners)",
                 ))
             }
         }

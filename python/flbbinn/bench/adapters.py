@@ -208,17 +208,18 @@ class Chi(MatrixPlanner):
 
 
 class Binn(Planner):
-    """Plain BINN: the goal's field solved to its steady state (A = 10, beta = 0), then
-    a point robot climbs it by the command-neuron rule (12), no corner cutting (a stall
-    is a failure). Planning time includes the field solve (one per query)."""
+    """Plain BINN: the goal's field solved to its steady state (A = 10, beta = 0, with our
+    kernel rule: no connection across a blocked corner), then a point robot climbs it
+    by the command-neuron rule (12), no corner cutting (a stall is a failure). Planning
+    time includes the field solve (one per query)."""
 
     def __init__(self):
-        super().__init__("binn", "steady field of the goal, then climbing it (12); time includes the field solve", {"A": 10.0})
+        super().__init__("binn", "steady field of the goal, then climbing it (12); time includes the field solve", {"A": 10.0, "seal_corners": True})
 
     def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
         m = self.map
         m.check_ends(start, goal)
-        f = _core.Field(np.ascontiguousarray(m.blocked), {"A": self.params["A"]})
+        f = _core.Field(np.ascontiguousarray(m.blocked), {"A": self.params["A"], "seal_corners": self.params["seal_corners"]})
         f.set_targets([goal])
         f.solve_steady(1e-12, 100_000)
         cells, reached = f.climb(start)

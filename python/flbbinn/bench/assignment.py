@@ -17,6 +17,7 @@ import numpy as np
 
 from .. import _core
 from ..featuremap import largest_region
+from ..scenario import Parameters
 from .adapters import BenchMap
 
 
@@ -42,7 +43,7 @@ def run_instance(m: BenchMap, rng: np.random.Generator, robots: int = 3, targets
         [_core.Robot(p, speed_mps=1.0, radius_m=0.0) for p in pts[:robots]],
         pts[robots:],
         _core.SimConfig(
-            params=_core.FieldParams(a=10.0),
+            params=Parameters().to_core(),
             time=_core.TimeModel(control_period_s=0.5, steady=True, max_time_s=20.0 * (m.width + m.height)),
             stall_timeout_s=5.0,
         ),

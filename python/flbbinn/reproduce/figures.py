@@ -30,7 +30,7 @@ def parameter_figure(path: Path, out: Path) -> dict:
     info = {}
     blocked = planning_blocked(m, max(r.radius_m for r in sc.spec.robots))
     for ax, (a, mu) in zip(axes.flat, PARAMETER_SETS):
-        params = {**sc.spec.parameters.field_dict(), "A": a, "mu": mu}
+        params = {**sc.spec.field_dict(), "A": a, "mu": mu}
         f = _core.Field(blocked, params)
         f.set_targets([m.world_to_cell(*t) for t in sc.targets_m])
         rep = f.solve_steady(1e-12, 100_000)

@@ -1,6 +1,7 @@
 """The methods every table compares, run on one scenario.
 
-* ``binn``: plain BINN climbs the query target's field (the paper's baseline).
+* ``binn``: plain BINN climbs the query target's field (the paper's baseline, with
+  the paper's kernel: no ``seal_corners``).
 * ``paper``: FLBBINN by the paper's rules (Algorithms 2 and 3 as written, every
   addition of ours off), learned in a mission of its own. The paper establishes the
   feature matrix at R_rep = 1; below it the query robot uses BINN.
@@ -101,7 +102,7 @@ def run_methods(sc: Scenario) -> dict:
     speed = sc.spec.robots[0].speed_mps
     cells = sc.map.width * sc.map.height
     q = ours_doc["query"]
-    runs = {"binn": q["binn"], "ours": q["flbbinn"], "paper": sim.follow_query(paper_sc, paper_map, s, g)}
+    runs = {"binn": sim.drive(paper_sc, s, g), "ours": q["flbbinn"], "paper": sim.follow_query(paper_sc, paper_map, s, g)}
     paper_map.set_plan_incomplete(True)
     try:
         runs["paper_early"] = sim.follow_query(paper_sc, paper_map, s, g)

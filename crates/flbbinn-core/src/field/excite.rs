@@ -61,6 +61,8 @@ pub(crate) struct Excitation {
     /// E = em * 2^ee
     em: f64,
     ee: i32,
+    /// Diagonals across a blocked corner are not connected.
+    seal: bool,
 }
 
 impl Excitation {
@@ -82,14 +84,16 @@ impl Excitation {
             wd: f.params.mu * std::f64::consts::FRAC_1_SQRT_2,
             em,
             ee,
+            seal: f.params.seal_corners,
         }
     }
 
     /// The steady value of free or target neuron `k` from its neighbours' current values
     /// (mantissa 0 for no positive activity).
     #[inline(always)]
-    fn value(&self, v: &[(f64, i32)], k: usize, target: bool) -> (f64, i32) {
-        self.value_of(kernel::neighbours8(k, self.pw).map(|j| v[j]), target)
+    fn value(&self, v: &[(f64, i32)], input: &[i8], k: usize) -> (f64, i32) {
+        let nb = kernel::kernel_neighbours(self.seal, input, k, self.pw);
+        self.value_of(nb.map(|j| v[j]), input[k] == INPUT_TARGET)
     }
 
     /// The same from the eight neighbour values, orthogonal ones first.
@@ -195,7 +199,13 @@ impl Field {
         // per position: which neighbours come later in the order (and are free)
         let mut later: Vec<u8> = Vec::with_capacity(len);
         for (p, &k) in order.iter().enumerate() {
-            let nbs = kernel::neighbours8(k, pw).map(|nb| if rank[nb] == u32::MAX { none } else { rank[nb] });
+            let nbs = kernel::kernel_neighbours(x.seal, &self.input, k, pw).map(|nb| {
+                if rank[nb] == u32::MAX {
+                    none
+                } else {
+                    rank[nb]
+                }
+            });
             let bits = nbs.iter().enumerate().fold(0u8, |bits, (i, &q)| {
                 let k = order.get(q as usize).copied();
                 let is_later = q != none && q as usize > p && k.is_some_and(|k| self.input[k] == INPUT_FREE);
@@ -319,7 +329,7 @@ impl Field {
         let c = self.consts;
         let blocked: Vec<usize> = self.map_indices().filter(|&k| self.input[k] == INPUT_INHIBIT).collect();
         for k in blocked {
-            let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, INPUT_INHIBIT, f64::INFINITY);
+            let (zn, l) = kernel::update(&c, &self.z, &self.lz, &self.input, k, pw, f64::INFINITY);
             self.store(k, zn, l);
         }
         report
@@ -348,12 +358,12 @@ impl Field {
             }
             done[k] = true;
             order.push(k);
-            v[k] = x.value(v, k, self.input[k] == INPUT_TARGET);
+            v[k] = x.value(v, &self.input, k);
             for (nk, _) in self.around(k) {
                 if done[nk] || self.input[nk] == INPUT_INHIBIT {
                     continue;
                 }
-                let (tm, te) = x.value(v, nk, self.input[nk] == INPUT_TARGET);
+                let (tm, te) = x.value(v, &self.input, nk);
                 let kt = order_key(tm, te);
                 if tm > 0.0 && kt > key[nk] {
                     key[nk] = kt;

@@ -38,6 +38,8 @@ pub(crate) struct Consts {
     ln_b: f64,
     ln_a: f64,
     safety: bool,
+    /// Diagonals across a blocked corner are not connected ([`FieldParams::seal_corners`]).
+    pub(crate) seal: bool,
     /// The widest row pass this CPU runs, detected once.
     simd: Simd,
 }
@@ -89,6 +91,7 @@ impl Consts {
             ln_b: p.b.ln(),
             ln_a: p.a.ln(),
             safety: p.beta > 0.0,
+            seal: p.seal_corners,
             simd: detect_simd(),
         }
     }
@@ -108,6 +111,24 @@ pub(crate) fn neighbours8(k: usize, pw: usize) -> [usize; 8] {
         k - pw + 1,
         k - pw - 1,
     ]
+}
+
+/// The neighbours of `k` as the kernel reads them, in [`neighbours8`] order: with
+/// `seal`, a diagonal one across a blocked corner (either orthogonal cell between them
+/// inhibited) is replaced by padding index 0, which never holds activity.
+#[inline(always)]
+pub(crate) fn kernel_neighbours(seal: bool, input: &[i8], k: usize, pw: usize) -> [usize; 8] {
+    let mut nb = neighbours8(k, pw);
+    if seal {
+        let blocked = |i: usize| input[i] == INPUT_INHIBIT;
+        let (e, w, n, s) = (blocked(k + 1), blocked(k - 1), blocked(k + pw), blocked(k - pw));
+        for (slot, closed) in [(4, n || e), (5, n || w), (6, s || e), (7, s || w)] {
+            if closed {
+                nb[slot] = 0;
+            }
+        }
+    }
+    nb
 }
 
 /// Natural log of the positive part of the activity stored at `k`.
@@ -130,14 +151,24 @@ fn pos(v: f64) -> f64 {
     }
 }
 
-/// New state of neuron `k` (padded index, row stride `pw`) after a step of `dt`
-/// seconds (`f64::INFINITY` gives the steady-state value zeta*). Returns the new `z`
-/// and, when the new activity is below [`TINY`], its log positive part to store.
+/// New state of neuron `k` (padded index, row stride `pw`, inputs `inputs`) after a
+/// step of `dt` seconds (`f64::INFINITY` gives the steady-state value zeta*). Returns
+/// the new `z` and, when the new activity is below [`TINY`], its log positive part to
+/// store.
 #[inline(always)]
-pub(crate) fn update(c: &Consts, z: &[f64], lz: &[f64], k: usize, pw: usize, input: i8, dt: f64) -> (f64, Option<f64>) {
-    let (n, s) = (k + pw, k - pw);
-    let zo = [z[k + 1], z[k - 1], z[n], z[s]];
-    let zd = [z[n + 1], z[n - 1], z[s + 1], z[s - 1]];
+pub(crate) fn update(
+    c: &Consts,
+    z: &[f64],
+    lz: &[f64],
+    inputs: &[i8],
+    k: usize,
+    pw: usize,
+    dt: f64,
+) -> (f64, Option<f64>) {
+    let input = inputs[k];
+    let nb = kernel_neighbours(c.seal, inputs, k, pw);
+    let zo = [z[nb[0]], z[nb[1]], z[nb[2]], z[nb[3]]];
+    let zd = [z[nb[4]], z[nb[5]], z[nb[6]], z[nb[7]]];
     let mut se = c.wo * (pos(zo[0]) + pos(zo[1]) + pos(zo[2]) + pos(zo[3]))
         + c.wd * (pos(zd[0]) + pos(zd[1]) + pos(zd[2]) + pos(zd[3]));
     if input == INPUT_TARGET {
@@ -170,14 +201,14 @@ pub(crate) fn update(c: &Consts, z: &[f64], lz: &[f64], k: usize, pw: usize, inp
     }
     // Log path: no inhibition and an excitatory sum too small for plain f64.
     let terms = [
-        c.ln_wo + ln_pos(z, lz, k + 1),
-        c.ln_wo + ln_pos(z, lz, k - 1),
-        c.ln_wo + ln_pos(z, lz, n),
-        c.ln_wo + ln_pos(z, lz, s),
-        c.ln_wd + ln_pos(z, lz, n + 1),
-        c.ln_wd + ln_pos(z, lz, n - 1),
-        c.ln_wd + ln_pos(z, lz, s + 1),
-        c.ln_wd + ln_pos(z, lz, s - 1),
+        c.ln_wo + ln_pos(z, lz, nb[0]),
+        c.ln_wo + ln_pos(z, lz, nb[1]),
+        c.ln_wo + ln_pos(z, lz, nb[2]),
+        c.ln_wo + ln_pos(z, lz, nb[3]),
+        c.ln_wd + ln_pos(z, lz, nb[4]),
+        c.ln_wd + ln_pos(z, lz, nb[5]),
+        c.ln_wd + ln_pos(z, lz, nb[6]),
+        c.ln_wd + ln_pos(z, lz, nb[7]),
     ];
     let ls = log_sum_exp(&terms);
     // far below A the sum does not change A + se in f64: no exp and log needed
@@ -269,29 +300,60 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
 /// Marks a neuron the vectorised row pass leaves to the exact scalar [`update`].
 const SLOW: f64 = f64::NAN;
 
+/// The input rows around an output row: below, the row itself, above.
+type InputRows<'a> = (&'a [i8], &'a [i8], &'a [i8]);
+
 /// One row of a synchronous step, written branch-free so that it vectorises. Fused
 /// multiply-adds are correctly rounded, so results are the same bit for bit on machines
 /// with and without FMA hardware (only slower on the latter). `up`,
-/// `mid`, `dn` are the padded rows around the output row, `inp` its inputs, `out` the
+/// `mid`, `dn` are the padded rows around the output row, `inp` their inputs, `out` the
 /// padded output row. Neurons whose excitatory sum is too small for plain f64 get
-/// [`SLOW`] and are finished by the caller with [`update`].
+/// [`SLOW`] and are finished by the caller with [`update`]. With `SEAL` a diagonal
+/// neighbour across a blocked corner reads as 0, as [`kernel_neighbours`] has it.
 #[inline(always)]
-fn row_pass<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64], inp: &[i8], out: &mut [f64], dt: f64) {
+fn row_pass<const SAFETY: bool, const SEAL: bool>(
+    c: &Consts,
+    up: &[f64],
+    mid: &[f64],
+    dn: &[f64],
+    inp: InputRows<'_>,
+    out: &mut [f64],
+    dt: f64,
+) {
     let n = out.len() - 2;
     let (l, cc, r) = (&mid[..n], &mid[1..n + 1], &mid[2..n + 2]);
     let (ul, u, ur) = (&up[..n], &up[1..n + 1], &up[2..n + 2]);
     let (dl, d, dr) = (&dn[..n], &dn[1..n + 1], &dn[2..n + 2]);
-    let inp = &inp[1..n + 1];
+    let (iu, im, id) = inp;
+    let (iu, il, ir, id) = (&iu[1..n + 1], &im[..n], &im[2..n + 2], &id[1..n + 1]);
+    let inp = &im[1..n + 1];
     let out = &mut out[1..n + 1];
     for i in 0..n {
+        let (ul, ur, dl, dr) = if SEAL {
+            let open = |a: i8, b: i8, v: f64| {
+                if a != INPUT_INHIBIT && b != INPUT_INHIBIT {
+                    v
+                } else {
+                    0.0
+                }
+            };
+            (
+                open(iu[i], il[i], ul[i]),
+                open(iu[i], ir[i], ur[i]),
+                open(id[i], il[i], dl[i]),
+                open(id[i], ir[i], dr[i]),
+            )
+        } else {
+            (ul[i], ur[i], dl[i], dr[i])
+        };
         let po = l[i].max(0.0) + r[i].max(0.0) + u[i].max(0.0) + d[i].max(0.0);
-        let pd = ul[i].max(0.0) + ur[i].max(0.0) + dl[i].max(0.0) + dr[i].max(0.0);
+        let pd = ul.max(0.0) + ur.max(0.0) + dl.max(0.0) + dr.max(0.0);
         let code = inp[i];
         let se = c.wo.mul_add(po, c.wd * pd) + if code == INPUT_TARGET { c.e } else { 0.0 };
         let mut si = if code == INPUT_INHIBIT { c.e } else { 0.0 };
         if SAFETY {
             let g = |v: f64| (c.sigma - v).max(0.0);
-            si += c.vo * (g(l[i]) + g(r[i]) + g(u[i]) + g(d[i])) + c.vd * (g(ul[i]) + g(ur[i]) + g(dl[i]) + g(dr[i]));
+            si += c.vo * (g(l[i]) + g(r[i]) + g(u[i]) + g(d[i])) + c.vd * (g(ul) + g(ur) + g(dl) + g(dr));
         }
         let rate = c.a + se + si;
         let zs = c.b.mul_add(se, -c.d * si) / rate;
@@ -302,42 +364,50 @@ fn row_pass<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64],
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,fma")]
-unsafe fn row_pass_avx512<const SAFETY: bool>(
+unsafe fn row_pass_avx512<const SAFETY: bool, const SEAL: bool>(
     c: &Consts,
     up: &[f64],
     mid: &[f64],
     dn: &[f64],
-    inp: &[i8],
+    inp: InputRows<'_>,
     out: &mut [f64],
     dt: f64,
 ) {
-    row_pass::<SAFETY>(c, up, mid, dn, inp, out, dt)
+    row_pass::<SAFETY, SEAL>(c, up, mid, dn, inp, out, dt)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn row_pass_avx2<const SAFETY: bool>(
+unsafe fn row_pass_avx2<const SAFETY: bool, const SEAL: bool>(
     c: &Consts,
     up: &[f64],
     mid: &[f64],
     dn: &[f64],
-    inp: &[i8],
+    inp: InputRows<'_>,
     out: &mut [f64],
     dt: f64,
 ) {
-    row_pass::<SAFETY>(c, up, mid, dn, inp, out, dt)
+    row_pass::<SAFETY, SEAL>(c, up, mid, dn, inp, out, dt)
 }
 
 /// The row pass for this CPU.
-fn pass<const SAFETY: bool>(c: &Consts, up: &[f64], mid: &[f64], dn: &[f64], inp: &[i8], out: &mut [f64], dt: f64) {
+fn pass<const SAFETY: bool, const SEAL: bool>(
+    c: &Consts,
+    up: &[f64],
+    mid: &[f64],
+    dn: &[f64],
+    inp: InputRows<'_>,
+    out: &mut [f64],
+    dt: f64,
+) {
     match c.simd {
         // SAFETY: `detect_simd` found these features on this CPU.
         #[cfg(target_arch = "x86_64")]
-        Simd::Avx512 => unsafe { row_pass_avx512::<SAFETY>(c, up, mid, dn, inp, out, dt) },
+        Simd::Avx512 => unsafe { row_pass_avx512::<SAFETY, SEAL>(c, up, mid, dn, inp, out, dt) },
         // SAFETY: as above, AVX2 and FMA.
         #[cfg(target_arch = "x86_64")]
-        Simd::Avx2 => unsafe { row_pass_avx2::<SAFETY>(c, up, mid, dn, inp, out, dt) },
-        _ => row_pass::<SAFETY>(c, up, mid, dn, inp, out, dt),
+        Simd::Avx2 => unsafe { row_pass_avx2::<SAFETY, SEAL>(c, up, mid, dn, inp, out, dt) },
+        _ => row_pass::<SAFETY, SEAL>(c, up, mid, dn, inp, out, dt),
     }
 }
 
@@ -357,11 +427,16 @@ pub(crate) fn step_row(
 ) {
     let base = row * pw;
     let (up, mid, dn) = (&z[base - pw..base], &z[base..base + pw], &z[base + pw..base + 2 * pw]);
-    let inp = &input[base..base + pw];
-    if c.safety {
-        pass::<true>(c, up, mid, dn, inp, out, dt)
-    } else {
-        pass::<false>(c, up, mid, dn, inp, out, dt)
+    let inp = (
+        &input[base - pw..base],
+        &input[base..base + pw],
+        &input[base + pw..base + 2 * pw],
+    );
+    match (c.safety, c.seal) {
+        (true, true) => pass::<true, true>(c, up, mid, dn, inp, out, dt),
+        (true, false) => pass::<true, false>(c, up, mid, dn, inp, out, dt),
+        (false, true) => pass::<false, true>(c, up, mid, dn, inp, out, dt),
+        (false, false) => pass::<false, false>(c, up, mid, dn, inp, out, dt),
     }
     // A vectorised look first: most rows need no second pass at all. `!(v >= TINY)`
     // is one unordered compare that is true both for SLOW (NaN) and below TINY.
@@ -373,7 +448,7 @@ pub(crate) fn step_row(
     for i in 1..pw - 1 {
         let v = out[i];
         if v.is_nan() {
-            let (zn, l) = update(c, z, lz, base + i, pw, input[base + i], dt);
+            let (zn, l) = update(c, z, lz, input, base + i, pw, dt);
             out[i] = zn;
             if let Some(l) = l {
                 lout[i] = l;

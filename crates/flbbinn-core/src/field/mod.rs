@@ -357,7 +357,7 @@ impl Field {
             for (p, &k) in order.iter().enumerate() {
                 let p = p as u32;
                 let pre_k = if predict && stamp[k] == sweep { pre[k] } else { 0.0 };
-                let nbs = kernel::neighbours8(k, pw);
+                let nbs = kernel::kernel_neighbours(c.seal, &self.input, k, pw);
                 let input = &self.input;
                 let later: [bool; 8] = nbs.map(|nb| rank[nb] > p && rank[nb] != u32::MAX && input[nb] == INPUT_FREE);
                 if pre_k != 0.0 {
@@ -380,7 +380,7 @@ impl Field {
                 } else {
                     f64::NAN
                 };
-                let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
+                let (zn, l) = kernel::update(&c, &self.z, &self.lz, &self.input, k, pw, f64::INFINITY);
                 let d = difference(z_old, l_old - pre_k, zn, l, relative);
                 change = change.max(d);
                 if !predict {
@@ -448,7 +448,7 @@ impl Field {
                 for i in lo.0..=x1 {
                     let k = (j + 1) * pw + i + 1;
                     let l_old = kernel::ln_pos(&self.z, &self.lz, k);
-                    let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
+                    let (zn, l) = kernel::update(&c, &self.z, &self.lz, &self.input, k, pw, f64::INFINITY);
                     change = change.max(difference(self.z[k], l_old, zn, l, relative));
                     self.store(k, zn, l);
                 }
@@ -523,7 +523,7 @@ impl Field {
             }
             done[k] = true;
             order.push(k);
-            let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
+            let (zn, l) = kernel::update(&c, &self.z, &self.lz, &self.input, k, pw, f64::INFINITY);
             self.store(k, zn, l);
             if self.input[k] == INPUT_INHIBIT {
                 continue;
@@ -540,7 +540,7 @@ impl Field {
                     }
                     continue;
                 }
-                let (zt, lt) = kernel::update(&c, &self.z, &self.lz, nk, pw, self.input[nk], f64::INFINITY);
+                let (zt, lt) = kernel::update(&c, &self.z, &self.lz, &self.input, nk, pw, f64::INFINITY);
                 let kt = ln_of(zt, lt);
                 if kt > key[nk] {
                     key[nk] = kt;
@@ -550,7 +550,7 @@ impl Field {
         }
         let touched: Vec<usize> = self.map_indices().filter(|&k| !done[k] && key[k] == f64::MIN).collect();
         for k in touched {
-            let (zn, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
+            let (zn, l) = kernel::update(&c, &self.z, &self.lz, &self.input, k, pw, f64::INFINITY);
             self.store(k, zn, l);
             done[k] = true;
             order.push(k);
@@ -675,7 +675,7 @@ impl Field {
         for j in 1..=self.height {
             for i in 1..=self.width {
                 let k = j * pw + i;
-                let (zs, l) = kernel::update(&c, &self.z, &self.lz, k, pw, self.input[k], f64::INFINITY);
+                let (zs, l) = kernel::update(&c, &self.z, &self.lz, &self.input, k, pw, f64::INFINITY);
                 let d = difference(
                     self.z[k],
                     kernel::ln_pos(&self.z, &self.lz, k),

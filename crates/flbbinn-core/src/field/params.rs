@@ -22,6 +22,12 @@ pub struct FieldParams {
     pub sigma: f64,
     /// Inhibitory-to-excitatory weight ratio beta in [0, 1].
     pub beta: f64,
+    /// Ours, off in the paper: a diagonal neighbour across a blocked corner (either
+    /// orthogonal cell between the two an obstacle) is not connected, as a robot may
+    /// not step there. With it the field's connections are the robot's moves, so
+    /// activity cannot leak through a diagonal pinhole into a place the robot cannot
+    /// reach that way (a true local maximum of the climb).
+    pub seal_corners: bool,
 }
 
 impl Default for FieldParams {
@@ -34,6 +40,7 @@ impl Default for FieldParams {
             e: 70.0,
             sigma: -0.5,
             beta: 0.0,
+            seal_corners: false,
         }
     }
 }
