@@ -423,3 +423,92 @@ fn nothing_appears_on_a_robot_and_no_door_closes_on_one() {
         );
     }
 }
+
+/// A robot with nothing to do stands in a moving disc's way: it gets out of it (the
+/// predicted cover of the lookahead), the run says so, and nothing is hit.
+#[test]
+fn an_idle_robot_gets_out_of_a_moving_discs_way() {
+    let g = walled(40, 20);
+    let disc = MovingDisc {
+        from_m: (2.5, 10.5),
+        to_m: (30.5, 10.5),
+        speed_mps: 0.5,
+        lambda_m2: 2.25,
+        start_s: 0.0,
+    };
+    let d = Dynamics {
+        discs: vec![disc],
+        lookahead_s: 1.0,
+        ..Dynamics::default()
+    };
+    // robot 1 is next to the only target but slow: robot 0 stays idle the whole time
+    let mut slow = robot(37.5, 14.5);
+    slow.speed_mps = 0.05;
+    let robots = [robot(10.5, 10.5), slow];
+    let targets = [(37.5, 17.5)];
+    let out = run(
+        &Problem::new(&g, &robots, &targets, &config(10.0, 120.0)).with_dynamics(&d),
+        None,
+        |_| true,
+    )
+    .unwrap()
+    .0;
+    assert_eq!(out.targets[0].rescued_by, Some(1), "{:?}", out.events);
+    assert!(out.collisions.is_empty(), "{:?}", out.collisions);
+    assert!(out
+        .events
+        .iter()
+        .any(|e| e.robot == Some(0) && matches!(e.kind, EventKind::Evade { .. })));
+    // it moved, and only as far as it had to
+    let r0 = &out.robots[0];
+    assert!(
+        r0.path_length_m > 1.0 && r0.path_length_m < 10.0,
+        "{}",
+        r0.path_length_m
+    );
+}
+
+/// Boxed in where a disc is coming, a robot cannot get out: the run says so.
+#[test]
+fn a_robot_with_no_way_out_of_a_discs_way_is_reported_trapped() {
+    // a dead-end corridor one cell wide, the disc coming down it
+    let mut g = walled(12, 7);
+    for i in 1..11 {
+        for j in [2, 4] {
+            g.set_blocked((i, j), true);
+        }
+    }
+    for j in 1..6 {
+        g.set_blocked((1, j), true);
+    }
+    let disc = MovingDisc {
+        from_m: (10.5, 3.5),
+        to_m: (3.5, 3.5),
+        speed_mps: 0.5,
+        lambda_m2: 0.2,
+        start_s: 0.0,
+    };
+    let d = Dynamics {
+        discs: vec![disc],
+        lookahead_s: 1.0,
+        ..Dynamics::default()
+    };
+    let mut slow = robot(9.5, 5.5);
+    slow.speed_mps = 0.05;
+    let robots = [robot(2.5, 3.5), slow];
+    let targets = [(10.5, 5.5)];
+    let out = run(
+        &Problem::new(&g, &robots, &targets, &config(10.0, 40.0)).with_dynamics(&d),
+        None,
+        |_| true,
+    )
+    .unwrap()
+    .0;
+    assert!(
+        out.events
+            .iter()
+            .any(|e| e.robot == Some(0) && matches!(e.kind, EventKind::Trapped { .. })),
+        "{:?}",
+        out.events
+    );
+}

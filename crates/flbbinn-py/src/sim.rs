@@ -535,7 +535,8 @@ fn outcome_dict<'py>(
     Ok(d)
 }
 
-/// The typed fields of an event beside its words: `cell` of a stall; `other` and
+/// The typed fields of an event beside its words: `cell` of a stall, an evasion or a
+/// robot trapped; `other` and
 /// `distance_m` of a collision; `segments`, `neurons` and `length_m` of a plan; `cause`
 /// of a fallback (the plan failure's name, or "kept_failing"); and, of a world change,
 /// `change` ("sudden", "door" or "disc") with `index` and `open` (a door), `moving` and
@@ -544,7 +545,7 @@ fn event_fields(d: &Bound<'_, PyDict>, kind: &core::sim::EventKind) -> PyResult<
     use core::sim::{EventKind as K, FallbackCause, WorldChange as W};
     match kind {
         K::Assigned | K::Pursue | K::Rescued | K::Failure => {}
-        K::Stall { cell } => d.set_item("cell", *cell)?,
+        K::Stall { cell } | K::Evade { cell } | K::Trapped { cell } => d.set_item("cell", *cell)?,
         K::Collision { other, distance_m } => {
             d.set_item("other", *other)?;
             d.set_item("distance_m", *distance_m)?;

@@ -27,6 +27,10 @@ pub(super) struct RobotState {
     pub(super) route_for: Option<usize>,
     pub(super) binn: bool,
     pub(super) heading: Option<f64>,
+    /// In the predicted cover of a changing obstacle: getting out of its way, or
+    /// trapped there (each reported once a spell).
+    pub(super) evading: bool,
+    pub(super) trapped: bool,
     pub(super) out: RobotOutcome,
 }
 
@@ -42,6 +46,8 @@ impl RobotState {
             route_for: None,
             binn: false,
             heading: None,
+            evading: false,
+            trapped: false,
             out: RobotOutcome {
                 trajectory: vec![(0.0, r.start_m.0, r.start_m.1)],
                 rescued: Vec::new(),
@@ -67,6 +73,9 @@ pub(super) struct Mission<'r, 'f, 'a> {
     pub(super) plan_src: Grid,
     /// `plan_src` inflated by the largest robot radius: fields and moves use it.
     pub(super) plan: Grid,
+    /// The static obstacles inflated the same way (in a changing world only): where a
+    /// robot may go when it gets out of a moving obstacle's way.
+    pub(super) static_plan: Option<Grid>,
     pub(super) max_r: f64,
     /// Which sudden obstacles have appeared and which doors are open.
     pub(super) state: WorldState,
@@ -122,6 +131,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         dynamics.validate(grid)?;
         // One consistent inflation for the robot footprint: the field and the moves use it.
         let mut plan = grid.inflated(max_r);
+        let static_plan = (!dynamics.is_empty()).then(|| plan.clone());
         if let Some(l) = &features {
             if (l.set.width(), l.set.height()) != (plan.width(), plan.height())
                 || (l.landscape.width(), l.landscape.height()) != (plan.width(), plan.height())
@@ -153,7 +163,13 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let mut cover = Cover::default();
         let (_, pc) = dynamic_cover(grid, dynamics, 0.0, &state, &mut cover, &mut world, &mut plan_src);
         plan_src.reinflate(max_r, &mut plan, &pc);
-        let distance_m = distance_matrix(grid, &plan, dynamics, max_r, &start_cells, &target_cells)?;
+        let distance_m = distance_matrix(
+            &plan,
+            static_plan.as_ref(),
+            grid.resolution_m(),
+            &start_cells,
+            &target_cells,
+        )?;
         let (optimal_assignment, optimal_cost_m) = assign::optimal(&distance_m);
 
         let clock = Instant::now();
@@ -180,6 +196,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             world,
             plan_src,
             plan,
+            static_plan,
             max_r,
             pending: vec![false; dynamics.sudden.len()],
             state,
@@ -485,20 +502,17 @@ pub(super) fn solve_all_steady<'a>(fields: impl Iterator<Item = &'a mut Field>, 
 /// target off then, in the static map (a closed door may open later). A target no robot
 /// can reach either way is an error.
 fn distance_matrix(
-    grid: &Grid,
     plan: &Grid,
-    dynamics: &Dynamics,
-    max_r: f64,
+    static_plan: Option<&Grid>,
+    res: f64,
     start_cells: &[Cell],
     target_cells: &[Cell],
 ) -> Result<Vec<Vec<f64>>> {
-    let res = grid.resolution_m();
-    let static_plan = (!dynamics.is_empty()).then(|| grid.inflated(max_r));
     let mut distance_m = Vec::with_capacity(target_cells.len());
     for (c, &tc) in target_cells.iter().enumerate() {
         let d = dijkstra::distances(plan, &[tc]);
         let mut row: Vec<f64> = start_cells.iter().map(|&s| d[plan.index(s)] * res).collect();
-        if let Some(sp) = static_plan.as_ref().filter(|_| row.iter().any(|v| !v.is_finite())) {
+        if let Some(sp) = static_plan.filter(|_| row.iter().any(|v| !v.is_finite())) {
             let d = dijkstra::distances(sp, &[tc]);
             for (v, &s) in row.iter_mut().zip(start_cells) {
                 if !v.is_finite() {

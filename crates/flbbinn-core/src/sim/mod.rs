@@ -25,6 +25,7 @@ pub mod assignment;
 pub mod collision;
 pub mod config;
 pub mod dynamic;
+mod evade;
 pub mod features;
 mod mission;
 pub mod motion;

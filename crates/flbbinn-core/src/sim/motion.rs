@@ -27,6 +27,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let failed = self.states[i].out.failed_at_s.is_some();
         let planning = self.features.as_deref().is_some_and(|f| f.plan);
         let mut replans = 0;
+        self.get_out_of_the_way(i);
         loop {
             if failed {
                 break;
@@ -206,7 +207,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
 
     /// Whether robot `i` may move straight from `from` to `to` without closing in on
     /// another robot's footprint (with the margin).
-    fn clear_of_robots(&self, i: usize, from: P2, to: P2) -> bool {
+    pub(super) fn clear_of_robots(&self, i: usize, from: P2, to: P2) -> bool {
         let r = self.robots[i].radius_m + self.config.robot_margin_m;
         self.others(i)
             .iter()

@@ -21,6 +21,16 @@ pub enum EventKind {
     },
     /// A robot broke down; its targets are assigned again.
     Failure,
+    /// A robot in `cell` stood where a changing obstacle is about to be (its predicted
+    /// cover) and set out of its way.
+    Evade {
+        cell: Cell,
+    },
+    /// A robot in `cell` stood in a changing obstacle's predicted cover with no way out
+    /// near it (boxed in by obstacles or robots).
+    Trapped {
+        cell: Cell,
+    },
     /// The checker found a robot closer than its radius to an obstacle (`other` = None)
     /// or than both radii to another robot.
     Collision {
@@ -75,6 +85,8 @@ impl EventKind {
             EventKind::Rescued => "rescued",
             EventKind::Stall { .. } => "stall",
             EventKind::Failure => "failure",
+            EventKind::Evade { .. } => "evade",
+            EventKind::Trapped { .. } => "trapped",
             EventKind::Collision { .. } => "collision",
             EventKind::Plan { .. } => "plan",
             EventKind::Fallback { .. } => "fallback",
@@ -100,6 +112,14 @@ impl Event {
             EventKind::Assigned | EventKind::Pursue | EventKind::Rescued => String::new(),
             EventKind::Stall { cell } => format!("no allowed move from cell ({}, {})", cell.0, cell.1),
             EventKind::Failure => "robot broke down; its targets are reassigned".into(),
+            EventKind::Evade { cell } => format!(
+                "a changing obstacle is about to cover cell ({}, {}): getting out of its way",
+                cell.0, cell.1
+            ),
+            EventKind::Trapped { cell } => format!(
+                "a changing obstacle is about to cover cell ({}, {}) and no way out is near",
+                cell.0, cell.1
+            ),
             EventKind::Collision {
                 other: None,
                 distance_m,
