@@ -102,6 +102,45 @@ def test_output_places_are_checked_before_any_work(tmp_path):
     assert time.perf_counter() - t < 30
 
 
+def test_a_killed_runs_scratch_folder_is_swept_by_the_next_write(tmp_path):
+    import os
+
+    from flbbinn._io import SCRATCH_PREFIX, scratch_dir
+
+    dead = tmp_path / f"{SCRATCH_PREFIX}999999999-abc"  # no such process
+    dead.mkdir()
+    (dead / "results.json").write_text("{")
+    live = tmp_path / f"{SCRATCH_PREFIX}{os.getppid()}-abc"  # a process that is running
+    live.mkdir()
+    with scratch_dir(tmp_path) as tmp:
+        assert tmp.name.startswith(f"{SCRATCH_PREFIX}{os.getpid()}-")
+    assert not dead.exists() and live.exists() and not tmp.exists()
+
+
+def test_bench_reads_and_writes_only_its_own_databases(tmp_path):
+    import sqlite3
+
+    other = tmp_path / "other.sqlite"
+    con = sqlite3.connect(other)
+    con.execute("CREATE TABLE t (x)")
+    con.commit()
+    con.close()
+    before = other.read_bytes()
+    junk = tmp_path / "junk.sqlite"
+    junk.write_text("not sqlite at all")
+    for args in (
+        ("bench", "report", other, "--out", tmp_path / "r"),
+        ("bench", "report", junk, "--out", tmp_path / "r"),
+        ("bench", "export", other, "--csv", tmp_path / "c"),
+    ):
+        r = cli(*args)
+        assert r.returncode == 2 and "not a flbbinn bench results database" in " ".join(r.stderr.split()), r.stderr
+    r = cli("bench", "--quick", "--db", other, "--planner", "astar8")
+    assert r.returncode == 2 and "not a flbbinn bench results database" in " ".join(r.stderr.split()), r.stderr
+    assert other.read_bytes() == before
+    assert not (tmp_path / "r").exists() and not (tmp_path / "c").exists()
+
+
 def test_names_from_files_stay_inside_their_folder():
     from flbbinn._io import safe_name
 

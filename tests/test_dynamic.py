@@ -44,6 +44,9 @@ def write(tmp_path, text):
         ("{sudden_obstacles: [{shapes: [{rect: [[50, 5], [60, 6]]}], at_s: 1}]}", r"sudden_obstacles\[0\]\.shapes\[0\]\.rect: .* lies outside the 30x20 map"),
         ("{doors: [{shapes: [{cells: [[5, 5]]}], toggles_s: [5, 3]}]}", r"doors\[0\]\.toggles_s: \[5\.0, 3\.0\] must be increasing"),
         ("{doors: [{shapes: [], open: false}]}", r"doors\[0\]\.shapes: .*at least 1"),
+        ("{doors: [{shapes: [{cells: [[5, 5]]}]}]}", r"doors\[0\]: .*the door never closes"),
+        ("{sudden_obstacles: [{shapes: [{cells: [[5, 5]]}], trigger_line: [[3, 3], [3, 3]]}]}", r"sudden_obstacles\[0\]: .*trigger_line .* has no length"),
+        ("{sudden_obstacles: [{shapes: [{cells: [[5, 5]]}], trigger_region: [[3, 3], [9, 3]]}]}", r"sudden_obstacles\[0\]: .*trigger_region .* has no area"),
     ],
 )
 def test_bad_dynamic_obstacles_are_named_with_their_place(tmp_path, dynamic, message):

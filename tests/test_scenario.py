@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from conftest import SCENARIOS
@@ -189,3 +190,34 @@ def test_a_collision_at_t0_is_refused_at_its_place(tmp_path, extra, needle):
 def test_e_zero_is_refused_at_its_place(tmp_path):
     with pytest.raises(ScenarioError, match=r"parameters\.E"):
         load_scenario(write(tmp_path, BASE + "parameters: {E: 0}\n"))
+
+
+@pytest.mark.parametrize(
+    ("query", "needle"),
+    [
+        ("query_start: [1, 1], query_target: [15, 15]", r"features\.query_target: .* inside an obstacle"),
+        ("query_start: [15, 12], query_target: [60, 60]", r"features\.query_start: .* inside an obstacle"),
+        # the north-east corner walled off: reachable by nobody
+        ("query_start: [1, 1], query_target: [68, 68]", r"features\.query_target: .* unreachable from query_start"),
+    ],
+)
+def test_the_query_is_checked_when_the_scenario_loads(tmp_path, query, needle):
+    walls = "  - rect: [[65, 65], [70, 66]]\n  - rect: [[65, 65], [66, 70]]\n"
+    text = BASE.replace("obstacles:\n", "obstacles:\n" + walls) + f"features: {{{query}}}\n"
+    with pytest.raises(ScenarioError, match=needle):
+        load_scenario(write(tmp_path, text))
+
+
+def test_a_polygon_covers_the_cells_whose_centre_it_holds(tmp_path):
+    from flbbinn.scenario import _points_in_polygon
+
+    tri = [[10.2, 5.5], [40.7, 12.1], [22.4, 50.3]]
+    sc = load_scenario(write(tmp_path, BASE.replace("obstacles:\n", f"obstacles:\n  - polygon: {tri}\n")))
+    # the whole map tested by the even-odd rule (in cell1 coordinates the point (i, j) is
+    # the centre of cell (i - 1, j - 1): grid coordinates are 0.5 less)
+    jj, ii = np.mgrid[0:70, 0:70]
+    want = _points_in_polygon(ii + 0.5, jj + 0.5, np.array(tri) - 0.5)
+    rect = np.zeros_like(want)
+    rect[9:20, 9:20] = True  # the file's rect [[10, 10], [20, 20]]
+    assert want.sum() > 300
+    assert np.array_equal(sc.map.blocked, want | rect)

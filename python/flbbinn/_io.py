@@ -3,9 +3,11 @@ error lines), and writes that land whole or not at all."""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import shutil
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
@@ -33,6 +35,38 @@ def atomic_write(path: str | os.PathLike, writer: Callable[[IO[bytes]], object])
             os.unlink(tmp)
         raise
     return path
+
+
+#: prefix of the scratch folders outputs are written in before they move in
+SCRATCH_PREFIX = ".flbbinn-"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+@contextlib.contextmanager
+def scratch_dir(out_dir: Path) -> Iterator[Path]:
+    """A hidden scratch folder inside `out_dir` (created when missing), removed at the
+    end whatever happens; outputs are written there and then moved in, so nothing
+    half-written lands. Its name holds this process's id: scratch folders that a killed
+    run left (their process gone) are swept away first."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for old in out_dir.glob(f"{SCRATCH_PREFIX}*"):
+        pid = old.name[len(SCRATCH_PREFIX) :].split("-", 1)[0]
+        if old.is_dir() and not old.is_symlink() and pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(old, ignore_errors=True)
+    tmp = Path(tempfile.mkdtemp(dir=out_dir, prefix=f"{SCRATCH_PREFIX}{os.getpid()}-"))
+    try:
+        yield tmp
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _writable_dir(d: Path, what: str) -> None:

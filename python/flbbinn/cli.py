@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
+import signal
 import sys
-import tempfile
 from enum import Enum
 from pathlib import Path
 
@@ -19,7 +18,7 @@ from rich.table import Table
 from . import _core, featuremap, plots, sim
 from . import reproduce as rep
 from . import results as res
-from ._io import check_output_dir, check_output_file
+from ._io import check_output_dir, check_output_file, scratch_dir
 from .bench import db as bdb
 from .bench import report as brep
 from .bench import run as brun
@@ -127,9 +126,7 @@ def run(
             raise typer.Exit(130) from None
         bar.update(task, completed=sc.spec.time.max_time_s)
     # everything goes to a scratch folder first, then moves in: no half-written output
-    out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=out_dir, prefix=".flbbinn-"))
-    try:
+    with scratch_dir(out_dir) as tmp:
         res.write(tmp / "results.json", doc)
         if figures:
             plots.trajectories(sc, doc, tmp / "trajectories.png")
@@ -144,8 +141,6 @@ def run(
                 plots.animate(sc, doc, tmp / "run.gif", frames=frames, progress=lambda k, n: bar.update(task, completed=k))
         for f in tmp.iterdir():
             f.replace(out_dir / f.name)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     _summary(doc)
     out.print(f"wrote {out_dir / 'results.json'}" + (" and figures" if figures else "") + (" and run.gif" if animate else ""), highlight=False)
     raise typer.Exit(0 if doc["totals"]["success"] else 1)
@@ -283,6 +278,59 @@ def reproduce(
         out.print(f"not reproduced: {f}", highlight=False)
 
 
+@app.command()
+def soak(
+    n: int = typer.Argument(50, min=1, help="How many random scenarios."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the first scenario (case k has seed S + k)."),
+    out_dir: Path = typer.Option(None, "--out", "-o", help="Directory for soak.json and the failed cases' scenario files."),
+) -> None:
+    """Run N seeded random scenarios (maps, robots, targets, moving and sudden obstacles,
+    doors, breakdowns, learning and queries, the default parameters) and check each: it
+    loads and runs, no collision, every target rescued or a typed reason why not, no
+    hang. Exit 0 when every case passed, 1 when one failed (its scenario is written to
+    DIR/failed/), 2 on bad input."""
+    from . import soak as soak_mod
+
+    if out_dir is not None:
+        try:
+            check_output_dir(out_dir)
+        except FlbbinnError as e:
+            _fail(e)
+    with Progress(
+        TextColumn("soak"), BarColumn(), TextColumn("{task.completed}/{task.total}  {task.fields[info]}"), TimeElapsedColumn(), console=console
+    ) as bar:
+        task = bar.add_task("soak", total=n, info="")
+        failed = 0
+
+        def progress(k: int, case) -> None:
+            nonlocal failed
+            failed += not case.passed
+            bar.update(task, completed=k, info=f"{failed} failed")
+
+        results = soak_mod.run(n, seed, progress)
+    summary = soak_mod.summary([c for c, _ in results])
+    t = Table(title=f"soak: {n} scenarios from seed {seed}")
+    for col in ("passed", "succeeded", "collisions", "rescued", "not rescued (why)", "wall s (max)"):
+        t.add_column(col, justify="right")
+    why = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in sorted(summary["unrescued"].items())) or "-"
+    t.add_row(
+        f"{summary['passed']}/{n}",
+        f"{summary['succeeded']}/{n}",
+        str(summary["collisions"]),
+        f"{summary['rescued']}/{summary['targets']}",
+        why,
+        f"{summary['wall_s']['total']:.0f} ({summary['wall_s']['max']:.1f})",
+    )
+    out.print(t)
+    for c, _ in results:
+        if not c.passed:
+            out.print(f"case {c.index} (seed {c.seed}): {'; '.join(c.problems)}", highlight=False)
+    if out_dir is not None:
+        out.print(f"wrote {soak_mod.write(out_dir, seed, results)}", highlight=False)
+    if summary["passed"] < n:
+        raise typer.Exit(1)
+
+
 bench_app = typer.Typer(help="FLBBINN against the planners people use, on the benchmark maps.", invoke_without_command=True, no_args_is_help=False)
 app.add_typer(bench_app, name="bench")
 
@@ -304,6 +352,9 @@ def bench(
         return
     try:
         check_output_file(db, "--db")
+        if db.exists():
+            # one of ours, or refused before any work (no other SQLite file gains tables)
+            bdb.connect(db).close()
     except FlbbinnError as e:
         _fail(e)
     with Progress(
@@ -561,10 +612,19 @@ def _summary(doc: dict) -> None:
         f"{a['hungarian_capped_cost_m']:.1f} m",
         highlight=False,
     )
+    if tot["end_reason"] != "all_rescued":
+        left = ", ".join(f"target {g['index']}: {g['unrescued'].replace('_', ' ')}" for g in doc["targets"] if g.get("unrescued"))
+        out.print(f"the run ended: {tot['end_reason'].replace('_', ' ')}; not rescued: {left}", highlight=False)
+
+
+def _terminated(signum, frame) -> None:
+    """SIGTERM ends a command as Ctrl-C does, its scratch folders removed on the way out."""
+    raise SystemExit(128 + signum)
 
 
 def main() -> None:
     """The `flbbinn` command line."""
+    signal.signal(signal.SIGTERM, _terminated)
     try:
         app()
     except FlbbinnError as e:  # pragma: no cover - commands handle their own

@@ -6,7 +6,10 @@ Layout (all lengths in metres, times in seconds, positions in world metres):
 ``time_model`` (how field updates were budgeted), ``robots[]`` (``trajectory`` as
 [t, x, y] per control period, ``rescued`` [{target, time_s}], ``path_length_m``,
 ``mission_time_s``, ``idle_time_s``, ``stalls``, ``failed_at_s``), ``targets[]`` (``position_m``,
-``rescued_by``, ``time_s``, ``first_assigned_to``), ``totals`` (``success``,
+``rescued_by``, ``time_s``, ``first_assigned_to``, ``unrescued``: why it was not
+rescued, one of ``no_robot_left``, ``unreachable``, ``given_up``, ``time_limit``, or
+null), ``totals`` (``success``, ``end_reason``: ``all_rescued``, ``time_limit``,
+``no_robot_left`` or ``none_can_act``, the run stopping as soon as no robot can act;
 ``collisions``, ``min_clearance_m``, ``neurons``, ``fields``, ``neuron_updates``,
 ``compute_time_s``, ``wall_time_s``, ``mission_time_s``, ``path_length_m``),
 ``assignment`` (``activity`` and ``hungarian_capped`` robot per target, their costs
@@ -23,7 +26,9 @@ query, ``query`` (``flbbinn`` and ``binn``, each with ``neurons``, ``path_length
 Version 2 (flbbinn 0.1, issue 19): ``assignment.optimal`` and ``optimal_cost_m`` became
 ``hungarian_capped`` and ``hungarian_capped_cost_m`` (with ``cap_per_robot``): a minimum
 under a cap of ceil(targets / robots) targets a robot, which the activity assignment
-does not have, so it is no lower bound; ``nearest_robot_cost_m`` is one.
+does not have, so it is no lower bound; ``nearest_robot_cost_m`` is one. Later in
+version 2 (additions a reader of v2 may miss, nothing renamed): ``totals.end_reason``,
+``targets[].unrescued``, and the event kinds ``evade`` and ``trapped`` (with ``cell``).
 """
 
 from __future__ import annotations
@@ -104,6 +109,7 @@ def build(scenario: Scenario, out: dict, features: dict | None = None, query: di
         "compute_time_s": out["compute_time_s"],
         "wall_time_s": out["wall_time_s"],
         "end_time_s": out["end_time_s"],
+        "end_reason": out["end_reason"],
         "mission_time_s": max(rescued_times) if rescued_times else None,
         "path_length_m": sum(r["path_length_m"] for r in out["robots"]),
     }

@@ -331,12 +331,19 @@ class SuddenObstacle(_Strict):
         given = [k for k in ("at_s", "trigger_line", "trigger_region") if getattr(self, k) is not None]
         if len(given) != 1:
             raise ValueError(f"give exactly one of at_s, trigger_line, trigger_region (got {given or 'none'})")
+        if self.trigger_line is not None and self.trigger_line[0] == self.trigger_line[1]:
+            raise ValueError(f"trigger_line {list(self.trigger_line)} has no length: no robot would ever cross it")
+        if self.trigger_region is not None:
+            (x0, y0), (x1, y1) = self.trigger_region
+            if x0 == x1 or y0 == y1:
+                raise ValueError(f"trigger_region {list(self.trigger_region)} has no area: no robot would ever stand in it")
         return self
 
 
 class DoorSpec(_Strict):
     """Shapes that are an obstacle while the door is closed. ``open`` is its state at the
-    start; it switches at each time of ``toggles_s`` (increasing)."""
+    start; it switches at each time of ``toggles_s`` (increasing). A door open with no
+    toggles would never close, and is refused."""
 
     shapes: Annotated[list[Obstacle], Field(min_length=1)]
     open: bool = True
@@ -348,6 +355,12 @@ class DoorSpec(_Strict):
         if any(b <= a for a, b in zip(v, v[1:])):
             raise ValueError(f"{v} must be increasing")
         return v
+
+    @model_validator(mode="after")
+    def _does_something(self):
+        if self.open and not self.toggles_s:
+            raise ValueError("open with no toggles_s: the door never closes (give toggles_s; a door that never opens is open: false)")
+        return self
 
 
 class DynamicSpec(_Strict):
@@ -590,6 +603,7 @@ def build_scenario(data: dict, path: Path | None = None, root: yaml.Node | None 
     probs.raise_if_any()
     _check_memory(grid, max(1, len(targets_m)))
     _check_reachable(spec, grid, robots_m, targets_m, probs)
+    _check_query(spec, grid, query_m, probs)
     probs.raise_if_any()
     sc = Scenario(spec, grid, robots_m, targets_m, path, query_m, dynamics, core)
     sc.warnings = spec.parameters.warnings()
@@ -717,8 +731,13 @@ def _shape_mask(spec: ScenarioSpec, grid: OccupancyMap, ob, loc: tuple, probs: _
         mask[max(j0, 0) : min(j1, grid.height - 1) + 1, max(i0, 0) : min(i1, grid.width - 1) + 1] = True
     elif isinstance(ob, PolygonObstacle):
         poly = np.array([_to_grid(spec, grid, p) for p in ob.polygon])
-        jj, ii = np.mgrid[0 : grid.height, 0 : grid.width]
-        mask = _points_in_polygon(ii + 0.5, jj + 0.5, poly)
+        # only the cells of the polygon's bounding box are tested: a few bytes a cell
+        # of it, not of the map
+        lo = np.clip(np.floor(poly.min(axis=0)).astype(np.int64), 0, [grid.width, grid.height])
+        hi = np.clip(np.ceil(poly.max(axis=0)).astype(np.int64), 0, [grid.width, grid.height])
+        if (hi > lo).all():
+            jj, ii = np.mgrid[lo[1] : hi[1], lo[0] : hi[0]]
+            mask[lo[1] : hi[1], lo[0] : hi[0]] = _points_in_polygon(ii + 0.5, jj + 0.5, poly)
         if not mask.any():
             probs.add(loc + ("polygon",), "covers no cell centre of the map")
     else:
@@ -907,6 +926,27 @@ def _disc_meets(grid: OccupancyMap, cells: np.ndarray, p: tuple[float, float], r
                 if math.hypot(max(x0 - p[0], 0.0, p[0] - x1), max(y0 - p[1], 0.0, p[1] - y1)) < radius_m:
                     return True
     return False
+
+
+def _check_query(spec: ScenarioSpec, grid: OccupancyMap, query_m, probs: _Problems) -> None:
+    """The query (driven after the mission by a robot of the first robot's kind) is
+    checked at load time, not after the whole mission: both ends where the robot fits,
+    the target reachable from the start in the static map."""
+    if query_m is None or spec.features is None:
+        return
+    radius = spec.robots[0].radius_m
+    blocked = planning_blocked(grid, radius)
+    (si, sj), (gi, gj) = (grid.world_to_cell(*p) for p in query_m)
+    fs = spec.features
+    for key, given, (i, j) in (("query_start", fs.query_start, (si, sj)), ("query_target", fs.query_target, (gi, gj))):
+        if blocked[j, i]:
+            probs.add(("features", key), f"{_fmt(given)} is inside an obstacle or closer to one than the robot's radius {radius:g} m")
+    if probs.items:
+        return
+    if not math.isfinite(_core.grid_distances(blocked, [(si, sj)])[gj, gi]):
+        probs.add(
+            ("features", "query_target"), f"{_fmt(fs.query_target)} is unreachable from query_start {_fmt(fs.query_start)} for a robot of radius {radius:g} m"
+        )
 
 
 def _check_reachable(spec, grid: OccupancyMap, robots_m, targets_m, probs: _Problems) -> None:

@@ -4,7 +4,7 @@ mod common;
 use common::{config, robot, walled};
 use flbbinn_core::field::FieldParams;
 use flbbinn_core::grid::Grid;
-use flbbinn_core::sim::{run, EventKind, Problem, RobotSpec};
+use flbbinn_core::sim::{run, EndReason, EventKind, Problem, RobotSpec, Unrescued};
 use flbbinn_core::{Error, Field};
 
 #[test]
@@ -106,6 +106,47 @@ fn a_robot_at_a_true_local_maximum_reports_a_stall() {
         .map(|p| ((p.1 - start.0).powi(2) + (p.2 - start.1).powi(2)).sqrt())
         .fold(0.0, f64::max);
     assert!(far < 3.0, "wandered {far} m");
+    // it gave the target up, nobody else can take it and nothing changes: the run
+    // stops in that period (the time limit is 200 s), saying why
+    let stall = out
+        .events
+        .iter()
+        .find(|e| matches!(e.kind, EventKind::Stall { .. }))
+        .unwrap();
+    assert_eq!(out.end_reason, EndReason::NoneCanAct);
+    assert!(out.end_time_s <= stall.time_s + 1e-9, "ran on to {} s", out.end_time_s);
+    assert_eq!(out.targets[0].unrescued, Some(Unrescued::GivenUp));
+}
+
+#[test]
+fn a_run_whose_robots_all_broke_down_stops_and_says_why() {
+    let g = walled(30, 30);
+    let mut a = robot(2.5, 2.5);
+    a.fail_at_s = Some(3.0);
+    let mut b = robot(2.5, 27.5);
+    b.fail_at_s = Some(5.0);
+    let out = run(
+        &Problem::new(&g, &[a, b], &[(27.5, 27.5), (27.5, 2.5)], &config(10.0, 500.0)),
+        None,
+        |_| true,
+    )
+    .unwrap()
+    .0;
+    assert!(!out.success);
+    assert_eq!(out.end_reason, EndReason::NoRobotLeft);
+    assert!(out.end_time_s < 6.0, "ran on to {} s", out.end_time_s);
+    assert!(out.targets.iter().all(|t| t.unrescued == Some(Unrescued::NoRobotLeft)));
+    // a run that ends in time says so, and a rescued target has no reason
+    let out = run(
+        &Problem::new(&g, &[robot(2.5, 2.5)], &[(27.5, 27.5), (3.5, 2.5)], &config(10.0, 8.0)),
+        None,
+        |_| true,
+    )
+    .unwrap()
+    .0;
+    assert_eq!(out.end_reason, EndReason::TimeLimit);
+    let reasons: Vec<_> = out.targets.iter().map(|t| t.unrescued).collect();
+    assert_eq!(reasons, vec![Some(Unrescued::TimeLimit), None]);
 }
 
 #[test]

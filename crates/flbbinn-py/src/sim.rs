@@ -372,7 +372,8 @@ impl Outcome {
         self.timings.compute_s
     }
     /// The outcome as a dict: robots, targets, collisions, events (each with its kind,
-    /// its words in `detail` and its typed fields), success, end_time_s,
+    /// its words in `detail` and its typed fields; targets with `unrescued`, the reason
+    /// one was not rescued), success, end_time_s, end_reason,
     /// min_clearance_m, neurons, fields, neuron_updates, compute_time_s, distance_m,
     /// optimal_assignment, optimal_cost_m, activity_cost_m; after learning also
     /// representativeness and feature_changes.
@@ -496,6 +497,7 @@ fn outcome_dict<'py>(
         td.set_item("rescued_by", t.rescued_by)?;
         td.set_item("time_s", t.time_s)?;
         td.set_item("first_assigned_to", t.first_assigned_to)?;
+        td.set_item("unrescued", t.unrescued.map(|u| u.name()))?;
         targets.append(td)?;
     }
     d.set_item("targets", targets)?;
@@ -523,6 +525,7 @@ fn outcome_dict<'py>(
     d.set_item("events", evs)?;
     d.set_item("success", o.success)?;
     d.set_item("end_time_s", o.end_time_s)?;
+    d.set_item("end_reason", o.end_reason.name())?;
     d.set_item("min_clearance_m", o.min_clearance_m)?;
     d.set_item("neurons", o.neurons)?;
     d.set_item("fields", o.fields)?;

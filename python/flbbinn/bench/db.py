@@ -109,19 +109,48 @@ CREATE TABLE IF NOT EXISTS skipped (
 TABLES = ["experiments", "planners", "maps", "queries", "preprocess", "runs", "assignments", "skipped"]
 
 
-def connect(path: str | Path) -> sqlite3.Connection:
-    """The benchmark database at `path` (created with its schema when new)."""
+class NotABenchDatabase(FlbbinnError):
+    """A file given as the results database that is not one flbbinn bench wrote."""
+
+
+def _open_ours(path: Path, mode: str) -> sqlite3.Connection:
+    """An existing file opened in `mode` (``ro`` or ``rw``), refused unless it is a
+    results database of flbbinn bench (its meta table names the schema version)."""
+    try:
+        con = sqlite3.connect(f"{path.resolve().as_uri()}?mode={mode}", uri=True, timeout=60)
+        tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+        row = con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone() if "meta" in tables else None
+    except sqlite3.DatabaseError as e:
+        raise NotABenchDatabase(f"{path}: not a flbbinn bench results database ({e})") from None
+    if row is None or "experiments" not in tables:
+        con.close()
+        raise NotABenchDatabase(f"{path}: not a flbbinn bench results database (no schema version or tables of its own); nothing was changed")
+    if int(row[0]) != SCHEMA_VERSION:
+        con.close()
+        raise NotABenchDatabase(f"{path}: results database schema {row[0]}, this flbbinn writes {SCHEMA_VERSION}")
+    return con
+
+
+def connect(path: str | Path, write: bool = True) -> sqlite3.Connection:
+    """The benchmark database at `path`: created with its schema when new (with
+    `write`), else opened (read-only without `write`) and refused with
+    `NotABenchDatabase` unless flbbinn bench wrote it, so no other SQLite file gains
+    tables."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    con = sqlite3.connect(path, timeout=60)
-    con.execute("PRAGMA foreign_keys = ON")
-    con.executescript(DDL)
-    row = con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
-    if row is None:
-        con.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+    if path.exists() and path.stat().st_size > 0:
+        con = _open_ours(path, "rw" if write else "ro")
+    elif not write:
+        raise NotABenchDatabase(f"{path}: no such results database")
+    else:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        con = sqlite3.connect(path, timeout=60)
+        con.executescript(DDL)
+        con.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
         con.commit()
-    elif int(row[0]) != SCHEMA_VERSION:
-        raise FlbbinnError(f"{path}: results database schema {row[0]}, this flbbinn writes {SCHEMA_VERSION}")
+    con.execute("PRAGMA foreign_keys = ON")
+    if write:
+        # tables a later version of this schema added to an older file of the same version
+        con.executescript(DDL)
     return con
 
 
@@ -157,8 +186,8 @@ def experiment(con: sqlite3.Connection, name: str, config: dict, version: str, h
 def export_csv(db: str | Path, out: str | Path) -> list[Path]:
     """Every table as DIR/<table>.csv (header row first)."""
     out = Path(out)
+    con = connect(db, write=False)
     out.mkdir(parents=True, exist_ok=True)
-    con = connect(db)
     files = []
     for t in TABLES:
         cur = con.execute(f"SELECT * FROM {t}")

@@ -104,8 +104,8 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     """Writes the report (README.md, the plots) of one experiment of the database
     (the latest when None) into `out`; returns the README's path."""
     out = Path(out)
+    con = dbm.connect(db_path, write=False)
     out.mkdir(parents=True, exist_ok=True)
-    con = dbm.connect(db_path)
     if experiment is None:
         row = con.execute("SELECT id FROM experiments ORDER BY (finished IS NULL), id DESC").fetchone()
         if row is None:

@@ -26,13 +26,12 @@ from __future__ import annotations
 
 import json
 import shutil
-import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 from .. import results, sim
-from .._io import safe_name
+from .._io import safe_name, scratch_dir
 from .._version import __version__
 from ..baselines.chi import gap_comparison
 from ..errors import FlbbinnError
@@ -86,9 +85,7 @@ def reproduce(out_dir: Path, quick: bool = False, progress: Progress | None = No
     paper_dir = find_scenarios(scenarios)
     n_seeds, reps = plan(quick, seeds)
     seed_list = list(range(1, n_seeds + 1))
-    out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=out_dir, prefix=".flbbinn-"))
-    try:
+    with scratch_dir(out_dir) as tmp:
         figdir = tmp / "figures"
         figdir.mkdir()
         doc: dict = {"schema": SCHEMA, "version": VERSION, "flbbinn_version": __version__, "quick": quick, "seeds": seed_list, "methods": LABELS}
@@ -146,8 +143,6 @@ def reproduce(out_dir: Path, quick: bool = False, progress: Progress | None = No
             if target.is_dir():
                 shutil.rmtree(target)
             f.replace(target)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return doc
 
 

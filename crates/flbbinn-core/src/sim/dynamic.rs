@@ -150,6 +150,14 @@ impl Dynamics {
         Ok(())
     }
 
+    /// Whether nothing will change any more after time `t`: every disc has reached its
+    /// end point, no door toggles later and every sudden obstacle has appeared.
+    pub fn settled(&self, t: f64, state: &WorldState) -> bool {
+        self.discs.iter().all(|d| !d.moving(t))
+            && self.doors.iter().all(|d| d.toggles.iter().all(|&s| s <= t + 1e-9))
+            && state.appeared.iter().all(|&a| a)
+    }
+
     /// Whether a robot's motion from `a` to `b` fires the trigger.
     pub fn fires(trigger: &Trigger, t: f64, a: P2, b: P2) -> bool {
         match *trigger {

@@ -5,7 +5,9 @@ use std::time::Instant;
 
 use super::collision::{Motion, P2};
 use super::dynamic::{Dynamics, WorldState};
-use super::outcome::{Collision, Event, EventKind, Outcome, RobotOutcome, TargetOutcome, Timings};
+use super::outcome::{
+    Collision, EndReason, Event, EventKind, Outcome, RobotOutcome, TargetOutcome, Timings, Unrescued,
+};
 use super::world::{dynamic_cover, Cover};
 use super::{ComputeModel, Features, RobotSpec, SimConfig};
 use crate::assign;
@@ -215,6 +217,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                     rescued_by: None,
                     time_s: None,
                     first_assigned_to: None,
+                    unrescued: None,
                 })
                 .collect(),
             assigned: vec![None; q],
@@ -400,7 +403,62 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         );
     }
 
-    pub(super) fn finish(self) -> (Outcome, Timings) {
+    /// Whether a robot can still do anything: one has not broken down, and either the
+    /// world may still change (which lifts the stall bans) or one of them has not given
+    /// up some target left.
+    pub(super) fn someone_can_act(&self) -> bool {
+        let live: Vec<usize> = (0..self.robots.len())
+            .filter(|&i| self.states[i].out.failed_at_s.is_none())
+            .collect();
+        if live.is_empty() {
+            return false;
+        }
+        if !self.dynamics.settled(self.t, &self.state) {
+            return true;
+        }
+        self.active()
+            .into_iter()
+            .any(|c| live.iter().any(|&i| !self.banned[c][i]))
+    }
+
+    /// Why the run ended, and why each target left was not rescued.
+    fn end_reasons(&mut self) -> EndReason {
+        if self.rescued_count == self.target_cells.len() {
+            return EndReason::AllRescued;
+        }
+        let live: Vec<usize> = (0..self.robots.len())
+            .filter(|&i| self.states[i].out.failed_at_s.is_none())
+            .collect();
+        let label = self.plan.components();
+        let region = |c: Cell| label[self.plan.index(c)];
+        let robot_regions: Vec<u32> = live
+            .iter()
+            .map(|&i| region(robot_cells_now(&self.plan, self.states[i].pos)))
+            .collect();
+        let can_act = self.someone_can_act();
+        for c in self.active() {
+            let tr = region(self.target_cells[c]);
+            self.targets[c].unrescued = Some(if live.is_empty() {
+                Unrescued::NoRobotLeft
+            } else if tr == u32::MAX || !robot_regions.contains(&tr) {
+                Unrescued::Unreachable
+            } else if live.iter().all(|&i| self.banned[c][i]) {
+                Unrescued::GivenUp
+            } else {
+                Unrescued::TimeLimit
+            });
+        }
+        if live.is_empty() {
+            EndReason::NoRobotLeft
+        } else if can_act {
+            EndReason::TimeLimit
+        } else {
+            EndReason::NoneCanAct
+        }
+    }
+
+    pub(super) fn finish(mut self) -> (Outcome, Timings) {
+        let end_reason = self.end_reasons();
         let activity_cost_m = self
             .targets
             .iter()
@@ -415,6 +473,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             events: self.events,
             success,
             end_time_s: self.t,
+            end_reason,
             min_clearance_m: self.min_clearance,
             neurons: self.plan.len(),
             fields: self.target_cells.len(),

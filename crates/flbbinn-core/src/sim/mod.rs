@@ -40,7 +40,8 @@ pub use dynamic::{Door, Dynamics, MovingDisc, Sudden, Trigger, WorldState};
 pub use features::Features;
 use mission::Mission;
 pub use outcome::{
-    Collision, Event, EventKind, FallbackCause, Outcome, Progress, RobotOutcome, TargetOutcome, Timings, WorldChange,
+    Collision, EndReason, Event, EventKind, FallbackCause, Outcome, Progress, RobotOutcome, TargetOutcome, Timings,
+    Unrescued, WorldChange,
 };
 
 /// A world without changing obstacles.
@@ -89,8 +90,11 @@ impl<'a> Problem<'a> {
 /// inputs, the safety landscape (settled in a window around the change) and the feature
 /// set ([`crate::features::FeatureSet::world_changed`]); robots whose next cell or
 /// polyline is no longer clear choose again, and targets nobody pursues are assigned
-/// again. `progress` is called once a period; when it returns `false` the run stops
-/// with [`Error::Cancelled`].
+/// again. The run stops early when no robot can act any more (every one broke down, or
+/// every one left gave up every target in a world that changes no more), with the
+/// reason in [`Outcome::end_reason`] and each target's in [`TargetOutcome::unrescued`].
+/// `progress` is called once a period; when it returns `false` the run stops with
+/// [`Error::Cancelled`].
 pub fn run(
     problem: &Problem<'_>,
     features: Option<&mut Features<'_>>,
@@ -98,7 +102,7 @@ pub fn run(
 ) -> Result<(Outcome, Timings)> {
     let p = problem;
     let mut m = Mission::new(p.grid, p.dynamics, p.robots, p.targets, p.config, features)?;
-    while m.rescued_count < m.target_cells.len() && m.t < p.config.time.max_time_s - 1e-9 {
+    while m.rescued_count < m.target_cells.len() && m.t < p.config.time.max_time_s - 1e-9 && m.someone_can_act() {
         m.step()?;
         if !progress(&Progress {
             time_s: m.t,

@@ -179,6 +179,59 @@ pub struct TargetOutcome {
     pub time_s: Option<f64>,
     /// The robot the activity comparison first gave this target to.
     pub first_assigned_to: Option<usize>,
+    /// Why it was not rescued (None when it was).
+    pub unrescued: Option<Unrescued>,
+}
+
+/// Why a target was not rescued, judged at the end of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unrescued {
+    /// Every robot had broken down.
+    NoRobotLeft,
+    /// No robot that could still move had a way to it in the world as it ended.
+    Unreachable,
+    /// Every robot that could still move had stalled on it and given it back.
+    GivenUp,
+    /// The run reached `max_time_s` first.
+    TimeLimit,
+}
+
+impl Unrescued {
+    /// The reason's name in results files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Unrescued::NoRobotLeft => "no_robot_left",
+            Unrescued::Unreachable => "unreachable",
+            Unrescued::GivenUp => "given_up",
+            Unrescued::TimeLimit => "time_limit",
+        }
+    }
+}
+
+/// Why a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EndReason {
+    /// Every target was rescued.
+    AllRescued,
+    /// `max_time_s` was reached.
+    TimeLimit,
+    /// Every robot had broken down.
+    NoRobotLeft,
+    /// No robot could act any more: every one that can move had given up every target
+    /// left, in a world that changes no more (nothing could lift the bans).
+    NoneCanAct,
+}
+
+impl EndReason {
+    /// The reason's name in results files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            EndReason::AllRescued => "all_rescued",
+            EndReason::TimeLimit => "time_limit",
+            EndReason::NoRobotLeft => "no_robot_left",
+            EndReason::NoneCanAct => "none_can_act",
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -199,6 +252,7 @@ pub struct Outcome {
     /// Every target rescued and no collision.
     pub success: bool,
     pub end_time_s: f64,
+    pub end_reason: EndReason,
     /// Smallest gap between a robot's footprint and an obstacle or the map border (m).
     pub min_clearance_m: f64,
     /// Neurons of one field (the whole grid) and the number of fields used.
