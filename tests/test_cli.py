@@ -182,3 +182,24 @@ def test_learn_a_map_once_then_plan_with_it(tmp_path):
     assert with_file.returncode == 0 and direct.returncode == 0
     assert json.loads(with_file.stdout)["path"] == json.loads(direct.stdout)["path"]
     assert "learning" not in with_file.stderr
+
+
+def test_plan_runs_a_scen_files_queries_with_one_feature_map():
+    from conftest import MAPS
+
+    arena = MAPS / "movingai" / "arena.map"
+    r = cli("plan", arena, "--scen", MAPS / "movingai" / "arena.map.scen", "--bucket", "3", "--bucket", "12", "--json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    rows = doc["queries"]
+    assert {q["bucket"] for q in rows} == {3, 12} and len(rows) == 20
+    # every path checked by the bench's validator; any-angle, so never much above the
+    # 8-connected optimum on this open map, and below it where it cuts across
+    assert all(q["status"] == "planned" for q in rows)
+    assert min(q["ratio_optimal"] for q in rows) < 1.0
+    assert doc["summary"]["by_status"] == {"planned": 20}
+    # a .scen of another map, or START with --scen: refused before any learning
+    r = cli("plan", arena, "--scen", MAPS / "movingai" / "den312d-random-1.scen")
+    assert r.returncode == 2 and "is for a 65x81 map" in " ".join(r.stderr.split())
+    r = cli("plan", arena, "1,1", "--scen", MAPS / "movingai" / "arena.map.scen")
+    assert r.returncode == 2 and "not both" in " ".join(r.stderr.split())

@@ -35,14 +35,14 @@ def test_the_checks_fail_a_case_with_a_collision_or_a_target_left_without_reason
 
     def broken(sc, progress=None):
         doc = real(sc, progress)
-        doc["totals"]["collisions"] = 2
+        doc["totals"] |= {"collisions": 3, "collisions_broken_down": 1}
         doc["targets"][0] |= {"rescued_by": None, "unrescued": None}
         return doc
 
     monkeypatch.setattr(sim, "run", broken)
     case, _ = soak.check(0, 3)
     assert not case.passed
-    assert any("collisions" in p for p in case.problems)
+    assert "2 collisions of robots that could move" in case.problems and case.collisions_broken_down == 1
     assert any("no reason" in p for p in case.problems)
 
 

@@ -22,8 +22,9 @@ from ._io import check_output_dir, check_output_file, scratch_dir
 from .bench import db as bdb
 from .bench import report as brep
 from .bench import run as brun
-from .errors import FlbbinnError, GoalBlockedError, NoPathError, PlanningError, ScenarioError, StartBlockedError
-from .maps import load_map, planning_blocked
+from .bench import scen as bscen
+from .errors import FlbbinnError, PlanningError, ScenarioError
+from .maps import load_map, planning_blocked, read_scen
 from .scenario import FeaturesSpec, Scenario, load_scenario, rules_of, with_rules
 from .sim import run_with_features
 
@@ -310,13 +311,14 @@ def soak(
         results = soak_mod.run(n, seed, progress)
     summary = soak_mod.summary([c for c, _ in results])
     t = Table(title=f"soak: {n} scenarios from seed {seed}")
-    for col in ("passed", "succeeded", "collisions", "rescued", "not rescued (why)", "wall s (max)"):
+    for col in ("passed", "succeeded", "collisions", "hit while broken down", "rescued", "not rescued (why)", "wall s (max)"):
         t.add_column(col, justify="right")
     why = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in sorted(summary["unrescued"].items())) or "-"
     t.add_row(
         f"{summary['passed']}/{n}",
         f"{summary['succeeded']}/{n}",
         str(summary["collisions"]),
+        f"{summary['collisions_broken_down']} in {summary['cases_with_collisions_broken_down']} cases",
         f"{summary['rescued']}/{summary['targets']}",
         why,
         f"{summary['wall_s']['total']:.0f} ({summary['wall_s']['max']:.1f})",
@@ -465,9 +467,16 @@ def _point(text: str, what: str) -> tuple[float, float]:
 @app.command(context_settings={"ignore_unknown_options": True})
 def plan(
     map_file: Path = typer.Argument(..., metavar="MAP", help="Map file: ROS map_server .yaml or MovingAI .map."),
-    start: str = typer.Argument(..., help="Start 'x,y' (world metres, or cells with --cells)."),
-    goal: str = typer.Argument(..., help="Goal 'x,y' (world metres, or cells with --cells)."),
+    start: str = typer.Argument(None, help="Start 'x,y' (world metres, or cells with --cells); not with --scen."),
+    goal: str = typer.Argument(None, help="Goal 'x,y' (world metres, or cells with --cells); not with --scen."),
     feature_map: Path = typer.Option(None, "--feature-map", "-f", help="Feature map file from `flbbinn learn` (default: learn one first)."),
+    scen: Path = typer.Option(
+        None,
+        "--scen",
+        help="A MovingAI .scen file of this .map: plan each of its queries with one feature map, check each path, and print its "
+        "length against the file's optimum and its planning time.",
+    ),
+    bucket: list[int] = typer.Option(None, "--bucket", help="With --scen: only the queries of these buckets (repeatable)."),
     json_out: bool = typer.Option(False, "--json", help='Print {"path": [[x, y], ...], "length_m": ...} only ("length_cells" with --cells).'),
     cells: bool = typer.Option(
         False,
@@ -495,12 +504,26 @@ def plan(
         help="Learn here by the paper's rules (every addition of ours off) or ours (flbbinn, the default); with --feature-map, the file's rules must match.",
     ),
 ) -> None:
-    """Plan a path with the feature matrix (Algorithm 3). Exit 0 with a path, 1 when no
-    path exists, 2 on invalid input."""
+    """Plan a path with the feature matrix (Algorithm 3), or with --scen every query of
+    a MovingAI .scen file. Exit 0 with a path (every path, with --scen), 1 when no path
+    exists (for some query), 2 on invalid input."""
 
     try:
         grid = load_map(map_file, unknown)  # type: ignore[arg-type]
         movingai = grid.meta.get("format") == "movingai"
+        if scen is not None:
+            if start is not None or goal is not None:
+                raise typer.BadParameter("give START and GOAL, or --scen, not both")
+            if not movingai:
+                raise typer.BadParameter(f"--scen needs a MovingAI .map; {map_file} is not one")
+            queries = [q for q in read_scen(scen) if not bucket or q.bucket in bucket]
+            bscen.check_queries(grid, queries, str(scen))
+            if not queries:
+                raise typer.BadParameter(f"{scen}: no query{' in buckets ' + ', '.join(map(str, bucket)) if bucket else ''}")
+            _plan_scen(grid, queries, feature_map, json_out, radius_m, missions, seed, clearance_m, sigma, corners, rules)
+            return
+        if start is None or goal is None:
+            raise typer.BadParameter("give START and GOAL (or --scen FILE)")
 
         def to_cell(p):
             if cells:
@@ -529,6 +552,7 @@ def plan(
         if rules is Rules.paper and corners:
             raise typer.BadParameter("--corners is an addition of ours: the paper's rules (--rules paper) have none")
         fm_doc: dict = {}
+        fmap: _core.FeatureMap
         if feature_map is not None:
             fmap, fm_doc = featuremap.load(feature_map, grid)
             if rules is not None and rules_of(fmap.params) != rules.value:
@@ -545,38 +569,75 @@ def plan(
                     "the corners cannot be used here (a corner graph of over 2^26 edges, or the feature map's connect_nearest set): planning over the feature neurons alone",
                     highlight=False,
                 )
-        method = "flbbinn"
-        try:
-            info = fmap.plan_info(tuple(s), tuple(g))
-            waypoints, via, length = info["waypoints"], info["via"], info["length"]
-        except (NoPathError, StartBlockedError, GoalBlockedError) as e:
-            # as the robots do: no way through the feature graph (or an end inside its safety
-            # ring, where the robot still fits), so BINN climbs the goal's field
-            why = f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})"
-            climbed = featuremap.binn_path(grid, float(fm_doc.get("robot_radius_m", radius_m)), tuple(s), tuple(g), rules_of(fmap.params))
-            if climbed is None:
-                raise NoPathError(f"{why}; and BINN's climb stalled: no path") from None
-            console.print(f"the feature matrix gave no plan ({why}): BINN climbed the goal's field instead", highlight=False)
-            waypoints, via = climbed, []
-            length = float(sum(math.dist(a, b) for a, b in zip(climbed, climbed[1:])))
-            info = {"corners": 0}
-            method = "binn"
-        except PlanningError as e:
-            raise type(e)(f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})") from None
+        planned: featuremap.CellPlan = featuremap.plan_or_climb(fmap, planning_blocked(grid, float(fm_doc.get("robot_radius_m", radius_m))), s, g)
+        if planned.method == "binn":
+            console.print(f"the feature matrix gave no plan ({planned.fallback}): BINN climbed the goal's field instead", highlight=False)
     except PlanningError as e:
         _fail(e, 1)
     except FlbbinnError as e:
         _fail(e)
-    path = [from_cell(c) for c in waypoints]
-    length_m = length * grid.resolution_m
+    path = [from_cell(c) for c in planned.waypoints]
+    length_m = planned.length * grid.resolution_m
+    ms = planned.planning_time_s * 1e3
     if json_out:
         # the key carries the unit: with --cells the path and its length are in cells
-        print(json.dumps(({"path": path, "length_cells": length} if cells else {"path": path, "length_m": length_m}) | {"method": method}))
-    elif method == "binn":
-        out.print(f"path of {len(path)} cells by BINN (the feature graph had no way), {length_m:.2f} m: {path}", highlight=False)
+        print(
+            json.dumps(
+                ({"path": path, "length_cells": planned.length} if cells else {"path": path, "length_m": length_m}) | {"method": planned.method, "planning_time_ms": ms}
+            )
+        )
+    elif planned.method == "binn":
+        out.print(f"path of {len(path)} cells by BINN (the feature graph had no way), {length_m:.2f} m, planned in {ms:.2f} ms: {path}", highlight=False)
     else:
-        via_corners = f" and {info['corners']} corners" if fmap.plans_use_corners() else ""
-        out.print(f"path of {len(path)} waypoints via {len(via)} feature neurons{via_corners}, {length_m:.2f} m: {path}", highlight=False)
+        via_corners = f" and {planned.corners} corners" if fmap.plans_use_corners() else ""
+        out.print(
+            f"path of {len(path)} waypoints via {len(planned.via)} feature neurons{via_corners}, {length_m:.2f} m, planned in {ms:.2f} ms: {path}", highlight=False
+        )
+
+
+def _plan_scen(grid, queries, feature_map, json_out, radius_m, missions, seed, clearance_m, sigma, corners, rules) -> None:
+    """`plan --scen`: one feature map (loaded, or learned once), every query planned and
+    checked; a table (or JSON) and the exit code by whether every query got a valid path."""
+    if rules is Rules.paper and corners:
+        raise typer.BadParameter("--corners is an addition of ours: the paper's rules (--rules paper) have none")
+    if feature_map is not None:
+        fmap, fm_doc = featuremap.load(feature_map, grid)
+        radius_m = float(fm_doc.get("robot_radius_m", radius_m))
+    else:
+        fmap, _ = _learn_map(grid, radius_m, missions, seed, clearance_m, sigma, rules)
+    if corners:
+        fmap.set_corners(True)
+        fmap.prepare_planning()
+    doc = bscen.run_queries(fmap, grid, planning_blocked(grid, radius_m), queries)
+    summary = doc["summary"]
+    if json_out:
+        print(json.dumps(doc))
+    else:
+        t = Table(title=f"{len(queries)} queries of {grid.source}")
+        for col in ("bucket", "start", "goal", "optimum", "length", "ratio", "by", "ms", "status"):
+            t.add_column(col, justify="right")
+        for r in doc["queries"]:
+            planned = "length" in r
+            t.add_row(
+                str(r["bucket"]),
+                f"{r['start'][0]},{r['start'][1]}",
+                f"{r['goal'][0]},{r['goal'][1]}",
+                f"{r['optimal_length']:.2f}",
+                f"{r['length']:.2f}" if planned else "-",
+                f"{r['ratio_optimal']:.3f}" if planned and r["ratio_optimal"] is not None else "-",
+                r.get("method", "-"),
+                f"{r['planning_time_ms']:.2f}" if planned else "-",
+                r["status"] + (f": {r['message']}" if r["status"] != "planned" else ""),
+            )
+        out.print(t)
+        ratio, ms = summary["ratio_optimal"], summary["planning_time_ms"]
+        statuses = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in sorted(summary["by_status"].items()))
+        line = f"{statuses}; {summary['binn_fallbacks']} by BINN where the feature graph had no way"
+        if ratio:
+            line += f"; length / optimum median {ratio['median']:.3f} (max {ratio['max']:.3f}); planning median {ms['median']:.2f} ms (max {ms['max']:.2f})"
+        out.print(line, highlight=False)
+    if summary["by_status"].get("planned", 0) < len(queries):
+        raise typer.Exit(1)
 
 
 def _summary(doc: dict) -> None:

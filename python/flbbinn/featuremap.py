@@ -13,7 +13,9 @@ import hashlib
 import json
 import math
 import os
+import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -22,7 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from . import _core
 from ._io import atomic_write
-from .errors import FlbbinnError, MapError, ParameterError
+from .errors import FlbbinnError, GoalBlockedError, MapError, NoPathError, ParameterError, PlanningError, StartBlockedError
 from .maps import OccupancyMap, planning_blocked
 from .scenario import Parameters, feature_params_dict, rules_of
 
@@ -47,15 +49,54 @@ def sigma_for(resolution_m: float, clearance_m: float) -> float:
     return SIGMA_FOR_RING[min(2, round(clearance_m / resolution_m))]
 
 
-def binn_path(grid: OccupancyMap, radius_m: float, start: tuple[int, int], goal: tuple[int, int], rules: str = "flbbinn") -> list[tuple[int, int]] | None:
-    """Plain BINN on the map's planning grid: the goal's field at its steady state (the
-    default parameters under `rules`: A = 10, corners sealed under ours), climbed from
-    `start` by the command-neuron rule; None when the climb stalls."""
-    f = _core.Field(planning_blocked(grid, radius_m), Parameters().to_core(rules))
+def binn_path(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], rules: str = "flbbinn") -> list[tuple[int, int]] | None:
+    """Plain BINN on a planning grid (`blocked`, obstacles grown by the robot): the
+    goal's field at its steady state (the default parameters under `rules`: A = 10,
+    corners sealed under ours), climbed from `start` by the command-neuron rule; None
+    when the climb stalls."""
+    f = _core.Field(np.ascontiguousarray(blocked), Parameters().to_core(rules))
     f.set_targets([goal])
     f.solve_steady(1e-12, 100_000)
     path, reached = f.climb(start)
     return path if reached else None
+
+
+@dataclass(frozen=True)
+class CellPlan:
+    """A plan on a planning grid, in its cells: the waypoints, the feature neurons it
+    went through, its length (cells), how it was made (``flbbinn``: Algorithm 3 over the
+    feature matrix; ``binn``: the goal's field climbed where the matrix had no way),
+    the corners it used, why it fell back (None when it did not) and the wall time the
+    plan took (s)."""
+
+    waypoints: list[tuple[int, int]]
+    via: list[int]
+    length: float
+    method: str
+    corners: int
+    fallback: str | None
+    planning_time_s: float
+
+
+def plan_or_climb(fmap: _core.FeatureMap, blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> CellPlan:
+    """Plans as the robots do: over the feature matrix (Algorithm 3), and where it has no
+    way (or an end lies in its safety ring, where the robot still fits) by BINN's climb
+    of the goal's field on `blocked`, the map's planning grid. `NoPathError` when the
+    climb stalls too; other `PlanningError`s as the matrix raises them."""
+    t0 = time.perf_counter()
+    try:
+        info = fmap.plan_info((start[0], start[1]), (goal[0], goal[1]))
+    except (NoPathError, StartBlockedError, GoalBlockedError) as e:
+        why = f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})"
+        climbed = binn_path(blocked, start, goal, rules_of(fmap.params))
+        if climbed is None:
+            raise NoPathError(f"{why}; and BINN's climb stalled: no path") from None
+        length = float(sum(math.dist(a, b) for a, b in zip(climbed, climbed[1:])))
+        return CellPlan(climbed, [], length, "binn", 0, why, time.perf_counter() - t0)
+    except PlanningError as e:
+        raise type(e)(f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})") from None
+    wps = [(int(w[0]), int(w[1])) for w in info["waypoints"]]
+    return CellPlan(wps, list(info["via"]), float(info["length"]), "flbbinn", int(info.get("corners", 0)), None, time.perf_counter() - t0)
 
 
 def fingerprint(blocked: np.ndarray) -> str:

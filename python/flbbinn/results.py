@@ -28,7 +28,9 @@ Version 2 (flbbinn 0.1, issue 19): ``assignment.optimal`` and ``optimal_cost_m``
 under a cap of ceil(targets / robots) targets a robot, which the activity assignment
 does not have, so it is no lower bound; ``nearest_robot_cost_m`` is one. Later in
 version 2 (additions a reader of v2 may miss, nothing renamed): ``totals.end_reason``,
-``targets[].unrescued``, and the event kinds ``evade`` and ``trapped`` (with ``cell``).
+``targets[].unrescued``, ``collisions[].broken_down`` and ``totals.collisions_broken_down``
+(collisions of a robot that had broken down, which a moving obstacle ran into), and the
+event kinds ``evade`` and ``trapped`` (with ``cell``).
 """
 
 from __future__ import annotations
@@ -101,6 +103,8 @@ def build(scenario: Scenario, out: dict, features: dict | None = None, query: di
         "rescued": sum(t["rescued_by"] is not None for t in out["targets"]),
         "targets": len(out["targets"]),
         "collisions": len(out["collisions"]),
+        # of which a moving obstacle ran into a robot that had broken down (it cannot move)
+        "collisions_broken_down": sum(bool(c.get("broken_down")) for c in out["collisions"]),
         "stalls": sum(r["stalls"] for r in out["robots"]),
         "min_clearance_m": out["min_clearance_m"],
         "neurons": out["neurons"],

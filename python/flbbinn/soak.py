@@ -7,8 +7,10 @@ the default parameters (no ``parameters`` block: what a user who writes none get
 at random a steady or a budgeted compute model, moving discs, a sudden obstacle, a door
 that closes and opens, a robot that breaks down, and feature learning with a query. A
 case passes when it loads, runs without an exception, the independent checker counts
-no collision, every target is rescued or carries a typed reason (``unrescued``), and
-its wall time stays under the limit. Success (every target rescued, no collision) is
+no collision of a robot that can move, every target is rescued or carries a typed
+reason (``unrescued``), and its wall time stays under the limit. A moving obstacle
+follows its own course, so one may run into a robot that has broken down: those
+collisions are counted apart (``collisions_broken_down``), not failures of the robots. Success (every target rescued, no collision) is
 reported beside: a sudden obstacle may cut a target off, which the reason then says.
 
 `flbbinn soak N --seed S --out DIR` writes ``soak.json`` (schema ``flbbinn/soak``
@@ -119,6 +121,7 @@ class Case:
     targets: int = 0
     rescued: int = 0
     collisions: int = 0
+    collisions_broken_down: int = 0
     success: bool = False
     end_reason: str | None = None
     unrescued: dict[str, int] = field(default_factory=dict)
@@ -153,7 +156,9 @@ def check(index: int, seed: int, wall_limit_s: float = WALL_LIMIT_S) -> tuple[Ca
         return case, data
     case.wall_s = time.perf_counter() - t0
     tot = doc["totals"]
-    case.rescued, case.collisions, case.success, case.end_reason = tot["rescued"], tot["collisions"], bool(tot["success"]), tot["end_reason"]
+    case.rescued, case.success, case.end_reason = tot["rescued"], bool(tot["success"]), tot["end_reason"]
+    case.collisions_broken_down = tot["collisions_broken_down"]
+    case.collisions = tot["collisions"] - case.collisions_broken_down
     for g in doc["targets"]:
         if g["rescued_by"] is None:
             why = g.get("unrescued") or "none"
@@ -163,7 +168,7 @@ def check(index: int, seed: int, wall_limit_s: float = WALL_LIMIT_S) -> tuple[Ca
     for ev in doc["events"]:
         case.events[ev["kind"]] = case.events.get(ev["kind"], 0) + 1
     if case.collisions:
-        case.problems.append(f"{case.collisions} collisions")
+        case.problems.append(f"{case.collisions} collisions of robots that could move")
     return case, data
 
 
@@ -194,6 +199,8 @@ def summary(cases: list[Case]) -> dict:
         "succeeded": sum(c.success for c in cases),
         "collisions": sum(c.collisions for c in cases),
         "cases_with_collisions": sum(c.collisions > 0 for c in cases),
+        "collisions_broken_down": sum(c.collisions_broken_down for c in cases),
+        "cases_with_collisions_broken_down": sum(c.collisions_broken_down > 0 for c in cases),
         "targets": sum(c.targets for c in cases),
         "rescued": sum(c.rescued for c in cases),
         "unrescued": reasons,

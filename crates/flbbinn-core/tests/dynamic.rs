@@ -512,3 +512,35 @@ fn a_robot_with_no_way_out_of_a_discs_way_is_reported_trapped() {
         out.events
     );
 }
+
+/// A robot that broke down in a disc's way cannot get out of it: the disc runs into it,
+/// and the checker says the robot could not move.
+#[test]
+fn a_disc_running_into_a_broken_down_robot_is_a_collision_marked_as_such() {
+    let g = walled(40, 20);
+    let d = Dynamics {
+        discs: vec![MovingDisc {
+            from_m: (2.5, 10.5),
+            to_m: (30.5, 10.5),
+            speed_mps: 0.5,
+            lambda_m2: 2.25,
+            start_s: 0.0,
+        }],
+        lookahead_s: 1.0,
+        ..Dynamics::default()
+    };
+    let mut broken = robot(10.5, 10.5);
+    broken.fail_at_s = Some(1.0);
+    let mut slow = robot(37.5, 14.5);
+    slow.speed_mps = 0.05;
+    let out = run(
+        &Problem::new(&g, &[broken, slow], &[(37.5, 17.5)], &config(10.0, 120.0)).with_dynamics(&d),
+        None,
+        |_| true,
+    )
+    .unwrap()
+    .0;
+    assert!(!out.collisions.is_empty());
+    assert!(out.collisions.iter().all(|c| c.robot == 0 && c.broken_down));
+    assert!(!out.success);
+}

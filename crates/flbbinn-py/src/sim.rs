@@ -508,6 +508,7 @@ fn outcome_dict<'py>(
         cd.set_item("robot", c.robot)?;
         cd.set_item("other", c.other)?;
         cd.set_item("distance_m", c.distance_m)?;
+        cd.set_item("broken_down", c.broken_down)?;
         cols.append(cd)?;
     }
     d.set_item("collisions", cols)?;
@@ -549,9 +550,14 @@ fn event_fields(d: &Bound<'_, PyDict>, kind: &core::sim::EventKind) -> PyResult<
     match kind {
         K::Assigned | K::Pursue | K::Rescued | K::Failure => {}
         K::Stall { cell } | K::Evade { cell } | K::Trapped { cell } => d.set_item("cell", *cell)?,
-        K::Collision { other, distance_m } => {
+        K::Collision {
+            other,
+            distance_m,
+            broken_down,
+        } => {
             d.set_item("other", *other)?;
             d.set_item("distance_m", *distance_m)?;
+            d.set_item("broken_down", *broken_down)?;
         }
         K::Plan {
             segments,

@@ -27,7 +27,7 @@ import numpy as np
 from .. import _core
 from ..baselines.chi import chi_map
 from ..errors import PlanningError
-from ..featuremap import learn_random
+from ..featuremap import binn_path, learn_random
 from ..maps import OccupancyMap
 
 #: A cell (i, j): column, row.
@@ -219,12 +219,9 @@ class Binn(Planner):
     def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
         m = self.map
         m.check_ends(start, goal)
-        f = _core.Field(np.ascontiguousarray(m.blocked), {"A": self.params["A"], "seal_corners": self.params["seal_corners"]})
-        f.set_targets([goal])
-        f.solve_steady(1e-12, 100_000)
-        cells, reached = f.climb(start)
-        if not reached:
-            raise PlanFailed("no_path", f"stalled at {cells[-1]} (no neighbour more active)")
+        cells = binn_path(m.blocked, start, goal)
+        if cells is None:
+            raise PlanFailed("no_path", "the climb stalled (no neighbour more active)")
         return [(float(i), float(j)) for i, j in cells]
 
 

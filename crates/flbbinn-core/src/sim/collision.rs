@@ -104,15 +104,23 @@ impl<'r, 'f, 'a> super::mission::Mission<'r, 'f, 'a> {
     }
 
     pub(super) fn record_collision(&mut self, time_s: f64, robot: usize, other: Option<usize>, distance_m: f64) {
+        // a robot that can move and runs into a broken-down one is not excused
+        let failed = |k: usize| self.states[k].out.failed_at_s.is_some();
+        let broken_down = failed(robot) && other.is_none_or(failed);
         self.collisions.push(Collision {
             time_s,
             robot,
             other,
             distance_m,
+            broken_down,
         });
         self.events.push(Event {
             time_s,
-            kind: EventKind::Collision { other, distance_m },
+            kind: EventKind::Collision {
+                other,
+                distance_m,
+                broken_down,
+            },
             robot: Some(robot),
             target: None,
         });

@@ -43,27 +43,45 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
     }
 
     /// Gives robot `i` a waypoint out of a moving disc's way when it stands in it and is
-    /// not already stepping somewhere.
+    /// not already stepping to a cell clear of it (checked every period: a step across
+    /// a cell takes a slow robot many).
     pub(super) fn get_out_of_the_way(&mut self, i: usize) {
         if self.static_plan.is_none() || self.dynamics.discs.is_empty() {
             return;
         }
         let s = &self.states[i];
-        if s.out.failed_at_s.is_some() || s.waypoint.is_some() {
+        if s.out.failed_at_s.is_some() {
             return;
         }
         if self.clear_of_discs(i, s.pos, false) {
             let s = &mut self.states[i];
             s.evading = false;
             s.trapped = false;
+            s.escape_to = None;
             return;
+        }
+        if let Some(w) = s.waypoint {
+            if !self.plan.is_blocked(w) && self.clear_of_discs(i, self.plan.cell_center(w), false) {
+                return;
+            }
         }
         let cell = robot_cells_now(&self.plan, s.pos);
         let target = s.pursuit;
-        match self.escape_step(i, cell) {
-            Some(n) => {
+        // the cell it set out for, while that is still clear: a robot between two cells
+        // would otherwise be sent back and forth as it crosses the border between them
+        let kept = s.escape_to.filter(|&g| self.safe_cell(i, g));
+        let step = match kept {
+            Some(g) if g == cell => Some((g, g)),
+            Some(g) => self
+                .escape_step(i, cell, false, |n| n == g)
+                .or_else(|| self.escape_step(i, cell, true, |n| self.safe_cell(i, n))),
+            None => self.escape_step(i, cell, true, |n| self.safe_cell(i, n)),
+        };
+        match step {
+            Some((n, goal)) => {
                 let s = &mut self.states[i];
                 s.waypoint = Some(n);
+                s.escape_to = Some(goal);
                 s.trapped = false;
                 if !std::mem::replace(&mut s.evading, true) {
                     self.event(EventKind::Evade { cell }, i, target);
@@ -72,6 +90,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             None => {
                 let s = &mut self.states[i];
                 s.evading = false;
+                s.escape_to = None;
                 if !std::mem::replace(&mut s.trapped, true) {
                     self.event(EventKind::Trapped { cell }, i, target);
                 }
@@ -79,11 +98,24 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         }
     }
 
-    /// The first step of the shortest way (in steps) from `from` to a free cell clear of
-    /// the discs' ways (see the module): moves the static grid allows, into cells where
-    /// robot `i` touches no obstacle now, the first of them also clear of the other
-    /// robots.
-    fn escape_step(&self, i: usize, from: Cell) -> Option<Cell> {
+    /// A cell robot `i` may stand in: free in the planning grid and clear of the discs'
+    /// ways over its horizon.
+    fn safe_cell(&self, i: usize, c: Cell) -> bool {
+        !self.plan.is_blocked(c) && self.clear_of_discs(i, self.plan.cell_center(c), false)
+    }
+
+    /// The first step of the shortest way (in steps) from `from` to a cell `goal`
+    /// accepts, and that cell; with `prefer_clear_way`, one clear of the rest of the
+    /// discs' ways if one is near, else the nearest (see the module). Moves the
+    /// static grid allows, into cells where robot `i` touches no obstacle now, the first
+    /// of them also clear of the other robots.
+    fn escape_step(
+        &self,
+        i: usize,
+        from: Cell,
+        prefer_clear_way: bool,
+        goal: impl Fn(Cell) -> bool,
+    ) -> Option<(Cell, Cell)> {
         let sp = self.static_plan.as_ref()?;
         let r = self.robots[i].radius_m;
         let here = self.states[i].pos;
@@ -92,7 +124,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         // visited cell -> the first step of the way to it
         let mut first: HashMap<usize, Cell> = HashMap::new();
         let mut queue = VecDeque::new();
-        // the first step toward the nearest cell clear over the horizon only
+        // the nearest accepted cell that is not clear of the discs' whole ways
         let mut nearest = None;
         first.insert(sp.index(from), from);
         queue.push_back(from);
@@ -121,11 +153,11 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                     }
                     first[&sp.index(c)]
                 };
-                if !self.plan.is_blocked(n) && self.clear_of_discs(i, b, false) {
-                    if self.clear_of_discs(i, b, true) {
-                        return Some(step);
+                if goal(n) {
+                    if !prefer_clear_way || self.clear_of_discs(i, b, true) {
+                        return Some((step, n));
                     }
-                    nearest = nearest.or(Some(step));
+                    nearest = nearest.or(Some((step, n)));
                 }
                 first.insert(k, step);
                 queue.push_back(n);

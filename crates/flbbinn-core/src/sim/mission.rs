@@ -33,6 +33,8 @@ pub(super) struct RobotState {
     /// trapped there (each reported once a spell).
     pub(super) evading: bool,
     pub(super) trapped: bool,
+    /// The cell it is getting out of the way to.
+    pub(super) escape_to: Option<Cell>,
     pub(super) out: RobotOutcome,
 }
 
@@ -50,6 +52,7 @@ impl RobotState {
             heading: None,
             evading: false,
             trapped: false,
+            escape_to: None,
             out: RobotOutcome {
                 trajectory: vec![(0.0, r.start_m.0, r.start_m.1)],
                 rescued: Vec::new(),

@@ -36,6 +36,8 @@ pub enum EventKind {
     Collision {
         other: Option<usize>,
         distance_m: f64,
+        /// The robot had broken down (see [`Collision::broken_down`]).
+        broken_down: bool,
     },
     /// A robot planned a polyline over the feature set.
     Plan {
@@ -121,13 +123,18 @@ impl Event {
                 cell.0, cell.1
             ),
             EventKind::Collision {
-                other: None,
+                other,
                 distance_m,
-            } => format!("{distance_m:.3} m from an obstacle"),
-            EventKind::Collision {
-                other: Some(j),
-                distance_m,
-            } => format!("{distance_m:.3} m from robot {j}"),
+                broken_down,
+            } => {
+                let what = other.map_or_else(|| "an obstacle".to_string(), |j| format!("robot {j}"));
+                let why = if *broken_down {
+                    " (the robot had broken down)"
+                } else {
+                    ""
+                };
+                format!("{distance_m:.3} m from {what}{why}")
+            }
             EventKind::Plan {
                 segments,
                 neurons,
@@ -241,6 +248,10 @@ pub struct Collision {
     /// The other robot, or `None` for an obstacle.
     pub other: Option<usize>,
     pub distance_m: f64,
+    /// The robot had broken down, and so had the other robot if there is one: nothing
+    /// that could move was at fault (a moving obstacle, which follows its own course,
+    /// ran into it).
+    pub broken_down: bool,
 }
 
 #[derive(Debug, Clone, PartialEq)]
