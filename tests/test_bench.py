@@ -158,6 +158,7 @@ def test_bench_quick_one_row_per_run_and_an_interrupted_run_resumes(tmp_path):
     r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "bench", "export", str(db), "--csv", str(tmp_path / "csv")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "csv" / "runs.csv").read_text().count("\n") == 2 * 12 * len(planners) + 1
+    _check_ompl_export(db, tmp_path / "ompl.db", planners)
     r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "bench", "report", str(db), "--out", str(tmp_path / "rep")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     md = (tmp_path / "rep" / "README.md").read_text()
@@ -177,6 +178,48 @@ def test_bench_quick_one_row_per_run_and_an_interrupted_run_resumes(tmp_path):
     # every invalid path is pyastar2d's (it cuts corners by design)
     invalid = con.execute("SELECT p.name FROM runs r JOIN planners p ON p.id = r.planner_id WHERE r.failure = 'invalid'").fetchall()
     assert bad == 0 and {n for (n,) in invalid} <= {"pyastar2d"}
+
+
+def _check_ompl_export(db, out, planners):
+    """The OMPL export (Planner Arena's format) read back: its tables and columns as
+    OMPL's benchmark script makes them, and the counts against flbbinn's database."""
+    r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "bench", "export", str(db), "--ompl", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    con = sqlite3.connect(out)
+    tables = {t for (t,) in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    assert {"experiments", "plannerConfigs", "enums", "runs", "progress"} <= tables
+
+    def cols(t):
+        return {c[1]: c[2] for c in con.execute(f"PRAGMA table_info({t})")}
+
+    assert set(cols("experiments")) == {
+        "id",
+        "name",
+        "totaltime",
+        "timelimit",
+        "memorylimit",
+        "runcount",
+        "version",
+        "hostname",
+        "cpuinfo",
+        "date",
+        "seed",
+        "setup",
+    }
+    assert set(cols("plannerConfigs")) == {"id", "name", "settings"}
+    assert set(cols("progress")) == {"runid", "time"}
+    run_cols = cols("runs")
+    assert {"experimentid": "INTEGER", "plannerid": "INTEGER", "time": "REAL", "solved": "BOOLEAN", "status": "ENUM"}.items() <= run_cols.items()
+    src = sqlite3.connect(db)
+    # two flbbinn experiments of 4 maps: 8 OMPL experiments; every run once
+    assert con.execute("SELECT COUNT(*) FROM experiments").fetchone()[0] == 8
+    assert con.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == src.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+    assert {n for (n,) in con.execute("SELECT name FROM plannerConfigs")} == set(planners)
+    assert con.execute("SELECT runcount FROM experiments").fetchall() == [(3,)] * 8
+    # a run is solved exactly where flbbinn's was a valid success, and status 0 says so
+    ok = src.execute("SELECT COUNT(*) FROM runs WHERE success = 1 AND valid = 1").fetchone()[0]
+    assert con.execute("SELECT COUNT(*) FROM runs WHERE correct_solution = 1 AND status = 0").fetchone()[0] == ok
+    assert con.execute("SELECT description FROM enums WHERE name = 'status' AND value = 0").fetchone()[0] == "exact solution"
 
 
 def test_missions_tradeoff_tabulates_learning_against_plan_quality(maps_dir):

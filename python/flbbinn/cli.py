@@ -20,6 +20,7 @@ from . import reproduce as rep
 from . import results as res
 from ._io import check_output_dir, check_output_file, scratch_dir
 from .bench import db as bdb
+from .bench import ompl as bompl
 from .bench import report as brep
 from .bench import run as brun
 from .bench import scen as bscen
@@ -386,17 +387,31 @@ def bench(
 
 @bench_app.command("export")
 def bench_export(
-    db: Path = typer.Argument(..., help="Results database."), csv_dir: Path = typer.Option(..., "--csv", help="Folder for one CSV per table.")
+    db: Path = typer.Argument(..., help="Results database."),
+    csv_dir: Path = typer.Option(None, "--csv", help="Folder for one CSV per table."),
+    ompl: Path = typer.Option(
+        None, "--ompl", help="SQLite file in OMPL's benchmark format (experiments, plannerConfigs, enums, runs, progress) for Planner Arena."
+    ),
 ) -> None:
-    """Write every table of the results database as CSV."""
+    """Write the results database as CSV (one file a table) or in OMPL's benchmark
+    format, which Planner Arena loads (one OMPL experiment a map)."""
     if not db.is_file():
         _fail(FlbbinnError(f"{db}: no such results database"))
+    if csv_dir is None and ompl is None:
+        _fail(typer.BadParameter("give --csv DIR, --ompl FILE or both"))
     try:
-        check_output_dir(csv_dir, "--csv")
+        if csv_dir is not None:
+            check_output_dir(csv_dir, "--csv")
+        if ompl is not None:
+            check_output_file(ompl, "--ompl")
+        if csv_dir is not None:
+            for f in bdb.export_csv(db, csv_dir):
+                out.print(f"wrote {f}", highlight=False)
+        if ompl is not None:
+            counts = bompl.export(db, ompl)
+            out.print(f"wrote {ompl} (" + ", ".join(f"{k} {v}" for k, v in counts.items()) + ")", highlight=False)
     except FlbbinnError as e:
         _fail(e)
-    for f in bdb.export_csv(db, csv_dir):
-        out.print(f"wrote {f}", highlight=False)
 
 
 @bench_app.command("report")
@@ -583,7 +598,8 @@ def plan(
         # the key carries the unit: with --cells the path and its length are in cells
         print(
             json.dumps(
-                ({"path": path, "length_cells": planned.length} if cells else {"path": path, "length_m": length_m}) | {"method": planned.method, "planning_time_ms": ms}
+                ({"path": path, "length_cells": planned.length} if cells else {"path": path, "length_m": length_m})
+                | {"method": planned.method, "planning_time_ms": ms}
             )
         )
     elif planned.method == "binn":
@@ -591,7 +607,8 @@ def plan(
     else:
         via_corners = f" and {planned.corners} corners" if fmap.plans_use_corners() else ""
         out.print(
-            f"path of {len(path)} waypoints via {len(planned.via)} feature neurons{via_corners}, {length_m:.2f} m, planned in {ms:.2f} ms: {path}", highlight=False
+            f"path of {len(path)} waypoints via {len(planned.via)} feature neurons{via_corners}, {length_m:.2f} m, planned in {ms:.2f} ms: {path}",
+            highlight=False,
         )
 
 
