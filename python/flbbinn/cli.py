@@ -18,6 +18,7 @@ from rich.table import Table
 from . import _core, featuremap, plots, sim
 from . import reproduce as rep
 from . import results as res
+from . import soak as soak_mod
 from ._io import check_output_dir, check_output_file, scratch_dir
 from .bench import db as bdb
 from .bench import ompl as bompl
@@ -291,8 +292,6 @@ def soak(
     loads and runs, no collision, every target rescued or a typed reason why not, no
     hang. Exit 0 when every case passed, 1 when one failed (its scenario is written to
     DIR/failed/), 2 on bad input."""
-    from . import soak as soak_mod
-
     if out_dir is not None:
         try:
             check_output_dir(out_dir)

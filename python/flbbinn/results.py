@@ -30,7 +30,7 @@ does not have, so it is no lower bound; ``nearest_robot_cost_m`` is one. Later i
 version 2 (additions a reader of v2 may miss, nothing renamed): ``totals.end_reason``,
 ``targets[].unrescued``, ``collisions[].broken_down`` and ``totals.collisions_broken_down``
 (collisions of a robot that had broken down, which a moving obstacle ran into), and the
-event kinds ``evade`` and ``trapped`` (with ``cell``).
+event kinds ``evade``, ``trapped`` and ``out_of_reach`` (with ``cell``).
 """
 
 from __future__ import annotations

@@ -544,3 +544,76 @@ fn a_disc_running_into_a_broken_down_robot_is_a_collision_marked_as_such() {
     assert!(out.collisions.iter().all(|c| c.robot == 0 && c.broken_down));
     assert!(!out.success);
 }
+
+/// A sudden wall cuts a target off for good: once nothing can change any more the run
+/// stops, the target unreachable, instead of waiting for the time limit.
+#[test]
+fn a_target_cut_off_for_good_ends_the_run_as_unreachable() {
+    let mut g = walled(40, 20);
+    for j in 1..19 {
+        if j != 10 {
+            g.set_blocked((30, j), true);
+        }
+    }
+    let d = Dynamics {
+        sudden: vec![Sudden {
+            cells: vec![(30, 10)],
+            trigger: Trigger::At(1.0),
+        }],
+        ..Dynamics::default()
+    };
+    let out = run(
+        &Problem::new(
+            &g,
+            &[robot(2.5, 10.5)],
+            &[(36.5, 10.5), (5.5, 5.5)],
+            &config(10.0, 1000.0),
+        )
+        .with_dynamics(&d),
+        None,
+        |_| true,
+    )
+    .unwrap()
+    .0;
+    assert_eq!(out.targets[1].unrescued, None);
+    assert_eq!(
+        out.targets[0].unrescued,
+        Some(flbbinn_core::sim::Unrescued::Unreachable)
+    );
+    assert_eq!(out.end_reason, flbbinn_core::sim::EndReason::NoneCanAct);
+    assert!(out.end_time_s < 60.0, "ran on to {} s", out.end_time_s);
+}
+
+/// A disc parks on the target a robot pursues: with fields at their steady state no
+/// activity of it reaches the robot any more, so the robot gives it back (instead of
+/// waiting to the time limit), rescues the other target, and the run ends saying why.
+#[test]
+fn a_robot_gives_back_a_target_a_disc_parked_on() {
+    use flbbinn_core::sim::{ComputeModel, EndReason, Unrescued};
+    let g = walled(40, 20);
+    let d = Dynamics {
+        discs: vec![MovingDisc {
+            from_m: (30.5, 3.5),
+            to_m: (30.5, 10.5),
+            speed_mps: 2.0,
+            lambda_m2: 2.25,
+            start_s: 0.0,
+        }],
+        lookahead_s: 1.0,
+        ..Dynamics::default()
+    };
+    let mut cfg = config(10.0, 1000.0);
+    cfg.time.compute = ComputeModel::Steady { tolerance: 1e-10 };
+    let out = run(
+        &Problem::new(&g, &[robot(20.5, 10.5)], &[(30.5, 10.5), (3.5, 10.5)], &cfg).with_dynamics(&d),
+        None,
+        |_| true,
+    )
+    .unwrap()
+    .0;
+    assert!(out.events.iter().any(|e| matches!(e.kind, EventKind::OutOfReach { .. }) && e.target == Some(0)), "{:?}", out.events);
+    assert_eq!(out.targets[1].rescued_by, Some(0));
+    assert_eq!(out.targets[0].unrescued, Some(Unrescued::Unreachable));
+    assert_eq!(out.end_reason, EndReason::NoneCanAct);
+    assert!(out.end_time_s < 100.0 && out.collisions.is_empty(), "{} s, {:?}", out.end_time_s, out.collisions);
+}

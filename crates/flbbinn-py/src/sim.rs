@@ -539,8 +539,8 @@ fn outcome_dict<'py>(
     Ok(d)
 }
 
-/// The typed fields of an event beside its words: `cell` of a stall, an evasion or a
-/// robot trapped; `other` and
+/// The typed fields of an event beside its words: `cell` of a stall, an evasion, a
+/// robot trapped or a target out of reach; `other` and
 /// `distance_m` of a collision; `segments`, `neurons` and `length_m` of a plan; `cause`
 /// of a fallback (the plan failure's name, or "kept_failing"); and, of a world change,
 /// `change` ("sudden", "door" or "disc") with `index` and `open` (a door), `moving` and
@@ -549,7 +549,9 @@ fn event_fields(d: &Bound<'_, PyDict>, kind: &core::sim::EventKind) -> PyResult<
     use core::sim::{EventKind as K, FallbackCause, WorldChange as W};
     match kind {
         K::Assigned | K::Pursue | K::Rescued | K::Failure => {}
-        K::Stall { cell } | K::Evade { cell } | K::Trapped { cell } => d.set_item("cell", *cell)?,
+        K::Stall { cell } | K::Evade { cell } | K::Trapped { cell } | K::OutOfReach { cell } => {
+            d.set_item("cell", *cell)?
+        }
         K::Collision {
             other,
             distance_m,

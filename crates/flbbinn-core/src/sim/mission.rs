@@ -81,6 +81,8 @@ pub(super) struct Mission<'r, 'f, 'a> {
     /// The static obstacles inflated the same way (in a changing world only): where a
     /// robot may go when it gets out of a moving obstacle's way.
     pub(super) static_plan: Option<Grid>,
+    /// The planning grid's free regions once the world changes no more.
+    pub(super) settled_regions: Option<Vec<u32>>,
     pub(super) max_r: f64,
     /// Which sudden obstacles have appeared and which doors are open.
     pub(super) state: WorldState,
@@ -202,6 +204,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             plan_src,
             plan,
             static_plan,
+            settled_regions: None,
             max_r,
             pending: vec![false; dynamics.sudden.len()],
             state,
@@ -406,22 +409,57 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         );
     }
 
-    /// Whether a robot can still do anything: one has not broken down, and either the
-    /// world may still change (which lifts the stall bans) or one of them has not given
-    /// up some target left.
-    pub(super) fn someone_can_act(&self) -> bool {
-        let live: Vec<usize> = (0..self.robots.len())
+    /// The robots that have not broken down.
+    fn live(&self) -> Vec<usize> {
+        (0..self.robots.len())
             .filter(|&i| self.states[i].out.failed_at_s.is_none())
-            .collect();
+            .collect()
+    }
+
+    /// The free regions of the planning grid robot `i` is in or next to (a robot may
+    /// stand in a cell the planning grid blocks near a parked disc), by `labels`
+    /// ([`Grid::components`]).
+    fn robot_regions(&self, labels: &[u32], i: usize) -> Vec<u32> {
+        let c = robot_cells_now(&self.plan, self.states[i].pos);
+        let mut out = vec![labels[self.plan.index(c)]];
+        for &(dx, dy) in &crate::grid::NEIGHBORS8 {
+            let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
+            if x >= 0 && y >= 0 && (x as usize) < self.plan.width() && (y as usize) < self.plan.height() {
+                out.push(labels[self.plan.index((x as usize, y as usize))]);
+            }
+        }
+        out.retain(|&l| l != u32::MAX);
+        out
+    }
+
+    /// Whether a robot in `regions` ([`Mission::robot_regions`]) has a way to target `c`
+    /// in the planning grid as it is, by `labels`.
+    fn reaches(&self, labels: &[u32], regions: &[u32], c: usize) -> bool {
+        let t = labels[self.plan.index(self.target_cells[c])];
+        t != u32::MAX && regions.contains(&t)
+    }
+
+    /// Whether a robot can still do anything: one has not broken down, and either the
+    /// world may still change (which lifts the stall bans and may open ways) or one of
+    /// them has neither given up some target left nor lost every way to it.
+    pub(super) fn someone_can_act(&mut self) -> bool {
+        let live = self.live();
         if live.is_empty() {
             return false;
         }
         if !self.dynamics.settled(self.t, &self.state) {
             return true;
         }
-        self.active()
-            .into_iter()
-            .any(|c| live.iter().any(|&i| !self.banned[c][i]))
+        // the world changes no more: its regions once
+        let labels = self.settled_regions.take().unwrap_or_else(|| self.plan.components());
+        let regions: Vec<Vec<u32>> = live.iter().map(|&i| self.robot_regions(&labels, i)).collect();
+        let any = self.active().into_iter().any(|c| {
+            live.iter()
+                .zip(&regions)
+                .any(|(&i, r)| !self.banned[c][i] && self.reaches(&labels, r, c))
+        });
+        self.settled_regions = Some(labels);
+        any
     }
 
     /// Why the run ended, and why each target left was not rescued.
@@ -429,27 +467,21 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         if self.rescued_count == self.target_cells.len() {
             return EndReason::AllRescued;
         }
-        let live: Vec<usize> = (0..self.robots.len())
-            .filter(|&i| self.states[i].out.failed_at_s.is_none())
-            .collect();
-        let label = self.plan.components();
-        let region = |c: Cell| label[self.plan.index(c)];
-        let robot_regions: Vec<u32> = live
-            .iter()
-            .map(|&i| region(robot_cells_now(&self.plan, self.states[i].pos)))
-            .collect();
+        let live = self.live();
         let can_act = self.someone_can_act();
+        let labels = self.plan.components();
+        let regions: Vec<Vec<u32>> = live.iter().map(|&i| self.robot_regions(&labels, i)).collect();
         for c in self.active() {
-            let tr = region(self.target_cells[c]);
-            self.targets[c].unrescued = Some(if live.is_empty() {
+            let reason = if live.is_empty() {
                 Unrescued::NoRobotLeft
-            } else if tr == u32::MAX || !robot_regions.contains(&tr) {
+            } else if !regions.iter().any(|r| self.reaches(&labels, r, c)) {
                 Unrescued::Unreachable
             } else if live.iter().all(|&i| self.banned[c][i]) {
                 Unrescued::GivenUp
             } else {
                 Unrescued::TimeLimit
-            });
+            };
+            self.targets[c].unrescued = Some(reason);
         }
         if live.is_empty() {
             EndReason::NoRobotLeft

@@ -8,6 +8,7 @@ use std::time::Instant;
 use super::collision::{segment_segment, Motion, P2};
 use super::mission::{robot_cells_now, Mission};
 use super::outcome::{Event, EventKind, FallbackCause};
+use super::ComputeModel;
 use crate::geom::dist_m;
 use crate::grid::Cell;
 use crate::visibility::segment_clear;
@@ -77,6 +78,14 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                     Some(l) => learned |= l,
                     None => {
                         waiting_with_activity = self.fields[c].key(cell).ln_positive().is_some();
+                        // No activity of the target's field reaches the robot, and none
+                        // will: the field is at its steady state, or the target's own cell
+                        // is covered. The target is out of its reach until the world
+                        // changes (waiting for it would last to the time limit).
+                        let steady = matches!(self.config.time.compute, ComputeModel::Steady { .. });
+                        if !waiting_with_activity && (steady || self.plan.is_blocked(self.target_cells[c])) {
+                            self.out_of_reach(i, c, cell);
+                        }
                         break;
                     }
                 }
@@ -154,6 +163,18 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             motion.push((period_end, self.states[i].pos.0, self.states[i].pos.1));
         }
         (motion, learned, rescued)
+    }
+
+    /// Robot `i` gives target `c` back: no activity of its field reaches cell `cell`.
+    /// It is not offered the target again until the world changes or a target is rescued.
+    fn out_of_reach(&mut self, i: usize, c: usize, cell: Cell) {
+        let s = &mut self.states[i];
+        s.pursuit = None;
+        s.route.clear();
+        s.waited_s = 0.0;
+        self.assigned[c] = None;
+        self.banned[c][i] = true;
+        self.event(EventKind::OutOfReach { cell }, i, Some(c));
     }
 
     /// BINN: sets robot `i`'s waypoint to the command neuron of target `c`'s field, and

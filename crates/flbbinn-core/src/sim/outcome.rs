@@ -19,6 +19,12 @@ pub enum EventKind {
     Stall {
         cell: Cell,
     },
+    /// No activity of its target's field reaches the robot in `cell`, and none will
+    /// (the field is at its steady state, or the target's cell is covered): it gives the
+    /// target back until the world changes or a target is rescued.
+    OutOfReach {
+        cell: Cell,
+    },
     /// A robot broke down; its targets are assigned again.
     Failure,
     /// A robot in `cell` stood where a changing obstacle is about to be (its predicted
@@ -87,6 +93,7 @@ impl EventKind {
             EventKind::Rescued => "rescued",
             EventKind::Stall { .. } => "stall",
             EventKind::Failure => "failure",
+            EventKind::OutOfReach { .. } => "out_of_reach",
             EventKind::Evade { .. } => "evade",
             EventKind::Trapped { .. } => "trapped",
             EventKind::Collision { .. } => "collision",
@@ -114,6 +121,10 @@ impl Event {
             EventKind::Assigned | EventKind::Pursue | EventKind::Rescued => String::new(),
             EventKind::Stall { cell } => format!("no allowed move from cell ({}, {})", cell.0, cell.1),
             EventKind::Failure => "robot broke down; its targets are reassigned".into(),
+            EventKind::OutOfReach { cell } => format!(
+                "no activity of the target reaches cell ({}, {}): given back until the world changes",
+                cell.0, cell.1
+            ),
             EventKind::Evade { cell } => format!(
                 "a changing obstacle is about to cover cell ({}, {}): getting out of its way",
                 cell.0, cell.1
