@@ -145,3 +145,43 @@ def test_classes_of_bad_input_that_used_to_get_through(tmp_path):
     y.write_text("image: big.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n")
     with pytest.raises((MapTooLargeError, MapFormatError)):
         read_ros(y)
+
+
+@SETTINGS
+@given(st.text(max_size=30))
+def test_command_line_points_parse_or_raise_a_bad_parameter(text):
+    import math
+
+    import typer
+
+    from flbbinn.cli import _point
+
+    try:
+        x, y = _point(text, "START")
+    except typer.BadParameter as e:
+        assert "START" in str(e)
+    else:
+        assert math.isfinite(x) and math.isfinite(y)
+
+
+def test_a_map_made_here_is_checked_against_memory_before_it_is_allocated(tmp_path, monkeypatch):
+    import resource
+    import time
+
+    import pytest
+
+    from flbbinn import scenario
+    from flbbinn.errors import ScenarioError
+
+    # a machine with 4 GiB free, whatever this one has
+    monkeypatch.setattr(scenario, "available_memory_bytes", lambda: 4 << 30)
+    p = tmp_path / "s.yaml"
+    for block in ("{generator: {size: [20000, 20000], count: 5}}", "{size: [20000, 20000]}"):
+        p.write_text(f"map: {block}\nrobots: [{{start: [1, 1]}}]\ntargets: [[5, 5]]\n")
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        t = time.perf_counter()
+        with pytest.raises(ScenarioError, match=r"map\.(generator\.)?size: .* needs about .* GiB"):
+            load_scenario(p)
+        # refused at once, without allocating the map (a GiB of cells at least)
+        assert time.perf_counter() - t < 5
+        assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 200_000  # KiB

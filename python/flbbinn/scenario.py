@@ -601,7 +601,7 @@ def build_scenario(data: dict, path: Path | None = None, root: yaml.Node | None 
     probs.raise_if_any()
     _check_start(spec, grid, robots_m, core, probs)
     probs.raise_if_any()
-    _check_memory(grid, max(1, len(targets_m)))
+    _check_memory(grid.width, grid.height, max(1, len(targets_m)))
     _check_reachable(spec, grid, robots_m, targets_m, probs)
     _check_query(spec, grid, query_m, probs)
     probs.raise_if_any()
@@ -665,8 +665,16 @@ def _build_map(spec: ScenarioSpec, base: Path, probs: _Problems) -> OccupancyMap
 
 
 def _check_size(w: int, h: int, loc, probs: _Problems) -> None:
+    """A map made here (``size``, ``generator``) is checked before it is allocated: at
+    most 2^30 cells, and memory for it and one field (the targets' fields are checked
+    once they are known)."""
     if w * h > (1 << 30):
         probs.add(loc, f"{w}x{h} = {w * h} cells is more than the 2^30 flbbinn handles")
+        return
+    try:
+        _check_memory(w, h, 1)
+    except MapTooLargeError as e:
+        probs.add(loc, str(e))
 
 
 def generate_rectangles(g: GeneratorSpec, scenario_seed: int, resolution_m: float, origin_m: tuple[float, float]) -> OccupancyMap:
@@ -886,13 +894,12 @@ def available_memory_bytes() -> int:
     return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")
 
 
-def _check_memory(grid: OccupancyMap, fields: int) -> None:
-    need = fields * _core.field_memory_estimate(grid.width, grid.height) + grid.width * grid.height * 24
+def _check_memory(width: int, height: int, fields: int) -> None:
+    need = fields * _core.field_memory_estimate(width, height) + width * height * 24
     have = available_memory_bytes()
     if need > 0.8 * have:
         raise MapTooLargeError(
-            f"a {grid.width}x{grid.height} map with {fields} target field(s) needs about {need / 2**30:.1f} GiB; "
-            f"this machine has {have / 2**30:.1f} GiB available"
+            f"a {width}x{height} map with {fields} target field(s) needs about {need / 2**30:.1f} GiB; this machine has {have / 2**30:.1f} GiB available"
         )
 
 
