@@ -203,3 +203,26 @@ def test_plan_runs_a_scen_files_queries_with_one_feature_map():
     assert r.returncode == 2 and "is for a 65x81 map" in " ".join(r.stderr.split())
     r = cli("plan", arena, "1,1", "--scen", MAPS / "movingai" / "arena.map.scen")
     assert r.returncode == 2 and "not both" in " ".join(r.stderr.split())
+
+
+def test_a_mapf_instance_becomes_a_rescue_scenario(tmp_path):
+    from conftest import MAPS
+
+    room, scen = MAPS / "movingai" / "room-32-32-4.map", MAPS / "movingai" / "room-32-32-4-random-1.scen"
+    out = tmp_path / "sub" / "room.yaml"
+    r = cli("from-mapf", room, scen, "--robots", "8", "--targets", "12", "--out", out)
+    assert r.returncode == 0, r.stderr
+    from flbbinn.maps import read_scen
+    from flbbinn.scenario import load_scenario
+
+    sc = load_scenario(out)  # the map named relative to the scenario file
+    q = read_scen(scen)
+    assert len(sc.robots_m) == 8 and len(sc.targets_m) == 12
+    # MovingAI (x, y from the top) -> the cell (x, 31 - y), its centre in world metres
+    assert sc.robots_m[0] == (q[0].start[0] + 0.5, 31 - q[0].start[1] + 0.5)
+    assert sc.targets_m[11] == (q[11].goal[0] + 0.5, 31 - q[11].goal[1] + 0.5)
+    r = cli("run", out, "--out", tmp_path / "run", "--no-figures")
+    assert r.returncode == 0, r.stdout + r.stderr
+    # more agents than the file has: refused, nothing written
+    r = cli("from-mapf", room, scen, "--robots", "9999", "--out", tmp_path / "x.yaml")
+    assert r.returncode == 2 and not (tmp_path / "x.yaml").exists()

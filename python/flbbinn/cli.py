@@ -15,19 +15,19 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from . import _core, featuremap, plots, sim
+from . import _core, featuremap, mapf, plots, sim
 from . import reproduce as rep
 from . import results as res
 from . import soak as soak_mod
-from ._io import check_output_dir, check_output_file, scratch_dir
+from ._io import atomic_write, check_output_dir, check_output_file, scratch_dir
 from .bench import db as bdb
 from .bench import ompl as bompl
 from .bench import report as brep
 from .bench import run as brun
 from .bench import scen as bscen
 from .errors import FlbbinnError, PlanningError, ScenarioError
-from .maps import load_map, planning_blocked, read_scen
-from .scenario import FeaturesSpec, Scenario, load_scenario, rules_of, with_rules
+from .maps import check_scen_queries, load_map, planning_blocked, read_scen
+from .scenario import FeaturesSpec, Scenario, build_scenario, load_scenario, rules_of, with_rules
 from .sim import run_with_features
 
 app = typer.Typer(
@@ -281,6 +281,32 @@ def reproduce(
         out.print(f"not reproduced: {f}", highlight=False)
 
 
+@app.command("from-mapf")
+def from_mapf(
+    map_file: Path = typer.Argument(..., metavar="MAP", help="A MovingAI .map of a MAPF benchmark."),
+    scen: Path = typer.Argument(..., help="One of its -random-N.scen files."),
+    out_file: Path = typer.Option(..., "--out", "-o", help="Scenario file to write."),
+    robots: int = typer.Option(..., "--robots", min=1, help="Robots, at the first starts of the file."),
+    targets: int = typer.Option(None, "--targets", min=1, help="Targets, at the first goals (default: as many as robots)."),
+    radius_m: float = typer.Option(0.3, "--radius", min=0.0, help="Robot radius (m; the map's cells are 1 m)."),
+    speed_mps: float = typer.Option(1.0, "--speed", min=0.0, help="Robot speed (m/s)."),
+) -> None:
+    """Write a multi-robot rescue scenario from a MAPF instance: robots at the first
+    starts of a -random-N.scen, targets at its first goals (steady fields; the map file
+    named relative to the scenario). It is validated before it is written. Exit 0, or 2
+    on invalid input."""
+    try:
+        check_output_file(out_file)
+        data = mapf.rescue_scenario(map_file, scen, robots, targets, out_file, radius_m, speed_mps)
+        # validated with the map where it is now (the file's folder may not exist yet)
+        sc = build_scenario(data | {"map": {"file": str(map_file.resolve())}}, out_file)
+        text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100).encode()
+        atomic_write(out_file, lambda f: f.write(text))
+    except FlbbinnError as e:
+        _fail(e)
+    out.print(f"wrote {out_file}: {len(sc.robots_m)} robots, {len(sc.targets_m)} targets on {sc.map.width}x{sc.map.height}", highlight=False)
+
+
 @app.command()
 def soak(
     n: int = typer.Argument(50, min=1, help="How many random scenarios."),
@@ -531,7 +557,7 @@ def plan(
             if not movingai:
                 raise typer.BadParameter(f"--scen needs a MovingAI .map; {map_file} is not one")
             queries = [q for q in read_scen(scen) if not bucket or q.bucket in bucket]
-            bscen.check_queries(grid, queries, str(scen))
+            check_scen_queries(grid, queries, str(scen))
             if not queries:
                 raise typer.BadParameter(f"{scen}: no query{' in buckets ' + ', '.join(map(str, bucket)) if bucket else ''}")
             _plan_scen(grid, queries, feature_map, json_out, radius_m, missions, seed, clearance_m, sigma, corners, rules)

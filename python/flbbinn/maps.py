@@ -24,7 +24,7 @@ import yaml
 
 from . import _core
 from ._io import atomic_write, read_yaml
-from .errors import MapFormatError, MapTooLargeError
+from .errors import MapError, MapFormatError, MapTooLargeError
 
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1
 UnknownPolicy = Literal["obstacle", "free"]
@@ -360,6 +360,16 @@ def read_scen(path: str | os.PathLike) -> list[ScenQuery]:
             raise MapFormatError(f"{path}:{n}: malformed numbers in {line!r}") from None
         out.append(ScenQuery(b, parts[1], w, h, (sx, sy), (gx, gy), opt))
     return out
+
+
+def check_scen_queries(grid: OccupancyMap, queries: list[ScenQuery], source: str) -> None:
+    """`MapError` unless every query is for this map's size and inside it."""
+    for n, q in enumerate(queries):
+        if (q.width, q.height) != (grid.width, grid.height):
+            raise MapError(f"{source}: query {n} is for a {q.width}x{q.height} map, {grid.source} is {grid.width}x{grid.height}")
+        for what, p in (("start", q.start), ("goal", q.goal)):
+            if not grid.contains_cell(p[0], p[1]):
+                raise MapError(f"{source}: query {n} {what} {p} is outside the {grid.width}x{grid.height} map")
 
 
 # ---------------------------------------------------------------- dispatch

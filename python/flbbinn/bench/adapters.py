@@ -482,6 +482,13 @@ class CratePeer(Planner):
             raise RuntimeError(f"{self.BINARY} ended while reading the map")
         return json.loads(line)
 
+    def close(self) -> None:
+        """Ends the peer's process (it ends at the end of its input)."""
+        proc, self.proc = self.proc, None
+        if proc is not None and proc.stdin is not None:
+            proc.stdin.close()
+            proc.wait(timeout=30)
+
     def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
         m = self.map
         m.check_ends(start, goal)

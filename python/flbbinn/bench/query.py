@@ -1,6 +1,8 @@
-"""Query latency: FLBBINN planning over the feature matrix against an exact 8-connected
-Dijkstra over the full grid (the core's, one search per query), on the same free cells
-(activity >= 0 in the safety landscape), with both path lengths, in the same run.
+"""Query latency: FLBBINN planning over the feature matrix against the strongest peers a
+user would run instead, in the same run on the same free cells (activity >= 0 in the
+safety landscape): A* on the 8-connected grid (octile heuristic, stops at the goal; its
+path is the 8-connected optimum the lengths are set against) and Polyanya (optimal any
+angle). Both peers are the bench crate's binaries and time themselves.
 
 Run from the repository root: ``python -m flbbinn.bench.query [--queries 200] [--map FILE ...] [--out docs/benchmarks/query.md]``
 """
@@ -8,6 +10,7 @@ Run from the repository root: ``python -m flbbinn.bench.query [--queries 200] [-
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from collections.abc import Iterator
 
@@ -18,7 +21,8 @@ from ..featuremap import largest_region, learn_random
 from ..maps import load_map
 from ..scenario import load_scenario
 from ..sim import run_learning
-from .adapters import learn_point_robot
+from .adapters import AStar8, BenchMap, CratePeer, Polyanya, learn_point_robot
+from .validate import length as path_length
 
 
 def learn_scenario(scenario_path: str) -> tuple[_core.FeatureMap, float, str]:
@@ -58,42 +62,63 @@ def timed_plan(fmap: _core.FeatureMap, a: tuple[int, int], b: tuple[int, int]) -
 REFERENCE_MAX_FREE = 20_000
 
 
+def peers(blocked: np.ndarray, name: str) -> dict[str, CratePeer]:
+    """The strongest peers, each prepared on `blocked` (a peer that is not built is left
+    out and named on stderr)."""
+    out: dict[str, CratePeer] = {}
+    for p in (AStar8(), Polyanya()):
+        why = p.available()
+        if why is not None:
+            print(f"skipping {p.name}: {why}", file=sys.stderr)
+            continue
+        p.prepare(BenchMap(name, "movingai", blocked), 0)
+        out[p.name] = p
+    return out
+
+
 def run(name: str, fmap: _core.FeatureMap, learn_s: float, size: str, queries: int, seed: int) -> dict:
-    """`queries` seeded random queries on `fmap`, each planned by FLBBINN and by the
-    full-grid Dijkstra: times, length ratios, failures (one table row)."""
+    """`queries` seeded random queries on `fmap`, each planned by FLBBINN, by A*8 and by
+    Polyanya: times, length ratios, failures (one table row)."""
     # the all-pairs tables and the cells' sight rows: preprocessing, timed apart
     t = time.perf_counter()
     fmap.prepare_planning()
     prepare_s = time.perf_counter() - t
     land = fmap.landscape()
-    free_mask = land >= 0
-    # the same free cells for the grid search: the safety landscape's non-negative cells
-    blocked = np.ascontiguousarray(~free_mask)
-    cells = np.argwhere(free_mask)
+    # the same free cells for the peers: the safety landscape's non-negative cells
+    blocked = np.ascontiguousarray(land < 0)
     rng = np.random.default_rng(seed)
-    t_f, t_d, ratio, ratio_ref, fails = [], [], [], [], 0
-    # queries between cells of the largest connected free region, so that every query has an answer
-
-    comp = largest_region(blocked, rng)
-    cells = np.argwhere(comp)
+    # queries between cells of the largest connected free region: every one has an answer
+    cells = np.argwhere(largest_region(blocked, rng))
     with_ref = len(cells) <= REFERENCE_MAX_FREE
-    for a, b in random_pairs(cells, rng, queries):
-        length, plan_s = timed_plan(fmap, a, b)
-        t1 = time.perf_counter()
-        d = _core.grid_distances(blocked, [a])
-        t2 = time.perf_counter()
-        t_f.append(plan_s)
-        t_d.append(t2 - t1)
-        opt = d[b[1], b[0]]
-        if length is None or not np.isfinite(opt):
-            fails += 1
-            continue
-        ratio.append(length / opt)
-        if with_ref:
-            ref = _core.anyangle_reference(blocked, a, b)
-            if ref and ref[1] > 0:
-                ratio_ref.append(length / ref[1])
-    r, rr = np.array(ratio), np.array(ratio_ref)
+    ps = peers(blocked, name)
+    t_f: list[float] = []
+    t_p: dict[str, list[float]] = {k: [] for k in ps}
+    ratio, ratio_any, ratio_ref, fails = [], [], [], 0
+    try:
+        for a, b in random_pairs(cells, rng, queries):
+            length, plan_s = timed_plan(fmap, a, b)
+            t_f.append(plan_s)
+            lengths = {}
+            for k, p in ps.items():
+                lengths[k] = path_length(p.plan(a, b, 1.0))
+                assert p.reported_time_s is not None  # the crate's peers time themselves
+                t_p[k].append(p.reported_time_s)
+            if length is None:
+                fails += 1
+                continue
+            if "astar8" in lengths and lengths["astar8"] > 0:
+                ratio.append(length / lengths["astar8"])
+            if "polyanya" in lengths and lengths["polyanya"] > 0:
+                ratio_any.append(length / lengths["polyanya"])
+            if with_ref:
+                ref = _core.anyangle_reference(blocked, a, b)
+                if ref and ref[1] > 0:
+                    ratio_ref.append(length / ref[1])
+    finally:
+        for p in ps.values():
+            p.close()
+    r, ra, rr = np.array(ratio), np.array(ratio_any), np.array(ratio_ref)
+    med_f = float(np.median(t_f))
     return {
         "map": name,
         "size": size,
@@ -102,12 +127,15 @@ def run(name: str, fmap: _core.FeatureMap, learn_s: float, size: str, queries: i
         "learning_s": learn_s,
         "prepare_s": prepare_s,
         "queries": queries,
-        "flbbinn_median_s": float(np.median(t_f)),
-        "dijkstra8_median_s": float(np.median(t_d)),
-        "speedup": float(np.median(t_d) / np.median(t_f)),
+        "flbbinn_median_s": med_f,
+        "peers_median_s": {k: float(np.median(v)) for k, v in t_p.items()},
+        "speedup": {k: float(np.median(v)) / med_f for k, v in t_p.items()},
         "no_path": fails,
         "region_cells": int(len(cells)),
-        "length_ratio": {"median": float(np.median(r)), "max": float(r.max()), "min": float(r.min()), "share_le_1": float((r <= 1 + 1e-9).mean())},
+        "length_ratio": {"median": float(np.median(r)), "max": float(r.max()), "min": float(r.min()), "share_le_1": float((r <= 1 + 1e-9).mean())}
+        if r.size
+        else None,
+        "anyangle_ratio": {"median": float(np.median(ra)), "max": float(ra.max())} if ra.size else None,
         "reference_ratio": {"median": float(np.median(rr)), "max": float(rr.max())} if rr.size else None,
     }
 
@@ -203,35 +231,52 @@ def tradeoff_markdown(rows: list[dict]) -> str:
 def to_markdown(rows: list[dict], missions: int) -> str:
     """The query-latency table as markdown."""
     lines = [
-        "# Query latency: FLBBINN against 8-connected Dijkstra",
+        "# Query latency: FLBBINN against A* and Polyanya",
         "",
-        "Both search the same free cells (activity >= 0 in the safety landscape, beta = 1, sigma = -0.5). "
-        "FLBBINN: start and goal join the feature neurons they see, then Dijkstra over the feature graph "
-        "and string pulling (`FeatureMap.plan`). Dijkstra8: the core's exact 8-connected search over the whole grid, no corner "
-        "cutting. Queries join random cells of the largest connected free region (every one has an answer); "
-        "'no path' counts FLBBINN's failures (the feature graph does not reach), where the simulator's robots fall "
-        "back to BINN. Times are medians over the queries, measured in the same run. Length ratio = FLBBINN path / "
-        "8-connected optimum; reference ratio = FLBBINN path / exact any-angle reference (shortest clear polyline "
-        f"with cell-centre vertices, `search::anyangle`; computed on maps of up to {REFERENCE_MAX_FREE} free cells). "
+        "All three search the same free cells (activity >= 0 in the safety landscape, beta = 1, sigma = -0.5), in the same run. "
+        "FLBBINN: start and goal join the feature neurons they see, then the shortest way over the feature graph "
+        "and string pulling (`FeatureMap.plan`). A*8: A* on the 8-connected grid from the `pathfinding` crate (octile heuristic, "
+        "stops at the goal, no corner cutting), the goal-directed search a user runs for the 8-connected optimum; "
+        "Polyanya: optimal any-angle search (the `polyanya` crate). Both peers are the bench crate's binaries and time "
+        "themselves (the pipe is not counted). Queries join random cells of the largest connected free region (every one "
+        "has an answer); 'no path' counts FLBBINN's failures (the feature graph does not reach), where the simulator's robots "
+        "fall back to BINN. Times are medians over the queries. Length ratios: FLBBINN path / A*'s (the 8-connected optimum), "
+        "FLBBINN path / Polyanya's (the any-angle optimum through the cells' continuous free space) and FLBBINN path / the exact "
+        f"any-angle reference with cell-centre vertices (`search::anyangle`; maps of up to {REFERENCE_MAX_FREE} free cells). "
         "The scenario learns from its own BINN run; a map file learns from seeded random BINN missions "
         f"(`featuremap.learn_random`, {missions} missions, converged fields, robot radius 0.4 m). 'Tables' is the "
-        "preprocessing after learning (`FeatureMap.prepare_planning`: the graph's all-pairs shortest ways and, for every "
-        "cell, the neurons it sees and its first step toward the nearest cell that sees one), timed apart from the queries.",
+        "preprocessing after learning (`FeatureMap.prepare_planning`), timed apart from the queries.",
         "",
-        "| map | feature neurons | R_rep | learning (s) | tables (s) | queries | FLBBINN median | Dijkstra8 median | speed-up | no path | length / 8-conn. median (min-max) | share <= 1 | length / any-angle median (max) |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|",
+        "| map | feature neurons | R_rep | learning (s) | tables (s) | queries | FLBBINN median | A*8 median | Polyanya median | "
+        "speed-up vs A*8 | vs Polyanya | no path | length / 8-conn. median (min-max) | share <= 1 | length / Polyanya median (max) | "
+        "length / cell-centre any-angle median (max) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|---|",
     ]
     for r in rows:
-        lr, rr = r["length_ratio"], r["reference_ratio"]
-        ref = f"{rr['median']:.3f} ({rr['max']:.3f})" if rr else "-"
+        lr, ra, rr = r["length_ratio"], r["anyangle_ratio"], r["reference_ratio"]
+        pm, sp = r["peers_median_s"], r["speedup"]
+
+        def us(v):
+            return f"{v * 1e6:.0f} µs" if v is not None else "-"
+
+        def x(v):
+            return f"{v:.2f}x" if v is not None else "-"
+
+        def ratio(d):
+            return f"{d['median']:.3f} ({d['max']:.3f})" if d else "-"
+
+        span = f"{lr['median']:.3f} ({lr['min']:.3f}-{lr['max']:.3f})" if lr else "-"
+        share = f"{100 * lr['share_le_1']:.0f} %" if lr else "-"
         lines.append(
             f"| {r['size']} ({r['map']}) | {r['feature_neurons']} | {r['representativeness']:.3f} | {r['learning_s']:.2f} | {r['prepare_s']:.2f} | {r['queries']} | "
-            f"{r['flbbinn_median_s'] * 1e6:.0f} µs | {r['dijkstra8_median_s'] * 1e6:.0f} µs | {r['speedup']:.1f}x | "
-            f"{r['no_path']} | {lr['median']:.3f} ({lr['min']:.3f}-{lr['max']:.3f}) | {100 * lr['share_le_1']:.0f} % | {ref} |"
+            f"{us(r['flbbinn_median_s'])} | {us(pm.get('astar8'))} | {us(pm.get('polyanya'))} | {x(sp.get('astar8'))} | {x(sp.get('polyanya'))} | "
+            f"{r['no_path']} | {span} | {share} | {ratio(ra)} | {ratio(rr)} |"
         )
     lines += [
         "",
-        "Regenerate with `python -m flbbinn.bench.query --map ../shared/maps/movingai/den312d.map --map ../shared/maps/movingai/AR0011SR.map --map ../shared/maps/movingai/maze512-32-9.map --corners --missions-sweep 2 4 8 --out docs/benchmarks/query.md` (the reading notes below are written by hand).",
+        "Regenerate with `cargo build --release -p flbbinn-bench && python -m flbbinn.bench.query --map ../shared/maps/movingai/den312d.map "
+        "--map ../shared/maps/movingai/AR0011SR.map --map ../shared/maps/movingai/maze512-32-9.map --corners --missions-sweep 2 4 8 "
+        "--out docs/benchmarks/query.md` (the reading notes below are written by hand).",
     ]
     return "\n".join(lines) + "\n"
 

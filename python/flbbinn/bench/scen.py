@@ -10,7 +10,7 @@ import numpy as np
 
 from .. import featuremap
 from .._core import FeatureMap
-from ..errors import MapError, PlanningError
+from ..errors import PlanningError
 from ..maps import OccupancyMap, ScenQuery
 from .validate import check_path
 
@@ -18,16 +18,6 @@ from .validate import check_path
 def movingai_cell(grid: OccupancyMap, p: tuple[int, int]) -> tuple[int, int]:
     """A MovingAI cell (x = column, y = row from the top) as a grid cell (bottom row 0)."""
     return (p[0], grid.height - 1 - p[1])
-
-
-def check_queries(grid: OccupancyMap, queries: list[ScenQuery], source: str) -> None:
-    """`MapError` unless every query is for this map's size and inside it."""
-    for n, q in enumerate(queries):
-        if (q.width, q.height) != (grid.width, grid.height):
-            raise MapError(f"{source}: query {n} is for a {q.width}x{q.height} map, {grid.source} is {grid.width}x{grid.height}")
-        for what, p in (("start", q.start), ("goal", q.goal)):
-            if not grid.contains_cell(p[0], p[1]):
-                raise MapError(f"{source}: query {n} {what} {p} is outside the {grid.width}x{grid.height} map")
 
 
 def run_queries(fmap: FeatureMap, grid: OccupancyMap, blocked: np.ndarray, queries: list[ScenQuery]) -> dict:
