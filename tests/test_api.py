@@ -118,3 +118,52 @@ targets:
     assert doc["targets"][0]["rescued_by"] == 1
     assert doc["totals"]["success"]
     assert any(e["kind"] == "failure" for e in doc["events"])
+
+
+def _house():
+    from conftest import MAPS
+
+    return flbbinn.load_map(MAPS / "ros" / "aws-small-house" / "map.yaml")
+
+
+def test_learn_and_plan_speak_metres_and_a_feature_map_pickles():
+    import pickle
+
+    from flbbinn.errors import GoalBlockedError, StartBlockedError
+
+    m = _house()
+    fm = flbbinn.learn(m, robot_radius_m=0.3, missions=2, seed=1)
+    assert "FeatureMap(" in repr(fm) and "rules flbbinn" in repr(fm) and "robot 0.3 m" in repr(fm)
+    pts = fm.neurons_m
+    assert pts.shape == (len(fm.core.neurons), 2)
+    # the neurons lie in the map's own frame: its origin is negative
+    x0, x1, y0, y1 = m.extent_m()
+    assert ((pts[:, 0] > x0) & (pts[:, 0] < x1) & (pts[:, 1] > y0) & (pts[:, 1] < y1)).all() and (pts < 0).any()
+    start, goal = tuple(pts[0]), tuple(pts[-1])
+    p = fm.plan(start, goal)
+    assert p.path_m.shape[1] == 2 and np.allclose(p.path_m[0], start) and np.allclose(p.path_m[-1], goal)
+    seg = np.linalg.norm(np.diff(p.path_m, axis=0), axis=1).sum()
+    assert p.length_m == pytest.approx(seg, rel=1e-9) and p.planning_time_s > 0 and p.method in ("flbbinn", "binn")
+    assert p.path_cells[0] == m.world_to_cell(*start)
+    # a pickle plans the same path; the top-level plan learns when given a map
+    again = pickle.loads(pickle.dumps(fm))
+    assert again.plan(start, goal).length_m == p.length_m and repr(again) == repr(fm)
+    # ends off the map or in a wall: typed, in metres
+    with pytest.raises(StartBlockedError, match=r"start \(100, 0\) m is off the map"):
+        fm.plan((100.0, 0.0), goal)
+    wall = tuple(m.cell_center(*map(int, np.argwhere(m.blocked)[0][::-1])))
+    with pytest.raises(GoalBlockedError, match="inside an obstacle"):
+        fm.plan(start, wall)
+    with pytest.raises(ParameterError, match="must be an OccupancyMap"):
+        flbbinn.learn(m.blocked)  # type: ignore[arg-type]
+
+
+def test_the_example_script_runs():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "examples" / "plan_on_a_map.py"
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "the saved and the pickled feature map plan the same path" in r.stdout

@@ -4,13 +4,19 @@
     >>> import flbbinn
     >>> sc = flbbinn.load_scenario("scenarios/paper/static.yaml")   # doctest: +SKIP
     >>> res = flbbinn.run(sc)                                        # doctest: +SKIP
+    >>> fm = flbbinn.learn(flbbinn.load_map("map.yaml"), robot_radius_m=0.3)  # doctest: +SKIP
+    >>> fm.plan((-3.2, 1.1), (2.0, 4.0)).path_m                      # doctest: +SKIP
+
+Positions are world metres everywhere in this API (`flbbinn.api`); the native module
+`flbbinn._core` works in cells.
 """
 
 from __future__ import annotations
 
 from . import errors
-from ._core import FeatureMap, Field
+from ._core import Field
 from ._version import __version__
+from .api import FeatureMap, Plan, learn, plan
 from .errors import FlbbinnError
 from .maps import OccupancyMap, load_map, read_movingai, read_ros, read_scen, write_movingai, write_ros
 from .scenario import Scenario, load_scenario
@@ -21,11 +27,14 @@ __all__ = [
     "Field",
     "FlbbinnError",
     "OccupancyMap",
+    "Plan",
     "Scenario",
     "__version__",
     "errors",
+    "learn",
     "load_map",
     "load_scenario",
+    "plan",
     "read_movingai",
     "read_ros",
     "read_scen",

@@ -113,11 +113,10 @@ def empty(grid: OccupancyMap, radius_m: float, field: dict | None = None, featur
     return _core.FeatureMap(planning_blocked(grid, radius_m), {**DEFAULT_FIELD, **(field or {})}, features)
 
 
-def save(path: str | os.PathLike, fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict) -> Path:
-    """Writes `fmap`, learned on `grid` for a robot of `radius_m` with the landscape
-    parameters `field`, as a feature-map file (with every feature parameter of `fmap`
-    and the rules they make up: ``paper`` when every addition is off)."""
-    path = Path(path)
+def document(fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict) -> dict:
+    """The feature-map file's document of `fmap`, learned on `grid` for a robot of
+    `radius_m` with the landscape parameters `field` (with every feature parameter of
+    `fmap` and the rules they make up: ``paper`` when every addition is off)."""
     blocked = planning_blocked(grid, radius_m)
     doc = {
         "schema": SCHEMA,
@@ -138,8 +137,13 @@ def save(path: str | os.PathLike, fmap: _core.FeatureMap, grid: OccupancyMap, ra
         "feature_matrix_m": (fmap.matrix() * grid.resolution_m).tolist(),
         "representativeness": fmap.representativeness(),
     }
-    atomic_write(path, lambda f: f.write((json.dumps(doc, indent=1) + "\n").encode()))
-    return path
+    return doc
+
+
+def save(path: str | os.PathLike, fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict) -> Path:
+    """Writes `document(...)` to `path` as JSON, whole or not at all."""
+    doc = document(fmap, grid, radius_m, field)
+    return atomic_write(path, lambda f: f.write((json.dumps(doc, indent=1) + "\n").encode()))
 
 
 class _File(BaseModel):
@@ -186,28 +190,33 @@ def load(path: str | os.PathLike, grid: OccupancyMap) -> tuple[_core.FeatureMap,
         doc = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
         raise FlbbinnError(f"{path}: cannot read a feature map: {e}") from e
+    return from_document(doc, grid, str(path)), doc
+
+
+def from_document(doc: Any, grid: OccupancyMap, where: str) -> _core.FeatureMap:
+    """The feature map a document (`document`, a file's contents) describes, on `grid`;
+    errors name `where` and the value's place."""
     if not isinstance(doc, dict) or doc.get("schema") != SCHEMA or doc.get("version") != VERSION:
-        raise FlbbinnError(f"{path}: not a {SCHEMA} version {VERSION} file")
+        raise FlbbinnError(f"{where}: not a {SCHEMA} version {VERSION} file")
     try:
         f = _File.model_validate(doc)
     except ValidationError as e:
-        where = "; ".join(
+        places = "; ".join(
             f"{'.'.join(str(x) if not isinstance(x, int) else f'[{x}]' for x in err['loc']).replace('.[', '[')}: {err['msg']}" for err in e.errors()
         )
-        raise FlbbinnError(f"{path}: {where}") from None
+        raise FlbbinnError(f"{where}: {places}") from None
     radius = f.robot_radius_m
     blocked = planning_blocked(grid, radius)
     if (f.map.width, f.map.height) != (grid.width, grid.height) or f.map.planning_grid_sha256 != fingerprint(blocked):
-        raise MapError(f"{path}: the feature map was learned on another map ({f.map.width}x{f.map.height} {f.map.source}), not on {grid.source}")
+        raise MapError(f"{where}: the feature map was learned on another map ({f.map.width}x{f.map.height} {f.map.source}), not on {grid.source}")
     cells: list[tuple[int, int]] = []
     for k, n in enumerate(f.feature_neurons):
         c = (int(n.cell[0]), int(n.cell[1]))
         if not grid.contains_cell(*c):
-            raise FlbbinnError(f"{path}: feature_neurons[{k}].cell: {list(c)} is outside the {grid.width}x{grid.height} map")
+            raise FlbbinnError(f"{where}: feature_neurons[{k}].cell: {list(c)} is outside the {grid.width}x{grid.height} map")
         if c not in cells:
             cells.append(c)
-    fmap = _core.FeatureMap.from_neurons(blocked, cells, f.landscape_parameters, f.feature_parameters)
-    return fmap, doc
+    return _core.FeatureMap.from_neurons(blocked, cells, f.landscape_parameters, f.feature_parameters)
 
 
 def largest_region(blocked: np.ndarray, rng: np.random.Generator, tries: int = 8) -> np.ndarray:

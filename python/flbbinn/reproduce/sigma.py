@@ -103,7 +103,9 @@ def dynamic_elements(sc: Scenario, route: list[tuple[int, int]], rng: np.random.
             ang = rng.uniform(0, math.pi)
             half = 2.0 / res * np.array([math.cos(ang), math.sin(ang)])
             a, b = (c + half, c - half) if rng.random() < 0.5 else (c - half, c + half)
-            if clear_walk(a, b):
+            # not on the robot at t = 0 (a scenario that is a collision at the start is refused)
+            apart = np.hypot(*(a - np.array(s_cell, dtype=float))) * res > math.sqrt(PERSON_LAMBDA_M2) + radius + res
+            if clear_walk(a, b) and apart:
                 return {
                     "from": [float(a[0]), float(a[1])],
                     "to": [float(b[0]), float(b[1])],

@@ -1,0 +1,165 @@
+"""The Python API in the robot's units: maps in, positions in world metres, lengths in
+metres, times in seconds; cells only where a name says so (``..._cells``).
+
+    >>> import flbbinn
+    >>> m = flbbinn.load_map("map.yaml")                               # doctest: +SKIP
+    >>> fm = flbbinn.learn(m, robot_radius_m=0.3, missions=8)          # doctest: +SKIP
+    >>> p = fm.plan((-3.2, 1.1), (2.0, 4.0))                           # doctest: +SKIP
+    >>> p.path_m, p.length_m, p.planning_time_s                        # doctest: +SKIP
+
+A `FeatureMap` pickles (as its feature-map file, the neurons and the map), prints what it
+is, and saves and loads the files ``flbbinn learn`` writes.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import _core, featuremap
+from .errors import GoalBlockedError, ParameterError, StartBlockedError
+from .maps import OccupancyMap, planning_blocked
+from .scenario import rules_of
+
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A planned path. `path_m`: the waypoints, an (n, 2) array of world metres;
+    `length_m`; `planning_time_s` (the plan's own wall time); `method`: ``flbbinn``
+    (Algorithm 3 over the feature matrix) or ``binn`` (the goal's field climbed where the
+    matrix had no way); the feature neurons it went through (their ids) and how many
+    corners; `fallback` says why it fell back (None when it did not); `path_cells` the
+    same waypoints as planning-grid cells."""
+
+    path_m: np.ndarray
+    length_m: float
+    planning_time_s: float
+    method: str
+    feature_neurons: list[int]
+    corners: int
+    fallback: str | None
+    path_cells: list[tuple[int, int]]
+
+    def __repr__(self) -> str:
+        return f"Plan({len(self.path_m)} waypoints, {self.length_m:.2f} m by {self.method}, {self.planning_time_s * 1e3:.2f} ms)"
+
+
+class FeatureMap:
+    """A feature map learned on an `OccupancyMap` for a robot of `robot_radius_m`: the
+    feature neurons and matrix (``core``, the native `flbbinn._core.FeatureMap`), the map,
+    and the safety landscape's parameters it was learned with."""
+
+    def __init__(self, core: _core.FeatureMap, grid: OccupancyMap, robot_radius_m: float, landscape_parameters: dict):
+        self.core = core
+        self.map = grid
+        self.robot_radius_m = float(robot_radius_m)
+        self.landscape_parameters = dict(landscape_parameters)
+        self._blocked = planning_blocked(grid, self.robot_radius_m)
+
+    @property
+    def rules(self) -> str:
+        """``paper`` when every addition of ours is off, else ``flbbinn``."""
+        return rules_of(self.core.params)
+
+    @property
+    def representativeness(self) -> float:
+        """R_rep, equation (17)."""
+        return self.core.representativeness()
+
+    @property
+    def neurons_m(self) -> np.ndarray:
+        """The feature neurons' cell centres, a (k, 2) array of world metres."""
+        return np.array([self.map.cell_center(i, j) for _, i, j in self.core.neurons], dtype=float).reshape(-1, 2)
+
+    def plan(self, start_m: Point, goal_m: Point, corners: bool = False) -> Plan:
+        """A path from `start_m` to `goal_m` (world metres), as the robots plan one: over
+        the feature matrix, and where it has no way by BINN's climb. `StartBlockedError`
+        or `GoalBlockedError` (with the point in metres) when an end is off the map or
+        where the robot does not fit; `NoPathError` when there is no way. With
+        `corners`, the free space's convex corners join the planning graph (ours; never
+        longer than the 8-connected optimum)."""
+        ends = []
+        for what, p, err in (("start", start_m, StartBlockedError), ("goal", goal_m, GoalBlockedError)):
+            x, y = (float(v) for v in p)
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise err(f"{what} ({x}, {y}): both coordinates must be finite numbers (m)")
+            i, j = self.map.world_to_cell(x, y)
+            if not self.map.contains_cell(i, j):
+                x0, x1, y0, y1 = self.map.extent_m()
+                raise err(f"{what} ({x:g}, {y:g}) m is off the map (x {x0:g} to {x1:g} m, y {y0:g} to {y1:g} m)")
+            if self._blocked[j, i]:
+                raise err(f"{what} ({x:g}, {y:g}) m is inside an obstacle, or closer to one than the robot's radius {self.robot_radius_m:g} m")
+            ends.append((i, j))
+        if corners != self.core.plans_use_corners():
+            self.core.set_corners(corners)
+        cp = featuremap.plan_or_climb(self.core, self._blocked, ends[0], ends[1])
+        res = self.map.resolution_m
+        path = np.array([self.map.cell_center(i, j) for i, j in cp.waypoints], dtype=float).reshape(-1, 2)
+        return Plan(path, cp.length * res, cp.planning_time_s, cp.method, list(cp.via), cp.corners, cp.fallback, list(cp.waypoints))
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Writes the feature-map file (``flbbinn/feature-map`` v1), whole or not at all."""
+        return featuremap.save(path, self.core, self.map, self.robot_radius_m, self.landscape_parameters)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, grid: OccupancyMap) -> FeatureMap:
+        """A feature-map file learned on `grid` (refused, with its place, otherwise)."""
+        core, doc = featuremap.load(path, grid)
+        return cls(core, grid, float(doc["robot_radius_m"]), doc["landscape_parameters"])
+
+    def __getstate__(self) -> dict:
+        return {"document": featuremap.document(self.core, self.map, self.robot_radius_m, self.landscape_parameters), "map": self.map}
+
+    def __setstate__(self, state: dict) -> None:
+        grid = state["map"]
+        doc = state["document"]
+        self.__init__(featuremap.from_document(doc, grid, "<pickle>"), grid, doc["robot_radius_m"], doc["landscape_parameters"])  # type: ignore[misc]
+
+    def __repr__(self) -> str:
+        m = self.map
+        return (
+            f"FeatureMap({len(self.core.neurons)} neurons, R_rep {self.representativeness:.3f}, rules {self.rules}, "
+            f"robot {self.robot_radius_m:g} m, on {m.source} {m.width}x{m.height} at {m.resolution_m:g} m)"
+        )
+
+
+def learn(
+    grid: OccupancyMap,
+    robot_radius_m: float = 0.3,
+    missions: int = 8,
+    seed: int = 0,
+    clearance_m: float = 0.1,
+    rules: str = "flbbinn",
+    progress: Callable[[int, int, int, float], None] | None = None,
+) -> FeatureMap:
+    """Learns a feature map on `grid` from `missions` seeded random BINN missions for a
+    robot of `robot_radius_m` (m), its safety ring `clearance_m` (m) beyond the radius
+    (the same at every resolution), by our rules or (``rules="paper"``) the paper's.
+    `progress(mission, missions, neurons, r_rep)` after each mission."""
+    if not isinstance(grid, OccupancyMap):
+        raise ParameterError(f"learn: map must be an OccupancyMap (flbbinn.load_map), not {type(grid).__name__}")
+    if rules not in ("flbbinn", "paper"):
+        raise ParameterError(f"learn: rules = {rules!r}: must be 'flbbinn' or 'paper'")
+    if not (isinstance(missions, int) and missions >= 1):
+        raise ParameterError(f"learn: missions = {missions!r}: must be a whole number >= 1")
+    if not (math.isfinite(robot_radius_m) and robot_radius_m >= 0):
+        raise ParameterError(f"learn: robot_radius_m = {robot_radius_m!r}: must be a finite number >= 0")
+    field = {**featuremap.DEFAULT_FIELD, "sigma": featuremap.sigma_for(grid.resolution_m, clearance_m)}
+    core = featuremap.learn_random(
+        grid, robot_radius_m, missions, seed, field=field, features=_core.FeatureParams.paper() if rules == "paper" else None, progress=progress
+    )
+    return FeatureMap(core, grid, robot_radius_m, field)
+
+
+def plan(map_or_feature_map: OccupancyMap | FeatureMap, start_m: Point, goal_m: Point, corners: bool = False, **learn_options) -> Plan:
+    """A path from `start_m` to `goal_m` (world metres) on a `FeatureMap`, or on an
+    `OccupancyMap` after learning one (`learn`'s options apply)."""
+    fm = map_or_feature_map if isinstance(map_or_feature_map, FeatureMap) else learn(map_or_feature_map, **learn_options)
+    return fm.plan(start_m, goal_m, corners=corners)
