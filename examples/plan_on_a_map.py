@@ -1,6 +1,6 @@
 """Learn a feature map on a ROS map once, plan in metres, keep the map for later.
 
-Run from the repository root: ``python examples/plan_on_a_map.py [MAP.yaml]`` (default:
+Run from the repository root: ``python examples/plan_on_a_map.py [MAP.yaml [FIGURE.png]]`` (default:
 the AWS small house, a ROS map with a negative origin, from tests/data). The tests
 run it.
 """
@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 import flbbinn
+from flbbinn import plots
 
 ROOT = Path(__file__).resolve().parents[1]
 map_file = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "tests" / "data" / "maps" / "ros" / "aws-small-house" / "map.yaml"
@@ -38,7 +39,12 @@ p = fm.plan(start, goal)
 print(p)
 print("first waypoints (m):", p.path_m[:3].round(2).tolist())
 
-# 4. keep it: a feature-map file (what `flbbinn learn` writes) or a pickle
+# 4. look at it: the figure functions take an `ax` and return the figure
+out = Path(sys.argv[2]) if len(sys.argv) > 2 else None
+fig = plots.plan_on_map(m, p, fm, path=out)
+print("figure with", len(fig.axes), "axes" + (f", written to {out}" if out else ""))
+
+# 5. keep it: a feature-map file (what `flbbinn learn` writes) or a pickle
 with tempfile.TemporaryDirectory() as d:
     fm.save(Path(d) / "fm.json")
     again = flbbinn.FeatureMap.load(Path(d) / "fm.json", m)

@@ -89,3 +89,20 @@ def test_query_method_names_each_case():
     n = results.query_neurons({"feature_neurons": 7, "corner_neurons": 0, "searched_cells": 30, "fallback": None}, 600)
     assert n == "7 feature neurons + 30 searched cells"
     assert results.query_neurons({"feature_neurons": 7, "fallback": "binn"}, 600).startswith("600 grid neurons")
+
+
+def test_figures_draw_on_a_given_axes_and_leave_the_backend_alone(fell_back):
+    from matplotlib.figure import Figure
+
+    d, _ = fell_back
+    doc = json.loads((d / "out" / "results.json").read_text())
+    sc = load_scenario(d / "rooms.yaml")
+    before = matplotlib.get_backend()
+    fig = Figure()
+    left, right = fig.subplots(1, 2)
+    assert plots.trajectories(sc, doc, ax=left) is fig
+    assert plots.feature_neurons(sc, doc, np.zeros((sc.map.height, sc.map.width)), ax=right) is fig
+    # every mark is explained: robots' lines and starts, targets, neurons, edges, the ring
+    names = {t.get_text() for ax in (left, right) for t in ax.get_legend().get_texts()}
+    assert {"robot start", "target, rescued", "feature neuron (numbered)", "feature matrix edge", "safety ring (activity < 0)"} <= names
+    assert matplotlib.get_backend() == before

@@ -5,26 +5,43 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
 from . import _core
 from . import results as res
-from .maps import planning_blocked
+from .maps import OccupancyMap, planning_blocked
 from .scenario import Scenario
 from .sim import world_at
 
 ROBOT_COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown", "tab:pink", "tab:cyan"]
 
 
-def _mpl():
-    import matplotlib
+def subplots(nrows: int = 1, ncols: int = 1, figsize: tuple[float, float] = (6.4, 4.8), **kw) -> tuple[Figure, Any]:
+    """A figure and its axes (as `matplotlib.pyplot.subplots` gives them), made without
+    pyplot: no backend is chosen or switched (a notebook's stays as it is), nothing is
+    registered with pyplot, and the figure is freed with its last reference."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(nrows, ncols, **kw)
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    return plt
+def _new_or_given(ax, figsize: tuple[float, float]):
+    """The axes to draw on: `ax` (its figure), or those of a new figure."""
+    if ax is not None:
+        return ax.figure, ax
+    return subplots(figsize=figsize)
+
+
+def _finish(fig: Figure, path: Path | None, dpi: int) -> Figure:
+    """Lays out the figure and writes it to `path` when one is given."""
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    return fig
 
 
 def _draw_map(ax, scenario: Scenario, results: dict | None = None, t: float | None = None) -> None:
@@ -53,10 +70,25 @@ def _draw_map(ax, scenario: Scenario, results: dict | None = None, t: float | No
     ax.set_aspect("equal")
 
 
-def trajectories(scenario: Scenario, results: dict, path: Path) -> Path:
-    """The map, each robot's trajectory with its start, and the numbered targets."""
-    plt = _mpl()
-    fig, ax = plt.subplots(figsize=(6.4, 6.4 * scenario.map.height / max(scenario.map.width, 1) + 0.6))
+def _legend(ax, extra: list[tuple[Any, str]]) -> None:
+    """A legend of the labelled lines and `extra` marks (handle, label), outside the
+    map on the right so that it covers no data."""
+    handles, labels = ax.get_legend_handles_labels()
+    for h, label in extra:
+        handles.append(h)
+        labels.append(label)
+    ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, framealpha=0.9, borderaxespad=0.0)
+
+
+def _mark(marker: str, color: str, ms: float = 9, mec: str = "k", ls: str = "none") -> Line2D:
+    return Line2D([], [], marker=marker, color=color, ms=ms, mec=mec, ls=ls)
+
+
+def trajectories(scenario: Scenario, results: dict, path: Path | None = None, ax=None) -> Figure:
+    """The map, each robot's trajectory with its start, and the numbered targets, on
+    `ax` (or a new figure); written to `path` when given. Returns the figure."""
+    m = scenario.map
+    fig, ax = _new_or_given(ax, (8.2, 6.4 * m.height / max(m.width, 1) + 0.6))
     _draw_map(ax, scenario, results)
     for r in results["robots"]:
         color = ROBOT_COLORS[r["index"] % len(ROBOT_COLORS)]
@@ -74,11 +106,8 @@ def trajectories(scenario: Scenario, results: dict, path: Path) -> Path:
         f"{scenario.name}: {tot['rescued']}/{tot['targets']} rescued, {tot['collisions']} collisions ({status})",
         fontsize=10,
     )
-    ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    _legend(ax, [(_mark("s", "0.7"), "robot start"), (_mark("*", "gold", 13), "target, rescued"), (_mark("*", "white", 13), "target, not rescued")])
+    return _finish(fig, path, 130)
 
 
 def _log10_positive(ln_pos: np.ndarray) -> tuple[np.ndarray, float]:
@@ -89,13 +118,16 @@ def _log10_positive(ln_pos: np.ndarray) -> tuple[np.ndarray, float]:
     return np.where(np.isfinite(lg), lg, floor), floor
 
 
-def landscape_heatmap(scenario: Scenario, activity: np.ndarray, ln_pos: np.ndarray, path: Path) -> Path:
+def landscape_heatmap(scenario: Scenario, activity: np.ndarray, ln_pos: np.ndarray, path: Path | None = None, axes=None) -> Figure:
     """Two panels: the activity itself, and log10 of its positive part (the structure the
-    robots climb, which spans hundreds of orders of magnitude far from the targets)."""
-    plt = _mpl()
+    robots climb, which spans hundreds of orders of magnitude far from the targets), on
+    `axes` (two axes of one figure, or a new figure); written to `path` when given."""
     m = scenario.map
     aspect = m.height / max(m.width, 1)
-    fig, axes = plt.subplots(1, 2, figsize=(12.5, 5.6 * aspect + 0.9))
+    if axes is None:
+        fig, axes = subplots(1, 2, figsize=(12.5, 5.6 * aspect + 0.9))
+    else:
+        fig = axes[0].figure
     lg, floor = _log10_positive(ln_pos)
     panels = [(activity, "neural activity ζ", "viridis"), (lg, "log10 ζ (ζ > 0; obstacles at the floor)", "magma")]
     for ax, (img, label, cmap) in zip(axes, panels):
@@ -107,24 +139,24 @@ def landscape_heatmap(scenario: Scenario, activity: np.ndarray, ln_pos: np.ndarr
         ax.set_ylabel("y (m)")
         ax.set_aspect("equal")
     p = scenario.spec.parameters
-    fig.suptitle(f"{scenario.name}: steady activity landscape, all targets (A={p.a:g}, μ={p.mu:g}, β={p.beta:g}, σ={p.sigma:g})", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    fig.suptitle(f"{scenario.name}: steady activity landscape, all targets (cyan stars) (A={p.a:g}, μ={p.mu:g}, β={p.beta:g}, σ={p.sigma:g})", fontsize=10)
+    return _finish(fig, path, 110)
 
 
-def landscape_surface(scenario: Scenario, ln_pos: np.ndarray, path: Path) -> Path:
-    """3-D surface of log10 of the positive activity: a cone rises at every target."""
-    plt = _mpl()
+def landscape_surface(scenario: Scenario, ln_pos: np.ndarray, path: Path | None = None, ax=None) -> Figure:
+    """3-D surface of log10 of the positive activity: a cone rises at every target. On
+    `ax` (3-D axes) or a new figure; written to `path` when given."""
     m = scenario.map
     x0, x1, y0, y1 = m.extent_m()
     xs = np.linspace(x0, x1, m.width, endpoint=False) + m.resolution_m / 2
     ys = np.linspace(y0, y1, m.height, endpoint=False) + m.resolution_m / 2
     X, Y = np.meshgrid(xs, ys)
     lg, _ = _log10_positive(ln_pos)
-    fig = plt.figure(figsize=(7.5, 5.5))
-    ax = fig.add_subplot(projection="3d")
+    if ax is None:
+        fig = Figure(figsize=(7.5, 5.5))
+        ax = fig.add_subplot(projection="3d")
+    else:
+        fig = ax.figure
     step = max(1, max(m.width, m.height) // 150)
     ax.plot_surface(X[::step, ::step], Y[::step, ::step], lg[::step, ::step], cmap="magma", linewidth=0, antialiased=False, rstride=1, cstride=1)
     ax.set_xlabel("x (m)")
@@ -132,27 +164,24 @@ def landscape_surface(scenario: Scenario, ln_pos: np.ndarray, path: Path) -> Pat
     ax.set_zlabel("log10 ζ")
     ax.view_init(elev=35, azim=-120)
     ax.set_title(f"{scenario.name}: activity landscape (log10 of positive activity)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _finish(fig, path, 120)
 
 
-def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, path: Path, label: str | None = None) -> Path:
+def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, path: Path | None = None, label: str | None = None, ax=None) -> Figure:
     """Feature neurons numbered on the map with the edges of the feature matrix, the
     safety ring they keep out of, the robots' trajectories, and the query's heuristic
     path beside its BINN path, like the paper's figures. The legend names what drove the
     query (`label`, by default `results.query_method`: e.g. "FLBBINN (ours), then BINN
-    (no_path)" after a fallback); the title names the rules the features were learned by."""
-    plt = _mpl()
+    (no_path)" after a fallback); the title names the rules the features were learned by.
+    On `ax` or a new figure; written to `path` when given."""
     m = scenario.map
-    fig, ax = plt.subplots(figsize=(6.8, 6.8 * m.height / max(m.width, 1) + 0.6))
+    fig, ax = _new_or_given(ax, (8.6, 6.8 * m.height / max(m.width, 1) + 0.6))
     _draw_map(ax, scenario, results)
     ring = (landscape < 0) & ~m.blocked
     ax.imshow(np.ma.masked_where(~ring, ring), origin="lower", extent=m.extent_m(), cmap="autumn", alpha=0.35, interpolation="nearest")
-    for r in results["robots"]:
+    for k, r in enumerate(results["robots"]):
         tr = np.array(r["trajectory"])
-        ax.plot(tr[:, 1], tr[:, 2], "-", color="0.6", lw=0.8)
+        ax.plot(tr[:, 1], tr[:, 2], "-", color="0.6", lw=0.8, label="robots' trajectories (learning)" if k == 0 else None)
     feats = results["features"]
     pos = np.array([n["position_m"] for n in feats["feature_neurons"]]).reshape(-1, 2)
     mat = np.array(feats["feature_matrix_m"])
@@ -160,7 +189,7 @@ def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, pa
         for h in range(g + 1, len(pos)):
             if mat.size and mat[g, h] > 0:
                 ax.plot(pos[[g, h], 0], pos[[g, h], 1], "-", color="tab:cyan", lw=0.5, alpha=0.6)
-    ax.plot(pos[:, 0], pos[:, 1], "o", ms=7, mfc="tab:red", mec="k")
+    ax.plot(pos[:, 0], pos[:, 1], "o", ms=7, mfc="tab:red", mec="k", label="feature neuron (numbered)")
     for n in feats["feature_neurons"]:
         ax.annotate(str(n["number"]), n["position_m"], xytext=(3, 3), textcoords="offset points", fontsize=7)
     q = results.get("query")
@@ -172,25 +201,23 @@ def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, pa
             f = np.array(q["flbbinn"]["path_m"])
             label = label or res.query_method(q["flbbinn"])
             ax.plot(f[:, 0], f[:, 1], "-", color="tab:green", lw=2.2, label=f"{label} {q['flbbinn']['path_length_m']:.1f} m")
-        ax.plot(*q["start_m"], "s", ms=9, color="tab:green", mec="k")
-        ax.plot(*q["target_m"], "*", ms=14, color="gold", mec="k")
-        ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
+        ax.plot(*q["start_m"], "s", ms=9, color="tab:green", mec="k", label="query start")
+        ax.plot(*q["target_m"], "*", ms=14, color="gold", mec="k", label="query target")
+    ring_mark = Line2D([], [], marker="s", ls="none", ms=9, color="red", alpha=0.35)
+    _legend(ax, [(Line2D([], [], color="tab:cyan", lw=1), "feature matrix edge"), (ring_mark, "safety ring (activity < 0)")])
     ax.set_title(
         f"{scenario.name}{' (the paper rules)' if feats.get('rules') == 'paper' else ''}: {len(pos)} feature neurons, R_rep = {feats['final_representativeness']:.3f} (shaded: the safety ring, activity < 0)",
         fontsize=9,
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return _finish(fig, path, 130)
 
 
 def animate(scenario: Scenario, results: dict, path: Path, frames: int = 80, fps: int = 8, progress: Callable[[int, int], None] | None = None) -> Path:
     """A GIF of a run: the activity landscape of the targets still waiting (steady state
     in the world of that moment, log scale), static and changing obstacles, the robots
     with their trails, the targets (gold once rescued) and the feature neurons as they
-    appear and go. `frames` evenly spaced instants from the start to the end."""
-    plt = _mpl()
+    appear and go, with axes in metres, the robots' names and the time. `frames` evenly
+    spaced instants from the start to the end."""
     from matplotlib.animation import PillowWriter
 
     m = scenario.map
@@ -199,7 +226,8 @@ def animate(scenario: Scenario, results: dict, path: Path, frames: int = 80, fps
     trajs = [np.array(r["trajectory"]) for r in results["robots"]]
     changes = (results.get("features") or {}).get("neuron_changes", [])
     radius = max(r.radius_m for r in scenario.spec.robots)
-    fig, ax = plt.subplots(figsize=(5.2, 5.2 * m.height / max(m.width, 1) + 0.5))
+    fig, ax = subplots(figsize=(6.4, 5.2 * m.height / max(m.width, 1) + 0.7))
+    names = [r["name"] for r in results["robots"]]
     writer = PillowWriter(fps=fps)
     cache: dict = {}
 
@@ -246,17 +274,43 @@ def animate(scenario: Scenario, results: dict, path: Path, frames: int = 80, fps
                 seen = tr[tr[:, 0] <= t + 1e-9]
                 color = ROBOT_COLORS[i % len(ROBOT_COLORS)]
                 ax.plot(seen[:, 1], seen[:, 2], "-", color=color, lw=1.2)
-                ax.plot(seen[-1, 1], seen[-1, 2], "o", ms=7, color=color, mec="w")
+                ax.plot(seen[-1, 1], seen[-1, 2], "o", ms=7, color=color, mec="w", label=names[i])
             ax.set_xlim(m.extent_m()[0], m.extent_m()[1])
             ax.set_ylim(m.extent_m()[2], m.extent_m()[3])
             ax.set_aspect("equal")
-            ax.set_xticks([])
-            ax.set_yticks([])
+            ax.set_xlabel("x (m)", fontsize=8)
+            ax.set_ylabel("y (m)", fontsize=8)
+            ax.tick_params(labelsize=7)
+            _legend(ax, [(_mark("*", "gold", 10), "rescued"), (_mark("*", "white", 10), "waiting"), (_mark("o", "tab:cyan", 5), "feature neuron")])
             rescued = sum(tg["time_s"] is not None and tg["time_s"] <= t for tg in results["targets"])
             ax.set_title(f"{scenario.name}  t = {t:5.1f} s  rescued {rescued}/{len(results['targets'])}  feature neurons {len(live)}", fontsize=8)
             fig.tight_layout()
             writer.grab_frame()
             if progress:
                 progress(k + 1, frames)
-    plt.close(fig)
     return path
+
+
+def plan_on_map(grid: OccupancyMap, plan, feature_map=None, path: Path | None = None, ax=None) -> Figure:
+    """A map (world metres) with a plan (`flbbinn.Plan`: its path, start and goal) and,
+    given the `flbbinn.FeatureMap` it was planned on, the feature neurons and the edges of
+    the feature matrix. On `ax` or a new figure; written to `path` when given."""
+    fig, ax = _new_or_given(ax, (8.4, 6.4 * grid.height / max(grid.width, 1) + 0.6))
+    ax.imshow(np.where(grid.blocked, 0.15, 1.0), origin="lower", extent=grid.extent_m(), cmap="gray", vmin=0, vmax=1, interpolation="nearest")
+    if feature_map is not None:
+        pts = feature_map.neurons_m
+        mat = feature_map.core.matrix()
+        for g, h in zip(*np.nonzero(np.triu(mat, 1))):
+            ax.plot(pts[[g, h], 0], pts[[g, h], 1], "-", color="tab:cyan", lw=0.5, alpha=0.6)
+        ax.plot(pts[:, 0], pts[:, 1], "o", ms=5, mfc="tab:red", mec="k", mew=0.5, label=f"feature neurons ({len(pts)})")
+    p = np.asarray(plan.path_m)
+    ax.plot(p[:, 0], p[:, 1], "-", color="tab:green", lw=2.2, label=f"plan by {plan.method}: {plan.length_m:.2f} m")
+    ax.plot(*p[0], "s", ms=9, color="tab:green", mec="k", label="start")
+    ax.plot(*p[-1], "*", ms=14, color="gold", mec="k", label="goal")
+    extra = [(Line2D([], [], color="tab:cyan", lw=1), "feature matrix edge")] if feature_map is not None else []
+    _legend(ax, extra)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    ax.set_title(f"{grid.source.rsplit('/', 1)[-1]}: {len(p)} waypoints, planned in {plan.planning_time_s * 1e3:.2f} ms", fontsize=9)
+    return _finish(fig, path, 130)

@@ -11,9 +11,10 @@ import math
 from pathlib import Path
 
 import numpy as np
+from matplotlib import colormaps
 
 from ..errors import FlbbinnError
-from ..plots import _mpl
+from ..plots import subplots
 from . import db as dbm
 from .adapters import FALLBACK_NOTE
 
@@ -255,12 +256,11 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
         )
         a("")
     # plots
-    plt = _mpl()
     figs = []
 
     def per_kind(file: str, value, keep, title: str, log: bool = False, ylabel: str | None = None, one: bool = False, empty_note: str = "no runs") -> None:
         """One box plot a map kind of `value(run)` per planner over the runs `keep` takes."""
-        fig, axes = plt.subplots(1, len(kinds), figsize=(5.5 * len(kinds), 4.2), squeeze=False)
+        fig, axes = subplots(1, len(kinds), figsize=(5.5 * len(kinds), 4.2), squeeze=False)
         for ax, kind in zip(axes[0], kinds):
             data = [[v for r in runs if r["planner"] == p and r["kind"] == kind and keep(r) for v in [value(r)] if v == v] for p in planners]
             ax.set_title(f"{kind} maps: {title}", fontsize=9)
@@ -279,7 +279,6 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
             ax.tick_params(axis="x", labelrotation=45, labelsize=8)
         fig.tight_layout()
         fig.savefig(out / file, dpi=100)
-        plt.close(fig)
         figs.append(file)
 
     per_kind(
@@ -299,9 +298,10 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
         log=True,
         ylabel="planning time (ms)",
     )
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    fig, ax = subplots(figsize=(6.5, 4.5))
     # more planners than the default cycle has colours: a colour and a marker each
-    colours = plt.get_cmap("tab20").colors
+    tab20 = colormaps["tab20"]
+    colours = [tab20(k / 20) for k in range(20)]
     for k, p in enumerate(planners):
         pts = []
         for name, _kind, _w, _h, free in maps:
@@ -319,7 +319,6 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     ax.set_title("planning time against map size", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "time-vs-size.png", dpi=100)
-    plt.close(fig)
     figs.append("time-vs-size.png")
     a("## Plots")
     a("")

@@ -23,10 +23,9 @@ PARAMETER_SETS = [(10.0, 1.0), (30.0, 1.0), (10.0, 0.1), (10.0, 5.0)]
 
 def parameter_figure(path: Path, out: Path) -> dict:
     """Steady landscapes of the static map with all targets for the paper's (A, mu)."""
-    plt = plots._mpl()
     sc = build_scenario(load_data(path), path)
     m = sc.map
-    fig, axes = plt.subplots(2, 2, figsize=(10, 9.4))
+    fig, axes = plots.subplots(2, 2, figsize=(10, 9.4))
     info = {}
     blocked = planning_blocked(m, max(r.radius_m for r in sc.spec.robots))
     for ax, (a, mu) in zip(axes.flat, PARAMETER_SETS):
@@ -45,7 +44,6 @@ def parameter_figure(path: Path, out: Path) -> dict:
     fig.suptitle("Parameter study: steady activity landscapes of the static map, all ten targets", fontsize=11)
     fig.tight_layout()
     fig.savefig(out, dpi=100)
-    plt.close(fig)
     return info
 
 
@@ -76,9 +74,8 @@ def scenario_figures(sc: Scenario, run: dict, figdir: Path) -> list[str]:
 def ratio_figure(tables: dict, out: Path) -> None:
     """Per scenario and FLBBINN method, its query time and path over BINN's, over the
     random seeds (below 1: better than BINN)."""
-    plt = plots._mpl()
     names = [n for n in TABLE1 if n in tables]
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.4))
+    fig, axes = plots.subplots(1, 2, figsize=(12, 4.4))
     colors = {"paper": "tab:orange", "paper_early": "tab:olive", "chi": "tab:purple", "ours": "tab:green"}
     width = 0.2
     for ax, key, label in zip(axes, ("mission_time_s", "path_length_m"), ("time", "path length")):
@@ -100,14 +97,12 @@ def ratio_figure(tables: dict, out: Path) -> None:
     fig.suptitle("Random variants: each method over BINN per query (below 1: better than BINN)", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
-    plt.close(fig)
 
 
 def sigma_figure(sc: Scenario, paths: dict[str, list], landscapes: dict[str, np.ndarray], out: Path) -> None:
     """Fig. 4: the same rescue at each sigma on one map, with each sigma's safety ring."""
-    plt = plots._mpl()
     m = sc.map
-    fig, ax = plt.subplots(figsize=(9, 9 * m.height / m.width + 1.0))
+    fig, ax = plots.subplots(figsize=(9, 9 * m.height / m.width + 1.0))
     plots._draw_map(ax, sc)
     colors = {"-1.5": "tab:blue", "-0.5": "tab:red", "-0.1": "tab:green"}
     for s, p in paths.items():
@@ -132,15 +127,13 @@ def sigma_figure(sc: Scenario, paths: dict[str, list], landscapes: dict[str, np.
     ax.set_title("Fig. 4: one rescue at three σ (FLBBINN, ours; thin lines: each σ's safety ring)", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=120)
-    plt.close(fig)
 
 
 def gap_figure(cmp: dict, out: Path) -> None:
     """Fig. 6: Chi et al.'s connection against the neural-activity connection on the
     hand-made gap map: the same four neurons, each method's matrix and its robot's way."""
-    plt = plots._mpl()
     grid, cells, _ = gap_example()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.9))
+    fig, axes = plots.subplots(1, 2, figsize=(11, 4.9))
     for ax, key, title in zip(axes, ("chi", "flbbinn"), ("Chi et al.: segment clear of the grown obstacles", "FLBBINN: segment clear of the safety ring too")):
         v = cmp[key]
         ax.imshow(np.where(grid.blocked, 0.15, 1.0), origin="lower", extent=grid.extent_m(), cmap="gray", vmin=0, vmax=1, interpolation="nearest")
@@ -171,4 +164,3 @@ def gap_figure(cmp: dict, out: Path) -> None:
     fig.suptitle("Fig. 6: N1 and N2 see each other through a 0.8 m gap (a 0.6 m robot); Chi et al. join them, FLBBINN does not", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
-    plt.close(fig)
