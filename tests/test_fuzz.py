@@ -171,7 +171,7 @@ def test_a_map_made_here_is_checked_against_memory_before_it_is_allocated(tmp_pa
     import pytest
 
     from flbbinn import scenario
-    from flbbinn.errors import ScenarioError
+    from flbbinn.errors import MapTooLargeError
 
     # a machine with 4 GiB free, whatever this one has
     monkeypatch.setattr(scenario, "available_memory_bytes", lambda: 4 << 30)
@@ -180,7 +180,7 @@ def test_a_map_made_here_is_checked_against_memory_before_it_is_allocated(tmp_pa
         p.write_text(f"map: {block}\nrobots: [{{start: [1, 1]}}]\ntargets: [[5, 5]]\n")
         before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         t = time.perf_counter()
-        with pytest.raises(ScenarioError, match=r"map\.(generator\.)?size: .* needs about .* GiB"):
+        with pytest.raises(MapTooLargeError, match=r"map\.(generator\.)?size: .* needs about .* GiB"):
             load_scenario(p)
         # refused at once, without allocating the map (a GiB of cells at least)
         assert time.perf_counter() - t < 5

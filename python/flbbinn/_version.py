@@ -1,8 +1,7 @@
-"""The installed package's version (one place, imported by the modules that record it)."""
+"""The package's version (one place, imported by the modules that record it): the
+native module's, which maturin builds from the workspace's version, so the Python
+package and its core never disagree (and no package metadata is read at import)."""
 
-from importlib.metadata import PackageNotFoundError, version
+from ._core import __version__
 
-try:
-    __version__ = version("flbbinn")
-except PackageNotFoundError:  # pragma: no cover
-    __version__ = "0.0.0"
+__all__ = ["__version__"]

@@ -5,18 +5,34 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
-from matplotlib.patches import Circle
 
 from . import _core
 from . import results as res
 from .maps import OccupancyMap, planning_blocked
 from .scenario import Scenario
 from .sim import world_at
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+# matplotlib is imported when a figure is made, not with this module: `flbbinn --help`
+# and every command that draws nothing start without it
+
+
+def _figure(**kw) -> Figure:
+    from matplotlib.figure import Figure
+
+    return Figure(**kw)
+
+
+def _line(**kw):
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], **kw)
+
 
 ROBOT_COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown", "tab:pink", "tab:cyan"]
 
@@ -25,7 +41,7 @@ def subplots(nrows: int = 1, ncols: int = 1, figsize: tuple[float, float] = (6.4
     """A figure and its axes (as `matplotlib.pyplot.subplots` gives them), made without
     pyplot: no backend is chosen or switched (a notebook's stays as it is), nothing is
     registered with pyplot, and the figure is freed with its last reference."""
-    fig = Figure(figsize=figsize)
+    fig = _figure(figsize=figsize)
     return fig, fig.subplots(nrows, ncols, **kw)
 
 
@@ -64,6 +80,8 @@ def _draw_map(ax, scenario: Scenario, results: dict | None = None, t: float | No
         for d in scenario.dynamics["discs"]:
             (ax_, ay), (bx, by) = d["from_m"], d["to_m"]
             ax.plot([ax_, bx], [ay, by], "--", color="tab:orange", lw=1)
+            from matplotlib.patches import Circle
+
             ax.add_patch(Circle((ax_, ay), d["lambda_m2"] ** 0.5, fill=False, ls=":", color="tab:orange"))
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -80,8 +98,8 @@ def _legend(ax, extra: list[tuple[Any, str]]) -> None:
     ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, framealpha=0.9, borderaxespad=0.0)
 
 
-def _mark(marker: str, color: str, ms: float = 9, mec: str = "k", ls: str = "none") -> Line2D:
-    return Line2D([], [], marker=marker, color=color, ms=ms, mec=mec, ls=ls)
+def _mark(marker: str, color: str, ms: float = 9, mec: str = "k", ls: str = "none"):
+    return _line(marker=marker, color=color, ms=ms, mec=mec, ls=ls)
 
 
 def trajectories(scenario: Scenario, results: dict, path: Path | None = None, ax=None) -> Figure:
@@ -153,7 +171,7 @@ def landscape_surface(scenario: Scenario, ln_pos: np.ndarray, path: Path | None 
     X, Y = np.meshgrid(xs, ys)
     lg, _ = _log10_positive(ln_pos)
     if ax is None:
-        fig = Figure(figsize=(7.5, 5.5))
+        fig = _figure(figsize=(7.5, 5.5))
         ax = fig.add_subplot(projection="3d")
     else:
         fig = ax.figure
@@ -203,8 +221,8 @@ def feature_neurons(scenario: Scenario, results: dict, landscape: np.ndarray, pa
             ax.plot(f[:, 0], f[:, 1], "-", color="tab:green", lw=2.2, label=f"{label} {q['flbbinn']['path_length_m']:.1f} m")
         ax.plot(*q["start_m"], "s", ms=9, color="tab:green", mec="k", label="query start")
         ax.plot(*q["target_m"], "*", ms=14, color="gold", mec="k", label="query target")
-    ring_mark = Line2D([], [], marker="s", ls="none", ms=9, color="red", alpha=0.35)
-    _legend(ax, [(Line2D([], [], color="tab:cyan", lw=1), "feature matrix edge"), (ring_mark, "safety ring (activity < 0)")])
+    ring_mark = _line(marker="s", ls="none", ms=9, color="red", alpha=0.35)
+    _legend(ax, [(_line(color="tab:cyan", lw=1), "feature matrix edge"), (ring_mark, "safety ring (activity < 0)")])
     ax.set_title(
         f"{scenario.name}{' (the paper rules)' if feats.get('rules') == 'paper' else ''}: {len(pos)} feature neurons, R_rep = {feats['final_representativeness']:.3f} (shaded: the safety ring, activity < 0)",
         fontsize=9,
@@ -307,7 +325,7 @@ def plan_on_map(grid: OccupancyMap, plan, feature_map=None, path: Path | None = 
     ax.plot(p[:, 0], p[:, 1], "-", color="tab:green", lw=2.2, label=f"plan by {plan.method}: {plan.length_m:.2f} m")
     ax.plot(*p[0], "s", ms=9, color="tab:green", mec="k", label="start")
     ax.plot(*p[-1], "*", ms=14, color="gold", mec="k", label="goal")
-    extra = [(Line2D([], [], color="tab:cyan", lw=1), "feature matrix edge")] if feature_map is not None else []
+    extra = [(_line(color="tab:cyan", lw=1), "feature matrix edge")] if feature_map is not None else []
     _legend(ax, extra)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")

@@ -674,7 +674,9 @@ def _check_size(w: int, h: int, loc, probs: _Problems) -> None:
     try:
         _check_memory(w, h, 1)
     except MapTooLargeError as e:
+        # the typed error, with the place in the file
         probs.add(loc, str(e))
+        probs.raise_if_any(MapTooLargeError)
 
 
 def generate_rectangles(g: GeneratorSpec, scenario_seed: int, resolution_m: float, origin_m: tuple[float, float]) -> OccupancyMap:

@@ -611,9 +611,20 @@ fn a_robot_gives_back_a_target_a_disc_parked_on() {
     )
     .unwrap()
     .0;
-    assert!(out.events.iter().any(|e| matches!(e.kind, EventKind::OutOfReach { .. }) && e.target == Some(0)), "{:?}", out.events);
+    assert!(
+        out.events
+            .iter()
+            .any(|e| matches!(e.kind, EventKind::OutOfReach { .. }) && e.target == Some(0)),
+        "{:?}",
+        out.events
+    );
     assert_eq!(out.targets[1].rescued_by, Some(0));
     assert_eq!(out.targets[0].unrescued, Some(Unrescued::Unreachable));
     assert_eq!(out.end_reason, EndReason::NoneCanAct);
-    assert!(out.end_time_s < 100.0 && out.collisions.is_empty(), "{} s, {:?}", out.end_time_s, out.collisions);
+    assert!(
+        out.end_time_s < 100.0 && out.collisions.is_empty(),
+        "{} s, {:?}",
+        out.end_time_s,
+        out.collisions
+    );
 }

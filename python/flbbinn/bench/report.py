@@ -11,7 +11,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-from matplotlib import colormaps
 
 from ..errors import FlbbinnError
 from ..plots import subplots
@@ -300,6 +299,8 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     )
     fig, ax = subplots(figsize=(6.5, 4.5))
     # more planners than the default cycle has colours: a colour and a marker each
+    from matplotlib import colormaps
+
     tab20 = colormaps["tab20"]
     colours = [tab20(k / 20) for k in range(20)]
     for k, p in enumerate(planners):

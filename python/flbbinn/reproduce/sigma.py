@@ -88,6 +88,7 @@ def dynamic_elements(sc: Scenario, route: list[tuple[int, int]], rng: np.random.
     grow_b = int(math.ceil(radius / res))
     half_box = BOX_M / res / 2
     s_cell, g_cell = route[0], route[-1]
+    starts = [s_cell, *(m.world_to_cell(*p) for p in sc.robots_m)]
 
     def free_at(p: np.ndarray) -> bool:
         i, j = int(p[0]), int(p[1])
@@ -103,8 +104,10 @@ def dynamic_elements(sc: Scenario, route: list[tuple[int, int]], rng: np.random.
             ang = rng.uniform(0, math.pi)
             half = 2.0 / res * np.array([math.cos(ang), math.sin(ang)])
             a, b = (c + half, c - half) if rng.random() < 0.5 else (c - half, c + half)
-            # not on the robot at t = 0 (a scenario that is a collision at the start is refused)
-            apart = np.hypot(*(a - np.array(s_cell, dtype=float))) * res > math.sqrt(PERSON_LAMBDA_M2) + radius + res
+            # on no robot at t = 0 (a scenario that is a collision at the start is refused):
+            # the mission's robots and the route's
+            gap = math.sqrt(PERSON_LAMBDA_M2) + radius + res
+            apart = all(np.hypot(*(a - np.array(c, dtype=float))) * res > gap for c in starts)
             if clear_walk(a, b) and apart:
                 return {
                     "from": [float(a[0]), float(a[1])],
