@@ -140,6 +140,11 @@ def test_classes_of_bad_input_that_used_to_get_through(tmp_path):
             read_ros(y)
     with pytest.raises(MapFormatError, match="not a regular file"):
         read_movingai(__import__("pathlib").Path("/dev/zero"))
+    # a negative seed (numpy's generators take none) is refused with its place
+    for text in ("map: {generator: {size: [20, 20], seed: -1}}", "seed: -5\nmap: {size: [20, 20]}"):
+        p.write_text(f"{text}\nrobots: [{{start: [1, 1]}}]\n")
+        with pytest.raises(ScenarioError, match=r"seed: Input should be greater than or equal to 0"):
+            load_scenario(p)
     # a PGM header that claims a huge image is refused before a pixel is read
     (tmp_path / "big.pgm").write_bytes(b"P5\n40000 40000\n255\n" + bytes(10))
     y.write_text("image: big.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n")

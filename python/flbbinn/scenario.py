@@ -52,7 +52,7 @@ class GeneratorSpec(_Strict):
     min_side: Annotated[int, Field(ge=1)] = 2
     max_side: Annotated[int, Field(ge=1)] = 8
     border: bool = True
-    seed: int | None = None
+    seed: Annotated[int, Field(ge=0, lt=2**63)] | None = None
 
 
 class MapSpec(_Strict):
@@ -383,7 +383,7 @@ class ScenarioSpec(_Strict):
     version: Literal[1] = 1
     name: str = "scenario"
     description: str = ""
-    seed: int = 0
+    seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
     coordinates: Literal["world", "cell", "cell1"] = "world"
     map: MapSpec
     obstacles: list[Obstacle] = []
