@@ -241,7 +241,9 @@ def compare(
         out.print(f"FLBBINN fell back to BINN in {rep['flbbinn_fallbacks_to_binn']} of {queries} queries (no path through the feature graph)", highlight=False)
     out.print(f"clearance: FLBBINN {rep['clearance']['flbbinn']}; BINN {rep['clearance']['binn']}", highlight=False)
     if out_file:
-        out_file.write_text(json.dumps(rep, indent=1) + "\n")
+        # whole or not at all: a full disk leaves the old file, not a truncated one
+        body = (json.dumps(rep, indent=1) + "\n").encode()
+        atomic_write(out_file, lambda f: f.write(body))
 
 
 @app.command()
