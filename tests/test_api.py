@@ -129,7 +129,7 @@ def _house():
 def test_learn_and_plan_speak_metres_and_a_feature_map_pickles():
     import pickle
 
-    from flbbinn.errors import GoalBlockedError, StartBlockedError
+    from flbbinn.errors import GoalBlockedError, GoalOccupiedError, StartBlockedError, StartOutsideMapError
 
     m = _house()
     fm = flbbinn.learn(m, robot_radius_m=0.3, missions=2, seed=1)
@@ -149,11 +149,14 @@ def test_learn_and_plan_speak_metres_and_a_feature_map_pickles():
     again = pickle.loads(pickle.dumps(fm))
     assert again.plan(start, goal).length_m == p.length_m and repr(again) == repr(fm)
     # ends off the map or in a wall: typed, in metres
-    with pytest.raises(StartBlockedError, match=r"start \(100, 0\) m is off the map"):
+    with pytest.raises(StartOutsideMapError, match=r"start \(100, 0\) m is off the map") as e:
         fm.plan((100.0, 0.0), goal)
+    # Nav2's ComputePathToPose codes, and the broader classes still catch them
+    assert e.value.NAV2_ERROR_CODE == 303 and isinstance(e.value, StartBlockedError)
     wall = tuple(m.cell_center(*map(int, np.argwhere(m.blocked)[0][::-1])))
-    with pytest.raises(GoalBlockedError, match="inside an obstacle"):
+    with pytest.raises(GoalOccupiedError, match="inside an obstacle") as e2:
         fm.plan(start, wall)
+    assert e2.value.NAV2_ERROR_CODE == 306 and isinstance(e2.value, GoalBlockedError)
     with pytest.raises(ParameterError, match="must be an OccupancyMap"):
         flbbinn.learn(m.blocked)  # type: ignore[arg-type]
 

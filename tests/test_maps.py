@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from conftest import SCENARIOS
+from conftest import MAPS, SCENARIOS
 from flbbinn.errors import MapFormatError
 from flbbinn.maps import FREE, OCCUPIED, UNKNOWN, OccupancyMap, load_map, read_movingai, read_ros, read_scen, write_movingai, write_ros
 
@@ -164,3 +164,34 @@ def test_malformed_files_name_file_and_line(tmp_path):
         read_ros(y)
     with pytest.raises(MapFormatError, match="unknown map format '.txt'"):
         load_map(tmp_path / "x.txt")
+
+
+def test_a_map_goes_to_a_nav2_occupancy_grid_and_back():
+    from types import SimpleNamespace as NS
+
+    from flbbinn.errors import MapFormatError
+
+    m = load_map(MAPS / "ros" / "aws-small-house" / "map.yaml")
+    msg = m.to_occupancy_grid(frame_id="map")
+    assert (msg.info.width, msg.info.height, msg.info.resolution) == (m.width, m.height, m.resolution_m)
+    assert (msg.info.origin.position.x, msg.info.origin.position.y) == m.origin_m and msg.info.origin.orientation.w == 1.0
+    assert len(msg.data) == m.width * m.height and set(msg.data) <= {-1, 0, 100}
+    back = OccupancyMap.from_occupancy_grid(msg)
+    assert np.array_equal(back.occupancy, m.occupancy) and back.origin_m == m.origin_m and back.meta["frame_id"] == "map"
+    # a message object's own fields are filled, as rclpy's OccupancyGrid() would be
+    empty = NS(header=NS(frame_id=""), info=NS(origin=NS(position=NS(x=9.0, y=9.0, z=0.0), orientation=NS(x=0.0, y=0.0, z=0.5, w=0.5))), data=[])
+    assert m.to_occupancy_grid(empty, frame_id="odom") is empty and empty.info.origin.orientation.z == 0.0
+    # values between the thresholds are unknown (map_server's trinary reading), -1 too
+    q = NS(x=0.0, y=0.0, z=0.0, w=1.0)
+    small = NS(
+        header=NS(frame_id="map"), info=NS(width=4, height=1, resolution=0.5, origin=NS(position=NS(x=1.0, y=2.0), orientation=q)), data=[0, 50, 100, -1]
+    )
+    g = OccupancyMap.from_occupancy_grid(small, unknown="free")
+    assert g.occupancy.tolist() == [[0, -1, 100, -1]] and g.blocked.tolist() == [[False, False, True, False]]
+    # a rotated origin, or data that does not fill the grid, is refused
+    small.info.origin.orientation = NS(x=0.0, y=0.0, z=0.3827, w=0.9239)
+    with pytest.raises(MapFormatError, match="rotated"):
+        OccupancyMap.from_occupancy_grid(small)
+    small.info.origin.orientation, small.data = q, [0, 0]
+    with pytest.raises(MapFormatError, match="data has 2 cells, info says 4 x 1"):
+        OccupancyMap.from_occupancy_grid(small)

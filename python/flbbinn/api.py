@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _core, featuremap
-from .errors import GoalBlockedError, ParameterError, StartBlockedError
+from .errors import GoalOccupiedError, GoalOutsideMapError, ParameterError, StartOccupiedError, StartOutsideMapError
 from .maps import OccupancyMap, planning_blocked
 from .scenario import rules_of
 
@@ -80,22 +80,27 @@ class FeatureMap:
 
     def plan(self, start_m: Point, goal_m: Point, corners: bool = False) -> Plan:
         """A path from `start_m` to `goal_m` (world metres), as the robots plan one: over
-        the feature matrix, and where it has no way by BINN's climb. `StartBlockedError`
-        or `GoalBlockedError` (with the point in metres) when an end is off the map or
-        where the robot does not fit; `NoPathError` when there is no way. With
+        the feature matrix, and where it has no way by BINN's climb. Nav2's failures as
+        typed errors, the point in metres: `StartOutsideMapError`, `StartOccupiedError`
+        (the robot does not fit there), `GoalOutsideMapError`, `GoalOccupiedError`
+        (subclasses of `StartBlockedError` / `GoalBlockedError`), `NoPathError`; each
+        has Nav2's ComputePathToPose code as ``NAV2_ERROR_CODE``. With
         `corners`, the free space's convex corners join the planning graph (ours; never
         longer than the 8-connected optimum)."""
         ends = []
-        for what, p, err in (("start", start_m, StartBlockedError), ("goal", goal_m, GoalBlockedError)):
+        for what, p, outside, occupied in (
+            ("start", start_m, StartOutsideMapError, StartOccupiedError),
+            ("goal", goal_m, GoalOutsideMapError, GoalOccupiedError),
+        ):
             x, y = (float(v) for v in p)
             if not (math.isfinite(x) and math.isfinite(y)):
-                raise err(f"{what} ({x}, {y}): both coordinates must be finite numbers (m)")
+                raise outside(f"{what} ({x}, {y}): both coordinates must be finite numbers (m)")
             i, j = self.map.world_to_cell(x, y)
             if not self.map.contains_cell(i, j):
                 x0, x1, y0, y1 = self.map.extent_m()
-                raise err(f"{what} ({x:g}, {y:g}) m is off the map (x {x0:g} to {x1:g} m, y {y0:g} to {y1:g} m)")
+                raise outside(f"{what} ({x:g}, {y:g}) m is off the map (x {x0:g} to {x1:g} m, y {y0:g} to {y1:g} m)")
             if self._blocked[j, i]:
-                raise err(f"{what} ({x:g}, {y:g}) m is inside an obstacle, or closer to one than the robot's radius {self.robot_radius_m:g} m")
+                raise occupied(f"{what} ({x:g}, {y:g}) m is inside an obstacle, or closer to one than the robot's radius {self.robot_radius_m:g} m")
             ends.append((i, j))
         if corners != self.core.plans_use_corners():
             self.core.set_corners(corners)

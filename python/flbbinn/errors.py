@@ -47,19 +47,55 @@ class UnreachableError(ScenarioError):
 
 
 class PlanningError(FlbbinnError):
-    """A planner could not return a path (the subclass says why)."""
+    """A planner could not return a path (the subclass says why). Each class carries the
+    error code Nav2's ComputePathToPose action gives the same failure
+    (``NAV2_ERROR_CODE``: 300 unknown, 303/304 start/goal outside the map, 305/306
+    start/goal occupied, 308 no valid path), so a Nav2 planner plugin or a behaviour
+    tree can pass it on."""
+
+    NAV2_ERROR_CODE = 300
 
 
 class StartBlockedError(PlanningError):
     """The start is off the map or in collision."""
 
+    NAV2_ERROR_CODE = 305
+
 
 class GoalBlockedError(PlanningError):
     """The goal is off the map or in collision."""
 
+    NAV2_ERROR_CODE = 306
+
+
+class StartOutsideMapError(StartBlockedError):
+    """The start lies off the map."""
+
+    NAV2_ERROR_CODE = 303
+
+
+class GoalOutsideMapError(GoalBlockedError):
+    """The goal lies off the map."""
+
+    NAV2_ERROR_CODE = 304
+
+
+class StartOccupiedError(StartBlockedError):
+    """The start is inside an obstacle, or closer to one than the robot's radius."""
+
+    NAV2_ERROR_CODE = 305
+
+
+class GoalOccupiedError(GoalBlockedError):
+    """The goal is inside an obstacle, or closer to one than the robot's radius."""
+
+    NAV2_ERROR_CODE = 306
+
 
 class NoPathError(PlanningError):
     """No collision-free path joins start and goal."""
+
+    NAV2_ERROR_CODE = 308
 
 
 class IncompleteError(NoPathError):
@@ -80,10 +116,14 @@ __all__ = [
     "CancelledError",
     "FlbbinnError",
     "GoalBlockedError",
+    "GoalOccupiedError",
+    "GoalOutsideMapError",
     "IncompleteError",
     "NoPathError",
     "PlanningError",
     "StartBlockedError",
+    "StartOccupiedError",
+    "StartOutsideMapError",
     "MapError",
     "MapFormatError",
     "MapTooLargeError",

@@ -71,6 +71,55 @@ class OccupancyMap:
         occ = np.where(np.asarray(blocked, dtype=bool), OCCUPIED, FREE).astype(np.int8)
         return cls(occ, resolution_m, (origin_m[0], origin_m[1]), source=source)
 
+    @classmethod
+    def from_occupancy_grid(cls, msg, unknown: UnknownPolicy = "obstacle", occupied_thresh: float = 0.65, free_thresh: float = 0.196) -> OccupancyMap:
+        """A map from a ROS ``nav_msgs/OccupancyGrid`` (rclpy's, a bag library's, or any
+        object with its fields: ``info.resolution``, ``info.width``, ``info.height``,
+        ``info.origin.position`` and ``.orientation``, ``data``, ``header.frame_id``), no
+        ROS install needed. Cells of ``data`` run row by row from the origin (the bottom
+        row first, as here); -1 is unknown, values from ``occupied_thresh`` x 100 up are
+        occupied, up to ``free_thresh`` x 100 free, between them unknown (map_server's
+        trinary reading). A rotated origin is refused (the grid must be axis-aligned)."""
+        try:
+            info = msg.info
+            w, h, res = int(info.width), int(info.height), float(info.resolution)
+            pos, q = info.origin.position, info.origin.orientation
+            ox, oy = float(pos.x), float(pos.y)
+            qx, qy, qz, qw = (float(v) for v in (q.x, q.y, q.z, q.w))
+            data = np.asarray(msg.data, dtype=np.int16)
+            frame = str(getattr(getattr(msg, "header", None), "frame_id", "") or "")
+        except (AttributeError, TypeError, ValueError) as e:
+            raise MapFormatError(f"<OccupancyGrid>: not an OccupancyGrid message ({e})") from None
+        where = f"<OccupancyGrid {frame}>" if frame else "<OccupancyGrid>"
+        if w < 1 or h < 1 or data.size != w * h:
+            raise MapFormatError(f"{where}: data has {data.size} cells, info says {w} x {h}")
+        if abs(qx) > 1e-9 or abs(qy) > 1e-9 or abs(2 * math.atan2(qz, qw)) > 1e-9:
+            raise MapFormatError(f"{where}: the origin is rotated (quaternion {qx, qy, qz, qw}); flbbinn reads axis-aligned grids only")
+        grid = data.reshape(h, w)
+        occ = np.full((h, w), UNKNOWN, dtype=np.int8)
+        occ[(grid >= 0) & (grid <= free_thresh * 100)] = FREE
+        occ[grid >= occupied_thresh * 100] = OCCUPIED
+        return cls(occ, res, (ox, oy), unknown, where, {"format": "occupancy_grid", "frame_id": frame})
+
+    def to_occupancy_grid(self, msg=None, frame_id: str = "map"):
+        """The map as a ``nav_msgs/OccupancyGrid``: fills the fields of `msg` (e.g. rclpy's
+        ``OccupancyGrid()``) and returns it, or returns a namespace with the same fields.
+        Free cells are 0, occupied 100, unknown -1; the origin is the lower-left corner,
+        not rotated."""
+        from types import SimpleNamespace as NS
+
+        if msg is None:
+            quat = NS(x=0.0, y=0.0, z=0.0, w=1.0)
+            msg = NS(header=NS(frame_id=frame_id), info=NS(origin=NS(position=NS(x=0.0, y=0.0, z=0.0), orientation=quat)), data=None)
+        msg.header.frame_id = frame_id
+        info = msg.info
+        info.resolution, info.width, info.height = float(self.resolution_m), self.width, self.height
+        info.origin.position.x, info.origin.position.y = float(self.origin_m[0]), float(self.origin_m[1])
+        info.origin.orientation.x = info.origin.orientation.y = info.origin.orientation.z = 0.0
+        info.origin.orientation.w = 1.0
+        msg.data = self.occupancy.astype(np.int8).ravel().tolist()
+        return msg
+
     @property
     def width(self) -> int:
         """Cells across (i)."""
