@@ -47,6 +47,13 @@ class Rules(str, Enum):
     flbbinn = "flbbinn"
 
 
+class Unknown(str, Enum):
+    """``--unknown``: how a ROS map's unknown cells are read."""
+
+    obstacle = "obstacle"
+    free = "free"
+
+
 RULES_HELP = "Feature learning and planning by the paper's rules (every addition of ours off) or ours (flbbinn); default: the scenario's features.rules."
 
 
@@ -175,7 +182,7 @@ def learn(
     missions: int = typer.Option(8, min=1, help="With a map: random BINN missions to learn from."),
     seed: int = typer.Option(0, min=0, help="With a map: seed of the missions."),
     clearance_m: float = typer.Option(0.1, "--clearance", min=0.0, help="With a map: the safety ring's clearance (m), as for plan."),
-    unknown: str = typer.Option("obstacle", help="With a ROS map: unknown cells are obstacle or free."),
+    unknown: Unknown = typer.Option(Unknown.obstacle, help="With a ROS map: unknown cells are obstacle or free."),
 ) -> None:
     """Learn a feature map and write it (JSON, schema flbbinn/feature-map v1), which
     `flbbinn plan --feature-map` and the API load back: from a scenario's run, or from
@@ -184,7 +191,7 @@ def learn(
     try:
         check_output_file(out_file)
         if _is_map_file(scenario):
-            grid = load_map(scenario, unknown)  # type: ignore[arg-type]
+            grid = load_map(scenario, unknown.value)  # type: ignore[arg-type]
             fmap, field = _learn_map(grid, radius_m, missions, seed, clearance_m, None, rules)
             featuremap.save(out_file, fmap, grid, radius_m, field)
         else:
@@ -526,7 +533,7 @@ def plan(
         help="START, GOAL and the path in the map file's own cells: (i, j) is the centre of cell (i, j); for MovingAI x = column, y = row from the top.",
     ),
     radius_m: float = typer.Option(0.3, "--radius", help="Robot radius (m) when learning a feature map here."),
-    unknown: str = typer.Option("obstacle", help="Unknown cells of a ROS map: obstacle or free."),
+    unknown: Unknown = typer.Option(Unknown.obstacle, help="Unknown cells of a ROS map: obstacle or free."),
     seed: int = typer.Option(0, min=0, help="Seed of the random learning missions."),
     missions: int = typer.Option(8, min=1, help="Random BINN missions to learn from when no feature map is given."),
     clearance_m: float = typer.Option(
@@ -551,7 +558,7 @@ def plan(
     exists (for some query), 2 on invalid input."""
 
     try:
-        grid = load_map(map_file, unknown)  # type: ignore[arg-type]
+        grid = load_map(map_file, unknown.value)  # type: ignore[arg-type]
         movingai = grid.meta.get("format") == "movingai"
         if scen is not None:
             if start is not None or goal is not None:
