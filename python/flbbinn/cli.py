@@ -19,6 +19,7 @@ from . import _core, featuremap, mapf, plots, sim
 from . import reproduce as rep
 from . import results as res
 from . import soak as soak_mod
+from . import sweep as sweep_mod
 from ._io import atomic_write, check_output_dir, check_output_file, scratch_dir
 from .bench import db as bdb
 from .bench import ompl as bompl
@@ -314,6 +315,45 @@ def from_mapf(
     except FlbbinnError as e:
         _fail(e)
     out.print(f"wrote {out_file}: {len(sc.robots_m)} robots, {len(sc.targets_m)} targets on {sc.map.width}x{sc.map.height}", highlight=False)
+
+
+@app.command("sweep")
+def sweep_cmd(
+    sweep_file: Path = typer.Argument(..., metavar="SWEEP", help="Sweep file (YAML: base scenario, values to vary, seeds)."),
+    db: Path = typer.Option(Path("sweep.sqlite"), "--db", help="SQLite database of the runs (a killed sweep resumes)."),
+    jobs: int = typer.Option(1, "--jobs", "-j", min=1, help="Local worker processes (each gets cores / jobs field threads)."),
+    ray_address: str = typer.Option(None, "--ray", metavar="ADDRESS", help="Run on a Ray cluster at ADDRESS ('local': a local one); pip install '.[ray]'."),
+    out_dir: Path = typer.Option(None, "--out", "-o", help="Folder for the summary table (summary.md) and its plot (sweep.png)."),
+) -> None:
+    """Run a grid of runs of one scenario (values x seeds), one row a run in the
+    database, and print the metrics against each varied value. Exit 0 when every run
+    ran (its scenario may still fail), 2 on invalid input."""
+    try:
+        check_output_file(db, "--db")
+        if out_dir is not None:
+            check_output_dir(out_dir)
+        sw = sweep_mod.load(sweep_file)
+        with Progress(TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total} runs"), TimeElapsedColumn(), console=console) as bar:
+            task = bar.add_task("s", total=None)
+            counts = sweep_mod.run(sw, db, jobs, ray_address, progress=lambda k, n: bar.update(task, completed=k, total=n))
+        summary = sweep_mod.summary(sw, db)
+    except FlbbinnError as e:
+        _fail(e)
+    t = Table(title=f"sweep {counts['sweep']}: {counts['rows']}/{counts['runs']} runs in {db} ({counts['ran']} now)")
+    for col in ("varied", "value", "runs", "succeeded", "errors", "mission time (s)", "path (m)"):
+        t.add_column(col, justify="right")
+    lines = ["| varied | value | runs | succeeded | errors | mission time (s) | path (m) |", "|---|---|---:|---:|---:|---:|---:|"]
+    for r in summary:
+        cells = [r["place"], str(r["value"]), str(r["runs"]), str(r["success"]), str(r["errors"])]
+        cells += [f"{r[k]:.1f}" if r[k] is not None else "-" for k in ("mission_time_s", "path_length_m")]
+        t.add_row(*cells)
+        lines.append("| " + " | ".join(cells) + " |")
+    out.print(t)
+    if out_dir is not None:
+        md = (f"# Sweep {counts['sweep']} of {sw.base_path.name}\n\n" + "\n".join(lines) + "\n\n![sweep](sweep.png)\n").encode()
+        atomic_write(out_dir / "summary.md", lambda f: f.write(md))
+        plots.sweep_figure(summary, out_dir / "sweep.png")
+        out.print(f"wrote {out_dir / 'summary.md'} and sweep.png", highlight=False)
 
 
 @app.command()

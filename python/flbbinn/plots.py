@@ -332,3 +332,24 @@ def plan_on_map(grid: OccupancyMap, plan, feature_map=None, path: Path | None = 
     ax.set_aspect("equal")
     ax.set_title(f"{grid.source.rsplit('/', 1)[-1]}: {len(p)} waypoints, planned in {plan.planning_time_s * 1e3:.2f} ms", fontsize=9)
     return _finish(fig, path, 130)
+
+
+def sweep_figure(summary: list[dict], path: Path | None = None) -> Figure:
+    """A sweep's metrics against each value it varied (``sweep.summary``): mean mission
+    time and path length, and the share of runs that succeeded, a panel a varied place."""
+    places = list(dict.fromkeys(r["place"] for r in summary))
+    fig, axes = subplots(1, len(places), figsize=(4.6 * len(places), 3.8), squeeze=False)
+    for ax, place in zip(axes[0], places):
+        rs = [r for r in summary if r["place"] == place]
+        xs = list(range(len(rs)))
+        ax.plot(xs, [r["mission_time_s"] for r in rs], "o-", label="mission time (s)")
+        ax.plot(xs, [r["path_length_m"] for r in rs], "s-", label="path length (m)")
+        ax.set_xticks(xs, [str(r["value"]) for r in rs])
+        ax.set_xlabel(place)
+        ax.set_ylabel("mean over the runs")
+        share = ax.twinx()
+        share.bar(xs, [r["success"] / r["runs"] for r in rs], alpha=0.15, color="tab:green", label="succeeded (share)")
+        share.set_ylim(0, 1.05)
+        share.set_ylabel("share succeeded")
+        ax.legend(fontsize=8, loc="upper left")
+    return _finish(fig, path, 110)
