@@ -145,6 +145,15 @@ def test_learn_and_plan_speak_metres_and_a_feature_map_pickles():
     seg = np.linalg.norm(np.diff(p.path_m, axis=0), axis=1).sum()
     assert p.length_m == pytest.approx(seg, rel=1e-9) and p.planning_time_s > 0 and p.method in ("flbbinn", "binn")
     assert p.path_cells[0] == m.world_to_cell(*start)
+    # as poses (Nav2's shape): each faces the next waypoint
+    poses = p.poses()
+    assert poses.shape == (len(p.path_m), 3) and np.allclose(poses[:, :2], p.path_m)
+    if len(p.path_m) > 1:
+        d = p.path_m[1] - p.path_m[0]
+        assert poses[0, 2] == pytest.approx(np.arctan2(d[1], d[0]))
+    nav = p.to_nav_path(frame_id="map")
+    q = nav.poses[0].pose.orientation
+    assert len(nav.poses) == len(p.path_m) and q.z == pytest.approx(np.sin(poses[0, 2] / 2)) and q.w == pytest.approx(np.cos(poses[0, 2] / 2))
     # a pickle plans the same path; the top-level plan learns when given a map
     again = pickle.loads(pickle.dumps(fm))
     assert again.plan(start, goal).length_m == p.length_m and repr(again) == repr(fm)

@@ -166,10 +166,16 @@ def test_plan_takes_negative_coordinates_and_checks_the_ends_first_in_the_users_
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
     assert abs(doc["path"][0][0] + 4) < 0.1 and abs(doc["path"][-1][0] - 4) < 0.1
-    # a start in the wall, or off the map: exit 2 before any learning, in the user's words
-    for start, words in (("0,-2", "inside an obstacle"), ("-9,0", "outside the map")):
-        r = cli("plan", m, start, "4,-2")
-        assert r.returncode == 2 and words in r.stderr and start in r.stderr, r.stderr
+    # a start in the wall, or off the map: before any learning, in the user's words, with
+    # Nav2's failures as exit codes (3/4 outside the map, 5/6 occupied)
+    for start, goal, words, code in (
+        ("0,-2", "4,-2", "inside an obstacle", 5),
+        ("-9,0", "4,-2", "outside the map", 3),
+        ("-4,-2", "0,-2", "inside an obstacle", 6),
+        ("-4,-2", "9,9", "outside the map", 4),
+    ):
+        r = cli("plan", m, start, goal)
+        assert r.returncode == code and words in r.stderr and (start in r.stderr or goal in r.stderr), r.stderr
         assert "learning" not in r.stderr
 
 

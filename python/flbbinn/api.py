@@ -47,6 +47,36 @@ class Plan:
     fallback: str | None
     path_cells: list[tuple[int, int]]
 
+    def poses(self) -> np.ndarray:
+        """The waypoints as poses in the map frame, an (n, 3) array of x (m), y (m) and
+        yaw (rad): each pose faces the next waypoint, the last keeps the last heading (as
+        a Nav2 planner returns them)."""
+        p = np.asarray(self.path_m, dtype=float)
+        yaw = np.zeros(len(p))
+        if len(p) > 1:
+            d = np.diff(p, axis=0)
+            yaw[:-1] = np.arctan2(d[:, 1], d[:, 0])
+            yaw[-1] = yaw[-2]
+        return np.column_stack([p, yaw])
+
+    def to_nav_path(self, msg=None, frame_id: str = "map"):
+        """The plan as a ``nav_msgs/Path``: fills `msg` (e.g. rclpy's ``Path()``, whose
+        ``poses`` list takes namespaces with the PoseStamped fields) and returns it, or
+        returns a namespace with its fields; orientations are yaw quaternions."""
+        from types import SimpleNamespace as NS
+
+        if msg is None:
+            msg = NS(header=NS(frame_id=frame_id), poses=[])
+        msg.header.frame_id = frame_id
+        msg.poses = [
+            NS(
+                header=NS(frame_id=frame_id),
+                pose=NS(position=NS(x=float(x), y=float(y), z=0.0), orientation=NS(x=0.0, y=0.0, z=float(np.sin(t / 2)), w=float(np.cos(t / 2)))),
+            )
+            for x, y, t in self.poses()
+        ]
+        return msg
+
     def __repr__(self) -> str:
         return f"Plan({len(self.path_m)} waypoints, {self.length_m:.2f} m by {self.method}, {self.planning_time_s * 1e3:.2f} ms)"
 

@@ -26,7 +26,17 @@ from .bench import ompl as bompl
 from .bench import report as brep
 from .bench import run as brun
 from .bench import scen as bscen
-from .errors import FlbbinnError, PlanningError, ScenarioError
+from .errors import (
+    FlbbinnError,
+    GoalBlockedError,
+    GoalOccupiedError,
+    GoalOutsideMapError,
+    PlanningError,
+    ScenarioError,
+    StartBlockedError,
+    StartOccupiedError,
+    StartOutsideMapError,
+)
 from .maps import check_scen_queries, load_map, planning_blocked, read_scen
 from .scenario import FeaturesSpec, Scenario, build_scenario, load_scenario, rules_of, with_rules
 from .sim import run_with_features
@@ -54,6 +64,10 @@ class Unknown(str, Enum):
     obstacle = "obstacle"
     free = "free"
 
+
+#: `flbbinn plan`'s exit codes for Nav2's ComputePathToPose failures (1: no valid path,
+#: 2: any other invalid input)
+PLAN_EXIT_CODES: dict[type, int] = {StartOutsideMapError: 3, GoalOutsideMapError: 4, StartOccupiedError: 5, GoalOccupiedError: 6}
 
 RULES_HELP = "Feature learning and planning by the paper's rules (every addition of ours off) or ours (flbbinn); default: the scenario's features.rules."
 
@@ -595,7 +609,8 @@ def plan(
 ) -> None:
     """Plan a path with the feature matrix (Algorithm 3), or with --scen every query of
     a MovingAI .scen file. Exit 0 with a path (every path, with --scen), 1 when no path
-    exists (for some query), 2 on invalid input."""
+    exists (for some query), 3 / 4 when the start / goal is outside the map, 5 / 6 when
+    it is occupied (Nav2's failures), 2 on other invalid input."""
 
     try:
         grid = load_map(map_file, unknown.value)  # type: ignore[arg-type]
@@ -633,11 +648,14 @@ def plan(
         if feature_map is not None:
             radius_here = featuremap.peek_radius(feature_map)
         grown = planning_blocked(grid, radius_here)
-        for what, text, c in (("START", start, s), ("GOAL", goal, g)):
+        for what, text, c, outside, occupied in (
+            ("START", start, s, StartOutsideMapError, StartOccupiedError),
+            ("GOAL", goal, g, GoalOutsideMapError, GoalOccupiedError),
+        ):
             if not grid.contains_cell(*c):
-                raise typer.BadParameter(f"{what} {text} ({frame}) is outside the map ({grid.width} x {grid.height} cells, {_extent(grid)})")
+                raise outside(f"{what} {text} ({frame}) is outside the map ({grid.width} x {grid.height} cells, {_extent(grid)})")
             if grown[c[1], c[0]]:
-                raise typer.BadParameter(f"{what} {text} ({frame}) is inside an obstacle, or closer to one than the robot's radius {radius_here:g} m")
+                raise occupied(f"{what} {text} ({frame}) is inside an obstacle, or closer to one than the robot's radius {radius_here:g} m")
         if rules is Rules.paper and corners:
             raise typer.BadParameter("--corners is an addition of ours: the paper's rules (--rules paper) have none")
         fm_doc: dict = {}
@@ -661,6 +679,9 @@ def plan(
         planned: featuremap.CellPlan = featuremap.plan_or_climb(fmap, planning_blocked(grid, float(fm_doc.get("robot_radius_m", radius_m))), s, g)
         if planned.method == "binn":
             console.print(f"the feature matrix gave no plan ({planned.fallback}): BINN climbed the goal's field instead", highlight=False)
+    except (StartBlockedError, GoalBlockedError) as e:
+        # Nav2's failures, each its own exit code (PLAN_EXIT_CODES)
+        _fail(e, PLAN_EXIT_CODES.get(type(e), 2))
     except PlanningError as e:
         _fail(e, 1)
     except FlbbinnError as e:
