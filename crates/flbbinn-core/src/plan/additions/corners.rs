@@ -3,8 +3,8 @@
 //! see. With them no plan is longer than the 8-connected optimum through the same cells
 //! (property-tested, not proven).
 //!
-//! Up to [`MAX_TABLE_NEURONS`] neurons and corners together, with sight rows up to
-//! [`MAX_SIGHT_ENTRIES`], plans read all-pairs tables (`CornerGraph::Tabled`); beyond,
+//! Up to [`MAX_CORNER_TABLE_VERTICES`] neurons and corners together, with sight rows up
+//! to [`MAX_CORNER_SIGHT_ENTRIES`], plans read all-pairs tables (`CornerGraph::Tabled`); beyond,
 //! they search the corner graph per query (`CornerGraph::Searched`, up to
 //! [`MAX_CORNER_EDGES`] edges); beyond that plans use the neurons alone.
 //!
@@ -15,7 +15,7 @@ use crate::field::safety::free_grid;
 use crate::field::Field;
 use crate::geom::{dist, morton};
 use crate::grid::{Cell, FreeBits, Grid};
-use crate::plan::index::{views, Sight, Tables, MAX_SIGHT_ENTRIES, MAX_TABLE_NEURONS, NOT_A_NEURON};
+use crate::plan::index::{views, Sight, Tables, NOT_A_NEURON};
 use crate::plan::PlanFailure;
 use crate::search::generic::{shortest_paths, Visit};
 use crate::visibility::visible_from;
@@ -24,6 +24,16 @@ use crate::visibility::visible_from;
 /// neurons alone.
 pub const MAX_CORNER_EDGES: usize = 1 << 26;
 
+/// Up to this many vertices (neurons and corners) the corner graph gets all-pairs
+/// tables (12 bytes a pair: 200 MB at the limit). Larger than the feature graph's
+/// [`crate::features::MAX_TABLE_NEURONS`]: a building's map has a few thousand corners, and a query
+/// that reads tables is 5-20 times faster than one that searches the graph.
+pub const MAX_CORNER_TABLE_VERTICES: usize = 4096;
+
+/// Up to this many entries (2 bytes each: 128 MB at the limit) the corner graph gets
+/// sight rows.
+pub const MAX_CORNER_SIGHT_ENTRIES: usize = 1 << 26;
+
 /// The planning graph of [`FeatureParams::corners`](crate::features::FeatureParams::corners):
 /// the live feature neurons and the convex corners of the free space, in Morton order of
 /// their cells (the vertices a cell sees are then near each other in the tables' rows,
@@ -31,7 +41,7 @@ pub const MAX_CORNER_EDGES: usize = 1 << 26;
 /// the sight rows over all of them.
 #[derive(Debug, Clone)]
 pub(crate) enum CornerGraph {
-    /// Up to [`MAX_TABLE_NEURONS`] vertices with rows up to [`MAX_SIGHT_ENTRIES`].
+    /// Up to [`MAX_CORNER_TABLE_VERTICES`] vertices with rows up to [`MAX_CORNER_SIGHT_ENTRIES`].
     Tabled { tables: Tables, sight: Sight },
     /// Larger: searched per query.
     Searched(CornerSearch),
@@ -101,7 +111,7 @@ impl CornerGraph {
         // rows are made of it), else only the vertices. Either gives the edges: every two
         // vertices that see each other (two neurons do exactly when the feature matrix
         // joins them).
-        let seen = (cells.len() <= MAX_TABLE_NEURONS).then(|| views(&free, &cells, |_, k| Some(k)));
+        let seen = (cells.len() <= MAX_CORNER_TABLE_VERTICES).then(|| views(&free, &cells, |_, k| Some(k)));
         let lists: Vec<Vec<u32>> = match &seen {
             Some(seen) => seen
                 .iter()
@@ -110,7 +120,7 @@ impl CornerGraph {
                 .collect(),
             None => views(&free, &cells, |v, k| other_vertex(&at, v, k)),
         };
-        let Some(seen) = seen.filter(|s| s.iter().map(Vec::len).sum::<usize>() <= MAX_SIGHT_ENTRIES) else {
+        let Some(seen) = seen.filter(|s| s.iter().map(Vec::len).sum::<usize>() <= MAX_CORNER_SIGHT_ENTRIES) else {
             return CornerSearch::new(&free, vertices, at, lists).map(CornerGraph::Searched);
         };
         let adj: Vec<Vec<(usize, f64)>> = lists
