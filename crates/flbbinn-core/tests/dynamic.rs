@@ -424,35 +424,37 @@ fn nothing_appears_on_a_robot_and_no_door_closes_on_one() {
     }
 }
 
-/// A robot with nothing to do stands in a moving disc's way: it gets out of it (the
-/// predicted cover of the lookahead), the run says so, and nothing is hit.
-#[test]
-fn an_idle_robot_gets_out_of_a_moving_discs_way() {
+/// A disc crossing a room along y = 10.5 while robot 1, slow and next to the only
+/// target, keeps robot 0 (given, in the disc's way) idle the whole run.
+fn idle_in_a_discs_way(robot0: flbbinn_core::sim::RobotSpec) -> flbbinn_core::sim::Outcome {
     let g = walled(40, 20);
-    let disc = MovingDisc {
-        from_m: (2.5, 10.5),
-        to_m: (30.5, 10.5),
-        speed_mps: 0.5,
-        lambda_m2: 2.25,
-        start_s: 0.0,
-    };
     let d = Dynamics {
-        discs: vec![disc],
+        discs: vec![MovingDisc {
+            from_m: (2.5, 10.5),
+            to_m: (30.5, 10.5),
+            speed_mps: 0.5,
+            lambda_m2: 2.25,
+            start_s: 0.0,
+        }],
         lookahead_s: 1.0,
         ..Dynamics::default()
     };
-    // robot 1 is next to the only target but slow: robot 0 stays idle the whole time
     let mut slow = robot(37.5, 14.5);
     slow.speed_mps = 0.05;
-    let robots = [robot(10.5, 10.5), slow];
-    let targets = [(37.5, 17.5)];
-    let out = run(
-        &Problem::new(&g, &robots, &targets, &config(10.0, 120.0)).with_dynamics(&d),
+    run(
+        &Problem::new(&g, &[robot0, slow], &[(37.5, 17.5)], &config(10.0, 120.0)).with_dynamics(&d),
         None,
         |_| true,
     )
     .unwrap()
-    .0;
+    .0
+}
+
+/// A robot with nothing to do stands in a moving disc's way: it gets out of it (the
+/// predicted cover of the lookahead), the run says so, and nothing is hit.
+#[test]
+fn an_idle_robot_gets_out_of_a_moving_discs_way() {
+    let out = idle_in_a_discs_way(robot(10.5, 10.5));
     assert_eq!(out.targets[0].rescued_by, Some(1), "{:?}", out.events);
     assert!(out.collisions.is_empty(), "{:?}", out.collisions);
     assert!(out
@@ -517,29 +519,9 @@ fn a_robot_with_no_way_out_of_a_discs_way_is_reported_trapped() {
 /// and the checker says the robot could not move.
 #[test]
 fn a_disc_running_into_a_broken_down_robot_is_a_collision_marked_as_such() {
-    let g = walled(40, 20);
-    let d = Dynamics {
-        discs: vec![MovingDisc {
-            from_m: (2.5, 10.5),
-            to_m: (30.5, 10.5),
-            speed_mps: 0.5,
-            lambda_m2: 2.25,
-            start_s: 0.0,
-        }],
-        lookahead_s: 1.0,
-        ..Dynamics::default()
-    };
     let mut broken = robot(10.5, 10.5);
     broken.fail_at_s = Some(1.0);
-    let mut slow = robot(37.5, 14.5);
-    slow.speed_mps = 0.05;
-    let out = run(
-        &Problem::new(&g, &[broken, slow], &[(37.5, 17.5)], &config(10.0, 120.0)).with_dynamics(&d),
-        None,
-        |_| true,
-    )
-    .unwrap()
-    .0;
+    let out = idle_in_a_discs_way(broken);
     assert!(!out.collisions.is_empty());
     assert!(out.collisions.iter().all(|c| c.robot == 0 && c.broken_down));
     assert!(!out.success);
