@@ -89,9 +89,10 @@ def test_learn_and_plan_commands(learned, tmp_path):
     doc = json.loads(r.stdout)
     assert doc["path"][0] == [34.5, 1.5] and doc["path"][-1] == [59.5, 51.5]
     assert doc["length_m"] >= np.hypot(25, 50)
-    # a start inside block A is invalid input (exit 2), named in the user's frame
+    # a start inside block A is named in the user's frame, with Nav2's START_OCCUPIED as
+    # the exit code (5); a malformed point is other invalid input (2)
     r = cli("plan", d / "map.yaml", "20.5,25.5", "59.5,51.5", "--feature-map", tmp_path / "fm.json")
-    assert r.returncode == 2 and "START 20.5,25.5 (m) is inside an obstacle" in r.stderr
+    assert r.returncode == 5 and "START 20.5,25.5 (m) is inside an obstacle" in r.stderr
     r = cli("plan", d / "map.yaml", "1,2,3", "59.5,51.5")
     assert r.returncode == 2
 
