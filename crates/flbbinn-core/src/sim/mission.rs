@@ -29,8 +29,8 @@ pub(super) struct RobotState {
     pub(super) route_for: Option<usize>,
     pub(super) binn: bool,
     pub(super) heading: Option<f64>,
-    /// In the predicted cover of a changing obstacle: getting out of its way, or
-    /// trapped there (each reported once a spell).
+    /// In a moving disc's way (`sim/evade.rs`): getting out of it, or trapped there
+    /// (each reported once a spell).
     pub(super) evading: bool,
     pub(super) trapped: bool,
     /// The cell it is getting out of the way to.
