@@ -37,6 +37,22 @@ fn eq6_cells(g: &Grid, a: (f64, f64), b: (f64, f64), v: f64, lambda: f64, t: f64
         .collect()
 }
 
+/// One disc moving from `from_m` at `speed_mps` from t = 0, the planning grid looking
+/// 1 s ahead.
+fn one_disc(from_m: (f64, f64), to_m: (f64, f64), speed_mps: f64, lambda_m2: f64) -> Dynamics {
+    Dynamics {
+        discs: vec![MovingDisc {
+            from_m,
+            to_m,
+            speed_mps,
+            lambda_m2,
+            start_s: 0.0,
+        }],
+        lookahead_s: 1.0,
+        ..Dynamics::default()
+    }
+}
+
 #[test]
 fn a_moving_disc_covers_the_cells_of_equation_6_at_every_period() {
     let g = walled(40, 30);
@@ -73,18 +89,8 @@ fn a_moving_disc_covers_the_cells_of_equation_6_at_every_period() {
 fn robots_keep_out_of_a_moving_disc_at_every_period() {
     // the disc comes down across the middle of the room while both robots cross it
     let g = walled(40, 20);
-    let disc = MovingDisc {
-        from_m: (20.0, 17.0),
-        to_m: (20.0, 3.0),
-        speed_mps: 0.5,
-        lambda_m2: 4.0,
-        start_s: 0.0,
-    };
-    let d = Dynamics {
-        discs: vec![disc],
-        lookahead_s: 1.0,
-        ..Dynamics::default()
-    };
+    let d = one_disc((20.0, 17.0), (20.0, 3.0), 0.5, 4.0);
+    let disc = d.discs[0];
     let robots = [robot(2.5, 10.5), robot(2.5, 5.5)];
     let targets = [(37.5, 10.5), (37.5, 5.5)];
     let out = run(
@@ -428,17 +434,7 @@ fn nothing_appears_on_a_robot_and_no_door_closes_on_one() {
 /// target, keeps robot 0 (given, in the disc's way) idle the whole run.
 fn idle_in_a_discs_way(robot0: flbbinn_core::sim::RobotSpec) -> flbbinn_core::sim::Outcome {
     let g = walled(40, 20);
-    let d = Dynamics {
-        discs: vec![MovingDisc {
-            from_m: (2.5, 10.5),
-            to_m: (30.5, 10.5),
-            speed_mps: 0.5,
-            lambda_m2: 2.25,
-            start_s: 0.0,
-        }],
-        lookahead_s: 1.0,
-        ..Dynamics::default()
-    };
+    let d = one_disc((2.5, 10.5), (30.5, 10.5), 0.5, 2.25);
     let mut slow = robot(37.5, 14.5);
     slow.speed_mps = 0.05;
     run(
@@ -483,18 +479,7 @@ fn a_robot_with_no_way_out_of_a_discs_way_is_reported_trapped() {
     for j in 1..6 {
         g.set_blocked((1, j), true);
     }
-    let disc = MovingDisc {
-        from_m: (10.5, 3.5),
-        to_m: (3.5, 3.5),
-        speed_mps: 0.5,
-        lambda_m2: 0.2,
-        start_s: 0.0,
-    };
-    let d = Dynamics {
-        discs: vec![disc],
-        lookahead_s: 1.0,
-        ..Dynamics::default()
-    };
+    let d = one_disc((10.5, 3.5), (3.5, 3.5), 0.5, 0.2);
     let mut slow = robot(9.5, 5.5);
     slow.speed_mps = 0.05;
     let robots = [robot(2.5, 3.5), slow];
@@ -573,17 +558,7 @@ fn a_target_cut_off_for_good_ends_the_run_as_unreachable() {
 fn a_robot_gives_back_a_target_a_disc_parked_on() {
     use flbbinn_core::sim::{ComputeModel, EndReason, Unrescued};
     let g = walled(40, 20);
-    let d = Dynamics {
-        discs: vec![MovingDisc {
-            from_m: (30.5, 3.5),
-            to_m: (30.5, 10.5),
-            speed_mps: 2.0,
-            lambda_m2: 2.25,
-            start_s: 0.0,
-        }],
-        lookahead_s: 1.0,
-        ..Dynamics::default()
-    };
+    let d = one_disc((30.5, 3.5), (30.5, 10.5), 2.0, 2.25);
     let mut cfg = config(10.0, 1000.0);
     cfg.time.compute = ComputeModel::Steady { tolerance: 1e-10 };
     let out = run(
