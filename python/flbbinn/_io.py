@@ -37,6 +37,11 @@ def atomic_write(path: str | os.PathLike, writer: Callable[[IO[bytes]], object])
     return path
 
 
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """`atomic_write` of bytes already made."""
+    return atomic_write(path, lambda f: f.write(data))
+
+
 #: prefix of the scratch folders outputs are written in before they move in
 SCRATCH_PREFIX = ".flbbinn-"
 

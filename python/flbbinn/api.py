@@ -165,6 +165,12 @@ class FeatureMap:
         )
 
 
+def landscape_parameters(resolution_m: float, clearance_m: float = 0.1, sigma: float | None = None) -> dict:
+    """The safety landscape's parameters of a learned map: ring `clearance_m` metres
+    wide on cells of `resolution_m` (`featuremap.sigma_for`), or at `sigma` itself."""
+    return {**featuremap.DEFAULT_FIELD, "sigma": sigma if sigma is not None else featuremap.sigma_for(resolution_m, clearance_m)}
+
+
 def learn(
     grid: OccupancyMap,
     robot_radius_m: float = 0.3,
@@ -173,11 +179,13 @@ def learn(
     clearance_m: float = 0.1,
     rules: str = "flbbinn",
     progress: Callable[[int, int, int, float], None] | None = None,
+    sigma: float | None = None,
 ) -> FeatureMap:
     """Learns a feature map on `grid` from `missions` seeded random BINN missions for a
     robot of `robot_radius_m` (m), its safety ring `clearance_m` (m) beyond the radius
-    (the same at every resolution), by our rules or (``rules="paper"``) the paper's.
-    `progress(mission, missions, neurons, r_rep)` after each mission."""
+    (the same at every resolution; or the ring's threshold `sigma` itself), by our rules
+    or (``rules="paper"``) the paper's. `progress(mission, missions, neurons, r_rep)`
+    after each mission."""
     if not isinstance(grid, OccupancyMap):
         raise ParameterError(f"learn: map must be an OccupancyMap (flbbinn.load_map), not {type(grid).__name__}")
     if rules not in ("flbbinn", "paper"):
@@ -186,7 +194,7 @@ def learn(
         raise ParameterError(f"learn: missions = {missions!r}: must be a whole number >= 1")
     if not (math.isfinite(robot_radius_m) and robot_radius_m >= 0):
         raise ParameterError(f"learn: robot_radius_m = {robot_radius_m!r}: must be a finite number >= 0")
-    field = {**featuremap.DEFAULT_FIELD, "sigma": featuremap.sigma_for(grid.resolution_m, clearance_m)}
+    field = landscape_parameters(grid.resolution_m, clearance_m, sigma)
     core = featuremap.learn_random(
         grid, robot_radius_m, missions, seed, field=field, features=_core.FeatureParams.paper() if rules == "paper" else None, progress=progress
     )

@@ -15,12 +15,12 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from . import _core, featuremap, mapf, plots, sim
+from . import _core, api, featuremap, mapf, plots, sim
 from . import reproduce as rep
 from . import results as res
 from . import soak as soak_mod
 from . import sweep as sweep_mod
-from ._io import atomic_write, check_output_dir, check_output_file, scratch_dir
+from ._io import atomic_write_bytes, check_output_dir, check_output_file, scratch_dir
 from .bench import db as bdb
 from .bench import ompl as bompl
 from .bench import report as brep
@@ -265,7 +265,7 @@ def compare(
     if out_file:
         # whole or not at all: a full disk leaves the old file, not a truncated one
         body = (json.dumps(rep, indent=1) + "\n").encode()
-        atomic_write(out_file, lambda f: f.write(body))
+        atomic_write_bytes(out_file, body)
 
 
 @app.command()
@@ -325,7 +325,7 @@ def from_mapf(
         # validated with the map where it is now (the file's folder may not exist yet)
         sc = build_scenario(data | {"map": {"file": str(map_file.resolve())}}, out_file)
         text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100).encode()
-        atomic_write(out_file, lambda f: f.write(text))
+        atomic_write_bytes(out_file, text)
     except FlbbinnError as e:
         _fail(e)
     out.print(f"wrote {out_file}: {len(sc.robots_m)} robots, {len(sc.targets_m)} targets on {sc.map.width}x{sc.map.height}", highlight=False)
@@ -365,7 +365,7 @@ def sweep_cmd(
     out.print(t)
     if out_dir is not None:
         md = (f"# Sweep {counts['sweep']} of {sw.base_path.name}\n\n" + "\n".join(lines) + "\n\n![sweep](sweep.png)\n").encode()
-        atomic_write(out_dir / "summary.md", lambda f: f.write(md))
+        atomic_write_bytes(out_dir / "summary.md", md)
         plots.sweep_figure(summary, out_dir / "sweep.png")
         out.print(f"wrote {out_dir / 'summary.md'} and sweep.png", highlight=False)
 
@@ -529,21 +529,22 @@ def _learn_map(grid, radius_m: float, missions: int, seed: int, clearance_m: flo
     """A feature map learned from seeded random BINN missions on `grid`, its safety ring
     `clearance_m` wide (or at `sigma`), by `rules`; and the landscape parameters."""
     paper = rules is Rules.paper
-    sig = sigma if sigma is not None else featuremap.sigma_for(grid.resolution_m, clearance_m)
-    field = {**featuremap.DEFAULT_FIELD, "sigma": sig}
-    console.print(f"learning from {missions} random BINN missions (seed {seed}, sigma {sig:g}){' by the paper rules' if paper else ''}", highlight=False)
+    field = api.landscape_parameters(grid.resolution_m, clearance_m, sigma)
+    console.print(
+        f"learning from {missions} random BINN missions (seed {seed}, sigma {field['sigma']:g}){' by the paper rules' if paper else ''}", highlight=False
+    )
     with Progress(TextColumn("learning"), BarColumn(), TextColumn("{task.completed}/{task.total} missions"), console=console, transient=True) as bar:
         task = bar.add_task("l", total=missions)
-        fmap = featuremap.learn_random(
+        fm = api.learn(
             grid,
             radius_m,
             missions,
             seed,
-            field=field,
-            features=_core.FeatureParams.paper() if paper else None,
+            rules="paper" if paper else "flbbinn",
             progress=lambda k, n, neurons, rep: bar.update(task, completed=k),
+            sigma=field["sigma"],
         )
-    return fmap, field
+    return fm.core, fm.landscape_parameters
 
 
 def _is_map_file(path: Path) -> bool:

@@ -23,7 +23,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from . import _core
-from ._io import atomic_write
+from ._io import atomic_write_bytes
 from .errors import FlbbinnError, GoalBlockedError, MapError, NoPathError, ParameterError, PlanningError, StartBlockedError
 from .maps import OccupancyMap, planning_blocked
 from .scenario import Parameters, feature_params_dict, rules_of
@@ -143,7 +143,7 @@ def document(fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field:
 def save(path: str | os.PathLike, fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict) -> Path:
     """Writes `document(...)` to `path` as JSON, whole or not at all."""
     doc = document(fmap, grid, radius_m, field)
-    return atomic_write(path, lambda f: f.write((json.dumps(doc, indent=1) + "\n").encode()))
+    return atomic_write_bytes(path, (json.dumps(doc, indent=1) + "\n").encode())
 
 
 class _File(BaseModel):

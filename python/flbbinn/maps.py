@@ -23,7 +23,7 @@ import numpy as np
 import yaml
 
 from . import _core
-from ._io import atomic_write, read_yaml
+from ._io import atomic_write, atomic_write_bytes, read_yaml
 from .errors import MapError, MapFormatError, MapTooLargeError
 
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1
@@ -314,7 +314,7 @@ def write_ros(m: OccupancyMap, yaml_path: str | os.PathLike, image_name: str | N
     }
     img_path = yaml_path.parent / image_name
     atomic_write(img_path, lambda f: Image.fromarray(pix[::-1]).save(f, format="PPM"))
-    atomic_write(yaml_path, lambda f: f.write(yaml.safe_dump(doc, sort_keys=False).encode()))
+    atomic_write_bytes(yaml_path, yaml.safe_dump(doc, sort_keys=False).encode())
     return yaml_path
 
 
@@ -371,7 +371,7 @@ def write_movingai(m: OccupancyMap, path: str | os.PathLike) -> Path:
     path = Path(path)
     rows = ["".join("@" if b else "." for b in row) for row in m.blocked[::-1]]
     text = f"type octile\nheight {m.height}\nwidth {m.width}\nmap\n" + "\n".join(rows) + "\n"
-    atomic_write(path, lambda f: f.write(text.encode()))
+    atomic_write_bytes(path, text.encode())
     return path
 
 

@@ -41,7 +41,7 @@ import os
 from pathlib import Path
 
 from . import _core
-from ._io import atomic_write
+from ._io import atomic_write_bytes
 from ._version import __version__
 from .errors import FlbbinnError
 from .scenario import Scenario
@@ -189,7 +189,7 @@ def query_neurons(run: dict, grid_neurons: int) -> str:
 def write(path: str | os.PathLike, results: dict) -> Path:
     """Writes results.json whole or not at all."""
     text = json.dumps(results, indent=1, allow_nan=False) + "\n"
-    return atomic_write(path, lambda f: f.write(text.encode()))
+    return atomic_write_bytes(path, text.encode())
 
 
 def read(path: str | os.PathLike) -> dict:

@@ -32,7 +32,7 @@ import numpy as np
 import yaml
 
 from . import sim
-from ._io import atomic_write
+from ._io import atomic_write_bytes
 from ._version import __version__
 from .errors import FlbbinnError
 from .featuremap import largest_region
@@ -222,11 +222,6 @@ def write(out_dir: Path, seed: int, results: list[tuple[Case, dict]]) -> Path:
     }
     for c, data in results:
         if not c.passed:
-            _write_bytes(out_dir / "failed" / f"soak-{c.seed}.yaml", yaml.safe_dump(data, sort_keys=False).encode())
+            atomic_write_bytes(out_dir / "failed" / f"soak-{c.seed}.yaml", yaml.safe_dump(data, sort_keys=False).encode())
     path = out_dir / "soak.json"
-    _write_bytes(path, json.dumps(doc, indent=1).encode())
-    return path
-
-
-def _write_bytes(path: Path, body: bytes) -> None:
-    atomic_write(path, lambda f: f.write(body))
+    return atomic_write_bytes(path, json.dumps(doc, indent=1).encode())
