@@ -110,15 +110,15 @@ def load(path: str | os.PathLike) -> Sweep:
     sw = Sweep(spec, base, base_path)
     for _key, values, seed in sw.runs():
         try:
-            build_scenario(scenario_data(sw, values, seed), base_path)
+            build_scenario(scenario_data(sw.base_data, values, seed), base_path)
         except FlbbinnError as e:
             raise ScenarioError(f"{path}: the run with {values}, seed {seed}: {e}") from None
     return sw
 
 
-def scenario_data(sw: Sweep, values: dict, seed: int) -> dict:
-    """The base scenario's data with `values` set at their dotted places and `seed`."""
-    data = copy.deepcopy(sw.base_data)
+def scenario_data(base: dict, values: dict, seed: int) -> dict:
+    """The base scenario's data `base` with `values` set at their dotted places and `seed`."""
+    data = copy.deepcopy(base)
     for place, v in values.items():
         node: Any = data
         *parents, last = place.split(".")
@@ -146,12 +146,10 @@ def _index(place: str, part: str, node: list) -> int:
 
 def run_one(base_data: dict, base_path: str, values: dict, seed: int) -> dict:
     """One run's row (in a worker): its metrics, or the typed error it raised."""
-    sw = Sweep.__new__(Sweep)
-    sw.base_data = base_data
     row: dict[str, Any] = {"error": None}
     t0 = time.perf_counter()
     try:
-        doc = sim.run(build_scenario(scenario_data(sw, values, seed), Path(base_path)))
+        doc = sim.run(build_scenario(scenario_data(base_data, values, seed), Path(base_path)))
     except FlbbinnError as e:
         row["error"] = f"{type(e).__name__}: {e}"
         row["wall_time_s"] = time.perf_counter() - t0
