@@ -494,3 +494,69 @@ fn the_steady_solve_creeps_in_a_plateau_case() {
     // not converged, but creeping toward a state in bounds
     assert!(!r.converged && r.max_change < 1e-3);
 }
+
+/// A `n` x `n` walled map of seeded random rectangles (2-16 cells a side) covering
+/// about a third of it, and a free target cell in its largest part.
+fn rectangles(n: usize, seed: u64) -> (Grid, Cell) {
+    let mut g = room(n, n);
+    let mut s = seed | 1;
+    let mut rnd = |k: usize| {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s % k as u64) as usize
+    };
+    for k in 0..n {
+        for c in [(k, 0), (k, n - 1), (0, k), (n - 1, k)] {
+            g.set_blocked(c, true);
+        }
+    }
+    for _ in 0..(0.3 * (n * n) as f64 / 81.0) as usize {
+        let (w, h) = (2 + rnd(15), 2 + rnd(15));
+        let (x, y) = (rnd(n - w), rnd(n - h));
+        for j in y..y + h {
+            for i in x..x + w {
+                g.set_blocked((i, j), true);
+            }
+        }
+    }
+    let centre = (n / 2..n).map(|i| (i, n / 2)).find(|&c| !g.is_blocked(c)).unwrap();
+    (g, centre)
+}
+
+/// On open maps the first pass orders some regions from the wrong side (it misses what
+/// a neuron gets back from those after it, most in open space), and corrections then
+/// crossed them a cell a sweep: on this map the solve took 58 sweeps to 1e-12 (30 to
+/// 1e-6) before the neurons were sorted again when the sweeps stall (24 and 13 since).
+/// The state is still the update's fixed point and climbable from every cell.
+#[test]
+fn the_steady_solve_sorts_again_where_its_first_order_is_wrong() {
+    let (g, target) = rectangles(384, 7);
+    for tol in [1e-6, 1e-12] {
+        // sealed corners: rectangles meet at corners, and the paper's kernel leaks there
+        let mut f = Field::new(
+            &g,
+            FieldParams {
+                seal_corners: true,
+                ..binn(10.0)
+            },
+        )
+        .unwrap();
+        f.set_targets(&[target]).unwrap();
+        let rep = f.solve_steady(tol, 100_000).unwrap();
+        eprintln!("tolerance {tol:e}: {rep:?}, residual {:e}", f.residual());
+        assert!(rep.converged, "{rep:?}");
+        assert!(rep.sweeps <= 40, "{rep:?}");
+        assert!(f.residual() <= 10.0 * tol, "residual {}", f.residual());
+        let before = f.activity_grid();
+        f.step(1.0).unwrap();
+        let after = f.activity_grid();
+        for (k, (&z0, &z1)) in before.iter().zip(&after).enumerate() {
+            assert!(
+                (z1 - z0).abs() <= 100.0 * tol * z0.abs().max(1e-200),
+                "cell {k}: {z0} -> {z1}"
+            );
+        }
+        assert!(assert_no_stall(&f, &g, target) > 90_000);
+    }
+}

@@ -121,7 +121,7 @@ impl Excitation {
     }
 }
 
-/// `v` times `f`, capped at B = `b`.
+/// `v` times `f`, capped at `b`.
 #[inline(always)]
 fn times(v: (f64, i32), f: (f64, i32), b: (f64, i32)) -> (f64, i32) {
     if v.0 == 0.0 {
@@ -169,37 +169,34 @@ fn sweep_change(gm: f64, ge: i32, e: i32) -> f64 {
     }
 }
 
-impl Field {
-    /// [`Field::solve_steady`] for a field where [`Excitation::applies`]: a first pass
-    /// sets the neurons highest activity first from the neighbours already set (as
-    /// fast marching does for travel times; a value set from the higher neighbours is a
-    /// lower bound, since neighbours only raise a neuron), then Gauss-Seidel sweeps in
-    /// that order, each neuron's later neighbours first scaled by the change its own
-    /// upstream went through. The change of a sweep is relative, at every magnitude.
-    pub(crate) fn solve_excitation(&mut self, tol: f64, max_sweeps: usize) -> SteadyReport {
-        let x = Excitation::new(self);
-        let n = self.z.len();
-        // (mantissa, exponent) side by side: a neighbour is one read
-        let mut v = vec![(0.0f64, ZERO_E); n];
-        let b = split(self.params.b);
-        let order = self.excitation_order(&x, &mut v);
+/// The neurons in sweep order, each with the positions of its neighbours: the sweeps
+/// run in this position space. In activity order the neighbours of a position lie near
+/// it, so a sweep reads memory almost in sequence instead of jumping along the front of
+/// the first pass.
+struct Positions {
+    /// Per position, its kernel neighbours' positions (`len` for a padding, obstacle or
+    /// unreached one, which holds no activity).
+    nbp: Vec<[u32; 8]>,
+    /// Per position, which neighbours come later in the order (and are free).
+    later: Vec<u8>,
+    targets: Vec<bool>,
+    /// The values in sweep order, and a last one that is no activity.
+    vp: Vec<(f64, i32)>,
+}
+
+impl Positions {
+    fn new(f: &Field, x: &Excitation, order: &[usize], v: &[(f64, i32)]) -> Self {
+        let n = f.z.len();
         let mut rank = vec![u32::MAX; n];
         for (p, &k) in order.iter().enumerate() {
             rank[k] = p as u32;
         }
-        let pw = self.pw;
-        // The sweeps run in position space: the values in sweep order, each position
-        // with the positions of its neighbours (`none` for a padding, obstacle or
-        // unreached one, which holds no activity). In activity order the neighbours of
-        // a position lie near it, so the sweeps read memory almost in sequence instead
-        // of jumping along the front of the first pass.
         let len = order.len();
         let none = len as u32;
         let mut nbp: Vec<[u32; 8]> = Vec::with_capacity(len);
-        // per position: which neighbours come later in the order (and are free)
         let mut later: Vec<u8> = Vec::with_capacity(len);
         for (p, &k) in order.iter().enumerate() {
-            let nbs = kernel::kernel_neighbours(x.seal, &self.input, k, pw).map(|nb| {
+            let nbs = kernel::kernel_neighbours(x.seal, &f.input, k, f.pw).map(|nb| {
                 if rank[nb] == u32::MAX {
                     none
                 } else {
@@ -207,16 +204,29 @@ impl Field {
                 }
             });
             let bits = nbs.iter().enumerate().fold(0u8, |bits, (i, &q)| {
-                let k = order.get(q as usize).copied();
-                let is_later = q != none && q as usize > p && k.is_some_and(|k| self.input[k] == INPUT_FREE);
+                let is_later = q != none && q as usize > p && f.input[order[q as usize]] == INPUT_FREE;
                 bits | (u8::from(is_later) << i)
             });
             nbp.push(nbs);
             later.push(bits);
         }
-        let targets: Vec<bool> = order.iter().map(|&k| self.input[k] == INPUT_TARGET).collect();
+        let targets = order.iter().map(|&k| f.input[k] == INPUT_TARGET).collect();
         let mut vp: Vec<(f64, i32)> = order.iter().map(|&k| v[k]).collect();
         vp.push((0.0, ZERO_E));
+        Self {
+            nbp,
+            later,
+            targets,
+            vp,
+        }
+    }
+
+    /// Gauss-Seidel sweeps until the change is below `tol`, `max_sweeps` are done in all,
+    /// or (with `stall`) a sweep stalls ([`STALL`]), when the order no longer suits the
+    /// values and a new one would do better; without `stall` a stall switches the
+    /// prediction off. Returns whether it stopped for a stall.
+    fn sweep(&mut self, x: &Excitation, tol: f64, max_sweeps: usize, stall: bool, report: &mut SteadyReport) -> bool {
+        let len = self.nbp.len();
         // the prediction given to a neuron in the current sweep
         let mut pre = vec![
             Prediction {
@@ -227,11 +237,8 @@ impl Field {
             len + 1
         ];
         let mut predict = true;
-        let mut report = SteadyReport {
-            sweeps: 0,
-            max_change: if order.is_empty() { 0.0 } else { f64::INFINITY },
-            converged: order.is_empty(),
-        };
+        let mut last = f64::INFINITY;
+        let vp = &mut self.vp;
         while !report.converged && report.sweeps < max_sweeps {
             let sweep = if predict {
                 (report.sweeps % (u32::MAX as usize - 2)) as u32
@@ -240,8 +247,8 @@ impl Field {
             };
             let mut change: f64 = 0.0;
             for p in 0..len {
-                let nbs = nbp[p];
-                let mask = if predict { later[p] } else { 0 };
+                let nbs = self.nbp[p];
+                let mask = if predict { self.later[p] } else { 0 };
                 let stamped = mask != 0 && pre[p].stamp == sweep;
                 if stamped {
                     // pass the prediction on to the later neighbours not yet given one
@@ -254,12 +261,15 @@ impl Field {
                                 factor: f,
                                 stamp: sweep,
                             };
-                            vp[q] = times(vp[q], f, b);
+                            // a later neighbour is predicted no higher than this one: in
+                            // an order that does not yet suit the values, a factor from
+                            // far upstream sent the far end of a 2048 x 2048 map to B
+                            vp[q] = times(vp[q], f, vp[p]);
                         }
                     }
                 }
                 let (om, oe) = vp[p];
-                let (nm, ne) = x.value_of(nbs.map(|q| vp[q as usize]), targets[p]);
+                let (nm, ne) = x.value_of(nbs.map(|q| vp[q as usize]), self.targets[p]);
                 vp[p] = (nm, ne);
                 if om == 0.0 || nm == 0.0 {
                     change = change.max(if om == nm { 0.0 } else { 1.0 });
@@ -298,21 +308,91 @@ impl Field {
                             factor: g,
                             stamp: sweep,
                         };
-                        vp[q] = times(base, g, b);
+                        vp[q] = times(base, g, (nm, ne));
                     }
                 }
             }
             report.sweeps += 1;
-            if change >= report.max_change {
-                // the prediction stopped helping: plain Gauss-Seidel converges monotonically
-                predict = false;
-            }
             report.max_change = change;
             report.converged = change <= tol;
+            if !report.converged && change > STALL * last {
+                if stall {
+                    // a new order first, with the prediction
+                    return true;
+                }
+                // the prediction stopped helping: plain Gauss-Seidel converges
+                // monotonically
+                predict = false;
+            }
+            last = change;
+        }
+        false
+    }
+}
+
+/// A value's place in activity order (`m 2^e` with m in [1/2, 1) is ordered as e + m),
+/// as an unsigned key that sorts the same way.
+fn order_key((m, e): (f64, i32)) -> u64 {
+    let f = e as f64 + m;
+    let bits = f.to_bits();
+    if bits >> 63 == 1 {
+        !bits
+    } else {
+        bits | (1 << 63)
+    }
+}
+
+/// How many times a solve may sort its neurons again by their values.
+const MAX_REORDERS: usize = 8;
+
+/// A sweep whose change is above this share of the last one's has stalled: the
+/// neurons are sorted again (and the prediction starts over), or once they have been
+/// [`MAX_REORDERS`] times, the prediction is switched off.
+const STALL: f64 = 0.9;
+
+impl Field {
+    /// [`Field::solve_steady`] for a field where [`Excitation::applies`]: a first pass
+    /// sets the neurons highest activity first from the neighbours already set (as
+    /// fast marching does for travel times; a value set from the higher neighbours is a
+    /// lower bound, since neighbours only raise a neuron), then Gauss-Seidel sweeps in
+    /// that order, each neuron's later neighbours first scaled by the change its own
+    /// upstream went through. The change of a sweep is relative, at every magnitude.
+    ///
+    /// The first pass misses what a neuron gets back from the neurons after it, most in
+    /// open space, so it can order a region from the wrong side: a room it reached first
+    /// through a corridor whose steady activity comes through another, wider way. A
+    /// correction then crosses that region against the sweep order, a cell a sweep
+    /// (over 100 sweeps on a 512 x 512 map of rectangles). So when the sweeps stall
+    /// the neurons are sorted again by their current values and the sweeps go on in
+    /// that order.
+    pub(crate) fn solve_excitation(&mut self, tol: f64, max_sweeps: usize) -> SteadyReport {
+        let x = Excitation::new(self);
+        let n = self.z.len();
+        // (mantissa, exponent) side by side: a neighbour is one read
+        let mut v = vec![(0.0f64, ZERO_E); n];
+        let mut order = self.excitation_order(&x, &mut v);
+        let mut report = SteadyReport {
+            sweeps: 0,
+            max_change: if order.is_empty() { 0.0 } else { f64::INFINITY },
+            converged: order.is_empty(),
+        };
+        let mut reorders = 0;
+        loop {
+            let mut at = Positions::new(self, &x, &order, &v);
+            let stalled = at.sweep(&x, tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
+            for (&k, &vk) in order.iter().zip(&at.vp) {
+                v[k] = vk;
+            }
+            if !stalled {
+                break;
+            }
+            reorders += 1;
+            order.sort_by_key(|&k| std::cmp::Reverse(order_key(v[k])));
         }
         // back to the field's representation; obstacles take their value from the final
         // neighbours
-        for (&k, &(mk, ek)) in order.iter().zip(&vp) {
+        for &k in &order {
+            let (mk, ek) = v[k];
             if mk == 0.0 {
                 continue;
             }
@@ -327,6 +407,7 @@ impl Field {
             }
         }
         let c = self.consts;
+        let pw = self.pw;
         let blocked: Vec<usize> = self.map_indices().filter(|&k| self.input[k] == INPUT_INHIBIT).collect();
         for k in blocked {
             let (zn, l) = kernel::update(&c, &self.z, &self.lz, &self.input, k, pw, f64::INFINITY);
