@@ -10,7 +10,7 @@ Layout (all lengths in metres, times in seconds, positions in world metres):
 rescued, one of ``no_robot_left``, ``unreachable``, ``given_up``, ``time_limit``, or
 null), ``totals`` (``success``, ``end_reason``: ``all_rescued``, ``time_limit``,
 ``no_robot_left`` or ``none_can_act``, the run stopping as soon as no robot can act;
-``collisions``, ``min_clearance_m``, ``neurons``, ``fields``, ``neuron_updates``,
+``collisions``, ``min_clearance_m``, ``neurons``, ``fields``, ``field_bytes_peak``, ``neuron_updates``,
 ``compute_time_s``, ``wall_time_s``, ``mission_time_s``, ``path_length_m``),
 ``assignment`` (``activity`` and ``hungarian_capped`` robot per target, their costs
 on the path-distance matrix ``distance_m[target][robot]``, and
@@ -29,8 +29,11 @@ under a cap of ceil(targets / robots) targets a robot, which the activity assign
 does not have, so it is no lower bound; ``nearest_robot_cost_m`` is one. Later in
 version 2 (additions a reader of v2 may miss, nothing renamed): ``totals.end_reason``,
 ``targets[].unrescued``, ``collisions[].broken_down`` and ``totals.collisions_broken_down``
-(collisions of a robot that had broken down, which a moving obstacle ran into), and the
-event kinds ``evade``, ``trapped`` and ``out_of_reach`` (with ``cell``).
+(collisions of a robot that had broken down, which a moving obstacle ran into), the
+event kinds ``evade``, ``trapped`` and ``out_of_reach`` (with ``cell``), and
+``totals.field_bytes_peak`` (the most bytes the targets' fields held at once: 8 a
+neuron for a steady field, 34 a padded neuron for one a compute budget steps, none
+once rescued).
 """
 
 from __future__ import annotations
@@ -109,6 +112,7 @@ def build(scenario: Scenario, out: dict, features: dict | None = None, query: di
         "min_clearance_m": out["min_clearance_m"],
         "neurons": out["neurons"],
         "fields": out["fields"],
+        "field_bytes_peak": out["field_bytes_peak"],
         "neuron_updates": out["neuron_updates"],
         "compute_time_s": out["compute_time_s"],
         "wall_time_s": out["wall_time_s"],

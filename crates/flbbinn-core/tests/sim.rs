@@ -368,3 +368,28 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
     assert!(out.success);
     assert!(out.events.iter().any(|e| matches!(e.kind, EventKind::Fallback { .. })));
 }
+
+/// Memory of the fields, from their allocation sizes: a steady field keeps 8 bytes a
+/// neuron (the order of its activities), one a compute budget steps 34 a padded neuron
+/// (two f64 states, double-buffered, and two input bytes); both rescue every target.
+#[test]
+fn steady_fields_keep_eight_bytes_a_neuron() {
+    use flbbinn_core::field::stored::STEADY_BYTES_PER_NEURON;
+    use flbbinn_core::sim::ComputeModel;
+    let (g, robots, targets) = blocks();
+    let mut steady = config(10.0, 300.0);
+    steady.time.compute = ComputeModel::Steady { tolerance: 1e-12 };
+    let s = run(&Problem::new(&g, &robots, &targets, &steady), None, |_| true)
+        .unwrap()
+        .0;
+    let b = run(&Problem::new(&g, &robots, &targets, &config(10.0, 300.0)), None, |_| {
+        true
+    })
+    .unwrap()
+    .0;
+    assert!(s.success && b.success, "{:?} {:?}", s.end_reason, b.end_reason);
+    let (w, h) = (g.width() as u64, g.height() as u64);
+    let q = targets.len() as u64;
+    assert_eq!(s.field_bytes_peak, q * STEADY_BYTES_PER_NEURON * w * h);
+    assert_eq!(b.field_bytes_peak, q * 34 * (w + 2) * (h + 2));
+}

@@ -374,7 +374,7 @@ impl Outcome {
     /// The outcome as a dict: robots, targets, collisions, events (each with its kind,
     /// its words in `detail` and its typed fields; targets with `unrescued`, the reason
     /// one was not rescued), success, end_time_s, end_reason,
-    /// min_clearance_m, neurons, fields, neuron_updates, compute_time_s, distance_m,
+    /// min_clearance_m, neurons, fields, field_bytes_peak, neuron_updates, compute_time_s, distance_m,
     /// optimal_assignment, optimal_cost_m, activity_cost_m; after learning also
     /// representativeness and feature_changes.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -530,6 +530,7 @@ fn outcome_dict<'py>(
     d.set_item("min_clearance_m", o.min_clearance_m)?;
     d.set_item("neurons", o.neurons)?;
     d.set_item("fields", o.fields)?;
+    d.set_item("field_bytes_peak", o.field_bytes_peak)?;
     d.set_item("neuron_updates", o.neuron_updates)?;
     d.set_item("compute_time_s", timings.compute_s)?;
     d.set_item("distance_m", o.distance_m.clone())?;

@@ -15,6 +15,7 @@ mod excite;
 pub mod kernel;
 pub mod params;
 pub mod safety;
+pub mod stored;
 
 use rayon::prelude::*;
 
@@ -24,6 +25,7 @@ use crate::search::MinItem as HeapItem;
 use kernel::{Consts, INPUT_FREE, INPUT_INHIBIT, INPUT_TARGET, TINY};
 pub use params::FieldParams;
 pub use safety::safety_field;
+pub use stored::SteadyField;
 
 /// Bytes the field needs per neuron (two state arrays, double-buffered, plus inputs).
 pub const BYTES_PER_NEURON: u64 = 8 * 4 + 2 + 1;
@@ -37,6 +39,12 @@ pub struct ActivityKey {
 }
 
 impl ActivityKey {
+    /// No activity (zero), as an unreached neuron has.
+    pub const NONE: ActivityKey = ActivityKey {
+        positive: false,
+        value: 0.0,
+    };
+
     /// ln(zeta) for positive activity, `None` otherwise.
     pub fn ln_positive(&self) -> Option<f64> {
         self.positive.then_some(self.value)
@@ -143,6 +151,14 @@ impl Field {
     /// Memory the field of a `width x height` grid needs, in bytes.
     pub fn memory_estimate(width: usize, height: usize) -> u64 {
         ((width as u64 + 2) * (height as u64 + 2)).saturating_mul(BYTES_PER_NEURON)
+    }
+
+    /// Bytes its per-neuron arrays allocate (states, double buffer, inputs).
+    pub fn bytes(&self) -> u64 {
+        let f = std::mem::size_of::<f64>();
+        ((self.z.capacity() + self.lz.capacity() + self.z_next.capacity() + self.lz_next.capacity()) * f
+            + self.base.capacity()
+            + self.input.capacity()) as u64
     }
 
     pub fn params(&self) -> &FieldParams {
@@ -693,24 +709,37 @@ impl Field {
     /// among the neighbours `allowed` accepts, the one with the highest activity, if it
     /// beats the current cell. Ties go to the first in [`NEIGHBORS8`] order.
     pub fn command_neuron(&self, from: Cell, allowed: impl Fn(Cell, i64, i64) -> bool) -> Option<Cell> {
-        let mut best: Option<(ActivityKey, Cell)> = None;
-        let here = self.key(from);
-        for &(dx, dy) in &NEIGHBORS8 {
-            let (x, y) = (from.0 as i64 + dx, from.1 as i64 + dy);
-            if x < 0 || y < 0 || x >= self.width as i64 || y >= self.height as i64 {
-                continue;
-            }
-            let n = (x as usize, y as usize);
-            if !allowed(n, dx, dy) {
-                continue;
-            }
-            let key = self.key(n);
-            if key > here && best.is_none_or(|(b, _)| key > b) {
-                best = Some((key, n));
-            }
-        }
-        best.map(|(_, c)| c)
+        command_neuron(self.width, self.height, |c| self.key(c), from, allowed)
     }
+}
+
+/// The command neuron of (12) on a `width x height` grid whose activities `key`
+/// orders: among the neighbours of `from` that `allowed` accepts, the one with the
+/// highest activity, if it beats `from`'s. Ties go to the first in [`NEIGHBORS8`] order.
+pub(crate) fn command_neuron(
+    width: usize,
+    height: usize,
+    key: impl Fn(Cell) -> ActivityKey,
+    from: Cell,
+    allowed: impl Fn(Cell, i64, i64) -> bool,
+) -> Option<Cell> {
+    let mut best: Option<(ActivityKey, Cell)> = None;
+    let here = key(from);
+    for &(dx, dy) in &NEIGHBORS8 {
+        let (x, y) = (from.0 as i64 + dx, from.1 as i64 + dy);
+        if x < 0 || y < 0 || x >= width as i64 || y >= height as i64 {
+            continue;
+        }
+        let n = (x as usize, y as usize);
+        if !allowed(n, dx, dy) {
+            continue;
+        }
+        let k = key(n);
+        if k > here && best.is_none_or(|(b, _)| k > b) {
+            best = Some((k, n));
+        }
+    }
+    best.map(|(_, c)| c)
 }
 
 /// How far apart two activities are: with `relative` (beta = 0, where positive activity

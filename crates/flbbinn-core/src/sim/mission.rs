@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use super::collision::{Motion, P2};
 use super::dynamic::{Dynamics, WorldState};
+use super::fields::{live_fields, steady_fields, TargetField};
 use super::outcome::{
     Collision, EndReason, Event, EventKind, Outcome, RobotOutcome, TargetOutcome, Timings, Unrescued,
 };
@@ -12,7 +13,6 @@ use super::world::{dynamic_cover, Cover};
 use super::{ComputeModel, Features, RobotSpec, SimConfig};
 use crate::assign;
 use crate::error::{Error, Result};
-use crate::field::Field;
 use crate::grid::{Cell, Grid};
 use crate::search::dijkstra;
 
@@ -95,7 +95,9 @@ pub(super) struct Mission<'r, 'f, 'a> {
     pub(super) config: &'r SimConfig,
     pub(super) features: Option<&'f mut Features<'a>>,
     pub(super) target_cells: Vec<Cell>,
-    pub(super) fields: Vec<Field>,
+    pub(super) fields: Vec<TargetField>,
+    /// The most bytes the fields held at once.
+    pub(super) field_bytes_peak: u64,
     pub(super) states: Vec<RobotState>,
     pub(super) targets: Vec<TargetOutcome>,
     pub(super) assigned: Vec<Option<usize>>,
@@ -181,16 +183,16 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
 
         let clock = Instant::now();
         let mut neuron_updates = 0u64;
-        let mut fields = Vec::with_capacity(targets.len());
-        for &tc in &target_cells {
-            let mut f = Field::new(&plan, config.field)?;
-            f.set_targets(&[tc])?;
-            fields.push(f);
-        }
-        if let ComputeModel::Steady { tolerance } = config.time.compute {
-            // one solve per target, independent: side by side on the cores
-            neuron_updates += solve_all_steady(fields.iter_mut(), tolerance)? * plan.len() as u64;
-        }
+        let fields = match config.time.compute {
+            ComputeModel::Steady { tolerance } => {
+                // one solve per target, independent: side by side on the cores
+                let (fields, sweeps) = steady_fields(&plan, config.field, &target_cells, tolerance)?;
+                neuron_updates += sweeps * plan.len() as u64;
+                fields
+            }
+            _ => live_fields(&plan, config.field, &target_cells)?,
+        };
+        let field_bytes_peak = fields.iter().map(TargetField::bytes).sum();
         let states = robots
             .iter()
             .zip(&start_cells)
@@ -215,6 +217,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             features,
             target_cells,
             fields,
+            field_bytes_peak,
             states,
             targets: targets
                 .iter()
@@ -361,9 +364,11 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 .filter(|(i, _)| Some(*i) != pursuer && pursuer.is_some())
                 .filter_map(|(_, s)| self.plan.world_to_cell("robot", s.pos).ok())
                 .collect();
-            self.fields[c].set_inhibitory(&others)?;
-            if n > 0 {
-                self.fields[c].advance(period_end - self.last_update_t, n)?;
+            if let TargetField::Live(f) = &mut self.fields[c] {
+                f.set_inhibitory(&others)?;
+                if n > 0 {
+                    f.advance(period_end - self.last_update_t, n)?;
+                }
             }
         }
         if n > 0 {
@@ -407,6 +412,24 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             &mut self.rescued_count,
             t,
         );
+        // a rescued target's field is needed no more
+        for c in 0..self.fields.len() {
+            if self.targets[c].rescued_by.is_some() {
+                self.fields[c] = TargetField::Released;
+            }
+        }
+        // nor pursued: a robot whose target another robot came across takes its next one
+        for s in self.states.iter_mut() {
+            if s.pursuit.is_some_and(|p| self.targets[p].rescued_by.is_some()) {
+                s.pursuit = None;
+            }
+        }
+    }
+
+    /// Keeps the most bytes the fields have held at once.
+    pub(super) fn note_field_bytes(&mut self) {
+        let now = self.fields.iter().map(TargetField::bytes).sum();
+        self.field_bytes_peak = self.field_bytes_peak.max(now);
     }
 
     /// The robots that have not broken down.
@@ -512,6 +535,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             min_clearance_m: self.min_clearance,
             neurons: self.plan.len(),
             fields: self.target_cells.len(),
+            field_bytes_peak: self.field_bytes_peak,
             neuron_updates: self.neuron_updates,
             distance_m: self.distance_m,
             optimal_assignment: self.optimal_assignment,
@@ -577,18 +601,6 @@ pub(super) fn rescue_at(
             }
         }
     }
-}
-
-/// Solves fields to their steady state side by side (rayon); returns the sweeps they
-/// took together.
-pub(super) fn solve_all_steady<'a>(fields: impl Iterator<Item = &'a mut Field>, tolerance: f64) -> Result<u64> {
-    use rayon::prelude::*;
-    let mut fields: Vec<&mut Field> = fields.collect();
-    let sweeps = fields
-        .par_iter_mut()
-        .map(|f| f.solve_steady(tolerance, 100_000).map(|r| r.sweeps as u64))
-        .collect::<Result<Vec<u64>>>()?;
-    Ok(sweeps.into_iter().sum())
 }
 
 /// Reachability and path distances (m), once, before anything runs: `[target][robot]`

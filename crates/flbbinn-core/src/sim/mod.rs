@@ -27,6 +27,7 @@ pub mod config;
 pub mod dynamic;
 mod evade;
 pub mod features;
+mod fields;
 mod mission;
 pub mod motion;
 pub mod outcome;

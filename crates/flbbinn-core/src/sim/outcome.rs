@@ -280,6 +280,11 @@ pub struct Outcome {
     /// Neurons of one field (the whole grid) and the number of fields used.
     pub neurons: usize,
     pub fields: usize,
+    /// The most bytes the targets' fields held at once (from their allocation sizes;
+    /// a solver's working state while it solves apart): a steady field keeps 8 bytes a
+    /// neuron, a field stepped by a budget 34 a padded neuron ([`crate::field::Field::bytes`]),
+    /// a rescued target's none.
+    pub field_bytes_peak: u64,
     pub neuron_updates: u64,
     /// Path distance (m) from robot i's start to target c: `distance_m[c][i]`.
     pub distance_m: Vec<Vec<f64>>,

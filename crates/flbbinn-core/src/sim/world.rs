@@ -4,7 +4,8 @@
 
 use super::collision::{self, obstacle_distance, Motion};
 use super::dynamic::{Dynamics, Trigger, WorldState};
-use super::mission::{solve_all_steady, Mission};
+use super::fields::{steady_fields, TargetField};
+use super::mission::Mission;
 use super::outcome::{Event, EventKind, WorldChange};
 use super::ComputeModel;
 use crate::error::Result;
@@ -75,20 +76,27 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         if changed.is_empty() {
             return Ok(());
         }
-        for f in self.fields.iter_mut() {
-            for &c in &changed {
-                f.set_obstacle(c, self.plan.is_blocked(c))?;
-            }
-        }
         if let ComputeModel::Steady { tolerance } = self.config.time.compute {
+            // solved again in the world as it is now, the old states dropped first
             let active = self.active();
-            let fields = self
-                .fields
-                .iter_mut()
-                .enumerate()
-                .filter(|(c, _)| active.contains(c))
-                .map(|(_, f)| f);
-            self.neuron_updates += solve_all_steady(fields, tolerance)? * self.plan.len() as u64;
+            let cells: Vec<Cell> = active.iter().map(|&c| self.target_cells[c]).collect();
+            for &c in &active {
+                self.fields[c] = TargetField::Released;
+            }
+            let (solved, sweeps) = steady_fields(&self.plan, self.config.field, &cells, tolerance)?;
+            for (c, f) in active.into_iter().zip(solved) {
+                self.fields[c] = f;
+            }
+            self.neuron_updates += sweeps * self.plan.len() as u64;
+            self.note_field_bytes();
+        } else {
+            for f in self.fields.iter_mut() {
+                if let TargetField::Live(f) = f {
+                    for &c in &changed {
+                        f.set_obstacle(c, self.plan.is_blocked(c))?;
+                    }
+                }
+            }
         }
         self.landscape_follows(&changed)?;
         for s in self.states.iter_mut() {

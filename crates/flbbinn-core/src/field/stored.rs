@@ -1,0 +1,142 @@
+//! A field's steady state kept as no more than the order of its activities: 8 bytes a
+//! neuron, against the [`BYTES_PER_NEURON`](super::BYTES_PER_NEURON) a field that
+//! steps needs (two states, double-buffered, and its inputs).
+//!
+//! What robots read from a steady field is the order of activities: the command
+//! neuron (12) compares a cell with its neighbours, the assignment (9)-(11) compares
+//! the fields at a robot's cell. Positive activity is kept as its logarithm, exactly as
+//! [`Field::key`] orders it; activity at or below zero (obstacles, and free neurons
+//! under lateral inhibition), where no robot climbs, in single precision inside an f64
+//! NaN, so its order is kept to about 7 digits.
+
+use super::{command_neuron, ActivityKey, Field};
+use crate::grid::Cell;
+
+/// A quiet NaN with a marker bit: the upper half of a key that holds activity <= 0
+/// (an f32) in its lower half. No logarithm of a positive activity is a NaN.
+const NON_POSITIVE: u64 = 0x7ffc_0000_0000_0000;
+const UPPER: u64 = 0xffff_ffff_0000_0000;
+
+/// Bytes a [`SteadyField`] holds per neuron.
+pub const STEADY_BYTES_PER_NEURON: u64 = 8;
+
+/// The order of a field's activities at its steady state, one `u64` a neuron.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SteadyField {
+    width: usize,
+    height: usize,
+    keys: Vec<u64>,
+}
+
+fn encode(k: ActivityKey) -> u64 {
+    match k.ln_positive() {
+        Some(l) => l.to_bits(),
+        None => NON_POSITIVE | u64::from((k.value as f32).to_bits()),
+    }
+}
+
+fn decode(bits: u64) -> ActivityKey {
+    if bits & UPPER == NON_POSITIVE {
+        ActivityKey {
+            positive: false,
+            value: f64::from(f32::from_bits(bits as u32)),
+        }
+    } else {
+        ActivityKey {
+            positive: true,
+            value: f64::from_bits(bits),
+        }
+    }
+}
+
+impl SteadyField {
+    /// The order of `field`'s activities as they are now (solve it first).
+    pub fn of(field: &Field) -> Self {
+        let (w, h) = (field.width(), field.height());
+        let mut keys = Vec::with_capacity(w * h);
+        for j in 0..h {
+            for i in 0..w {
+                keys.push(encode(field.key((i, j))));
+            }
+        }
+        Self {
+            width: w,
+            height: h,
+            keys,
+        }
+    }
+
+    pub fn width(&self) -> usize {
+        self.width
+    }
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Bytes its keys take (what it allocates: [`STEADY_BYTES_PER_NEURON`] a neuron).
+    pub fn bytes(&self) -> u64 {
+        (self.keys.capacity() * std::mem::size_of::<u64>()) as u64
+    }
+
+    /// The ordered key of a neuron's activity, as [`Field::key`] gave it (activity at
+    /// or below zero to single precision).
+    pub fn key(&self, c: Cell) -> ActivityKey {
+        decode(self.keys[c.1 * self.width + c.0])
+    }
+
+    /// [`Field::command_neuron`] on the stored order.
+    pub fn command_neuron(&self, from: Cell, allowed: impl Fn(Cell, i64, i64) -> bool) -> Option<Cell> {
+        command_neuron(self.width, self.height, |c| self.key(c), from, allowed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::FieldParams;
+    use crate::grid::Grid;
+
+    /// Positive activity keeps its exact key and every neuron its command neuron; at or
+    /// below zero the key is the f32 of the value.
+    #[test]
+    fn the_stored_order_is_the_fields_order() {
+        let mut g = Grid::new(40, 30, 1.0, (0.0, 0.0)).unwrap();
+        for j in 3..25 {
+            g.set_blocked((20, j), true);
+        }
+        for (i, j) in [(5, 5), (6, 6), (30, 10), (31, 11), (10, 20)] {
+            g.set_blocked((i, j), true);
+        }
+        for (beta, seal) in [(0.0, true), (0.0, false), (1.0, false)] {
+            let p = FieldParams {
+                a: 10.0,
+                beta,
+                seal_corners: seal,
+                ..FieldParams::default()
+            };
+            let mut f = Field::new(&g, p).unwrap();
+            f.set_targets(&[(35, 25)]).unwrap();
+            f.solve_steady(1e-12, 100_000).unwrap();
+            let s = SteadyField::of(&f);
+            assert_eq!(s.bytes(), STEADY_BYTES_PER_NEURON * 40 * 30);
+            for j in 0..30 {
+                for i in 0..40 {
+                    let (a, b) = (f.key((i, j)), s.key((i, j)));
+                    match a.ln_positive() {
+                        Some(l) => assert_eq!(b.ln_positive(), Some(l)),
+                        None => {
+                            assert_eq!(b.ln_positive(), None);
+                            assert_eq!(b.value, f64::from(a.value as f32));
+                        }
+                    }
+                    let allowed = |_: Cell, dx: i64, dy: i64| g.step_allowed((i, j), dx, dy);
+                    assert_eq!(
+                        f.command_neuron((i, j), allowed),
+                        s.command_neuron((i, j), allowed),
+                        "beta {beta} ({i},{j})"
+                    );
+                }
+            }
+        }
+    }
+}
