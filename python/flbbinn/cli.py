@@ -25,6 +25,7 @@ from .bench import db as bdb
 from .bench import ompl as bompl
 from .bench import report as brep
 from .bench import run as brun
+from .bench import scale as bscale
 from .bench import scen as bscen
 from .errors import (
     FlbbinnError,
@@ -518,6 +519,41 @@ def bench_report(
     except FlbbinnError as e:
         _fail(e)
     out.print(f"wrote {p}", highlight=False)
+
+
+@bench_app.command("scale")
+def bench_scale(
+    db: Path = typer.Option(Path("bench.sqlite"), "--db", help="SQLite results database (appended to; an unfinished run of the same configuration resumes)."),
+    out_dir: Path = typer.Option(None, "--out", "-o", help="Also write the report (README.md and scale.png) into this folder."),
+    quick: bool = typer.Option(False, "--quick", help="64 and 128 cell maps, a few robots and targets (for CI)."),
+    repeats: int = typer.Option(3, "--repeats", min=1, help="Runs of each field solve and Dijkstra; the best counts."),
+    seed: int = typer.Option(0, help="Seed of the maps, robots, targets and obstacles."),
+) -> None:
+    """What the fields cost as maps, teams and targets grow: one steady field against
+    scipy's Dijkstra8, and whole runs (real-time factor, period times, memory) into the
+    results database. Exit 0 when it ran, 2 on error."""
+    try:
+        check_output_file(db, "--db")
+        if db.exists():
+            bdb.connect(db).close()
+        if out_dir is not None:
+            check_output_dir(out_dir)
+    except FlbbinnError as e:
+        _fail(e)
+    with Progress(
+        TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console
+    ) as bar:
+        task = bar.add_task("scale", total=None)
+
+        def progress(done, total, label):
+            bar.update(task, completed=done, total=total, description=f"scale {label}")
+
+        try:
+            exp = bscale.bench_scale(db, quick=quick, seed=seed, repeats=repeats, progress=progress)
+            report = bscale.report(db, out_dir, exp) if out_dir is not None else None
+        except FlbbinnError as e:
+            _fail(e)
+    out.print(f"scale experiment {exp} written to {db}" + (f"; report {report}" if report else ""), highlight=False)
 
 
 def _extent(grid) -> str:

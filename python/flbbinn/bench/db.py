@@ -98,6 +98,38 @@ CREATE TABLE IF NOT EXISTS assignments (
     success INTEGER NOT NULL,
     PRIMARY KEY (experiment_id, map_id, instance)
 );
+CREATE TABLE IF NOT EXISTS scale_solves (
+    experiment_id INTEGER NOT NULL REFERENCES experiments(id),
+    size INTEGER NOT NULL,
+    free_cells INTEGER NOT NULL,
+    tolerance REAL NOT NULL,
+    steady_s REAL NOT NULL,
+    sweeps INTEGER NOT NULL,
+    dijkstra_s REAL NOT NULL,
+    PRIMARY KEY (experiment_id, size, tolerance)
+);
+CREATE TABLE IF NOT EXISTS scale_runs (
+    experiment_id INTEGER NOT NULL REFERENCES experiments(id),
+    size INTEGER NOT NULL,
+    robots INTEGER NOT NULL,
+    targets INTEGER NOT NULL,
+    compute TEXT NOT NULL,
+    dynamic INTEGER NOT NULL,
+    success INTEGER NOT NULL,
+    rescued INTEGER NOT NULL,
+    end_reason TEXT NOT NULL,
+    simulated_s REAL NOT NULL,
+    wall_s REAL NOT NULL,
+    setup_s REAL NOT NULL,
+    realtime_factor REAL NOT NULL,
+    period_median_s REAL,
+    period_p99_s REAL,
+    periods INTEGER NOT NULL,
+    peak_rss_mb REAL NOT NULL,
+    field_bytes_peak INTEGER NOT NULL,
+    bytes_per_cell_per_field REAL NOT NULL,
+    PRIMARY KEY (experiment_id, size, robots, targets, compute, dynamic)
+);
 CREATE TABLE IF NOT EXISTS skipped (
     experiment_id INTEGER NOT NULL REFERENCES experiments(id),
     planner TEXT NOT NULL,
@@ -106,7 +138,7 @@ CREATE TABLE IF NOT EXISTS skipped (
 );
 """
 
-TABLES = ["experiments", "planners", "maps", "queries", "preprocess", "runs", "assignments", "skipped"]
+TABLES = ["experiments", "planners", "maps", "queries", "preprocess", "runs", "assignments", "scale_solves", "scale_runs", "skipped"]
 
 
 class NotABenchDatabase(FlbbinnError):
@@ -189,7 +221,9 @@ def export_csv(db: str | Path, out: str | Path) -> list[Path]:
     con = connect(db, write=False)
     out.mkdir(parents=True, exist_ok=True)
     files = []
-    for t in TABLES:
+    present = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    # a database written before a table was added lacks it
+    for t in (t for t in TABLES if t in present):
         cur = con.execute(f"SELECT * FROM {t}")
         f = out / f"{t}.csv"
         with f.open("w", newline="") as fh:
