@@ -83,9 +83,10 @@ def feature_map_for(scenario: Scenario) -> _core.FeatureMap:
     return _core.FeatureMap(blocked, landscape_parameters(scenario), feature_parameters(scenario))
 
 
-def simulate(scenario: Scenario, progress: Progress | None = None, feature_map: _core.FeatureMap | None = None) -> dict:
+def simulate(scenario: Scenario, progress: Progress | None = None, feature_map: _core.FeatureMap | None = None, progress_every_s: float = 1.0) -> dict:
     """Runs the scenario in the core and returns its raw outcome (a dict). With a
-    feature map, the robots learn into it as they go."""
+    feature map, the robots learn into it as they go. `progress` is called about once
+    every `progress_every_s` simulated seconds (0: every control period)."""
     core = core_of(scenario)
     t0 = time.perf_counter()
     out = _core.simulate(
@@ -98,6 +99,7 @@ def simulate(scenario: Scenario, progress: Progress | None = None, feature_map: 
         dynamics=core.dynamics,
         progress=progress,
         feature_map=feature_map,
+        progress_every_s=progress_every_s,
     ).to_dict()
     out["wall_time_s"] = time.perf_counter() - t0
     return out

@@ -560,3 +560,66 @@ fn the_steady_solve_sorts_again_where_its_first_order_is_wrong() {
         assert!(assert_no_stall(&f, &g, target) > 90_000);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(40))]
+
+    /// After a change of the world (cells blocked and freed, the target's region cut or
+    /// joined), a solve from the state before gives the steady state a solve from rest
+    /// gives, to the tolerance, and robots climb it from every cell they can reach (sealed
+    /// corners, A >= 10).
+    #[test]
+    fn a_solve_from_the_state_before_a_change_is_a_solve_from_rest(w in 4usize..60, h in 4usize..60, seed in any::<u64>(), a in 5.0f64..14.0, changes in 1usize..12, seal in any::<bool>()) {
+        use flbbinn_core::field::SteadyField;
+        let mut g = room(w, h);
+        let mut s = seed | 1;
+        let mut rnd = |k: usize| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s % k as u64) as usize
+        };
+        for _ in 0..(w * h / 6) {
+            g.set_blocked((rnd(w), rnd(h)), true);
+        }
+        let target = (rnd(w), rnd(h));
+        g.set_blocked(target, false);
+        let p = FieldParams { seal_corners: seal, ..binn(a) };
+        let mut before = Field::new(&g, p).unwrap();
+        before.set_targets(&[target]).unwrap();
+        before.solve_steady(1e-13, 100_000).unwrap();
+        let prior = SteadyField::of(&before);
+        for _ in 0..changes {
+            let c = (rnd(w), rnd(h));
+            if c != target {
+                let b = !g.is_blocked(c);
+                g.set_blocked(c, b);
+            }
+        }
+        let mut cold = Field::new(&g, p).unwrap();
+        cold.set_targets(&[target]).unwrap();
+        prop_assert!(cold.solve_steady(1e-13, 100_000).unwrap().converged);
+        let mut warm = Field::new(&g, p).unwrap();
+        warm.set_targets(&[target]).unwrap();
+        let rep = warm.solve_steady_from(&prior, 1e-13, 100_000).unwrap();
+        prop_assert!(rep.converged, "{:?}", rep);
+        prop_assert!(warm.residual() < 1e-9, "residual {}", warm.residual());
+        for j in 0..h {
+            for i in 0..w {
+                let (x, y) = (cold.ln_positive((i, j)), warm.ln_positive((i, j)));
+                prop_assert_eq!(x.is_finite(), y.is_finite(), "({}, {}): {} vs {}", i, j, x, y);
+                if x.is_finite() {
+                    prop_assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "({}, {}): ln {} vs {}", i, j, x, y);
+                } else {
+                    let (zx, zy) = (cold.activity((i, j)), warm.activity((i, j)));
+                    prop_assert!((zx - zy).abs() <= 1e-9, "({}, {}): {} vs {}", i, j, zx, zy);
+                }
+            }
+        }
+        // with the seal and A = 10 or more free space has no local maximum (below 6.83
+        // the model itself has them)
+        if seal && a >= 10.0 {
+            assert_no_stall(&warm, &g, target);
+        }
+    }
+}

@@ -404,10 +404,11 @@ impl Outcome {
 /// `feature_map`, `learn` offers the robots' BINN poses to it and `plan` makes the
 /// robots follow feature-matrix plans (falling back to BINN where the graph has no
 /// path); in a changing world the map's landscape and set follow the world and are left
-/// as it ended. `progress(time_s, max_time_s, rescued, targets)` is called about once a
-/// simulated second; returning False cancels the run (`CancelledError`).
+/// as it ended. `progress(time_s, max_time_s, rescued, targets)` is called about once
+/// every `progress_every_s` simulated seconds (1 by default; 0 for every control
+/// period); returning False cancels the run (`CancelledError`).
 #[pyfunction]
-#[pyo3(signature = (blocked, resolution_m, origin_m, robots, targets, config, *, dynamics=None, feature_map=None, learn=true, plan=false, progress=None))]
+#[pyo3(signature = (blocked, resolution_m, origin_m, robots, targets, config, *, dynamics=None, feature_map=None, learn=true, plan=false, progress=None, progress_every_s=1.0))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate(
     py: Python<'_>,
@@ -422,7 +423,12 @@ pub fn simulate(
     learn: bool,
     plan: bool,
     progress: Option<Bound<'_, PyAny>>,
+    progress_every_s: f64,
 ) -> PyResult<Outcome> {
+    if progress_every_s.is_nan() || progress_every_s < 0.0 {
+        let v = progress_every_s.into_pyobject(py)?;
+        return Err(bad_value(py, "progress_every_s", v.as_any(), "at least 0"));
+    }
     if plan && feature_map.is_none() {
         let v = plan.into_pyobject(py)?;
         return Err(bad_value(py, "plan", v.as_any(), "plan=True needs a feature_map"));
@@ -440,8 +446,8 @@ pub fn simulate(
     let problem = core::sim::Problem::new(&grid, &specs, &targets, &config).with_dynamics(&dynamics);
     let result = core::sim::run(&problem, features.as_mut(), |p| {
         let Some(cb) = &progress else { return true };
-        // report about once a simulated second, and let Ctrl-C through
-        if p.time_s - last_report < 1.0 && p.rescued < p.targets {
+        // report about once every progress_every_s, and let Ctrl-C through
+        if p.time_s - last_report < progress_every_s && p.rescued < p.targets {
             return true;
         }
         last_report = p.time_s;

@@ -158,9 +158,10 @@ def run_case(case: Case, seed: int) -> dict:
         return True
 
     t1 = time.perf_counter()
-    doc = sim.run(sc, tick)
+    # called every control period: the time between two calls is one period's work
+    tot = sim.simulate(sc, tick, progress_every_s=0.0)
     wall = time.perf_counter() - t1
-    tot = doc["totals"]
+    tot["rescued"] = sum(t["rescued_by"] is not None for t in tot["targets"])
     periods = np.diff(np.array(stamps)) if len(stamps) > 1 else np.array([])
     cells = case.size * case.size
     return {

@@ -52,6 +52,7 @@ fn split_subnormal(v: f64) -> (f64, i32) {
 }
 
 /// The steady-state solver's view of a field: its inputs and weights.
+#[derive(Clone, Copy)]
 pub(crate) struct Excitation {
     pw: usize,
     a: f64,
@@ -314,6 +315,16 @@ impl Positions {
             }
             report.sweeps += 1;
             report.max_change = change;
+            if change <= tol && predict {
+                // A sweep with predictions can settle where a neuron was computed from
+                // a later neighbour held at its prediction (capped at the neuron's own
+                // value) that another neuron then predicted again: each update is
+                // small, yet that neuron is off its steady value. So a solve ends only
+                // on a plain sweep, which reads every neighbour as it is.
+                predict = false;
+                last = change;
+                continue;
+            }
             report.converged = change <= tol;
             if !report.converged && change > STALL * last {
                 if stall {
@@ -370,7 +381,74 @@ impl Field {
         let n = self.z.len();
         // (mantissa, exponent) side by side: a neighbour is one read
         let mut v = vec![(0.0f64, ZERO_E); n];
-        let mut order = self.excitation_order(&x, &mut v);
+        let order = self.excitation_order(&x, &mut v);
+        self.excitation_sweeps(&x, order, v, tol, max_sweeps)
+    }
+
+    /// [`Field::solve_excitation`] from a previous steady state instead of the first
+    /// pass: `prior(k)` is ln of the activity neuron `k` (padded index) had, `None` for
+    /// none. The neurons the targets reach now start from it, sorted by it; neurons cut
+    /// off start (and stay) at rest. `None` when a neuron the targets reach now had no
+    /// activity before (a door opened onto it): a cold solve is needed, since the
+    /// sweeps would carry activity into such a region only a cell a sweep.
+    pub(crate) fn solve_excitation_from(
+        &mut self,
+        prior: impl Fn(usize) -> Option<f64>,
+        tol: f64,
+        max_sweeps: usize,
+    ) -> Option<SteadyReport> {
+        let x = Excitation::new(self);
+        let n = self.z.len();
+        let mut v = vec![(0.0f64, ZERO_E); n];
+        let mut order = self.reached(&x);
+        for &k in &order {
+            let l = prior(k)?;
+            // m 2^e = exp(l), m in [1/2, 1)
+            let e = (l / std::f64::consts::LN_2).floor() as i32 + 1;
+            let (m, de) = split((l - e as f64 * std::f64::consts::LN_2).exp());
+            v[k] = (m, e + de);
+        }
+        order.sort_unstable_by_key(|&k| std::cmp::Reverse(order_key(v[k])));
+        Some(self.excitation_sweeps(&x, order, v, tol, max_sweeps))
+    }
+
+    /// The free and target neurons the targets reach through the kernel's connections.
+    fn reached(&self, x: &Excitation) -> Vec<usize> {
+        let n = self.z.len();
+        // padding and obstacles are never reached
+        let mut seen = vec![true; n];
+        let mut stack = Vec::new();
+        for k in self.map_indices() {
+            match self.input[k] {
+                INPUT_INHIBIT => {}
+                INPUT_TARGET => stack.push(k),
+                _ => seen[k] = false,
+            }
+        }
+        let mut out = stack.clone();
+        while let Some(k) = stack.pop() {
+            for nb in kernel::kernel_neighbours(x.seal, &self.input, k, self.pw) {
+                if !seen[nb] {
+                    seen[nb] = true;
+                    out.push(nb);
+                    stack.push(nb);
+                }
+            }
+        }
+        out
+    }
+
+    /// The Gauss-Seidel sweeps of a steady solve from the values `v` in `order`, then
+    /// the values back into the field.
+    fn excitation_sweeps(
+        &mut self,
+        x: &Excitation,
+        mut order: Vec<usize>,
+        mut v: Vec<(f64, i32)>,
+        tol: f64,
+        max_sweeps: usize,
+    ) -> SteadyReport {
+        let x = *x;
         let mut report = SteadyReport {
             sweeps: 0,
             max_change: if order.is_empty() { 0.0 } else { f64::INFINITY },

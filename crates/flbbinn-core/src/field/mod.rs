@@ -442,6 +442,36 @@ impl Field {
         Ok(report)
     }
 
+    /// [`Field::solve_steady`] starting from `prior`, the steady state of this field's
+    /// inputs before a change (the world's or the targets'), where the shortcut of
+    /// `field/excite.rs` applies: the sweeps start from the old values in their order
+    /// instead of a first pass from rest, and converge to the same steady state by the
+    /// same test. Otherwise, or when the change lets activity reach a neuron that had
+    /// none (a door opened onto it), a solve from rest.
+    pub fn solve_steady_from(&mut self, prior: &SteadyField, tol: f64, max_sweeps: usize) -> Result<SteadyReport> {
+        crate::error::check_range("tol", tol, 0.0, 1.0)?;
+        if prior.width() != self.width || prior.height() != self.height {
+            return Err(Error::InvalidGrid(format!(
+                "a {} x {} prior for a {} x {} field",
+                prior.width(),
+                prior.height(),
+                self.width,
+                self.height
+            )));
+        }
+        let warm =
+            self.input.contains(&INPUT_TARGET) && excite::Excitation::applies(self) && self.z.len() < u32::MAX as usize;
+        if warm {
+            self.reset();
+            let pw = self.pw;
+            let ln = |k: usize| prior.key((k % pw - 1, k / pw - 1)).ln_positive();
+            if let Some(r) = self.solve_excitation_from(ln, tol, max_sweeps) {
+                return Ok(r);
+            }
+        }
+        self.solve_steady(tol, max_sweeps)
+    }
+
     /// Brings the cells of the box `lo..=hi` (clipped to the map) to the steady state of
     /// the current inputs by Gauss-Seidel sweeps, the cells outside held as they are.
     /// For a local change (an obstacle that appears, moves or goes) of a field whose

@@ -61,20 +61,26 @@ pub(super) fn live_fields(plan: &Grid, params: FieldParams, targets: &[Cell]) ->
 }
 
 /// The steady state of each target's field in the world `plan`, solved side by side
-/// (rayon; a solver's state lives only while it solves); returns them with the sweeps
-/// they took together.
+/// (rayon; a solver's state lives only while it solves), from its steady state before
+/// the world changed where `prior` has one ([`Field::solve_steady_from`]); returns
+/// them with the sweeps they took together.
 pub(super) fn steady_fields(
     plan: &Grid,
     params: FieldParams,
     targets: &[Cell],
+    prior: Option<&[&TargetField]>,
     tolerance: f64,
 ) -> Result<(Vec<TargetField>, u64)> {
     let solved = targets
         .par_iter()
-        .map(|&tc| {
+        .enumerate()
+        .map(|(c, &tc)| {
             let mut f = Field::new(plan, params)?;
             f.set_targets(&[tc])?;
-            let r = f.solve_steady(tolerance, 100_000)?;
+            let r = match prior.map(|p| p[c]) {
+                Some(TargetField::Steady(s)) => f.solve_steady_from(s, tolerance, 100_000)?,
+                _ => f.solve_steady(tolerance, 100_000)?,
+            };
             Ok((TargetField::Steady(SteadyField::of(&f)), r.sweeps as u64))
         })
         .collect::<Result<Vec<_>>>()?;

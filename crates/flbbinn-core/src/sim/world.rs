@@ -77,13 +77,11 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             return Ok(());
         }
         if let ComputeModel::Steady { tolerance } = self.config.time.compute {
-            // solved again in the world as it is now, the old states dropped first
+            // solved again in the world as it is now, each from its state before
             let active = self.active();
             let cells: Vec<Cell> = active.iter().map(|&c| self.target_cells[c]).collect();
-            for &c in &active {
-                self.fields[c] = TargetField::Released;
-            }
-            let (solved, sweeps) = steady_fields(&self.plan, self.config.field, &cells, tolerance)?;
+            let prior: Vec<&TargetField> = active.iter().map(|&c| &self.fields[c]).collect();
+            let (solved, sweeps) = steady_fields(&self.plan, self.config.field, &cells, Some(&prior), tolerance)?;
             for (c, f) in active.into_iter().zip(solved) {
                 self.fields[c] = f;
             }
