@@ -283,7 +283,9 @@ pub struct Outcome {
     /// The most bytes the targets' fields held at once (from their allocation sizes;
     /// a solver's working state while it solves apart): a steady field keeps 8 bytes a
     /// neuron, a field stepped by a budget 34 a padded neuron ([`crate::field::Field::bytes`]),
-    /// a rescued target's none.
+    /// a rescued target's none. Counted between periods: while the fields are solved
+    /// again after a change of the world, each is held twice (the state before, which
+    /// the new solve starts from, and the new one) until the new replaces it.
     pub field_bytes_peak: u64,
     pub neuron_updates: u64,
     /// Path distance (m) from robot i's start to target c: `distance_m[c][i]`.
