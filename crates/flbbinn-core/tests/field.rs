@@ -303,6 +303,26 @@ fn paper_parameters_have_true_local_maxima_in_a_plateau_room() {
     assert!(maxima(10.0).is_empty());
 }
 
+/// A seeded xorshift generator: each call gives a number below its argument.
+fn xorshift(seed: u64) -> impl FnMut(usize) -> usize {
+    let mut s = seed | 1;
+    move |k: usize| {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s % k as u64) as usize
+    }
+}
+
+/// A `w` x `h` room with `w * h / 6` cells blocked where `rnd` says (some twice).
+fn walls(w: usize, h: usize, rnd: &mut impl FnMut(usize) -> usize) -> Grid {
+    let mut g = room(w, h);
+    for _ in 0..(w * h / 6) {
+        g.set_blocked((rnd(w), rnd(h)), true);
+    }
+    g
+}
+
 /// A `w` x `h` map with obstacles scattered at `density` (seeded) and a free target cell.
 fn scattered(w: usize, h: usize, seed: u64, density: f64) -> (Grid, (usize, usize)) {
     let mut g = room(w, h);
@@ -327,17 +347,8 @@ proptest! {
     /// walls, targets and decay rates; only obstacles are negative.
     #[test]
     fn steady_solve_is_a_fixed_point_of_the_update(w in 3usize..48, h in 3usize..48, seed in any::<u64>(), a in 1.0f64..14.0, n_targets in 1usize..4, seal in any::<bool>()) {
-        let mut g = room(w, h);
-        let mut s = seed | 1;
-        let mut rnd = |n: usize| {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s % n as u64) as usize
-        };
-        for _ in 0..(w * h / 6) {
-            g.set_blocked((rnd(w), rnd(h)), true);
-        }
+        let mut rnd = xorshift(seed);
+        let g = walls(w, h, &mut rnd);
         let targets: Vec<Cell> = (0..n_targets).map(|_| (rnd(w), rnd(h))).filter(|&c| !g.is_blocked(c)).collect();
         prop_assume!(!targets.is_empty());
         let mut f = Field::new(&g, FieldParams { seal_corners: seal, ..binn(a) }).unwrap();
@@ -499,13 +510,7 @@ fn the_steady_solve_creeps_in_a_plateau_case() {
 /// about a third of it, and a free target cell in its largest part.
 fn rectangles(n: usize, seed: u64) -> (Grid, Cell) {
     let mut g = room(n, n);
-    let mut s = seed | 1;
-    let mut rnd = |k: usize| {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s % k as u64) as usize
-    };
+    let mut rnd = xorshift(seed);
     for k in 0..n {
         for c in [(k, 0), (k, n - 1), (0, k), (n - 1, k)] {
             g.set_blocked(c, true);
@@ -571,17 +576,8 @@ proptest! {
     #[test]
     fn a_solve_from_the_state_before_a_change_is_a_solve_from_rest(w in 4usize..60, h in 4usize..60, seed in any::<u64>(), a in 5.0f64..14.0, changes in 1usize..12, seal in any::<bool>()) {
         use flbbinn_core::field::SteadyField;
-        let mut g = room(w, h);
-        let mut s = seed | 1;
-        let mut rnd = |k: usize| {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s % k as u64) as usize
-        };
-        for _ in 0..(w * h / 6) {
-            g.set_blocked((rnd(w), rnd(h)), true);
-        }
+        let mut rnd = xorshift(seed);
+        let mut g = walls(w, h, &mut rnd);
         let target = (rnd(w), rnd(h));
         g.set_blocked(target, false);
         let p = FieldParams { seal_corners: seal, ..binn(a) };
