@@ -4,8 +4,6 @@ the report, and the memory the fields hold."""
 from __future__ import annotations
 
 import sqlite3
-import subprocess
-import sys
 
 import pytest
 
@@ -41,17 +39,6 @@ def test_scale_runs_into_the_database_and_reports(tmp_path):
     text = p.read_text()
     assert "One steady field against one Dijkstra" in text and "| 40² | 2 | 3 | steady | static | 3/3 |" in text
     assert (tmp_path / "rep" / "scale.png").stat().st_size > 1000
-
-
-def test_the_scale_command_refuses_a_foreign_database(tmp_path):
-    db = tmp_path / "other.sqlite"
-    con = sqlite3.connect(db)
-    con.execute("CREATE TABLE t (x)")
-    con.commit()
-    con.close()
-    r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "bench", "scale", "--quick", "--db", str(db)], capture_output=True, text=True)
-    assert r.returncode == 2
-    assert "not a flbbinn bench results database" in " ".join(r.stderr.split())
 
 
 def test_fitted_exponents_recover_a_known_law():

@@ -135,8 +135,9 @@ def test_bench_reads_and_writes_only_its_own_databases(tmp_path):
     ):
         r = cli(*args)
         assert r.returncode == 2 and "not a flbbinn bench results database" in " ".join(r.stderr.split()), r.stderr
-    r = cli("bench", "--quick", "--db", other, "--planner", "astar8")
-    assert r.returncode == 2 and "not a flbbinn bench results database" in " ".join(r.stderr.split()), r.stderr
+    for args in (("bench", "--quick", "--db", other, "--planner", "astar8"), ("bench", "scale", "--quick", "--db", other)):
+        r = cli(*args)
+        assert r.returncode == 2 and "not a flbbinn bench results database" in " ".join(r.stderr.split()), r.stderr
     assert other.read_bytes() == before
     assert not (tmp_path / "r").exists() and not (tmp_path / "c").exists()
 

@@ -6,6 +6,8 @@ import json
 import math
 import signal
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from enum import Enum
 from pathlib import Path
 
@@ -423,6 +425,28 @@ def soak(
         raise typer.Exit(1)
 
 
+def _check_bench_db(db: Path) -> None:
+    """`--db` must be writable and, when it exists, a results database of ours: refused
+    before any work, so no other SQLite file gains tables."""
+    check_output_file(db, "--db")
+    if db.exists():
+        bdb.connect(db).close()
+
+
+@contextmanager
+def _labelled_bar(name: str) -> Iterator[Callable[[int | None, int | None, str], None]]:
+    """A progress bar that a `progress(done, total, label)` callback moves."""
+    with Progress(
+        TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console
+    ) as bar:
+        task = bar.add_task(name, total=None)
+
+        def progress(done: int | None, total: int | None, label: str) -> None:
+            bar.update(task, completed=done, total=total, description=f"{name} {label}")
+
+        yield progress
+
+
 bench_app = typer.Typer(help="FLBBINN against the planners people use, on the benchmark maps.", invoke_without_command=True, no_args_is_help=False)
 app.add_typer(bench_app, name="bench")
 
@@ -443,20 +467,10 @@ def bench(
     if ctx.invoked_subcommand is not None:
         return
     try:
-        check_output_file(db, "--db")
-        if db.exists():
-            # one of ours, or refused before any work (no other SQLite file gains tables)
-            bdb.connect(db).close()
+        _check_bench_db(db)
     except FlbbinnError as e:
         _fail(e)
-    with Progress(
-        TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console
-    ) as bar:
-        task = bar.add_task("bench", total=None)
-
-        def progress(done, total, label):
-            bar.update(task, completed=done, total=total, description=f"bench {label}")
-
+    with _labelled_bar("bench") as progress:
         try:
             exp = brun.bench(
                 db,
@@ -533,21 +547,12 @@ def bench_scale(
     scipy's Dijkstra8, and whole runs (real-time factor, period times, memory) into the
     results database. Exit 0 when it ran, 2 on error."""
     try:
-        check_output_file(db, "--db")
-        if db.exists():
-            bdb.connect(db).close()
+        _check_bench_db(db)
         if out_dir is not None:
             check_output_dir(out_dir)
     except FlbbinnError as e:
         _fail(e)
-    with Progress(
-        TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console
-    ) as bar:
-        task = bar.add_task("scale", total=None)
-
-        def progress(done, total, label):
-            bar.update(task, completed=done, total=total, description=f"scale {label}")
-
+    with _labelled_bar("scale") as progress:
         try:
             exp = bscale.bench_scale(db, quick=quick, seed=seed, repeats=repeats, progress=progress)
             report = bscale.report(db, out_dir, exp) if out_dir is not None else None
