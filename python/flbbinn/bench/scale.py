@@ -47,7 +47,7 @@ from ..maps import planning_blocked
 from ..plots import subplots
 from ..scenario import GeneratorSpec, build_scenario, generate_rectangles
 from . import db as bdb
-from .adapters import Dijkstra8
+from .adapters import BenchMap, Dijkstra8
 
 ROBOT_RADIUS_M = 0.3
 A = 10.0
@@ -193,13 +193,7 @@ def solve_vs_dijkstra(size: int, seed: int, repeats: int) -> list[dict]:
     cells = np.argwhere(region)
     j, i = cells[np.random.default_rng(seed).integers(len(cells))]
     d8 = Dijkstra8()
-
-    class _Map:  # what Dijkstra8.prepare reads
-        pass
-
-    m = _Map()
-    m.blocked, m.width = blocked, size  # type: ignore[attr-defined]
-    d8.prepare(m, seed)  # type: ignore[arg-type]
+    d8.prepare(BenchMap(f"rectangles-{size}", "generated", blocked, source=f"random rectangles, seed {seed}"), seed)
     src = int(j) * size + int(i)
     rows = []
     for tol in (1e-6, 1e-12):

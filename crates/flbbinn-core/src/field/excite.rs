@@ -52,7 +52,6 @@ fn split_subnormal(v: f64) -> (f64, i32) {
 }
 
 /// The steady-state solver's view of a field: its inputs and weights.
-#[derive(Clone, Copy)]
 pub(crate) struct Excitation {
     pw: usize,
     a: f64,
@@ -448,7 +447,6 @@ impl Field {
         tol: f64,
         max_sweeps: usize,
     ) -> SteadyReport {
-        let x = *x;
         let mut report = SteadyReport {
             sweeps: 0,
             max_change: if order.is_empty() { 0.0 } else { f64::INFINITY },
@@ -456,8 +454,8 @@ impl Field {
         };
         let mut reorders = 0;
         loop {
-            let mut at = Positions::new(self, &x, &order, &v);
-            let stalled = at.sweep(&x, tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
+            let mut at = Positions::new(self, x, &order, &v);
+            let stalled = at.sweep(x, tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
             for (&k, &vk) in order.iter().zip(&at.vp) {
                 v[k] = vk;
             }
