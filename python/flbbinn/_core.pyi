@@ -212,11 +212,21 @@ class TimeModel:
 
 @final
 class SimConfig:
-    """A run's field parameters, time model, stall timeout and robot gap."""
+    """A run's field parameters, time model, stall timeout, robot gap and allocation
+    (``activity``, ``auction`` or ``routes`` with `routes`)."""
 
     def __new__(
-        cls, *, params: _FieldParamsLike = None, time: TimeModel | None = None, stall_timeout_s: float = 5.0, robot_margin_m: float = 0.05
+        cls,
+        *,
+        params: _FieldParamsLike = None,
+        time: TimeModel | None = None,
+        stall_timeout_s: float = 5.0,
+        robot_margin_m: float = 0.05,
+        allocation: str = "activity",
+        routes: list[list[int]] | None = None,
     ) -> SimConfig: ...
+    @property
+    def allocation(self) -> str: ...
 
 @final
 class Disc:
@@ -276,6 +286,16 @@ def simulate(
     progress: Callable[[float, float, int, int], object] | None = None,
     progress_every_s: float = 1.0,
 ) -> Outcome: ...
+def rescue_distances(
+    blocked: _BoolGrid,
+    resolution_m: float,
+    origin_m: _Point,
+    robots: list[Robot],
+    targets: list[_Point],
+    config: SimConfig,
+    *,
+    dynamics: Dynamics | None = None,
+) -> tuple[list[list[float]], list[list[float]]]: ...
 def inflate(blocked: _BoolGrid, resolution_m: float, radius_m: float) -> _BoolGrid: ...
 def field_memory_estimate(width: int, height: int) -> int: ...
 def grid_distances(blocked: _BoolGrid, sources: list[_Cell]) -> _FloatGrid: ...

@@ -12,10 +12,15 @@ null), ``totals`` (``success``, ``end_reason``: ``all_rescued``, ``time_limit``,
 ``no_robot_left`` or ``none_can_act``, the run stopping as soon as no robot can act;
 ``collisions``, ``min_clearance_m``, ``neurons``, ``fields``, ``field_bytes_peak``, ``neuron_updates``,
 ``compute_time_s``, ``wall_time_s``, ``mission_time_s``, ``path_length_m``),
-``assignment`` (``activity`` and ``hungarian_capped`` robot per target, their costs
-on the path-distance matrix ``distance_m[target][robot]``, and
+``assignment`` (``method``: how targets were given to robots, ``activity`` (the paper's
+comparison), ``auction``, ``routing`` or ``routes``; ``activity``, the robot each
+target was first given to by that method, and ``hungarian_capped`` robot per target,
+their costs on the path-distance matrix ``distance_m[target][robot]``,
 ``nearest_robot_cost_m``, every target to its nearest robot: the least any assignment
-can cost), ``collisions[]``, ``events[]``;
+can cost, and ``makespan_lower_bound_s``, the least time any robot needs to reach the
+farthest target from its start: no team rescues all sooner; with ``routing``, the
+solver's ``objective``, ``value``, ``solve_s``, ``stopped_by`` and ``routes``, which
+``assignment.method: routes`` replays), ``collisions[]``, ``events[]``;
 with feature learning, ``features`` (``feature_neurons`` [{number, id, cell,
 position_m}], ``feature_matrix_m``, ``representativeness`` over time, ``neuron_changes``: when each
 neuron appeared and went) and, with a
@@ -33,7 +38,8 @@ version 2 (additions a reader of v2 may miss, nothing renamed): ``totals.end_rea
 event kinds ``evade``, ``trapped`` and ``out_of_reach`` (with ``cell``), and
 ``totals.field_bytes_peak`` (the most bytes the targets' fields held at once: 8 a
 neuron for a steady field, 34 a padded neuron for one a compute budget steps, none
-once rescued).
+once rescued); ``assignment.method``, ``assignment.routing`` and
+``assignment.makespan_lower_bound_s`` (issue 20: task-allocation baselines).
 """
 
 from __future__ import annotations
@@ -46,6 +52,7 @@ from pathlib import Path
 from . import _core
 from ._io import atomic_write_bytes
 from ._version import __version__
+from .allocation import makespan_lower_bound
 from .errors import FlbbinnError
 from .scenario import Scenario
 
@@ -131,7 +138,7 @@ def build(scenario: Scenario, out: dict, features: dict | None = None, query: di
             "robots": robots,
             "targets": [dict(index=c, **t) for c, t in enumerate(out["targets"])],
             "totals": totals,
-            "assignment": assignment_section(out),
+            "assignment": assignment_section(out, [r.speed_mps for r in scenario.spec.robots]),
             "collisions": out["collisions"],
             "events": out["events"],
             **({"features": features} if features is not None else {}),
@@ -140,13 +147,16 @@ def build(scenario: Scenario, out: dict, features: dict | None = None, query: di
     )
 
 
-def assignment_section(out: dict) -> dict:
+def assignment_section(out: dict, speeds_mps: list[float]) -> dict:
     """The assignment of a run and the references it is measured against, each named by
     what it is: costs are sums of path distances from each robot's start to its targets."""
     dist = out["distance_m"]
     robots = len(dist[0]) if dist else 0
     nearest = [min((d for d in row if math.isfinite(d)), default=math.inf) for row in dist]
     return {
+        "method": out.get("allocation", "activity"),
+        **({"routing": out["routing"]} if "routing" in out else {}),
+        "makespan_lower_bound_s": makespan_lower_bound(dist, speeds_mps),
         "activity": [t["first_assigned_to"] for t in out["targets"]],
         "activity_cost_m": out["activity_cost_m"],
         "hungarian_capped": out["optimal_assignment"],

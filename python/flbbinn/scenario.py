@@ -21,7 +21,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Final, Literal
+from typing import Annotated, Any, ClassVar, Final, Literal
 
 import numpy as np
 import yaml
@@ -210,6 +210,38 @@ class TimeSpec(_Strict):
         return f"period {self.control_period_s} s, {value:g} field updates/s"
 
 
+class AssignmentSpec(_Strict):
+    """How targets are given to robots. ``activity``: the paper's comparison, equations
+    (9)-(11) (the default). The task-allocation baselines it is measured against:
+    ``auction`` (the sequential single-item auction, MiniMax bids on path distances),
+    ``routing`` (a vehicle-routing solver's sequences for the least ``objective``,
+    ``makespan`` or total ``distance``, searched until ``solution_limit`` solutions or
+    ``time_limit_s``; needs OR-Tools, the bench extra), or ``routes`` (sequences given
+    in ``routes``, one list of target indices a robot, as results.json records a
+    routing run's). A target in no sequence, or given back during the run (a stall, a
+    breakdown), is auctioned."""
+
+    method: Literal["activity", "auction", "routing", "routes"] = "activity"
+    objective: Literal["makespan", "distance"] | None = None
+    time_limit_s: Annotated[float, Field(gt=0, le=3600, allow_inf_nan=False)] | None = None
+    solution_limit: Annotated[int, Field(ge=1, le=10**7)] | None = None
+    routes: list[list[Annotated[int, Field(ge=0)]]] | None = None
+
+    @model_validator(mode="after")
+    def _fits_method(self) -> AssignmentSpec:
+        given = [k for k in ("objective", "time_limit_s", "solution_limit") if getattr(self, k) is not None]
+        if given and self.method != "routing":
+            raise ValueError(f"{', '.join(given)}: only for method: routing (not {self.method})")
+        if (self.routes is not None) != (self.method == "routes"):
+            raise ValueError("routes are given with method: routes, and only then")
+        return self
+
+    #: the routing solver's defaults
+    OBJECTIVE: ClassVar[Literal["makespan", "distance"]] = "makespan"
+    TIME_LIMIT_S: ClassVar[float] = 10.0
+    SOLUTION_LIMIT: ClassVar[int] = 100
+
+
 #: The switches of our additions to Algorithms 2 and 3 (each off in the paper's rules).
 ADDITIONS = ("chain", "repair", "join_radius", "connect_nearest", "corners", "plan_incomplete", "replan_after_fallback")
 #: Every feature parameter, as the core's FeatureParams names them.
@@ -396,8 +428,26 @@ class ScenarioSpec(_Strict):
     robot_margin_m: Annotated[float, Field(ge=0, le=100, allow_inf_nan=False)] = 0.05
     features: FeaturesSpec | None = None
     dynamic: DynamicSpec = DynamicSpec()
+    assignment: AssignmentSpec = AssignmentSpec()
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+    @model_validator(mode="after")
+    def _routes_fit(self) -> ScenarioSpec:
+        routes = self.assignment.routes
+        if routes is None:
+            return self
+        if len(routes) != len(self.robots):
+            raise ValueError(f"assignment.routes: {len(routes)} lists for {len(self.robots)} robots (one a robot)")
+        seen: dict[int, int] = {}
+        for i, r in enumerate(routes):
+            for j, c in enumerate(r):
+                if c >= len(self.targets):
+                    raise ValueError(f"assignment.routes[{i}][{j}] = {c}: there are {len(self.targets)} targets")
+                if c in seen:
+                    raise ValueError(f"assignment.routes[{i}][{j}] = {c}: target {c} is already in routes[{seen[c]}]")
+                seen[c] = i
+        return self
 
     @model_validator(mode="after")
     def _paper_kernel(self) -> ScenarioSpec:
@@ -417,11 +467,22 @@ class ScenarioSpec(_Strict):
         """The run's field parameters by the core's names, resolved under its rules."""
         return self.parameters.field_dict(self.rules)
 
-    def sim_config(self) -> _core.SimConfig:
+    def sim_config(self, routes: list[list[int]] | None = None) -> _core.SimConfig:
         """The core's configuration of a run: field parameters under the scenario's
-        rules, time model, stall timeout and robot gap."""
+        rules, time model, stall timeout, robot gap and allocation. A ``routing``
+        scenario's sequences come from its solver at run time (`routes`); until then it
+        reads as an auction."""
+        method = self.assignment.method
+        if method == "routes":
+            routes = self.assignment.routes
+        allocation = "routes" if routes is not None else ("auction" if method == "routing" else method)
         return _core.SimConfig(
-            params=self.parameters.to_core(self.rules), time=self.time.to_core(), stall_timeout_s=self.stall_timeout_s, robot_margin_m=self.robot_margin_m
+            params=self.parameters.to_core(self.rules),
+            time=self.time.to_core(),
+            stall_timeout_s=self.stall_timeout_s,
+            robot_margin_m=self.robot_margin_m,
+            allocation=allocation,
+            routes=routes,
         )
 
 

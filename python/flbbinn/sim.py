@@ -8,6 +8,7 @@ from collections.abc import Callable, Iterable
 import numpy as np
 
 from . import _core, results
+from .allocation import solve_routes
 from .errors import PlanningError, ScenarioError
 from .maps import planning_blocked
 from .scenario import CoreRun, FeaturesSpec, Scenario, rules_of
@@ -89,7 +90,35 @@ def simulate(scenario: Scenario, progress: Progress | None = None, feature_map: 
     every `progress_every_s` simulated seconds (0: every control period)."""
     core = core_of(scenario)
     t0 = time.perf_counter()
+    config, routing = allocation_config(scenario)
     out = _core.simulate(
+        np.ascontiguousarray(scenario.map.blocked),
+        scenario.map.resolution_m,
+        scenario.map.origin_m,
+        core.robots,
+        [(t[0], t[1]) for t in scenario.targets_m],
+        config,
+        dynamics=core.dynamics,
+        progress=progress,
+        feature_map=feature_map,
+        progress_every_s=progress_every_s,
+    ).to_dict()
+    out["wall_time_s"] = time.perf_counter() - t0
+    out["allocation"] = scenario.spec.assignment.method
+    if routing is not None:
+        out["routing"] = routing
+    return out
+
+
+def allocation_config(scenario: Scenario) -> tuple[_core.SimConfig, dict | None]:
+    """The core configuration a run of the scenario uses, and for ``assignment.method:
+    routing`` the solver's record (objective, value, solve_s, stopped_by, routes): its
+    routes are solved here, on the path distances the run itself measures."""
+    core = core_of(scenario)
+    a = scenario.spec.assignment
+    if a.method != "routing":
+        return core.config, None
+    from_starts, between = _core.rescue_distances(
         np.ascontiguousarray(scenario.map.blocked),
         scenario.map.resolution_m,
         scenario.map.origin_m,
@@ -97,12 +126,17 @@ def simulate(scenario: Scenario, progress: Progress | None = None, feature_map: 
         [(t[0], t[1]) for t in scenario.targets_m],
         core.config,
         dynamics=core.dynamics,
-        progress=progress,
-        feature_map=feature_map,
-        progress_every_s=progress_every_s,
-    ).to_dict()
-    out["wall_time_s"] = time.perf_counter() - t0
-    return out
+    )
+    r = solve_routes(
+        from_starts,
+        between,
+        [rb.speed_mps for rb in core.robots],
+        objective=a.objective or a.OBJECTIVE,
+        time_limit_s=a.time_limit_s or a.TIME_LIMIT_S,
+        solution_limit=a.solution_limit or a.SOLUTION_LIMIT,
+    )
+    record = {"objective": r.objective, "value": r.value, "solve_s": r.solve_s, "stopped_by": r.stopped_by, "routes": r.routes}
+    return scenario.spec.sim_config(r.routes), record
 
 
 def world_at(scenario: Scenario, t: float, events: list[dict]) -> np.ndarray:

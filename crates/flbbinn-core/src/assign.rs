@@ -1,5 +1,6 @@
-//! Task assignment: the paper's activity comparison, equations (9)-(11), and the
-//! optimal (Hungarian) assignment on path distances that is reported beside it.
+//! Task assignment: the paper's activity comparison, equations (9)-(11), the optimal
+//! (Hungarian) assignment on path distances that is reported beside it, and the
+//! sequential single-item auction, a standard multi-robot task-allocation baseline.
 
 use pathfinding::kuhn_munkres::kuhn_munkres_min;
 use pathfinding::matrix::Matrix;
@@ -108,9 +109,93 @@ pub fn optimal(dist: &[Vec<f64>]) -> (Vec<Option<usize>>, f64) {
     (out, total)
 }
 
+/// A robot's place in a sequential auction: what it has committed to so far.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bidder {
+    /// Whether it may bid (it has not broken down).
+    pub live: bool,
+    /// The path distance of its commitments: from where it is through the targets it
+    /// holds, in their order.
+    pub committed: f64,
+    /// The path distance from the end of its commitments (its last target, or where it
+    /// is when it holds none) to each open target, in the order of `open`; `inf` where
+    /// it has no way there or may not take it.
+    pub to_open: Vec<f64>,
+}
+
+/// The sequential single-item auction, MiniMax bids (Lagoudakis et al., "Auction-based
+/// multi-robot routing", RSS 2005): in each round every robot bids, for every open
+/// target, its commitments plus the path distance from their end to that target; the
+/// lowest bid of all wins, the target is appended to the winner's sequence, and the
+/// winner's distances from the new end are the rows of `between` (`between[a][b]`: from
+/// open target `a` to open target `b`, both indices into the open targets). Ties go to
+/// the lower target, then the lower robot. Returns (open index, robot) in the order won;
+/// a target no robot can reach is left out.
+pub fn sequential_auction(bidders: &mut [Bidder], between: &[Vec<f64>]) -> Vec<(usize, usize)> {
+    let q = between.len();
+    let mut open = vec![true; q];
+    let mut won = Vec::with_capacity(q);
+    loop {
+        let mut best: Option<(f64, usize, usize)> = None;
+        for k in (0..q).filter(|&k| open[k]) {
+            for (i, b) in bidders.iter().enumerate().filter(|(_, b)| b.live) {
+                let bid = b.committed + b.to_open[k];
+                if bid.is_finite() && best.is_none_or(|(v, _, _)| bid < v) {
+                    best = Some((bid, k, i));
+                }
+            }
+        }
+        let Some((_, k, i)) = best else { break };
+        open[k] = false;
+        let b = &mut bidders[i];
+        b.committed += b.to_open[k];
+        b.to_open.clone_from(&between[k]);
+        won.push((k, i));
+    }
+    won
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn bidder(committed: f64, to_open: Vec<f64>) -> Bidder {
+        Bidder {
+            live: true,
+            committed,
+            to_open,
+        }
+    }
+
+    #[test]
+    fn auction_bids_commitments_plus_distance() {
+        // robot 0 at x = 0, robot 1 at x = 10; targets at x = 1, 2, 3 on a line: robot 0
+        // wins 1 (bid 1), then 2 (1 + 1 = 2 beats robot 1's 8), then 3 (3 beats 7)
+        let pos = [1.0, 2.0, 3.0];
+        let between: Vec<Vec<f64>> = pos
+            .iter()
+            .map(|a| pos.iter().map(|b| f64::abs(a - b)).collect())
+            .collect();
+        let mut b = vec![bidder(0.0, vec![1.0, 2.0, 3.0]), bidder(0.0, vec![9.0, 8.0, 7.0])];
+        assert_eq!(sequential_auction(&mut b, &between), vec![(0, 0), (1, 0), (2, 0)]);
+        assert!((b[0].committed - 3.0).abs() < 1e-12);
+        // commitments count: robot 0 already holds 6 m of work, so robot 1 takes the far
+        // target; robot 0 the nearest (a tie of 7, to the lower target), and the middle
+        // one (a tie of 8, to the lower robot)
+        let mut b = vec![bidder(6.0, vec![1.0, 2.0, 3.0]), bidder(0.0, vec![9.0, 8.0, 7.0])];
+        let won = sequential_auction(&mut b, &between);
+        assert_eq!(won, vec![(0, 0), (2, 1), (1, 0)]);
+        // a robot that broke down does not bid; a target nobody reaches is left out
+        let mut b = vec![
+            Bidder {
+                live: false,
+                ..bidder(0.0, vec![1.0, 1.0, f64::INFINITY])
+            },
+            bidder(0.0, vec![4.0, 5.0, f64::INFINITY]),
+        ];
+        let between = vec![vec![0.0, 1.0, f64::INFINITY]; 3];
+        assert_eq!(sequential_auction(&mut b, &between), vec![(0, 1), (1, 1)]);
+    }
 
     #[test]
     fn distance_comparison_takes_the_strict_minimum() {

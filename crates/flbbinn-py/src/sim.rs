@@ -145,8 +145,11 @@ impl TimeModel {
 }
 
 /// Everything a run needs besides the map, robots and targets: the field's parameters
-/// (a `FieldParams` or a dict), the time model, the stall timeout and the gap kept
-/// between robot footprints.
+/// (a `FieldParams` or a dict), the time model, the stall timeout, the gap kept
+/// between robot footprints, and how targets are given to robots: `allocation`
+/// "activity" (the paper's comparison, equations (9)-(11)), "auction" (the sequential
+/// single-item auction) or "routes" (`routes`: one list of target indices a robot, in
+/// the order to take them; a target in none is auctioned).
 #[pyclass(module = "flbbinn._core", name = "SimConfig", eq, from_py_object)]
 #[derive(Clone, PartialEq)]
 pub struct SimConfig(pub core::sim::SimConfig);
@@ -154,22 +157,51 @@ pub struct SimConfig(pub core::sim::SimConfig);
 #[pymethods]
 impl SimConfig {
     #[new]
-    #[pyo3(signature = (*, params = None, time = None, stall_timeout_s = 5.0, robot_margin_m = 0.05))]
+    #[pyo3(signature = (*, params = None, time = None, stall_timeout_s = 5.0, robot_margin_m = 0.05, allocation = "activity", routes = None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         params: Option<&Bound<'_, PyAny>>,
         time: Option<TimeModel>,
         stall_timeout_s: f64,
         robot_margin_m: f64,
+        allocation: &str,
+        routes: Option<Vec<Vec<usize>>>,
     ) -> PyResult<Self> {
+        let allocation = match (allocation, routes) {
+            ("activity", None) => core::sim::Allocation::Activity,
+            ("auction", None) => core::sim::Allocation::Auction,
+            ("routes", Some(r)) => core::sim::Allocation::Routes(r),
+            ("routes", None) => return Err(ScenarioError::new_err("allocation 'routes' needs routes")),
+            ("activity" | "auction", Some(_)) => {
+                return Err(ScenarioError::new_err(format!(
+                    "routes are given only with allocation 'routes' (not {allocation:?})"
+                )))
+            }
+            (other, _) => {
+                let v = other.into_pyobject(py)?;
+                return Err(bad_value(
+                    py,
+                    "allocation",
+                    v.as_any(),
+                    "one of activity, auction, routes",
+                ));
+            }
+        };
         let c = core::sim::SimConfig {
             field: field_params(py, params)?,
             time: time.map(|t| t.0).unwrap_or_default(),
             stall_timeout_s,
             robot_margin_m,
+            allocation,
         };
         c.validate().py(py)?;
         Ok(Self(c))
+    }
+    /// "activity", "auction" or "routes".
+    #[getter]
+    fn allocation(&self) -> &'static str {
+        self.0.allocation.name()
     }
     fn __repr__(&self) -> String {
         format!("SimConfig({:?})", self.0)
@@ -396,6 +428,34 @@ impl Outcome {
             self.outcome.end_time_s
         )
     }
+}
+
+/// `[target][robot]` and `[target][target]` path distances.
+type Distances = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
+/// The path distances (m) a run of these arguments (as `simulate` takes them) starts
+/// from, measured as the run measures them: (`[target][robot]` from the robots' starts,
+/// `[target][target]`), `inf` where there is no way. What an allocation computed
+/// outside the run (a routing solver's) is given.
+#[pyfunction]
+#[pyo3(signature = (blocked, resolution_m, origin_m, robots, targets, config, *, dynamics=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn rescue_distances(
+    py: Python<'_>,
+    blocked: PyReadonlyArray2<'_, bool>,
+    resolution_m: f64,
+    origin_m: (f64, f64),
+    robots: Vec<Robot>,
+    targets: Vec<(f64, f64)>,
+    config: SimConfig,
+    dynamics: Option<Dynamics>,
+) -> PyResult<Distances> {
+    let dynamics = dynamics.map(|d| d.0).unwrap_or_default();
+    let grid = grid_from(py, blocked, resolution_m, origin_m)?;
+    let specs: Vec<core::sim::RobotSpec> = robots.into_iter().map(|r| r.0).collect();
+    let problem = core::sim::Problem::new(&grid, &specs, &targets, &config.0).with_dynamics(&dynamics);
+    let d = py.detach(|| core::sim::distances(&problem)).py(py)?;
+    Ok((d.from_starts, d.between))
 }
 
 /// Runs a rescue simulation on the map `blocked` (a `(height, width)` bool array, row 0

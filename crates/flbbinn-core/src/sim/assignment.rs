@@ -1,17 +1,112 @@
 //! Task assignment during a run, equations (9)-(11): targets nobody holds go to the
 //! robot with the highest activity in their field (planning over a feature set, the
-//! shortest plan); a robot takes its targets one by one.
+//! shortest plan); a robot takes its targets one by one. The baselines of task
+//! allocation ([`super::Allocation`]) hold targets in sequences instead: won in a
+//! sequential auction, or given as routes.
 
 use std::time::Instant;
 
 use super::mission::{robot_cells_now, Mission};
 use super::outcome::EventKind;
-use crate::assign;
+use super::Allocation;
+use crate::assign::{self, Bidder};
 use crate::grid::Cell;
+use crate::search::dijkstra;
 
 impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
-    /// Assignment of the targets nobody holds, by comparing activity (9)-(11).
+    /// Gives the targets nobody holds to robots, by the run's allocation.
     pub(super) fn assign(&mut self) {
+        match self.config.allocation {
+            Allocation::Activity => self.assign_by_activity(),
+            Allocation::Auction | Allocation::Routes(_) => self.auction(),
+        }
+    }
+
+    /// Robot `i` holds target `c` (appended to its sequence).
+    pub(super) fn hold(&mut self, i: usize, c: usize) {
+        self.assigned[c] = Some(i);
+        self.order[i].retain(|&o| o != c);
+        self.order[i].push(c);
+        if self.targets[c].first_assigned_to.is_none() {
+            self.targets[c].first_assigned_to = Some(i);
+        }
+        self.event(EventKind::Assigned, i, Some(c));
+    }
+
+    /// Robot `i`'s targets left, in its order.
+    fn sequence(&self, i: usize) -> Vec<usize> {
+        self.order[i]
+            .iter()
+            .copied()
+            .filter(|&c| self.assigned[c] == Some(i) && self.targets[c].rescued_by.is_none())
+            .collect()
+    }
+
+    /// The sequential auction of the open targets ([`assign::sequential_auction`]), when
+    /// one is due. Each robot's commitments are measured from where it is now (at the
+    /// start, from the distance matrix; later, one search from its cell).
+    fn auction(&mut self) {
+        if !std::mem::take(&mut self.auction_due) {
+            return;
+        }
+        let open: Vec<usize> = self
+            .active()
+            .into_iter()
+            .filter(|&c| self.assigned[c].is_none())
+            .collect();
+        if open.is_empty() {
+            return;
+        }
+        let clock = Instant::now();
+        let res = self.plan.resolution_m();
+        let at_start = self.periods == 0;
+        let mut bidders = Vec::with_capacity(self.robots.len());
+        for i in 0..self.robots.len() {
+            let live = self.states[i].out.failed_at_s.is_none();
+            let seq = self.sequence(i);
+            // path distance from the robot to target c
+            let from_here: Box<dyn Fn(usize) -> f64> = if !live {
+                Box::new(|_| f64::INFINITY)
+            } else if at_start {
+                let d = &self.distance_m;
+                Box::new(move |c| d[c][i])
+            } else {
+                let cell = robot_cells_now(&self.plan, self.states[i].pos);
+                let d = dijkstra::distances(&self.plan, &[cell]);
+                let (plan, cells) = (&self.plan, &self.target_cells);
+                Box::new(move |c| d[plan.index(cells[c])] * res)
+            };
+            let committed = match seq.first() {
+                Some(&first) => from_here(first) + seq.windows(2).map(|w| self.between_m[w[0]][w[1]]).sum::<f64>(),
+                None => 0.0,
+            };
+            let to_open = open
+                .iter()
+                .map(|&c| match (self.banned[c][i], seq.last()) {
+                    (true, _) => f64::INFINITY,
+                    (false, Some(&last)) => self.between_m[last][c],
+                    (false, None) => from_here(c),
+                })
+                .collect();
+            bidders.push(Bidder {
+                live,
+                committed,
+                to_open,
+            });
+        }
+        let between: Vec<Vec<f64>> = open
+            .iter()
+            .map(|&a| open.iter().map(|&b| self.between_m[a][b]).collect())
+            .collect();
+        let won = assign::sequential_auction(&mut bidders, &between);
+        self.timings.compute_s += clock.elapsed().as_secs_f64();
+        for (k, i) in won {
+            self.hold(i, open[k]);
+        }
+    }
+
+    /// Assignment of the targets nobody holds, by comparing activity (9)-(11).
+    fn assign_by_activity(&mut self) {
         let open: Vec<usize> = self
             .active()
             .into_iter()
@@ -76,7 +171,10 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         }
         let mine = (0..self.target_cells.len())
             .filter(|&c| self.assigned[c] == Some(i) && self.targets[c].rescued_by.is_none());
+        let queued = !matches!(self.config.allocation, Allocation::Activity);
         let best = match self.features.as_deref_mut().filter(|l| l.plan) {
+            // a sequence is taken in its order
+            _ if queued => self.sequence(i).first().copied(),
             // FLBBINN: the nearest by plan length (no plan: last)
             // each plan once, not once per comparison
             Some(l) => mine

@@ -56,8 +56,69 @@ impl Default for TimeModel {
     }
 }
 
+/// How targets are given to robots.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Allocation {
+    /// The paper's activity comparison, equations (9)-(11) (when robots plan over a
+    /// feature set, their plan lengths): every target nobody holds goes to the robot
+    /// with the highest activity in its field, compared again after every rescue and
+    /// world change; a robot takes its targets highest activity first.
+    #[default]
+    Activity,
+    /// The sequential single-item auction with MiniMax bids on 8-connected path
+    /// distances ([`crate::assign::sequential_auction`]): a baseline of multi-robot
+    /// task allocation. Targets are auctioned once, at the start and whenever one is
+    /// given back (a stall, a breakdown, out of reach), and taken in the order won.
+    Auction,
+    /// Given sequences, one per robot, in the order to take them (a routing solver's);
+    /// a target in none, or given back later, is auctioned.
+    Routes(Vec<Vec<usize>>),
+}
+
+impl Allocation {
+    /// Its name in results and scenario files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Allocation::Activity => "activity",
+            Allocation::Auction => "auction",
+            Allocation::Routes(_) => "routes",
+        }
+    }
+
+    /// Checks given routes against the run's robots and targets: one list a robot, each
+    /// target at most once.
+    pub fn validate(&self, robots: usize, targets: usize) -> Result<()> {
+        let Allocation::Routes(routes) = self else {
+            return Ok(());
+        };
+        if routes.len() != robots {
+            return Err(Error::InvalidScenario(format!(
+                "routes: {} lists for {robots} robots (one a robot)",
+                routes.len()
+            )));
+        }
+        let mut seen = vec![None; targets];
+        for (i, r) in routes.iter().enumerate() {
+            for (j, &c) in r.iter().enumerate() {
+                if c >= targets {
+                    return Err(Error::InvalidScenario(format!(
+                        "routes[{i}][{j}] = {c}: there are {targets} targets (0 to {})",
+                        targets.saturating_sub(1)
+                    )));
+                }
+                if let Some(k) = seen[c].replace(i) {
+                    return Err(Error::InvalidScenario(format!(
+                        "routes[{i}][{j}] = {c}: target {c} is already in routes[{k}]"
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Everything a run needs besides the map, robots and targets.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SimConfig {
     pub field: FieldParams,
     pub time: TimeModel,
@@ -65,6 +126,8 @@ pub struct SimConfig {
     pub stall_timeout_s: f64,
     /// Extra gap kept between robot footprints when choosing a move (m).
     pub robot_margin_m: f64,
+    /// How targets are given to robots.
+    pub allocation: Allocation,
 }
 
 impl Default for SimConfig {
@@ -74,6 +137,7 @@ impl Default for SimConfig {
             time: TimeModel::default(),
             stall_timeout_s: 5.0,
             robot_margin_m: 0.05,
+            allocation: Allocation::Activity,
         }
     }
 }

@@ -10,7 +10,7 @@ use super::outcome::{
     Collision, EndReason, Event, EventKind, Outcome, RobotOutcome, TargetOutcome, Timings, Unrescued,
 };
 use super::world::{dynamic_cover, Cover};
-use super::{ComputeModel, Features, RobotSpec, SimConfig};
+use super::{Allocation, ComputeModel, Features, PathDistances, RobotSpec, SimConfig};
 use crate::assign;
 use crate::error::{Error, Result};
 use crate::grid::{Cell, Grid};
@@ -101,6 +101,14 @@ pub(super) struct Mission<'r, 'f, 'a> {
     pub(super) states: Vec<RobotState>,
     pub(super) targets: Vec<TargetOutcome>,
     pub(super) assigned: Vec<Option<usize>>,
+    /// Under an auction or given routes: each robot's targets in the order it takes them.
+    pub(super) order: Vec<Vec<usize>>,
+    /// Under an auction or given routes: the open targets are to be auctioned (at the
+    /// start, after a target was given back or the world changed).
+    pub(super) auction_due: bool,
+    /// Path distance (m) between targets, `between_m[a][b]` (under an auction or given
+    /// routes; empty otherwise).
+    pub(super) between_m: Vec<Vec<f64>>,
     pub(super) banned: Vec<Vec<bool>>,
     pub(super) events: Vec<Event>,
     /// How many of the feature set's repairs are in `events`.
@@ -128,19 +136,17 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         config: &'r SimConfig,
         features: Option<&'f mut Features<'a>>,
     ) -> Result<Self> {
-        config.validate()?;
-        if robots.is_empty() {
-            return Err(Error::InvalidScenario("no robots".into()));
-        }
-        let mut max_r: f64 = 0.0;
-        for (i, r) in robots.iter().enumerate() {
-            r.validate(i)?;
-            max_r = max_r.max(r.radius_m);
-        }
-        dynamics.validate(grid)?;
-        // One consistent inflation for the robot footprint: the field and the moves use it.
-        let mut plan = grid.inflated(max_r);
-        let static_plan = (!dynamics.is_empty()).then(|| plan.clone());
+        let StartWorld {
+            max_r,
+            plan,
+            static_plan,
+            world,
+            plan_src,
+            state,
+            cover,
+            target_cells,
+            start_cells,
+        } = StartWorld::new(grid, dynamics, robots, targets, config)?;
         if let Some(l) = &features {
             if (l.set.width(), l.set.height()) != (plan.width(), plan.height())
                 || (l.landscape.width(), l.landscape.height()) != (plan.width(), plan.height())
@@ -150,34 +156,17 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 ));
             }
         }
-        let mut target_cells = Vec::with_capacity(targets.len());
-        for (c, &t) in targets.iter().enumerate() {
-            target_cells.push(free_cell(&plan, &format!("targets[{c}]"), t)?);
-        }
-        let mut start_cells = Vec::with_capacity(robots.len());
-        for (i, r) in robots.iter().enumerate() {
-            start_cells.push(free_cell(&plan, &format!("robots[{i}].start"), r.start_m)?);
-        }
-        // The changing obstacles as they are at the start.
-        let mut world = grid.clone();
-        let mut plan_src = grid.clone();
-        let state = WorldState {
-            appeared: dynamics
-                .sudden
-                .iter()
-                .map(|s| Dynamics::fires(&s.trigger, 0.0, (f64::NAN, f64::NAN), (f64::NAN, f64::NAN)))
-                .collect(),
-            doors_open: dynamics.doors.iter().map(|d| d.open_at(0.0)).collect(),
-        };
-        let mut cover = Cover::default();
-        let (_, pc) = dynamic_cover(grid, dynamics, 0.0, &state, &mut cover, &mut world, &mut plan_src);
-        plan_src.reinflate(max_r, &mut plan, &pc);
-        let distance_m = distance_matrix(
+        let queued = !matches!(config.allocation, Allocation::Activity);
+        let PathDistances {
+            from_starts: distance_m,
+            between: between_m,
+        } = distance_matrix(
             &plan,
             static_plan.as_ref(),
             grid.resolution_m(),
             &start_cells,
             &target_cells,
+            queued,
         )?;
         let (optimal_assignment, optimal_cost_m) = assign::optimal(&distance_m);
 
@@ -230,6 +219,9 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 })
                 .collect(),
             assigned: vec![None; q],
+            order: vec![Vec::new(); robots.len()],
+            auction_due: queued,
+            between_m,
             banned: vec![vec![false; robots.len()]; q],
             events: Vec::new(),
             repairs_reported: 0,
@@ -260,6 +252,13 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         m.landscape_follows(&stale)?;
         if let Some(l) = m.features.as_deref_mut() {
             l.record(0.0);
+        }
+        if let Allocation::Routes(routes) = &config.allocation {
+            for (i, r) in routes.iter().enumerate() {
+                for &c in r {
+                    m.hold(i, c);
+                }
+            }
         }
         // A robot starting on a target rescues it at once.
         m.rescue(0.0);
@@ -325,6 +324,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 for a in self.assigned.iter_mut() {
                     if *a == Some(i) {
                         *a = None;
+                        self.auction_due = true;
                     }
                 }
                 self.events.push(Event {
@@ -546,6 +546,91 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
     }
 }
 
+/// The world at the start of a run, checked: the planning grids, the changing
+/// obstacles as they are at time 0, and the robots' and targets' cells.
+pub(super) struct StartWorld {
+    pub(super) max_r: f64,
+    pub(super) plan: Grid,
+    pub(super) static_plan: Option<Grid>,
+    pub(super) world: Grid,
+    pub(super) plan_src: Grid,
+    pub(super) state: WorldState,
+    pub(super) cover: Cover,
+    pub(super) target_cells: Vec<Cell>,
+    pub(super) start_cells: Vec<Cell>,
+}
+
+impl StartWorld {
+    pub(super) fn new(
+        grid: &Grid,
+        dynamics: &Dynamics,
+        robots: &[RobotSpec],
+        targets: &[P2],
+        config: &SimConfig,
+    ) -> Result<Self> {
+        config.validate()?;
+        if robots.is_empty() {
+            return Err(Error::InvalidScenario("no robots".into()));
+        }
+        config.allocation.validate(robots.len(), targets.len())?;
+        let mut max_r: f64 = 0.0;
+        for (i, r) in robots.iter().enumerate() {
+            r.validate(i)?;
+            max_r = max_r.max(r.radius_m);
+        }
+        dynamics.validate(grid)?;
+        // One consistent inflation for the robot footprint: the field and the moves use it.
+        let mut plan = grid.inflated(max_r);
+        let static_plan = (!dynamics.is_empty()).then(|| plan.clone());
+        let mut target_cells = Vec::with_capacity(targets.len());
+        for (c, &t) in targets.iter().enumerate() {
+            target_cells.push(free_cell(&plan, &format!("targets[{c}]"), t)?);
+        }
+        let mut start_cells = Vec::with_capacity(robots.len());
+        for (i, r) in robots.iter().enumerate() {
+            start_cells.push(free_cell(&plan, &format!("robots[{i}].start"), r.start_m)?);
+        }
+        // The changing obstacles as they are at the start.
+        let mut world = grid.clone();
+        let mut plan_src = grid.clone();
+        let state = WorldState {
+            appeared: dynamics
+                .sudden
+                .iter()
+                .map(|s| Dynamics::fires(&s.trigger, 0.0, (f64::NAN, f64::NAN), (f64::NAN, f64::NAN)))
+                .collect(),
+            doors_open: dynamics.doors.iter().map(|d| d.open_at(0.0)).collect(),
+        };
+        let mut cover = Cover::default();
+        let (_, pc) = dynamic_cover(grid, dynamics, 0.0, &state, &mut cover, &mut world, &mut plan_src);
+        plan_src.reinflate(max_r, &mut plan, &pc);
+        Ok(StartWorld {
+            max_r,
+            plan,
+            static_plan,
+            world,
+            plan_src,
+            state,
+            cover,
+            target_cells,
+            start_cells,
+        })
+    }
+
+    /// The path distances (m) a run starts from: `[target][robot]` from the robots' starts,
+    /// and `[target][target]` (see [`distance_matrix`]).
+    pub(super) fn distances(&self, res: f64) -> Result<PathDistances> {
+        distance_matrix(
+            &self.plan,
+            self.static_plan.as_ref(),
+            res,
+            &self.start_cells,
+            &self.target_cells,
+            true,
+        )
+    }
+}
+
 /// The free planning-grid cell of a world point, or a typed error naming `what`.
 pub(super) fn free_cell(plan: &Grid, what: &str, p: P2) -> Result<Cell> {
     let cell = plan.world_to_cell(what, p)?;
@@ -605,24 +690,38 @@ pub(super) fn rescue_at(
 
 /// Reachability and path distances (m), once, before anything runs: `[target][robot]`
 /// in the world as it is at the start (`plan`), and where the changing obstacles cut a
-/// target off then, in the static map (a closed door may open later). A target no robot
-/// can reach either way is an error.
+/// target off then, in the static map (a closed door may open later); with `between`,
+/// also `[target][target]` the same way (else empty). A target no robot can reach
+/// either way is an error.
 fn distance_matrix(
     plan: &Grid,
     static_plan: Option<&Grid>,
     res: f64,
     start_cells: &[Cell],
     target_cells: &[Cell],
-) -> Result<Vec<Vec<f64>>> {
+    between: bool,
+) -> Result<PathDistances> {
     let mut distance_m = Vec::with_capacity(target_cells.len());
+    let mut between_m = Vec::with_capacity(if between { target_cells.len() } else { 0 });
     for (c, &tc) in target_cells.iter().enumerate() {
         let d = dijkstra::distances(plan, &[tc]);
-        let mut row: Vec<f64> = start_cells.iter().map(|&s| d[plan.index(s)] * res).collect();
-        if let Some(sp) = static_plan.filter(|_| row.iter().any(|v| !v.is_finite())) {
-            let d = dijkstra::distances(sp, &[tc]);
-            for (v, &s) in row.iter_mut().zip(start_cells) {
+        let read =
+            |d: &[f64], g: &Grid, cells: &[Cell]| -> Vec<f64> { cells.iter().map(|&s| d[g.index(s)] * res).collect() };
+        let mut row = read(&d, plan, start_cells);
+        let mut to_targets = if between {
+            read(&d, plan, target_cells)
+        } else {
+            Vec::new()
+        };
+        if let Some(sp) = static_plan.filter(|_| row.iter().chain(&to_targets).any(|v| !v.is_finite())) {
+            let ds = dijkstra::distances(sp, &[tc]);
+            for (v, s) in row
+                .iter_mut()
+                .zip(read(&ds, sp, start_cells))
+                .chain(to_targets.iter_mut().zip(read(&ds, sp, target_cells)))
+            {
                 if !v.is_finite() {
-                    *v = d[sp.index(s)] * res;
+                    *v = s;
                 }
             }
         }
@@ -634,6 +733,12 @@ fn distance_matrix(
             });
         }
         distance_m.push(row);
+        if between {
+            between_m.push(to_targets);
+        }
     }
-    Ok(distance_m)
+    Ok(PathDistances {
+        from_starts: distance_m,
+        between: between_m,
+    })
 }

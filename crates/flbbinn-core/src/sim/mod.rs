@@ -36,10 +36,10 @@ pub mod world;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use collision::P2;
-pub use config::{ComputeModel, RobotSpec, SimConfig, TimeModel};
+pub use config::{Allocation, ComputeModel, RobotSpec, SimConfig, TimeModel};
 pub use dynamic::{Door, Dynamics, MovingDisc, Sudden, Trigger, WorldState};
 pub use features::Features;
-use mission::Mission;
+use mission::{Mission, StartWorld};
 pub use outcome::{
     Collision, EndReason, Event, EventKind, FallbackCause, Outcome, Progress, RobotOutcome, TargetOutcome, Timings,
     Unrescued, WorldChange,
@@ -82,6 +82,24 @@ impl<'a> Problem<'a> {
     pub fn with_dynamics(self, dynamics: &'a Dynamics) -> Self {
         Self { dynamics, ..self }
     }
+}
+
+/// Path distances (m) between a run's robots and targets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathDistances {
+    /// From robot i's start to target c: `from_starts[c][i]`.
+    pub from_starts: Vec<Vec<f64>>,
+    /// From target a to target b: `between[a][b]` (empty where a run did not need them).
+    pub between: Vec<Vec<f64>>,
+}
+
+/// The path distances (m) a run of `problem` starts from, as it measures them (8-connected
+/// over the planning grid at time 0, the static map where a changing obstacle cuts a
+/// target off then), `inf` where there is no way. What an allocation computed outside
+/// the run (a routing solver's) is given.
+pub fn distances(problem: &Problem<'_>) -> Result<PathDistances> {
+    let p = problem;
+    StartWorld::new(p.grid, p.dynamics, p.robots, p.targets, p.config)?.distances(p.grid.resolution_m())
 }
 
 /// Validates a problem and runs it to the end (all rescued, or `max_time_s`). With

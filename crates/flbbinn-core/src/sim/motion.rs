@@ -149,6 +149,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 s.out.stalls += 1;
                 s.waited_s = 0.0;
                 self.assigned[c] = None;
+                self.auction_due = true;
                 self.banned[c][i] = true;
                 let cell = robot_cells_now(&self.plan, s.pos);
                 self.events.push(Event {
@@ -173,6 +174,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         s.route.clear();
         s.waited_s = 0.0;
         self.assigned[c] = None;
+        self.auction_due = true;
         self.banned[c][i] = true;
         self.event(EventKind::OutOfReach { cell }, i, Some(c));
     }

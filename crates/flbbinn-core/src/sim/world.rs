@@ -7,7 +7,7 @@ use super::dynamic::{Dynamics, Trigger, WorldState};
 use super::fields::{steady_fields, TargetField};
 use super::mission::Mission;
 use super::outcome::{Event, EventKind, WorldChange};
-use super::ComputeModel;
+use super::{Allocation, ComputeModel};
 use crate::error::Result;
 use crate::grid::{Cell, Grid};
 
@@ -108,14 +108,17 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         Ok(())
     }
 
-    /// Targets nobody pursues are compared again, and stall bans are lifted.
+    /// Targets nobody pursues are compared again, and stall bans are lifted. Under an
+    /// auction or given routes the sequences stay; targets given back are auctioned.
     pub(super) fn reopen(&mut self) {
+        let activity = matches!(self.config.allocation, Allocation::Activity);
         for c in 0..self.target_cells.len() {
-            if !self.states.iter().any(|s| s.pursuit == Some(c)) {
+            if activity && !self.states.iter().any(|s| s.pursuit == Some(c)) {
                 self.assigned[c] = None;
             }
             self.banned[c].iter_mut().for_each(|b| *b = false);
         }
+        self.auction_due = !activity;
     }
 
     /// Passes changed planning cells on to the safety landscape and the feature set.

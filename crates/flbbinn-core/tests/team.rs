@@ -1,0 +1,138 @@
+//! Task allocation in the simulator: the activity comparison's baselines (the sequential
+//! auction and given routes) run under the same motion and collision rules.
+
+mod common;
+use common::{config, robot, walled};
+use flbbinn_core::sim::{distances, run, Allocation, EventKind, Problem, SimConfig};
+use flbbinn_core::Error;
+
+fn with(allocation: Allocation) -> SimConfig {
+    SimConfig {
+        allocation,
+        ..config(10.0, 300.0)
+    }
+}
+
+/// The targets robot `i` rescued, in order.
+fn rescued(out: &flbbinn_core::sim::Outcome, i: usize) -> Vec<usize> {
+    out.robots[i].rescued.iter().map(|&(c, _)| c).collect()
+}
+
+#[test]
+fn the_auction_gives_each_target_to_the_lowest_bid_and_robots_take_them_in_order() {
+    let g = walled(30, 12);
+    let robots = [robot(2.5, 5.5), robot(27.5, 5.5)];
+    // three targets up the west side, one near the east robot
+    let targets = [(5.5, 9.5), (4.5, 2.5), (8.5, 2.5), (24.5, 9.5)];
+    let cfg = with(Allocation::Auction);
+    let out = run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true)
+        .unwrap()
+        .0;
+    assert!(out.success, "{:?}", out.events);
+    // MiniMax bids: the west robot's commitments grow with each target it wins, yet the
+    // east robot is farther from every west target than they add up to
+    let assigned: Vec<Option<usize>> = out.targets.iter().map(|t| t.first_assigned_to).collect();
+    assert_eq!(assigned, vec![Some(0), Some(0), Some(0), Some(1)]);
+    // every target was assigned once, at the start
+    let assigned_events = out.events.iter().filter(|e| e.kind == EventKind::Assigned).count();
+    assert_eq!(assigned_events, 4);
+    assert!(out
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::Assigned)
+        .all(|e| e.time_s == 0.0));
+    // won in the order nearest first from the robot's end: (4.5, 2.5), (8.5, 2.5), then up
+    assert_eq!(rescued(&out, 0), vec![1, 2, 0]);
+    assert_eq!(rescued(&out, 1), vec![3]);
+}
+
+#[test]
+fn given_routes_are_taken_in_their_order() {
+    let g = walled(14, 12);
+    let robots = [robot(2.5, 5.5)];
+    let targets = [(8.5, 2.5), (8.5, 9.5)];
+    for (route, expect) in [(vec![0, 1], vec![0, 1]), (vec![1, 0], vec![1, 0])] {
+        let cfg = with(Allocation::Routes(vec![route.clone()]));
+        let out = run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true)
+            .unwrap()
+            .0;
+        assert!(out.success, "{route:?}: {:?}", out.events);
+        assert_eq!(rescued(&out, 0), expect, "{route:?}");
+    }
+    // a target in no route is auctioned
+    let cfg = with(Allocation::Routes(vec![vec![1]]));
+    let out = run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true)
+        .unwrap()
+        .0;
+    assert!(out.success);
+    assert_eq!(rescued(&out, 0), vec![1, 0]);
+}
+
+#[test]
+fn a_target_given_back_is_auctioned_again() {
+    let g = walled(25, 10);
+    let mut r0 = robot(3.5, 5.5);
+    r0.fail_at_s = Some(1.0);
+    let robots = [r0, robot(21.5, 5.5)];
+    let targets = [(7.5, 5.5), (19.5, 5.5)];
+    let cfg = with(Allocation::Auction);
+    let out = run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true)
+        .unwrap()
+        .0;
+    assert_eq!(out.targets[0].first_assigned_to, Some(0));
+    assert_eq!(out.targets[0].rescued_by, Some(1), "{:?}", out.events);
+    let reassigned = out
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::Assigned && e.target == Some(0))
+        .map(|e| (e.robot, e.time_s > 0.9))
+        .collect::<Vec<_>>();
+    assert_eq!(reassigned, vec![(Some(0), false), (Some(1), true)]);
+    assert!(out.success);
+}
+
+#[test]
+fn routes_that_do_not_fit_the_run_are_refused() {
+    let g = walled(10, 10);
+    let robots = [robot(2.5, 2.5), robot(7.5, 7.5)];
+    let targets = [(2.5, 7.5), (7.5, 2.5)];
+    for (routes, words) in [
+        (vec![vec![0, 1]], "1 lists for 2 robots"),
+        (vec![vec![0], vec![2]], "routes[1][0] = 2: there are 2 targets"),
+        (
+            vec![vec![0, 1], vec![1]],
+            "routes[1][0] = 1: target 1 is already in routes[0]",
+        ),
+    ] {
+        let cfg = with(Allocation::Routes(routes));
+        match run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true) {
+            Err(Error::InvalidScenario(m)) => assert!(m.contains(words), "{m}"),
+            other => panic!("{other:?}"),
+        }
+    }
+}
+
+#[test]
+fn the_distances_given_out_are_the_runs_own() {
+    let mut g = walled(20, 20);
+    for j in 3..17 {
+        g.set_blocked((10, j), true);
+    }
+    let robots = [robot(2.5, 2.5), robot(17.5, 17.5)];
+    let targets = [(5.5, 15.5), (15.5, 5.5), (12.5, 12.5)];
+    let cfg = with(Allocation::Auction);
+    let p = Problem::new(&g, &robots, &targets, &cfg);
+    let d = distances(&p).unwrap();
+    let (to_robots, between) = (d.from_starts, d.between);
+    let out = run(&p, None, |_| true).unwrap().0;
+    assert_eq!(to_robots, out.distance_m);
+    assert_eq!(between.len(), 3);
+    for (a, row) in between.iter().enumerate() {
+        assert_eq!(row[a], 0.0);
+        for (b, &d) in row.iter().enumerate() {
+            assert!((d - between[b][a]).abs() < 1e-9);
+        }
+    }
+    // across the wall: around its end
+    assert!(between[0][1] > 14.0, "{between:?}");
+}
