@@ -7,55 +7,46 @@ use pathfinding::matrix::Matrix;
 
 use crate::field::ActivityKey;
 
-/// Assigns each target to the robot with the strictly highest activity in that target's
-/// field (equation (11)). `activity[c][i]` is robot `i`'s activity in target `c`'s field,
-/// `None` where robot `i` is unavailable. A tie for the maximum, or no robot with
-/// positive activity yet, leaves the target unassigned (`None`).
+/// Assigns each target to the robot with the highest activity in that target's field
+/// (equation (11)). `activity[c][i]` is robot `i`'s activity in target `c`'s field,
+/// `None` where robot `i` is unavailable. No robot with positive activity yet leaves the
+/// target unassigned (`None`); a tie for the maximum goes to the lowest robot index (the
+/// paper does not say: left unassigned, a tie between two idle robots standing
+/// symmetrically about a target lasts for ever).
 pub fn by_activity(activity: &[Vec<Option<ActivityKey>>]) -> Vec<Option<usize>> {
     activity
         .iter()
         .map(|row| {
             let positive = row.iter().map(|k| k.filter(|k| k.ln_positive().is_some()));
-            unique_best(positive, |a, b| a.cmp(b))
+            first_best(positive, |a, b| a.cmp(b))
         })
         .collect()
 }
 
-/// Assigns each target to the robot with the strictly shortest distance to it
-/// (`dist[c][i]`, `None` where robot `i` is unavailable or has no path): FLBBINN's
-/// comparison of feature-matrix plan lengths. A tie, or no robot with a path, leaves
-/// the target unassigned.
+/// Assigns each target to the robot with the shortest distance to it (`dist[c][i]`,
+/// `None` where robot `i` is unavailable or has no path): FLBBINN's comparison of
+/// feature-matrix plan lengths. No robot with a path leaves the target unassigned; a
+/// tie goes to the lowest robot index.
 pub fn by_distance(dist: &[Vec<Option<f64>>]) -> Vec<Option<usize>> {
     dist.iter()
-        .map(|row| unique_best(row.iter().copied(), |a, b| b.total_cmp(a)))
+        .map(|row| first_best(row.iter().copied(), |a, b| b.total_cmp(a)))
         .collect()
 }
 
-/// The index of the strictly best value (`better(a, b) == Greater` when `a` beats `b`),
-/// `None` when the best is tied or there is no value.
-fn unique_best<K: Copy>(
+/// The index of the best value (`better(a, b) == Greater` when `a` beats `b`), the
+/// first of equals; `None` when there is no value.
+fn first_best<K: Copy>(
     row: impl Iterator<Item = Option<K>>,
     better: impl Fn(&K, &K) -> std::cmp::Ordering,
 ) -> Option<usize> {
-    use std::cmp::Ordering::{Equal, Greater};
     let mut best: Option<(K, usize)> = None;
-    let mut tie = false;
     for (i, k) in row.enumerate() {
         let Some(k) = k else { continue };
-        match best.map(|(b, _)| better(&k, &b)) {
-            None | Some(Greater) => {
-                best = Some((k, i));
-                tie = false;
-            }
-            Some(Equal) => tie = true,
-            _ => {}
+        if best.is_none_or(|(b, _)| better(&k, &b) == std::cmp::Ordering::Greater) {
+            best = Some((k, i));
         }
     }
-    if tie {
-        None
-    } else {
-        best.map(|(_, i)| i)
-    }
+    best.map(|(_, i)| i)
 }
 
 /// The minimum-total-distance assignment of targets to robots, each robot taking at most
@@ -198,14 +189,14 @@ mod tests {
     }
 
     #[test]
-    fn distance_comparison_takes_the_strict_minimum() {
+    fn distance_comparison_takes_the_minimum_and_the_first_of_a_tie() {
         let got = by_distance(&[
             vec![Some(3.0), Some(2.0), None],
             vec![Some(1.0), Some(1.0)],
             vec![None, None],
-            vec![None, Some(5.0)],
+            vec![None, Some(5.0), Some(5.0)],
         ]);
-        assert_eq!(got, vec![Some(1), None, None, Some(1)]);
+        assert_eq!(got, vec![Some(1), Some(0), None, Some(1)]);
     }
 
     #[test]

@@ -88,6 +88,9 @@ pub(super) struct Mission<'r, 'f, 'a> {
     pub(super) state: WorldState,
     /// Sudden obstacles whose trigger fired but that wait for a robot to move away.
     pub(super) pending: Vec<bool>,
+    /// The cells (indices, sorted) of robots that broke down: obstacles in the planning
+    /// grid from then on, so that fields and plans lead the others around them.
+    pub(super) wrecks: Vec<usize>,
     pub(super) cover: Cover,
     /// Disc motion last period, to report its changes.
     pub(super) discs_moving: Vec<bool>,
@@ -198,6 +201,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             settled_regions: None,
             max_r,
             pending: vec![false; dynamics.sudden.len()],
+            wrecks: Vec::new(),
             state,
             cover,
             discs_moving: dynamics.discs.iter().map(|d| d.moving(0.0)).collect(),
@@ -272,7 +276,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
     /// One control period.
     pub(super) fn step(&mut self) -> Result<()> {
         let period_end = (self.periods + 1) as f64 * self.dt();
-        self.breakdowns();
+        let wrecked = self.breakdowns();
         let clock = Instant::now();
         self.advance_fields(period_end)?;
         self.assign();
@@ -294,7 +298,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         self.check(&motions, period_end);
         self.periods += 1;
         self.t = self.periods as f64 * self.dt();
-        if !self.dynamics.is_empty() {
+        if !self.dynamics.is_empty() || wrecked {
             let clock = Instant::now();
             self.world_moves(&motions)?;
             self.timings.compute_s += clock.elapsed().as_secs_f64();
@@ -311,9 +315,11 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         Ok(())
     }
 
-    /// Breakdowns: the robot stops for good and gives its targets back.
-    fn breakdowns(&mut self) {
+    /// Breakdowns: the robot stops for good, gives its targets back and becomes an
+    /// obstacle of the planning grid (a wreck). Whether one broke down.
+    fn breakdowns(&mut self) -> bool {
         let t = self.t;
+        let mut any = false;
         for i in 0..self.robots.len() {
             let s = &mut self.states[i];
             if s.out.failed_at_s.is_none() && self.robots[i].fail_at_s.is_some_and(|f| f <= t + 1e-9) {
@@ -333,8 +339,29 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                     robot: Some(i),
                     target: None,
                 });
+                let (p, r) = (self.states[i].pos, self.robots[i].radius_m);
+                let (lo, hi) = (
+                    self.grid.world_to_cell_i((p.0 - r, p.1 - r)),
+                    self.grid.world_to_cell_i((p.0 + r, p.1 + r)),
+                );
+                for y in lo.1.max(0)..=hi.1.min(self.grid.height() as i64 - 1) {
+                    for x in lo.0.max(0)..=hi.0.min(self.grid.width() as i64 - 1) {
+                        let c = (x as usize, y as usize);
+                        let (a, b) = self.grid.cell_box(c);
+                        if super::collision::segment_box(p, p, a, b) < r.max(1e-9) {
+                            self.wrecks.push(self.grid.index(c));
+                        }
+                    }
+                }
+                any = true;
             }
         }
+        if any {
+            self.wrecks.sort_unstable();
+            self.wrecks.dedup();
+            self.settled_regions = None;
+        }
+        any
     }
 
     pub(super) fn active(&self) -> Vec<usize> {
@@ -439,16 +466,28 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             .collect()
     }
 
-    /// The free regions of the planning grid robot `i` is in or next to (a robot may
-    /// stand in a cell the planning grid blocks near a parked disc), by `labels`
-    /// ([`Grid::components`]).
+    /// The free regions of the planning grid robot `i` is in, or, when its cell is
+    /// blocked there (a robot may stand in a cell the planning grid blocks near a parked
+    /// disc or a wreck), those it can step into, by `labels` ([`Grid::components`]).
     fn robot_regions(&self, labels: &[u32], i: usize) -> Vec<u32> {
         let c = robot_cells_now(&self.plan, self.states[i].pos);
-        let mut out = vec![labels[self.plan.index(c)]];
+        let own = labels[self.plan.index(c)];
+        if own != u32::MAX {
+            return vec![own];
+        }
+        let mut out = Vec::new();
         for &(dx, dy) in &crate::grid::NEIGHBORS8 {
             let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
             if x >= 0 && y >= 0 && (x as usize) < self.plan.width() && (y as usize) < self.plan.height() {
-                out.push(labels[self.plan.index((x as usize, y as usize))]);
+                let n = (x as usize, y as usize);
+                // a step the map allows (not through a corner of the static obstacles)
+                if !self.grid.is_blocked(n)
+                    && (dx == 0
+                        || dy == 0
+                        || !self.grid.is_blocked((x as usize, c.1)) && !self.grid.is_blocked((c.0, y as usize)))
+                {
+                    out.push(labels[self.plan.index(n)]);
+                }
             }
         }
         out.retain(|&l| l != u32::MAX);
@@ -602,7 +641,7 @@ impl StartWorld {
             doors_open: dynamics.doors.iter().map(|d| d.open_at(0.0)).collect(),
         };
         let mut cover = Cover::default();
-        let (_, pc) = dynamic_cover(grid, dynamics, 0.0, &state, &mut cover, &mut world, &mut plan_src);
+        let (_, pc) = dynamic_cover(grid, dynamics, 0.0, &state, &[], &mut cover, &mut world, &mut plan_src);
         plan_src.reinflate(max_r, &mut plan, &pc);
         Ok(StartWorld {
             max_r,

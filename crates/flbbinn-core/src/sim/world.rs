@@ -57,6 +57,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             self.dynamics,
             t,
             &self.state,
+            &self.wrecks,
             &mut self.cover,
             &mut self.world,
             &mut self.plan_src,
@@ -197,24 +198,32 @@ pub(super) struct Cover {
 }
 
 /// Brings `world` (static + changing obstacles now) and `plan_src` (static + changing
-/// obstacles over the discs' lookahead) from `prev` to time `t`, touching only the
-/// cells that entered or left a cover. Returns the cells of each that changed.
+/// obstacles over the discs' lookahead, and the `wrecks`: cells of robots that broke
+/// down, sorted) from `prev` to time `t`, touching only the cells that entered or left
+/// a cover. Returns the cells of each that changed.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn dynamic_cover(
     grid: &Grid,
     dynamics: &Dynamics,
     t: f64,
     state: &WorldState,
+    wrecks: &[usize],
     prev: &mut Cover,
     world: &mut Grid,
     plan_src: &mut Grid,
 ) -> (Vec<Cell>, Vec<Cell>) {
     let mut out = (Vec::new(), Vec::new());
-    if dynamics.is_empty() {
+    if dynamics.is_empty() && prev.plan.len() == wrecks.len() {
+        // wrecks only come: the cover is the wrecks, as before
         return out;
     }
+    let mut plan = dynamics.cover(grid, t, dynamics.lookahead_s, state);
+    plan.extend_from_slice(wrecks);
+    plan.sort_unstable();
+    plan.dedup();
     let now = Cover {
         world: dynamics.cover(grid, t, 0.0, state),
-        plan: dynamics.cover(grid, t, dynamics.lookahead_s, state),
+        plan,
     };
     for (old, new, target, changed) in [
         (&prev.world, &now.world, &mut *world, &mut out.0),
