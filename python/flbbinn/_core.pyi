@@ -224,9 +224,13 @@ class SimConfig:
         robot_margin_m: float = 0.05,
         allocation: str = "activity",
         routes: list[list[int]] | None = None,
+        deadlock_timeout_s: float = 1.0,
+        deadlocks: str = "swap",
     ) -> SimConfig: ...
     @property
     def allocation(self) -> str: ...
+    @property
+    def deadlocks(self) -> str: ...
 
 @final
 class Disc:

@@ -39,7 +39,13 @@ event kinds ``evade``, ``trapped`` and ``out_of_reach`` (with ``cell``), and
 ``totals.field_bytes_peak`` (the most bytes the targets' fields held at once: 8 a
 neuron for a steady field, 34 a padded neuron for one a compute budget steps, none
 once rescued); ``assignment.method``, ``assignment.routing`` and
-``assignment.makespan_lower_bound_s`` (issue 20: task-allocation baselines).
+``assignment.makespan_lower_bound_s`` (issue 20: task-allocation baselines); ``totals.idle_time_s``, ``totals.deadlock_rule``,
+``totals.deadlocks``, ``totals.deadlocks_resolved``, ``totals.longest_wait_s`` (the
+longest a robot waited on another without a break), ``deadlocks[]`` (``time_s``,
+``kind``: ``head_on``, ``cycle`` or ``standing_still``, ``robots``, ``yielder``,
+``swapped``, ``resolved_at_s``, ``resolution``: ``swapped``, ``yielded``,
+``gave_back`` or ``moved_on``) and the event kinds ``deadlock``, ``swap``, ``yield``
+and ``deadlock_resolved`` (issue 20: dense teams).
 """
 
 from __future__ import annotations
@@ -127,6 +133,11 @@ def build(scenario: Scenario, out: dict, features: dict | None = None, query: di
         "end_reason": out["end_reason"],
         "mission_time_s": max(rescued_times) if rescued_times else None,
         "path_length_m": sum(r["path_length_m"] for r in out["robots"]),
+        "idle_time_s": sum(r["idle_time_s"] for r in out["robots"]),
+        "deadlock_rule": scenario.spec.deadlocks,
+        "deadlocks": len(out["deadlocks"]),
+        "deadlocks_resolved": sum(d["resolved_at_s"] is not None for d in out["deadlocks"]),
+        "longest_wait_s": out["longest_wait_s"],
     }
     return _clean(
         {
@@ -140,6 +151,7 @@ def build(scenario: Scenario, out: dict, features: dict | None = None, query: di
             "totals": totals,
             "assignment": assignment_section(out, [r.speed_mps for r in scenario.spec.robots]),
             "collisions": out["collisions"],
+            "deadlocks": out["deadlocks"],
             "events": out["events"],
             **({"features": features} if features is not None else {}),
             **({"query": query} if query is not None else {}),

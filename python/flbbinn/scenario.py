@@ -426,6 +426,12 @@ class ScenarioSpec(_Strict):
     planner: Literal["binn"] = "binn"
     stall_timeout_s: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 5.0
     robot_margin_m: Annotated[float, Field(ge=0, le=100, allow_inf_nan=False)] = 0.05
+    #: a robot that has waited this long on another starts a deadlock check
+    deadlock_timeout_s: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 1.0
+    #: how deadlocks are resolved (ours): ``swap`` targets (TSWAP's rule), else yield;
+    #: ``yield`` into a side cell; ``off``: found and reported only. Default ``swap``
+    #: under preset flbbinn and our rules, ``off`` otherwise.
+    deadlock_rule: Literal["swap", "yield", "off"] | None = None
     features: FeaturesSpec | None = None
     dynamic: DynamicSpec = DynamicSpec()
     assignment: AssignmentSpec = AssignmentSpec()
@@ -456,7 +462,16 @@ class ScenarioSpec(_Strict):
                 "parameters.seal_corners = True: an addition of ours, and features.rules: paper has every addition off "
                 "(switch it off under rules: flbbinn for an ablation)"
             )
+        if self.rules == "paper" and self.deadlock_rule not in (None, "off"):
+            raise ValueError(f"deadlock_rule = {self.deadlock_rule}: an addition of ours, and features.rules: paper has every addition off")
         return self
+
+    @property
+    def deadlocks(self) -> str:
+        """``deadlock_rule`` as given, else ``swap`` for preset flbbinn under our rules."""
+        if self.deadlock_rule is not None:
+            return self.deadlock_rule
+        return "swap" if self.parameters.preset == "flbbinn" and self.rules == "flbbinn" else "off"
 
     @property
     def rules(self) -> str:
@@ -483,6 +498,8 @@ class ScenarioSpec(_Strict):
             robot_margin_m=self.robot_margin_m,
             allocation=allocation,
             routes=routes,
+            deadlock_timeout_s=self.deadlock_timeout_s,
+            deadlocks=self.deadlocks,
         )
 
 
@@ -883,6 +900,7 @@ _CORE_PLACES = {
     **{k: ("time", k) for k in ("control_period_s", "max_time_s", "updates_per_s", "neuron_updates_per_s", "steady_tolerance")},
     "stall_timeout_s": ("stall_timeout_s",),
     "robot_margin_m": ("robot_margin_m",),
+    "deadlock_timeout_s": ("deadlock_timeout_s",),
 }
 
 

@@ -3,7 +3,9 @@
 
 mod common;
 use common::{config, robot, walled};
-use flbbinn_core::sim::{distances, run, Allocation, EventKind, Problem, SimConfig};
+use flbbinn_core::sim::{
+    distances, run, Allocation, ComputeModel, DeadlockKind, DeadlockRule, EventKind, Problem, Resolution, SimConfig,
+};
 use flbbinn_core::Error;
 
 fn with(allocation: Allocation) -> SimConfig {
@@ -135,4 +137,131 @@ fn the_distances_given_out_are_the_runs_own() {
     }
     // across the wall: around its end
     assert!(between[0][1] > 14.0, "{between:?}");
+}
+
+/// Two rooms joined by a one-cell corridor along y = 3 (x 6 to 14), with a one-cell
+/// pocket off its middle at (10, 4) when `pocket`.
+fn corridor(pocket: bool) -> flbbinn_core::grid::Grid {
+    let mut g = walled(21, 7);
+    for x in 6..=14 {
+        for y in [1, 2, 4, 5] {
+            g.set_blocked((x, y), true);
+        }
+    }
+    if pocket {
+        g.set_blocked((10, 4), false);
+    }
+    g
+}
+
+/// Robots in the corridor head-on, each with its target in the room behind the other.
+fn head_on(rule: DeadlockRule, pocket: bool) -> flbbinn_core::sim::Outcome {
+    let g = corridor(pocket);
+    let robots = [robot(7.5, 3.5), robot(13.5, 3.5)];
+    let targets = [(18.5, 3.5), (2.5, 3.5)];
+    let cfg = SimConfig {
+        deadlocks: rule,
+        ..steady(Allocation::Routes(vec![vec![0], vec![1]]))
+    };
+    run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true)
+        .unwrap()
+        .0
+}
+
+/// Steady fields (robots are not inputs of each other's fields: under a compute budget
+/// a robot in a one-cell corridor is an inhibitory input that keeps the activity of the
+/// others' targets from the robots behind it).
+fn steady(allocation: Allocation) -> SimConfig {
+    let mut c = with(allocation);
+    c.time.compute = ComputeModel::Steady {
+        tolerance: ComputeModel::STEADY_TOLERANCE,
+    };
+    c
+}
+
+#[test]
+fn head_on_robots_in_a_corridor_are_found_in_a_deadlock_and_swap_their_targets() {
+    let out = head_on(DeadlockRule::Swap, false);
+    assert!(out.success, "{:?}", out.events);
+    assert!(out.collisions.is_empty());
+    let d = &out.deadlocks[0];
+    assert_eq!(d.kind, DeadlockKind::HeadOn);
+    let mut robots = d.robots.clone();
+    robots.sort_unstable();
+    assert_eq!(robots, vec![0, 1]);
+    assert_eq!(d.resolution, Some(Resolution::Swapped));
+    // each turned round to the target on its own side: robot 0 rescued target 1
+    assert_eq!(out.targets[1].rescued_by, Some(0));
+    assert_eq!(out.targets[0].rescued_by, Some(1));
+    assert!(out.deadlocks.iter().all(|d| d.resolved_at_s.is_some()));
+    // nobody waited on the other much longer than the deadlock timeout
+    assert!(out.longest_wait_s < 1.5, "{}", out.longest_wait_s);
+    assert!(out.robots.iter().all(|r| r.stalls == 0));
+}
+
+#[test]
+fn a_robot_yields_into_a_side_cell_and_each_reaches_its_own_target() {
+    let out = head_on(DeadlockRule::Yield, true);
+    assert!(out.success, "{:?}", out.events);
+    assert!(out.collisions.is_empty());
+    let d = &out.deadlocks[0];
+    assert_eq!(d.resolution, Some(Resolution::Yielded));
+    let y = d.yielder.expect("a robot yielded");
+    // it stepped into the pocket
+    let into: Vec<_> = out
+        .events
+        .iter()
+        .filter_map(|e| match e.kind {
+            EventKind::Yield { cell, .. } if e.robot == Some(y) => Some(cell),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(into, vec![(10, 4)]);
+    assert_eq!(out.targets[0].rescued_by, Some(0));
+    assert_eq!(out.targets[1].rescued_by, Some(1));
+    assert!(out.robots.iter().all(|r| r.stalls == 0));
+}
+
+#[test]
+fn without_a_rule_the_deadlock_is_found_and_only_the_stall_ends_it() {
+    let out = head_on(DeadlockRule::Off, false);
+    assert!(out.collisions.is_empty());
+    let d = &out.deadlocks[0];
+    assert_eq!(d.kind, DeadlockKind::HeadOn);
+    assert!(d.yielder.is_none() && !d.swapped);
+    assert_eq!(d.resolution, Some(Resolution::GaveBack), "{:?}", out.events);
+    // the wait lasted to the stall timeout
+    assert!(out.longest_wait_s >= 4.9, "{}", out.longest_wait_s);
+    assert!(out.robots.iter().map(|r| r.stalls).sum::<usize>() >= 1);
+}
+
+#[test]
+fn a_robot_standing_in_the_way_takes_over_the_target_or_steps_aside() {
+    let g = corridor(true);
+    // robot 1 has nothing to do and stands in the corridor between robot 0 and its target
+    let robots = [robot(3.5, 3.5), robot(12.5, 3.5)];
+    let targets = [(18.5, 3.5)];
+    for rule in [DeadlockRule::Swap, DeadlockRule::Yield] {
+        let cfg = SimConfig {
+            deadlocks: rule,
+            ..steady(Allocation::Routes(vec![vec![0], vec![]]))
+        };
+        let out = run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true)
+            .unwrap()
+            .0;
+        assert!(out.success, "{rule:?}: {:?}", out.events);
+        assert!(out.collisions.is_empty());
+        let d = &out.deadlocks[0];
+        assert_eq!(d.kind, DeadlockKind::StandingStill, "{rule:?}");
+        assert_eq!(d.robots.last(), Some(&1));
+        match rule {
+            // the robot in the way is nearer: it goes, robot 0 is left without one
+            DeadlockRule::Swap => assert_eq!(out.targets[0].rescued_by, Some(1)),
+            // it steps into the pocket and robot 0 goes past
+            _ => {
+                assert_eq!(d.yielder, Some(1));
+                assert_eq!(out.targets[0].rescued_by, Some(0));
+            }
+        }
+    }
 }

@@ -146,7 +146,10 @@ impl TimeModel {
 
 /// Everything a run needs besides the map, robots and targets: the field's parameters
 /// (a `FieldParams` or a dict), the time model, the stall timeout, the gap kept
-/// between robot footprints, and how targets are given to robots: `allocation`
+/// between robot footprints, the deadlock check (`deadlock_timeout_s`) and how a
+/// deadlock is resolved (`deadlocks`, ours: "swap" the robots' targets, else yield;
+/// "yield" into a side cell; "off": found and reported only), and how targets are given
+/// to robots: `allocation`
 /// "activity" (the paper's comparison, equations (9)-(11)), "auction" (the sequential
 /// single-item auction) or "routes" (`routes`: one list of target indices a robot, in
 /// the order to take them; a target in none is auctioned).
@@ -157,7 +160,7 @@ pub struct SimConfig(pub core::sim::SimConfig);
 #[pymethods]
 impl SimConfig {
     #[new]
-    #[pyo3(signature = (*, params = None, time = None, stall_timeout_s = 5.0, robot_margin_m = 0.05, allocation = "activity", routes = None))]
+    #[pyo3(signature = (*, params = None, time = None, stall_timeout_s = 5.0, robot_margin_m = 0.05, allocation = "activity", routes = None, deadlock_timeout_s = 1.0, deadlocks = "swap"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -167,7 +170,18 @@ impl SimConfig {
         robot_margin_m: f64,
         allocation: &str,
         routes: Option<Vec<Vec<usize>>>,
+        deadlock_timeout_s: f64,
+        deadlocks: &str,
     ) -> PyResult<Self> {
+        let deadlocks = match deadlocks {
+            "swap" => core::sim::DeadlockRule::Swap,
+            "yield" => core::sim::DeadlockRule::Yield,
+            "off" => core::sim::DeadlockRule::Off,
+            other => {
+                let v = other.into_pyobject(py)?;
+                return Err(bad_value(py, "deadlocks", v.as_any(), "one of swap, yield, off"));
+            }
+        };
         let allocation = match (allocation, routes) {
             ("activity", None) => core::sim::Allocation::Activity,
             ("auction", None) => core::sim::Allocation::Auction,
@@ -194,6 +208,8 @@ impl SimConfig {
             stall_timeout_s,
             robot_margin_m,
             allocation,
+            deadlock_timeout_s,
+            deadlocks,
         };
         c.validate().py(py)?;
         Ok(Self(c))
@@ -202,6 +218,11 @@ impl SimConfig {
     #[getter]
     fn allocation(&self) -> &'static str {
         self.0.allocation.name()
+    }
+    /// "swap", "yield" or "off".
+    #[getter]
+    fn deadlocks(&self) -> &'static str {
+        self.0.deadlocks.name()
     }
     fn __repr__(&self) -> String {
         format!("SimConfig({:?})", self.0)
@@ -603,13 +624,30 @@ fn outcome_dict<'py>(
     d.set_item("optimal_assignment", o.optimal_assignment.clone())?;
     d.set_item("optimal_cost_m", o.optimal_cost_m)?;
     d.set_item("activity_cost_m", o.activity_cost_m)?;
+    let dls = PyList::empty(py);
+    for k in &o.deadlocks {
+        let kd = PyDict::new(py);
+        kd.set_item("time_s", k.time_s)?;
+        kd.set_item("kind", k.kind.name())?;
+        kd.set_item("robots", k.robots.clone())?;
+        kd.set_item("yielder", k.yielder)?;
+        kd.set_item("swapped", k.swapped)?;
+        kd.set_item("resolved_at_s", k.resolved_at_s)?;
+        kd.set_item("resolution", k.resolution.map(|r| r.name()))?;
+        dls.append(kd)?;
+    }
+    d.set_item("deadlocks", dls)?;
+    d.set_item("longest_wait_s", o.longest_wait_s)?;
     Ok(d)
 }
 
 /// The typed fields of an event beside its words: `cell` of a stall, an evasion, a
 /// robot trapped or a target out of reach; `other` and
 /// `distance_m` of a collision; `segments`, `neurons` and `length_m` of a plan; `cause`
-/// of a fallback (the plan failure's name, or "kept_failing"); and, of a world change,
+/// of a fallback (the plan failure's name, or "kept_failing"); `deadlock` (its kind:
+/// "head_on", "cycle", "standing_still") and `robots` of a deadlock, `to` and `cell` of
+/// a yield, `from` of a swap, `how` and `after_s` of a deadlock resolved; and, of a
+/// world change,
 /// `change` ("sudden", "door" or "disc") with `index` and `open` (a door), `moving` and
 /// `at_m` (a disc) or `cells` (a sudden obstacle).
 fn event_fields(d: &Bound<'_, PyDict>, kind: &core::sim::EventKind) -> PyResult<()> {
@@ -666,6 +704,19 @@ fn event_fields(d: &Bound<'_, PyDict>, kind: &core::sim::EventKind) -> PyResult<
             }
         },
         K::Repair { added } => d.set_item("added", *added)?,
+        K::Deadlock { kind, robots } => {
+            d.set_item("deadlock", kind.name())?;
+            d.set_item("robots", robots.clone())?;
+        }
+        K::Swap { from } => d.set_item("from", *from)?,
+        K::Yield { to, cell } => {
+            d.set_item("to", *to)?;
+            d.set_item("cell", *cell)?;
+        }
+        K::DeadlockResolved { how, after_s } => {
+            d.set_item("how", how.name())?;
+            d.set_item("after_s", *after_s)?;
+        }
     }
     Ok(())
 }

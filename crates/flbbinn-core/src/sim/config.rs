@@ -128,6 +128,34 @@ pub struct SimConfig {
     pub robot_margin_m: f64,
     /// How targets are given to robots.
     pub allocation: Allocation,
+    /// A robot that has waited this long on another robot starts a deadlock check.
+    pub deadlock_timeout_s: f64,
+    /// How deadlocks are resolved (ours; `Off`: only found and reported, the stall
+    /// timeout the only way out).
+    pub deadlocks: DeadlockRule,
+}
+
+/// How the run resolves deadlocks (`sim/deadlock.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DeadlockRule {
+    /// Found and reported only.
+    Off,
+    /// A robot of the deadlock yields into a side cell.
+    Yield,
+    /// The robots swap their targets (rotate them round a cycle), as TSWAP does; where
+    /// that cannot help, a robot yields.
+    #[default]
+    Swap,
+}
+
+impl DeadlockRule {
+    pub fn name(&self) -> &'static str {
+        match self {
+            DeadlockRule::Off => "off",
+            DeadlockRule::Yield => "yield",
+            DeadlockRule::Swap => "swap",
+        }
+    }
 }
 
 impl Default for SimConfig {
@@ -138,6 +166,8 @@ impl Default for SimConfig {
             stall_timeout_s: 5.0,
             robot_margin_m: 0.05,
             allocation: Allocation::Activity,
+            deadlock_timeout_s: 1.0,
+            deadlocks: DeadlockRule::Swap,
         }
     }
 }
@@ -178,6 +208,7 @@ impl SimConfig {
         }
         check_range("stall_timeout_s", self.stall_timeout_s, 0.0, 1e6)?;
         check_range("robot_margin_m", self.robot_margin_m, 0.0, 1e3)?;
+        check_range("deadlock_timeout_s", self.deadlock_timeout_s, 0.0, 1e6)?;
         Ok(())
     }
 }

@@ -4,10 +4,11 @@
 use std::time::Instant;
 
 use super::collision::{Motion, P2};
+use super::deadlock::Yield;
 use super::dynamic::{Dynamics, WorldState};
 use super::fields::{live_fields, steady_fields, TargetField};
 use super::outcome::{
-    Collision, EndReason, Event, EventKind, Outcome, RobotOutcome, TargetOutcome, Timings, Unrescued,
+    Collision, Deadlock, EndReason, Event, EventKind, Outcome, RobotOutcome, TargetOutcome, Timings, Unrescued,
 };
 use super::world::{dynamic_cover, Cover};
 use super::{Allocation, ComputeModel, Features, PathDistances, RobotSpec, SimConfig};
@@ -35,10 +36,25 @@ pub(super) struct RobotState {
     pub(super) trapped: bool,
     /// The cell it is getting out of the way to.
     pub(super) escape_to: Option<Cell>,
+    /// The robot in the way of the move it wanted this period (`sim/deadlock.rs`), and
+    /// how long it has waited on robots without a break.
+    pub(super) blocked_by: Option<usize>,
+    pub(super) blocked_s: f64,
+    /// Whether it moved this period.
+    pub(super) moved: bool,
+    /// Stepping aside out of another robot's way.
+    pub(super) yielding: Option<Yield>,
+    /// When it last gave a target back (a stall, out of reach).
+    pub(super) gave_back_s: Option<f64>,
     pub(super) out: RobotOutcome,
 }
 
 impl RobotState {
+    /// Whether it gave a target back at or after `t`.
+    pub(super) fn gave_back_since(&self, t: f64) -> bool {
+        self.gave_back_s.is_some_and(|g| g >= t - 1e-9)
+    }
+
     /// A robot at rest at its start, in cell `c` whose centre is `centre`.
     fn at_start(r: &RobotSpec, centre: P2, c: Cell) -> Self {
         RobotState {
@@ -53,6 +69,11 @@ impl RobotState {
             evading: false,
             trapped: false,
             escape_to: None,
+            blocked_by: None,
+            blocked_s: 0.0,
+            moved: false,
+            yielding: None,
+            gave_back_s: None,
             out: RobotOutcome {
                 trajectory: vec![(0.0, r.start_m.0, r.start_m.1)],
                 rescued: Vec::new(),
@@ -128,6 +149,8 @@ pub(super) struct Mission<'r, 'f, 'a> {
     pub(super) distance_m: Vec<Vec<f64>>,
     pub(super) optimal_assignment: Vec<Option<usize>>,
     pub(super) optimal_cost_m: f64,
+    pub(super) deadlocks: Vec<Deadlock>,
+    pub(super) longest_wait_s: f64,
 }
 
 impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
@@ -243,6 +266,8 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             distance_m,
             optimal_assignment,
             optimal_cost_m,
+            deadlocks: Vec::new(),
+            longest_wait_s: 0.0,
         };
         // the landscape starts from the world as it is now (a previous run in a changing
         // world may have left it in another state)
@@ -298,6 +323,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         self.check(&motions, period_end);
         self.periods += 1;
         self.t = self.periods as f64 * self.dt();
+        self.watch_deadlocks();
         if !self.dynamics.is_empty() || wrecked {
             let clock = Instant::now();
             self.world_moves(&motions)?;
@@ -580,6 +606,8 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             optimal_assignment: self.optimal_assignment,
             optimal_cost_m: self.optimal_cost_m,
             activity_cost_m,
+            deadlocks: self.deadlocks,
+            longest_wait_s: self.longest_wait_s,
         };
         (outcome, self.timings)
     }

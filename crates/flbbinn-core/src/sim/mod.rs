@@ -24,6 +24,7 @@
 pub mod assignment;
 pub mod collision;
 pub mod config;
+mod deadlock;
 pub mod dynamic;
 mod evade;
 pub mod features;
@@ -36,13 +37,13 @@ pub mod world;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use collision::P2;
-pub use config::{Allocation, ComputeModel, RobotSpec, SimConfig, TimeModel};
+pub use config::{Allocation, ComputeModel, DeadlockRule, RobotSpec, SimConfig, TimeModel};
 pub use dynamic::{Door, Dynamics, MovingDisc, Sudden, Trigger, WorldState};
 pub use features::Features;
 use mission::{Mission, StartWorld};
 pub use outcome::{
-    Collision, EndReason, Event, EventKind, FallbackCause, Outcome, Progress, RobotOutcome, TargetOutcome, Timings,
-    Unrescued, WorldChange,
+    Collision, Deadlock, DeadlockKind, EndReason, Event, EventKind, FallbackCause, Outcome, Progress, Resolution,
+    RobotOutcome, TargetOutcome, Timings, Unrescued, WorldChange,
 };
 
 /// A world without changing obstacles.

@@ -28,10 +28,19 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let failed = self.states[i].out.failed_at_s.is_some();
         let planning = self.features.as_deref().is_some_and(|f| f.plan);
         let mut replans = 0;
+        let start = self.states[i].pos;
+        self.states[i].blocked_by = None;
         self.get_out_of_the_way(i);
         loop {
             if failed {
                 break;
+            }
+            if self.states[i].yielding.is_some() && self.states[i].waypoint.is_none() {
+                // stepping aside (`sim/deadlock.rs`): toward the side cell, or holding it
+                match self.yield_step(i) {
+                    Some(n) => self.states[i].waypoint = Some(n),
+                    None => break,
+                }
             }
             {
                 // a plan belongs to one pursuit
@@ -77,6 +86,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 match self.binn_step(i, cell, c) {
                     Some(l) => learned |= l,
                     None => {
+                        self.states[i].blocked_by = self.binn_blocker(cell, c, i);
                         waiting_with_activity = self.fields[c].key(cell).ln_positive().is_some();
                         // No activity of the target's field reaches the robot, and none
                         // will: the field is at its steady state, or the target's own cell
@@ -102,7 +112,9 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                     let w = self.states[i].route[0];
                     let d = dist_m(w, p);
                     let s = (budget / d).min(1.0);
-                    if !self.clear_of_robots(i, p, (p.0 + s * (w.0 - p.0), p.1 + s * (w.1 - p.1))) {
+                    let to = (p.0 + s * (w.0 - p.0), p.1 + s * (w.1 - p.1));
+                    if !self.clear_of_robots(i, p, to) {
+                        self.states[i].blocked_by = self.blocker(i, p, to);
                         waiting_with_activity = true;
                         break;
                     }
@@ -137,6 +149,12 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         }
         let q = self.target_cells.len();
         let s = &mut self.states[i];
+        s.moved = s.pos != start;
+        if s.yielding.is_some() {
+            // holding a side cell is no stall
+            waiting_with_activity = false;
+            s.waited_s = 0.0;
+        }
         s.out.path_length_m += full - budget;
         if self.rescued_count < q && !failed {
             s.out.idle_time_s += budget / spec.speed_mps;
@@ -148,6 +166,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 s.route.clear();
                 s.out.stalls += 1;
                 s.waited_s = 0.0;
+                s.gave_back_s = Some(period_end);
                 self.assigned[c] = None;
                 self.auction_due = true;
                 self.banned[c][i] = true;
@@ -173,6 +192,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         s.pursuit = None;
         s.route.clear();
         s.waited_s = 0.0;
+        s.gave_back_s = Some(self.t);
         self.assigned[c] = None;
         self.auction_due = true;
         self.banned[c][i] = true;
@@ -213,6 +233,11 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
 
     /// Where the other robots are and are heading this period: (position, next point, radius).
     fn others(&self, i: usize) -> Vec<(P2, P2, f64)> {
+        self.others_ahead(i).into_iter().map(|(_, p, w, r)| (p, w, r)).collect()
+    }
+
+    /// [`Mission::others`] with each robot's index first.
+    pub(super) fn others_ahead(&self, i: usize) -> Vec<(usize, P2, P2, f64)> {
         self.states
             .iter()
             .enumerate()
@@ -223,9 +248,18 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                     .map(|w| self.plan.cell_center(w))
                     .or_else(|| s.route.front().copied())
                     .unwrap_or(s.pos);
-                (s.pos, next, self.robots[j].radius_m)
+                (j, s.pos, next, self.robots[j].radius_m)
             })
             .collect()
+    }
+
+    /// When robot `i` in `cell` has no BINN step in target `c`'s field: the robot in the
+    /// way of the step it would take were the other robots not there (None: no such
+    /// step, it waits for activity or stands at a maximum).
+    fn binn_blocker(&self, cell: Cell, c: usize, i: usize) -> Option<usize> {
+        let plan = &self.plan;
+        let n = self.fields[c].command_neuron(cell, |_, dx, dy| plan.step_allowed(cell, dx, dy))?;
+        self.blocker(i, plan.cell_center(cell), plan.cell_center(n))
     }
 
     /// Whether robot `i` may move straight from `from` to `to` without closing in on

@@ -62,6 +62,90 @@ pub enum EventKind {
     Repair {
         added: usize,
     },
+    /// Robots wait on each other (`sim/deadlock.rs`): the event's robot has waited
+    /// `deadlock_timeout_s` and its waits lead to a deadlock of `robots`.
+    Deadlock {
+        kind: DeadlockKind,
+        robots: Vec<usize>,
+    },
+    /// The event's robot steps aside into side cell `cell`, out of robot `to`'s way.
+    Yield {
+        to: usize,
+        cell: Cell,
+    },
+    /// To end a deadlock the event's robot takes the event's target over from robot
+    /// `from` (no target: it gave its own to `from` and takes its next).
+    Swap {
+        from: usize,
+    },
+    /// A deadlock the event's robot waited in is over: none of its robots waits on
+    /// another of them, `after_s` after it was found.
+    DeadlockResolved {
+        how: Resolution,
+        after_s: f64,
+    },
+}
+
+/// What a deadlock looked like when it was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DeadlockKind {
+    /// Two robots wait on each other (head-on in a corridor or door).
+    HeadOn,
+    /// Three or more robots wait on each other round a cycle.
+    Cycle,
+    /// A chain of waits ends at a robot standing still (idle, done, or waiting for
+    /// activity), last in the list.
+    StandingStill,
+}
+
+impl DeadlockKind {
+    pub fn name(&self) -> &'static str {
+        match self {
+            DeadlockKind::HeadOn => "head_on",
+            DeadlockKind::Cycle => "cycle",
+            DeadlockKind::StandingStill => "standing_still",
+        }
+    }
+}
+
+/// How a deadlock ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Resolution {
+    /// Its robots swapped their targets.
+    Swapped,
+    /// A robot of it yielded into a side cell.
+    Yielded,
+    /// A waiting robot gave its target back (the stall timeout) and went elsewhere.
+    GaveBack,
+    /// The waits ended without either (a robot moved on by itself).
+    MovedOn,
+}
+
+impl Resolution {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Resolution::Swapped => "swapped",
+            Resolution::Yielded => "yielded",
+            Resolution::GaveBack => "gave_back",
+            Resolution::MovedOn => "moved_on",
+        }
+    }
+}
+
+/// A deadlock found during a run and how it ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Deadlock {
+    pub time_s: f64,
+    pub kind: DeadlockKind,
+    pub robots: Vec<usize>,
+    /// The robot that stepped aside, if one did.
+    pub yielder: Option<usize>,
+    /// Whether its robots swapped targets.
+    pub swapped: bool,
+    /// When none of its robots waited on another of them any more (None: at the end
+    /// of the run they still did).
+    pub resolved_at_s: Option<f64>,
+    pub resolution: Option<Resolution>,
 }
 
 /// Why a robot fell back to BINN.
@@ -101,6 +185,10 @@ impl EventKind {
             EventKind::Fallback { .. } => "fallback",
             EventKind::World(_) => "world",
             EventKind::Repair { .. } => "repair",
+            EventKind::Deadlock { .. } => "deadlock",
+            EventKind::Yield { .. } => "yield",
+            EventKind::Swap { .. } => "swap",
+            EventKind::DeadlockResolved { .. } => "deadlock_resolved",
         }
     }
 }
@@ -169,6 +257,17 @@ impl Event {
             }
             EventKind::Repair { added } => {
                 format!("no way through the feature graph: repaired it, {added} neurons added")
+            }
+            EventKind::Deadlock { kind, robots } => format!("{} deadlock of robots {robots:?}", kind.name()),
+            EventKind::Yield { to, cell } => {
+                format!("steps aside to cell ({}, {}), out of robot {to}'s way", cell.0, cell.1)
+            }
+            EventKind::Swap { from } => match self.target {
+                Some(c) => format!("takes target {c} over from robot {from} to end a deadlock"),
+                None => format!("gives its target to robot {from} to end a deadlock"),
+            },
+            EventKind::DeadlockResolved { how, after_s } => {
+                format!("deadlock over after {after_s:.1} s ({})", how.name())
             }
         }
     }
@@ -294,6 +393,10 @@ pub struct Outcome {
     pub optimal_cost_m: f64,
     /// Cost on the same matrix of the activity comparison's first assignment.
     pub activity_cost_m: f64,
+    /// Deadlocks found and how each ended (`sim/deadlock.rs`).
+    pub deadlocks: Vec<Deadlock>,
+    /// The longest a robot waited on another robot without a break (s).
+    pub longest_wait_s: f64,
 }
 
 /// The wall-clock cost of a run (apart from its [`Outcome`], which a seed fixes).
