@@ -21,6 +21,10 @@ def test_fifty_random_scenarios_pass_every_check():
     kinds = s["events"]
     assert kinds.get("world", 0) > 0 and kinds.get("failure", 0) > 0
     assert any("features" in d for _, d in results) and any("dynamic" in d for _, d in results)
+    # and dense teams meeting head-on in one-cell doors, whose deadlocks are all resolved
+    assert s["dense_cases"] > 0 and s["deadlocks"] > 0
+    assert s["deadlocks_resolved"] == s["deadlocks"]
+    assert s["longest_wait_s"] <= soak.WAIT_LIMIT_S
 
 
 def test_a_case_is_fixed_by_its_seed_and_loads_as_a_scenario_file():
@@ -35,7 +39,7 @@ def test_the_checks_fail_a_case_with_a_collision_or_a_target_left_without_reason
 
     def broken(sc, progress=None):
         doc = real(sc, progress)
-        doc["totals"] |= {"collisions": 3, "collisions_broken_down": 1}
+        doc["totals"] |= {"collisions": 3, "collisions_broken_down": 1, "deadlocks": 2, "deadlocks_resolved": 1, "longest_wait_s": 30.0}
         doc["targets"][0] |= {"rescued_by": None, "unrescued": None}
         return doc
 
@@ -44,6 +48,8 @@ def test_the_checks_fail_a_case_with_a_collision_or_a_target_left_without_reason
     assert not case.passed
     assert "2 collisions of robots that could move" in case.problems and case.collisions_broken_down == 1
     assert any("no reason" in p for p in case.problems)
+    assert "1 of 2 deadlocks not resolved" in case.problems
+    assert any("waited 30.0 s on another" in p for p in case.problems)
 
 
 def test_the_command_writes_its_results_and_exits_by_the_checks(tmp_path):

@@ -9,8 +9,10 @@ inside the simulator (``assignment.method: activity | auction``). Here:
   (``_core.rescue_distances``): one vehicle a robot, from its start, ending wherever
   its last target is (an open multi-depot routing problem), for the least makespan
   (the latest robot's travel time, with the total time as a tie-break) or for the least
-  total distance. The first solution is the cheapest arc's, improved by guided local
-  search until ``solution_limit`` solutions were seen or ``time_limit_s`` passed,
+  total distance. The search starts from the sequential auction's routes (the run's
+  ``auction``, so routing is never worse than the plan it starts from; cheapest
+  insertion when none are given), improved by guided local search until
+  ``solution_limit`` solutions were seen or ``time_limit_s`` passed,
   whichever comes first: the solution limit makes a run repeat exactly on any machine;
   the time limit is a cap, and a result says which of the two stopped it. The
   sequences are executed by the same simulated robots (``Allocation::Routes``).
@@ -71,10 +73,13 @@ def solve_routes(
     objective: Objective = "makespan",
     time_limit_s: float = 10.0,
     solution_limit: int = 2000,
+    initial: list[list[int]] | None = None,
 ) -> RoutingResult:
     """Routes every target (see the module). `from_starts[c][i]` is the path distance (m)
     from robot i's start to target c, `between[a][b]` from target a to target b (`inf`
-    where there is no way); `speeds_mps[i]` robot i's speed."""
+    where there is no way); `speeds_mps[i]` robot i's speed. With `initial` (one target
+    list a robot, every target once, e.g. the auction's), the search starts from those
+    routes instead of cheapest insertion, so it returns nothing worse than them."""
     why = routing_available()
     if why is not None:
         raise RoutingUnavailableError(why)
@@ -127,7 +132,14 @@ def solve_routes(
     params.time_limit.FromMilliseconds(max(1, int(time_limit_s * 1000)))
     params.solution_limit = solution_limit
     t0 = time.perf_counter()
-    solution = routing.SolveWithParameters(params)
+    if initial is not None:
+        routing.CloseModelWithParameters(params)
+        start = routing.ReadAssignmentFromRoutes([list(r) for r in initial], True)
+        if start is None:
+            raise FlbbinnError("the initial routes do not fit the routing model (a target twice, or a robot given a target it cannot reach)")
+        solution = routing.SolveFromAssignmentWithParameters(start, params)
+    else:
+        solution = routing.SolveWithParameters(params)
     solve_s = time.perf_counter() - t0
     if solution is None:
         raise FlbbinnError(f"the routing solver found no routes for {q} targets and {m} robots within {time_limit_s} s")

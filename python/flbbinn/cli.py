@@ -29,6 +29,7 @@ from .bench import report as brep
 from .bench import run as brun
 from .bench import scale as bscale
 from .bench import scen as bscen
+from .bench import team as bteam
 from .errors import (
     FlbbinnError,
     GoalBlockedError,
@@ -403,7 +404,17 @@ def soak(
         results = soak_mod.run(n, seed, progress)
     summary = soak_mod.summary([c for c, _ in results])
     t = Table(title=f"soak: {n} scenarios from seed {seed}")
-    for col in ("passed", "succeeded", "collisions", "hit while broken down", "rescued", "not rescued (why)", "wall s (max)"):
+    for col in (
+        "passed",
+        "succeeded",
+        "collisions",
+        "hit while broken down",
+        "rescued",
+        "not rescued (why)",
+        "deadlocks resolved",
+        "longest wait s",
+        "wall s (max)",
+    ):
         t.add_column(col, justify="right")
     why = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in sorted(summary["unrescued"].items())) or "-"
     t.add_row(
@@ -413,6 +424,8 @@ def soak(
         f"{summary['collisions_broken_down']} in {summary['cases_with_collisions_broken_down']} cases",
         f"{summary['rescued']}/{summary['targets']}",
         why,
+        f"{summary['deadlocks_resolved']}/{summary['deadlocks']} ({summary['dense_cases']} dense cases)",
+        f"{summary['longest_wait_s']:.1f}",
         f"{summary['wall_s']['total']:.0f} ({summary['wall_s']['max']:.1f})",
     )
     out.print(t)
@@ -559,6 +572,37 @@ def bench_scale(
         except FlbbinnError as e:
             _fail(e)
     out.print(f"scale experiment {exp} written to {db}" + (f"; report {report}" if report else ""), highlight=False)
+
+
+@bench_app.command("team")
+def bench_team(
+    db: Path = typer.Option(Path("bench.sqlite"), "--db", help="SQLite results database (appended to; an unfinished run of the same configuration resumes)."),
+    out_dir: Path = typer.Option(None, "--out", "-o", help="Also write the report (README.md, team.png, dense.png) into this folder."),
+    maps_dir: Path = typer.Option(None, "--maps", help="The maps folder (movingai/NAME.map and NAME-random-1.scen); default ../shared/maps."),
+    quick: bool = typer.Option(False, "--quick", help="Two small maps, a few robots and targets, short routing (for CI)."),
+    instances: int = typer.Option(None, "--instances", min=1, help="Random instances of each team size (default 2; --quick 1)."),
+    time_limit: float = typer.Option(None, "--time-limit", min=0.01, help="The routing solver's time limit a run, s (default 5; --quick 2)."),
+    seed: int = typer.Option(0, min=0, help="Seed of the robots and targets."),
+) -> None:
+    """How well the team does its job: the activity comparison's makespan, distance and
+    compute against the sequential auction and OR-Tools routing in the same simulator,
+    with a lower bound; and dense MAPF instances with head-on traffic under each deadlock
+    rule. Exit 0 when it ran, 2 on error."""
+    try:
+        _check_bench_db(db)
+        if out_dir is not None:
+            check_output_dir(out_dir)
+        maps = brun.shared_maps(maps_dir)
+        bteam.check_maps(maps, quick)
+    except FlbbinnError as e:
+        _fail(e)
+    with _labelled_bar("team") as progress:
+        try:
+            exp = bteam.bench_team(db, maps, quick=quick, seed=seed, instances=instances, time_limit_s=time_limit, progress=progress)
+            report = bteam.report(db, out_dir, exp) if out_dir is not None else None
+        except FlbbinnError as e:
+            _fail(e)
+    out.print(f"team experiment {exp} written to {db}" + (f"; report {report}" if report else ""), highlight=False)
 
 
 def _extent(grid) -> str:

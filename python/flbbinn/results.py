@@ -19,7 +19,7 @@ their costs on the path-distance matrix ``distance_m[target][robot]``,
 ``nearest_robot_cost_m``, every target to its nearest robot: the least any assignment
 can cost, and ``makespan_lower_bound_s``, the least time any robot needs to reach the
 farthest target from its start: no team rescues all sooner; with ``routing``, the
-solver's ``objective``, ``value``, ``solve_s``, ``stopped_by`` and ``routes``, which
+solver's ``objective``, ``value``, ``solve_s``, ``stopped_by``, ``start`` (the routes its search started from: ``auction``) and ``routes``, which
 ``assignment.method: routes`` replays), ``collisions[]``, ``events[]``;
 with feature learning, ``features`` (``feature_neurons`` [{number, id, cell,
 position_m}], ``feature_matrix_m``, ``representativeness`` over time, ``neuron_changes``: when each

@@ -428,10 +428,11 @@ class ScenarioSpec(_Strict):
     robot_margin_m: Annotated[float, Field(ge=0, le=100, allow_inf_nan=False)] = 0.05
     #: a robot that has waited this long on another starts a deadlock check
     deadlock_timeout_s: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 1.0
-    #: how deadlocks are resolved (ours): ``swap`` targets (TSWAP's rule), else yield;
-    #: ``yield`` into a side cell; ``off``: found and reported only. Default ``swap``
-    #: under preset flbbinn and our rules, ``off`` otherwise.
-    deadlock_rule: Literal["swap", "yield", "off"] | None = None
+    #: how deadlocks are resolved (ours): ``reassign`` (the waiting robots give their
+    #: targets back at once, for the allocation to give again), ``swap`` targets
+    #: (TSWAP's rule, else yield), ``yield`` into a side cell, ``off``: found and reported
+    #: only. Default ``reassign`` under preset flbbinn and our rules, ``off`` otherwise.
+    deadlock_rule: Literal["reassign", "swap", "yield", "off"] | None = None
     features: FeaturesSpec | None = None
     dynamic: DynamicSpec = DynamicSpec()
     assignment: AssignmentSpec = AssignmentSpec()
@@ -468,10 +469,10 @@ class ScenarioSpec(_Strict):
 
     @property
     def deadlocks(self) -> str:
-        """``deadlock_rule`` as given, else ``swap`` for preset flbbinn under our rules."""
+        """``deadlock_rule`` as given, else ``reassign`` for preset flbbinn under our rules."""
         if self.deadlock_rule is not None:
             return self.deadlock_rule
-        return "swap" if self.parameters.preset == "flbbinn" and self.rules == "flbbinn" else "off"
+        return "reassign" if self.parameters.preset == "flbbinn" and self.rules == "flbbinn" else "off"
 
     @property
     def rules(self) -> str:

@@ -134,8 +134,9 @@ def allocation_config(scenario: Scenario) -> tuple[_core.SimConfig, dict | None]
         objective=a.objective or a.OBJECTIVE,
         time_limit_s=a.time_limit_s or a.TIME_LIMIT_S,
         solution_limit=a.solution_limit or a.SOLUTION_LIMIT,
+        initial=_core.auction_routes(from_starts, between),
     )
-    record = {"objective": r.objective, "value": r.value, "solve_s": r.solve_s, "stopped_by": r.stopped_by, "routes": r.routes}
+    record = {"objective": r.objective, "value": r.value, "solve_s": r.solve_s, "stopped_by": r.stopped_by, "start": "auction", "routes": r.routes}
     return scenario.spec.sim_config(r.routes), record
 
 

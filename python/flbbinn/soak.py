@@ -1,14 +1,17 @@
 """The soak: seeded random scenarios run end to end, each checked by what must hold
 whatever the scenario.
 
-Each case is a scenario file's data (`random_scenario`): a random-rectangle map of 20 to
+Each case is a scenario file's data (`random_scenario`). One in five is a dense team
+(`dense_scenario`): rooms joined by one-cell doors, 8 to 32 robots each sent to its own
+target, meeting head-on in the doors. The others: a random-rectangle map of 20 to
 60 cells a side at 1 m, 1 to 6 robots and 1 to 12 targets on free cells of one region,
 the default parameters (no ``parameters`` block: what a user who writes none gets), and
 at random a steady or a budgeted compute model, moving discs, a sudden obstacle, a door
 that closes and opens, a robot that breaks down, and feature learning with a query. A
 case passes when it loads, runs without an exception, the independent checker counts
 no collision of a robot that can move, every target is rescued or carries a typed
-reason (``unrescued``), and its wall time stays under the limit. A moving obstacle
+reason (``unrescued``), every deadlock found is resolved, no robot waits on another
+longer than ``WAIT_LIMIT_S``, and its wall time stays under the limit. A moving obstacle
 follows its own course, so one may run into a robot that has broken down: those
 collisions are counted apart (``collisions_broken_down``), not failures of the robots. Success (every target rescued, no collision) is
 reported beside: a sudden obstacle may cut a target off, which the reason then says.
@@ -46,9 +49,51 @@ WALL_LIMIT_S = 120.0
 ROBOT_RADIUS_M = 0.3
 
 
+#: the share of cases that are dense teams in rooms with one-cell doors
+DENSE_SHARE = 0.2
+#: a robot that waited on another robot longer than this (s) counts as left waiting
+WAIT_LIMIT_S = 10.0
+
+
+def dense_scenario(seed: int, rng: np.random.Generator) -> dict:
+    """A dense team (our issue 20): rooms of 4 x 4 free cells behind one-cell walls, each
+    wall with a one-cell door, 8 to 32 robots each sent to its own target (``assignment:
+    routes``) at a random cell of the rooms: robots meet head-on in the doors."""
+    nx, ny = (int(v) for v in rng.integers(3, 7, size=2))
+    w, h = 5 * nx + 1, 5 * ny + 1
+    walls: list[dict] = []
+    for k in range(nx + 1):
+        x = 5 * k
+        for j in range(ny):
+            # one wall segment a room side, a door in it unless it is the map's edge
+            door = 5 * j + 1 + int(rng.integers(0, 4)) if 0 < k < nx else None
+            walls += [{"rect": [[x, y], [x + 1, y + 1]]} for y in range(5 * j, 5 * j + 6) if y != door]
+    for k in range(ny + 1):
+        y = 5 * k
+        for i in range(nx):
+            door = 5 * i + 1 + int(rng.integers(0, 4)) if 0 < k < ny else None
+            walls += [{"rect": [[x, y], [x + 1, y + 1]]} for x in range(5 * i, 5 * i + 6) if x != door]
+    free = [(x + 0.5, y + 0.5) for x in range(w) for y in range(h) if x % 5 and y % 5]
+    n = int(rng.integers(8, min(33, len(free) // 3)))
+    pick = rng.choice(len(free), size=2 * n, replace=False)
+    pts = [list(free[k]) for k in pick]
+    return {
+        "name": f"soak-{seed}-dense",
+        "seed": seed,
+        "map": {"size": [w, h]},
+        "obstacles": walls,
+        "robots": [{"start": p, "speed_mps": 1.0, "radius_m": ROBOT_RADIUS_M} for p in pts[:n]],
+        "targets": pts[n:],
+        "assignment": {"method": "routes", "routes": [[i] for i in range(n)]},
+        "time": {"control_period_s": 0.1, "steady": True, "max_time_s": float(20 * (w + h))},
+    }
+
+
 def random_scenario(seed: int) -> dict:
     """The data of one random scenario (as a scenario file holds it), fixed by `seed`."""
     rng = np.random.default_rng(seed)
+    if rng.random() < DENSE_SHARE:
+        return dense_scenario(seed, rng)
     w, h = (int(v) for v in rng.integers(20, 61, size=2))
     gen = {"size": [w, h], "count": int(w * h // 70), "min_side": 1, "max_side": 6, "seed": seed}
     grid = generate_rectangles(GeneratorSpec.model_validate(gen), seed, 1.0, (0.0, 0.0))
@@ -126,6 +171,10 @@ class Case:
     end_reason: str | None = None
     unrescued: dict[str, int] = field(default_factory=dict)
     events: dict[str, int] = field(default_factory=dict)
+    dense: bool = False
+    deadlocks: int = 0
+    deadlocks_resolved: int = 0
+    longest_wait_s: float = 0.0
     wall_s: float = 0.0
     problems: list[str] = field(default_factory=list)
 
@@ -137,7 +186,7 @@ class Case:
 def check(index: int, seed: int, wall_limit_s: float = WALL_LIMIT_S) -> tuple[Case, dict]:
     """Builds and runs case `seed`; returns what it gave and its scenario data."""
     data = random_scenario(seed)
-    case = Case(index, seed, robots=len(data["robots"]), targets=len(data["targets"]))
+    case = Case(index, seed, robots=len(data["robots"]), targets=len(data["targets"]), dense="assignment" in data)
     t0 = time.perf_counter()
     try:
         sc = build_scenario(data)
@@ -169,6 +218,11 @@ def check(index: int, seed: int, wall_limit_s: float = WALL_LIMIT_S) -> tuple[Ca
         case.events[ev["kind"]] = case.events.get(ev["kind"], 0) + 1
     if case.collisions:
         case.problems.append(f"{case.collisions} collisions of robots that could move")
+    case.deadlocks, case.deadlocks_resolved, case.longest_wait_s = tot["deadlocks"], tot["deadlocks_resolved"], tot["longest_wait_s"]
+    if case.deadlocks_resolved < case.deadlocks:
+        case.problems.append(f"{case.deadlocks - case.deadlocks_resolved} of {case.deadlocks} deadlocks not resolved")
+    if case.longest_wait_s > WAIT_LIMIT_S:
+        case.problems.append(f"a robot waited {case.longest_wait_s:.1f} s on another (limit {WAIT_LIMIT_S} s)")
     return case, data
 
 
@@ -205,6 +259,10 @@ def summary(cases: list[Case]) -> dict:
         "rescued": sum(c.rescued for c in cases),
         "unrescued": reasons,
         "events": events,
+        "dense_cases": sum(c.dense for c in cases),
+        "deadlocks": sum(c.deadlocks for c in cases),
+        "deadlocks_resolved": sum(c.deadlocks_resolved for c in cases),
+        "longest_wait_s": max((c.longest_wait_s for c in cases), default=0.0),
         "wall_s": {"total": sum(walls), "max": walls[-1] if walls else 0.0},
     }
 

@@ -265,3 +265,26 @@ fn a_robot_standing_in_the_way_takes_over_the_target_or_steps_aside() {
         }
     }
 }
+
+#[test]
+fn by_default_the_waiting_robots_give_their_targets_back_and_the_auction_gives_them_again() {
+    assert_eq!(SimConfig::default().deadlocks, DeadlockRule::Reassign);
+    let out = head_on(DeadlockRule::Reassign, false);
+    assert!(out.success, "{:?}", out.events);
+    assert!(out.collisions.is_empty());
+    let d = &out.deadlocks[0];
+    assert_eq!(d.kind, DeadlockKind::HeadOn);
+    assert!(d.reassigned && !d.swapped && d.yielder.is_none());
+    assert_eq!(d.resolution, Some(Resolution::Reassigned));
+    let given_back = out
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::GiveBack { .. }))
+        .count();
+    assert_eq!(given_back, 2);
+    // each robot was auctioned the target behind it, a second after they met
+    assert_eq!(out.targets[1].rescued_by, Some(0));
+    assert_eq!(out.targets[0].rescued_by, Some(1));
+    assert!(out.robots.iter().all(|r| r.stalls == 0));
+    assert!(out.longest_wait_s < 1.5, "{}", out.longest_wait_s);
+}

@@ -38,6 +38,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::Outcome>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::rescue_distances, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::auction_routes, m)?)?;
     m.add_function(wrap_pyfunction!(search::field_memory_estimate, m)?)?;
     m.add_function(wrap_pyfunction!(search::grid_distances, m)?)?;
     m.add_function(wrap_pyfunction!(search::anyangle_reference, m)?)?;

@@ -147,8 +147,9 @@ impl TimeModel {
 /// Everything a run needs besides the map, robots and targets: the field's parameters
 /// (a `FieldParams` or a dict), the time model, the stall timeout, the gap kept
 /// between robot footprints, the deadlock check (`deadlock_timeout_s`) and how a
-/// deadlock is resolved (`deadlocks`, ours: "swap" the robots' targets, else yield;
-/// "yield" into a side cell; "off": found and reported only), and how targets are given
+/// deadlock is resolved (`deadlocks`, ours: "reassign", the waiting robots give their
+/// targets back at once for the allocation to give again; "swap" the robots' targets,
+/// else yield; "yield" into a side cell; "off": found and reported only), and how targets are given
 /// to robots: `allocation`
 /// "activity" (the paper's comparison, equations (9)-(11)), "auction" (the sequential
 /// single-item auction) or "routes" (`routes`: one list of target indices a robot, in
@@ -160,7 +161,7 @@ pub struct SimConfig(pub core::sim::SimConfig);
 #[pymethods]
 impl SimConfig {
     #[new]
-    #[pyo3(signature = (*, params = None, time = None, stall_timeout_s = 5.0, robot_margin_m = 0.05, allocation = "activity", routes = None, deadlock_timeout_s = 1.0, deadlocks = "swap"))]
+    #[pyo3(signature = (*, params = None, time = None, stall_timeout_s = 5.0, robot_margin_m = 0.05, allocation = "activity", routes = None, deadlock_timeout_s = 1.0, deadlocks = "reassign"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -177,9 +178,15 @@ impl SimConfig {
             "swap" => core::sim::DeadlockRule::Swap,
             "yield" => core::sim::DeadlockRule::Yield,
             "off" => core::sim::DeadlockRule::Off,
+            "reassign" => core::sim::DeadlockRule::Reassign,
             other => {
                 let v = other.into_pyobject(py)?;
-                return Err(bad_value(py, "deadlocks", v.as_any(), "one of swap, yield, off"));
+                return Err(bad_value(
+                    py,
+                    "deadlocks",
+                    v.as_any(),
+                    "one of swap, yield, reassign, off",
+                ));
             }
         };
         let allocation = match (allocation, routes) {
@@ -219,7 +226,7 @@ impl SimConfig {
     fn allocation(&self) -> &'static str {
         self.0.allocation.name()
     }
-    /// "swap", "yield" or "off".
+    /// "reassign", "swap", "yield" or "off".
     #[getter]
     fn deadlocks(&self) -> &'static str {
         self.0.deadlocks.name()
@@ -479,6 +486,37 @@ pub fn rescue_distances(
     Ok((d.from_starts, d.between))
 }
 
+/// The sequential single-item auction of every target from the robots' starts
+/// (MiniMax bids on path distances, as `allocation="auction"` runs it at the start of a
+/// run): `from_starts[c][i]` from robot i's start to target c, `between[a][b]` from
+/// target a to target b (`inf`: no way). One list of targets a robot, in the order won.
+#[pyfunction]
+pub fn auction_routes(from_starts: Vec<Vec<f64>>, between: Vec<Vec<f64>>) -> PyResult<Vec<Vec<usize>>> {
+    let robots = from_starts.first().map_or(0, Vec::len);
+    if from_starts.len() != between.len()
+        || between.iter().any(|r| r.len() != between.len())
+        || from_starts.iter().any(|r| r.len() != robots)
+    {
+        return Err(ScenarioError::new_err(format!(
+            "auction_routes: from_starts is {} x {robots} and between {} rows: they must be targets x robots and targets x targets",
+            from_starts.len(),
+            between.len()
+        )));
+    }
+    let mut bidders: Vec<core::assign::Bidder> = (0..robots)
+        .map(|i| core::assign::Bidder {
+            live: true,
+            committed: 0.0,
+            to_open: from_starts.iter().map(|row| row[i]).collect(),
+        })
+        .collect();
+    let mut routes = vec![Vec::new(); robots];
+    for (c, i) in core::assign::sequential_auction(&mut bidders, &between) {
+        routes[i].push(c);
+    }
+    Ok(routes)
+}
+
 /// Runs a rescue simulation on the map `blocked` (a `(height, width)` bool array, row 0
 /// the bottom row) of `resolution_m` and `origin_m`: `robots` from rest, `targets` as
 /// (x, y) in metres, `config` (a `SimConfig`), the changing obstacles `dynamics`. With a
@@ -632,6 +670,7 @@ fn outcome_dict<'py>(
         kd.set_item("robots", k.robots.clone())?;
         kd.set_item("yielder", k.yielder)?;
         kd.set_item("swapped", k.swapped)?;
+        kd.set_item("reassigned", k.reassigned)?;
         kd.set_item("resolved_at_s", k.resolved_at_s)?;
         kd.set_item("resolution", k.resolution.map(|r| r.name()))?;
         dls.append(kd)?;
@@ -654,7 +693,7 @@ fn event_fields(d: &Bound<'_, PyDict>, kind: &core::sim::EventKind) -> PyResult<
     use core::sim::{EventKind as K, FallbackCause, WorldChange as W};
     match kind {
         K::Assigned | K::Pursue | K::Rescued | K::Failure => {}
-        K::Stall { cell } | K::Evade { cell } | K::Trapped { cell } | K::OutOfReach { cell } => {
+        K::Stall { cell } | K::Evade { cell } | K::Trapped { cell } | K::OutOfReach { cell } | K::GiveBack { cell } => {
             d.set_item("cell", *cell)?
         }
         K::Collision {

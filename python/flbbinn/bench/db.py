@@ -130,6 +130,50 @@ CREATE TABLE IF NOT EXISTS scale_runs (
     bytes_per_cell_per_field REAL NOT NULL,
     PRIMARY KEY (experiment_id, size, robots, targets, compute, dynamic)
 );
+CREATE TABLE IF NOT EXISTS team_runs (
+    experiment_id INTEGER NOT NULL REFERENCES experiments(id),
+    map TEXT NOT NULL,
+    robots INTEGER NOT NULL,
+    targets INTEGER NOT NULL,
+    instance INTEGER NOT NULL,
+    method TEXT NOT NULL,
+    success INTEGER NOT NULL,
+    rescued INTEGER NOT NULL,
+    makespan_s REAL,
+    lower_bound_s REAL NOT NULL,
+    distance_m REAL NOT NULL,
+    idle_s REAL NOT NULL,
+    reassignments INTEGER NOT NULL,
+    collisions INTEGER NOT NULL,
+    allocation_s REAL NOT NULL,
+    compute_s REAL NOT NULL,
+    routing_value REAL,
+    routing_stopped_by TEXT,
+    PRIMARY KEY (experiment_id, map, robots, targets, instance, method)
+);
+CREATE TABLE IF NOT EXISTS dense_runs (
+    experiment_id INTEGER NOT NULL REFERENCES experiments(id),
+    map TEXT NOT NULL,
+    robots INTEGER NOT NULL,
+    rule TEXT NOT NULL,
+    success INTEGER NOT NULL,
+    rescued INTEGER NOT NULL,
+    targets INTEGER NOT NULL,
+    reachable INTEGER NOT NULL,
+    collisions INTEGER NOT NULL,
+    deadlocks INTEGER NOT NULL,
+    resolved INTEGER NOT NULL,
+    reassigned INTEGER NOT NULL,
+    swapped INTEGER NOT NULL,
+    yielded INTEGER NOT NULL,
+    gave_back INTEGER NOT NULL,
+    stalls INTEGER NOT NULL,
+    longest_wait_s REAL NOT NULL,
+    makespan_s REAL,
+    distance_m REAL NOT NULL,
+    wall_s REAL NOT NULL,
+    PRIMARY KEY (experiment_id, map, robots, rule)
+);
 CREATE TABLE IF NOT EXISTS skipped (
     experiment_id INTEGER NOT NULL REFERENCES experiments(id),
     planner TEXT NOT NULL,
@@ -138,7 +182,20 @@ CREATE TABLE IF NOT EXISTS skipped (
 );
 """
 
-TABLES = ["experiments", "planners", "maps", "queries", "preprocess", "runs", "assignments", "scale_solves", "scale_runs", "skipped"]
+TABLES = [
+    "experiments",
+    "planners",
+    "maps",
+    "queries",
+    "preprocess",
+    "runs",
+    "assignments",
+    "scale_solves",
+    "scale_runs",
+    "team_runs",
+    "dense_runs",
+    "skipped",
+]
 
 
 class NotABenchDatabase(FlbbinnError):

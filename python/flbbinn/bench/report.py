@@ -107,8 +107,8 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     con = dbm.connect(db_path, write=False)
     out.mkdir(parents=True, exist_ok=True)
     if experiment is None:
-        # the scale benchmark's experiments have a report of their own (bench/scale.py)
-        row = con.execute("SELECT id FROM experiments WHERE name != 'scale' ORDER BY (finished IS NULL), id DESC").fetchone()
+        # the scale and team benchmarks' experiments have reports of their own (bench/scale.py, bench/team.py)
+        row = con.execute("SELECT id FROM experiments WHERE name NOT IN ('scale', 'team') ORDER BY (finished IS NULL), id DESC").fetchone()
         if row is None:
             raise FlbbinnError(f"{db_path}: no experiment in the database")
         experiment = int(row[0])

@@ -144,8 +144,11 @@ pub enum DeadlockRule {
     Yield,
     /// The robots swap their targets (rotate them round a cycle), as TSWAP does; where
     /// that cannot help, a robot yields.
-    #[default]
     Swap,
+    /// The robots that wait give their targets back at once, for the allocation to
+    /// give to another robot (the stall's way out, without waiting for its timeout).
+    #[default]
+    Reassign,
 }
 
 impl DeadlockRule {
@@ -154,6 +157,7 @@ impl DeadlockRule {
             DeadlockRule::Off => "off",
             DeadlockRule::Yield => "yield",
             DeadlockRule::Swap => "swap",
+            DeadlockRule::Reassign => "reassign",
         }
     }
 }
@@ -167,7 +171,7 @@ impl Default for SimConfig {
             robot_margin_m: 0.05,
             allocation: Allocation::Activity,
             deadlock_timeout_s: 1.0,
-            deadlocks: DeadlockRule::Swap,
+            deadlocks: DeadlockRule::Reassign,
         }
     }
 }

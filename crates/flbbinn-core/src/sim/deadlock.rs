@@ -1,22 +1,33 @@
 //! Robots that wait on each other: deadlocks detected on the wait-for graph and
-//! resolved by yielding into side cells (our addition to the paper's run, switch
-//! `SimConfig::resolve_deadlocks`).
+//! resolved (our addition to the paper's run, switch `SimConfig::deadlocks`): by giving
+//! the waiting robots' targets back at once for the allocation to give again (the
+//! default), by swapping targets (TSWAP's rule), or by yielding into side cells.
 //!
 //! Each period a robot that wanted to move but could not, because another robot's
 //! footprint was in the way, waits on that robot (`blocked_by`). When a robot has
 //! waited `deadlock_timeout_s`, the chain of waits from it is followed: a cycle (two
 //! robots head-on in a corridor, or more round a block) is a deadlock, and so is a
-//! chain that ends at a robot standing still (idle, done, or waiting for activity). To
-//! resolve one, a robot of it yields: it steps aside into the nearest cell (in steps)
-//! off the way of the robot waiting on it and clear of every other robot, and holds
-//! there until that robot has gone past the place it left (or has no target to pass
-//! for, or `2 * stall_timeout_s` went by). In a cycle the robot with the nearest side
-//! cell yields (ties to the lower index): priority by the cost of getting out of the
-//! way. The robot waiting on a robot standing still is yielded to by that robot. This
-//! is the "yield into a side cell" of prioritised multi-robot traffic rules (a local
-//! method, like the swap moves of Push and Swap, Luna & Bekris 2011, without their
-//! completeness). Where no robot of a deadlock can yield, the stall timeout is the
-//! last resort: the waiting robot gives its target back for reassignment.
+//! chain that ends at a robot standing still (idle, done, or waiting for activity).
+//!
+//! * `Reassign` (the default): the robots of it that wait on another of them give
+//!   their targets back at once, as a stall does after `stall_timeout_s`, and the run's
+//!   allocation gives them to other robots (the activity comparison, or an auction
+//!   from where every robot is). The robots are interchangeable rescuers: one nearer
+//!   the target on the far side of the jam takes it.
+//! * `Swap`: TSWAP's target swap (see [`Mission::swap`]); where it cannot help, a yield.
+//! * `Yield`: a robot of it steps aside into the nearest cell (in steps) off the way of
+//!   the robot waiting on it and clear of every other robot, and holds there until that
+//!   robot has gone past the place it left (or has no target to pass for, or
+//!   `2 * stall_timeout_s` went by). In a cycle the robot with the nearest side cell
+//!   yields (ties to the lower index): priority by the cost of getting out of the way.
+//!   The robot waiting on a robot standing still is yielded to by that robot. This is
+//!   the "yield into a side cell" of prioritised multi-robot traffic rules (a local
+//!   method, like the swap moves of Push and Swap, Luna & Bekris 2011, without their
+//!   completeness).
+//!
+//! Where the rule finds nothing to do, the stall timeout is the last resort. A robot
+//! still waiting a deadlock timeout after its deadlock was found is in a deadlock
+//! again, found and resolved anew.
 //!
 //! A deadlock is resolved when none of its robots waits on another of its robots any
 //! more; the outcome says how ([`Resolution`]).
@@ -230,10 +241,14 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             if s.blocked_by.is_none() || s.blocked_s + 1e-9 < timeout || s.yielding.is_some() {
                 continue;
             }
+            // a robot in a deadlock found lately waits for its resolution to act; one that
+            // still waits a timeout later is in a deadlock again (what was done did not
+            // end its wait), and it is found and resolved anew
+            let lately = t - timeout + 1e-9;
             if self
                 .deadlocks
                 .iter()
-                .any(|d| d.resolved_at_s.is_none() && d.robots.contains(&i))
+                .any(|d| d.resolved_at_s.is_none() && d.robots.contains(&i) && d.time_s > lately)
             {
                 continue;
             }
@@ -247,6 +262,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 robots: robots.clone(),
                 yielder: None,
                 swapped: false,
+                reassigned: false,
                 resolved_at_s: None,
                 resolution: None,
             });
@@ -265,6 +281,9 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                     if !self.swap(k, kind, &robots) {
                         self.yield_in(k, kind, &robots);
                     }
+                }
+                DeadlockRule::Reassign => {
+                    self.deadlocks[k].reassigned = self.give_back(&robots);
                 }
             }
         }
@@ -306,7 +325,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
     /// (if it has one). False where a swap cannot help: a robot of a cycle without a
     /// target, or the same robots swapped already in the last `2 * stall_timeout_s`
     /// (swapping back and forth).
-    fn swap(&mut self, k: usize, kind: DeadlockKind, robots: &[usize]) -> bool {
+    pub(super) fn swap(&mut self, k: usize, kind: DeadlockKind, robots: &[usize]) -> bool {
         let pursuit = |r: usize| self.states[r].pursuit;
         // (robot, its new target, the robot it takes it from)
         let moves: Vec<(usize, Option<usize>, usize)> = match kind {
@@ -356,6 +375,32 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         }
         self.deadlocks[k].swapped = true;
         true
+    }
+
+    /// The robots of a deadlock that wait on another of them give their targets back
+    /// (not offered them again until a rescue or a change of the world, as after a stall).
+    /// Whether one did.
+    fn give_back(&mut self, robots: &[usize]) -> bool {
+        let mut any = false;
+        for &r in robots {
+            let waits = self.states[r].blocked_by.is_some_and(|b| robots.contains(&b));
+            let Some(c) = self.states[r].pursuit.filter(|_| waits) else {
+                continue;
+            };
+            let cell = robot_cells_now(&self.plan, self.states[r].pos);
+            let s = &mut self.states[r];
+            s.pursuit = None;
+            s.route.clear();
+            s.route_for = None;
+            s.waited_s = 0.0;
+            s.gave_back_s = Some(self.t);
+            self.assigned[c] = None;
+            self.banned[c][r] = true;
+            self.auction_due = true;
+            self.event(EventKind::GiveBack { cell }, r, Some(c));
+            any = true;
+        }
+        any
     }
 
     /// Resolves deadlock `k` by a yield (see the module); None found leaves it to the
@@ -415,7 +460,9 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 continue;
             }
             let gave_back = d.robots.iter().any(|&r| self.states[r].gave_back_since(d.time_s));
-            let how = if d.swapped {
+            let how = if d.reassigned {
+                Resolution::Reassigned
+            } else if d.swapped {
                 Resolution::Swapped
             } else if d.yielder.is_some() {
                 Resolution::Yielded

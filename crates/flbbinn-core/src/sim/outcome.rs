@@ -73,6 +73,12 @@ pub enum EventKind {
         to: usize,
         cell: Cell,
     },
+    /// To end a deadlock the event's robot in `cell` gives the event's target back for
+    /// the allocation to give to another robot (it is not offered it again until a
+    /// rescue or a change of the world, as after a stall).
+    GiveBack {
+        cell: Cell,
+    },
     /// To end a deadlock the event's robot takes the event's target over from robot
     /// `from` (no target: it gave its own to `from` and takes its next).
     Swap {
@@ -111,11 +117,13 @@ impl DeadlockKind {
 /// How a deadlock ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Resolution {
+    /// Its waiting robots gave their targets back at once (`DeadlockRule::Reassign`).
+    Reassigned,
     /// Its robots swapped their targets.
     Swapped,
     /// A robot of it yielded into a side cell.
     Yielded,
-    /// A waiting robot gave its target back (the stall timeout) and went elsewhere.
+    /// A waiting robot gave its target back at the stall timeout and went elsewhere.
     GaveBack,
     /// The waits ended without either (a robot moved on by itself).
     MovedOn,
@@ -124,6 +132,7 @@ pub enum Resolution {
 impl Resolution {
     pub fn name(&self) -> &'static str {
         match self {
+            Resolution::Reassigned => "reassigned",
             Resolution::Swapped => "swapped",
             Resolution::Yielded => "yielded",
             Resolution::GaveBack => "gave_back",
@@ -142,6 +151,8 @@ pub struct Deadlock {
     pub yielder: Option<usize>,
     /// Whether its robots swapped targets.
     pub swapped: bool,
+    /// Whether its waiting robots gave their targets back at once.
+    pub reassigned: bool,
     /// When none of its robots waited on another of them any more (None: at the end
     /// of the run they still did).
     pub resolved_at_s: Option<f64>,
@@ -188,6 +199,7 @@ impl EventKind {
             EventKind::Deadlock { .. } => "deadlock",
             EventKind::Yield { .. } => "yield",
             EventKind::Swap { .. } => "swap",
+            EventKind::GiveBack { .. } => "give_back",
             EventKind::DeadlockResolved { .. } => "deadlock_resolved",
         }
     }
@@ -261,6 +273,12 @@ impl Event {
             EventKind::Deadlock { kind, robots } => format!("{} deadlock of robots {robots:?}", kind.name()),
             EventKind::Yield { to, cell } => {
                 format!("steps aside to cell ({}, {}), out of robot {to}'s way", cell.0, cell.1)
+            }
+            EventKind::GiveBack { cell } => {
+                format!(
+                    "gives its target back in cell ({}, {}) to end a deadlock",
+                    cell.0, cell.1
+                )
             }
             EventKind::Swap { from } => match self.target {
                 Some(c) => format!("takes target {c} over from robot {from} to end a deadlock"),
