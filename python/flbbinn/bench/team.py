@@ -374,7 +374,7 @@ def _plot_team(team: list[dict], methods: list[str], path: Path) -> None:
 
 def _plot_dense(dense: list[dict], path: Path) -> None:
     maps = sorted({r["map"] for r in dense})
-    fig, (a0, a1) = subplots(1, 2, figsize=(10, 3.8))
+    fig, (a0, a1) = subplots(1, 2, figsize=(13, 3.9))
     styles = {"reassign": "D-", "swap": "o--", "yield": "s-.", "off": "^:"}
     colours = dict(zip(maps, ("C0", "C1", "C2", "C3", "C4")))
     for name in maps:
@@ -391,6 +391,6 @@ def _plot_dense(dense: list[dict], path: Path) -> None:
         ax.set_xticks(ks, [str(k) for k in ks])
     a0.set(xlabel="robots (each to its own MAPF goal)", ylabel="longest wait on a robot (s)", title="Waiting on each other", ylim=(0, None))
     a1.set(xlabel="robots (each to its own MAPF goal)", ylabel="makespan s", title="Last rescue", ylim=(0, None))
-    a1.legend(fontsize=6, ncol=2)
+    a1.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), title="map, deadlock rule", title_fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
