@@ -27,11 +27,13 @@ __all__ = [
     "TimeModel",
     "__version__",
     "anyangle_reference",
+    "auction_routes",
     "bench_field_update",
     "bench_memory_bandwidth",
     "field_memory_estimate",
     "grid_distances",
     "inflate",
+    "rescue_distances",
     "simulate",
 ]
 
