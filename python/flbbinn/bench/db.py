@@ -272,6 +272,20 @@ def experiment(con: sqlite3.Connection, name: str, config: dict, version: str, h
     return int(cur.lastrowid), False
 
 
+def report_experiment(con: sqlite3.Connection, db: str | Path, name: str, experiment: int | None) -> tuple[int, tuple]:
+    """The experiment a report of benchmark `name` is of (`experiment`, else the latest
+    finished one) and its (config, flbbinn_version, host, started, finished)."""
+    if experiment is None:
+        row = con.execute("SELECT id FROM experiments WHERE name = ? AND finished IS NOT NULL ORDER BY id DESC", (name,)).fetchone()
+        if row is None:
+            raise FlbbinnError(f"{db}: no finished {name} experiment")
+        experiment = int(row[0])
+    meta = con.execute("SELECT config, flbbinn_version, host, started, finished FROM experiments WHERE id = ?", (experiment,)).fetchone()
+    if meta is None:
+        raise FlbbinnError(f"{db}: no experiment {experiment}")
+    return experiment, meta
+
+
 def export_csv(db: str | Path, out: str | Path) -> list[Path]:
     """Every table as DIR/<table>.csv (header row first)."""
     out = Path(out)

@@ -308,14 +308,7 @@ def report(db: str | Path, out_dir: str | Path, experiment: int | None = None) -
     """README.md and plots of one scale experiment (default: the latest finished)."""
     out_dir = Path(out_dir)
     con = bdb.connect(db, write=False)
-    if experiment is None:
-        row = con.execute("SELECT id FROM experiments WHERE name = 'scale' AND finished IS NOT NULL ORDER BY id DESC").fetchone()
-        if row is None:
-            raise FlbbinnError(f"{db}: no finished scale experiment")
-        experiment = int(row[0])
-    meta = con.execute("SELECT config, flbbinn_version, host, started, finished FROM experiments WHERE id = ?", (experiment,)).fetchone()
-    if meta is None:
-        raise FlbbinnError(f"{db}: no experiment {experiment}")
+    experiment, meta = bdb.report_experiment(con, db, "scale", experiment)
     con.row_factory = lambda cur, r: {d[0]: v for d, v in zip(cur.description, r)}
     solves = con.execute("SELECT * FROM scale_solves WHERE experiment_id = ? ORDER BY size, tolerance DESC", (experiment,)).fetchall()
     runs = con.execute("SELECT * FROM scale_runs WHERE experiment_id = ? ORDER BY compute, dynamic, size, targets", (experiment,)).fetchall()

@@ -245,14 +245,7 @@ def report(db: str | Path, out_dir: str | Path, experiment: int | None = None) -
     """README.md and figures of one team experiment (default: the latest finished)."""
     out_dir = Path(out_dir)
     con = bdb.connect(db, write=False)
-    if experiment is None:
-        row = con.execute("SELECT id FROM experiments WHERE name = 'team' AND finished IS NOT NULL ORDER BY id DESC").fetchone()
-        if row is None:
-            raise FlbbinnError(f"{db}: no finished team experiment")
-        experiment = int(row[0])
-    meta = con.execute("SELECT config, flbbinn_version, host, started, finished FROM experiments WHERE id = ?", (experiment,)).fetchone()
-    if meta is None:
-        raise FlbbinnError(f"{db}: no experiment {experiment}")
+    experiment, meta = bdb.report_experiment(con, db, "team", experiment)
     skipped = con.execute("SELECT planner, reason FROM skipped WHERE experiment_id = ?", (experiment,)).fetchall()
     con.row_factory = lambda cur, r: {d[0]: v for d, v in zip(cur.description, r)}
     team = con.execute("SELECT * FROM team_runs WHERE experiment_id = ? ORDER BY map, robots, targets, instance, method", (experiment,)).fetchall()

@@ -22,6 +22,14 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         }
     }
 
+    /// The targets not rescued that nobody holds.
+    fn open_targets(&self) -> Vec<usize> {
+        self.active()
+            .into_iter()
+            .filter(|&c| self.assigned[c].is_none())
+            .collect()
+    }
+
     /// Robot `i` holds target `c` (appended to its sequence).
     pub(super) fn hold(&mut self, i: usize, c: usize) {
         self.assigned[c] = Some(i);
@@ -49,11 +57,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         if !std::mem::take(&mut self.auction_due) {
             return;
         }
-        let open: Vec<usize> = self
-            .active()
-            .into_iter()
-            .filter(|&c| self.assigned[c].is_none())
-            .collect();
+        let open = self.open_targets();
         if open.is_empty() {
             return;
         }
@@ -107,11 +111,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
 
     /// Assignment of the targets nobody holds, by comparing activity (9)-(11).
     fn assign_by_activity(&mut self) {
-        let open: Vec<usize> = self
-            .active()
-            .into_iter()
-            .filter(|&c| self.assigned[c].is_none())
-            .collect();
+        let open = self.open_targets();
         if open.is_empty() {
             return;
         }

@@ -116,23 +116,20 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         }
     }
 
-    /// The first step and the side cell of the shortest way (in steps) for robot `y` to
-    /// a cell off `way` (robot `w`'s) and clear of every other robot, through cells it
-    /// may stand in without closing in on a robot; and its number of steps.
-    fn side_cell(&self, y: usize, w: usize, way: &[P2]) -> Option<(Cell, Cell, usize)> {
-        let ry = self.robots[y].radius_m;
-        let from = robot_cells_now(&self.plan, self.states[y].pos);
-        let here = self.states[y].pos;
-        let others: Vec<(P2, f64)> = (0..self.robots.len())
-            .filter(|&k| k != y)
-            .map(|k| {
-                (
-                    self.states[k].pos,
-                    self.robots[k].radius_m + ry + self.config.robot_margin_m,
-                )
-            })
-            .collect();
-        let free = |p: P2| others.iter().all(|&(o, reach)| dist_m(p, o) >= reach);
+    /// The shortest way (in steps) for robot `i` from where it is to a cell `goal`
+    /// accepts, through cells `passable` accepts, its first step clear of the other
+    /// robots: (first step, that cell, steps). None within [`YIELD_SEARCH`] cells; then
+    /// `in_the_way` is the robot that kept a first step from being taken, if one did.
+    fn step_search(
+        &self,
+        i: usize,
+        passable: impl Fn(P2) -> bool,
+        goal: impl Fn(Cell, P2) -> bool,
+        in_the_way: &mut Option<usize>,
+    ) -> Option<(Cell, Cell, usize)> {
+        let here = self.states[i].pos;
+        let from = robot_cells_now(&self.plan, here);
+        // visited cell -> (the first step of the shortest way to it, its steps)
         let mut first: HashMap<usize, (Cell, usize)> = HashMap::new();
         let mut queue = VecDeque::new();
         first.insert(self.plan.index(from), (from, 0));
@@ -148,22 +145,20 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 }
                 let n = ((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize);
                 let k = self.plan.index(n);
-                if first.contains_key(&k) {
-                    continue;
-                }
                 let b = self.plan.cell_center(n);
-                if !free(b) {
+                if first.contains_key(&k) || !passable(b) {
                     continue;
                 }
                 let step = if c == from {
-                    if !self.clear_of_robots(y, here, b) {
+                    if !self.clear_of_robots(i, here, b) {
+                        *in_the_way = in_the_way.or_else(|| self.blocker(i, here, b));
                         continue;
                     }
                     n
                 } else {
                     step0
                 };
-                if self.off_way(b, ry, w, way) {
+                if goal(n, b) {
                     return Some((step, n, steps + 1));
                 }
                 first.insert(k, (step, steps + 1));
@@ -171,6 +166,24 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             }
         }
         None
+    }
+
+    /// The first step and the side cell of the shortest way (in steps) for robot `y` to
+    /// a cell off `way` (robot `w`'s) and clear of every other robot, through cells it
+    /// may stand in without closing in on a robot; and its number of steps.
+    fn side_cell(&self, y: usize, w: usize, way: &[P2]) -> Option<(Cell, Cell, usize)> {
+        let ry = self.robots[y].radius_m;
+        let others: Vec<(P2, f64)> = (0..self.robots.len())
+            .filter(|&k| k != y)
+            .map(|k| {
+                (
+                    self.states[k].pos,
+                    self.robots[k].radius_m + ry + self.config.robot_margin_m,
+                )
+            })
+            .collect();
+        let free = |p: P2| others.iter().all(|&(o, reach)| dist_m(p, o) >= reach);
+        self.step_search(y, free, |_, b| self.off_way(b, ry, w, way), &mut None)
     }
 
     /// The next cell of a yielding robot `i` toward its side cell (None: it is there, or
@@ -184,41 +197,12 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             // there, or between cells on the way back to its centre
             return (self.plan.cell_center(from) != here).then_some(from);
         }
-        // visited cell -> the first step of the shortest way to it
-        let mut first: HashMap<usize, Cell> = HashMap::new();
-        let mut queue = VecDeque::new();
         let mut in_the_way = None;
-        first.insert(self.plan.index(from), from);
-        queue.push_back(from);
-        while let Some(c) = queue.pop_front() {
-            for &(dx, dy) in &NEIGHBORS8 {
-                if first.len() >= YIELD_SEARCH || !self.plan.step_allowed(c, dx, dy) {
-                    continue;
-                }
-                let n = ((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize);
-                let k = self.plan.index(n);
-                if first.contains_key(&k) {
-                    continue;
-                }
-                let b = self.plan.cell_center(n);
-                let step = if c == from {
-                    if !self.clear_of_robots(i, here, b) {
-                        in_the_way = in_the_way.or_else(|| self.blocker(i, here, b));
-                        continue;
-                    }
-                    n
-                } else {
-                    first[&self.plan.index(c)]
-                };
-                if n == y.cell {
-                    return Some(step);
-                }
-                first.insert(k, step);
-                queue.push_back(n);
-            }
+        let step = self.step_search(i, |_| true, |n, _| n == y.cell, &mut in_the_way);
+        if step.is_none() {
+            self.states[i].blocked_by = self.states[i].blocked_by.or(in_the_way);
         }
-        self.states[i].blocked_by = self.states[i].blocked_by.or(in_the_way);
-        None
+        step.map(|(s, _, _)| s)
     }
 
     /// Once a period, after the moves: how long each robot has waited on another,
