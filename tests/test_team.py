@@ -16,8 +16,8 @@ from flbbinn.bench.team import dense_row, dense_scenario
 from flbbinn.scenario import build_scenario
 
 
-def dense(name: str, robots: int, rule: str) -> dict:
-    return dense_row(sim.run(build_scenario(dense_scenario(MAPS, name, robots, rule))), 0.0)
+def dense(name: str, robots: int, rule: str, breakdowns: int = 0) -> dict:
+    return dense_row(sim.run(build_scenario(dense_scenario(MAPS, name, robots, rule, breakdowns))), 0.0)
 
 
 @pytest.mark.parametrize("name", ["warehouse-10-20-10-2-1", "room-32-32-4"])
@@ -31,6 +31,13 @@ def test_sixty_four_robots_head_on_rescue_everything_and_resolve_every_deadlock(
     assert r["gave_back"] == 0 and r["stalls"] == 0
     # nobody is left waiting on another robot until the stall timeout (5 s)
     assert r["longest_wait_s"] < 5.0
+
+
+def test_robots_that_break_down_in_the_aisles_are_gone_round_and_their_targets_taken_over():
+    r = dense("warehouse-10-20-10-2-1", 64, "reassign", breakdowns=4)
+    assert r["rescued"] == r["reachable"] == 64
+    assert r["collisions"] == 0
+    assert r["resolved"] == r["deadlocks"] and r["stalls"] == 0
 
 
 def test_swapping_targets_ends_the_same_deadlocks_without_a_stall():
@@ -54,11 +61,11 @@ def test_bench_team_quick_fills_its_tables_and_writes_its_report(tmp_path):
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     con = sqlite3.connect(db)
-    # 2 maps x 2 sizes x 1 instance x 4 allocations; 2 maps x 2 team sizes x 4 rules
+    # 2 maps x 2 sizes x 1 instance x 4 allocations; 2 maps x 2 team sizes x 2 breakdowns x 4 rules
     methods = [m for (m,) in con.execute("SELECT DISTINCT method FROM team_runs ORDER BY method")]
     assert methods == ["activity", "auction", "routing-distance", "routing-makespan"]
     assert con.execute("SELECT COUNT(*) FROM team_runs").fetchone()[0] == 16
-    assert con.execute("SELECT COUNT(*) FROM dense_runs").fetchone()[0] == 16
+    assert con.execute("SELECT COUNT(*) FROM dense_runs").fetchone()[0] == 32
     # every method rescued everything; no makespan beats its lower bound
     bad = con.execute("SELECT COUNT(*) FROM team_runs WHERE rescued < targets OR collisions > 0 OR makespan_s < lower_bound_s - 1e-9").fetchone()[0]
     assert bad == 0

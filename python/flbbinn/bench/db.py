@@ -155,6 +155,7 @@ CREATE TABLE IF NOT EXISTS dense_runs (
     experiment_id INTEGER NOT NULL REFERENCES experiments(id),
     map TEXT NOT NULL,
     robots INTEGER NOT NULL,
+    breakdowns INTEGER NOT NULL,
     rule TEXT NOT NULL,
     success INTEGER NOT NULL,
     rescued INTEGER NOT NULL,
@@ -172,7 +173,7 @@ CREATE TABLE IF NOT EXISTS dense_runs (
     makespan_s REAL,
     distance_m REAL NOT NULL,
     wall_s REAL NOT NULL,
-    PRIMARY KEY (experiment_id, map, robots, rule)
+    PRIMARY KEY (experiment_id, map, robots, breakdowns, rule)
 );
 CREATE TABLE IF NOT EXISTS skipped (
     experiment_id INTEGER NOT NULL REFERENCES experiments(id),

@@ -89,14 +89,23 @@ def team_scenario(map_path: Path, robots: int, targets: int, seed: int, method: 
     }
 
 
-def dense_scenario(maps_dir: Path, name: str, robots: int, rule: str) -> dict:
-    """The dense instance of `name` with `robots` robots under deadlock rule `rule`."""
+#: robots of a dense instance that break down (the first of them, at BREAKDOWN_AT_S,
+#: wherever they are then: in an aisle or a door, most of them)
+BREAKDOWNS = (0, 4)
+BREAKDOWN_AT_S = 10.0
+
+
+def dense_scenario(maps_dir: Path, name: str, robots: int, rule: str, breakdowns: int = 0) -> dict:
+    """The dense instance of `name` with `robots` robots under deadlock rule `rule`, the
+    first `breakdowns` of them breaking down at BREAKDOWN_AT_S."""
     movingai = maps_dir / "movingai"
     out = movingai / f"{name}-dense.yaml"  # the map is named relative to it (never written)
     data = mapf.rescue_scenario(movingai / f"{name}.map", movingai / f"{name}-random-1.scen", robots, None, out, radius_m=ROBOT_RADIUS_M)
     data["map"] = {"file": str((movingai / f"{name}.map").resolve())}
     data["assignment"] = {"method": "routes", "routes": [[i] for i in range(robots)]}
     data["deadlock_rule"] = rule
+    for r in data["robots"][:breakdowns]:
+        r["fail_at_s"] = BREAKDOWN_AT_S
     return data
 
 
@@ -126,12 +135,13 @@ def dense_row(doc: dict, wall_s: float) -> dict:
     t = doc["totals"]
     how = collections.Counter(d["resolution"] for d in doc["deadlocks"])
     unreachable = sum(x["unrescued"] == "unreachable" for x in doc["targets"])
+    moving = t["collisions"] - t["collisions_broken_down"]
     return {
         "success": int(bool(t["success"])),
         "rescued": t["rescued"],
         "targets": t["targets"],
         "reachable": t["targets"] - unreachable,
-        "collisions": t["collisions"],
+        "collisions": moving,
         "deadlocks": t["deadlocks"],
         "resolved": t["deadlocks_resolved"],
         "reassigned": how["reassigned"],
@@ -184,6 +194,8 @@ def bench_team(
         "methods": [method_name(*m) for m in methods],
         "routing": {"time_limit_s": time_limit_s, "solution_limit": solution_limit},
         "dense_robots": list(dense_robots),
+        "breakdowns": list(BREAKDOWNS),
+        "breakdown_at_s": BREAKDOWN_AT_S,
         "rules": list(RULES),
     }
     con = bdb.connect(db)
@@ -192,8 +204,8 @@ def bench_team(
     if why_not is not None:
         con.execute("INSERT OR IGNORE INTO skipped VALUES (?, ?, ?)", (exp, "routing", why_not))
     done_team = {tuple(r) for r in con.execute("SELECT map, robots, targets, instance, method FROM team_runs WHERE experiment_id = ?", (exp,))}
-    done_dense = {tuple(r) for r in con.execute("SELECT map, robots, rule FROM dense_runs WHERE experiment_id = ?", (exp,))}
-    dense_cases = [(name, k) for name in maps for k in dense_robots]
+    done_dense = {tuple(r) for r in con.execute("SELECT map, robots, breakdowns, rule FROM dense_runs WHERE experiment_id = ?", (exp,))}
+    dense_cases = [(name, k, b) for name in maps for k in dense_robots for b in BREAKDOWNS]
     total = len(maps) * len(sizes) * instances * len(methods) + len(dense_cases) * len(RULES)
     step = 0
     for name in maps:
@@ -214,19 +226,19 @@ def bench_team(
                         (exp, name, robots, targets, inst, label, *r.values()),
                     )
                     con.commit()
-    for name, k in dense_cases:
+    for name, k, b in dense_cases:
         for rule in RULES:
             step += 1
             if progress:
-                progress(step - 1, total, f"dense {name} {k} robots, {rule}")
-            if (name, k, rule) in done_dense:
+                progress(step - 1, total, f"dense {name} {k} robots{f' ({b} break down)' if b else ''}, {rule}")
+            if (name, k, b, rule) in done_dense:
                 continue
             t0 = time.perf_counter()
-            doc = sim.run(build_scenario(dense_scenario(maps_dir, name, k, rule)))
+            doc = sim.run(build_scenario(dense_scenario(maps_dir, name, k, rule, b)))
             r = dense_row(doc, time.perf_counter() - t0)
             con.execute(
-                "INSERT OR REPLACE INTO dense_runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (exp, name, k, rule, *r.values()),
+                "INSERT OR REPLACE INTO dense_runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (exp, name, k, b, rule, *r.values()),
             )
             con.commit()
     con.execute("UPDATE experiments SET finished = ? WHERE id = ?", (datetime.now(timezone.utc).isoformat(timespec="seconds"), exp))
@@ -249,7 +261,7 @@ def report(db: str | Path, out_dir: str | Path, experiment: int | None = None) -
     skipped = con.execute("SELECT planner, reason FROM skipped WHERE experiment_id = ?", (experiment,)).fetchall()
     con.row_factory = lambda cur, r: {d[0]: v for d, v in zip(cur.description, r)}
     team = con.execute("SELECT * FROM team_runs WHERE experiment_id = ? ORDER BY map, robots, targets, instance, method", (experiment,)).fetchall()
-    dense = con.execute("SELECT * FROM dense_runs WHERE experiment_id = ? ORDER BY map, robots, rule", (experiment,)).fetchall()
+    dense = con.execute("SELECT * FROM dense_runs WHERE experiment_id = ? ORDER BY map, breakdowns, robots, rule", (experiment,)).fetchall()
     con.close()
     config = json.loads(meta[0])
     methods = config["methods"]
@@ -314,6 +326,26 @@ def report(db: str | Path, out_dir: str | Path, experiment: int | None = None) -
             f"| {m} | {len(rows)} | {sum(r['rescued'] == r['targets'] for r in rows)} | {_fmt(float(np.median([x[0] for x in ratios])) if ratios else None, 2)} | "
             f"{_fmt(worst[0] if worst else None, 2)} | {worst[1] if worst else '—'} | {_fmt(float(np.median([x[2] for x in ratios])) if ratios else None, 2)} |"
         )
+    by = {m: [r for r in team if r["method"] == m] for m in methods}
+    if by.get("activity") and all(r["makespan_s"] is not None for r in by["activity"]):
+        # the activity comparison against the others, over the largest team size
+        big = max(r["robots"] for r in team)
+        dist = {m: float(np.mean([r["distance_m"] for r in rows if r["robots"] == big])) for m, rows in by.items() if rows}
+        span = {
+            m: float(np.mean([r["makespan_s"] for r in rows if r["robots"] == big and r["makespan_s"] is not None] or [np.nan]))
+            for m, rows in by.items()
+            if rows
+        }
+        lines += [
+            "",
+            f"Where the activity comparison is worse, and why: it gives every target to the robot with the highest activity in "
+            f"its field, the nearest by path, whatever that robot already holds. With {big} robots it drives "
+            + ", ".join(f"{dist[m]:.0f} m ({m})" for m in dist)
+            + " on average, near the least, but its makespan is "
+            + ", ".join(f"{span[m]:.1f} s ({m})" for m in span)
+            + ": a robot near a cluster of targets takes them all in turn while others stand idle (see the idle column). "
+            "The auction's bids include each robot's commitments, and the routing solver balances the latest robot's time.",
+        ]
     lines += [
         "",
         "![makespan against team size](team.png)",
@@ -325,14 +357,17 @@ def report(db: str | Path, out_dir: str | Path, experiment: int | None = None) -
         "the waiting robots give their targets back at once and the auction gives them again), `swap` (targets swapped, "
         "TSWAP's rule, else a robot yields), `yield` (a robot steps into a side cell), `off` (found and "
         "reported only; the stall timeout of 5 s gives a target back). Deadlocks are found after a robot waited 1 s on "
-        "another. *Reachable*: targets not cut off for good. *Gave back*: ended by the stall timeout.",
+        "another. *Broken*: the first robots break down at "
+        f"{config.get('breakdown_at_s', BREAKDOWN_AT_S):g} s wherever they are (an aisle or a door, most of them), obstacles from then on; "
+        "their targets go to others. *Reachable*: targets not cut off for good (a wreck may close a dead end). "
+        "*Collisions*: of robots that could move. *Gave back*: ended by the stall timeout.",
         "",
-        "| map | robots | rule | rescued / reachable | collisions | deadlocks | resolved | reassigned | swapped | yielded | gave back | stalls | longest wait s | makespan s | distance m | wall s |",
-        "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| map | robots | broken | rule | rescued / reachable | collisions | deadlocks | resolved | reassigned | swapped | yielded | gave back | stalls | longest wait s | makespan s | distance m | wall s |",
+        "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in dense:
         lines.append(
-            f"| {r['map']} | {r['robots']} | {r['rule']} | {r['rescued']}/{r['reachable']} | {r['collisions']} | {r['deadlocks']} | {r['resolved']} | "
+            f"| {r['map']} | {r['robots']} | {r['breakdowns']} | {r['rule']} | {r['rescued']}/{r['reachable']} | {r['collisions']} | {r['deadlocks']} | {r['resolved']} | "
             f"{r['reassigned']} | {r['swapped']} | {r['yielded']} | {r['gave_back']} | {r['stalls']} | {r['longest_wait_s']:.1f} | {_fmt(r['makespan_s'])} | "
             f"{r['distance_m']:.0f} | {r['wall_s']:.1f} |"
         )
@@ -372,7 +407,7 @@ def _plot_dense(dense: list[dict], path: Path) -> None:
     colours = dict(zip(maps, ("C0", "C1", "C2", "C3", "C4")))
     for name in maps:
         for rule, st in styles.items():
-            rows = [r for r in dense if r["map"] == name and r["rule"] == rule]
+            rows = [r for r in dense if r["map"] == name and r["rule"] == rule and r["breakdowns"] == 0]
             if rows:
                 ks = [r["robots"] for r in rows]
                 a0.plot(ks, [r["longest_wait_s"] for r in rows], st, color=colours[name], label=f"{name}, {rule}")
@@ -382,8 +417,8 @@ def _plot_dense(dense: list[dict], path: Path) -> None:
         ax.set_xscale("log", base=2)
         ax.minorticks_off()
         ax.set_xticks(ks, [str(k) for k in ks])
-    a0.set(xlabel="robots (each to its own MAPF goal)", ylabel="longest wait on a robot (s)", title="Waiting on each other", ylim=(0, None))
-    a1.set(xlabel="robots (each to its own MAPF goal)", ylabel="makespan s", title="Last rescue", ylim=(0, None))
+    a0.set(xlabel="robots (each to its own MAPF goal; none breaks down)", ylabel="longest wait on a robot (s)", title="Waiting on each other", ylim=(0, None))
+    a1.set(xlabel="robots (each to its own MAPF goal; none breaks down)", ylabel="makespan s", title="Last rescue", ylim=(0, None))
     a1.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), title="map, deadlock rule", title_fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
