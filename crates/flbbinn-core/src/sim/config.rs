@@ -67,8 +67,9 @@ pub enum Allocation {
     Activity,
     /// The sequential single-item auction with MiniMax bids on 8-connected path
     /// distances ([`crate::assign::sequential_auction`]): a baseline of multi-robot
-    /// task allocation. Targets are auctioned once, at the start and whenever one is
-    /// given back (a stall, a breakdown, out of reach), and taken in the order won.
+    /// task allocation. Targets are auctioned at the start and again whenever one is
+    /// given back (a stall, a breakdown, out of reach, a deadlock) or the world changes,
+    /// and taken in the order won.
     Auction,
     /// Given sequences, one per robot, in the order to take them (a routing solver's);
     /// a target in none, or given back later, is auctioned.

@@ -9,7 +9,8 @@ use crate::plan::PlanFailure;
 /// What happened during a run, with what it happened to.
 #[derive(Debug, Clone, PartialEq)]
 pub enum EventKind {
-    /// The activity comparison (or, planning, the plan lengths) gave a robot a target.
+    /// The run's allocation gave a robot a target: the activity comparison (or, planning,
+    /// the plan lengths), an auction, or given routes.
     Assigned,
     /// A robot set out for one of its targets.
     Pursue,
@@ -312,7 +313,7 @@ pub struct TargetOutcome {
     pub position_m: P2,
     pub rescued_by: Option<usize>,
     pub time_s: Option<f64>,
-    /// The robot the activity comparison first gave this target to.
+    /// The robot the run's allocation first gave this target to (the activity comparison by default).
     pub first_assigned_to: Option<usize>,
     /// Why it was not rescued (None when it was).
     pub unrescued: Option<Unrescued>,
