@@ -57,6 +57,7 @@ def test_a_fallback_is_named_in_the_summary_and_results(fell_back):
     line = next(x for x in r.stdout.splitlines() if x.startswith("query by") and "BINN (" in x)
     assert "no_path" in line and f"{doc['totals']['neurons']} grid neurons" in line
     assert "assignment cost (start-to-target path distances)" in r.stdout and "the least possible" in r.stdout
+    assert "no team could rescue all before" in " ".join(r.stdout.split())
 
 
 def test_a_fallback_is_named_in_the_figures_legend(fell_back, monkeypatch):

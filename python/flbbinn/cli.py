@@ -866,11 +866,19 @@ def _summary(doc: dict) -> None:
         f"rescued {tot['rescued']}/{tot['targets']}, collisions {tot['collisions']}, min clearance "
         f"{'n/a' if clr is None else f'{clr:.2f} m'}, neurons {tot['neurons']} x {tot['fields']} fields, "
         f"compute {tot['compute_time_s']:.2f} s (wall {tot['wall_time_s']:.2f} s)\n"
-        f"assignment cost (start-to-target path distances): activity {a['activity_cost_m']:.1f} m; every target to its nearest "
+        f"assignment cost (start-to-target path distances): {a.get('method', 'activity')} {a['activity_cost_m']:.1f} m; every target to its nearest "
         f"robot (the least possible) {a['nearest_robot_cost_m']:.1f} m; Hungarian with at most {a['cap_per_robot']} targets a robot "
         f"{a['hungarian_capped_cost_m']:.1f} m",
         highlight=False,
     )
+    if tot.get("mission_time_s") is not None and tot["rescued"] == tot["targets"]:
+        out.print(f"makespan {tot['mission_time_s']:.1f} s (no team could rescue all before {a['makespan_lower_bound_s']:.1f} s)", highlight=False)
+    if tot.get("deadlocks"):
+        out.print(
+            f"deadlocks: {tot['deadlocks']} found, {tot['deadlocks_resolved']} resolved (rule {tot['deadlock_rule']}); "
+            f"longest wait on another robot {tot['longest_wait_s']:.1f} s",
+            highlight=False,
+        )
     if tot["end_reason"] != "all_rescued":
         left = ", ".join(f"target {g['index']}: {g['unrescued'].replace('_', ' ')}" for g in doc["targets"] if g.get("unrescued"))
         out.print(f"the run ended: {tot['end_reason'].replace('_', ' ')}; not rescued: {left}", highlight=False)
