@@ -35,8 +35,6 @@ Objective = Literal["makespan", "distance"]
 
 #: routes are solved in integer milliseconds of travel (or millimetres of distance)
 _SCALE = 1000.0
-_METAHEURISTIC = "GUIDED_LOCAL_SEARCH"
-_FIRST = "PARALLEL_CHEAPEST_INSERTION"
 
 
 class RoutingUnavailableError(FlbbinnError):
@@ -127,8 +125,8 @@ def solve_routes(
         # the latest robot's time dominates; the arc costs (total time) break ties
         routing.GetDimensionOrDie("time").SetGlobalSpanCostCoefficient(100)
     params = pywrapcp.DefaultRoutingSearchParameters()
-    params.first_solution_strategy = getattr(routing_enums_pb2.FirstSolutionStrategy, _FIRST)
-    params.local_search_metaheuristic = getattr(routing_enums_pb2.LocalSearchMetaheuristic, _METAHEURISTIC)
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PARALLEL_CHEAPEST_INSERTION
+    params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     params.time_limit.FromMilliseconds(max(1, int(time_limit_s * 1000)))
     params.solution_limit = solution_limit
     t0 = time.perf_counter()
