@@ -14,6 +14,7 @@ import csv
 import hashlib
 import json
 import sqlite3
+from datetime import datetime, timezone
 from pathlib import Path
 
 from ..errors import FlbbinnError
@@ -271,6 +272,13 @@ def experiment(con: sqlite3.Connection, name: str, config: dict, version: str, h
     con.commit()
     assert cur.lastrowid is not None  # an INSERT gives the row an id
     return int(cur.lastrowid), False
+
+
+def finish(con: sqlite3.Connection, experiment: int) -> None:
+    """Marks `experiment` finished now, commits and closes `con`."""
+    con.execute("UPDATE experiments SET finished = ? WHERE id = ?", (datetime.now(timezone.utc).isoformat(timespec="seconds"), experiment))
+    con.commit()
+    con.close()
 
 
 def report_experiment(con: sqlite3.Connection, db: str | Path, name: str, experiment: int | None) -> tuple[int, tuple]:

@@ -330,9 +330,7 @@ def bench(
     if instances:
         assignment_instances(con, exp_id, maps, instances, seed, progress, note)
     fill_reference_ratios(con, exp_id)
-    con.execute("UPDATE experiments SET finished = ? WHERE id = ?", (datetime.now(timezone.utc).isoformat(), exp_id))
-    con.commit()
-    con.close()
+    dbm.finish(con, exp_id)
     return exp_id
 
 

@@ -241,9 +241,7 @@ def bench_team(
                 (exp, name, k, b, rule, *r.values()),
             )
             con.commit()
-    con.execute("UPDATE experiments SET finished = ? WHERE id = ?", (datetime.now(timezone.utc).isoformat(timespec="seconds"), exp))
-    con.commit()
-    con.close()
+    bdb.finish(con, exp)
     if progress:
         progress(total, total, "done")
     return exp
