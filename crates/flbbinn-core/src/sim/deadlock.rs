@@ -372,15 +372,8 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 continue;
             };
             let cell = robot_cells_now(&self.plan, self.states[r].pos);
-            let s = &mut self.states[r];
-            s.pursuit = None;
-            s.route.clear();
-            s.route_for = None;
-            s.waited_s = 0.0;
-            s.gave_back_s = Some(self.t);
-            self.assigned[c] = None;
-            self.banned[c][r] = true;
-            self.auction_due = true;
+            self.give_target_back(r, c, self.t);
+            self.states[r].route_for = None;
             self.event(EventKind::GiveBack { cell }, r, Some(c));
             any = true;
         }

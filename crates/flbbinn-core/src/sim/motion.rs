@@ -162,15 +162,10 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         if waiting_with_activity {
             s.waited_s += dt;
             if s.waited_s >= self.config.stall_timeout_s {
-                let c = s.pursuit.take().expect("a waiting robot pursues a target");
-                s.route.clear();
+                let c = s.pursuit.expect("a waiting robot pursues a target");
                 s.out.stalls += 1;
-                s.waited_s = 0.0;
-                s.gave_back_s = Some(period_end);
-                self.assigned[c] = None;
-                self.auction_due = true;
-                self.banned[c][i] = true;
                 let cell = robot_cells_now(&self.plan, s.pos);
+                self.give_target_back(i, c, period_end);
                 self.events.push(Event {
                     time_s: period_end,
                     kind: EventKind::Stall { cell },
@@ -188,15 +183,22 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
     /// Robot `i` gives target `c` back: no activity of its field reaches cell `cell`.
     /// It is not offered the target again until the world changes or a target is rescued.
     fn out_of_reach(&mut self, i: usize, c: usize, cell: Cell) {
+        self.give_target_back(i, c, self.t);
+        self.event(EventKind::OutOfReach { cell }, i, Some(c));
+    }
+
+    /// Robot `i` gives target `c`, the one it pursues, back at time `t` (a stall, out of
+    /// reach, a deadlock): the allocation gives it again, not to `i` until the world
+    /// changes or a target is rescued.
+    pub(super) fn give_target_back(&mut self, i: usize, c: usize, t: f64) {
         let s = &mut self.states[i];
         s.pursuit = None;
         s.route.clear();
         s.waited_s = 0.0;
-        s.gave_back_s = Some(self.t);
+        s.gave_back_s = Some(t);
         self.assigned[c] = None;
         self.auction_due = true;
         self.banned[c][i] = true;
-        self.event(EventKind::OutOfReach { cell }, i, Some(c));
     }
 
     /// BINN: sets robot `i`'s waypoint to the command neuron of target `c`'s field, and
