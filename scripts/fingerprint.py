@@ -8,7 +8,12 @@ built up front), the paper scenarios' results and the bench adapters' paths.
     python scripts/fingerprint.py --compare before.json after.json
 
 Timings (wall and compute seconds) are left out of every hash; everything else is
-hashed as the public API returns it. Needs the benchmark maps of ../shared/maps.
+hashed as the public API returns it. A build that adds outputs is compared with one
+from before them by leaving the new keys out of the new build's hashes:
+
+    python scripts/fingerprint.py --out after.json --drop livelocks livelocks_resolved
+
+Needs the benchmark maps of ../shared/maps.
 """
 
 from __future__ import annotations
@@ -35,6 +40,8 @@ PLAN_MAPS = [
     ("ros/willow-garage/willow-2010-02-18-0.10.yaml", 2, 40, False),
     ("ros/aws-small-house/map.yaml", 2, 60, True),
 ]
+#: keys left out of every hash (`--drop`)
+DROPPED: set[str] = set()
 TIMING_KEYS = {"wall_time_s", "compute_time_s", "wall_s", "elapsed_s", "learn_time_s", "time_per_period_s"}
 
 
@@ -51,7 +58,7 @@ def strip_timings(obj):
     if isinstance(obj, dict) and "kind" in obj and "detail" in obj:
         obj = {k: v for k, v in obj.items() if k in EVENT_KEYS}
     if isinstance(obj, dict):
-        return {k: strip_timings(v) for k, v in obj.items() if k not in TIMING_KEYS and not k.endswith("_wall_s")}
+        return {k: strip_timings(v) for k, v in obj.items() if k not in TIMING_KEYS and k not in DROPPED and not k.endswith("_wall_s")}
     if isinstance(obj, list):
         return [strip_timings(v) for v in obj]
     return obj
@@ -158,7 +165,9 @@ def main() -> int:
     ap.add_argument("--compare", nargs=2, type=Path)
     ap.add_argument("--only", choices=["plans", "scenarios", "bench", "reproduce"], help="one section only")
     ap.add_argument("--scenarios", nargs="*", default=["static", "moving", "sudden", "house-open", "house-closed", "real-map", "static-a5"])
+    ap.add_argument("--drop", nargs="*", default=[], metavar="KEY", help="keys left out of every hash (outputs added since the build compared with)")
     a = ap.parse_args()
+    DROPPED.update(a.drop)
     if a.compare:
         x, y = (json.loads(p.read_text()) for p in a.compare)
         diff = sorted(k for k in x.keys() | y.keys() if x.get(k) != y.get(k))

@@ -228,6 +228,7 @@ class SimConfig:
         routes: list[list[int]] | None = None,
         deadlock_timeout_s: float = 1.0,
         deadlocks: str = "reassign",
+        livelock_timeout_s: float = 10.0,
     ) -> SimConfig: ...
     @property
     def allocation(self) -> str: ...

@@ -45,7 +45,11 @@ longest a robot waited on another without a break), ``deadlocks[]`` (``time_s``,
 ``kind``: ``head_on``, ``cycle`` or ``standing_still``, ``robots``, ``yielder``,
 ``swapped``, ``resolved_at_s``, ``resolution``: ``swapped``, ``yielded``,
 ``gave_back`` or ``moved_on``) and the event kinds ``deadlock``, ``swap``, ``yield``
-and ``deadlock_resolved`` (issue 20: dense teams).
+and ``deadlock_resolved`` (issue 20: dense teams); ``totals.livelocks``,
+``totals.livelocks_resolved`` (those whose robot gave its target back: every rule but
+``off``), ``livelocks[]`` (``time_s``, ``robot``, ``target``, ``moving_s``: how long it
+moved without coming nearer its target, ``moved_m``, ``reassigned``) and the event kind
+``livelock`` (issue 20: robots that move without progress).
 """
 
 from __future__ import annotations
@@ -138,6 +142,8 @@ def build(scenario: Scenario, out: dict, features: dict | None = None, query: di
         "deadlocks": len(out["deadlocks"]),
         "deadlocks_resolved": sum(d["resolved_at_s"] is not None for d in out["deadlocks"]),
         "longest_wait_s": out["longest_wait_s"],
+        "livelocks": len(out["livelocks"]),
+        "livelocks_resolved": sum(k["reassigned"] for k in out["livelocks"]),
     }
     return _clean(
         {
@@ -152,6 +158,7 @@ def build(scenario: Scenario, out: dict, features: dict | None = None, query: di
             "assignment": assignment_section(out, [r.speed_mps for r in scenario.spec.robots]),
             "collisions": out["collisions"],
             "deadlocks": out["deadlocks"],
+            "livelocks": out["livelocks"],
             "events": out["events"],
             **({"features": features} if features is not None else {}),
             **({"query": query} if query is not None else {}),

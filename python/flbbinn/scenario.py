@@ -433,6 +433,10 @@ class ScenarioSpec(_Strict):
     #: (TSWAP's rule, else yield), ``yield`` into a side cell, ``off``: found and reported
     #: only. Default ``reassign`` under preset flbbinn and our rules, ``off`` otherwise.
     deadlock_rule: Literal["reassign", "swap", "yield", "off"] | None = None
+    #: a robot that has moved this long on a pursuit without coming nearer its target is
+    #: in a livelock: it gives the target back, unless the deadlock rule is ``off``
+    #: (then the livelock is reported only)
+    livelock_timeout_s: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 10.0
     features: FeaturesSpec | None = None
     dynamic: DynamicSpec = DynamicSpec()
     assignment: AssignmentSpec = AssignmentSpec()
@@ -501,6 +505,7 @@ class ScenarioSpec(_Strict):
             routes=routes,
             deadlock_timeout_s=self.deadlock_timeout_s,
             deadlocks=self.deadlocks,
+            livelock_timeout_s=self.livelock_timeout_s,
         )
 
 
@@ -902,6 +907,7 @@ _CORE_PLACES = {
     "stall_timeout_s": ("stall_timeout_s",),
     "robot_margin_m": ("robot_margin_m",),
     "deadlock_timeout_s": ("deadlock_timeout_s",),
+    "livelock_timeout_s": ("livelock_timeout_s",),
 }
 
 

@@ -10,8 +10,8 @@ at random a steady or a budgeted compute model, moving discs, a sudden obstacle,
 that closes and opens, a robot that breaks down, and feature learning with a query. A
 case passes when it loads, runs without an exception, the independent checker counts
 no collision of a robot that can move, every target is rescued or carries a typed
-reason (``unrescued``), every deadlock found is resolved, no robot waits on another
-longer than ``WAIT_LIMIT_S``, and its wall time stays under the limit. A moving obstacle
+reason (``unrescued``), every deadlock and every livelock found is resolved, no robot
+waits on another longer than ``WAIT_LIMIT_S``, and its wall time stays under the limit. A moving obstacle
 follows its own course, so one may run into a robot that has broken down: those
 collisions are counted apart (``collisions_broken_down``), not failures of the robots. Success (every target rescued, no collision) is
 reported beside: a sudden obstacle may cut a target off, which the reason then says.
@@ -175,6 +175,8 @@ class Case:
     deadlocks: int = 0
     deadlocks_resolved: int = 0
     longest_wait_s: float = 0.0
+    livelocks: int = 0
+    livelocks_resolved: int = 0
     wall_s: float = 0.0
     problems: list[str] = field(default_factory=list)
 
@@ -223,6 +225,9 @@ def check(index: int, seed: int, wall_limit_s: float = WALL_LIMIT_S) -> tuple[Ca
         case.problems.append(f"{case.deadlocks - case.deadlocks_resolved} of {case.deadlocks} deadlocks not resolved")
     if case.longest_wait_s > WAIT_LIMIT_S:
         case.problems.append(f"a robot waited {case.longest_wait_s:.1f} s on another (limit {WAIT_LIMIT_S} s)")
+    case.livelocks, case.livelocks_resolved = tot["livelocks"], tot["livelocks_resolved"]
+    if case.livelocks_resolved < case.livelocks:
+        case.problems.append(f"{case.livelocks - case.livelocks_resolved} of {case.livelocks} livelocks not resolved")
     return case, data
 
 
@@ -263,6 +268,8 @@ def summary(cases: list[Case]) -> dict:
         "deadlocks": sum(c.deadlocks for c in cases),
         "deadlocks_resolved": sum(c.deadlocks_resolved for c in cases),
         "longest_wait_s": max((c.longest_wait_s for c in cases), default=0.0),
+        "livelocks": sum(c.livelocks for c in cases),
+        "livelocks_resolved": sum(c.livelocks_resolved for c in cases),
         "wall_s": {"total": sum(walls), "max": walls[-1] if walls else 0.0},
     }
 

@@ -288,3 +288,118 @@ fn by_default_the_waiting_robots_give_their_targets_back_and_the_auction_gives_t
     assert!(out.robots.iter().all(|r| r.stalls == 0));
     assert!(out.longest_wait_s < 1.5, "{}", out.longest_wait_s);
 }
+
+/// A room split by a wall at y = 8 with two ways north: a door at x = 19, the nearer
+/// way from robot 0 (at x = 14.5, south) to the target (north of it), and a gap at
+/// x = 8. The door opens and shuts every `period_s`, too soon for the robot to reach
+/// either way: the field sends it east toward the door while it is open and west toward
+/// the gap while it is shut. Robot 1 waits in the north-east corner with no route of its
+/// own.
+fn door_that_keeps_changing(rule: DeadlockRule, period_s: f64) -> flbbinn_core::sim::Outcome {
+    let mut g = walled(30, 16);
+    for x in 1..29 {
+        if x != 19 && x != 8 {
+            g.set_blocked((x, 8), true);
+        }
+    }
+    let robots = [robot(14.5, 4.5), robot(27.5, 14.5)];
+    let targets = [(14.5, 12.5)];
+    let d = flbbinn_core::sim::Dynamics {
+        doors: vec![flbbinn_core::sim::Door {
+            cells: vec![(19, 8)],
+            open: true,
+            toggles: (1..200).map(|k| k as f64 * period_s).collect(),
+        }],
+        ..Default::default()
+    };
+    let cfg = SimConfig {
+        deadlocks: rule,
+        time: flbbinn_core::sim::TimeModel {
+            compute: ComputeModel::Steady { tolerance: 1e-9 },
+            ..config(10.0, 120.0).time
+        },
+        ..with(Allocation::Routes(vec![vec![0], vec![]]))
+    };
+    run(
+        &Problem::new(&g, &robots, &targets, &cfg).with_dynamics(&d),
+        None,
+        |_| true,
+    )
+    .unwrap()
+    .0
+}
+
+#[test]
+fn a_robot_sent_back_and_forth_by_a_changing_world_is_in_a_livelock_and_gives_its_target_back() {
+    // reported only: robot 0 goes back and forth, and nobody reaches the target
+    let off = door_that_keeps_changing(DeadlockRule::Off, 3.0);
+    assert!(!off.livelocks.is_empty(), "{:?}", off.events);
+    assert!(off.livelocks.iter().all(|l| l.robot == 0 && !l.reassigned));
+    assert!(off
+        .livelocks
+        .iter()
+        .all(|l| l.moving_s >= 10.0 - 1e-9 && l.moved_m > 5.0));
+    assert_eq!(off.targets[0].rescued_by, None);
+    // it really went back and forth: it crossed x = 17 westward again and again, and
+    // never got north of the wall
+    let xs: Vec<f64> = off.robots[0].trajectory.iter().map(|p| p.1).collect();
+    let westward = xs.windows(2).filter(|w| w[0] >= 17.0 && w[1] < 17.0).count();
+    assert!(westward >= 5, "{westward}");
+    assert!(off.robots[0].trajectory.iter().all(|p| p.2 < 8.0));
+    // resolved: it gives the target back at the first livelock, the auction gives it to
+    // robot 1, which rescues it
+    let on = door_that_keeps_changing(DeadlockRule::Reassign, 3.0);
+    assert!(on.success, "{:?}", on.events);
+    assert_eq!(on.livelocks.len(), 1);
+    let l = &on.livelocks[0];
+    assert!(l.reassigned && l.robot == 0 && l.target == 0);
+    assert_eq!(on.targets[0].rescued_by, Some(1));
+    assert!(on
+        .events
+        .iter()
+        .any(|e| matches!(e.kind, EventKind::Livelock { .. }) && e.robot == Some(0)));
+    // a door that opens and shuts slowly enough lets it through: no livelock
+    let slow = door_that_keeps_changing(DeadlockRule::Reassign, 40.0);
+    assert!(slow.success && slow.livelocks.is_empty(), "{:?}", slow.livelocks);
+    assert_eq!(slow.targets[0].rescued_by, Some(0));
+}
+
+/// A one-cell corridor along y = 2: robot 0 at its west end is sent to a target at its
+/// east end, robot 1, with no route of its own, stands idle between them. The fields
+/// are stepped by a compute budget, so robot 1 is an inhibitory input of the target's
+/// field and keeps its activity from robot 0.
+fn idle_robot_in_a_corridor(rule: DeadlockRule) -> flbbinn_core::sim::Outcome {
+    let mut g = walled(20, 5);
+    for x in 1..19 {
+        g.set_blocked((x, 1), true);
+        g.set_blocked((x, 3), true);
+    }
+    let robots = [robot(2.5, 2.5), robot(10.5, 2.5)];
+    let cfg = SimConfig {
+        deadlocks: rule,
+        ..with(Allocation::Routes(vec![vec![0], vec![]]))
+    };
+    assert!(matches!(cfg.time.compute, ComputeModel::UpdatesPerSecond(_)));
+    run(&Problem::new(&g, &robots, &[(16.5, 2.5)], &cfg), None, |_| true)
+        .unwrap()
+        .0
+}
+
+#[test]
+fn a_robot_that_holds_the_activity_back_under_a_compute_budget_is_waited_on() {
+    // reported only: robot 0 sees no activity and waits on robot 1 to the time limit
+    let off = idle_robot_in_a_corridor(DeadlockRule::Off);
+    assert!(!off.success);
+    let d = &off.deadlocks[0];
+    assert_eq!((d.kind, d.robots.clone()), (DeadlockKind::StandingStill, vec![0, 1]));
+    assert!(off.longest_wait_s > 100.0, "{}", off.longest_wait_s);
+    // no activity ever reached robot 0, so it never stalled
+    assert_eq!(off.robots[0].stalls, 0);
+    assert!(off.robots[0].path_length_m < 0.5);
+    // resolved: robot 0 gives the target back and the auction gives it to robot 1
+    let on = idle_robot_in_a_corridor(DeadlockRule::Reassign);
+    assert!(on.success, "{:?}", on.events);
+    assert_eq!(on.deadlocks[0].resolution, Some(Resolution::Reassigned));
+    assert_eq!(on.targets[0].rescued_by, Some(1));
+    assert!(on.longest_wait_s < 2.0, "{}", on.longest_wait_s);
+}

@@ -149,8 +149,10 @@ impl TimeModel {
 /// between robot footprints, the deadlock check (`deadlock_timeout_s`) and how a
 /// deadlock is resolved (`deadlocks`, ours: "reassign", the waiting robots give their
 /// targets back at once for the allocation to give again; "swap" the robots' targets,
-/// else yield; "yield" into a side cell; "off": found and reported only), and how targets are given
-/// to robots: `allocation`
+/// else yield; "yield" into a side cell; "off": found and reported only), the
+/// livelock check (`livelock_timeout_s`: moving this long on a pursuit without coming
+/// nearer the target; the robot gives it back unless `deadlocks` is "off"), and how
+/// targets are given to robots: `allocation`
 /// "activity" (the paper's comparison, equations (9)-(11)), "auction" (the sequential
 /// single-item auction) or "routes" (`routes`: one list of target indices a robot, in
 /// the order to take them; a target in none is auctioned).
@@ -161,7 +163,7 @@ pub struct SimConfig(pub core::sim::SimConfig);
 #[pymethods]
 impl SimConfig {
     #[new]
-    #[pyo3(signature = (*, params = None, time = None, stall_timeout_s = 5.0, robot_margin_m = 0.05, allocation = "activity", routes = None, deadlock_timeout_s = 1.0, deadlocks = "reassign"))]
+    #[pyo3(signature = (*, params = None, time = None, stall_timeout_s = 5.0, robot_margin_m = 0.05, allocation = "activity", routes = None, deadlock_timeout_s = 1.0, deadlocks = "reassign", livelock_timeout_s = 10.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -173,6 +175,7 @@ impl SimConfig {
         routes: Option<Vec<Vec<usize>>>,
         deadlock_timeout_s: f64,
         deadlocks: &str,
+        livelock_timeout_s: f64,
     ) -> PyResult<Self> {
         let deadlocks = match deadlocks {
             "swap" => core::sim::DeadlockRule::Swap,
@@ -217,6 +220,7 @@ impl SimConfig {
             allocation,
             deadlock_timeout_s,
             deadlocks,
+            livelock_timeout_s,
         };
         c.validate().py(py)?;
         Ok(Self(c))
@@ -677,6 +681,18 @@ fn outcome_dict<'py>(
     }
     d.set_item("deadlocks", dls)?;
     d.set_item("longest_wait_s", o.longest_wait_s)?;
+    let lls = PyList::empty(py);
+    for k in &o.livelocks {
+        let kd = PyDict::new(py);
+        kd.set_item("time_s", k.time_s)?;
+        kd.set_item("robot", k.robot)?;
+        kd.set_item("target", k.target)?;
+        kd.set_item("moving_s", k.moving_s)?;
+        kd.set_item("moved_m", k.moved_m)?;
+        kd.set_item("reassigned", k.reassigned)?;
+        lls.append(kd)?;
+    }
+    d.set_item("livelocks", lls)?;
     Ok(d)
 }
 
@@ -685,7 +701,8 @@ fn outcome_dict<'py>(
 /// `distance_m` of a collision; `segments`, `neurons` and `length_m` of a plan; `cause`
 /// of a fallback (the plan failure's name, or "kept_failing"); `deadlock` (its kind:
 /// "head_on", "cycle", "standing_still") and `robots` of a deadlock, `to` and `cell` of
-/// a yield, `from` of a swap, `how` and `after_s` of a deadlock resolved; and, of a
+/// a yield, `from` of a swap, `how` and `after_s` of a deadlock resolved, `moving_s`
+/// and `moved_m` of a livelock; and, of a
 /// world change,
 /// `change` ("sudden", "door" or "disc") with `index` and `open` (a door), `moving` and
 /// `at_m` (a disc) or `cells` (a sudden obstacle).
@@ -755,6 +772,10 @@ fn event_fields(d: &Bound<'_, PyDict>, kind: &core::sim::EventKind) -> PyResult<
         K::DeadlockResolved { how, after_s } => {
             d.set_item("how", how.name())?;
             d.set_item("after_s", *after_s)?;
+        }
+        K::Livelock { moving_s, moved_m } => {
+            d.set_item("moving_s", *moving_s)?;
+            d.set_item("moved_m", *moved_m)?;
         }
     }
     Ok(())

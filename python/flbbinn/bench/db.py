@@ -158,6 +158,7 @@ CREATE TABLE IF NOT EXISTS dense_runs (
     robots INTEGER NOT NULL,
     breakdowns INTEGER NOT NULL,
     rule TEXT NOT NULL,
+    fields TEXT NOT NULL DEFAULT 'steady',
     success INTEGER NOT NULL,
     rescued INTEGER NOT NULL,
     targets INTEGER NOT NULL,
@@ -170,11 +171,13 @@ CREATE TABLE IF NOT EXISTS dense_runs (
     yielded INTEGER NOT NULL,
     gave_back INTEGER NOT NULL,
     stalls INTEGER NOT NULL,
+    livelocks INTEGER,
+    livelocks_resolved INTEGER,
     longest_wait_s REAL NOT NULL,
     makespan_s REAL,
     distance_m REAL NOT NULL,
     wall_s REAL NOT NULL,
-    PRIMARY KEY (experiment_id, map, robots, breakdowns, rule)
+    PRIMARY KEY (experiment_id, map, robots, breakdowns, rule, fields)
 );
 CREATE TABLE IF NOT EXISTS skipped (
     experiment_id INTEGER NOT NULL REFERENCES experiments(id),
@@ -240,9 +243,23 @@ def connect(path: str | Path, write: bool = True) -> sqlite3.Connection:
         con.commit()
     con.execute("PRAGMA foreign_keys = ON")
     if write:
+        _migrate(con)
         # tables a later version of this schema added to an older file of the same version
         con.executescript(DDL)
     return con
+
+
+def _migrate(con: sqlite3.Connection) -> None:
+    """Brings the tables of an older file of this schema version up to date: dense runs
+    of before the livelocks and budget fields were measured are kept as steady runs,
+    their livelocks unknown (NULL)."""
+    cols = [r[1] for r in con.execute("PRAGMA table_info(dense_runs)")]
+    if cols and "fields" not in cols:
+        con.execute("ALTER TABLE dense_runs RENAME TO dense_runs_old")
+        con.executescript(DDL)
+        con.execute(f"INSERT INTO dense_runs ({', '.join(cols)}) SELECT {', '.join(cols)} FROM dense_runs_old")
+        con.execute("DROP TABLE dense_runs_old")
+        con.commit()
 
 
 def upsert(con: sqlite3.Connection, table: str, key: dict, values: dict | None = None) -> int:

@@ -18,7 +18,10 @@ and a report with tables and figures:
   routes``), so robots cross the map in both directions through one-cell corridors and
   doors, head-on. Each deadlock rule (``reassign``, ``swap``, ``yield``, ``off``) on the same
   instance: the share of reachable targets rescued, collisions, deadlocks found and
-  how each ended, the longest a robot waited on another, the makespan.
+  how each ended, livelocks found and resolved, the longest a robot waited on another,
+  the makespan. With steady fields, and again with fields stepped by a compute budget
+  (the paper's model, where the other robots are inhibitory inputs of a field) under
+  ``reassign`` and ``off``.
 """
 
 from __future__ import annotations
@@ -54,6 +57,10 @@ QUICK_SIZES = ((2, 4), (4, 8))
 DENSE_ROBOTS = (16, 32, 64, 128)
 QUICK_DENSE_ROBOTS = (8, 16)
 RULES = ("reassign", "swap", "yield", "off")
+#: fields of the dense runs: steady under every rule; stepped by a compute budget under
+#: these rules, without breakdowns, up to BUDGET_ROBOTS robots
+BUDGET_RULES = ("reassign", "off")
+BUDGET_ROBOTS = 64
 #: (method, objective) of the allocations compared
 METHODS = (("activity", None), ("auction", None), ("routing", "makespan"), ("routing", "distance"))
 
@@ -95,9 +102,10 @@ BREAKDOWNS = (0, 4)
 BREAKDOWN_AT_S = 10.0
 
 
-def dense_scenario(maps_dir: Path, name: str, robots: int, rule: str, breakdowns: int = 0) -> dict:
+def dense_scenario(maps_dir: Path, name: str, robots: int, rule: str, breakdowns: int = 0, fields: str = "steady") -> dict:
     """The dense instance of `name` with `robots` robots under deadlock rule `rule`, the
-    first `breakdowns` of them breaking down at BREAKDOWN_AT_S."""
+    first `breakdowns` of them breaking down at BREAKDOWN_AT_S; `fields` ``steady`` or
+    ``budget`` (the scenario's default compute budget)."""
     movingai = maps_dir / "movingai"
     out = movingai / f"{name}-dense.yaml"  # the map is named relative to it (never written)
     data = mapf.rescue_scenario(movingai / f"{name}.map", movingai / f"{name}-random-1.scen", robots, None, out, radius_m=ROBOT_RADIUS_M)
@@ -106,6 +114,8 @@ def dense_scenario(maps_dir: Path, name: str, robots: int, rule: str, breakdowns
     data["deadlock_rule"] = rule
     for r in data["robots"][:breakdowns]:
         r["fail_at_s"] = BREAKDOWN_AT_S
+    if fields == "budget":
+        data["time"].pop("steady")
     return data
 
 
@@ -149,6 +159,8 @@ def dense_row(doc: dict, wall_s: float) -> dict:
         "yielded": how["yielded"],
         "gave_back": how["gave_back"],
         "stalls": t["stalls"],
+        "livelocks": t["livelocks"],
+        "livelocks_resolved": t["livelocks_resolved"],
         "longest_wait_s": t["longest_wait_s"],
         "makespan_s": t["mission_time_s"] if t["rescued"] == t["targets"] else None,
         "distance_m": t["path_length_m"],
@@ -197,6 +209,7 @@ def bench_team(
         "breakdowns": list(BREAKDOWNS),
         "breakdown_at_s": BREAKDOWN_AT_S,
         "rules": list(RULES),
+        "budget": {"rules": list(BUDGET_RULES), "robots": [k for k in dense_robots if k <= BUDGET_ROBOTS]},
     }
     con = bdb.connect(db)
     now = datetime.now(timezone.utc).isoformat(timespec="seconds")
@@ -204,9 +217,10 @@ def bench_team(
     if why_not is not None:
         con.execute("INSERT OR IGNORE INTO skipped VALUES (?, ?, ?)", (exp, "routing", why_not))
     done_team = {tuple(r) for r in con.execute("SELECT map, robots, targets, instance, method FROM team_runs WHERE experiment_id = ?", (exp,))}
-    done_dense = {tuple(r) for r in con.execute("SELECT map, robots, breakdowns, rule FROM dense_runs WHERE experiment_id = ?", (exp,))}
-    dense_cases = [(name, k, b) for name in maps for k in dense_robots for b in BREAKDOWNS]
-    total = len(maps) * len(sizes) * instances * len(methods) + len(dense_cases) * len(RULES)
+    done_dense = {tuple(r) for r in con.execute("SELECT map, robots, breakdowns, rule, fields FROM dense_runs WHERE experiment_id = ?", (exp,))}
+    dense_cases = [(name, k, b, rule, "steady") for name in maps for k in dense_robots for b in BREAKDOWNS for rule in RULES]
+    dense_cases += [(name, k, 0, rule, "budget") for name in maps for k in dense_robots if k <= BUDGET_ROBOTS for rule in BUDGET_RULES]
+    total = len(maps) * len(sizes) * instances * len(methods) + len(dense_cases)
     step = 0
     for name in maps:
         map_path = maps_dir / "movingai" / f"{name}.map"
@@ -226,21 +240,17 @@ def bench_team(
                         (exp, name, robots, targets, inst, label, *r.values()),
                     )
                     con.commit()
-    for name, k, b in dense_cases:
-        for rule in RULES:
-            step += 1
-            if progress:
-                progress(step - 1, total, f"dense {name} {k} robots{f' ({b} break down)' if b else ''}, {rule}")
-            if (name, k, b, rule) in done_dense:
-                continue
-            t0 = time.perf_counter()
-            doc = sim.run(build_scenario(dense_scenario(maps_dir, name, k, rule, b)))
-            r = dense_row(doc, time.perf_counter() - t0)
-            con.execute(
-                "INSERT OR REPLACE INTO dense_runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (exp, name, k, b, rule, *r.values()),
-            )
-            con.commit()
+    for name, k, b, rule, fields in dense_cases:
+        step += 1
+        if progress:
+            progress(step - 1, total, f"dense {name} {k} robots{f' ({b} break down)' if b else ''}, {rule}, {fields} fields")
+        if (name, k, b, rule, fields) in done_dense:
+            continue
+        t0 = time.perf_counter()
+        doc = sim.run(build_scenario(dense_scenario(maps_dir, name, k, rule, b, fields)))
+        r = {"map": name, "robots": k, "breakdowns": b, "rule": rule, "fields": fields, **dense_row(doc, time.perf_counter() - t0)}
+        con.execute(f"INSERT OR REPLACE INTO dense_runs (experiment_id, {', '.join(r)}) VALUES (?{', ?' * len(r)})", (exp, *r.values()))
+        con.commit()
     bdb.finish(con, exp)
     if progress:
         progress(total, total, "done")
@@ -260,6 +270,10 @@ def report(db: str | Path, out_dir: str | Path, experiment: int | None = None) -
     con.row_factory = lambda cur, r: {d[0]: v for d, v in zip(cur.description, r)}
     team = con.execute("SELECT * FROM team_runs WHERE experiment_id = ? ORDER BY map, robots, targets, instance, method", (experiment,)).fetchall()
     dense = con.execute("SELECT * FROM dense_runs WHERE experiment_id = ? ORDER BY map, breakdowns, robots, rule", (experiment,)).fetchall()
+    for r in dense:
+        r.setdefault("fields", "steady")  # a file the migration has not touched (opened read-only)
+    steady = [r for r in dense if r["fields"] == "steady"]
+    budget = [r for r in dense if r["fields"] == "budget"]
     con.close()
     config = json.loads(meta[0])
     methods = config["methods"]
@@ -358,20 +372,42 @@ def report(db: str | Path, out_dir: str | Path, experiment: int | None = None) -
         "another. *Broken*: the first robots break down at "
         f"{config.get('breakdown_at_s', BREAKDOWN_AT_S):g} s wherever they are (an aisle or a door, most of them), obstacles from then on; "
         "their targets go to others. *Reachable*: targets not cut off for good (a wreck may close a dead end). "
-        "*Collisions*: of robots that could move. *Gave back*: ended by the stall timeout.",
+        "*Collisions*: of robots that could move. *Gave back*: ended by the stall timeout. *Livelocks*: found / resolved; "
+        "a robot that spent 10 s of a pursuit moving back over cells it had been in on it (`sim/livelock.rs`) gives its "
+        "target back under every rule but `off`, which only reports.",
         "",
-        "| map | robots | broken | rule | rescued / reachable | collisions | deadlocks | resolved | reassigned | swapped | yielded | gave back | stalls | longest wait s | makespan s | distance m | wall s |",
-        "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for r in dense:
-        lines.append(
+    header = [
+        "| map | robots | broken | rule | rescued / reachable | collisions | deadlocks | resolved | reassigned | swapped | yielded | gave back | stalls | livelocks | longest wait s | makespan s | distance m | wall s |",
+        "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+
+    def dense_line(r: dict) -> str:
+        ll = "—" if r["livelocks"] is None else f"{r['livelocks']}/{r['livelocks_resolved']}"
+        return (
             f"| {r['map']} | {r['robots']} | {r['breakdowns']} | {r['rule']} | {r['rescued']}/{r['reachable']} | {r['collisions']} | {r['deadlocks']} | {r['resolved']} | "
-            f"{r['reassigned']} | {r['swapped']} | {r['yielded']} | {r['gave_back']} | {r['stalls']} | {r['longest_wait_s']:.1f} | {_fmt(r['makespan_s'])} | "
+            f"{r['reassigned']} | {r['swapped']} | {r['yielded']} | {r['gave_back']} | {r['stalls']} | {ll} | {r['longest_wait_s']:.1f} | {_fmt(r['makespan_s'])} | "
             f"{r['distance_m']:.0f} | {r['wall_s']:.1f} |"
         )
+
+    lines += ["### Steady fields", "", *header, *(dense_line(r) for r in steady)]
     lines += ["", "![dense teams: longest wait and makespan by deadlock rule](dense.png)", ""]
+    if budget:
+        lines += [
+            "### Fields stepped by a compute budget",
+            "",
+            "The same instances with the scenario's default compute budget instead of steady fields: the paper's model, "
+            "where every robot but a target's pursuer is an inhibitory input of that target's field. A robot standing in a "
+            "one-cell door then holds the target's activity back from the robots behind it: they see none, or a maximum "
+            "where they stand, and are counted as waiting on that robot (`sim/deadlock.rs`). Fields that change as robots "
+            "move also send robots back and forth between two ways: the livelocks.",
+            "",
+            *header,
+            *(dense_line(r) for r in budget),
+            "",
+        ]
     _plot_team(team, methods, out_dir / "team.png")
-    _plot_dense(dense, out_dir / "dense.png")
+    _plot_dense(steady, out_dir / "dense.png")
     path = out_dir / "README.md"
     atomic_write_bytes(path, "\n".join(lines).encode())
     return path

@@ -134,6 +134,10 @@ pub struct SimConfig {
     /// How deadlocks are resolved (ours; `Off`: only found and reported, the stall
     /// timeout the only way out).
     pub deadlocks: DeadlockRule,
+    /// A robot that has moved this long on a pursuit without coming nearer its target
+    /// is in a livelock (`sim/livelock.rs`); resolved as `deadlocks` says (`Off`:
+    /// reported only, any other rule: it gives the target back).
+    pub livelock_timeout_s: f64,
 }
 
 /// How the run resolves deadlocks (`sim/deadlock.rs`).
@@ -173,6 +177,7 @@ impl Default for SimConfig {
             allocation: Allocation::Activity,
             deadlock_timeout_s: 1.0,
             deadlocks: DeadlockRule::Reassign,
+            livelock_timeout_s: 10.0,
         }
     }
 }
@@ -214,6 +219,7 @@ impl SimConfig {
         check_range("stall_timeout_s", self.stall_timeout_s, 0.0, 1e6)?;
         check_range("robot_margin_m", self.robot_margin_m, 0.0, 1e3)?;
         check_range("deadlock_timeout_s", self.deadlock_timeout_s, 0.0, 1e6)?;
+        check_range("livelock_timeout_s", self.livelock_timeout_s, 0.0, 1e6)?;
         Ok(())
     }
 }

@@ -35,6 +35,7 @@
 use std::collections::{HashMap, VecDeque};
 
 use super::collision::P2;
+use super::fields::TargetField;
 use super::mission::{robot_cells_now, Mission};
 use super::outcome::{Deadlock, DeadlockKind, EventKind, Resolution};
 use super::DeadlockRule;
@@ -73,6 +74,71 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             })
             .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
             .map(|(_, j)| j)
+    }
+
+    /// Under a compute budget, robot `i` in `cell` with no step to take in target `c`'s
+    /// field: the robot that holds the activity back, if one does. The other robots are
+    /// inhibitory inputs of a stepped field (the paper's model), so a robot standing in a
+    /// one-cell corridor or door keeps the target's activity from the robots behind it,
+    /// which then see none, or a maximum where they stand, and want no step. It is the first robot
+    /// whose cell is on `i`'s shortest way to the target (8-connected steps, robots
+    /// ignored) with positive activity in the cell after it: the activity came that
+    /// far and stops there. None under the steady model, where robots are not inputs.
+    pub(super) fn hidden_by(&mut self, i: usize, cell: Cell, c: usize) -> Option<usize> {
+        if !matches!(self.fields[c], TargetField::Live(_)) {
+            return None;
+        }
+        let fresh = matches!(&self.states[i].dark_way, Some((from, t, _)) if *from == cell && *t == c);
+        if !fresh {
+            let way = self.shortest_way(cell, self.target_cells[c]);
+            self.states[i].dark_way = Some((cell, c, way));
+        }
+        let Some((_, _, way)) = &self.states[i].dark_way else {
+            return None;
+        };
+        let at: HashMap<Cell, usize> = (0..self.robots.len())
+            .filter(|&j| j != i)
+            .map(|j| (robot_cells_now(&self.plan, self.states[j].pos), j))
+            .collect();
+        let k = way.iter().position(|w| at.contains_key(w))?;
+        let past = way.get(k + 1)?;
+        self.fields[c].key(*past).ln_positive().map(|_| at[&way[k]])
+    }
+
+    /// The cells of a shortest way (in 8-connected steps of the planning grid, robots
+    /// ignored) from `from` (excluded) to `to`; empty where there is none.
+    fn shortest_way(&self, from: Cell, to: Cell) -> Vec<Cell> {
+        let mut parent: HashMap<usize, usize> = HashMap::new();
+        let (s, g) = (self.plan.index(from), self.plan.index(to));
+        parent.insert(s, s);
+        let mut queue = VecDeque::from([from]);
+        while let Some(c) = queue.pop_front() {
+            if self.plan.index(c) == g {
+                break;
+            }
+            for &(dx, dy) in &NEIGHBORS8 {
+                if !self.plan.step_allowed(c, dx, dy) {
+                    continue;
+                }
+                let n = ((c.0 as i64 + dx) as usize, (c.1 as i64 + dy) as usize);
+                let k = self.plan.index(n);
+                if let std::collections::hash_map::Entry::Vacant(e) = parent.entry(k) {
+                    e.insert(self.plan.index(c));
+                    queue.push_back(n);
+                }
+            }
+        }
+        let mut way = Vec::new();
+        if !parent.contains_key(&g) {
+            return way;
+        }
+        let mut k = g;
+        while k != s {
+            way.push(self.plan.cell_of(k));
+            k = parent[&k];
+        }
+        way.reverse();
+        way
     }
 
     /// Robot `i`'s way ahead: where it is, then its polyline (FLBBINN) or the cells it

@@ -7,8 +7,10 @@ use super::collision::{Motion, P2};
 use super::deadlock::Yield;
 use super::dynamic::{Dynamics, WorldState};
 use super::fields::{live_fields, steady_fields, TargetField};
+use super::livelock::PursuitProgress;
 use super::outcome::{
-    Collision, Deadlock, EndReason, Event, EventKind, Outcome, RobotOutcome, TargetOutcome, Timings, Unrescued,
+    Collision, Deadlock, EndReason, Event, EventKind, Livelock, Outcome, RobotOutcome, TargetOutcome, Timings,
+    Unrescued,
 };
 use super::world::{dynamic_cover, Cover};
 use super::{Allocation, ComputeModel, Features, PathDistances, RobotSpec, SimConfig};
@@ -46,6 +48,11 @@ pub(super) struct RobotState {
     pub(super) yielding: Option<Yield>,
     /// When it last gave a target back (a stall, out of reach).
     pub(super) gave_back_s: Option<f64>,
+    /// Under a compute budget, waiting where no activity reaches: its shortest way to
+    /// the target it waits for, from the cell it waits in (`sim/deadlock.rs`).
+    pub(super) dark_way: Option<(Cell, usize, Vec<Cell>)>,
+    /// How far it has come on its pursuit (`sim/livelock.rs`).
+    pub(super) progress: PursuitProgress,
     pub(super) out: RobotOutcome,
 }
 
@@ -74,6 +81,8 @@ impl RobotState {
             moved: false,
             yielding: None,
             gave_back_s: None,
+            dark_way: None,
+            progress: PursuitProgress::default(),
             out: RobotOutcome {
                 trajectory: vec![(0.0, r.start_m.0, r.start_m.1)],
                 rescued: Vec::new(),
@@ -151,6 +160,7 @@ pub(super) struct Mission<'r, 'f, 'a> {
     pub(super) optimal_cost_m: f64,
     pub(super) deadlocks: Vec<Deadlock>,
     pub(super) longest_wait_s: f64,
+    pub(super) livelocks: Vec<Livelock>,
 }
 
 impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
@@ -268,6 +278,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             optimal_cost_m,
             deadlocks: Vec::new(),
             longest_wait_s: 0.0,
+            livelocks: Vec::new(),
         };
         // the landscape starts from the world as it is now (a previous run in a changing
         // world may have left it in another state)
@@ -324,6 +335,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         self.periods += 1;
         self.t = self.periods as f64 * self.dt();
         self.watch_deadlocks();
+        self.watch_livelocks();
         if !self.dynamics.is_empty() || wrecked {
             let clock = Instant::now();
             self.world_moves(&motions)?;
@@ -608,6 +620,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             activity_cost_m,
             deadlocks: self.deadlocks,
             longest_wait_s: self.longest_wait_s,
+            livelocks: self.livelocks,
         };
         (outcome, self.timings)
     }

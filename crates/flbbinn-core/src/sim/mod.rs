@@ -29,6 +29,7 @@ pub mod dynamic;
 mod evade;
 pub mod features;
 mod fields;
+mod livelock;
 mod mission;
 pub mod motion;
 pub mod outcome;
@@ -42,8 +43,8 @@ pub use dynamic::{Door, Dynamics, MovingDisc, Sudden, Trigger, WorldState};
 pub use features::Features;
 use mission::{Mission, StartWorld};
 pub use outcome::{
-    Collision, Deadlock, DeadlockKind, EndReason, Event, EventKind, FallbackCause, Outcome, Progress, Resolution,
-    RobotOutcome, TargetOutcome, Timings, Unrescued, WorldChange,
+    Collision, Deadlock, DeadlockKind, EndReason, Event, EventKind, FallbackCause, Livelock, Outcome, Progress,
+    Resolution, RobotOutcome, TargetOutcome, Timings, Unrescued, WorldChange,
 };
 
 /// A world without changing obstacles.

@@ -88,6 +88,11 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                     None => {
                         self.states[i].blocked_by = self.binn_blocker(cell, c, i);
                         waiting_with_activity = self.fields[c].key(cell).ln_positive().is_some();
+                        if self.states[i].blocked_by.is_none() {
+                            // under a compute budget the other robots are inhibitory
+                            // inputs: one may hold the activity back
+                            self.states[i].blocked_by = self.hidden_by(i, cell, c);
+                        }
                         // No activity of the target's field reaches the robot, and none
                         // will: the field is at its steady state, or the target's own cell
                         // is covered. The target is out of its reach until the world

@@ -91,6 +91,13 @@ pub enum EventKind {
         how: Resolution,
         after_s: f64,
     },
+    /// The event's robot has spent `moving_s` of its pursuit of the event's target
+    /// moving over cells it had been in before on it, and driven `moved_m` so
+    /// (`sim/livelock.rs`).
+    Livelock {
+        moving_s: f64,
+        moved_m: f64,
+    },
 }
 
 /// What a deadlock looked like when it was found.
@@ -140,6 +147,21 @@ impl Resolution {
             Resolution::MovedOn => "moved_on",
         }
     }
+}
+
+/// A robot that moved without progress on its pursuit (`sim/livelock.rs`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Livelock {
+    pub time_s: f64,
+    pub robot: usize,
+    pub target: usize,
+    /// How long it moved over cells it had already been in on this pursuit (s), and
+    /// how far it drove so (m).
+    pub moving_s: f64,
+    pub moved_m: f64,
+    /// Whether it gave the target back for the allocation to give again (every rule but
+    /// `DeadlockRule::Off`, which only reports).
+    pub reassigned: bool,
 }
 
 /// A deadlock found during a run and how it ended.
@@ -202,6 +224,7 @@ impl EventKind {
             EventKind::Swap { .. } => "swap",
             EventKind::GiveBack { .. } => "give_back",
             EventKind::DeadlockResolved { .. } => "deadlock_resolved",
+            EventKind::Livelock { .. } => "livelock",
         }
     }
 }
@@ -287,6 +310,9 @@ impl Event {
             },
             EventKind::DeadlockResolved { how, after_s } => {
                 format!("deadlock over after {after_s:.1} s ({})", how.name())
+            }
+            EventKind::Livelock { moving_s, moved_m } => {
+                format!("went back over its own way for {moving_s:.1} s ({moved_m:.1} m) without reaching its target (livelock)")
             }
         }
     }
@@ -416,6 +442,8 @@ pub struct Outcome {
     pub deadlocks: Vec<Deadlock>,
     /// The longest a robot waited on another robot without a break (s).
     pub longest_wait_s: f64,
+    /// Robots that went back over their own way on a pursuit (`sim/livelock.rs`).
+    pub livelocks: Vec<Livelock>,
 }
 
 /// The wall-clock cost of a run (apart from its [`Outcome`], which a seed fixes).
