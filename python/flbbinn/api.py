@@ -29,6 +29,18 @@ from .scenario import rules_of
 Point = tuple[float, float]
 
 
+def poses_facing_next(path_m) -> np.ndarray:
+    """Waypoints (n, 2) in metres as poses, an (n, 3) array of x, y and yaw: each facing
+    the next waypoint, the last keeping the last heading."""
+    p = np.asarray(path_m, dtype=float).reshape(-1, 2)
+    yaw = np.zeros(len(p))
+    if len(p) > 1:
+        d = np.diff(p, axis=0)
+        yaw[:-1] = np.arctan2(d[:, 1], d[:, 0])
+        yaw[-1] = yaw[-2]
+    return np.column_stack([p, yaw])
+
+
 @dataclass(frozen=True)
 class Plan:
     """A planned path. `path_m`: the waypoints, an (n, 2) array of world metres;
@@ -51,13 +63,7 @@ class Plan:
         """The waypoints as poses in the map frame, an (n, 3) array of x (m), y (m) and
         yaw (rad): each pose faces the next waypoint, the last keeps the last heading (as
         a Nav2 planner returns them)."""
-        p = np.asarray(self.path_m, dtype=float)
-        yaw = np.zeros(len(p))
-        if len(p) > 1:
-            d = np.diff(p, axis=0)
-            yaw[:-1] = np.arctan2(d[:, 1], d[:, 0])
-            yaw[-1] = yaw[-2]
-        return np.column_stack([p, yaw])
+        return poses_facing_next(self.path_m)
 
     def to_nav_path(self, msg=None, frame_id: str = "map"):
         """The plan as a ``nav_msgs/Path``: fills `msg` (e.g. rclpy's ``Path()``, whose

@@ -11,13 +11,14 @@ from contextlib import contextmanager
 from enum import Enum
 from pathlib import Path
 
+import numpy as np
 import typer
 import yaml
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from . import _core, api, featuremap, mapf, plots, sim
+from . import _core, api, featuremap, mapf, plots, rosbag, sim
 from . import reproduce as rep
 from . import results as res
 from . import soak as soak_mod
@@ -117,6 +118,9 @@ def run(
     ),
     frames: int = typer.Option(80, "--frames", min=2, max=2000, help="Frames of the animation."),
     rules: Rules = typer.Option(None, "--rules", help=RULES_HELP),
+    mcap: Path = typer.Option(
+        None, "--mcap", help="Also write the run as a ROS 2 bag in MCAP storage in this new folder (for Foxglove, RViz, ros2 bag play; needs flbbinn[ros])."
+    ),
 ) -> None:
     """Run a scenario: progress, a summary table, DIR/results.json and figures.
 
@@ -125,6 +129,8 @@ def run(
 
     try:
         check_output_dir(out_dir)
+        if mcap is not None:
+            _check_bag_path(mcap)
         sc = _load(scenario, rules)
     except FlbbinnError as e:
         _fail(e)
@@ -170,9 +176,63 @@ def run(
                 plots.animate(sc, doc, tmp / "run.gif", frames=frames, progress=lambda k, n: bar.update(task, completed=k))
         for f in tmp.iterdir():
             f.replace(out_dir / f.name)
+    if mcap is not None:
+        _write_bag(mcap, sc, doc)
     _summary(doc)
-    out.print(f"wrote {out_dir / 'results.json'}" + (" and figures" if figures else "") + (" and run.gif" if animate else ""), highlight=False)
+    out.print(
+        f"wrote {out_dir / 'results.json'}"
+        + (" and figures" if figures else "")
+        + (" and run.gif" if animate else "")
+        + (f", and the bag {mcap}" if mcap else ""),
+        highlight=False,
+    )
     raise typer.Exit(0 if doc["totals"]["success"] else 1)
+
+
+def _check_bag_path(path: Path) -> None:
+    """A bag is written as a new folder: refused before the run when it exists."""
+    if path.exists():
+        raise FlbbinnError(f"--mcap {path}: already exists (a bag is written as a new folder)")
+
+
+def _write_bag(path: Path, sc: Scenario, doc: dict) -> None:
+    with Progress(TextColumn("writing the bag"), BarColumn(), TextColumn("{task.completed}/{task.total} instants"), console=console) as bar:
+        task = bar.add_task("b", total=None)
+        try:
+            rosbag.write(path, sc, doc, progress=lambda k, n: bar.update(task, completed=k, total=n))
+        except FlbbinnError as e:
+            _fail(e)
+
+
+@app.command()
+def export(
+    results_file: Path = typer.Argument(..., help="results.json of an earlier `flbbinn run`."),
+    mcap: Path = typer.Option(..., "--mcap", help="The ROS 2 bag (MCAP storage) to write: a new folder."),
+    scenario: Path = typer.Option(
+        None, "--scenario", help="The run's scenario file; needed when its map is read from a file (results.json keeps the scenario, not where it was)."
+    ),
+) -> None:
+    """Write an earlier run as a ROS 2 bag in MCAP storage (topics: docs in flbbinn.rosbag).
+
+    Exit code 0 when written, 2 on invalid input."""
+    try:
+        _check_bag_path(mcap)
+        doc = res.read(results_file)
+        if scenario is not None:
+            sc = load_scenario(scenario)
+            if json.loads(json.dumps(sc.to_dict())) != doc["scenario"]:
+                raise ScenarioError(f"{scenario}: not the scenario {results_file} was run from (its echo there differs)")
+        elif doc["scenario"]["map"].get("file") is not None:
+            raise ScenarioError(
+                f"{results_file}: its scenario reads the map from {doc['scenario']['map']['file']}, relative to the scenario file; "
+                "give that file with --scenario"
+            )
+        else:
+            sc = build_scenario(doc["scenario"])
+    except (FlbbinnError, OSError, json.JSONDecodeError) as e:
+        _fail(e)
+    _write_bag(mcap, sc, doc)
+    out.print(f"wrote {mcap}", highlight=False)
 
 
 def _learn_from(scenario: Path, rules: Rules | None = None) -> tuple[Scenario, _core.FeatureMap]:
@@ -412,6 +472,7 @@ def soak(
         "rescued",
         "not rescued (why)",
         "deadlocks resolved",
+        "livelocks resolved",
         "longest wait s",
         "wall s (max)",
     ):
@@ -425,6 +486,7 @@ def soak(
         f"{summary['rescued']}/{summary['targets']}",
         why,
         f"{summary['deadlocks_resolved']}/{summary['deadlocks']} ({summary['dense_cases']} dense cases)",
+        f"{summary['livelocks_resolved']}/{summary['livelocks']}",
         f"{summary['longest_wait_s']:.1f}",
         f"{summary['wall_s']['total']:.0f} ({summary['wall_s']['max']:.1f})",
     )
@@ -692,6 +754,9 @@ def plan(
         "--rules",
         help="Learn here by the paper's rules (every addition of ours off) or ours (flbbinn, the default); with --feature-map, the file's rules must match.",
     ),
+    mcap: Path = typer.Option(
+        None, "--mcap", help="Also write the plan as a ROS 2 bag in MCAP storage in this new folder: /map, /plan, /start_goal, /features (needs flbbinn[ros])."
+    ),
 ) -> None:
     """Plan a path with the feature matrix (Algorithm 3), or with --scen every query of
     a MovingAI .scen file. Exit 0 with a path (every path, with --scen), 1 when no path
@@ -714,6 +779,8 @@ def plan(
             return
         if start is None or goal is None:
             raise typer.BadParameter("give START and GOAL (or --scen FILE)")
+        if mcap is not None:
+            _check_bag_path(mcap)
 
         def to_cell(p):
             if cells:
@@ -775,6 +842,13 @@ def plan(
     path = [from_cell(c) for c in planned.waypoints]
     length_m = planned.length * grid.resolution_m
     ms = planned.planning_time_s * 1e3
+    if mcap is not None:
+        centre = [grid.cell_center(i, j) for i, j in planned.waypoints]
+        neurons = [grid.cell_center(i, j) for _, i, j in fmap.neurons]
+        try:
+            rosbag.write_plan(mcap, grid, np.array(centre), grid.cell_center(*s), grid.cell_center(*g), neurons, fmap.matrix())
+        except FlbbinnError as e:
+            _fail(e)
     if json_out:
         # the key carries the unit: with --cells the path and its length are in cells
         print(
@@ -877,6 +951,12 @@ def _summary(doc: dict) -> None:
         out.print(
             f"deadlocks: {tot['deadlocks']} found, {tot['deadlocks_resolved']} resolved (rule {tot['deadlock_rule']}); "
             f"longest wait on another robot {tot['longest_wait_s']:.1f} s",
+            highlight=False,
+        )
+    if tot.get("livelocks"):
+        out.print(
+            f"livelocks (robots that went back over their own way for {doc['scenario']['livelock_timeout_s']:g} s): "
+            f"{tot['livelocks']} found, {tot['livelocks_resolved']} resolved by giving the target back",
             highlight=False,
         )
     if tot["end_reason"] != "all_rescued":

@@ -9,11 +9,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import _core
 from . import results as res
-from .maps import OccupancyMap, planning_blocked
+from .maps import OccupancyMap
 from .scenario import Scenario
-from .sim import world_at
+from .sim import ActivityLandscape, world_at
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -243,27 +242,14 @@ def animate(scenario: Scenario, results: dict, path: Path, frames: int = 80, fps
     times = np.linspace(0.0, end, frames)
     trajs = [np.array(r["trajectory"]) for r in results["robots"]]
     changes = (results.get("features") or {}).get("neuron_changes", [])
-    radius = max(r.radius_m for r in scenario.spec.robots)
     fig, ax = subplots(figsize=(6.4, 5.2 * m.height / max(m.width, 1) + 0.7))
     names = [r["name"] for r in results["robots"]]
     writer = PillowWriter(fps=fps)
-    cache: dict = {}
+    activity = ActivityLandscape(scenario, results)
 
     def landscape_at(t: float):
-        waiting = tuple(c for c, tg in enumerate(results["targets"]) if tg["time_s"] is None or tg["time_s"] > t)
-        world = world_at(scenario, t, results["events"])
-        key = (waiting, world.tobytes())
-        if key not in cache:
-            cache.clear()
-            if not waiting:
-                cache[key] = None
-            else:
-                blocked = planning_blocked(type(m).from_blocked(world, m.resolution_m, m.origin_m), radius)
-                f = _core.Field(blocked, scenario.spec.field_dict())
-                f.set_targets([m.world_to_cell(*scenario.targets_m[c]) for c in waiting])
-                f.solve_steady(1e-10, 100_000)
-                cache[key] = _log10_positive(f.ln_positive())[0]
-        return cache[key], world
+        lg = activity.at(t)
+        return (None if lg is None else _log10_positive(lg * np.log(10.0))[0]), world_at(scenario, t, results["events"])
 
     with writer.saving(fig, str(path), dpi=80):
         for k, t in enumerate(times):

@@ -161,6 +161,37 @@ def world_at(scenario: Scenario, t: float, events: list[dict]) -> np.ndarray:
     return m.blocked | dyn
 
 
+class ActivityLandscape:
+    """The activity landscape of a run over time: at time `t`, the steady state of (7)
+    with the targets still waiting then as its excitatory inputs, in the world as it was
+    then (`world_at`), as log10 of positive activity ((height, width), bottom row first,
+    -inf where activity is not positive), or None once every target is rescued. The last
+    landscape is kept: asked again for a time with the same waiting targets and world, it
+    returns the same array (the figure's animation and the ROS bag's ``/activity`` ask
+    at every frame)."""
+
+    def __init__(self, scenario: Scenario, results: dict):
+        self.scenario, self.results = scenario, results
+        self.radius_m = max(r.radius_m for r in scenario.spec.robots)
+        self._key: tuple | None = None
+        self._value: np.ndarray | None = None
+
+    def at(self, t: float) -> np.ndarray | None:
+        sc, m = self.scenario, self.scenario.map
+        waiting = tuple(c for c, tg in enumerate(self.results["targets"]) if tg["time_s"] is None or tg["time_s"] > t)
+        world = world_at(sc, t, self.results["events"])
+        key = (waiting, world.tobytes())
+        if key != self._key:
+            self._key, self._value = key, None
+            if waiting:
+                blocked = planning_blocked(type(m).from_blocked(world, m.resolution_m, m.origin_m), self.radius_m)
+                f = _core.Field(blocked, sc.spec.field_dict())
+                f.set_targets([m.world_to_cell(*sc.targets_m[c]) for c in waiting])
+                f.solve_steady(1e-10, 100_000)
+                self._value = f.ln_positive() / np.log(10.0)
+        return self._value
+
+
 def landscape(scenario: Scenario, targets: list[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Steady-state activity of the field with the given targets (all by default) as its
     excitatory inputs, the classic multi-target BINN landscape. Returns (activity,
