@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -120,3 +121,18 @@ def test_reproduce_elsewhere_names_where_it_looked(tmp_path):
         text=True,
     )
     assert bad.returncode == 2 and "--scenarios DIR" in bad.stderr and not (tmp_path / "x" / "REPRODUCTION.md").exists()
+
+
+def test_outside_a_checkout_reproduce_finds_the_scenarios_installed_with_the_package(tmp_path, monkeypatch):
+    import flbbinn
+    from flbbinn.reproduce import NAMES, PAPER_SCENARIOS, find_scenarios
+
+    monkeypatch.chdir(tmp_path)
+    found = find_scenarios()
+    assert found == PAPER_SCENARIOS and found.is_relative_to(Path(flbbinn.__file__).resolve().parent)
+    assert all((found / f"{n}.yaml").is_file() for n in NAMES)
+    # the real map's scenario reads its building from beside it, in the package too
+    sc = flbbinn.load_scenario(found / "real-map.yaml")
+    assert sc.map.width > 0
+    # the repository's scenarios folder is the same files
+    assert (ROOT / "scenarios" / "paper").resolve() == PAPER_SCENARIOS

@@ -48,13 +48,18 @@ SIGMAS = [-1.5, -0.5, -0.1]
 
 Progress = Callable[[str], None]
 
-__all__ = ["LABELS", "METHODS", "NAMES", "PAPER", "find_scenarios", "reproduce", "steps"]
+__all__ = ["LABELS", "METHODS", "NAMES", "PAPER", "PAPER_SCENARIOS", "find_scenarios", "reproduce", "steps"]
+
+#: the paper's scenario files as installed with the package (the repository's
+#: ``scenarios`` is a link to the same folder)
+PAPER_SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios" / "paper"
 
 
 def find_scenarios(given: Path | None = None) -> Path:
-    """The folder of the paper's scenario files: `given`, else ./scenarios/paper, else
-    the one of the source tree this package was installed from in place."""
-    candidates = [given] if given is not None else [Path.cwd() / "scenarios" / "paper", Path(__file__).resolve().parents[3] / "scenarios" / "paper"]
+    """The folder of the paper's scenario files: `given`, else ./scenarios/paper (a
+    checkout's, or the user's own), else the package's own copy (``flbbinn/scenarios``,
+    package data: `reproduce` runs wherever flbbinn is installed)."""
+    candidates = [given] if given is not None else [Path.cwd() / "scenarios" / "paper", PAPER_SCENARIOS]
     for c in candidates:
         if all((c / f"{n}.yaml").is_file() for n in NAMES):
             return c
