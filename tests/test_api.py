@@ -179,3 +179,31 @@ def test_the_example_script_runs():
     r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "the saved and the pickled feature map plan the same path" in r.stdout
+
+
+def test_a_plan_keeps_its_time_budget_and_can_be_cancelled():
+    import threading
+    import time
+
+    from flbbinn.errors import CancelledError, PlanTimeoutError
+
+    m = _house()
+    s, g = (-8.4, -2.6), (7.9, -1.0)
+    # eight learning missions take seconds: a budget of a tenth of one runs out first
+    t0 = time.monotonic()
+    with pytest.raises(PlanTimeoutError) as e:
+        flbbinn.plan(m, s, g, timeout_s=0.1, missions=8)
+    assert e.value.NAV2_ERROR_CODE == 307
+    assert time.monotonic() - t0 < 3.0
+    # an event set from another thread stops the learning
+    stop = threading.Event()
+    threading.Timer(0.1, stop.set).start()
+    t0 = time.monotonic()
+    with pytest.raises(CancelledError):
+        flbbinn.plan(m, s, g, cancel=stop, missions=8)
+    assert time.monotonic() - t0 < 3.0
+    # a budget that suffices changes nothing
+    p = flbbinn.plan(m, s, g, timeout_s=600, missions=2, seed=1)
+    assert np.array_equal(p.path_m, flbbinn.plan(m, s, g, missions=2, seed=1).path_m)
+    with pytest.raises(ParameterError):
+        flbbinn.plan(m, s, g, timeout_s=0)

@@ -180,6 +180,15 @@ def test_plan_takes_negative_coordinates_and_checks_the_ends_first_in_the_users_
         assert "learning" not in r.stderr
 
 
+def test_plan_keeps_its_time_budget_with_nav2s_timeout(tmp_path):
+    m = _ros_map(tmp_path)
+    r = cli("plan", m, "-4,-2", "4,-2", "--missions", "50", "--timeout", "0.2", "--mcap", tmp_path / "bag")
+    assert r.returncode == 7 and "time budget ran out" in " ".join(r.stderr.split()), r.stderr
+    assert not (tmp_path / "bag").exists()
+    r = cli("plan", m, "-4,-2", "4,-2", "--json", "--missions", "3", "--timeout", "600")
+    assert r.returncode == 0, r.stderr
+
+
 def test_learn_a_map_once_then_plan_with_it(tmp_path):
     m = _ros_map(tmp_path)
     r = cli("learn", m, "--out", tmp_path / "fm.json", "--missions", "3")

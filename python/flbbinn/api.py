@@ -15,14 +15,24 @@ from __future__ import annotations
 
 import math
 import os
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from . import _core, featuremap
-from .errors import GoalOccupiedError, GoalOutsideMapError, ParameterError, StartOccupiedError, StartOutsideMapError
+from .errors import (
+    CancelledError,
+    GoalOccupiedError,
+    GoalOutsideMapError,
+    ParameterError,
+    PlanTimeoutError,
+    StartOccupiedError,
+    StartOutsideMapError,
+)
 from .maps import OccupancyMap, planning_blocked
 from .scenario import rules_of
 
@@ -186,12 +196,16 @@ def learn(
     rules: str = "flbbinn",
     progress: Callable[[int, int, int, float], None] | None = None,
     sigma: float | None = None,
+    timeout_s: float | None = None,
+    cancel: Any = None,
 ) -> FeatureMap:
     """Learns a feature map on `grid` from `missions` seeded random BINN missions for a
     robot of `robot_radius_m` (m), its safety ring `clearance_m` (m) beyond the radius
     (the same at every resolution; or the ring's threshold `sigma` itself), by our rules
     or (``rules="paper"``) the paper's. `progress(mission, missions, neurons, r_rep)`
-    after each mission."""
+    after each mission. `timeout_s`: a time budget (wall seconds), `PlanTimeoutError`
+    (Nav2's TIMEOUT, 307) when it runs out; `cancel`: a `threading.Event` (anything with
+    ``is_set()``), `CancelledError` once it is set."""
     if not isinstance(grid, OccupancyMap):
         raise ParameterError(f"learn: map must be an OccupancyMap (flbbinn.load_map), not {type(grid).__name__}")
     if rules not in ("flbbinn", "paper"):
@@ -202,13 +216,50 @@ def learn(
         raise ParameterError(f"learn: robot_radius_m = {robot_radius_m!r}: must be a finite number >= 0")
     field = landscape_parameters(grid.resolution_m, clearance_m, sigma)
     core = featuremap.learn_random(
-        grid, robot_radius_m, missions, seed, field=field, features=_core.FeatureParams.paper() if rules == "paper" else None, progress=progress
+        grid,
+        robot_radius_m,
+        missions,
+        seed,
+        field=field,
+        features=_core.FeatureParams.paper() if rules == "paper" else None,
+        progress=progress,
+        deadline=_deadline(timeout_s),
+        cancel=cancel,
     )
     return FeatureMap(core, grid, robot_radius_m, field)
 
 
-def plan(map_or_feature_map: OccupancyMap | FeatureMap, start_m: Point, goal_m: Point, corners: bool = False, **learn_options) -> Plan:
+def _deadline(timeout_s: float | None) -> float | None:
+    """The `time.monotonic()` instant a budget of `timeout_s` seconds from now ends."""
+    if timeout_s is None:
+        return None
+    if not (isinstance(timeout_s, (int, float)) and math.isfinite(timeout_s) and timeout_s > 0):
+        raise ParameterError(f"timeout_s = {timeout_s!r}: must be a number of seconds > 0")
+    return time.monotonic() + float(timeout_s)
+
+
+def plan(
+    map_or_feature_map: OccupancyMap | FeatureMap,
+    start_m: Point,
+    goal_m: Point,
+    corners: bool = False,
+    timeout_s: float | None = None,
+    cancel: Any = None,
+    **learn_options,
+) -> Plan:
     """A path from `start_m` to `goal_m` (world metres) on a `FeatureMap`, or on an
-    `OccupancyMap` after learning one (`learn`'s options apply)."""
-    fm = map_or_feature_map if isinstance(map_or_feature_map, FeatureMap) else learn(map_or_feature_map, **learn_options)
+    `OccupancyMap` after learning one (`learn`'s options apply). `timeout_s` (wall
+    seconds) bounds the learning and the plan together: `PlanTimeoutError` (Nav2's
+    TIMEOUT) when it runs out first; `cancel` (a `threading.Event`) stops it with
+    `CancelledError`."""
+    deadline = _deadline(timeout_s)
+    if isinstance(map_or_feature_map, FeatureMap):
+        fm = map_or_feature_map
+    else:
+        left = None if deadline is None else max(deadline - time.monotonic(), 1e-9)
+        fm = learn(map_or_feature_map, timeout_s=left, cancel=cancel, **learn_options)
+    if cancel is not None and cancel.is_set():
+        raise CancelledError("the plan was cancelled")
+    if deadline is not None and time.monotonic() >= deadline:
+        raise PlanTimeoutError(f"the time budget of {timeout_s:g} s ran out before planning")
     return fm.plan(start_m, goal_m, corners=corners)

@@ -6,6 +6,7 @@ import json
 import math
 import signal
 import sys
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from enum import Enum
@@ -32,11 +33,13 @@ from .bench import scale as bscale
 from .bench import scen as bscen
 from .bench import team as bteam
 from .errors import (
+    CancelledError,
     FlbbinnError,
     GoalBlockedError,
     GoalOccupiedError,
     GoalOutsideMapError,
     PlanningError,
+    PlanTimeoutError,
     ScenarioError,
     StartBlockedError,
     StartOccupiedError,
@@ -71,8 +74,8 @@ class Unknown(str, Enum):
 
 
 #: `flbbinn plan`'s exit codes for Nav2's ComputePathToPose failures (1: no valid path,
-#: 2: any other invalid input)
-PLAN_EXIT_CODES: dict[type, int] = {StartOutsideMapError: 3, GoalOutsideMapError: 4, StartOccupiedError: 5, GoalOccupiedError: 6}
+#: 2: any other invalid input, 130: cancelled)
+PLAN_EXIT_CODES: dict[type, int] = {StartOutsideMapError: 3, GoalOutsideMapError: 4, StartOccupiedError: 5, GoalOccupiedError: 6, PlanTimeoutError: 7}
 
 RULES_HELP = "Feature learning and planning by the paper's rules (every addition of ours off) or ours (flbbinn); default: the scenario's features.rules."
 
@@ -672,9 +675,12 @@ def _extent(grid) -> str:
     return f"x {x0:g} to {x1:g} m, y {y0:g} to {y1:g} m"
 
 
-def _learn_map(grid, radius_m: float, missions: int, seed: int, clearance_m: float, sigma: float | None, rules: Rules | None) -> tuple[_core.FeatureMap, dict]:
+def _learn_map(
+    grid, radius_m: float, missions: int, seed: int, clearance_m: float, sigma: float | None, rules: Rules | None, timeout_s: float | None = None
+) -> tuple[_core.FeatureMap, dict]:
     """A feature map learned from seeded random BINN missions on `grid`, its safety ring
-    `clearance_m` wide (or at `sigma`), by `rules`; and the landscape parameters."""
+    `clearance_m` wide (or at `sigma`), by `rules`, within `timeout_s` wall seconds;
+    and the landscape parameters."""
     paper = rules is Rules.paper
     field = api.landscape_parameters(grid.resolution_m, clearance_m, sigma)
     console.print(
@@ -690,6 +696,7 @@ def _learn_map(grid, radius_m: float, missions: int, seed: int, clearance_m: flo
             rules="paper" if paper else "flbbinn",
             progress=lambda k, n, neurons, rep: bar.update(task, completed=k),
             sigma=field["sigma"],
+            timeout_s=timeout_s,
         )
     return fm.core, fm.landscape_parameters
 
@@ -757,12 +764,17 @@ def plan(
     mcap: Path = typer.Option(
         None, "--mcap", help="Also write the plan as a ROS 2 bag in MCAP storage in this new folder: /map, /plan, /start_goal, /features (needs flbbinn[ros])."
     ),
+    timeout: float = typer.Option(
+        None, "--timeout", min=0.001, help="Time budget (s) for learning and planning together; exit 7 (Nav2's TIMEOUT) when it runs out first."
+    ),
 ) -> None:
     """Plan a path with the feature matrix (Algorithm 3), or with --scen every query of
     a MovingAI .scen file. Exit 0 with a path (every path, with --scen), 1 when no path
     exists (for some query), 3 / 4 when the start / goal is outside the map, 5 / 6 when
-    it is occupied (Nav2's failures), 2 on other invalid input."""
+    it is occupied, 7 when --timeout ran out (Nav2's failures), 130 when cancelled
+    (Ctrl-C), 2 on other invalid input."""
 
+    deadline = None if timeout is None else time.monotonic() + timeout
     try:
         grid = load_map(map_file, unknown.value)  # type: ignore[arg-type]
         movingai = grid.meta.get("format") == "movingai"
@@ -819,7 +831,9 @@ def plan(
                 raise typer.BadParameter(f"--rules {rules.value}, but {feature_map} was learned by the {rules_of(fmap.params)} rules")
         else:
             console.print("no feature map given: ", end="", highlight=False)
-            fmap, _ = _learn_map(grid, radius_m, missions, seed, clearance_m, sigma, rules)
+            fmap, _ = _learn_map(
+                grid, radius_m, missions, seed, clearance_m, sigma, rules, None if deadline is None else max(deadline - time.monotonic(), 1e-9)
+            )
         if corners:
             fmap.set_corners(True)
             # built now, so that a map whose corners do not fit is told at once
@@ -829,12 +843,17 @@ def plan(
                     "the corners cannot be used here (a corner graph of over 2^26 edges, or the feature map's connect_nearest set): planning over the feature neurons alone",
                     highlight=False,
                 )
+        if deadline is not None and time.monotonic() >= deadline:
+            raise PlanTimeoutError(f"--timeout {timeout:g} s ran out before planning")
         planned: featuremap.CellPlan = featuremap.plan_or_climb(fmap, planning_blocked(grid, float(fm_doc.get("robot_radius_m", radius_m))), s, g)
         if planned.method == "binn":
             console.print(f"the feature matrix gave no plan ({planned.fallback}): BINN climbed the goal's field instead", highlight=False)
-    except (StartBlockedError, GoalBlockedError) as e:
+    except (StartBlockedError, GoalBlockedError, PlanTimeoutError) as e:
         # Nav2's failures, each its own exit code (PLAN_EXIT_CODES)
         _fail(e, PLAN_EXIT_CODES.get(type(e), 2))
+    except CancelledError:
+        console.print("cancelled; nothing written", style="yellow")
+        raise typer.Exit(130) from None
     except PlanningError as e:
         _fail(e, 1)
     except FlbbinnError as e:
@@ -846,7 +865,7 @@ def plan(
         centre = [grid.cell_center(i, j) for i, j in planned.waypoints]
         neurons = [grid.cell_center(i, j) for _, i, j in fmap.neurons]
         try:
-            rosbag.write_plan(mcap, grid, np.array(centre), grid.cell_center(*s), grid.cell_center(*g), neurons, fmap.matrix())
+            rosbag.write_plan(mcap, grid, np.array(centre), centre[0], centre[-1], neurons, fmap.matrix())
         except FlbbinnError as e:
             _fail(e)
     if json_out:

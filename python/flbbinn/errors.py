@@ -50,8 +50,8 @@ class PlanningError(FlbbinnError):
     """A planner could not return a path (the subclass says why). Each class carries the
     error code Nav2's ComputePathToPose action gives the same failure
     (``NAV2_ERROR_CODE``: 300 unknown, 303/304 start/goal outside the map, 305/306
-    start/goal occupied, 308 no valid path), so a Nav2 planner plugin or a behaviour
-    tree can pass it on."""
+    start/goal occupied, 307 timeout, 308 no valid path), so a Nav2 planner plugin or a
+    behaviour tree can pass it on."""
 
     NAV2_ERROR_CODE = 300
 
@@ -92,6 +92,13 @@ class GoalOccupiedError(GoalBlockedError):
     NAV2_ERROR_CODE = 306
 
 
+class PlanTimeoutError(PlanningError):
+    """The time budget of a plan (``timeout_s``, ``--timeout``) ran out before it had a
+    path: while the feature map was being learned, or before planning began."""
+
+    NAV2_ERROR_CODE = 307
+
+
 class NoPathError(PlanningError):
     """No collision-free path joins start and goal."""
 
@@ -109,7 +116,8 @@ class OutputError(FlbbinnError):
 
 
 class CancelledError(FlbbinnError):
-    """A long computation was cancelled."""
+    """A long computation was cancelled (Ctrl-C, a progress callback's False, or the
+    `cancel` event of `flbbinn.learn` and `flbbinn.plan` set)."""
 
 
 __all__ = [
@@ -120,6 +128,7 @@ __all__ = [
     "GoalOutsideMapError",
     "IncompleteError",
     "NoPathError",
+    "PlanTimeoutError",
     "PlanningError",
     "StartBlockedError",
     "StartOccupiedError",

@@ -24,7 +24,17 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from . import _core
 from ._io import atomic_write_bytes
-from .errors import FlbbinnError, GoalBlockedError, MapError, NoPathError, ParameterError, PlanningError, StartBlockedError
+from .errors import (
+    CancelledError,
+    FlbbinnError,
+    GoalBlockedError,
+    MapError,
+    NoPathError,
+    ParameterError,
+    PlanningError,
+    PlanTimeoutError,
+    StartBlockedError,
+)
 from .maps import OccupancyMap, planning_blocked
 from .scenario import Parameters, feature_params_dict, rules_of
 
@@ -252,6 +262,8 @@ def learn_random(
     field: dict | None = None,
     features: dict | _core.FeatureParams | None = None,
     progress: Callable[[int, int, int, float], None] | None = None,
+    deadline: float | None = None,
+    cancel: Any = None,
 ) -> _core.FeatureMap:
     """Learns a feature map from `missions` seeded random plain-BINN missions: each puts
     two robots and four targets at random free cells of the largest free region. The
@@ -261,32 +273,55 @@ def learn_random(
     `LEARNING_TOLERANCE`). With the feature parameter `repair` (our addition, on by
     default, off in the paper's rules), the parts of the feature graph the trajectories
     left apart are then joined where the cells they represent touch, and detours of more
-    than 1.5 x the way through touching cells are bridged (`FeatureMap.repair`)."""
+    than 1.5 x the way through touching cells are bridged (`FeatureMap.repair`).
+
+    `deadline` (a `time.monotonic()` instant) stops the learning with
+    `PlanTimeoutError` once passed, `cancel` (anything with ``is_set()``, such as a
+    `threading.Event`) with `CancelledError` once set; both are looked at between
+    missions and about once a simulated second within one."""
     rng = np.random.default_rng(seed)
+
+    def stopped() -> None:
+        if cancel is not None and cancel.is_set():
+            raise CancelledError("learning the feature map was cancelled")
+        if deadline is not None and time.monotonic() >= deadline:
+            raise PlanTimeoutError("the time budget ran out while the feature map was being learned")
+
+    def go_on(*_) -> bool:
+        return not ((cancel is not None and cancel.is_set()) or (deadline is not None and time.monotonic() >= deadline))
+
     fmap = empty(grid, radius_m, field, features)
     blocked = planning_blocked(grid, radius_m)
     free = np.argwhere(~blocked)
     if len(free) == 0:
         raise MapError(f"{grid.source}: no free cell for a robot of radius {radius_m} m")
     cells = np.argwhere(largest_region(blocked, rng))
-    time = _core.TimeModel(
+    time_model = _core.TimeModel(
         control_period_s=0.1, steady=True, steady_tolerance=LEARNING_TOLERANCE, max_time_s=20.0 * (grid.width + grid.height) * grid.resolution_m
     )
     # the missions' fields: the default parameters under the rules being learned by
-    config = _core.SimConfig(params=Parameters().to_core(rules_of(fmap.params)), time=time)
+    config = _core.SimConfig(params=Parameters().to_core(rules_of(fmap.params)), time=time_model)
+    watched = deadline is not None or cancel is not None
     for k in range(missions):
+        stopped()
         pick = cells[rng.choice(len(cells), size=6, replace=False)]
         pts = [grid.cell_center(int(i), int(j)) for j, i in pick]
-        _core.simulate(
-            np.ascontiguousarray(grid.blocked),
-            grid.resolution_m,
-            grid.origin_m,
-            [_core.Robot(p, speed_mps=1.0, radius_m=radius_m) for p in pts[:2]],
-            pts[2:],
-            config,
-            feature_map=fmap,
-        )
+        try:
+            _core.simulate(
+                np.ascontiguousarray(grid.blocked),
+                grid.resolution_m,
+                grid.origin_m,
+                [_core.Robot(p, speed_mps=1.0, radius_m=radius_m) for p in pts[:2]],
+                pts[2:],
+                config,
+                feature_map=fmap,
+                progress=go_on if watched else None,
+            )
+        except CancelledError:
+            stopped()
+            raise
         if progress:
             progress(k + 1, missions, len(fmap.neurons), fmap.representativeness())
+    stopped()
     fmap.repair()
     return fmap
