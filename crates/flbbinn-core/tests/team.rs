@@ -365,19 +365,22 @@ fn a_robot_sent_back_and_forth_by_a_changing_world_is_in_a_livelock_and_gives_it
 }
 
 /// A one-cell corridor along y = 2: robot 0 at its west end is sent to a target at its
-/// east end, robot 1, with no route of its own, stands idle between them. The fields
-/// are stepped by a compute budget, so robot 1 is an inhibitory input of the target's
-/// field and keeps its activity from robot 0.
-fn idle_robot_in_a_corridor(rule: DeadlockRule) -> flbbinn_core::sim::Outcome {
+/// east end, `idle` robots with no route of their own stand in a queue between them. The
+/// fields are stepped by a compute budget, so the idle robots are inhibitory inputs of
+/// the target's field and keep its activity from robot 0.
+fn idle_robots_in_a_corridor(rule: DeadlockRule, idle: usize) -> flbbinn_core::sim::Outcome {
     let mut g = walled(20, 5);
     for x in 1..19 {
         g.set_blocked((x, 1), true);
         g.set_blocked((x, 3), true);
     }
-    let robots = [robot(2.5, 2.5), robot(10.5, 2.5)];
+    let mut robots = vec![robot(2.5, 2.5)];
+    robots.extend((0..idle).map(|k| robot(10.5 + k as f64, 2.5)));
+    let mut routes = vec![vec![0]];
+    routes.extend((0..idle).map(|_| vec![]));
     let cfg = SimConfig {
         deadlocks: rule,
-        ..with(Allocation::Routes(vec![vec![0], vec![]]))
+        ..with(Allocation::Routes(routes))
     };
     assert!(matches!(cfg.time.compute, ComputeModel::UpdatesPerSecond(_)));
     run(&Problem::new(&g, &robots, &[(16.5, 2.5)], &cfg), None, |_| true)
@@ -387,19 +390,23 @@ fn idle_robot_in_a_corridor(rule: DeadlockRule) -> flbbinn_core::sim::Outcome {
 
 #[test]
 fn a_robot_that_holds_the_activity_back_under_a_compute_budget_is_waited_on() {
-    // reported only: robot 0 sees no activity and waits on robot 1 to the time limit
-    let off = idle_robot_in_a_corridor(DeadlockRule::Off);
-    assert!(!off.success);
-    let d = &off.deadlocks[0];
-    assert_eq!((d.kind, d.robots.clone()), (DeadlockKind::StandingStill, vec![0, 1]));
-    assert!(off.longest_wait_s > 100.0, "{}", off.longest_wait_s);
-    // no activity ever reached robot 0, so it never stalled
-    assert_eq!(off.robots[0].stalls, 0);
-    assert!(off.robots[0].path_length_m < 0.5);
-    // resolved: robot 0 gives the target back and the auction gives it to robot 1
-    let on = idle_robot_in_a_corridor(DeadlockRule::Reassign);
-    assert!(on.success, "{:?}", on.events);
-    assert_eq!(on.deadlocks[0].resolution, Some(Resolution::Reassigned));
-    assert_eq!(on.targets[0].rescued_by, Some(1));
-    assert!(on.longest_wait_s < 2.0, "{}", on.longest_wait_s);
+    for idle in [1, 2] {
+        // reported only: robot 0 sees no activity and waits on robot 1 (the first of the
+        // queue) to the time limit
+        let off = idle_robots_in_a_corridor(DeadlockRule::Off, idle);
+        assert!(!off.success);
+        let d = &off.deadlocks[0];
+        assert_eq!(d.kind, DeadlockKind::StandingStill, "{idle}");
+        assert_eq!(d.robots[..2], [0, 1], "{idle}");
+        assert!(off.longest_wait_s > 100.0, "{}", off.longest_wait_s);
+        // no activity ever reached robot 0, so it never stalled
+        assert_eq!(off.robots[0].stalls, 0);
+        assert!(off.robots[0].path_length_m < 0.5);
+        // resolved: robot 0 gives the target back and the auction gives it to an idle robot
+        let on = idle_robots_in_a_corridor(DeadlockRule::Reassign, idle);
+        assert!(on.success, "{idle}: {:?}", on.events);
+        assert_eq!(on.deadlocks[0].resolution, Some(Resolution::Reassigned));
+        assert_ne!(on.targets[0].rescued_by, Some(0));
+        assert!(on.longest_wait_s < 2.0, "{}", on.longest_wait_s);
+    }
 }

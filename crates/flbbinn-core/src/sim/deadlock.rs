@@ -80,10 +80,11 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
     /// field: the robot that holds the activity back, if one does. The other robots are
     /// inhibitory inputs of a stepped field (the paper's model), so a robot standing in a
     /// one-cell corridor or door keeps the target's activity from the robots behind it,
-    /// which then see none, or a maximum where they stand, and want no step. It is the first robot
-    /// whose cell is on `i`'s shortest way to the target (8-connected steps, robots
-    /// ignored) with positive activity in the cell after it: the activity came that
-    /// far and stops there. None under the steady model, where robots are not inputs.
+    /// which then see none, or a maximum where they stand, and want no step. It is the
+    /// first robot whose cell is on `i`'s shortest way to the target (8-connected steps,
+    /// robots ignored), where the activity is positive in the first cell past a robot
+    /// (and the robots queued right after it) on that way: the activity came that far
+    /// and stops there. None under the steady model, where robots are not inputs.
     pub(super) fn hidden_by(&mut self, i: usize, cell: Cell, c: usize) -> Option<usize> {
         if !matches!(self.fields[c], TargetField::Live(_)) {
             return None;
@@ -100,9 +101,24 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             .filter(|&j| j != i)
             .map(|j| (robot_cells_now(&self.plan, self.states[j].pos), j))
             .collect();
-        let k = way.iter().position(|w| at.contains_key(w))?;
-        let past = way.get(k + 1)?;
-        self.fields[c].key(*past).ln_positive().map(|_| at[&way[k]])
+        // the first robot on the way is the one waited on, where a robot on the way
+        // (it, or one further on) has positive activity in the first cell past it and
+        // the robots right behind it: a queue in a corridor holds the activity back as
+        // one
+        let first = way.iter().position(|w| at.contains_key(w))?;
+        let field = &self.fields[c];
+        let held = way
+            .iter()
+            .enumerate()
+            .skip(first)
+            .filter(|(k, w)| at.contains_key(*w) && (*k == 0 || !at.contains_key(&way[k - 1])))
+            .any(|(k, _)| {
+                way[k..]
+                    .iter()
+                    .find(|w| !at.contains_key(*w))
+                    .is_some_and(|past| field.key(*past).ln_positive().is_some())
+            });
+        held.then(|| at[&way[first]])
     }
 
     /// The cells of a shortest way (in 8-connected steps of the planning grid, robots
