@@ -236,6 +236,45 @@ fn without_a_rule_the_deadlock_is_found_and_only_the_stall_ends_it() {
 }
 
 #[test]
+fn a_robot_queued_behind_a_head_on_pair_finds_their_deadlock_not_a_new_one() {
+    let g = corridor(false);
+    // robot 2 follows robot 0 into the corridor and waits on it: its waits lead into the
+    // pair's cycle, which is one deadlock, found once
+    let robots = [robot(7.5, 3.5), robot(13.5, 3.5), robot(4.5, 3.5)];
+    let targets = [(18.5, 3.5), (2.5, 3.5), (17.5, 1.5)];
+    for rule in [DeadlockRule::Off, DeadlockRule::Reassign] {
+        let cfg = SimConfig {
+            deadlocks: rule,
+            ..steady(Allocation::Routes(vec![vec![0], vec![1], vec![2]]))
+        };
+        let out = run(&Problem::new(&g, &robots, &targets, &cfg), None, |_| true)
+            .unwrap()
+            .0;
+        assert!(out.collisions.is_empty());
+        let pair = |d: &&flbbinn_core::sim::Deadlock| {
+            d.kind == DeadlockKind::HeadOn && d.robots.contains(&0) && d.robots.contains(&1)
+        };
+        // found again only once a timeout has passed since it was last found (a wait
+        // that outlasts its resolution), never twice within one
+        let times: Vec<f64> = out.deadlocks.iter().filter(pair).map(|d| d.time_s).collect();
+        assert!(!times.is_empty(), "{rule:?}: the pair's deadlock");
+        for w in times.windows(2) {
+            assert!(w[1] - w[0] > cfg.deadlock_timeout_s - 1e-6, "{rule:?}: {times:?}");
+        }
+        if rule == DeadlockRule::Reassign {
+            assert!(out.success, "{:?}", out.events);
+            assert!(
+                out.deadlocks
+                    .iter()
+                    .all(|d| d.resolution == Some(Resolution::Reassigned)),
+                "{:?}",
+                out.deadlocks
+            );
+        }
+    }
+}
+
+#[test]
 fn a_robot_standing_in_the_way_takes_over_the_target_or_steps_aside() {
     let g = corridor(true);
     // robot 1 has nothing to do and stands in the corridor between robot 0 and its target

@@ -321,6 +321,18 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             let Some((kind, robots)) = self.wait_chain(i) else {
                 continue;
             };
+            // a robot whose waits lead into a cycle found lately (it queues behind a
+            // head-on pair) is in that deadlock, not in a new one
+            if kind != DeadlockKind::StandingStill
+                && self.deadlocks.iter().any(|d| {
+                    d.resolved_at_s.is_none()
+                        && d.time_s > lately
+                        && d.robots.len() == robots.len()
+                        && robots.iter().all(|r| d.robots.contains(r))
+                })
+            {
+                continue;
+            }
             let k = self.deadlocks.len();
             self.deadlocks.push(Deadlock {
                 time_s: t,
