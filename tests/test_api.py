@@ -7,6 +7,7 @@ import pytest
 
 import flbbinn
 from conftest import SCENARIOS
+from flbbinn import results
 from flbbinn.errors import OutOfMapError, ParameterError
 
 
@@ -90,7 +91,7 @@ def test_core_errors_become_typed_exceptions():
 
 def test_same_scenario_same_result():
     sc = flbbinn.load_scenario(SCENARIOS / "paper" / "static.yaml")
-    a, b = flbbinn.run(sc), flbbinn.run(sc)
+    a, b = flbbinn.run(sc).to_dict(), flbbinn.run(sc).to_dict()
     for doc in (a, b):
         for k in ("compute_time_s", "wall_time_s"):
             doc["totals"].pop(k)
@@ -113,11 +114,24 @@ targets:
   - [19, 4]
 """
     )
-    doc = flbbinn.run(flbbinn.load_scenario(p))
+    res = flbbinn.run(flbbinn.load_scenario(p))
+    doc = res.to_dict()
     assert doc["robots"][0]["failed_at_s"] == pytest.approx(1.0)
     assert doc["targets"][0]["rescued_by"] == 1
     assert doc["totals"]["success"]
     assert any(e["kind"] == "failure" for e in doc["events"])
+    # the typed view says the same, in metres and seconds
+    assert isinstance(res, flbbinn.RunResult)
+    assert res.success and res.rescued == 2 and res.collisions == 0
+    assert res.robots[0].failed_at_s == pytest.approx(1.0) and res.robots[1].failed_at_s is None
+    assert res.targets[0].rescued_by == 1 and res.robots[1].rescued == [1, 0]
+    assert res.mission_time_s == max(t.time_s for t in res.targets)
+    traj = res.robots[1].trajectory
+    assert traj.shape[1] == 3 and traj[0, 1:] == pytest.approx(doc["robots"][1]["trajectory"][0][1:])
+    assert np.all(np.diff(traj[:, 0]) > 0)  # time runs forward
+    assert "2/2 rescued" in repr(res) and res["totals"] is doc["totals"]
+    saved = res.save(tmp_path / "results.json")
+    assert results.read(saved) == doc
 
 
 def _house():
@@ -207,3 +221,29 @@ def test_a_plan_keeps_its_time_budget_and_can_be_cancelled():
     assert np.array_equal(p.path_m, flbbinn.plan(m, s, g, missions=2, seed=1).path_m)
     with pytest.raises(ParameterError):
         flbbinn.plan(m, s, g, timeout_s=0)
+
+
+def test_a_run_lets_other_python_threads_run():
+    """`simulate` holds no GIL while it computes (issue 17: sweeps and servers run it in
+    threads): a Python thread beside a run keeps running. Were the GIL held, that thread
+    would stand still for the whole native run."""
+    import threading
+    import time
+
+    sc = flbbinn.load_scenario(SCENARIOS / "paper" / "static.yaml")
+    native: list[float] = []
+
+    def run() -> None:
+        t = time.perf_counter()
+        flbbinn.run(sc)
+        native.append(time.perf_counter() - t)
+
+    ticks = [time.perf_counter()]
+    th = threading.Thread(target=run)
+    th.start()
+    while th.is_alive():
+        ticks.append(time.perf_counter())
+    th.join()
+    longest_gap = float(np.max(np.diff(ticks)))
+    assert native[0] > 0.2, "the run is too short to tell"
+    assert longest_gap < 0.25 * native[0], (longest_gap, native[0])

@@ -239,3 +239,13 @@ def test_missions_tradeoff_tabulates_learning_against_plan_quality(maps_dir):
     assert rows[1]["representativeness"] >= rows[0]["representativeness"]
     md = tradeoff_markdown(rows)
     assert md.count("| maze-32-32-2.map |") == 2
+
+
+def test_the_startup_benchmark_times_every_command(tmp_path):
+    from flbbinn.bench import startup
+
+    out = tmp_path / "startup.md"
+    startup.main(["--runs", "1", "--out", str(out)])
+    rows = [line for line in out.read_text().splitlines() if line.startswith("| `")]
+    assert [r.split("`")[1] for r in rows] == [label for label, _ in startup.COMMANDS]
+    assert all(float(r.split("|")[2]) > 0 for r in rows)

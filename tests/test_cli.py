@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -52,6 +53,14 @@ def test_run_static_scenario(tmp_path):
     for f in ("trajectories.png", "landscape.png", "landscape3d.png", "features.png"):
         assert (tmp_path / "o" / f).stat().st_size > 10_000
     assert "SUCCESS" in r.stdout
+
+
+def test_a_paper_scenario_runs_by_name_from_any_folder(tmp_path):
+    # the scenarios are package data: `flbbinn run static` needs no checkout
+    r = cli("validate", "static", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr + r.stdout
+    r = cli("run", "nonesuch", "--out", "o", cwd=tmp_path)
+    assert r.returncode == 2 and "nonesuch" in r.stderr and not (tmp_path / "o").exists()
 
 
 def test_the_a5_variant_fails_with_stalls(tmp_path):
@@ -167,6 +176,12 @@ def test_plan_takes_negative_coordinates_and_checks_the_ends_first_in_the_users_
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
     assert abs(doc["path"][0][0] + 4) < 0.1 and abs(doc["path"][-1][0] - 4) < 0.1
+    # for people the same path in metres to the millimetre
+    human = cli("plan", m, "-4,-2", "4,-2", "--missions", "3")
+    assert human.returncode == 0, human.stderr
+    shown = " ".join(human.stdout.split())
+    assert f"[{doc['path'][0][0]:.3f}, {doc['path'][0][1]:.3f}]" in shown and "planned in" in shown
+    assert not re.search(r"\d\.\d{4}", shown.split(":", 1)[1])
     # a start in the wall, or off the map: before any learning, in the user's words, with
     # Nav2's failures as exit codes (3/4 outside the map, 5/6 occupied)
     for start, goal, words, code in (

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, featuremap
+from . import _core, featuremap, results, sim
 from .errors import (
     CancelledError,
     GoalOccupiedError,
@@ -34,7 +34,7 @@ from .errors import (
     StartOutsideMapError,
 )
 from .maps import OccupancyMap, planning_blocked
-from .scenario import rules_of
+from .scenario import Scenario, rules_of
 
 Point = tuple[float, float]
 
@@ -263,3 +263,101 @@ def plan(
     if deadline is not None and time.monotonic() >= deadline:
         raise PlanTimeoutError(f"the time budget of {timeout_s:g} s ran out before planning")
     return fm.plan(start_m, goal_m, corners=corners)
+
+
+@dataclass(frozen=True)
+class RobotResult:
+    """One robot of a run: its `trajectory` an (n, 3) array of time (s), x (m), y (m) at
+    every control period; the targets it rescued (indices, in order), `path_length_m`,
+    `mission_time_s` (its last rescue), `idle_time_s`, `stalls`, `failed_at_s` (None:
+    it did not break down)."""
+
+    name: str
+    trajectory: np.ndarray
+    rescued: list[int]
+    path_length_m: float
+    mission_time_s: float
+    idle_time_s: float
+    stalls: int
+    failed_at_s: float | None
+
+
+@dataclass(frozen=True)
+class TargetResult:
+    """One target of a run: `position_m`, who rescued it and when (None: nobody), and
+    why not (`unrescued`: ``unreachable``, ``time_limit``, ...)."""
+
+    index: int
+    position_m: tuple[float, float]
+    rescued_by: int | None
+    time_s: float | None
+    unrescued: str | None
+
+
+class RunResult:
+    """What `flbbinn.run` gives: a run's results typed, in metres and seconds, over its
+    results document (``flbbinn.results``, schema ``flbbinn/results``), which
+    `to_dict()` returns and `save()` writes as results.json. Indexing reads the document
+    (``r["totals"]``), as code written for the dict did."""
+
+    def __init__(self, doc: dict):
+        self._doc = doc
+        t = doc["totals"]
+        self.success: bool = bool(t["success"])
+        self.end_reason: str = t["end_reason"]
+        self.end_time_s: float = float(t["end_time_s"])
+        #: the time of the last rescue (None when nothing was rescued)
+        self.mission_time_s: float | None = t["mission_time_s"]
+        self.rescued: int = int(t["rescued"])
+        self.path_length_m: float = float(t["path_length_m"])
+        self.collisions: int = int(t["collisions"])
+        self.robots = [
+            RobotResult(
+                name=r["name"],
+                trajectory=np.asarray(r["trajectory"], dtype=float).reshape(-1, 3),
+                rescued=[int(x["target"]) for x in r["rescued"]],
+                path_length_m=float(r["path_length_m"]),
+                mission_time_s=float(r["mission_time_s"]),
+                idle_time_s=float(r["idle_time_s"]),
+                stalls=int(r["stalls"]),
+                failed_at_s=r["failed_at_s"],
+            )
+            for r in doc["robots"]
+        ]
+        self.targets = [
+            TargetResult(index=g["index"], position_m=tuple(g["position_m"]), rescued_by=g["rescued_by"], time_s=g["time_s"], unrescued=g.get("unrescued"))
+            for g in doc["targets"]
+        ]
+        #: every event, as results.json holds it (time_s, kind, robot, target, detail, ...)
+        self.events: list[dict] = doc["events"]
+        self.deadlocks: list[dict] = doc.get("deadlocks", [])
+        self.livelocks: list[dict] = doc.get("livelocks", [])
+
+    def to_dict(self) -> dict:
+        """The results document (the same object: edits show in the result)."""
+        return self._doc
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Writes results.json (atomically) to `path`."""
+        return results.write(path, self._doc)
+
+    def __getitem__(self, key: str):
+        return self._doc[key]
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, RunResult) and self._doc == other._doc
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        span = f"{self.mission_time_s:.1f} s" if self.mission_time_s is not None else "-"
+        return (
+            f"RunResult({self._doc['scenario'].get('name', '?')}: {self.rescued}/{len(self.targets)} rescued, makespan {span}, "
+            f"{self.path_length_m:.1f} m driven, {self.collisions} collisions, {self.end_reason})"
+        )
+
+
+def run(scenario: Scenario, progress: Callable[[float, float, int, int], object] | None = None) -> RunResult:
+    """Runs a scenario (`flbbinn.load_scenario`); `progress(time_s, max_time_s, rescued,
+    targets)` about once a simulated second (returning False cancels it)."""
+    return RunResult(sim.run(scenario, progress))

@@ -11,27 +11,14 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from enum import Enum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
 import typer
-import yaml
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
-from . import _core, api, featuremap, mapf, plots, rosbag, sim
-from . import reproduce as rep
-from . import results as res
-from . import soak as soak_mod
-from . import sweep as sweep_mod
+from . import _core
 from ._io import atomic_write_bytes, check_output_dir, check_output_file, scratch_dir
-from .bench import db as bdb
-from .bench import ompl as bompl
-from .bench import report as brep
-from .bench import run as brun
-from .bench import scale as bscale
-from .bench import scen as bscen
-from .bench import team as bteam
+from ._lazy import lazy_import
 from .errors import (
     CancelledError,
     FlbbinnError,
@@ -45,15 +32,59 @@ from .errors import (
     StartOccupiedError,
     StartOutsideMapError,
 )
-from .maps import check_scen_queries, load_map, planning_blocked, read_scen
-from .scenario import FeaturesSpec, Scenario, build_scenario, load_scenario, rules_of, with_rules
-from .sim import run_with_features
+
+# the compute, the scenarios and the bench load when a command first needs them, so that
+# `flbbinn --help` starts fast (flbbinn._lazy)
+if TYPE_CHECKING:
+    import numpy as np
+    import rich.progress as rprogress
+    import rich.table as rtable
+    import yaml
+
+    from . import api, featuremap, mapf, maps, plots, rosbag, sim
+    from . import reproduce as rep
+    from . import results as res
+    from . import scenario as scn
+    from . import soak as soak_mod
+    from . import sweep as sweep_mod
+    from .bench import db as bdb
+    from .bench import ompl as bompl
+    from .bench import report as brep
+    from .bench import run as brun
+    from .bench import scale as bscale
+    from .bench import scen as bscen
+    from .bench import team as bteam
+else:
+    np = lazy_import("numpy")
+    rprogress = lazy_import("rich.progress")
+    rtable = lazy_import("rich.table")
+    yaml = lazy_import("yaml")
+    api = lazy_import("flbbinn.api")
+    featuremap = lazy_import("flbbinn.featuremap")
+    mapf = lazy_import("flbbinn.mapf")
+    maps = lazy_import("flbbinn.maps")
+    plots = lazy_import("flbbinn.plots")
+    rosbag = lazy_import("flbbinn.rosbag")
+    sim = lazy_import("flbbinn.sim")
+    rep = lazy_import("flbbinn.reproduce")
+    res = lazy_import("flbbinn.results")
+    scn = lazy_import("flbbinn.scenario")
+    soak_mod = lazy_import("flbbinn.soak")
+    sweep_mod = lazy_import("flbbinn.sweep")
+    bdb = lazy_import("flbbinn.bench.db")
+    bompl = lazy_import("flbbinn.bench.ompl")
+    brep = lazy_import("flbbinn.bench.report")
+    brun = lazy_import("flbbinn.bench.run")
+    bscale = lazy_import("flbbinn.bench.scale")
+    bscen = lazy_import("flbbinn.bench.scen")
+    bteam = lazy_import("flbbinn.bench.team")
 
 app = typer.Typer(
     help="flbbinn: bio-inspired neural network planning for multi-robot rescue (Li & Yang, IEEE TIE 2024).",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
 )
 console = Console(stderr=True)
 out = Console()
@@ -80,14 +111,15 @@ PLAN_EXIT_CODES: dict[type, int] = {StartOutsideMapError: 3, GoalOutsideMapError
 RULES_HELP = "Feature learning and planning by the paper's rules (every addition of ours off) or ours (flbbinn); default: the scenario's features.rules."
 
 
-def _load(scenario: Path, rules: Rules | None) -> Scenario:
-    """A scenario file, with `--rules` over its features.rules when given."""
-    sc = load_scenario(scenario)
+def _load(scenario: Path, rules: Rules | None) -> scn.Scenario:
+    """A scenario file (or a bundled paper scenario by name), with `--rules` over its
+    features.rules when given."""
+    sc = scn.load_scenario(scenario)
     if rules is None:
         return sc
     if sc.spec.features is None:
         raise ScenarioError(f"{scenario}: --rules {rules.value}, but the scenario learns nothing (it has no features block)")
-    return with_rules(sc, rules.value)
+    return scn.with_rules(sc, rules.value)
 
 
 def _fail(e: Exception, code: int = 2) -> None:
@@ -99,7 +131,7 @@ def _fail(e: Exception, code: int = 2) -> None:
 def validate(scenario: Path = typer.Argument(..., help="Scenario YAML file to check.")) -> None:
     """Check a scenario file and report every problem with its place. Exit 0 when valid."""
     try:
-        sc = load_scenario(scenario)
+        sc = scn.load_scenario(scenario)
     except FlbbinnError as e:
         _fail(e)
     out.print(
@@ -113,7 +145,10 @@ def validate(scenario: Path = typer.Argument(..., help="Scenario YAML file to ch
 
 @app.command()
 def run(
-    scenario: Path = typer.Argument(..., help="Scenario YAML file to run."),
+    scenario: Path = typer.Argument(
+        ...,
+        help="Scenario YAML file to run, or the name of a paper scenario installed with flbbinn (static, moving, sudden, house-open, house-closed, real-map, static-a5).",
+    ),
     out_dir: Path = typer.Option(Path("out"), "--out", "-o", help="Directory for results.json and the figures."),
     figures: bool = typer.Option(True, help="Write the figures (trajectories, activity heat map and 3-D surface)."),
     animate: bool = typer.Option(
@@ -142,11 +177,11 @@ def run(
     console.print(
         f"{sc.name}: {sc.map.width}x{sc.map.height} map, {len(sc.robots_m)} robots, {len(sc.targets_m)} targets; {sc.spec.time.describe()}", highlight=False
     )
-    with Progress(
-        TextColumn("[progress.description]{task.description}"),
-        BarColumn(),
-        TextColumn("{task.fields[info]}"),
-        TimeElapsedColumn(),
+    with rprogress.Progress(
+        rprogress.TextColumn("[progress.description]{task.description}"),
+        rprogress.BarColumn(),
+        rprogress.TextColumn("{task.fields[info]}"),
+        rprogress.TimeElapsedColumn(),
         console=console,
         transient=False,
     ) as bar:
@@ -156,7 +191,7 @@ def run(
             bar.update(task, completed=t, info=f"t={t:6.1f} s  rescued {rescued}/{total}")
 
         try:
-            doc, fmap = run_with_features(sc, progress)
+            doc, fmap = sim.run_with_features(sc, progress)
         except FlbbinnError as e:
             _fail(e)
         except KeyboardInterrupt:
@@ -174,7 +209,9 @@ def run(
             plots.landscape_heatmap(sc, act, ln_pos, tmp / "landscape.png")
             plots.landscape_surface(sc, ln_pos, tmp / "landscape3d.png")
         if animate:
-            with Progress(TextColumn("animating"), BarColumn(), TextColumn("{task.completed}/{task.total} frames"), console=console) as bar:
+            with rprogress.Progress(
+                rprogress.TextColumn("animating"), rprogress.BarColumn(), rprogress.TextColumn("{task.completed}/{task.total} frames"), console=console
+            ) as bar:
                 task = bar.add_task("a", total=frames)
                 plots.animate(sc, doc, tmp / "run.gif", frames=frames, progress=lambda k, n: bar.update(task, completed=k))
         for f in tmp.iterdir():
@@ -198,8 +235,10 @@ def _check_bag_path(path: Path) -> None:
         raise FlbbinnError(f"--mcap {path}: already exists (a bag is written as a new folder)")
 
 
-def _write_bag(path: Path, sc: Scenario, doc: dict) -> None:
-    with Progress(TextColumn("writing the bag"), BarColumn(), TextColumn("{task.completed}/{task.total} instants"), console=console) as bar:
+def _write_bag(path: Path, sc: scn.Scenario, doc: dict) -> None:
+    with rprogress.Progress(
+        rprogress.TextColumn("writing the bag"), rprogress.BarColumn(), rprogress.TextColumn("{task.completed}/{task.total} instants"), console=console
+    ) as bar:
         task = bar.add_task("b", total=None)
         try:
             rosbag.write(path, sc, doc, progress=lambda k, n: bar.update(task, completed=k, total=n))
@@ -222,7 +261,7 @@ def export(
         _check_bag_path(mcap)
         doc = res.read(results_file)
         if scenario is not None:
-            sc = load_scenario(scenario)
+            sc = scn.load_scenario(scenario)
             if json.loads(json.dumps(sc.to_dict())) != doc["scenario"]:
                 raise ScenarioError(f"{scenario}: not the scenario {results_file} was run from (its echo there differs)")
         elif doc["scenario"]["map"].get("file") is not None:
@@ -231,21 +270,21 @@ def export(
                 "give that file with --scenario"
             )
         else:
-            sc = build_scenario(doc["scenario"])
+            sc = scn.build_scenario(doc["scenario"])
     except (FlbbinnError, OSError, json.JSONDecodeError) as e:
         _fail(e)
     _write_bag(mcap, sc, doc)
     out.print(f"wrote {mcap}", highlight=False)
 
 
-def _learn_from(scenario: Path, rules: Rules | None = None) -> tuple[Scenario, _core.FeatureMap]:
+def _learn_from(scenario: Path, rules: Rules | None = None) -> tuple[scn.Scenario, _core.FeatureMap]:
     """Loads a scenario (learning switched on if it was not, by `rules` when given) and
     runs it; returns the scenario and the feature map its robots learned."""
-    sc = load_scenario(scenario)
+    sc = scn.load_scenario(scenario)
     if sc.spec.features is None or not sc.spec.features.enabled:
-        sc.spec = sc.spec.model_copy(update={"features": FeaturesSpec()})
+        sc.spec = sc.spec.model_copy(update={"features": scn.FeaturesSpec()})
     if rules is not None:
-        sc = with_rules(sc, rules.value)
+        sc = scn.with_rules(sc, rules.value)
     with console.status("learning while the robots rescue"):
         _, fmap = sim.run_learning(sc)
     return sc, fmap
@@ -273,7 +312,7 @@ def learn(
     try:
         check_output_file(out_file)
         if _is_map_file(scenario):
-            grid = load_map(scenario, unknown.value)  # type: ignore[arg-type]
+            grid = maps.load_map(scenario, unknown.value)  # type: ignore[arg-type]
             fmap, field = _learn_map(grid, radius_m, missions, seed, clearance_m, None, rules)
             featuremap.save(out_file, fmap, grid, radius_m, field)
         else:
@@ -301,12 +340,14 @@ def compare(
         if out_file is not None:
             check_output_file(out_file)
         sc, fmap = _learn_from(scenario, rules)
-        with Progress(TextColumn("queries"), BarColumn(), TextColumn("{task.completed}/{task.total}"), console=console) as bar:
+        with rprogress.Progress(
+            rprogress.TextColumn("queries"), rprogress.BarColumn(), rprogress.TextColumn("{task.completed}/{task.total}"), console=console
+        ) as bar:
             task = bar.add_task("q", total=queries)
             rep = sim.compare(sc, fmap, queries, seed, lambda k, n: bar.update(task, completed=k))
     except FlbbinnError as e:
         _fail(e)
-    t = Table(title=f"{sc.name}: {queries} random queries (seed {seed})")
+    t = rtable.Table(title=f"{sc.name}: {queries} random queries (seed {seed})")
     for col in ("method", "neurons", "success", "path m (mean / median / std)", "time s (mean / median / std)"):
         t.add_column(col, justify="right")
     for mth in ("flbbinn", "binn"):
@@ -352,8 +393,12 @@ def reproduce(
     except FlbbinnError as e:
         _fail(e)
     total = rep.steps(quick, seeds)
-    with Progress(
-        TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console
+    with rprogress.Progress(
+        rprogress.TextColumn("[progress.description]{task.description}"),
+        rprogress.BarColumn(),
+        rprogress.TextColumn("{task.completed}/{task.total}"),
+        rprogress.TimeElapsedColumn(),
+        console=console,
     ) as bar:
         task = bar.add_task("reproducing", total=total)
 
@@ -390,7 +435,7 @@ def from_mapf(
         check_output_file(out_file)
         data = mapf.rescue_scenario(map_file, scen, robots, targets, out_file, radius_m, speed_mps)
         # validated with the map where it is now (the file's folder may not exist yet)
-        sc = build_scenario(data | {"map": {"file": str(map_file.resolve())}}, out_file)
+        sc = scn.build_scenario(data | {"map": {"file": str(map_file.resolve())}}, out_file)
         text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100).encode()
         atomic_write_bytes(out_file, text)
     except FlbbinnError as e:
@@ -414,13 +459,19 @@ def sweep_cmd(
         if out_dir is not None:
             check_output_dir(out_dir)
         sw = sweep_mod.load(sweep_file)
-        with Progress(TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total} runs"), TimeElapsedColumn(), console=console) as bar:
+        with rprogress.Progress(
+            rprogress.TextColumn("sweep"),
+            rprogress.BarColumn(),
+            rprogress.TextColumn("{task.completed}/{task.total} runs"),
+            rprogress.TimeElapsedColumn(),
+            console=console,
+        ) as bar:
             task = bar.add_task("s", total=None)
             counts = sweep_mod.run(sw, db, jobs, ray_address, progress=lambda k, n: bar.update(task, completed=k, total=n))
         summary = sweep_mod.summary(sw, db)
     except FlbbinnError as e:
         _fail(e)
-    t = Table(title=f"sweep {counts['sweep']}: {counts['rows']}/{counts['runs']} runs in {db} ({counts['ran']} now)")
+    t = rtable.Table(title=f"sweep {counts['sweep']}: {counts['rows']}/{counts['runs']} runs in {db} ({counts['ran']} now)")
     for col in ("varied", "value", "runs", "succeeded", "errors", "mission time (s)", "path (m)"):
         t.add_column(col, justify="right")
     lines = ["| varied | value | runs | succeeded | errors | mission time (s) | path (m) |", "|---|---|---:|---:|---:|---:|---:|"]
@@ -453,8 +504,12 @@ def soak(
             check_output_dir(out_dir)
         except FlbbinnError as e:
             _fail(e)
-    with Progress(
-        TextColumn("soak"), BarColumn(), TextColumn("{task.completed}/{task.total}  {task.fields[info]}"), TimeElapsedColumn(), console=console
+    with rprogress.Progress(
+        rprogress.TextColumn("soak"),
+        rprogress.BarColumn(),
+        rprogress.TextColumn("{task.completed}/{task.total}  {task.fields[info]}"),
+        rprogress.TimeElapsedColumn(),
+        console=console,
     ) as bar:
         task = bar.add_task("soak", total=n, info="")
         failed = 0
@@ -466,7 +521,7 @@ def soak(
 
         results = soak_mod.run(n, seed, progress)
     summary = soak_mod.summary([c for c, _ in results])
-    t = Table(title=f"soak: {n} scenarios from seed {seed}")
+    t = rtable.Table(title=f"soak: {n} scenarios from seed {seed}")
     for col in (
         "passed",
         "succeeded",
@@ -514,8 +569,12 @@ def _check_bench_db(db: Path) -> None:
 @contextmanager
 def _labelled_bar(name: str) -> Iterator[Callable[[int | None, int | None, str], None]]:
     """A progress bar that a `progress(done, total, label)` callback moves."""
-    with Progress(
-        TextColumn("[progress.description]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(), console=console
+    with rprogress.Progress(
+        rprogress.TextColumn("[progress.description]{task.description}"),
+        rprogress.BarColumn(),
+        rprogress.TextColumn("{task.completed}/{task.total}"),
+        rprogress.TimeElapsedColumn(),
+        console=console,
     ) as bar:
         task = bar.add_task(name, total=None)
 
@@ -686,7 +745,9 @@ def _learn_map(
     console.print(
         f"learning from {missions} random BINN missions (seed {seed}, sigma {field['sigma']:g}){' by the paper rules' if paper else ''}", highlight=False
     )
-    with Progress(TextColumn("learning"), BarColumn(), TextColumn("{task.completed}/{task.total} missions"), console=console, transient=True) as bar:
+    with rprogress.Progress(
+        rprogress.TextColumn("learning"), rprogress.BarColumn(), rprogress.TextColumn("{task.completed}/{task.total} missions"), console=console, transient=True
+    ) as bar:
         task = bar.add_task("l", total=missions)
         fm = api.learn(
             grid,
@@ -776,15 +837,15 @@ def plan(
 
     deadline = None if timeout is None else time.monotonic() + timeout
     try:
-        grid = load_map(map_file, unknown.value)  # type: ignore[arg-type]
+        grid = maps.load_map(map_file, unknown.value)  # type: ignore[arg-type]
         movingai = grid.meta.get("format") == "movingai"
         if scen is not None:
             if start is not None or goal is not None:
                 raise typer.BadParameter("give START and GOAL, or --scen, not both")
             if not movingai:
                 raise typer.BadParameter(f"--scen needs a MovingAI .map; {map_file} is not one")
-            queries = [q for q in read_scen(scen) if not bucket or q.bucket in bucket]
-            check_scen_queries(grid, queries, str(scen))
+            queries = [q for q in maps.read_scen(scen) if not bucket or q.bucket in bucket]
+            maps.check_scen_queries(grid, queries, str(scen))
             if not queries:
                 raise typer.BadParameter(f"{scen}: no query{' in buckets ' + ', '.join(map(str, bucket)) if bucket else ''}")
             _plan_scen(grid, queries, feature_map, json_out, radius_m, missions, seed, clearance_m, sigma, corners, rules)
@@ -812,7 +873,7 @@ def plan(
         radius_here = radius_m
         if feature_map is not None:
             radius_here = featuremap.peek_radius(feature_map)
-        grown = planning_blocked(grid, radius_here)
+        grown = maps.planning_blocked(grid, radius_here)
         for what, text, c, outside, occupied in (
             ("START", start, s, StartOutsideMapError, StartOccupiedError),
             ("GOAL", goal, g, GoalOutsideMapError, GoalOccupiedError),
@@ -827,8 +888,8 @@ def plan(
         fmap: _core.FeatureMap
         if feature_map is not None:
             fmap, fm_doc = featuremap.load(feature_map, grid)
-            if rules is not None and rules_of(fmap.params) != rules.value:
-                raise typer.BadParameter(f"--rules {rules.value}, but {feature_map} was learned by the {rules_of(fmap.params)} rules")
+            if rules is not None and scn.rules_of(fmap.params) != rules.value:
+                raise typer.BadParameter(f"--rules {rules.value}, but {feature_map} was learned by the {scn.rules_of(fmap.params)} rules")
         else:
             console.print("no feature map given: ", end="", highlight=False)
             fmap, _ = _learn_map(
@@ -845,7 +906,7 @@ def plan(
                 )
         if deadline is not None and time.monotonic() >= deadline:
             raise PlanTimeoutError(f"--timeout {timeout:g} s ran out before planning")
-        planned: featuremap.CellPlan = featuremap.plan_or_climb(fmap, planning_blocked(grid, float(fm_doc.get("robot_radius_m", radius_m))), s, g)
+        planned: featuremap.CellPlan = featuremap.plan_or_climb(fmap, maps.planning_blocked(grid, float(fm_doc.get("robot_radius_m", radius_m))), s, g)
         if planned.method == "binn":
             console.print(f"the feature matrix gave no plan ({planned.fallback}): BINN climbed the goal's field instead", highlight=False)
     except (StartBlockedError, GoalBlockedError, PlanTimeoutError) as e:
@@ -876,14 +937,19 @@ def plan(
                 | {"method": planned.method, "planning_time_ms": ms}
             )
         )
-    elif planned.method == "binn":
-        out.print(f"path of {len(path)} cells by BINN (the feature graph had no way), {length_m:.2f} m, planned in {ms:.2f} ms: {path}", highlight=False)
     else:
-        via_corners = f" and {planned.corners} corners" if fmap.plans_use_corners() else ""
-        out.print(
-            f"path of {len(path)} waypoints via {len(planned.via)} feature neurons{via_corners}, {length_m:.2f} m, planned in {ms:.2f} ms: {path}",
-            highlight=False,
-        )
+        # for people: metres to the millimetre (JSON keeps every digit)
+        shown = "[" + ", ".join(f"[{x:g}, {y:g}]" if cells else f"[{x:.3f}, {y:.3f}]" for x, y in path) + "]"
+        if planned.method == "binn":
+            out.print(f"path of {len(path)} cells by BINN (the feature graph had no way), {length_m:.2f} m, planned in {ms:.2f} ms: {shown}", highlight=False)
+        else:
+            via_corners = f" and {planned.corners} corners" if fmap.plans_use_corners() else ""
+            out.print(
+                f"path of {len(path)} waypoints via {len(planned.via)} feature neurons{via_corners}, {length_m:.2f} m, planned in {ms:.2f} ms: {shown}",
+                highlight=False,
+            )
+    if mcap is not None:  # on stderr: --json's stdout is the JSON alone
+        console.print(f"wrote {mcap}", highlight=False)
 
 
 def _plan_scen(grid, queries, feature_map, json_out, radius_m, missions, seed, clearance_m, sigma, corners, rules) -> None:
@@ -899,12 +965,12 @@ def _plan_scen(grid, queries, feature_map, json_out, radius_m, missions, seed, c
     if corners:
         fmap.set_corners(True)
         fmap.prepare_planning()
-    doc = bscen.run_queries(fmap, grid, planning_blocked(grid, radius_m), queries)
+    doc = bscen.run_queries(fmap, grid, maps.planning_blocked(grid, radius_m), queries)
     summary = doc["summary"]
     if json_out:
         print(json.dumps(doc))
     else:
-        t = Table(title=f"{len(queries)} queries of {grid.source}")
+        t = rtable.Table(title=f"{len(queries)} queries of {grid.source}")
         for col in ("bucket", "start", "goal", "optimum", "length", "ratio", "by", "ms", "status"):
             t.add_column(col, justify="right")
         for r in doc["queries"]:
@@ -932,7 +998,7 @@ def _plan_scen(grid, queries, feature_map, json_out, radius_m, missions, seed, c
 
 
 def _summary(doc: dict) -> None:
-    t = Table(title=f"{doc['scenario']['name']}: {'SUCCESS' if doc['totals']['success'] else 'FAILED'}")
+    t = rtable.Table(title=f"{doc['scenario']['name']}: {'SUCCESS' if doc['totals']['success'] else 'FAILED'}")
     for col in ("robot", "rescued", "path (m)", "mission time (s)", "idle (s)", "stalls"):
         t.add_column(col, justify="right")
     for r in doc["robots"]:

@@ -23,7 +23,8 @@ import numpy as np
 import yaml
 
 from . import _core
-from ._io import atomic_write, atomic_write_bytes, read_yaml
+from ._io import atomic_write, atomic_write_bytes
+from ._yaml import read_yaml
 from .errors import MapError, MapFormatError, MapTooLargeError
 
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1

@@ -28,7 +28,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from . import _core
-from ._io import read_yaml
+from ._yaml import read_yaml
 from .errors import MapError, MapTooLargeError, ParameterError, ScenarioError
 from .maps import OCCUPIED, OccupancyMap, load_map, planning_blocked
 
@@ -633,9 +633,26 @@ def with_rules(scenario: Scenario, rules: str) -> Scenario:
     return out
 
 
+#: the paper's scenario files, installed with the package (the repository's
+#: ``scenarios`` is a link to the same folder)
+PAPER_SCENARIOS = Path(__file__).resolve().parent / "scenarios" / "paper"
+
+
+def scenario_path(name: str | os.PathLike) -> Path:
+    """`name` as a path when it is a file, else the bundled paper scenario of that name
+    (``static``, ``moving``, ...: `PAPER_SCENARIOS`), so that ``flbbinn run static``
+    works from any folder; else `name` as given (the loader then says it is missing)."""
+    p = Path(name)
+    bundled = PAPER_SCENARIOS / f"{p.name}.yaml"
+    if not p.is_file() and p.parent == Path(".") and p.suffix == "" and bundled.is_file():
+        return bundled
+    return p
+
+
 def load_scenario(path: str | os.PathLike) -> Scenario:
-    """Reads, validates and builds a scenario file. Raises ScenarioError listing every problem."""
-    path = Path(path)
+    """Reads, validates and builds a scenario file (or a bundled paper scenario by name:
+    `scenario_path`). Raises ScenarioError listing every problem."""
+    path = scenario_path(path)
     _, data, root = read_yaml(path, ScenarioError)
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: a scenario must be a YAML mapping")

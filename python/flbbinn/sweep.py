@@ -36,8 +36,8 @@ from typing import Annotated, Any, Final, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from . import sim
-from ._io import read_yaml
 from ._version import __version__
+from ._yaml import read_yaml
 from .errors import FlbbinnError, ScenarioError
 from .scenario import build_scenario
 

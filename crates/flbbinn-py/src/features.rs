@@ -31,7 +31,10 @@ impl FeatureMap {
 
     fn plan_or_raise(&mut self, py: Python<'_>, start: (i64, i64), goal: (i64, i64)) -> PyResult<core::plan::Plan> {
         let (s, g) = (self.end(py, "start", start)?, self.end(py, "goal", goal)?);
-        core::plan::plan(&self.set, &mut self.index, &self.landscape, s, g).map_err(|f| plan_to_py(py, f, s, g))
+        let (set, index, landscape) = (&self.set, &mut self.index, &self.landscape);
+        // without the GIL: other Python threads run while this one plans
+        py.detach(|| core::plan::plan(set, index, landscape, s, g))
+            .map_err(|f| plan_to_py(py, f, s, g))
     }
 }
 

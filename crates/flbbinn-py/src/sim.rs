@@ -567,24 +567,31 @@ pub fn simulate(
         .as_deref_mut()
         .map(|f| core::sim::Features::new(&mut f.set, &mut f.index, &mut f.landscape, learn, plan));
     let problem = core::sim::Problem::new(&grid, &specs, &targets, &config).with_dynamics(&dynamics);
-    let result = core::sim::run(&problem, features.as_mut(), |p| {
-        let Some(cb) = &progress else { return true };
-        // report about once every progress_every_s, and let Ctrl-C through
-        if p.time_s - last_report < progress_every_s && p.rescued < p.targets {
-            return true;
-        }
-        last_report = p.time_s;
-        if let Err(e) = py.check_signals() {
-            py_err = Some(e);
-            return false;
-        }
-        match cb.call1((p.time_s, p.max_time_s, p.rescued, p.targets)) {
-            Ok(v) => v.is_none() || v.extract::<bool>().unwrap_or(true),
-            Err(e) => {
-                py_err = Some(e);
-                false
+    // the run holds no GIL (other Python threads run beside it); the progress callback
+    // takes it back for its call
+    let progress: Option<Py<PyAny>> = progress.map(Bound::unbind);
+    let result = py.detach(|| {
+        core::sim::run(&problem, features.as_mut(), |p| {
+            let Some(cb) = &progress else { return true };
+            // report about once every progress_every_s, and let Ctrl-C through
+            if p.time_s - last_report < progress_every_s && p.rescued < p.targets {
+                return true;
             }
-        }
+            last_report = p.time_s;
+            Python::attach(|py| {
+                if let Err(e) = py.check_signals() {
+                    py_err = Some(e);
+                    return false;
+                }
+                match cb.call1(py, (p.time_s, p.max_time_s, p.rescued, p.targets)) {
+                    Ok(v) => v.is_none(py) || v.extract::<bool>(py).unwrap_or(true),
+                    Err(e) => {
+                        py_err = Some(e);
+                        false
+                    }
+                }
+            })
+        })
     });
     if let Some(e) = py_err {
         return Err(e);

@@ -35,7 +35,7 @@ from .._io import safe_name, scratch_dir
 from .._version import __version__
 from ..baselines.chi import gap_comparison
 from ..errors import FlbbinnError
-from ..scenario import build_scenario
+from ..scenario import PAPER_SCENARIOS, build_scenario
 from . import figures
 from .methods import COMPARED, LABELS, METHODS, direction, run_methods
 from .paper import PAPER, TABLE1, implied_speeds, implied_waits, robot_speed
@@ -49,10 +49,6 @@ SIGMAS = [-1.5, -0.5, -0.1]
 Progress = Callable[[str], None]
 
 __all__ = ["LABELS", "METHODS", "NAMES", "PAPER", "PAPER_SCENARIOS", "find_scenarios", "reproduce", "steps"]
-
-#: the paper's scenario files as installed with the package (the repository's
-#: ``scenarios`` is a link to the same folder)
-PAPER_SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios" / "paper"
 
 
 def find_scenarios(given: Path | None = None) -> Path:

@@ -22,7 +22,7 @@ import re
 from pathlib import Path
 
 from .. import sim
-from .._io import read_yaml
+from .._yaml import read_yaml
 from ..errors import ScenarioError
 from ..scenario import build_scenario
 from .paper import implied_waits, robot_speed

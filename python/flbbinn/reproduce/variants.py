@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _core, sim
-from .._io import read_yaml
+from .._yaml import read_yaml
 from ..errors import FlbbinnError, ScenarioError
 from ..featuremap import largest_region
 from ..maps import OccupancyMap
