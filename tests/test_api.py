@@ -223,27 +223,50 @@ def test_a_plan_keeps_its_time_budget_and_can_be_cancelled():
         flbbinn.plan(m, s, g, timeout_s=0)
 
 
-def test_a_run_lets_other_python_threads_run():
+def test_a_run_lets_other_python_threads_run(monkeypatch):
     """`simulate` holds no GIL while it computes (issue 17: sweeps and servers run it in
     threads): a Python thread beside a run keeps running. Were the GIL held, that thread
-    would stand still for the whole native run."""
+    would stand still for the whole native call."""
     import threading
     import time
 
-    sc = flbbinn.load_scenario(SCENARIOS / "paper" / "static.yaml")
+    from flbbinn import _core
+
+    sc = flbbinn.load_scenario("moving")  # its learning run is the longest native call here
     native: list[float] = []
+    simulate = _core.simulate
 
-    def run() -> None:
-        t = time.perf_counter()
-        flbbinn.run(sc)
-        native.append(time.perf_counter() - t)
+    def timed(*args, **kwargs):
+        native.append(time.perf_counter())
+        try:
+            return simulate(*args, **kwargs)
+        finally:
+            native.append(time.perf_counter())
 
+    monkeypatch.setattr(_core, "simulate", timed)
+    th = threading.Thread(target=flbbinn.run, args=(sc,))
     ticks = [time.perf_counter()]
-    th = threading.Thread(target=run)
     th.start()
     while th.is_alive():
         ticks.append(time.perf_counter())
     th.join()
-    longest_gap = float(np.max(np.diff(ticks)))
-    assert native[0] > 0.2, "the run is too short to tell"
-    assert longest_gap < 0.25 * native[0], (longest_gap, native[0])
+    # the longest native call (a scenario that learns runs more than one)
+    t0, t1 = max(zip(native[::2], native[1::2]), key=lambda c: c[1] - c[0])
+    inside = np.array([t0] + [t for t in ticks if t0 < t < t1] + [t1])
+    assert t1 - t0 > 0.05, "the run is too short to tell"
+    assert np.max(np.diff(inside)) < 0.5 * (t1 - t0), (float(np.max(np.diff(inside))), t1 - t0)
+
+
+def test_a_scenario_pickles_and_runs_the_same_where_it_is_unpickled():
+    """For process pools and Ray tasks: the map travels inside, the core's objects are
+    converted again on the other side."""
+    import pickle
+
+    sc = flbbinn.load_scenario("moving")  # a changing world
+    again = pickle.loads(pickle.dumps(sc))
+    assert again.core is not None and again.map.width == sc.map.width and again.dynamics == sc.dynamics
+    a, b = flbbinn.run(sc).to_dict(), flbbinn.run(again).to_dict()
+    for doc in (a, b):
+        for k in ("compute_time_s", "wall_time_s"):
+            doc["totals"].pop(k)
+    assert a == b

@@ -4,8 +4,12 @@ on Ray, resumable without duplicates."""
 from __future__ import annotations
 
 import importlib.util
+import os
+import signal
+import sqlite3
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -95,9 +99,56 @@ def test_the_command_writes_a_summary_and_a_plot(tmp_path):
     assert "| parameters.A | 8 | 4 |" in md and (tmp_path / "out" / "sweep.png").stat().st_size > 5000
 
 
+#: 5 x 5 values x 8 seeds: the 200 runs of issue 17's target
+SWEEP_200 = """schema: flbbinn/sweep
+version: 1
+base: s.yaml
+vary:
+  parameters.A: [8, 9, 10, 11, 12]
+  robots.0.speed_mps: [0.8, 0.9, 1.0, 1.1, 1.2]
+seeds: [0, 1, 2, 3, 4, 5, 6, 7]
+"""
+
+
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="Ray is not installed (pip install '.[ray]')")
-def test_the_same_rows_on_a_local_ray_cluster(tmp_path):
-    sw = sweep.load(_files(tmp_path))
-    sweep.run(sw, tmp_path / "one.sqlite")
-    sweep.run(sw, tmp_path / "ray.sqlite", ray_address="local")
-    assert _rows(tmp_path / "one.sqlite", sw.hash) == _rows(tmp_path / "ray.sqlite", sw.hash)
+def test_two_hundred_runs_give_the_same_rows_on_a_pool_and_on_a_local_ray_cluster(tmp_path):
+    sw = sweep.load(_files(tmp_path, SWEEP_200))
+    pool = sweep.run(sw, tmp_path / "pool.sqlite", jobs=2)
+    ray = sweep.run(sw, tmp_path / "ray.sqlite", jobs=2, ray_address="local")
+    assert pool["rows"] == ray["rows"] == ray["ran"] == 200
+    a, b = _rows(tmp_path / "pool.sqlite", sw.hash), _rows(tmp_path / "ray.sqlite", sw.hash)
+    assert a == b and all(r["error"] is None for r in a)
+    assert len({r["mission_time_s"] for r in a}) > 1  # the values reached the runs
+    import ray as ray_module
+
+    assert not ray_module.is_initialized()  # the local cluster it started is stopped
+
+
+def test_a_sweep_killed_mid_run_resumes_without_duplicates(tmp_path):
+    """SIGKILL, not a polite stop: the rows committed stay, the next run does the rest."""
+    f = _files(tmp_path, SWEEP_200)
+    db = tmp_path / "db.sqlite"
+    cmd = [sys.executable, "-m", "flbbinn.cli", "sweep", str(f), "--db", str(db), "-j", "2"]
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    done = 0
+    deadline = time.monotonic() + 120
+    while done < 20 and time.monotonic() < deadline and p.poll() is None:
+        time.sleep(0.2)
+        if db.exists():
+            with sqlite3.connect(db, timeout=10) as con:
+                try:
+                    done = con.execute("SELECT COUNT(*) FROM sweep_runs").fetchone()[0]
+                except sqlite3.OperationalError:
+                    done = 0
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    sw = sweep.load(f)
+    kept = len(sweep.rows(db, sw.hash))
+    assert 20 <= kept < 200, kept
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    keys = [row["run_key"] for row in sweep.rows(db, sw.hash)]
+    assert len(keys) == len(set(keys)) == 200
+    # the resumed rows are the runs' own: the same as a sweep that was never killed
+    sweep.run(sw, tmp_path / "whole.sqlite", jobs=2)
+    assert _rows(db, sw.hash) == _rows(tmp_path / "whole.sqlite", sw.hash)

@@ -448,7 +448,12 @@ def sweep_cmd(
     sweep_file: Path = typer.Argument(..., metavar="SWEEP", help="Sweep file (YAML: base scenario, values to vary, seeds)."),
     db: Path = typer.Option(Path("sweep.sqlite"), "--db", help="SQLite database of the runs (a killed sweep resumes)."),
     jobs: int = typer.Option(1, "--jobs", "-j", min=1, help="Local worker processes (each gets cores / jobs field threads)."),
-    ray_address: str = typer.Option(None, "--ray", metavar="ADDRESS", help="Run on a Ray cluster at ADDRESS ('local': a local one); pip install '.[ray]'."),
+    ray_address: str = typer.Option(
+        None,
+        "--ray",
+        metavar="ADDRESS",
+        help="Run on a Ray cluster at ADDRESS ('local': a local one of --jobs CPUs, every core with -j 1); pip install '.[ray]'.",
+    ),
     out_dir: Path = typer.Option(None, "--out", "-o", help="Folder for the summary table (summary.md) and its plot (sweep.png)."),
 ) -> None:
     """Run a grid of runs of one scenario (values x seeds), one row a run in the

@@ -555,6 +555,19 @@ class Scenario:
         """The scenario as written (its echo in results.json)."""
         return self.spec.model_dump(mode="json", by_alias=True)
 
+    # a scenario pickles (for process pools and Ray tasks) without its core objects,
+    # which are converted again from the spec where it is unpickled; the map travels
+    # with it, so the other side need not have the map file
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["core"] = self.core is not None
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        had_core = state.pop("core")
+        self.__dict__.update(state)
+        self.core = _core_run(self.spec, self.robots_m, self.dynamics, _Problems(self.path, None)) if had_core else None
+
 
 # ---------------------------------------------------------------- errors with places
 

@@ -181,8 +181,8 @@ def run(
     limit: int | None = None,
 ) -> dict:
     """Runs every run of `sw` not yet in `db` (at most `limit` of them), on `jobs` local
-    processes or, with `ray_address` ("local" for a local cluster), on Ray; returns
-    counts."""
+    processes or, with `ray_address` ("local" for a local cluster of `jobs` CPUs), on
+    Ray; returns counts."""
     con = connect(db)
     con.execute(
         "INSERT OR IGNORE INTO sweeps VALUES (?, ?, ?, ?)",
@@ -203,7 +203,7 @@ def run(
 
     finished = 0
     if ray_address is not None:
-        finished = _run_ray(sw, todo, ray_address, store, progress, total)
+        finished = _run_ray(sw, todo, ray_address, store, progress, total, jobs)
     elif jobs <= 1:
         for key, values, seed in todo:
             store(key, values, seed, run_one(sw.base_data, str(sw.base_path), values, seed))
@@ -228,24 +228,34 @@ def run(
     return {"sweep": sw.hash, "ran": finished, "rows": n, "runs": sum(1 for _ in sw.runs())}
 
 
-def _run_ray(sw: Sweep, todo: list, address: str, store, progress, total: int) -> int:
-    """The runs as Ray tasks (one CPU each), stored as they finish."""
+def _run_ray(sw: Sweep, todo: list, address: str, store, progress, total: int, jobs: int) -> int:
+    """The runs as Ray tasks (one CPU and one field thread each), stored as they finish.
+    ``address="local"`` starts a local cluster of `jobs` CPUs (every core when `jobs`
+    is 1) and stops it after; any other address joins that cluster."""
     try:
         import ray
     except ImportError:
         raise FlbbinnError("--ray needs Ray: pip install '.[ray]'") from None
-    ray.init(address=None if address == "local" else address, ignore_reinit_error=True, log_to_driver=False)
-    remote = ray.remote(num_cpus=1, runtime_env={"env_vars": {"RAYON_NUM_THREADS": "1"}})(run_one)
-    refs = {remote.remote(sw.base_data, str(sw.base_path), v, s): (k, v, s) for k, v, s in todo}
-    finished = 0
-    pending = list(refs)
-    while pending:
-        ready, pending = ray.wait(pending, num_returns=1)
-        key, values, seed = refs[ready[0]]
-        store(key, values, seed, ray.get(ready[0]))
-        finished += 1
-        if progress:
-            progress(finished, total)
+    started = not ray.is_initialized()
+    if address == "local":
+        ray.init(num_cpus=jobs if jobs > 1 else None, include_dashboard=False, ignore_reinit_error=True, log_to_driver=False)
+    else:
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    try:
+        remote = ray.remote(num_cpus=1, runtime_env={"env_vars": {"RAYON_NUM_THREADS": "1"}})(run_one)
+        refs = {remote.remote(sw.base_data, str(sw.base_path), v, s): (k, v, s) for k, v, s in todo}
+        finished = 0
+        pending = list(refs)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            key, values, seed = refs[ready[0]]
+            store(key, values, seed, ray.get(ready[0]))
+            finished += 1
+            if progress:
+                progress(finished, total)
+    finally:
+        if started:
+            ray.shutdown()
     return finished
 
 
