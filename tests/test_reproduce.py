@@ -134,5 +134,8 @@ def test_outside_a_checkout_reproduce_finds_the_scenarios_installed_with_the_pac
     # the real map's scenario reads its building from beside it, in the package too
     sc = flbbinn.load_scenario(found / "real-map.yaml")
     assert sc.map.width > 0
-    # the repository's scenarios folder is the same files
-    assert (ROOT / "scenarios" / "paper").resolve() == PAPER_SCENARIOS
+    # the repository's scenarios folder is the same files (a link to the package's; an
+    # installed, not editable, package has copies of them)
+    assert (ROOT / "scenarios" / "paper").resolve() == ROOT / "python" / "flbbinn" / "scenarios" / "paper"
+    for f in sorted((ROOT / "scenarios" / "paper").glob("*.yaml")):
+        assert (PAPER_SCENARIOS / f.name).read_bytes() == f.read_bytes(), f.name

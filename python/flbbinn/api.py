@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, featuremap, results, sim
+from . import _core, featuremap, results, sim, spacing
 from .errors import (
     CancelledError,
     GoalOccupiedError,
@@ -102,12 +102,27 @@ class FeatureMap:
     feature neurons and matrix (``core``, the native `flbbinn._core.FeatureMap`), the map,
     and the safety landscape's parameters it was learned with."""
 
-    def __init__(self, core: _core.FeatureMap, grid: OccupancyMap, robot_radius_m: float, landscape_parameters: dict):
+    def __init__(self, core: _core.FeatureMap, grid: OccupancyMap, robot_radius_m: float, landscape_parameters: dict, neuron_step: int = 1):
         self.core = core
         self.map = grid
         self.robot_radius_m = float(robot_radius_m)
         self.landscape_parameters = dict(landscape_parameters)
+        #: map cells a neuron's side stands for (`flbbinn.spacing`; 1: a neuron a cell)
+        self.neuron_step = int(neuron_step)
         self._blocked = planning_blocked(grid, self.robot_radius_m)
+        self._neurons = spacing.coarsen(self._blocked, self.neuron_step)
+
+    @property
+    def spacing_m(self) -> float:
+        """The neurons' spacing (m)."""
+        return self.neuron_step * self.map.resolution_m
+
+    @property
+    def neural_grid(self) -> np.ndarray:
+        """The neurons' grid, (height, width) booleans, True where a neuron is blocked
+        (any map cell it stands for is, `spacing.coarsen`); the map's planning grid when
+        the neurons are its cells."""
+        return self._neurons
 
     @property
     def rules(self) -> str:
@@ -121,8 +136,10 @@ class FeatureMap:
 
     @property
     def neurons_m(self) -> np.ndarray:
-        """The feature neurons' cell centres, a (k, 2) array of world metres."""
-        return np.array([self.map.cell_center(i, j) for _, i, j in self.core.neurons], dtype=float).reshape(-1, 2)
+        """Where the feature neurons are: the centres of the map cells that stand for them
+        (`spacing.neuron_cell`), a (k, 2) array of world metres."""
+        k = self.neuron_step
+        return np.array([self.map.cell_center(*spacing.neuron_cell((i, j), k)) for _, i, j in self.core.neurons], dtype=float).reshape(-1, 2)
 
     def plan(self, start_m: Point, goal_m: Point, corners: bool = False) -> Plan:
         """A path from `start_m` to `goal_m` (world metres), as the robots plan one: over
@@ -150,34 +167,37 @@ class FeatureMap:
             ends.append((i, j))
         if corners != self.core.plans_use_corners():
             self.core.set_corners(corners)
-        cp = featuremap.plan_or_climb(self.core, self._blocked, ends[0], ends[1])
+        cp = featuremap.plan_or_climb(self.core, self._blocked, ends[0], ends[1], self.neuron_step, self._neurons)
         res = self.map.resolution_m
         path = np.array([self.map.cell_center(i, j) for i, j in cp.waypoints], dtype=float).reshape(-1, 2)
         return Plan(path, cp.length * res, cp.planning_time_s, cp.method, list(cp.via), cp.corners, cp.fallback, list(cp.waypoints))
 
     def save(self, path: str | os.PathLike) -> Path:
         """Writes the feature-map file (``flbbinn/feature-map`` v1), whole or not at all."""
-        return featuremap.save(path, self.core, self.map, self.robot_radius_m, self.landscape_parameters)
+        return featuremap.save(path, self.core, self.map, self.robot_radius_m, self.landscape_parameters, self.neuron_step)
 
     @classmethod
     def load(cls, path: str | os.PathLike, grid: OccupancyMap) -> FeatureMap:
         """A feature-map file learned on `grid` (refused, with its place, otherwise)."""
         core, doc = featuremap.load(path, grid)
-        return cls(core, grid, float(doc["robot_radius_m"]), doc["landscape_parameters"])
+        return cls(core, grid, float(doc["robot_radius_m"]), doc["landscape_parameters"], int(doc.get("neuron_step", 1)))
 
     def __getstate__(self) -> dict:
-        return {"document": featuremap.document(self.core, self.map, self.robot_radius_m, self.landscape_parameters), "map": self.map}
+        doc = featuremap.document(self.core, self.map, self.robot_radius_m, self.landscape_parameters, self.neuron_step)
+        return {"document": doc, "map": self.map}
 
     def __setstate__(self, state: dict) -> None:
         grid = state["map"]
         doc = state["document"]
-        self.__init__(featuremap.from_document(doc, grid, "<pickle>"), grid, doc["robot_radius_m"], doc["landscape_parameters"])  # type: ignore[misc]
+        core = featuremap.from_document(doc, grid, "<pickle>")
+        self.__init__(core, grid, doc["robot_radius_m"], doc["landscape_parameters"], doc.get("neuron_step", 1))  # type: ignore[misc]
 
     def __repr__(self) -> str:
         m = self.map
         return (
             f"FeatureMap({len(self.core.neurons)} neurons, R_rep {self.representativeness:.3f}, rules {self.rules}, "
-            f"robot {self.robot_radius_m:g} m, on {m.source} {m.width}x{m.height} at {m.resolution_m:g} m)"
+            f"robot {self.robot_radius_m:g} m, on {m.source} {m.width}x{m.height} at {m.resolution_m:g} m, "
+            f"neurons {self.spacing_m:g} m apart)"
         )
 
 
@@ -198,6 +218,7 @@ def learn(
     sigma: float | None = None,
     timeout_s: float | None = None,
     cancel: Any = None,
+    spacing_m: float | None = None,
 ) -> FeatureMap:
     """Learns a feature map on `grid` from `missions` seeded random BINN missions for a
     robot of `robot_radius_m` (m), its safety ring `clearance_m` (m) beyond the radius
@@ -205,7 +226,13 @@ def learn(
     or (``rules="paper"``) the paper's. `progress(mission, missions, neurons, r_rep)`
     after each mission. `timeout_s`: a time budget (wall seconds), `PlanTimeoutError`
     (Nav2's TIMEOUT, 307) when it runs out; `cancel`: a `threading.Event` (anything with
-    ``is_set()``), `CancelledError` once it is set."""
+    ``is_set()``), `CancelledError` once it is set.
+
+    The neurons stand `spacing_m` apart (rounded down to whole map cells, at least one:
+    0 is one neuron a map cell;
+    default a third of the robot's radius, `spacing.default_spacing_m`: 0.1 m for a
+    0.3 m robot), each blocked when any map cell it stands for is; plans are checked on
+    the map's own cells (`flbbinn.spacing`)."""
     if not isinstance(grid, OccupancyMap):
         raise ParameterError(f"learn: map must be an OccupancyMap (flbbinn.load_map), not {type(grid).__name__}")
     if rules not in ("flbbinn", "paper"):
@@ -214,10 +241,16 @@ def learn(
         raise ParameterError(f"learn: missions = {missions!r}: must be a whole number >= 1")
     if not (math.isfinite(robot_radius_m) and robot_radius_m >= 0):
         raise ParameterError(f"learn: robot_radius_m = {robot_radius_m!r}: must be a finite number >= 0")
-    field = landscape_parameters(grid.resolution_m, clearance_m, sigma)
+    if spacing_m is not None and not (math.isfinite(spacing_m) and spacing_m >= 0):
+        raise ParameterError(f"learn: spacing_m = {spacing_m!r}: must be a finite number >= 0 (m; below a map cell, a neuron a cell)")
+    step = spacing.step_for(grid.resolution_m, spacing.default_spacing_m(robot_radius_m) if spacing_m is None else spacing_m)
+    # with neurons coarser than the map's cells, they learn on their own grid, built from
+    # the map's planning grid (the obstacles grown at the map's resolution): radius 0 there
+    on, radius = (grid, robot_radius_m) if step == 1 else (spacing.neural_map(grid, planning_blocked(grid, robot_radius_m), step), 0.0)
+    field = landscape_parameters(on.resolution_m, clearance_m, sigma)
     core = featuremap.learn_random(
-        grid,
-        robot_radius_m,
+        on,
+        radius,
         missions,
         seed,
         field=field,
@@ -226,7 +259,7 @@ def learn(
         deadline=_deadline(timeout_s),
         cancel=cancel,
     )
-    return FeatureMap(core, grid, robot_radius_m, field)
+    return FeatureMap(core, grid, robot_radius_m, field, step)
 
 
 def _deadline(timeout_s: float | None) -> float | None:

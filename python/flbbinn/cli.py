@@ -41,7 +41,7 @@ if TYPE_CHECKING:
     import rich.table as rtable
     import yaml
 
-    from . import api, featuremap, mapf, maps, plots, rosbag, sim
+    from . import api, featuremap, mapf, maps, plots, rosbag, sim, spacing
     from . import reproduce as rep
     from . import results as res
     from . import scenario as scn
@@ -66,6 +66,7 @@ else:
     plots = lazy_import("flbbinn.plots")
     rosbag = lazy_import("flbbinn.rosbag")
     sim = lazy_import("flbbinn.sim")
+    spacing = lazy_import("flbbinn.spacing")
     rep = lazy_import("flbbinn.reproduce")
     res = lazy_import("flbbinn.results")
     scn = lazy_import("flbbinn.scenario")
@@ -108,6 +109,7 @@ class Unknown(str, Enum):
 #: 2: any other invalid input, 130: cancelled)
 PLAN_EXIT_CODES: dict[type, int] = {StartOutsideMapError: 3, GoalOutsideMapError: 4, StartOccupiedError: 5, GoalOccupiedError: 6, PlanTimeoutError: 7}
 
+SPACING_HELP = "With a map: the neurons' spacing (m), whole map cells, each blocked where any of its cells is (default: a third of the robot's radius; --spacing 0: one a map cell)."
 RULES_HELP = "Feature learning and planning by the paper's rules (every addition of ours off) or ours (flbbinn); default: the scenario's features.rules."
 
 
@@ -177,14 +179,7 @@ def run(
     console.print(
         f"{sc.name}: {sc.map.width}x{sc.map.height} map, {len(sc.robots_m)} robots, {len(sc.targets_m)} targets; {sc.spec.time.describe()}", highlight=False
     )
-    with rprogress.Progress(
-        rprogress.TextColumn("[progress.description]{task.description}"),
-        rprogress.BarColumn(),
-        rprogress.TextColumn("{task.fields[info]}"),
-        rprogress.TimeElapsedColumn(),
-        console=console,
-        transient=False,
-    ) as bar:
+    with _bar("[progress.description]{task.description}", "{task.fields[info]}") as bar:
         task = bar.add_task("simulating", total=sc.spec.time.max_time_s, info="")
 
         def progress(t, tmax, rescued, total):
@@ -209,9 +204,7 @@ def run(
             plots.landscape_heatmap(sc, act, ln_pos, tmp / "landscape.png")
             plots.landscape_surface(sc, ln_pos, tmp / "landscape3d.png")
         if animate:
-            with rprogress.Progress(
-                rprogress.TextColumn("animating"), rprogress.BarColumn(), rprogress.TextColumn("{task.completed}/{task.total} frames"), console=console
-            ) as bar:
+            with _bar("animating", "{task.completed}/{task.total} frames") as bar:
                 task = bar.add_task("a", total=frames)
                 plots.animate(sc, doc, tmp / "run.gif", frames=frames, progress=lambda k, n: bar.update(task, completed=k))
         for f in tmp.iterdir():
@@ -236,9 +229,7 @@ def _check_bag_path(path: Path) -> None:
 
 
 def _write_bag(path: Path, sc: scn.Scenario, doc: dict) -> None:
-    with rprogress.Progress(
-        rprogress.TextColumn("writing the bag"), rprogress.BarColumn(), rprogress.TextColumn("{task.completed}/{task.total} instants"), console=console
-    ) as bar:
+    with _bar("writing the bag", "{task.completed}/{task.total} instants") as bar:
         task = bar.add_task("b", total=None)
         try:
             rosbag.write(path, sc, doc, progress=lambda k, n: bar.update(task, completed=k, total=n))
@@ -304,6 +295,7 @@ def learn(
     seed: int = typer.Option(0, min=0, help="With a map: seed of the missions."),
     clearance_m: float = typer.Option(0.1, "--clearance", min=0.0, help="With a map: the safety ring's clearance (m), as for plan."),
     unknown: Unknown = typer.Option(Unknown.obstacle, help="With a ROS map: unknown cells are obstacle or free."),
+    spacing_m: float = typer.Option(None, "--spacing", min=0.0, help=SPACING_HELP),
 ) -> None:
     """Learn a feature map and write it (JSON, schema flbbinn/feature-map v1), which
     `flbbinn plan --feature-map` and the API load back: from a scenario's run, or from
@@ -313,8 +305,9 @@ def learn(
         check_output_file(out_file)
         if _is_map_file(scenario):
             grid = maps.load_map(scenario, unknown.value)  # type: ignore[arg-type]
-            fmap, field = _learn_map(grid, radius_m, missions, seed, clearance_m, None, rules)
-            featuremap.save(out_file, fmap, grid, radius_m, field)
+            fm = _learn_map(grid, radius_m, missions, seed, clearance_m, None, rules, spacing_m=spacing_m)
+            fm.save(out_file)
+            fmap = fm.core
         else:
             sc, fmap = _learn_from(scenario, rules)
             radius = max(r.radius_m for r in sc.spec.robots)
@@ -340,9 +333,7 @@ def compare(
         if out_file is not None:
             check_output_file(out_file)
         sc, fmap = _learn_from(scenario, rules)
-        with rprogress.Progress(
-            rprogress.TextColumn("queries"), rprogress.BarColumn(), rprogress.TextColumn("{task.completed}/{task.total}"), console=console
-        ) as bar:
+        with _bar("queries", "{task.completed}/{task.total}") as bar:
             task = bar.add_task("q", total=queries)
             rep = sim.compare(sc, fmap, queries, seed, lambda k, n: bar.update(task, completed=k))
     except FlbbinnError as e:
@@ -393,13 +384,7 @@ def reproduce(
     except FlbbinnError as e:
         _fail(e)
     total = rep.steps(quick, seeds)
-    with rprogress.Progress(
-        rprogress.TextColumn("[progress.description]{task.description}"),
-        rprogress.BarColumn(),
-        rprogress.TextColumn("{task.completed}/{task.total}"),
-        rprogress.TimeElapsedColumn(),
-        console=console,
-    ) as bar:
+    with _bar("[progress.description]{task.description}", "{task.completed}/{task.total}") as bar:
         task = bar.add_task("reproducing", total=total)
 
         def progress(label: str) -> None:
@@ -464,13 +449,7 @@ def sweep_cmd(
         if out_dir is not None:
             check_output_dir(out_dir)
         sw = sweep_mod.load(sweep_file)
-        with rprogress.Progress(
-            rprogress.TextColumn("sweep"),
-            rprogress.BarColumn(),
-            rprogress.TextColumn("{task.completed}/{task.total} runs"),
-            rprogress.TimeElapsedColumn(),
-            console=console,
-        ) as bar:
+        with _bar("sweep", "{task.completed}/{task.total} runs") as bar:
             task = bar.add_task("s", total=None)
             counts = sweep_mod.run(sw, db, jobs, ray_address, progress=lambda k, n: bar.update(task, completed=k, total=n))
         summary = sweep_mod.summary(sw, db)
@@ -509,13 +488,7 @@ def soak(
             check_output_dir(out_dir)
         except FlbbinnError as e:
             _fail(e)
-    with rprogress.Progress(
-        rprogress.TextColumn("soak"),
-        rprogress.BarColumn(),
-        rprogress.TextColumn("{task.completed}/{task.total}  {task.fields[info]}"),
-        rprogress.TimeElapsedColumn(),
-        console=console,
-    ) as bar:
+    with _bar("soak", "{task.completed}/{task.total}  {task.fields[info]}") as bar:
         task = bar.add_task("soak", total=n, info="")
         failed = 0
 
@@ -563,6 +536,14 @@ def soak(
         raise typer.Exit(1)
 
 
+def _bar(label: str, counter: str = "{task.completed}/{task.total}", transient: bool = False) -> rprogress.Progress:
+    """A progress bar on stderr: `label` and `counter` (rich templates of the task:
+    ``{task.description}``, ``{task.completed}``, ``{task.fields[info]}``, ...) beside
+    the bar, and the time elapsed."""
+    columns = (rprogress.TextColumn(label), rprogress.BarColumn(), rprogress.TextColumn(counter), rprogress.TimeElapsedColumn())
+    return rprogress.Progress(*columns, console=console, transient=transient)
+
+
 def _check_bench_db(db: Path) -> None:
     """`--db` must be writable and, when it exists, a results database of ours: refused
     before any work, so no other SQLite file gains tables."""
@@ -574,13 +555,7 @@ def _check_bench_db(db: Path) -> None:
 @contextmanager
 def _labelled_bar(name: str) -> Iterator[Callable[[int | None, int | None, str], None]]:
     """A progress bar that a `progress(done, total, label)` callback moves."""
-    with rprogress.Progress(
-        rprogress.TextColumn("[progress.description]{task.description}"),
-        rprogress.BarColumn(),
-        rprogress.TextColumn("{task.completed}/{task.total}"),
-        rprogress.TimeElapsedColumn(),
-        console=console,
-    ) as bar:
+    with _bar("[progress.description]{task.description}", "{task.completed}/{task.total}") as bar:
         task = bar.add_task(name, total=None)
 
         def progress(done: int | None, total: int | None, label: str) -> None:
@@ -740,19 +715,28 @@ def _extent(grid) -> str:
 
 
 def _learn_map(
-    grid, radius_m: float, missions: int, seed: int, clearance_m: float, sigma: float | None, rules: Rules | None, timeout_s: float | None = None
-) -> tuple[_core.FeatureMap, dict]:
+    grid,
+    radius_m: float,
+    missions: int,
+    seed: int,
+    clearance_m: float,
+    sigma: float | None,
+    rules: Rules | None,
+    timeout_s: float | None = None,
+    spacing_m: float | None = None,
+) -> api.FeatureMap:
     """A feature map learned from seeded random BINN missions on `grid`, its safety ring
-    `clearance_m` wide (or at `sigma`), by `rules`, within `timeout_s` wall seconds;
-    and the landscape parameters."""
+    `clearance_m` wide (or at `sigma`), by `rules`, within `timeout_s` wall seconds, its
+    neurons `spacing_m` apart (default: `flbbinn.spacing`'s)."""
     paper = rules is Rules.paper
-    field = api.landscape_parameters(grid.resolution_m, clearance_m, sigma)
+    step = spacing.step_for(grid.resolution_m, spacing.default_spacing_m(radius_m) if spacing_m is None else spacing_m)
+    sigma_here = sigma if sigma is not None else api.landscape_parameters(grid.resolution_m * step, clearance_m)["sigma"]
     console.print(
-        f"learning from {missions} random BINN missions (seed {seed}, sigma {field['sigma']:g}){' by the paper rules' if paper else ''}", highlight=False
+        f"learning from {missions} random BINN missions (seed {seed}, sigma {sigma_here:g}, neurons {step * grid.resolution_m:g} m apart)"
+        f"{' by the paper rules' if paper else ''}",
+        highlight=False,
     )
-    with rprogress.Progress(
-        rprogress.TextColumn("learning"), rprogress.BarColumn(), rprogress.TextColumn("{task.completed}/{task.total} missions"), console=console, transient=True
-    ) as bar:
+    with _bar("learning", "{task.completed}/{task.total} missions", transient=True) as bar:
         task = bar.add_task("l", total=missions)
         fm = api.learn(
             grid,
@@ -761,10 +745,12 @@ def _learn_map(
             seed,
             rules="paper" if paper else "flbbinn",
             progress=lambda k, n, neurons, rep: bar.update(task, completed=k),
-            sigma=field["sigma"],
+            clearance_m=clearance_m,
+            sigma=sigma,
             timeout_s=timeout_s,
+            spacing_m=spacing_m,
         )
-    return fm.core, fm.landscape_parameters
+    return fm
 
 
 def _is_map_file(path: Path) -> bool:
@@ -827,6 +813,7 @@ def plan(
         "--rules",
         help="Learn here by the paper's rules (every addition of ours off) or ours (flbbinn, the default); with --feature-map, the file's rules must match.",
     ),
+    spacing_m: float = typer.Option(None, "--spacing", min=0.0, help=SPACING_HELP.replace("With a map: the", "When learning here: the")),
     mcap: Path = typer.Option(
         None, "--mcap", help="Also write the plan as a ROS 2 bag in MCAP storage in this new folder: /map, /plan, /start_goal, /features (needs flbbinn[ros])."
     ),
@@ -853,7 +840,7 @@ def plan(
             maps.check_scen_queries(grid, queries, str(scen))
             if not queries:
                 raise typer.BadParameter(f"{scen}: no query{' in buckets ' + ', '.join(map(str, bucket)) if bucket else ''}")
-            _plan_scen(grid, queries, feature_map, json_out, radius_m, missions, seed, clearance_m, sigma, corners, rules)
+            _plan_scen(grid, queries, feature_map, json_out, radius_m, missions, seed, clearance_m, sigma, corners, rules, spacing_m)
             return
         if start is None or goal is None:
             raise typer.BadParameter("give START and GOAL (or --scen FILE)")
@@ -889,17 +876,16 @@ def plan(
                 raise occupied(f"{what} {text} ({frame}) is inside an obstacle, or closer to one than the robot's radius {radius_here:g} m")
         if rules is Rules.paper and corners:
             raise typer.BadParameter("--corners is an addition of ours: the paper's rules (--rules paper) have none")
-        fm_doc: dict = {}
-        fmap: _core.FeatureMap
+        fm: api.FeatureMap
         if feature_map is not None:
-            fmap, fm_doc = featuremap.load(feature_map, grid)
-            if rules is not None and scn.rules_of(fmap.params) != rules.value:
-                raise typer.BadParameter(f"--rules {rules.value}, but {feature_map} was learned by the {scn.rules_of(fmap.params)} rules")
+            fm = api.FeatureMap.load(feature_map, grid)
+            if rules is not None and fm.rules != rules.value:
+                raise typer.BadParameter(f"--rules {rules.value}, but {feature_map} was learned by the {fm.rules} rules")
         else:
             console.print("no feature map given: ", end="", highlight=False)
-            fmap, _ = _learn_map(
-                grid, radius_m, missions, seed, clearance_m, sigma, rules, None if deadline is None else max(deadline - time.monotonic(), 1e-9)
-            )
+            left = None if deadline is None else max(deadline - time.monotonic(), 1e-9)
+            fm = _learn_map(grid, radius_m, missions, seed, clearance_m, sigma, rules, left, spacing_m)
+        fmap: _core.FeatureMap = fm.core
         if corners:
             fmap.set_corners(True)
             # built now, so that a map whose corners do not fit is told at once
@@ -911,7 +897,7 @@ def plan(
                 )
         if deadline is not None and time.monotonic() >= deadline:
             raise PlanTimeoutError(f"--timeout {timeout:g} s ran out before planning")
-        planned: featuremap.CellPlan = featuremap.plan_or_climb(fmap, maps.planning_blocked(grid, float(fm_doc.get("robot_radius_m", radius_m))), s, g)
+        planned: featuremap.CellPlan = featuremap.plan_or_climb(fmap, maps.planning_blocked(grid, fm.robot_radius_m), s, g, fm.neuron_step)
         if planned.method == "binn":
             console.print(f"the feature matrix gave no plan ({planned.fallback}): BINN climbed the goal's field instead", highlight=False)
     except (StartBlockedError, GoalBlockedError, PlanTimeoutError) as e:
@@ -929,9 +915,9 @@ def plan(
     ms = planned.planning_time_s * 1e3
     if mcap is not None:
         centre = [grid.cell_center(i, j) for i, j in planned.waypoints]
-        neurons = [grid.cell_center(i, j) for _, i, j in fmap.neurons]
+        neurons = [tuple(p) for p in fm.neurons_m]
         try:
-            rosbag.write_plan(mcap, grid, np.array(centre), centre[0], centre[-1], neurons, fmap.matrix())
+            rosbag.write_plan(mcap, grid, np.array(centre), centre[0], centre[-1], neurons, fmap.matrix() * fm.neuron_step)
         except FlbbinnError as e:
             _fail(e)
     if json_out:
@@ -957,20 +943,21 @@ def plan(
         console.print(f"wrote {mcap}", highlight=False)
 
 
-def _plan_scen(grid, queries, feature_map, json_out, radius_m, missions, seed, clearance_m, sigma, corners, rules) -> None:
+def _plan_scen(grid, queries, feature_map, json_out, radius_m, missions, seed, clearance_m, sigma, corners, rules, spacing_m) -> None:
     """`plan --scen`: one feature map (loaded, or learned once), every query planned and
     checked; a table (or JSON) and the exit code by whether every query got a valid path."""
     if rules is Rules.paper and corners:
         raise typer.BadParameter("--corners is an addition of ours: the paper's rules (--rules paper) have none")
-    if feature_map is not None:
-        fmap, fm_doc = featuremap.load(feature_map, grid)
-        radius_m = float(fm_doc.get("robot_radius_m", radius_m))
-    else:
-        fmap, _ = _learn_map(grid, radius_m, missions, seed, clearance_m, sigma, rules)
+    fm = (
+        api.FeatureMap.load(feature_map, grid)
+        if feature_map is not None
+        else _learn_map(grid, radius_m, missions, seed, clearance_m, sigma, rules, spacing_m=spacing_m)
+    )
+    fmap = fm.core
     if corners:
         fmap.set_corners(True)
         fmap.prepare_planning()
-    doc = bscen.run_queries(fmap, grid, maps.planning_blocked(grid, radius_m), queries)
+    doc = bscen.run_queries(fmap, grid, maps.planning_blocked(grid, fm.robot_radius_m), queries, fm.neuron_step)
     summary = doc["summary"]
     if json_out:
         print(json.dumps(doc))

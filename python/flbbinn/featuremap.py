@@ -22,7 +22,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from . import _core
+from . import _core, spacing
 from ._io import atomic_write_bytes
 from .errors import (
     CancelledError,
@@ -88,11 +88,48 @@ class CellPlan:
     planning_time_s: float
 
 
-def plan_or_climb(fmap: _core.FeatureMap, blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> CellPlan:
+def plan_or_climb(
+    fmap: _core.FeatureMap, blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], step: int = 1, neurons: np.ndarray | None = None
+) -> CellPlan:
     """Plans as the robots do: over the feature matrix (Algorithm 3), and where it has no
     way (or an end lies in its safety ring, where the robot still fits) by BINN's climb
     of the goal's field on `blocked`, the map's planning grid. `NoPathError` when the
-    climb stalls too; other `PlanningError`s as the matrix raises them."""
+    climb stalls too; other `PlanningError`s as the matrix raises them.
+
+    With neurons `step` map cells apart (`spacing`; `fmap` learned on the neural grid
+    `neurons`, `spacing.coarsen(blocked, step)`), the plan is made over the neural grid,
+    its ends joined to the user's cells, and checked on `blocked`'s own cells; where it
+    fails that check, or the neural grid has no way, BINN climbs the goal's field on
+    `blocked` (the map's own cells). The waypoints are map cells either way."""
+    if step == 1:
+        return _plan_or_climb_cells(fmap, blocked, start, goal)
+    t0 = time.perf_counter()
+    grid = spacing.coarsen(blocked, step) if neurons is None else neurons
+    # the ends join neurons outside the safety ring (activity < 0), where plans may end
+    ring = np.asarray(fmap.landscape()) < 0
+    ends = [spacing.join_end(blocked, grid, c, step, avoid=ring) for c in (start, goal)]
+    if ends[0] is None or ends[1] is None:
+        why = f"the {'start' if ends[0] is None else 'goal'} sees no free neuron near it"
+    else:
+        try:
+            cp = _plan_or_climb_cells(fmap, grid, ends[0], ends[1])
+        except NoPathError as e:
+            why = f"no way over the neurons ({e})"
+        else:
+            wps = spacing.on_map_cells(cp.waypoints, start, goal, step)
+            if spacing.valid_on_map(blocked, start, goal, wps):
+                length = float(sum(math.dist(a, b) for a, b in zip(wps, wps[1:])))
+                return CellPlan(wps, cp.via, length, cp.method, cp.corners, cp.fallback, time.perf_counter() - t0)
+            why = "the neurons' plan meets a blocked map cell"
+    climbed = binn_path(blocked, start, goal, rules_of(fmap.params))
+    if climbed is None:
+        raise NoPathError(f"{why}; and BINN's climb on the map's cells stalled: no path")
+    length = float(sum(math.dist(a, b) for a, b in zip(climbed, climbed[1:])))
+    return CellPlan(climbed, [], length, "binn", 0, why, time.perf_counter() - t0)
+
+
+def _plan_or_climb_cells(fmap: _core.FeatureMap, blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> CellPlan:
+    """`plan_or_climb` with a neuron a map cell."""
     t0 = time.perf_counter()
     try:
         info = fmap.plan_info((start[0], start[1]), (goal[0], goal[1]))
@@ -123,11 +160,18 @@ def empty(grid: OccupancyMap, radius_m: float, field: dict | None = None, featur
     return _core.FeatureMap(planning_blocked(grid, radius_m), {**DEFAULT_FIELD, **(field or {})}, features)
 
 
-def document(fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict) -> dict:
+def document(fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict, step: int = 1) -> dict:
     """The feature-map file's document of `fmap`, learned on `grid` for a robot of
     `radius_m` with the landscape parameters `field` (with every feature parameter of
-    `fmap` and the rules they make up: ``paper`` when every addition is off)."""
+    `fmap` and the rules they make up: ``paper`` when every addition is off); with
+    neurons `step` map cells apart, the neurons' cells are cells of the neural grid
+    (`spacing`), their positions those of the map cells that stand for them
+    (`spacing.neuron_cell`), and ``neuron_step`` says so."""
     blocked = planning_blocked(grid, radius_m)
+
+    def centre(i: int, j: int) -> list[float]:
+        return list(grid.cell_center(*spacing.neuron_cell((i, j), step)))
+
     doc = {
         "schema": SCHEMA,
         "version": VERSION,
@@ -140,19 +184,20 @@ def document(fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field:
             "planning_grid_sha256": fingerprint(blocked),
         },
         "robot_radius_m": radius_m,
+        "neuron_step": step,
         "landscape_parameters": field,
         "rules": rules_of(fmap.params),
         "feature_parameters": feature_params_dict(fmap.params),
-        "feature_neurons": [{"number": k + 1, "cell": [i, j], "position_m": list(grid.cell_center(i, j))} for k, (_, i, j) in enumerate(fmap.neurons)],
-        "feature_matrix_m": (fmap.matrix() * grid.resolution_m).tolist(),
+        "feature_neurons": [{"number": k + 1, "cell": [i, j], "position_m": centre(i, j)} for k, (_, i, j) in enumerate(fmap.neurons)],
+        "feature_matrix_m": (fmap.matrix() * grid.resolution_m * step).tolist(),
         "representativeness": fmap.representativeness(),
     }
     return doc
 
 
-def save(path: str | os.PathLike, fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict) -> Path:
+def save(path: str | os.PathLike, fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict, step: int = 1) -> Path:
     """Writes `document(...)` to `path` as JSON, whole or not at all."""
-    doc = document(fmap, grid, radius_m, field)
+    doc = document(fmap, grid, radius_m, field, step)
     return atomic_write_bytes(path, (json.dumps(doc, indent=1) + "\n").encode())
 
 
@@ -176,6 +221,8 @@ class _File(BaseModel):
     version: Literal[1]
     map: _Map
     robot_radius_m: Annotated[float, Field(ge=0, le=1e3, allow_inf_nan=False)]
+    #: map cells a neuron's side stands for (1 in files from before neurons had a spacing)
+    neuron_step: Annotated[int, Field(ge=1, le=1 << 16)] = 1
     landscape_parameters: dict[str, Any]
     feature_parameters: dict[str, Any]
     feature_neurons: list[_Neuron]
@@ -219,14 +266,17 @@ def from_document(doc: Any, grid: OccupancyMap, where: str) -> _core.FeatureMap:
     blocked = planning_blocked(grid, radius)
     if (f.map.width, f.map.height) != (grid.width, grid.height) or f.map.planning_grid_sha256 != fingerprint(blocked):
         raise MapError(f"{where}: the feature map was learned on another map ({f.map.width}x{f.map.height} {f.map.source}), not on {grid.source}")
+    neurons = spacing.coarsen(blocked, f.neuron_step)
+    hh, ww = neurons.shape
     cells: list[tuple[int, int]] = []
     for k, n in enumerate(f.feature_neurons):
         c = (int(n.cell[0]), int(n.cell[1]))
-        if not grid.contains_cell(*c):
-            raise FlbbinnError(f"{where}: feature_neurons[{k}].cell: {list(c)} is outside the {grid.width}x{grid.height} map")
+        if not (0 <= c[0] < ww and 0 <= c[1] < hh):
+            grid_name = f"{ww}x{hh} neural grid" if f.neuron_step > 1 else f"{grid.width}x{grid.height} map"
+            raise FlbbinnError(f"{where}: feature_neurons[{k}].cell: {list(c)} is outside the {grid_name}")
         if c not in cells:
             cells.append(c)
-    return _core.FeatureMap.from_neurons(blocked, cells, f.landscape_parameters, f.feature_parameters)
+    return _core.FeatureMap.from_neurons(neurons, cells, f.landscape_parameters, f.feature_parameters)
 
 
 def largest_region(blocked: np.ndarray, rng: np.random.Generator, tries: int = 8) -> np.ndarray:

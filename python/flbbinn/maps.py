@@ -65,6 +65,20 @@ class OccupancyMap:
         meta = {**self.meta, "crop": [x0, y0, width, height]}
         return OccupancyMap(occ, self.resolution_m, origin, self.unknown, f"{self.source}[crop {x0},{y0} {width}x{height}]", meta)
 
+    def resampled(self, resolution_m: float) -> OccupancyMap:
+        """The map at another resolution, same origin and extent (rounded up to whole
+        cells): each new cell takes the value of the old cell its centre lies in
+        (nearest neighbour), as a map saved at a finer or coarser resolution would."""
+        if not (math.isfinite(resolution_m) and resolution_m > 0):
+            raise MapFormatError(f"{self.source}: resolution {resolution_m!r} must be a positive number")
+        w = max(1, math.ceil(self.width * self.resolution_m / resolution_m - 1e-9))
+        h = max(1, math.ceil(self.height * self.resolution_m / resolution_m - 1e-9))
+        ii = np.minimum(((np.arange(w) + 0.5) * resolution_m / self.resolution_m).astype(np.int64), self.width - 1)
+        jj = np.minimum(((np.arange(h) + 0.5) * resolution_m / self.resolution_m).astype(np.int64), self.height - 1)
+        occ = self.occupancy[np.ix_(jj, ii)]
+        meta = {**self.meta, "resampled_from_m": self.resolution_m}
+        return OccupancyMap(occ, float(resolution_m), self.origin_m, self.unknown, f"{self.source}@{resolution_m:g}m", meta)
+
     @classmethod
     def from_blocked(cls, blocked: np.ndarray, resolution_m: float = 1.0, origin_m: tuple[float, float] = (0.0, 0.0), source: str = "<memory>") -> OccupancyMap:
         """A map from a boolean (height, width) array, bottom row first: True blocked,

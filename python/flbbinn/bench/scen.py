@@ -20,9 +20,10 @@ def movingai_cell(grid: OccupancyMap, p: tuple[int, int]) -> tuple[int, int]:
     return (p[0], grid.height - 1 - p[1])
 
 
-def run_queries(fmap: FeatureMap, grid: OccupancyMap, blocked: np.ndarray, queries: list[ScenQuery]) -> dict:
-    """Every query planned as `flbbinn plan` plans one (`featuremap.plan_or_climb`) on
-    the planning grid `blocked`; per query its result, and a summary."""
+def run_queries(fmap: FeatureMap, grid: OccupancyMap, blocked: np.ndarray, queries: list[ScenQuery], neuron_step: int = 1) -> dict:
+    """Every query planned as `flbbinn plan` plans one (`featuremap.plan_or_climb`, the
+    neurons `neuron_step` map cells apart) on the planning grid `blocked`; per query its
+    result, and a summary."""
     rows = []
     for n, q in enumerate(queries):
         s, g = movingai_cell(grid, q.start), movingai_cell(grid, q.goal)
@@ -31,7 +32,7 @@ def run_queries(fmap: FeatureMap, grid: OccupancyMap, blocked: np.ndarray, queri
             rows.append(row | {"status": "end_blocked", "message": "an end is inside an obstacle or closer to one than the robot's radius"})
             continue
         try:
-            p = featuremap.plan_or_climb(fmap, blocked, s, g)
+            p = featuremap.plan_or_climb(fmap, blocked, s, g, neuron_step)
         except PlanningError as e:
             rows.append(row | {"status": "no_path", "message": str(e)})
             continue

@@ -1,4 +1,5 @@
-"""The one path checker of ``flbbinn bench``, independent of every planner.
+"""The one path checker of ``flbbinn bench``, independent of every planner; plans over
+neurons coarser than the map's cells are held to it too (`flbbinn.spacing`).
 
 Frame: cell-centre coordinates, the centre of cell (i, j) at (i, j) and the cell the
 closed square [i - 0.5, i + 0.5] x [j - 0.5, j + 0.5]; ``blocked`` is (height, width),
@@ -57,7 +58,7 @@ def _segment_hits(blocked: np.ndarray, a: tuple[float, float], b: tuple[float, f
     return (int(ii[hit[0]]), int(jj[hit[0]])) if hit.size else None
 
 
-def check_path(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], path: Sequence[Sequence[float]], tol: float = 1e-6) -> Verdict:
+def check_path(blocked: np.ndarray, start: tuple[float, float], goal: tuple[float, float], path: Sequence[Sequence[float]], tol: float = 1e-6) -> Verdict:
     """Whether `path` (points in cell-centre coordinates) is a valid way from the centre
     of cell `start` to the centre of cell `goal` through the free cells of `blocked`."""
     pts = [(float(p[0]), float(p[1])) for p in path]
