@@ -111,6 +111,8 @@ class FeatureMap:
         self.neuron_step = int(neuron_step)
         self._blocked = planning_blocked(grid, self.robot_radius_m)
         self._neurons = spacing.coarsen(self._blocked, self.neuron_step)
+        # where a plan over the neurons may not end (their safety ring), kept for every plan
+        self._ring = np.asarray(core.landscape()) < 0 if self.neuron_step > 1 else None
 
     @property
     def spacing_m(self) -> float:
@@ -167,7 +169,7 @@ class FeatureMap:
             ends.append((i, j))
         if corners != self.core.plans_use_corners():
             self.core.set_corners(corners)
-        cp = featuremap.plan_or_climb(self.core, self._blocked, ends[0], ends[1], self.neuron_step, self._neurons)
+        cp = featuremap.plan_or_climb(self.core, self._blocked, ends[0], ends[1], self.neuron_step, self._neurons, self._ring)
         res = self.map.resolution_m
         path = np.array([self.map.cell_center(i, j) for i, j in cp.waypoints], dtype=float).reshape(-1, 2)
         return Plan(path, cp.length * res, cp.planning_time_s, cp.method, list(cp.via), cp.corners, cp.fallback, list(cp.waypoints))

@@ -89,7 +89,13 @@ class CellPlan:
 
 
 def plan_or_climb(
-    fmap: _core.FeatureMap, blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], step: int = 1, neurons: np.ndarray | None = None
+    fmap: _core.FeatureMap,
+    blocked: np.ndarray,
+    start: tuple[int, int],
+    goal: tuple[int, int],
+    step: int = 1,
+    neurons: np.ndarray | None = None,
+    ring: np.ndarray | None = None,
 ) -> CellPlan:
     """Plans as the robots do: over the feature matrix (Algorithm 3), and where it has no
     way (or an end lies in its safety ring, where the robot still fits) by BINN's climb
@@ -97,7 +103,8 @@ def plan_or_climb(
     climb stalls too; other `PlanningError`s as the matrix raises them.
 
     With neurons `step` map cells apart (`spacing`; `fmap` learned on the neural grid
-    `neurons`, `spacing.coarsen(blocked, step)`), the plan is made over the neural grid,
+    `neurons`, `spacing.coarsen(blocked, step)`; `ring` its safety ring, activity < 0,
+    computed from `fmap` when not given), the plan is made over the neural grid,
     its ends joined to the user's cells, and checked on `blocked`'s own cells; where it
     fails that check, or the neural grid has no way, BINN climbs the goal's field on
     `blocked` (the map's own cells). The waypoints are map cells either way."""
@@ -106,7 +113,7 @@ def plan_or_climb(
     t0 = time.perf_counter()
     grid = spacing.coarsen(blocked, step) if neurons is None else neurons
     # the ends join neurons outside the safety ring (activity < 0), where plans may end
-    ring = np.asarray(fmap.landscape()) < 0
+    ring = np.asarray(fmap.landscape()) < 0 if ring is None else ring
     ends = [spacing.join_end(blocked, grid, c, step, avoid=ring) for c in (start, goal)]
     if ends[0] is None or ends[1] is None:
         why = f"the {'start' if ends[0] is None else 'goal'} sees no free neuron near it"
