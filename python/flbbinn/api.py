@@ -245,7 +245,7 @@ def learn(
         raise ParameterError(f"learn: robot_radius_m = {robot_radius_m!r}: must be a finite number >= 0")
     if spacing_m is not None and not (math.isfinite(spacing_m) and spacing_m >= 0):
         raise ParameterError(f"learn: spacing_m = {spacing_m!r}: must be a finite number >= 0 (m; below a map cell, a neuron a cell)")
-    step = spacing.step_for(grid.resolution_m, spacing.default_spacing_m(robot_radius_m) if spacing_m is None else spacing_m)
+    step = spacing.neuron_step(grid.resolution_m, robot_radius_m, spacing_m)
     # with neurons coarser than the map's cells, they learn on their own grid, built from
     # the map's planning grid (the obstacles grown at the map's resolution): radius 0 there
     on, radius = (grid, robot_radius_m) if step == 1 else (spacing.neural_map(grid, planning_blocked(grid, robot_radius_m), step), 0.0)

@@ -729,7 +729,7 @@ def _learn_map(
     `clearance_m` wide (or at `sigma`), by `rules`, within `timeout_s` wall seconds, its
     neurons `spacing_m` apart (default: `flbbinn.spacing`'s)."""
     paper = rules is Rules.paper
-    step = spacing.step_for(grid.resolution_m, spacing.default_spacing_m(radius_m) if spacing_m is None else spacing_m)
+    step = spacing.neuron_step(grid.resolution_m, radius_m, spacing_m)
     sigma_here = sigma if sigma is not None else api.landscape_parameters(grid.resolution_m * step, clearance_m)["sigma"]
     console.print(
         f"learning from {missions} random BINN missions (seed {seed}, sigma {sigma_here:g}, neurons {step * grid.resolution_m:g} m apart)"
@@ -917,7 +917,7 @@ def plan(
         centre = [grid.cell_center(i, j) for i, j in planned.waypoints]
         neurons = [tuple(p) for p in fm.neurons_m]
         try:
-            rosbag.write_plan(mcap, grid, np.array(centre), centre[0], centre[-1], neurons, fmap.matrix() * fm.neuron_step)
+            rosbag.write_plan(mcap, grid, np.array(centre), centre[0], centre[-1], neurons, fmap.matrix())
         except FlbbinnError as e:
             _fail(e)
     if json_out:

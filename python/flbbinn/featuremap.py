@@ -125,14 +125,23 @@ def plan_or_climb(
         else:
             wps = spacing.on_map_cells(cp.waypoints, start, goal, step)
             if spacing.valid_on_map(blocked, start, goal, wps):
-                length = float(sum(math.dist(a, b) for a, b in zip(wps, wps[1:])))
-                return CellPlan(wps, cp.via, length, cp.method, cp.corners, cp.fallback, time.perf_counter() - t0)
+                return CellPlan(wps, cp.via, _length(wps), cp.method, cp.corners, cp.fallback, time.perf_counter() - t0)
             why = "the neurons' plan meets a blocked map cell"
+    return _climbed(fmap, blocked, start, goal, why, "BINN's climb on the map's cells stalled", t0)
+
+
+def _length(cells: list[tuple[int, int]]) -> float:
+    """A path's length in cells."""
+    return float(sum(math.dist(a, b) for a, b in zip(cells, cells[1:])))
+
+
+def _climbed(fmap: _core.FeatureMap, blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], why: str, stalled: str, t0: float) -> CellPlan:
+    """The fallback of `plan_or_climb`: BINN's climb on `blocked`, made because `why`;
+    `NoPathError` saying `why` and `stalled` when the climb stalls too."""
     climbed = binn_path(blocked, start, goal, rules_of(fmap.params))
     if climbed is None:
-        raise NoPathError(f"{why}; and BINN's climb on the map's cells stalled: no path")
-    length = float(sum(math.dist(a, b) for a, b in zip(climbed, climbed[1:])))
-    return CellPlan(climbed, [], length, "binn", 0, why, time.perf_counter() - t0)
+        raise NoPathError(f"{why}; and {stalled}: no path")
+    return CellPlan(climbed, [], _length(climbed), "binn", 0, why, time.perf_counter() - t0)
 
 
 def _plan_or_climb_cells(fmap: _core.FeatureMap, blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> CellPlan:
@@ -142,15 +151,13 @@ def _plan_or_climb_cells(fmap: _core.FeatureMap, blocked: np.ndarray, start: tup
         info = fmap.plan_info((start[0], start[1]), (goal[0], goal[1]))
     except (NoPathError, StartBlockedError, GoalBlockedError) as e:
         why = f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})"
-        climbed = binn_path(blocked, start, goal, rules_of(fmap.params))
-        if climbed is None:
-            raise NoPathError(f"{why}; and BINN's climb stalled: no path") from None
-        length = float(sum(math.dist(a, b) for a, b in zip(climbed, climbed[1:])))
-        return CellPlan(climbed, [], length, "binn", 0, why, time.perf_counter() - t0)
     except PlanningError as e:
         raise type(e)(f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})") from None
-    wps = [(int(w[0]), int(w[1])) for w in info["waypoints"]]
-    return CellPlan(wps, list(info["via"]), float(info["length"]), "flbbinn", int(info.get("corners", 0)), None, time.perf_counter() - t0)
+    else:
+        wps = [(int(w[0]), int(w[1])) for w in info["waypoints"]]
+        return CellPlan(wps, list(info["via"]), float(info["length"]), "flbbinn", int(info.get("corners", 0)), None, time.perf_counter() - t0)
+    # outside the handler: the climb's own failure stands alone, as before
+    return _climbed(fmap, blocked, start, goal, why, "BINN's climb stalled", t0)
 
 
 def fingerprint(blocked: np.ndarray) -> str:

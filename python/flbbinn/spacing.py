@@ -45,6 +45,11 @@ def step_for(resolution_m: float, spacing_m: float) -> int:
     return max(1, int(math.floor(spacing_m / resolution_m + 1e-9)))
 
 
+def neuron_step(resolution_m: float, robot_radius_m: float, spacing_m: float | None = None) -> int:
+    """`step_for` the spacing asked for, or by default `default_spacing_m` of the robot."""
+    return step_for(resolution_m, default_spacing_m(robot_radius_m) if spacing_m is None else spacing_m)
+
+
 def coarsen(blocked: np.ndarray, step: int) -> np.ndarray:
     """The neural grid of a planning grid (height, width; row 0 the bottom row): neuron
     (I, J) stands for map cells i in [I step, (I + 1) step) and j likewise, and is
@@ -100,7 +105,7 @@ def join_end(
                     continue
                 c = neuron_cell((i, j), step)
                 d = math.dist(c, cell)
-                if (best is None or d < best[0]) and check_path(planning, cell, c, [(float(cell[0]), float(cell[1])), (float(c[0]), float(c[1]))]).valid:
+                if (best is None or d < best[0]) and valid_on_map(planning, cell, c, [cell, c]):
                     best = (d, (i, j))
         if best is not None:
             return best[1]
