@@ -246,6 +246,8 @@ def test_plans_through_corners_are_no_longer_than_8_connected_and_round_trip(lea
         info = back.plan_info(a, b)
         assert info["waypoints"][0] == a and info["waypoints"][-1] == b
         assert info["length"] <= d8 + 1e-9
+        # the core's own time for the plan (what the benchmarks set beside the peers')
+        assert 0 < info["time_s"] < 1
         planned += 1
         longer_without += fmap.plan(a, b)[2] > d8 + 1e-9
     assert planned >= 100 and back.plans_use_corners()

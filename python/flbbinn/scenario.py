@@ -329,7 +329,7 @@ class FeaturesSpec(_Strict):
     def to_core(self) -> _core.FeatureParams:
         """The core's feature parameters: the rules' switches, then those set here."""
         base = _core.FeatureParams.paper() if self.rules == "paper" else _core.FeatureParams()
-        d = feature_params_dict(base) | {"th_theta_deg": self.th_theta_deg, "th1": self.th1, "th2": self.th2}
+        d: dict[str, Any] = feature_params_dict(base) | {"th_theta_deg": self.th_theta_deg, "th1": self.th1, "th2": self.th2}
         d |= {k: getattr(self, k) for k in ADDITIONS if getattr(self, k) is not None}
         return _core.FeatureParams(**d)
 

@@ -29,12 +29,22 @@ impl FeatureMap {
         cell(py, self.set.width(), self.set.height(), what, c)
     }
 
-    fn plan_or_raise(&mut self, py: Python<'_>, start: (i64, i64), goal: (i64, i64)) -> PyResult<core::plan::Plan> {
+    /// The plan and the seconds the core took for it (the binding's conversions apart).
+    fn plan_or_raise(
+        &mut self,
+        py: Python<'_>,
+        start: (i64, i64),
+        goal: (i64, i64),
+    ) -> PyResult<(core::plan::Plan, f64)> {
         let (s, g) = (self.end(py, "start", start)?, self.end(py, "goal", goal)?);
         let (set, index, landscape) = (&self.set, &mut self.index, &self.landscape);
         // without the GIL: other Python threads run while this one plans
-        py.detach(|| core::plan::plan(set, index, landscape, s, g))
-            .map_err(|f| plan_to_py(py, f, s, g))
+        let (plan, time_s) = py.detach(|| {
+            let t = std::time::Instant::now();
+            let plan = core::plan::plan(set, index, landscape, s, g);
+            (plan, t.elapsed().as_secs_f64())
+        });
+        plan.map(|p| (p, time_s)).map_err(|f| plan_to_py(py, f, s, g))
     }
 }
 
@@ -225,21 +235,24 @@ impl FeatureMap {
     /// (waypoints, via ids, length in cells) or raises a `PlanningError` naming the
     /// failure (`StartBlockedError`, `GoalBlockedError`, `NoPathError`).
     fn plan(&mut self, py: Python<'_>, start: (i64, i64), goal: (i64, i64)) -> PyResult<PlanTuple> {
-        let p = self.plan_or_raise(py, start, goal)?;
+        let (p, _) = self.plan_or_raise(py, start, goal)?;
         Ok((p.waypoints, p.via, p.length))
     }
 
     /// Like `plan`, as a dict: waypoints, via, length (cells), searched_cells (grid
-    /// cells its local searches looked at; 0 for a plan over the feature graph alone)
-    /// and corners (waypoints that are corners of the free space, not neurons).
+    /// cells its local searches looked at; 0 for a plan over the feature graph alone),
+    /// corners (waypoints that are corners of the free space, not neurons) and time_s
+    /// (seconds the core planned for, the binding's conversions apart: the time a
+    /// benchmark sets beside a peer that times its own search).
     fn plan_info<'py>(&mut self, py: Python<'py>, start: (i64, i64), goal: (i64, i64)) -> PyResult<Bound<'py, PyDict>> {
-        let p = self.plan_or_raise(py, start, goal)?;
+        let (p, time_s) = self.plan_or_raise(py, start, goal)?;
         let d = PyDict::new(py);
         d.set_item("waypoints", p.waypoints)?;
         d.set_item("via", p.via)?;
         d.set_item("length", p.length)?;
         d.set_item("searched_cells", p.searched_cells)?;
         d.set_item("corners", p.corners)?;
+        d.set_item("time_s", time_s)?;
         Ok(d)
     }
 

@@ -131,7 +131,9 @@ def learn_point_robot(blocked: np.ndarray, name: str, missions: int, seed: int, 
 class MatrixPlanner(Planner):
     """A planner over a feature matrix (`self.fmap`, built by `prepare`) with the
     paper's fallback: where the matrix has no way, BINN climbs the goal's field (its
-    solve counts in that query's time) and the run says so."""
+    solve counts in that query's time) and the run says so. A plan over the matrix is
+    timed around the core's search (`FeatureMap.plan_info`'s `time_s`), as the crate
+    peers time theirs, so the binding's conversions count for neither."""
 
     fmap: _core.FeatureMap
 
@@ -142,14 +144,15 @@ class MatrixPlanner(Planner):
 
     def plan(self, start: Cell, goal: Cell, budget_s: float) -> Waypoints:
         try:
-            wps, _, _ = self.fmap.plan(start, goal)
+            info = self.fmap.plan_info(start, goal)
         except PlanningError as e:
             kind = {"StartBlockedError": "start_blocked", "GoalBlockedError": "goal_blocked"}.get(type(e).__name__, "no_path")
             if kind != "no_path":
                 raise PlanFailed(kind, str(e)) from None
             self.run_message = FALLBACK_NOTE
             return self._binn.plan(start, goal, budget_s)
-        return [(float(i), float(j)) for i, j in wps]
+        self.reported_time_s = info["time_s"]
+        return [(float(i), float(j)) for i, j in info["waypoints"]]
 
 
 class Flbbinn(MatrixPlanner):

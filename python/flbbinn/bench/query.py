@@ -2,7 +2,8 @@
 user would run instead, in the same run on the same free cells (activity >= 0 in the
 safety landscape): A* on the 8-connected grid (octile heuristic, stops at the goal; its
 path is the 8-connected optimum the lengths are set against) and Polyanya (optimal any
-angle). Both peers are the bench crate's binaries and time themselves.
+angle). Both peers are the bench crate's binaries and time themselves; FLBBINN's time
+is the core's around its search (``FeatureMap.plan_info``'s ``time_s``), the same boundary.
 
 Run from the repository root: ``python -m flbbinn.bench.query [--queries 200] [--map FILE ...] [--out docs/benchmarks/query.md]``
 """
@@ -49,13 +50,15 @@ def random_pairs(cells: np.ndarray, rng: np.random.Generator, n: int) -> Iterato
 
 
 def timed_plan(fmap: _core.FeatureMap, a: tuple[int, int], b: tuple[int, int]) -> tuple[float | None, float]:
-    """The length of FLBBINN's plan (None when the graph has no way) and its time (s)."""
+    """The length of FLBBINN's plan (None when the graph has no way) and its time (s):
+    the core's, around its search (the binding's conversions apart), as the crate
+    peers time theirs; a failed plan's time as Python saw it."""
     t0 = time.perf_counter()
     try:
-        _, _, length = fmap.plan(a, b)
+        info = fmap.plan_info(a, b)
     except Exception:  # NoPath: counted by the caller, no length
-        length = None
-    return length, time.perf_counter() - t0
+        return None, time.perf_counter() - t0
+    return float(info["length"]), float(info["time_s"])
 
 
 #: Above this many free cells the exact any-angle reference (O(free^2)) is skipped.
@@ -238,7 +241,8 @@ def to_markdown(rows: list[dict], missions: int) -> str:
         "and string pulling (`FeatureMap.plan`). A*8: A* on the 8-connected grid from the `pathfinding` crate (octile heuristic, "
         "stops at the goal, no corner cutting), the goal-directed search a user runs for the 8-connected optimum; "
         "Polyanya: optimal any-angle search (the `polyanya` crate). Both peers are the bench crate's binaries and time "
-        "themselves (the pipe is not counted). Queries join random cells of the largest connected free region (every one "
+        "themselves (the pipe is not counted); FLBBINN is timed the same way, around the core's search (`FeatureMap.plan_info`'s "
+        "`time_s`; the Python binding's conversions, about a microsecond a call, are not counted for any). Queries join random cells of the largest connected free region (every one "
         "has an answer); 'no path' counts FLBBINN's failures (the feature graph does not reach), where the simulator's robots "
         "fall back to BINN. Times are medians over the queries. Length ratios: FLBBINN path / A*'s (the 8-connected optimum), "
         "FLBBINN path / Polyanya's (the any-angle optimum through the cells' continuous free space) and FLBBINN path / the exact "

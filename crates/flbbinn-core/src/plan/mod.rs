@@ -64,7 +64,9 @@ pub struct Plan {
 
 /// Algorithm 3 from `start` to `goal` over `set`, its checks reading `field` (the
 /// landscape the set was learned on, as it is now), with `index` brought to the set's
-/// state first and its parts built as the plan needs them.
+/// state first and its parts built as the plan needs them; then our local join
+/// (`join_radius`), unless the plan ran over a corner graph with the corners' siblings
+/// (`additions/corners.rs`), which holds the ways that search looks for.
 pub fn plan(
     set: &FeatureSet,
     index: &mut PlanIndex,
@@ -74,6 +76,11 @@ pub fn plan(
 ) -> Result<Plan, PlanFailure> {
     index.follow(set);
     let graph = plan_graph(set, index, field, start, goal);
+    // a corner graph with its siblings holds the taut ways the local join looks for
+    let taut = set.params().corners && index.built_corner_graph().is_some_and(|c| c.siblings());
+    if taut && graph.is_ok() {
+        return graph;
+    }
     with_local_way(set, field, start, goal, graph)
 }
 
@@ -210,7 +217,16 @@ fn plan_graph(
         }
     };
     let kept = pull_string(nodes.len(), sees);
-    let waypoints: Vec<Cell> = kept.iter().map(|&k| nodes[k].0).collect();
+    let mut waypoints: Vec<Cell> = kept.iter().map(|&k| nodes[k].0).collect();
+    if params.corners {
+        let free = |c: Cell| on(c);
+        for i in 1..waypoints.len().saturating_sub(1) {
+            let k = kept[i];
+            if nodes[k].1.is_none() && nodes[k].2.is_some() {
+                waypoints[i] = taut_bend(waypoints[i - 1], waypoints[i], waypoints[i + 1], &free, &clear);
+            }
+        }
+    }
     let via: Vec<usize> = kept.iter().filter_map(|&k| nodes[k].1).collect();
     let corners = kept
         .iter()
@@ -224,6 +240,34 @@ fn plan_graph(
         length,
         searched_cells: c1 + c2,
     })
+}
+
+/// The bend of a plan at corner cell `c` between `a` and `b`, moved to a sibling of
+/// `c` when that is shorter: the taut way round an obstacle's corner point may bend,
+/// with cell-centre vertices, at either free cell beside the blocked one instead of the
+/// diagonal one the corner graph holds (`plan/additions/corners.rs`). A sibling is a
+/// free cell that touches both `c` and a blocked diagonal neighbour of `c`; it replaces
+/// `c` only when it sees `a` and `b`, so the plan stays collision-free and only gets
+/// shorter.
+fn taut_bend(a: Cell, c: Cell, b: Cell, free: &impl Fn(Cell) -> bool, clear: &impl Fn(Cell, Cell) -> bool) -> Cell {
+    let at = |dx: i64, dy: i64| {
+        let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
+        (x >= 0 && y >= 0).then_some((x as usize, y as usize))
+    };
+    let is_free = |p: Option<Cell>| p.is_some_and(free);
+    let mut best = (dist(a, c) + dist(c, b), c);
+    for (dx, dy) in [(1, 1), (1, -1), (-1, 1), (-1, -1)] {
+        if at(dx, dy).is_none() || is_free(at(dx, dy)) {
+            continue;
+        }
+        for s in [at(dx, 0), at(0, dy)].into_iter().flatten() {
+            let through = dist(a, s) + dist(s, b);
+            if through < best.0 - 1e-12 && free(s) && clear(a, s) && clear(s, b) {
+                best = (through, s);
+            }
+        }
+    }
+    best.1
 }
 
 /// String pulling of a way of `n` vertices whose neighbours see each other: from each

@@ -363,6 +363,74 @@ proptest! {
     }
 }
 
+/// A bend at a corner moves to the corner's sibling when that is shorter and still
+/// clear: the taut way from (6, 2) round the end of the wall to (0, 1) bends at (4, 1),
+/// below the wall's last cell, not at the diagonal corner (5, 1) (a case from
+/// maze-32-32-2), and stays where no sibling is shorter or clear.
+#[test]
+fn a_bend_moves_to_the_corners_sibling_when_that_is_shorter() {
+    let mut g = Grid::new(8, 4, 1.0, (0.0, 0.0)).unwrap();
+    for i in 1..5 {
+        g.set_blocked((i, 2), true);
+    }
+    let free = |c: Cell| c.0 < 8 && c.1 < 4 && !g.is_blocked(c);
+    let clear = |a: Cell, b: Cell| crate::visibility::centres_clear(a, b, free);
+    // (6, 2) does not see (0, 1): the way bends round the wall's end at (4.5, 1.5)
+    assert!(!clear((6, 2), (0, 1)));
+    assert_eq!(taut_bend((6, 2), (5, 1), (0, 1), &free, &clear), (4, 1));
+    // (5, 2), the other sibling, would be shorter still but cannot see (0, 1)
+    assert!(dist((6, 2), (5, 2)) + dist((5, 2), (0, 1)) < dist((6, 2), (4, 1)) + dist((4, 1), (0, 1)));
+    assert!(!clear((5, 2), (0, 1)));
+    // from straight above the corner the diagonal cell is already the shortest bend
+    assert_eq!(taut_bend((5, 3), (5, 1), (0, 1), &free, &clear), (5, 1));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+    /// A corner graph with the corners' siblings (as a small map's is) plans with no
+    /// local join (no grid cell searched); built without them (as a large map's is), fewer
+    /// vertices, and the plans, with their bends moved to siblings, still keep
+    /// the bound by the 8-connected optimum and clear segments.
+    #[test]
+    fn corner_graphs_with_and_without_siblings_keep_the_bound(seed in 0u64..100_000, kind in 0u8..2) {
+        let (g, f) = if kind == 0 { world(seed) } else { scattered(seed) };
+        let params = FeatureParams { corners: true, ..FeatureParams::default() };
+        let mut set = FeatureSet::new(g.width(), g.height(), params).unwrap();
+        learn(&g, &f, &mut set, seed ^ 0x5eed, 2, |_| {});
+        let with = CornerGraph::build_with(&set, &f, usize::MAX).expect("a small corner graph");
+        let without = CornerGraph::build_with(&set, &f, 0).expect("a small corner graph");
+        prop_assume!(without.corner_count() > 0);
+        prop_assert!(with.siblings() && !without.siblings());
+        let count = |c: &CornerGraph| c.tabled().expect("tables").0.cells.len();
+        prop_assert!(count(&with) > count(&without));
+        let mask: Vec<bool> = (0..g.len()).map(|k| f.activity(g.cell_of(k)) < 0.0).collect();
+        let free_grid = Grid::from_blocked(g.width(), g.height(), 1.0, (0.0, 0.0), mask).unwrap();
+        let cells: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0).collect();
+        for (graph, siblings) in [(with, true), (without, false)] {
+            let mut ix = PlanIndex::new();
+            ix.follow(&set);
+            ix.set_corner_graph(graph);
+            for k in 0..40 {
+                let a = cells[(k * 31 + seed as usize) % cells.len()];
+                let d = dijkstra::distances(&free_grid, &[a]);
+                let reach: Vec<Cell> = cells.iter().copied().filter(|&c| d[free_grid.index(c)].is_finite()).collect();
+                let b = reach[(k * 104_729 + 13) % reach.len()];
+                let opt = d[free_grid.index(b)];
+                let p = plan(&set, &mut ix, &f, a, b);
+                prop_assert!(p.is_ok(), "{a:?} -> {b:?}: {p:?}");
+                let p = p.unwrap();
+                prop_assert!(p.length <= opt + 1e-9, "siblings {siblings}: {a:?} -> {b:?}: {} > 8-connected {}", p.length, opt);
+                if siblings {
+                    prop_assert_eq!(p.searched_cells, 0, "{:?} -> {:?} searched the grid", a, b);
+                }
+                for w in p.waypoints.windows(2) {
+                    prop_assert!(cells_see_each_other(&f, w[0], w[1]), "{:?} -> {:?} not clear", w[0], w[1]);
+                }
+            }
+        }
+    }
+}
+
 /// After a change of the world the corner graph is dropped (plans keep to the neurons
 /// and stay clear in the new landscape) until asked for again, and then it follows the
 /// new landscape: no plan longer than its 8-connected optimum.
@@ -447,7 +515,7 @@ proptest! {
         }
         let cells: Vec<Cell> = vertices.iter().map(|&(c, _)| c).collect();
         let lists = views(&free, &cells, |v, k| other_vertex(&at, v, k));
-        let searched = CornerSearch::new(&free, vertices, at, lists).expect("few edges");
+        let searched = CornerSearch::new(&free, vertices, at, lists, tabled.siblings()).expect("few edges");
         let cells: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| f.activity(c) >= 0.0).collect();
         prop_assume!(cells.len() > 2);
         let len = |cells: &[Cell], r: &[usize], a: Cell, b: Cell| {

@@ -21,9 +21,38 @@ pub fn distances(grid: &Grid, sources: &[Cell]) -> Vec<f64> {
     .dist
 }
 
+/// Octile distance between two cells: the 8-connected length with no obstacles.
+pub fn octile(a: Cell, b: Cell) -> f64 {
+    let (dx, dy) = (a.0.abs_diff(b.0) as f64, a.1.abs_diff(b.1) as f64);
+    dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy)
+}
+
+/// The share of the octile distance the early-stopping search takes as its heuristic:
+/// below 1, so that a cell on a shortest way has a key below the start's by at least
+/// `1e-9` times its distance to the start, far above the keys' rounding.
+const HEURISTIC_SHARE: f64 = 1.0 - 1e-9;
+
 /// Shortest 8-connected path between two cells (inclusive), with its length in cells.
+///
+/// The distances to `goal` by an A* toward `start` (octile heuristic scaled by
+/// [`HEURISTIC_SHARE`]), then the descent from `start` over them. Every cell on a
+/// shortest way has a key below the start's, so it is settled, with the distance a full
+/// Dijkstra gives it, before the search stops at the start: the same path, tie for tie,
+/// as the descent over a full Dijkstra from `goal` (property-tested against it), which
+/// settled every cell of the map, most for nothing.
 pub fn shortest_path(grid: &Grid, start: Cell, goal: Cell) -> Option<(Vec<Cell>, f64)> {
-    let dist = distances(grid, &[goal]);
+    if grid.is_blocked(start) || grid.is_blocked(goal) {
+        return None;
+    }
+    let ks = grid.index(start);
+    let dist = shortest_paths(
+        grid.len(),
+        [(grid.index(goal), 0.0)],
+        |k| HEURISTIC_SHARE * octile(grid.cell_of(k), start),
+        |k| grid.moves(grid.cell_of(k)),
+        |k, _, _, _| if k == ks { Visit::Stop } else { Visit::Expand },
+    )
+    .dist;
     let d0 = dist[grid.index(start)];
     if !d0.is_finite() {
         return None;
@@ -132,5 +161,63 @@ mod tests {
         assert!((steps - len).abs() < 1e-12);
         assert!(nearest(&g, (2, 0), |_| false).is_none());
         assert!(nearest(&g, (5, 0), |_| true).is_none());
+    }
+
+    /// The descent over a full Dijkstra from the goal: what `shortest_path` was before
+    /// its search stopped early, and must still give tie for tie.
+    fn full_descent(grid: &Grid, start: Cell, goal: Cell) -> Option<(Vec<Cell>, f64)> {
+        let dist = distances(grid, &[goal]);
+        let d0 = dist[grid.index(start)];
+        if !d0.is_finite() {
+            return None;
+        }
+        let mut path = vec![start];
+        let mut c = start;
+        while c != goal {
+            c = grid.cell_of(downhill(grid, &dist, c)?);
+            path.push(c);
+        }
+        Some((path, d0))
+    }
+
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// On random grids (open rooms, scattered cells, a quarter to a half blocked)
+        /// the goal-directed search gives the full search's path, cell for cell, and
+        /// its length to the bit.
+        #[test]
+        fn the_early_stop_keeps_the_full_searchs_path(
+            w in 2usize..40,
+            h in 2usize..40,
+            density in 0.0f64..0.5,
+            seed in 0u64..1_000_000,
+        ) {
+            let mut g = Grid::new(w, h, 1.0, (0.0, 0.0)).unwrap();
+            let mut x = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+            let mut next = || {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                x
+            };
+            for k in 0..g.len() {
+                if (next() % 1000) as f64 / 1000.0 < density {
+                    g.set_blocked(g.cell_of(k), true);
+                }
+            }
+            for _ in 0..12 {
+                let a = g.cell_of(next() as usize % g.len());
+                let b = g.cell_of(next() as usize % g.len());
+                let fast = shortest_path(&g, a, b);
+                let full = full_descent(&g, a, b);
+                prop_assert_eq!(fast.is_some(), full.is_some());
+                if let (Some((p, l)), Some((q, m))) = (fast, full) {
+                    prop_assert_eq!(p, q);
+                    prop_assert_eq!(l.to_bits(), m.to_bits());
+                }
+            }
+        }
     }
 }

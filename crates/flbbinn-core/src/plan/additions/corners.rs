@@ -3,6 +3,12 @@
 //! see. With them no plan is longer than the 8-connected optimum through the same cells
 //! (property-tested, not proven).
 //!
+//! Up to [`MAX_SIBLING_VERTICES`] vertices the graph also holds each corner's two
+//! siblings (the free cells beside the blocked one), where a taut way with cell-centre
+//! bends may turn instead; such a graph holds the short ways the local join
+//! (`join_radius`) looks for, so its plans skip that search. Beyond, a plan moves each
+//! bend to a sibling when that is shorter (`plan::taut_bend`).
+//!
 //! Up to [`MAX_CORNER_TABLE_VERTICES`] neurons and corners together, with sight rows up
 //! to [`MAX_CORNER_SIGHT_ENTRIES`], plans read all-pairs tables (`CornerGraph::Tabled`); beyond,
 //! they search the corner graph per query (`CornerGraph::Searched`, up to
@@ -30,6 +36,15 @@ pub const MAX_CORNER_EDGES: usize = 1 << 26;
 /// that reads tables is 5-20 times faster than one that searches the graph.
 pub const MAX_CORNER_TABLE_VERTICES: usize = 4096;
 
+/// Up to this many vertices with them, the corner graph also holds the two free cells
+/// beside the blocked one at every convex corner (the corner's *siblings*): with
+/// cell-centre vertices the taut way round an obstacle's corner point may bend at
+/// either of them instead of the diagonal cell (maze-32-32-2: 122 of 141 queries
+/// shorter with them). Beyond, they would triple a large map's vertices and push its
+/// graph from the tables to a search per query; plans there move a bend to a sibling
+/// afterwards instead (`plan::taut_bend`).
+pub const MAX_SIBLING_VERTICES: usize = 1024;
+
 /// Up to this many entries (2 bytes each: 128 MB at the limit) the corner graph gets
 /// sight rows.
 pub const MAX_CORNER_SIGHT_ENTRIES: usize = 1 << 26;
@@ -42,7 +57,12 @@ pub const MAX_CORNER_SIGHT_ENTRIES: usize = 1 << 26;
 #[derive(Debug, Clone)]
 pub(crate) enum CornerGraph {
     /// Up to [`MAX_CORNER_TABLE_VERTICES`] vertices with rows up to [`MAX_CORNER_SIGHT_ENTRIES`].
-    Tabled { tables: Tables, sight: Sight },
+    Tabled {
+        tables: Tables,
+        sight: Sight,
+        /// Whether the corners' siblings are among the vertices ([`MAX_SIBLING_VERTICES`]).
+        siblings: bool,
+    },
     /// Larger: searched per query.
     Searched(CornerSearch),
 }
@@ -63,6 +83,7 @@ pub(crate) struct CornerSearch {
     pub free: FreeBits,
     width: usize,
     height: usize,
+    siblings: bool,
 }
 
 /// The vertex at cell index `k` (`at`: a vertex per cell, `u32::MAX` where none) when it
@@ -74,19 +95,31 @@ pub(crate) fn other_vertex(at: &[u32], v: usize, k: u32) -> Option<u32> {
 /// Whether `(x, y)` of `free` is a convex corner of the free space: a free cell with a
 /// blocked diagonal neighbour (on the map) whose two orthogonal neighbours between are
 /// free (where a taut way bends).
-fn is_corner(free: &Grid, x: i64, y: i64) -> bool {
+const DIAGONALS: [(i64, i64); 4] = [(1, 1), (1, -1), (-1, 1), (-1, -1)];
+
+/// The [`DIAGONALS`] of `(x, y)` that make it a convex corner, as bits (0: not one).
+fn blocked_corners(free: &Grid, x: i64, y: i64) -> u8 {
     let (w, h) = (free.width() as i64, free.height() as i64);
     let open = |x: i64, y: i64| x >= 0 && y >= 0 && x < w && y < h && !free.is_blocked_i(x, y);
-    open(x, y)
-        && [(1, 1), (1, -1), (-1, 1), (-1, -1)].iter().any(|&(dx, dy)| {
-            free.contains(x + dx, y + dy) && !open(x + dx, y + dy) && open(x + dx, y) && open(x, y + dy)
-        })
+    if !open(x, y) {
+        return 0;
+    }
+    DIAGONALS.iter().enumerate().fold(0, |bits, (i, &(dx, dy))| {
+        let convex = free.contains(x + dx, y + dy) && !open(x + dx, y + dy) && open(x + dx, y) && open(x, y + dy);
+        bits | (u8::from(convex) << i)
+    })
 }
 
 impl CornerGraph {
     /// The graph over the set's neurons and the landscape's corners; `None` when it
     /// has more than [`MAX_CORNER_EDGES`] edges.
     pub fn build(set: &FeatureSet, field: &Field) -> Option<Self> {
+        Self::build_with(set, field, MAX_SIBLING_VERTICES)
+    }
+
+    /// [`CornerGraph::build`] with the corners' siblings among the vertices when there
+    /// are at most `max_sibling_vertices` vertices with them.
+    pub(crate) fn build_with(set: &FeatureSet, field: &Field, max_sibling_vertices: usize) -> Option<Self> {
         let (w, h) = (set.width(), set.height());
         let free = free_grid(field)?;
         // (cell, feature id) of every vertex: the neurons, then the corners
@@ -95,11 +128,30 @@ impl CornerGraph {
         for &(c, _) in &vertices {
             taken[c.1 * w + c.0] = true;
         }
-        for (k, &taken) in taken.iter().enumerate() {
+        let mut beside = Vec::new();
+        for (k, taken) in taken.iter_mut().enumerate() {
             let (x, y) = ((k % w) as i64, (k / w) as i64);
-            if !taken && is_corner(&free, x, y) {
-                vertices.push(((x as usize, y as usize), NOT_A_NEURON));
+            let blocked = blocked_corners(&free, x, y);
+            if blocked == 0 {
+                continue;
             }
+            if !*taken {
+                vertices.push(((x as usize, y as usize), NOT_A_NEURON));
+                *taken = true;
+            }
+            for (i, &(dx, dy)) in DIAGONALS.iter().enumerate() {
+                if blocked & (1 << i) != 0 {
+                    beside.push(((x + dx) as usize, y as usize));
+                    beside.push((x as usize, (y + dy) as usize));
+                }
+            }
+        }
+        beside.sort_unstable();
+        beside.dedup();
+        beside.retain(|c| !taken[c.1 * w + c.0]);
+        let siblings = vertices.len() + beside.len() <= max_sibling_vertices;
+        if siblings {
+            vertices.extend(beside.into_iter().map(|c| (c, NOT_A_NEURON)));
         }
         vertices.sort_by_key(|&(c, _)| morton(c));
         let cells: Vec<Cell> = vertices.iter().map(|&(c, _)| c).collect();
@@ -121,7 +173,7 @@ impl CornerGraph {
             None => views(&free, &cells, |v, k| other_vertex(&at, v, k)),
         };
         let Some(seen) = seen.filter(|s| s.iter().map(Vec::len).sum::<usize>() <= MAX_CORNER_SIGHT_ENTRIES) else {
-            return CornerSearch::new(&free, vertices, at, lists).map(CornerGraph::Searched);
+            return CornerSearch::new(&free, vertices, at, lists, siblings).map(CornerGraph::Searched);
         };
         let adj: Vec<Vec<(usize, f64)>> = lists
             .iter()
@@ -140,12 +192,22 @@ impl CornerGraph {
                 cells,
             },
             sight,
+            siblings,
         })
+    }
+
+    /// Whether the corners' siblings are among the vertices: the graph then holds the
+    /// taut ways with cell-centre bends, and a plan needs no local join.
+    pub fn siblings(&self) -> bool {
+        match self {
+            CornerGraph::Tabled { siblings, .. } => *siblings,
+            CornerGraph::Searched(c) => c.siblings,
+        }
     }
 
     pub fn tabled(&self) -> Option<(&Tables, &Sight)> {
         match self {
-            CornerGraph::Tabled { tables, sight } => Some((tables, sight)),
+            CornerGraph::Tabled { tables, sight, .. } => Some((tables, sight)),
             CornerGraph::Searched(_) => None,
         }
     }
@@ -183,6 +245,7 @@ impl CornerSearch {
         vertices: Vec<(Cell, usize)>,
         at: Vec<u32>,
         mut lists: Vec<Vec<u32>>,
+        siblings: bool,
     ) -> Option<Self> {
         for l in &mut lists {
             l.sort_unstable();
@@ -207,6 +270,7 @@ impl CornerSearch {
             free: FreeBits::of(free),
             width: free.width(),
             height: free.height(),
+            siblings,
         })
     }
 
