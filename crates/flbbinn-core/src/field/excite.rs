@@ -352,6 +352,19 @@ fn order_key((m, e): (f64, i32)) -> u64 {
     }
 }
 
+/// `order` sorted by activity, highest first, ties kept in their order: the keys are
+/// read once (a comparison reading two values at random cost twice the sort), and
+/// the unstable sort on (key, place) gives the stable sort's order.
+fn sorted_by_activity(order: &[usize], v: &[(f64, i32)]) -> Vec<usize> {
+    let mut keyed: Vec<(u64, u32)> = order
+        .iter()
+        .enumerate()
+        .map(|(p, &k)| (!order_key(v[k]), p as u32))
+        .collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, p)| order[p as usize]).collect()
+}
+
 /// How many times a solve may sort its neurons again by their values.
 const MAX_REORDERS: usize = 8;
 
@@ -463,7 +476,7 @@ impl Field {
                 break;
             }
             reorders += 1;
-            order.sort_by_key(|&k| std::cmp::Reverse(order_key(v[k])));
+            order = sorted_by_activity(&order, &v);
         }
         // back to the field's representation; obstacles take their value from the final
         // neighbours
