@@ -136,15 +136,6 @@ fn times(v: (f64, i32), f: (f64, i32), b: (f64, i32)) -> (f64, i32) {
     }
 }
 
-/// What a neuron was given in the current sweep: its value at the start of the sweep
-/// and the factor it was scaled by.
-#[derive(Clone, Copy)]
-struct Prediction {
-    base: (f64, i32),
-    factor: (f64, i32),
-    stamp: u32,
-}
-
 /// How much a neuron changed in a sweep, as the log domain measures it: `g = gm 2^ge`
 /// is the factor it changed by and `e` its new exponent. Down to 1e-250 the relative
 /// change `1 - exp(-|ln g|)` (at most 1); below (e < -830), where a value's logarithm is
@@ -227,15 +218,11 @@ impl Positions {
     /// prediction off. Returns whether it stopped for a stall.
     fn sweep(&mut self, x: &Excitation, tol: f64, max_sweeps: usize, stall: bool, report: &mut SteadyReport) -> bool {
         let len = self.nbp.len();
-        // the prediction given to a neuron in the current sweep
-        let mut pre = vec![
-            Prediction {
-                base: (0.0, ZERO_E),
-                factor: (1.0, 0),
-                stamp: u32::MAX,
-            };
-            len + 1
-        ];
+        // the prediction given to a neuron in the current sweep, as separate arrays: a
+        // later neighbour's stamp is read at random, and a stamp alone is 4 bytes
+        let mut stamp = vec![u32::MAX; len + 1];
+        let mut base = vec![(0.0, ZERO_E); len + 1];
+        let mut factor = vec![(1.0, 0); len + 1];
         let mut predict = true;
         let mut last = f64::INFINITY;
         let vp = &mut self.vp;
@@ -249,18 +236,16 @@ impl Positions {
             for p in 0..len {
                 let nbs = self.nbp[p];
                 let mask = if predict { self.later[p] } else { 0 };
-                let stamped = mask != 0 && pre[p].stamp == sweep;
+                let stamped = mask != 0 && stamp[p] == sweep;
                 if stamped {
                     // pass the prediction on to the later neighbours not yet given one
-                    let f = pre[p].factor;
+                    let f = factor[p];
                     for (i, &q) in nbs.iter().enumerate() {
                         let q = q as usize;
-                        if mask & (1 << i) != 0 && pre[q].stamp != sweep {
-                            pre[q] = Prediction {
-                                base: vp[q],
-                                factor: f,
-                                stamp: sweep,
-                            };
+                        if mask & (1 << i) != 0 && stamp[q] != sweep {
+                            base[q] = vp[q];
+                            factor[q] = f;
+                            stamp[q] = sweep;
                             // a later neighbour is predicted no higher than this one: in
                             // an order that does not yet suit the values, a factor from
                             // far upstream sent the far end of a 2048 x 2048 map to B
@@ -296,19 +281,17 @@ impl Positions {
                 }
                 // the later neighbours are predicted to change as this one did since the
                 // last sweep: new value / value at the start of the sweep
-                let (bm, be) = if stamped { pre[p].base } else { (om, oe) };
+                let (bm, be) = if stamped { base[p] } else { (om, oe) };
                 let (gm, ge) = split(nm / bm);
                 let g = (gm, ge + ne - be);
                 for (i, &q) in nbs.iter().enumerate() {
                     let q = q as usize;
                     if mask & (1 << i) != 0 {
-                        let base = if pre[q].stamp == sweep { pre[q].base } else { vp[q] };
-                        pre[q] = Prediction {
-                            base,
-                            factor: g,
-                            stamp: sweep,
-                        };
-                        vp[q] = times(base, g, (nm, ne));
+                        let b = if stamp[q] == sweep { base[q] } else { vp[q] };
+                        base[q] = b;
+                        factor[q] = g;
+                        stamp[q] = sweep;
+                        vp[q] = times(b, g, (nm, ne));
                     }
                 }
             }
