@@ -92,12 +92,14 @@ pub(crate) fn other_vertex(at: &[u32], v: usize, k: u32) -> Option<u32> {
     Some(at[k as usize]).filter(|&u| u != u32::MAX && u as usize != v)
 }
 
-/// Whether `(x, y)` of `free` is a convex corner of the free space: a free cell with a
-/// blocked diagonal neighbour (on the map) whose two orthogonal neighbours between are
-/// free (where a taut way bends).
+/// The four diagonal steps, in the order of [`blocked_corners`]' bits.
 const DIAGONALS: [(i64, i64); 4] = [(1, 1), (1, -1), (-1, 1), (-1, -1)];
 
-/// The [`DIAGONALS`] of `(x, y)` that make it a convex corner, as bits (0: not one).
+/// Whether `(x, y)` of `free` is a convex corner of the free space (a free cell with a
+/// blocked diagonal neighbour on the map whose two orthogonal neighbours between are
+/// free, where a taut way bends), as a bit for each of the [`DIAGONALS`] that makes it
+/// one (0: not a corner). The two free cells between it and such a diagonal are the
+/// corner's siblings.
 fn blocked_corners(free: &Grid, x: i64, y: i64) -> u8 {
     let (w, h) = (free.width() as i64, free.height() as i64);
     let open = |x: i64, y: i64| x >= 0 && y >= 0 && x < w && y < h && !free.is_blocked_i(x, y);
