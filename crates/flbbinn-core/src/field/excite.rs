@@ -335,9 +335,9 @@ fn order_key((m, e): (f64, i32)) -> u64 {
     }
 }
 
-/// `order` sorted by activity, highest first, ties kept in their order: the keys are
-/// read once (a comparison reading two values at random cost twice the sort), and
-/// the unstable sort on (key, place) gives the stable sort's order.
+/// `order` sorted by activity, highest first, ties kept in their order: each key is
+/// computed once (sorting by a key function read two values at random in every
+/// comparison), and the unstable sort on (key, place) gives the stable sort's order.
 fn sorted_by_activity(order: &[usize], v: &[(f64, i32)]) -> Vec<usize> {
     let mut keyed: Vec<(u64, u32)> = order
         .iter()
