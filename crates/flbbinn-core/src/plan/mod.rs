@@ -219,11 +219,10 @@ fn plan_graph(
     let kept = pull_string(nodes.len(), sees);
     let mut waypoints: Vec<Cell> = kept.iter().map(|&k| nodes[k].0).collect();
     if params.corners {
-        let free = |c: Cell| on(c);
         for i in 1..waypoints.len().saturating_sub(1) {
             let k = kept[i];
             if nodes[k].1.is_none() && nodes[k].2.is_some() {
-                waypoints[i] = taut_bend(waypoints[i - 1], waypoints[i], waypoints[i + 1], &free, &clear);
+                waypoints[i] = taut_bend(waypoints[i - 1], waypoints[i], waypoints[i + 1], &on, &clear);
             }
         }
     }
@@ -254,10 +253,10 @@ fn taut_bend(a: Cell, c: Cell, b: Cell, free: &impl Fn(Cell) -> bool, clear: &im
         let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
         (x >= 0 && y >= 0).then_some((x as usize, y as usize))
     };
-    let is_free = |p: Option<Cell>| p.is_some_and(free);
     let mut best = (dist(a, c) + dist(c, b), c);
     for (dx, dy) in [(1, 1), (1, -1), (-1, 1), (-1, -1)] {
-        if at(dx, dy).is_none() || is_free(at(dx, dy)) {
+        // only a blocked diagonal (off the map's far side counts) has siblings
+        if at(dx, dy).is_none_or(free) {
             continue;
         }
         for s in [at(dx, 0), at(0, dy)].into_iter().flatten() {

@@ -363,6 +363,53 @@ proptest! {
     }
 }
 
+/// Plans `queries` seeded queries between `cells` (each to a cell its start reaches
+/// on `free_grid`) and checks each: planned, no longer than the 8-connected optimum,
+/// from the start to the goal, every segment clear. Returns the plans.
+fn plans_keep_the_bound(
+    set: &FeatureSet,
+    ix: &mut PlanIndex,
+    f: &Field,
+    free_grid: &Grid,
+    cells: &[Cell],
+    seed: u64,
+    queries: usize,
+) -> Result<Vec<Plan>, TestCaseError> {
+    let mut out = Vec::with_capacity(queries);
+    for k in 0..queries {
+        let a = cells[(k * 31 + seed as usize) % cells.len()];
+        let d = dijkstra::distances(free_grid, &[a]);
+        let reach: Vec<Cell> = cells
+            .iter()
+            .copied()
+            .filter(|&c| d[free_grid.index(c)].is_finite())
+            .collect();
+        let b = reach[(k * 104_729 + 13) % reach.len()];
+        let opt = d[free_grid.index(b)];
+        let p = plan(set, ix, f, a, b);
+        prop_assert!(p.is_ok(), "{a:?} -> {b:?}: {p:?}");
+        let p = p.unwrap();
+        prop_assert!(
+            p.length <= opt + 1e-9,
+            "{a:?} -> {b:?}: {} > 8-connected {}",
+            p.length,
+            opt
+        );
+        prop_assert_eq!(p.waypoints[0], a);
+        prop_assert_eq!(*p.waypoints.last().unwrap(), b);
+        for w in p.waypoints.windows(2) {
+            prop_assert!(
+                cells_see_each_other(f, w[0], w[1]),
+                "{:?} -> {:?} not clear",
+                w[0],
+                w[1]
+            );
+        }
+        out.push(p);
+    }
+    Ok(out)
+}
+
 /// A bend at a corner moves to the corner's sibling when that is shorter and still
 /// clear: the taut way from (6, 2) round the end of the wall to (0, 1) bends at (4, 1),
 /// below the wall's last cell, not at the diagonal corner (5, 1) (a case from
@@ -410,21 +457,10 @@ proptest! {
             let mut ix = PlanIndex::new();
             ix.follow(&set);
             ix.set_corner_graph(graph);
-            for k in 0..40 {
-                let a = cells[(k * 31 + seed as usize) % cells.len()];
-                let d = dijkstra::distances(&free_grid, &[a]);
-                let reach: Vec<Cell> = cells.iter().copied().filter(|&c| d[free_grid.index(c)].is_finite()).collect();
-                let b = reach[(k * 104_729 + 13) % reach.len()];
-                let opt = d[free_grid.index(b)];
-                let p = plan(&set, &mut ix, &f, a, b);
-                prop_assert!(p.is_ok(), "{a:?} -> {b:?}: {p:?}");
-                let p = p.unwrap();
-                prop_assert!(p.length <= opt + 1e-9, "siblings {siblings}: {a:?} -> {b:?}: {} > 8-connected {}", p.length, opt);
-                if siblings {
-                    prop_assert_eq!(p.searched_cells, 0, "{:?} -> {:?} searched the grid", a, b);
-                }
-                for w in p.waypoints.windows(2) {
-                    prop_assert!(cells_see_each_other(&f, w[0], w[1]), "{:?} -> {:?} not clear", w[0], w[1]);
+            let plans = plans_keep_the_bound(&set, &mut ix, &f, &free_grid, &cells, seed, 40)?;
+            if siblings {
+                for p in &plans {
+                    prop_assert_eq!(p.searched_cells, 0, "{:?} -> {:?} searched the grid", p.waypoints[0], p.waypoints.last());
                 }
             }
         }
@@ -556,22 +592,7 @@ proptest! {
         prop_assert!(big.uses_corners(&set));
         let mask: Vec<bool> = (0..g.len()).map(|k| f.activity(g.cell_of(k)) < 0.0).collect();
         let free_grid = Grid::from_blocked(g.width(), g.height(), 1.0, (0.0, 0.0), mask).unwrap();
-        for k in 0..40 {
-            let a = cells[(k * 31 + seed as usize) % cells.len()];
-            let d = dijkstra::distances(&free_grid, &[a]);
-            let reach: Vec<Cell> = cells.iter().copied().filter(|&c| d[free_grid.index(c)].is_finite()).collect();
-            let b = reach[(k * 104_729 + 13) % reach.len()];
-            let opt = d[free_grid.index(b)];
-            let p = plan(&set, &mut big, &f, a, b);
-            prop_assert!(p.is_ok(), "{a:?} -> {b:?}: {p:?}");
-            let p = p.unwrap();
-            prop_assert!(p.length <= opt + 1e-9, "{a:?} -> {b:?}: {} > 8-connected {}", p.length, opt);
-            prop_assert_eq!(p.waypoints[0], a);
-            prop_assert_eq!(*p.waypoints.last().unwrap(), b);
-            for w in p.waypoints.windows(2) {
-                prop_assert!(cells_see_each_other(&f, w[0], w[1]), "{:?} -> {:?} not clear", w[0], w[1]);
-            }
-        }
+        plans_keep_the_bound(&set, &mut big, &f, &free_grid, &cells, seed, 40)?;
     }
 }
 

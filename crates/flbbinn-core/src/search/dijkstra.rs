@@ -53,6 +53,12 @@ pub fn shortest_path(grid: &Grid, start: Cell, goal: Cell) -> Option<(Vec<Cell>,
         |k, _, _, _| if k == ks { Visit::Stop } else { Visit::Expand },
     )
     .dist;
+    descend(grid, &dist, start, goal)
+}
+
+/// The way down `dist` (distances to `goal`, exact on every cell of a shortest way)
+/// from `start` to `goal`, with its length; `None` when `start` has no way.
+fn descend(grid: &Grid, dist: &[f64], start: Cell, goal: Cell) -> Option<(Vec<Cell>, f64)> {
     let d0 = dist[grid.index(start)];
     if !d0.is_finite() {
         return None;
@@ -60,7 +66,7 @@ pub fn shortest_path(grid: &Grid, start: Cell, goal: Cell) -> Option<(Vec<Cell>,
     let mut path = vec![start];
     let mut c = start;
     while c != goal {
-        c = grid.cell_of(downhill(grid, &dist, c).expect("a finite distance has a way down"));
+        c = grid.cell_of(downhill(grid, dist, c).expect("a finite distance has a way down"));
         path.push(c);
     }
     Some((path, d0))
@@ -166,18 +172,7 @@ mod tests {
     /// The descent over a full Dijkstra from the goal: what `shortest_path` was before
     /// its search stopped early, and must still give tie for tie.
     fn full_descent(grid: &Grid, start: Cell, goal: Cell) -> Option<(Vec<Cell>, f64)> {
-        let dist = distances(grid, &[goal]);
-        let d0 = dist[grid.index(start)];
-        if !d0.is_finite() {
-            return None;
-        }
-        let mut path = vec![start];
-        let mut c = start;
-        while c != goal {
-            c = grid.cell_of(downhill(grid, &dist, c)?);
-            path.push(c);
-        }
-        Some((path, d0))
+        descend(grid, &distances(grid, &[goal]), start, goal)
     }
 
     use proptest::prelude::*;
