@@ -570,9 +570,10 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(40))]
 
     /// After a change of the world (cells blocked and freed, the target's region cut or
-    /// joined), a solve from the state before gives the steady state a solve from rest
-    /// gives, to the tolerance, and robots climb it from every cell they can reach (sealed
-    /// corners, A >= 10).
+    /// joined, a door opened onto a region that had no activity), a solve from the state
+    /// before gives the steady state a solve from rest gives, to the tolerance, and so
+    /// does the sparse solve told which cells changed; robots climb both from every cell
+    /// they can reach (sealed corners, A >= 10).
     #[test]
     fn a_solve_from_the_state_before_a_change_is_a_solve_from_rest(w in 4usize..60, h in 4usize..60, seed in any::<u64>(), a in 5.0f64..14.0, changes in 1usize..12, seal in any::<bool>()) {
         use flbbinn_core::field::SteadyField;
@@ -585,37 +586,45 @@ proptest! {
         before.set_targets(&[target]).unwrap();
         before.solve_steady(1e-13, 100_000).unwrap();
         let prior = SteadyField::of(&before);
+        let mut changed = Vec::new();
         for _ in 0..changes {
             let c = (rnd(w), rnd(h));
             if c != target {
                 let b = !g.is_blocked(c);
                 g.set_blocked(c, b);
+                changed.push(c);
             }
         }
         let mut cold = Field::new(&g, p).unwrap();
         cold.set_targets(&[target]).unwrap();
         prop_assert!(cold.solve_steady(1e-13, 100_000).unwrap().converged);
-        let mut warm = Field::new(&g, p).unwrap();
-        warm.set_targets(&[target]).unwrap();
-        let rep = warm.solve_steady_from(&prior, 1e-13, 100_000).unwrap();
-        prop_assert!(rep.converged, "{:?}", rep);
-        prop_assert!(warm.residual() < 1e-9, "residual {}", warm.residual());
-        for j in 0..h {
-            for i in 0..w {
-                let (x, y) = (cold.ln_positive((i, j)), warm.ln_positive((i, j)));
-                prop_assert_eq!(x.is_finite(), y.is_finite(), "({}, {}): {} vs {}", i, j, x, y);
-                if x.is_finite() {
-                    prop_assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "({}, {}): ln {} vs {}", i, j, x, y);
-                } else {
-                    let (zx, zy) = (cold.activity((i, j)), warm.activity((i, j)));
-                    prop_assert!((zx - zy).abs() <= 1e-9, "({}, {}): {} vs {}", i, j, zx, zy);
+        for sparse in [false, true] {
+            let mut warm = Field::new(&g, p).unwrap();
+            warm.set_targets(&[target]).unwrap();
+            let rep = if sparse {
+                warm.solve_steady_after(&prior, &changed, 1e-13, 100_000).unwrap()
+            } else {
+                warm.solve_steady_from(&prior, 1e-13, 100_000).unwrap()
+            };
+            prop_assert!(rep.converged, "{:?}", rep);
+            prop_assert!(warm.residual() < 1e-9, "sparse {}: residual {}", sparse, warm.residual());
+            for j in 0..h {
+                for i in 0..w {
+                    let (x, y) = (cold.ln_positive((i, j)), warm.ln_positive((i, j)));
+                    prop_assert_eq!(x.is_finite(), y.is_finite(), "sparse {}, ({}, {}): {} vs {}", sparse, i, j, x, y);
+                    if x.is_finite() {
+                        prop_assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "sparse {}, ({}, {}): ln {} vs {}", sparse, i, j, x, y);
+                    } else {
+                        let (zx, zy) = (cold.activity((i, j)), warm.activity((i, j)));
+                        prop_assert!((zx - zy).abs() <= 1e-9, "sparse {}, ({}, {}): {} vs {}", sparse, i, j, zx, zy);
+                    }
                 }
             }
-        }
-        // with the seal and A = 10 or more free space has no local maximum (below 6.83
-        // the model itself has them)
-        if seal && a >= 10.0 {
-            assert_no_stall(&warm, &g, target);
+            // with the seal and A = 10 or more free space has no local maximum (below 6.83
+            // the model itself has them)
+            if seal && a >= 10.0 {
+                assert_no_stall(&warm, &g, target);
+            }
         }
     }
 }

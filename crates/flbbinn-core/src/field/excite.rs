@@ -173,10 +173,90 @@ struct Positions {
     targets: Vec<bool>,
     /// The values in sweep order, and a last one that is no activity.
     vp: Vec<(f64, i32)>,
+    /// For a sparse solve, which positions are due (none: every one, every sweep).
+    due: Option<Due>,
+}
+
+/// Which positions the sweeps of a sparse solve update: those whose steady value the
+/// changes of their neighbours since their own last update may have moved by more
+/// than half the tolerance. A position not due is within that of its steady value
+/// given its neighbours (or within its prior's residual more, if it was not updated
+/// since the solve began), so skipping it changes no sweep's test.
+struct Due {
+    /// Per position, a bound on |ln| of the change of its steady value since its last
+    /// update: the sum of |ln| of its neighbours' changes since, each of which moves
+    /// the value by at most as much (`B S / (A + S)` changes by a smaller factor than
+    /// `S`, and `S` by no more than its largest term). Infinite: the position is due.
+    pending: Vec<f64>,
+    /// Per position, how far the predictions of the current sweep moved it from its
+    /// value before them (a bound on |ln|): a neighbour updated meanwhile read one.
+    swing: Vec<f64>,
+    half_tol: f64,
+}
+
+impl Due {
+    /// A position's value changed by `gap` (a bound on |ln| of the ratio): its
+    /// neighbours `nbs` are due once the changes add up to more than half the tolerance
+    /// (in the log-domain tail relative to |ln| of their value, as the sweeps' test is).
+    #[inline]
+    fn changed(&mut self, nbs: &[u32; 8], vp: &[(f64, i32)], gap: f64) {
+        if gap == 0.0 {
+            return;
+        }
+        for &q in nbs {
+            let q = q as usize;
+            // the last position is no activity: never due
+            let Some(acc) = self.pending.get_mut(q) else {
+                continue;
+            };
+            *acc += gap;
+            if *acc <= self.half_tol {
+                continue;
+            }
+            let e = vp[q].1;
+            if e >= TINY_EXP || *acc > self.half_tol * (-e as f64 * std::f64::consts::LN_2) {
+                *acc = f64::INFINITY;
+            }
+        }
+    }
+
+    /// Position `p` is updated now: it is no longer due and has nothing pending.
+    /// Returns whether it was due, and how far its predictions moved it.
+    #[inline]
+    fn take(&mut self, p: usize) -> (bool, f64) {
+        if self.pending[p] != f64::INFINITY {
+            return (false, 0.0);
+        }
+        self.pending[p] = 0.0;
+        (true, std::mem::take(&mut self.swing[p]))
+    }
+
+    /// Position `q` was given a prediction (now `now`, `before` it): it is due, and its
+    /// update tells its neighbours how far it moved.
+    #[inline]
+    fn predicted(&mut self, q: usize, now: (f64, i32), before: (f64, i32)) {
+        self.pending[q] = f64::INFINITY;
+        self.swing[q] = self.swing[q].max(ln_gap(now, before));
+    }
+}
+
+/// A bound on |ln(a / b)| for two activities: 0 when equal, infinite when one is none
+/// or they are more than a factor of two apart (a neighbour is then due in any case).
+#[inline(always)]
+fn ln_gap(a: (f64, i32), b: (f64, i32)) -> f64 {
+    if a == b {
+        return 0.0;
+    }
+    if a.0 == 0.0 || b.0 == 0.0 || (a.1 - b.1).abs() >= 2 {
+        return f64::INFINITY;
+    }
+    // |ln(x / y)| <= |x - y| / min(x, y)
+    let at = a.0 * pow2(a.1 - b.1);
+    (at - b.0).abs() / at.min(b.0)
 }
 
 impl Positions {
-    fn new(f: &Field, x: &Excitation, order: &[usize], v: &[(f64, i32)]) -> Self {
+    fn new(f: &Field, x: &Excitation, order: &[usize], v: &[(f64, i32)], due: Option<&DueByNeuron>) -> Self {
         let n = f.z.len();
         let mut rank = vec![u32::MAX; n];
         for (p, &k) in order.iter().enumerate() {
@@ -204,11 +284,26 @@ impl Positions {
         let targets = order.iter().map(|&k| f.input[k] == INPUT_TARGET).collect();
         let mut vp: Vec<(f64, i32)> = order.iter().map(|&k| v[k]).collect();
         vp.push((0.0, ZERO_E));
+        let due = due.map(|d| Due {
+            pending: order.iter().map(|&k| d.pending[k]).collect(),
+            swing: vec![0.0; order.len()],
+            half_tol: d.half_tol,
+        });
         Self {
             nbp,
             later,
             targets,
             vp,
+            due,
+        }
+    }
+
+    /// The due state back by padded index (for a new order).
+    fn due_back(&self, order: &[usize], d: &mut DueByNeuron) {
+        if let Some(at) = &self.due {
+            for (p, &k) in order.iter().enumerate() {
+                d.pending[k] = at.pending[p];
+            }
         }
     }
 
@@ -225,7 +320,7 @@ impl Positions {
         let mut factor = vec![(1.0, 0); len + 1];
         let mut predict = true;
         let mut last = f64::INFINITY;
-        let vp = &mut self.vp;
+        let (nbp, vp, due) = (&self.nbp, &mut self.vp, &mut self.due);
         while !report.converged && report.sweeps < max_sweeps {
             let sweep = if predict {
                 (report.sweeps % (u32::MAX as usize - 2)) as u32
@@ -234,7 +329,17 @@ impl Positions {
             };
             let mut change: f64 = 0.0;
             for p in 0..len {
-                let nbs = self.nbp[p];
+                // how far the predictions of this sweep moved it (sparse solves)
+                let mut swing = 0.0;
+                if let Some(d) = due.as_mut() {
+                    let (was, s) = d.take(p);
+                    if !was {
+                        continue;
+                    }
+                    swing = s;
+                }
+                report.updates += 1;
+                let nbs = nbp[p];
                 let mask = if predict { self.later[p] } else { 0 };
                 let stamped = mask != 0 && stamp[p] == sweep;
                 if stamped {
@@ -250,12 +355,25 @@ impl Positions {
                             // an order that does not yet suit the values, a factor from
                             // far upstream sent the far end of a 2048 x 2048 map to B
                             vp[q] = times(vp[q], f, vp[p]);
+                            if let Some(d) = due.as_mut() {
+                                d.predicted(q, vp[q], base[q]);
+                            }
                         }
                     }
                 }
                 let (om, oe) = vp[p];
                 let (nm, ne) = x.value_of(nbs.map(|q| vp[q as usize]), self.targets[p]);
                 vp[p] = (nm, ne);
+                if let Some(d) = due.as_mut() {
+                    // a neighbour read the value before this sweep's predictions, one of
+                    // them, or the last (`om`)
+                    let gap = if swing > 0.0 {
+                        ln_gap((nm, ne), base[p]) + swing
+                    } else {
+                        ln_gap((nm, ne), (om, oe))
+                    };
+                    d.changed(&nbs, vp, gap);
+                }
                 if om == 0.0 || nm == 0.0 {
                     change = change.max(if om == nm { 0.0 } else { 1.0 });
                     continue;
@@ -282,6 +400,13 @@ impl Positions {
                 // the later neighbours are predicted to change as this one did since the
                 // last sweep: new value / value at the start of the sweep
                 let (bm, be) = if stamped { base[p] } else { (om, oe) };
+                if let Some(d) = due.as_ref() {
+                    // a sparse solve predicts only what moved: a prediction makes the
+                    // neighbours due
+                    if ln_gap((nm, ne), (bm, be)) <= d.half_tol * scale_ln {
+                        continue;
+                    }
+                }
                 let (gm, ge) = split(nm / bm);
                 let g = (gm, ge + ne - be);
                 for (i, &q) in nbs.iter().enumerate() {
@@ -292,6 +417,9 @@ impl Positions {
                         factor[q] = g;
                         stamp[q] = sweep;
                         vp[q] = times(b, g, (nm, ne));
+                        if let Some(d) = due.as_mut() {
+                            d.predicted(q, vp[q], b);
+                        }
                     }
                 }
             }
@@ -356,6 +484,13 @@ const MAX_REORDERS: usize = 8;
 /// [`MAX_REORDERS`] times, the prediction is switched off.
 const STALL: f64 = 0.9;
 
+/// The due state of a sparse solve by padded index ([`Due::pending`]), carried across
+/// a new order.
+struct DueByNeuron {
+    pending: Vec<f64>,
+    half_tol: f64,
+}
+
 impl Field {
     /// [`Field::solve_steady`] for a field where [`Excitation::applies`]: a first pass
     /// sets the neurons highest activity first from the neighbours already set (as
@@ -376,35 +511,73 @@ impl Field {
         let n = self.z.len();
         // (mantissa, exponent) side by side: a neighbour is one read
         let mut v = vec![(0.0f64, ZERO_E); n];
-        let order = self.excitation_order(&x, &mut v);
-        self.excitation_sweeps(&x, order, v, tol, max_sweeps)
+        let mut done = vec![false; n];
+        let targets: Vec<usize> = self.map_indices().filter(|&k| self.input[k] == INPUT_TARGET).collect();
+        let order = self.first_pass(&x, &mut v, &mut done, &targets);
+        self.excitation_sweeps(&x, order, v, None, tol, max_sweeps)
     }
 
     /// [`Field::solve_excitation`] from a previous steady state instead of the first
     /// pass: `prior(k)` is ln of the activity neuron `k` (padded index) had, `None` for
     /// none. The neurons the targets reach now start from it, sorted by it; neurons cut
-    /// off start (and stay) at rest. `None` when a neuron the targets reach now had no
-    /// activity before (a door opened onto it): a cold solve is needed, since the
-    /// sweeps would carry activity into such a region only a cell a sweep.
+    /// off start (and stay) at rest. Neurons the targets reach now that had no
+    /// activity before (a door opened onto them) are set by the first pass from the
+    /// others, highest first: sweeps alone would carry activity into such a region a
+    /// cell a sweep.
+    ///
+    /// With `changed` (padded indices of the neurons whose input differs from the
+    /// prior's), the sweeps are sparse: they update only the neurons a change may have
+    /// moved by more than half the tolerance ([`Due`]), starting with those neurons,
+    /// their neighbours and the neurons set afresh. Without it, every neuron every sweep.
     pub(crate) fn solve_excitation_from(
         &mut self,
         prior: impl Fn(usize) -> Option<f64>,
+        changed: Option<&[usize]>,
         tol: f64,
         max_sweeps: usize,
-    ) -> Option<SteadyReport> {
+    ) -> SteadyReport {
         let x = Excitation::new(self);
         let n = self.z.len();
         let mut v = vec![(0.0f64, ZERO_E); n];
         let mut order = self.reached(&x);
+        // every neuron but the fresh ones is set; obstacles and padding are skipped
+        let mut done = vec![true; n];
+        let mut fresh = Vec::new();
         for &k in &order {
-            let l = prior(k)?;
+            let Some(l) = prior(k) else {
+                done[k] = false;
+                fresh.push(k);
+                continue;
+            };
             // m 2^e = exp(l), m in [1/2, 1)
             let e = (l / std::f64::consts::LN_2).floor() as i32 + 1;
             let (m, de) = split((l - e as f64 * std::f64::consts::LN_2).exp());
             v[k] = (m, e + de);
         }
+        if !fresh.is_empty() {
+            // the fresh ones that border a set neuron (or are targets) start the pass
+            let edge: Vec<usize> = fresh
+                .iter()
+                .copied()
+                .filter(|&k| self.input[k] == INPUT_TARGET || self.around(k).any(|(nk, _)| done[nk] && v[nk].0 > 0.0))
+                .collect();
+            self.first_pass(&x, &mut v, &mut done, &edge);
+        }
         order.sort_unstable_by_key(|&k| std::cmp::Reverse(order_key(v[k])));
-        Some(self.excitation_sweeps(&x, order, v, tol, max_sweeps))
+        let due = changed.map(|changed| {
+            let mut d = DueByNeuron {
+                pending: vec![0.0; n],
+                half_tol: 0.5 * tol,
+            };
+            for &k in changed.iter().chain(&fresh) {
+                d.pending[k] = f64::INFINITY;
+                for nb in kernel::neighbours8(k, self.pw) {
+                    d.pending[nb] = f64::INFINITY;
+                }
+            }
+            d
+        });
+        self.excitation_sweeps(&x, order, v, due, tol, max_sweeps)
     }
 
     /// The free and target neurons the targets reach through the kernel's connections.
@@ -433,13 +606,14 @@ impl Field {
         out
     }
 
-    /// The Gauss-Seidel sweeps of a steady solve from the values `v` in `order`, then
-    /// the values back into the field.
+    /// The Gauss-Seidel sweeps of a steady solve from the values `v` in `order` (sparse
+    /// with `due`), then the values back into the field.
     fn excitation_sweeps(
         &mut self,
         x: &Excitation,
         mut order: Vec<usize>,
         mut v: Vec<(f64, i32)>,
+        mut due: Option<DueByNeuron>,
         tol: f64,
         max_sweeps: usize,
     ) -> SteadyReport {
@@ -447,16 +621,20 @@ impl Field {
             sweeps: 0,
             max_change: if order.is_empty() { 0.0 } else { f64::INFINITY },
             converged: order.is_empty(),
+            updates: 0,
         };
         let mut reorders = 0;
         loop {
-            let mut at = Positions::new(self, x, &order, &v);
+            let mut at = Positions::new(self, x, &order, &v, due.as_ref());
             let stalled = at.sweep(x, tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
             for (&k, &vk) in order.iter().zip(&at.vp) {
                 v[k] = vk;
             }
             if !stalled {
                 break;
+            }
+            if let Some(d) = due.as_mut() {
+                at.due_back(&order, d);
             }
             reorders += 1;
             order = sorted_by_activity(&order, &v);
@@ -488,22 +666,30 @@ impl Field {
         report
     }
 
-    /// The first pass: free and target neurons highest activity first, each set from
-    /// its neighbours already set. Returns them in that order (neurons no target
-    /// reaches keep no activity and are left out).
-    fn excitation_order(&self, x: &Excitation, v: &mut [(f64, i32)]) -> Vec<usize> {
+    /// The first pass: free and target neurons not yet `done` (from rest: all of them)
+    /// highest activity first, each set from its neighbours already set, starting from
+    /// `start` (the targets, or the neurons bordering those set). Returns them in that
+    /// order (neurons it does not reach keep no activity and are left out).
+    fn first_pass(&self, x: &Excitation, v: &mut [(f64, i32)], done: &mut [bool], start: &[usize]) -> Vec<usize> {
         let n = self.z.len();
         let mut key = vec![f64::NEG_INFINITY; n];
-        let mut done = vec![false; n];
         let mut heap = std::collections::BinaryHeap::new();
-        for k in self.map_indices() {
-            if self.input[k] == INPUT_TARGET {
-                key[k] = f64::INFINITY;
-                heap.push(HeapItem(f64::NEG_INFINITY, k));
-            }
-        }
         // m * 2^e is ordered as e + m for mantissas in [1/2, 1)
         let order_key = |m: f64, e: i32| e as f64 + m;
+        for &k in start {
+            // a target first; another neuron by the value its set neighbours give it
+            let kt = if self.input[k] == INPUT_TARGET {
+                f64::INFINITY
+            } else {
+                let (tm, te) = x.value(v, &self.input, k);
+                if tm == 0.0 {
+                    continue;
+                }
+                order_key(tm, te)
+            };
+            key[k] = kt;
+            heap.push(HeapItem(-kt, k));
+        }
         let mut order = Vec::new();
         while let Some(HeapItem(neg, k)) = heap.pop() {
             if done[k] || -neg < key[k] {

@@ -78,6 +78,9 @@ pub struct SteadyReport {
     /// change of ln zeta relative to |ln zeta|).
     pub max_change: f64,
     pub converged: bool,
+    /// Neuron updates its sweeps made (a sparse solve skips the neurons a change did
+    /// not reach).
+    pub updates: u64,
 }
 
 /// The neural field over a grid.
@@ -353,6 +356,7 @@ impl Field {
             sweeps: 0,
             max_change: f64::INFINITY,
             converged: false,
+            updates: 0,
         };
         while report.sweeps < max_sweeps {
             let mut change: f64 = 0.0;
@@ -430,6 +434,7 @@ impl Field {
                 }
             }
             report.sweeps += 1;
+            report.updates += order.len() as u64;
             if change >= report.max_change {
                 predict = false;
             }
@@ -445,10 +450,39 @@ impl Field {
     /// [`Field::solve_steady`] starting from `prior`, the steady state of this field's
     /// inputs before a change (the world's or the targets'), where the shortcut of
     /// `field/excite.rs` applies: the sweeps start from the old values in their order
-    /// instead of a first pass from rest, and converge to the same steady state by the
-    /// same test. Otherwise, or when the change lets activity reach a neuron that had
-    /// none (a door opened onto it), a solve from rest.
+    /// instead of a first pass from rest (neurons that had no activity and have now,
+    /// behind a door that opened, are set by a first pass from the others), and converge
+    /// to the same steady state by the same test. Otherwise a solve from rest.
     pub fn solve_steady_from(&mut self, prior: &SteadyField, tol: f64, max_sweeps: usize) -> Result<SteadyReport> {
+        self.solve_warm(prior, None, tol, max_sweeps)
+    }
+
+    /// [`Field::solve_steady_from`] where the inputs of `changed` are all that differ
+    /// from the prior's (cells blocked or freed, targets set or taken away): the sweeps
+    /// then update only the neurons the change reaches, each while its neighbours'
+    /// changes since its last update may have moved it by more than half the tolerance.
+    /// The work follows what changed, not the map's area; the test that ends the solve
+    /// is the full solve's, over the neurons the sweeps update.
+    pub fn solve_steady_after(
+        &mut self,
+        prior: &SteadyField,
+        changed: &[Cell],
+        tol: f64,
+        max_sweeps: usize,
+    ) -> Result<SteadyReport> {
+        for &c in changed {
+            self.check(c)?;
+        }
+        self.solve_warm(prior, Some(changed), tol, max_sweeps)
+    }
+
+    fn solve_warm(
+        &mut self,
+        prior: &SteadyField,
+        changed: Option<&[Cell]>,
+        tol: f64,
+        max_sweeps: usize,
+    ) -> Result<SteadyReport> {
         crate::error::check_range("tol", tol, 0.0, 1.0)?;
         if prior.width() != self.width || prior.height() != self.height {
             return Err(Error::InvalidGrid(format!(
@@ -461,15 +495,14 @@ impl Field {
         }
         let warm =
             self.input.contains(&INPUT_TARGET) && excite::Excitation::applies(self) && self.z.len() < u32::MAX as usize;
-        if warm {
-            self.reset();
-            let pw = self.pw;
-            let ln = |k: usize| prior.key((k % pw - 1, k / pw - 1)).ln_positive();
-            if let Some(r) = self.solve_excitation_from(ln, tol, max_sweeps) {
-                return Ok(r);
-            }
+        if !warm {
+            return self.solve_steady(tol, max_sweeps);
         }
-        self.solve_steady(tol, max_sweeps)
+        self.reset();
+        let pw = self.pw;
+        let ln = |k: usize| prior.key((k % pw - 1, k / pw - 1)).ln_positive();
+        let changed: Option<Vec<usize>> = changed.map(|c| c.iter().map(|&c| self.pidx(c)).collect());
+        Ok(self.solve_excitation_from(ln, changed.as_deref(), tol, max_sweeps))
     }
 
     /// Brings the cells of the box `lo..=hi` (clipped to the map) to the steady state of
@@ -487,6 +520,7 @@ impl Field {
             sweeps: 0,
             max_change: 0.0,
             converged: lo.0 > x1 || lo.1 > y1,
+            updates: 0,
         };
         while !report.converged && report.sweeps < max_sweeps {
             let mut change: f64 = 0.0;
@@ -500,6 +534,7 @@ impl Field {
                 }
             }
             report.sweeps += 1;
+            report.updates += ((x1 + 1 - lo.0) * (y1 + 1 - lo.1)) as u64;
             report.max_change = change;
             report.converged = change <= tol;
         }

@@ -62,28 +62,30 @@ pub(super) fn live_fields(plan: &Grid, params: FieldParams, targets: &[Cell]) ->
 
 /// The steady state of each target's field in the world `plan`, solved side by side
 /// (rayon; a solver's state lives only while it solves), from its steady state before
-/// the world changed where `prior` has one ([`Field::solve_steady_from`]); returns
-/// them with the sweeps they took together.
+/// the cells `prior.1` changed where `prior.0` has one ([`Field::solve_steady_after`]:
+/// the work follows the change); returns them with the sweeps and the neuron updates
+/// they took together.
 pub(super) fn steady_fields(
     plan: &Grid,
     params: FieldParams,
     targets: &[Cell],
-    prior: Option<&[&TargetField]>,
+    prior: Option<(&[&TargetField], &[Cell])>,
     tolerance: f64,
-) -> Result<(Vec<TargetField>, u64)> {
+) -> Result<(Vec<TargetField>, u64, u64)> {
     let solved = targets
         .par_iter()
         .enumerate()
         .map(|(c, &tc)| {
             let mut f = Field::new(plan, params)?;
             f.set_targets(&[tc])?;
-            let r = match prior.map(|p| p[c]) {
-                Some(TargetField::Steady(s)) => f.solve_steady_from(s, tolerance, 100_000)?,
+            let r = match prior.map(|(p, changed)| (p[c], changed)) {
+                Some((TargetField::Steady(s), changed)) => f.solve_steady_after(s, changed, tolerance, 100_000)?,
                 _ => f.solve_steady(tolerance, 100_000)?,
             };
-            Ok((TargetField::Steady(SteadyField::of(&f)), r.sweeps as u64))
+            Ok((TargetField::Steady(SteadyField::of(&f)), r.sweeps as u64, r.updates))
         })
         .collect::<Result<Vec<_>>>()?;
-    let sweeps = solved.iter().map(|(_, s)| s).sum();
-    Ok((solved.into_iter().map(|(f, _)| f).collect(), sweeps))
+    let sweeps = solved.iter().map(|s| s.1).sum();
+    let updates = solved.iter().map(|s| s.2).sum();
+    Ok((solved.into_iter().map(|s| s.0).collect(), sweeps, updates))
 }

@@ -82,11 +82,17 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             let active = self.active();
             let cells: Vec<Cell> = active.iter().map(|&c| self.target_cells[c]).collect();
             let prior: Vec<&TargetField> = active.iter().map(|&c| &self.fields[c]).collect();
-            let (solved, sweeps) = steady_fields(&self.plan, self.config.field, &cells, Some(&prior), tolerance)?;
+            let (solved, _, updates) = steady_fields(
+                &self.plan,
+                self.config.field,
+                &cells,
+                Some((&prior, &changed)),
+                tolerance,
+            )?;
             for (c, f) in active.into_iter().zip(solved) {
                 self.fields[c] = f;
             }
-            self.neuron_updates += sweeps * self.plan.len() as u64;
+            self.neuron_updates += updates;
             self.note_field_bytes();
         } else {
             for f in self.fields.iter_mut() {
