@@ -62,6 +62,15 @@ fn climb(f: &Field, g: &Grid, from: Cell, max_steps: usize) -> (Cell, usize) {
 /// Every free cell connected to the target except the target itself has an allowed
 /// neighbour with strictly higher activity: climbing from anywhere ends at the target.
 fn assert_no_stall(f: &Field, g: &Grid, target: Cell) -> usize {
+    assert_no_stall_by(|c, allowed| f.command_neuron(c, allowed), g, target)
+}
+
+/// [`assert_no_stall`] for any command-neuron rule (a field's, a kept steady state's).
+fn assert_no_stall_by(
+    command: impl Fn(Cell, &dyn Fn(Cell, i64, i64) -> bool) -> Option<Cell>,
+    g: &Grid,
+    target: Cell,
+) -> usize {
     let d = dijkstra::distances(g, &[target]);
     let mut checked = 0;
     for (k, dk) in d.iter().enumerate() {
@@ -69,7 +78,7 @@ fn assert_no_stall(f: &Field, g: &Grid, target: Cell) -> usize {
         if !dk.is_finite() || c == target {
             continue;
         }
-        let n = f.command_neuron(c, |_, dx, dy| g.step_allowed(c, dx, dy));
+        let n = command(c, &|_, dx, dy| g.step_allowed(c, dx, dy));
         assert!(n.is_some(), "stall at {c:?}, {dk} cells of path from the target");
         checked += 1;
     }
@@ -572,8 +581,9 @@ proptest! {
     /// After a change of the world (cells blocked and freed, the target's region cut or
     /// joined, a door opened onto a region that had no activity), a solve from the state
     /// before gives the steady state a solve from rest gives, to the tolerance, and so
-    /// does the sparse solve told which cells changed; robots climb both from every cell
-    /// they can reach (sealed corners, A >= 10).
+    /// do the sparse solve told which cells changed and the solve in place on the kept
+    /// order of activities (where it does not decline); robots climb them all from every
+    /// cell they can reach (sealed corners, A >= 10).
     #[test]
     fn a_solve_from_the_state_before_a_change_is_a_solve_from_rest(w in 4usize..60, h in 4usize..60, seed in any::<u64>(), a in 5.0f64..14.0, changes in 1usize..12, seal in any::<bool>()) {
         use flbbinn_core::field::SteadyField;
@@ -626,5 +636,141 @@ proptest! {
                 assert_no_stall(&warm, &g, target);
             }
         }
+        let mut kept = prior.clone();
+        if let Some(rep) = kept.settle(&g, &p, &[target], &changed, 1e-13, 100_000).unwrap() {
+            prop_assert!(rep.converged, "{:?}", rep);
+            same_order(&cold, &kept, w, h)?;
+            if seal && a >= 10.0 {
+                assert_no_stall_by(|c, allowed| kept.command_neuron(c, allowed), &g, target);
+            }
+        } else {
+            prop_assert_eq!(&kept, &prior, "a solve that declines changes nothing");
+        }
     }
+
+    /// A change far from the target's walls and doors (a block appearing or going in
+    /// open space) is solved in place, and gives what a solve from rest gives.
+    #[test]
+    fn a_local_change_is_solved_in_place(w in 20usize..90, h in 20usize..90, seed in any::<u64>(), side in 1usize..5) {
+        use flbbinn_core::field::SteadyField;
+        let mut rnd = xorshift(seed);
+        let mut g = room(w, h);
+        for _ in 0..(w * h / 40) {
+            g.set_blocked((rnd(w), rnd(h)), true);
+        }
+        let target = (rnd(w), rnd(h));
+        g.set_blocked(target, false);
+        let p = FieldParams { seal_corners: true, ..binn(10.0) };
+        let mut f = Field::new(&g, p).unwrap();
+        f.set_targets(&[target]).unwrap();
+        f.solve_steady(1e-13, 100_000).unwrap();
+        let mut kept = SteadyField::of(&f);
+        let at = (rnd(w - side), rnd(h - side));
+        for step in 0..2 {
+            // a block appears, then goes again
+            let mut changed = Vec::new();
+            for j in at.1..at.1 + side {
+                for i in at.0..at.0 + side {
+                    if (i, j) != target && (step == 1 || !g.is_blocked((i, j))) {
+                        g.set_blocked((i, j), step == 0);
+                        changed.push((i, j));
+                    }
+                }
+            }
+            let mut cold = Field::new(&g, p).unwrap();
+            cold.set_targets(&[target]).unwrap();
+            cold.solve_steady(1e-13, 100_000).unwrap();
+            let before = kept.clone();
+            match kept.settle(&g, &p, &[target], &changed, 1e-13, 100_000).unwrap() {
+                Some(rep) => {
+                    prop_assert!(rep.converged, "{:?}", rep);
+                    same_order(&cold, &kept, w, h)?;
+                    assert_no_stall_by(|c, allowed| kept.command_neuron(c, allowed), &g, target);
+                }
+                None => {
+                    prop_assert_eq!(&kept, &before);
+                    kept = SteadyField::of(&cold);
+                }
+            }
+        }
+    }
+}
+
+/// A kept steady state orders the neurons as the field does, to the solves' tolerance
+/// (positive activity in ln; at or below zero to the f32 the kept order holds).
+fn same_order(f: &Field, s: &flbbinn_core::field::SteadyField, w: usize, h: usize) -> Result<(), TestCaseError> {
+    for j in 0..h {
+        for i in 0..w {
+            let (x, y) = (f.key((i, j)), s.key((i, j)));
+            match (x.ln_positive(), y.ln_positive()) {
+                (Some(a), Some(b)) => prop_assert!(
+                    (a - b).abs() <= 1e-9 * a.abs().max(1.0),
+                    "({}, {}): ln {} vs {}",
+                    i,
+                    j,
+                    a,
+                    b
+                ),
+                (None, None) => {
+                    let (a, b) = (f.activity((i, j)), s.key((i, j)).non_positive().unwrap_or(f64::NAN));
+                    prop_assert!(
+                        (a - b).abs() <= 1e-6 * a.abs().max(1e-30),
+                        "({}, {}): {} vs {}",
+                        i,
+                        j,
+                        a,
+                        b
+                    );
+                }
+                (a, b) => prop_assert!(false, "({}, {}): {:?} vs {:?}", i, j, a, b),
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Closing the only door of a room cuts it off: its neurons must fall to rest, which
+/// no sweep reaches, so the solve in place declines; opening the door again (the room
+/// has no activity, a first pass sets it) is solved in place and gives what a solve
+/// from rest gives.
+#[test]
+fn closing_a_door_declines_and_opening_it_is_solved_in_place() {
+    use flbbinn_core::field::SteadyField;
+    let mut g = room(30, 20);
+    for j in 0..20 {
+        if j != 10 {
+            g.set_blocked((15, j), true);
+        }
+    }
+    let target = (3, 4);
+    let p = FieldParams {
+        seal_corners: true,
+        ..binn(10.0)
+    };
+    let solve = |g: &Grid| {
+        let mut f = Field::new(g, p).unwrap();
+        f.set_targets(&[target]).unwrap();
+        assert!(f.solve_steady(1e-13, 100_000).unwrap().converged);
+        f
+    };
+    let open = SteadyField::of(&solve(&g));
+    assert!(open.key((25, 10)).ln_positive().is_some());
+    g.set_blocked((15, 10), true);
+    let mut kept = open.clone();
+    assert_eq!(
+        kept.settle(&g, &p, &[target], &[(15, 10)], 1e-13, 100_000).unwrap(),
+        None
+    );
+    assert_eq!(kept, open, "a solve that declines changes nothing");
+    let closed = solve(&g);
+    assert!(closed.ln_positive((25, 10)).is_infinite());
+    let mut kept = SteadyField::of(&closed);
+    g.set_blocked((15, 10), false);
+    let rep = kept
+        .settle(&g, &p, &[target], &[(15, 10)], 1e-13, 100_000)
+        .unwrap()
+        .expect("a door opening is local");
+    assert!(rep.converged, "{rep:?}");
+    same_order(&solve(&g), &kept, 30, 20).unwrap();
+    assert_no_stall_by(|c, allowed| kept.command_neuron(c, allowed), &g, target);
 }

@@ -16,11 +16,11 @@
 //! that. Obstacles get their value from their final neighbours once, at the end.
 
 use super::kernel::{self, INPUT_FREE, INPUT_INHIBIT, INPUT_TARGET, TINY};
-use super::{Field, SteadyReport};
+use super::{Field, FieldParams, SteadyReport};
 use crate::search::MinItem as HeapItem;
 
 /// Exponent of [`TINY`]: 1e-250 = m 2^-830.
-const TINY_EXP: i32 = -830;
+pub(super) const TINY_EXP: i32 = -830;
 
 /// 2^d as an f64 (0 below the normal range: such a term is below rounding next to a
 /// term of exponent 0 or more, which every sum here has).
@@ -32,7 +32,7 @@ fn pow2(d: i32) -> f64 {
 
 /// The exponent of no activity: far below any other, so it drops out of maxima and
 /// its terms out of sums without a branch.
-const ZERO_E: i32 = -(1 << 29);
+pub(super) const ZERO_E: i32 = -(1 << 29);
 
 /// `v = m * 2^e` with m in [1/2, 1), for a positive, finite `v`.
 #[inline(always)]
@@ -69,22 +69,31 @@ impl Excitation {
     /// Whether the shortcut holds for these parameters: no lateral inhibition, and an
     /// obstacle's activity cannot turn positive however active its neighbours are.
     pub(crate) fn applies(f: &Field) -> bool {
-        let p = &f.params;
+        Self::applies_to(&f.params)
+    }
+
+    /// [`Excitation::applies`] for these parameters.
+    pub(crate) fn applies_to(p: &FieldParams) -> bool {
         let s_max = p.b * p.mu * (4.0 + 4.0 * std::f64::consts::FRAC_1_SQRT_2);
         p.beta == 0.0 && p.e > 0.0 && p.b * s_max <= p.d * p.e
     }
 
     pub(crate) fn new(f: &Field) -> Self {
-        let (em, ee) = split(f.params.e);
+        Self::with(&f.params, f.pw)
+    }
+
+    /// The solver's view of fields of these parameters (rows `pw` apart).
+    pub(crate) fn with(p: &FieldParams, pw: usize) -> Self {
+        let (em, ee) = split(p.e);
         Self {
-            pw: f.pw,
-            a: f.params.a,
-            b: f.params.b,
-            wo: f.params.mu,
-            wd: f.params.mu * std::f64::consts::FRAC_1_SQRT_2,
+            pw,
+            a: p.a,
+            b: p.b,
+            wo: p.mu,
+            wd: p.mu * std::f64::consts::FRAC_1_SQRT_2,
             em,
             ee,
-            seal: f.params.seal_corners,
+            seal: p.seal_corners,
         }
     }
 
@@ -98,7 +107,7 @@ impl Excitation {
 
     /// The same from the eight neighbour values, orthogonal ones first.
     #[inline(always)]
-    fn value_of(&self, nb: [(f64, i32); 8], target: bool) -> (f64, i32) {
+    pub(super) fn value_of(&self, nb: [(f64, i32); 8], target: bool) -> (f64, i32) {
         let mut top = if target { self.ee } else { ZERO_E };
         for &(_, e) in &nb {
             top = top.max(e);
@@ -164,7 +173,7 @@ fn sweep_change(gm: f64, ge: i32, e: i32) -> f64 {
 /// run in this position space. In activity order the neighbours of a position lie near
 /// it, so a sweep reads memory almost in sequence instead of jumping along the front of
 /// the first pass.
-struct Positions {
+pub(super) struct Positions {
     /// Per position, its kernel neighbours' positions (`len` for a padding, obstacle or
     /// unreached one, which holds no activity).
     nbp: Vec<[u32; 8]>,
@@ -182,7 +191,7 @@ struct Positions {
 /// than half the tolerance. A position not due is within that of its steady value
 /// given its neighbours (or within its prior's residual more, if it was not updated
 /// since the solve began), so skipping it changes no sweep's test.
-struct Due {
+pub(super) struct Due {
     /// Per position, a bound on |ln| of the change of its steady value since its last
     /// update: the sum of |ln| of its neighbours' changes since, each of which moves
     /// the value by at most as much (`B S / (A + S)` changes by a smaller factor than
@@ -192,9 +201,24 @@ struct Due {
     /// value before them (a bound on |ln|): a neighbour updated meanwhile read one.
     swing: Vec<f64>,
     half_tol: f64,
+    /// Positions from here on are held (a solve over a region: its border), and
+    /// whether one of them came due (the region must grow).
+    frozen_from: usize,
+    grow: bool,
 }
 
 impl Due {
+    pub(super) fn new(pending: Vec<f64>, half_tol: f64, frozen_from: usize) -> Self {
+        let n = pending.len();
+        Self {
+            pending,
+            swing: vec![0.0; n],
+            half_tol,
+            frozen_from,
+            grow: false,
+        }
+    }
+
     /// A position's value changed by `gap` (a bound on |ln| of the ratio): its
     /// neighbours `nbs` are due once the changes add up to more than half the tolerance
     /// (in the log-domain tail relative to |ln| of their value, as the sweeps' test is).
@@ -209,6 +233,9 @@ impl Due {
             let Some(acc) = self.pending.get_mut(q) else {
                 continue;
             };
+            if *acc == f64::INFINITY {
+                continue;
+            }
             *acc += gap;
             if *acc <= self.half_tol {
                 continue;
@@ -216,8 +243,14 @@ impl Due {
             let e = vp[q].1;
             if e >= TINY_EXP || *acc > self.half_tol * (-e as f64 * std::f64::consts::LN_2) {
                 *acc = f64::INFINITY;
+                self.grow |= q >= self.frozen_from;
             }
         }
+    }
+
+    /// The change pending at position `p` (infinite: due).
+    pub(super) fn pending(&self, p: usize) -> f64 {
+        self.pending[p]
     }
 
     /// Position `p` is updated now: it is no longer due and has nothing pending.
@@ -243,7 +276,7 @@ impl Due {
 /// A bound on |ln(a / b)| for two activities: 0 when equal, infinite when one is none
 /// or they are more than a factor of two apart (a neighbour is then due in any case).
 #[inline(always)]
-fn ln_gap(a: (f64, i32), b: (f64, i32)) -> f64 {
+pub(super) fn ln_gap(a: (f64, i32), b: (f64, i32)) -> f64 {
     if a == b {
         return 0.0;
     }
@@ -284,11 +317,19 @@ impl Positions {
         let targets = order.iter().map(|&k| f.input[k] == INPUT_TARGET).collect();
         let mut vp: Vec<(f64, i32)> = order.iter().map(|&k| v[k]).collect();
         vp.push((0.0, ZERO_E));
-        let due = due.map(|d| Due {
-            pending: order.iter().map(|&k| d.pending[k]).collect(),
-            swing: vec![0.0; order.len()],
-            half_tol: d.half_tol,
-        });
+        let due = due.map(|d| Due::new(order.iter().map(|&k| d.pending[k]).collect(), d.half_tol, len));
+        Self::from_parts(nbp, later, targets, vp, due)
+    }
+
+    /// Positions from their parts: `nbp`, `later` and `targets` for the positions the
+    /// sweeps update, `vp` for those and the held ones after them, then no activity.
+    pub(super) fn from_parts(
+        nbp: Vec<[u32; 8]>,
+        later: Vec<u8>,
+        targets: Vec<bool>,
+        vp: Vec<(f64, i32)>,
+        due: Option<Due>,
+    ) -> Self {
         Self {
             nbp,
             later,
@@ -296,6 +337,11 @@ impl Positions {
             vp,
             due,
         }
+    }
+
+    /// The values, and what is due.
+    pub(super) fn into_values(self) -> (Vec<(f64, i32)>, Option<Due>) {
+        (self.vp, self.due)
     }
 
     /// The due state back by padded index (for a new order).
@@ -308,10 +354,17 @@ impl Positions {
     }
 
     /// Gauss-Seidel sweeps until the change is below `tol`, `max_sweeps` are done in all,
-    /// or (with `stall`) a sweep stalls ([`STALL`]), when the order no longer suits the
-    /// values and a new one would do better; without `stall` a stall switches the
-    /// prediction off. Returns whether it stopped for a stall.
-    fn sweep(&mut self, x: &Excitation, tol: f64, max_sweeps: usize, stall: bool, report: &mut SteadyReport) -> bool {
+    /// (with `stall`) a sweep stalls ([`STALL`]), when the order no longer suits the
+    /// values and a new one would do better (without `stall` a stall switches the
+    /// prediction off), or a held position came due.
+    pub(super) fn sweep(
+        &mut self,
+        x: &Excitation,
+        tol: f64,
+        max_sweeps: usize,
+        stall: bool,
+        report: &mut SteadyReport,
+    ) -> Stop {
         let len = self.nbp.len();
         // the prediction given to a neuron in the current sweep, as separate arrays: a
         // later neighbour's stamp is read at random, and a stamp alone is 4 bytes
@@ -425,6 +478,9 @@ impl Positions {
             }
             report.sweeps += 1;
             report.max_change = change;
+            if due.as_ref().is_some_and(|d| d.grow) {
+                return Stop::Grow;
+            }
             if change <= tol && predict {
                 // A sweep with predictions can settle where a neuron was computed from
                 // a later neighbour held at its prediction (capped at the neuron's own
@@ -439,7 +495,7 @@ impl Positions {
             if !report.converged && change > STALL * last {
                 if stall {
                     // a new order first, with the prediction
-                    return true;
+                    return Stop::Stalled;
                 }
                 // the prediction stopped helping: plain Gauss-Seidel converges
                 // monotonically
@@ -447,13 +503,36 @@ impl Positions {
             }
             last = change;
         }
-        false
+        Stop::Done
     }
+}
+
+/// Why [`Positions::sweep`] stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Stop {
+    /// Converged, or out of sweeps.
+    Done,
+    /// The order no longer suits the values.
+    Stalled,
+    /// A held position came due: the region must grow.
+    Grow,
+}
+
+/// `exp(l)` as `m 2^e` with m in [1/2, 1), at any magnitude.
+pub(super) fn from_ln(l: f64) -> (f64, i32) {
+    let e = (l / std::f64::consts::LN_2).floor() as i32 + 1;
+    let (m, de) = split((l - e as f64 * std::f64::consts::LN_2).exp());
+    (m, e + de)
+}
+
+/// `ln(m 2^e)` (for m > 0).
+pub(super) fn to_ln((m, e): (f64, i32)) -> f64 {
+    m.ln() + e as f64 * std::f64::consts::LN_2
 }
 
 /// A value's place in activity order (`m 2^e` with m in [1/2, 1) is ordered as e + m),
 /// as an unsigned key that sorts the same way.
-fn order_key((m, e): (f64, i32)) -> u64 {
+pub(super) fn order_key((m, e): (f64, i32)) -> u64 {
     let f = e as f64 + m;
     let bits = f.to_bits();
     if bits >> 63 == 1 {
@@ -477,7 +556,7 @@ fn sorted_by_activity(order: &[usize], v: &[(f64, i32)]) -> Vec<usize> {
 }
 
 /// How many times a solve may sort its neurons again by their values.
-const MAX_REORDERS: usize = 8;
+pub(super) const MAX_REORDERS: usize = 8;
 
 /// A sweep whose change is above this share of the last one's has stalled: the
 /// neurons are sorted again (and the prediction starts over), or once they have been
@@ -549,10 +628,7 @@ impl Field {
                 fresh.push(k);
                 continue;
             };
-            // m 2^e = exp(l), m in [1/2, 1)
-            let e = (l / std::f64::consts::LN_2).floor() as i32 + 1;
-            let (m, de) = split((l - e as f64 * std::f64::consts::LN_2).exp());
-            v[k] = (m, e + de);
+            v[k] = from_ln(l);
         }
         if !fresh.is_empty() {
             // the fresh ones that border a set neuron (or are targets) start the pass
@@ -626,11 +702,11 @@ impl Field {
         let mut reorders = 0;
         loop {
             let mut at = Positions::new(self, x, &order, &v, due.as_ref());
-            let stalled = at.sweep(x, tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
+            let stop = at.sweep(x, tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
             for (&k, &vk) in order.iter().zip(&at.vp) {
                 v[k] = vk;
             }
-            if !stalled {
+            if stop != Stop::Stalled {
                 break;
             }
             if let Some(d) = due.as_mut() {
@@ -653,7 +729,7 @@ impl Field {
             };
             self.z[k] = z;
             if z < TINY {
-                self.lz[k] = mk.ln() + ek as f64 * std::f64::consts::LN_2;
+                self.lz[k] = to_ln((mk, ek));
             }
         }
         let c = self.consts;

@@ -10,9 +10,14 @@
 //! * A separate steady-state solve from a cold (zero) start: Gauss-Seidel sweeps of
 //!   `zeta <- zeta*`, in activity order and in extended-range floats for beta = 0
 //!   (`field/excite.rs`), otherwise in order of path distance from the targets.
+//! * After a change of the world, the same sweeps from the steady state before: over
+//!   the whole field ([`Field::solve_steady_from`]), only where the change reaches
+//!   ([`Field::solve_steady_after`]), or in place on the kept order of activities over a
+//!   box round the change that grows with it ([`SteadyField::settle`], `field/local.rs`).
 
 mod excite;
 pub mod kernel;
+mod local;
 pub mod params;
 pub mod safety;
 pub mod stored;
@@ -44,6 +49,24 @@ impl ActivityKey {
         positive: false,
         value: 0.0,
     };
+
+    /// The key of a positive activity of logarithm `ln`.
+    pub(crate) fn of_ln(ln: f64) -> Self {
+        Self {
+            positive: true,
+            value: ln,
+        }
+    }
+
+    /// The key of an activity at or below zero.
+    pub(crate) fn of_non_positive(value: f64) -> Self {
+        Self { positive: false, value }
+    }
+
+    /// zeta for activity at or below zero, `None` otherwise.
+    pub fn non_positive(&self) -> Option<f64> {
+        (!self.positive).then_some(self.value)
+    }
 
     /// ln(zeta) for positive activity, `None` otherwise.
     pub fn ln_positive(&self) -> Option<f64> {

@@ -28,7 +28,7 @@ pub struct SteadyField {
     keys: Vec<u64>,
 }
 
-fn encode(k: ActivityKey) -> u64 {
+pub(super) fn encode(k: ActivityKey) -> u64 {
     match k.ln_positive() {
         Some(l) => l.to_bits(),
         None => NON_POSITIVE | u64::from((k.value as f32).to_bits()),
@@ -68,6 +68,11 @@ impl SteadyField {
 
     pub fn width(&self) -> usize {
         self.width
+    }
+
+    /// The keys, row by row from the bottom (for a solve in place, `field/local.rs`).
+    pub(super) fn keys_mut(&mut self) -> &mut [u64] {
+        &mut self.keys
     }
     pub fn height(&self) -> usize {
         self.height

@@ -61,31 +61,58 @@ pub(super) fn live_fields(plan: &Grid, params: FieldParams, targets: &[Cell]) ->
 }
 
 /// The steady state of each target's field in the world `plan`, solved side by side
-/// (rayon; a solver's state lives only while it solves), from its steady state before
-/// the cells `prior.1` changed where `prior.0` has one ([`Field::solve_steady_after`]:
-/// the work follows the change); returns them with the sweeps and the neuron updates
-/// they took together.
+/// (rayon; a solver's state lives only while it solves); returns them with the sweeps
+/// and the neuron updates they took together.
 pub(super) fn steady_fields(
     plan: &Grid,
     params: FieldParams,
     targets: &[Cell],
-    prior: Option<(&[&TargetField], &[Cell])>,
     tolerance: f64,
 ) -> Result<(Vec<TargetField>, u64, u64)> {
     let solved = targets
         .par_iter()
-        .enumerate()
-        .map(|(c, &tc)| {
+        .map(|&tc| {
             let mut f = Field::new(plan, params)?;
             f.set_targets(&[tc])?;
-            let r = match prior.map(|(p, changed)| (p[c], changed)) {
-                Some((TargetField::Steady(s), changed)) => f.solve_steady_after(s, changed, tolerance, 100_000)?,
-                _ => f.solve_steady(tolerance, 100_000)?,
-            };
+            let r = f.solve_steady(tolerance, 100_000)?;
             Ok((TargetField::Steady(SteadyField::of(&f)), r.sweeps as u64, r.updates))
         })
         .collect::<Result<Vec<_>>>()?;
     let sweeps = solved.iter().map(|s| s.1).sum();
     let updates = solved.iter().map(|s| s.2).sum();
     Ok((solved.into_iter().map(|s| s.0).collect(), sweeps, updates))
+}
+
+/// Brings the steady fields `fields` (one per target of `targets`) to the world `plan`
+/// after the cells `changed` changed, side by side: each in place over a box round the
+/// change ([`SteadyField::settle`]: the work follows what changed), or where that
+/// declines (a change that may cut a region off) solved again from it over the whole
+/// map ([`Field::solve_steady_after`]). Returns the neuron updates they took together.
+pub(super) fn settle_fields(
+    plan: &Grid,
+    params: FieldParams,
+    fields: &mut [(&mut TargetField, Cell)],
+    changed: &[Cell],
+    tolerance: f64,
+) -> Result<u64> {
+    let updates = fields
+        .par_iter_mut()
+        .map(|(field, tc)| {
+            let target = [*tc];
+            if let TargetField::Steady(s) = field {
+                if let Some(r) = s.settle(plan, &params, &target, changed, tolerance, 100_000)? {
+                    return Ok(r.updates);
+                }
+            }
+            let mut f = Field::new(plan, params)?;
+            f.set_targets(&target)?;
+            let r = match field {
+                TargetField::Steady(s) => f.solve_steady_after(s, changed, tolerance, 100_000)?,
+                _ => f.solve_steady(tolerance, 100_000)?,
+            };
+            **field = TargetField::Steady(SteadyField::of(&f));
+            Ok(r.updates)
+        })
+        .collect::<Result<Vec<u64>>>()?;
+    Ok(updates.into_iter().sum())
 }

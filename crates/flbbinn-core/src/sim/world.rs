@@ -4,7 +4,7 @@
 
 use super::collision::{self, obstacle_distance, Motion};
 use super::dynamic::{Dynamics, Trigger, WorldState};
-use super::fields::{steady_fields, TargetField};
+use super::fields::{settle_fields, TargetField};
 use super::mission::Mission;
 use super::outcome::{Event, EventKind, WorldChange};
 use super::{Allocation, ComputeModel};
@@ -78,20 +78,17 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             return Ok(());
         }
         if let ComputeModel::Steady { tolerance } = self.config.time.compute {
-            // solved again in the world as it is now, each from its state before
+            // brought to the world as it is now, each from its state before
             let active = self.active();
-            let cells: Vec<Cell> = active.iter().map(|&c| self.target_cells[c]).collect();
-            let prior: Vec<&TargetField> = active.iter().map(|&c| &self.fields[c]).collect();
-            let (solved, _, updates) = steady_fields(
-                &self.plan,
-                self.config.field,
-                &cells,
-                Some((&prior, &changed)),
-                tolerance,
-            )?;
-            for (c, f) in active.into_iter().zip(solved) {
-                self.fields[c] = f;
-            }
+            let mut fields: Vec<(&mut TargetField, Cell)> = self
+                .fields
+                .iter_mut()
+                .zip(&self.target_cells)
+                .enumerate()
+                .filter(|(c, _)| active.contains(c))
+                .map(|(_, (f, &tc))| (f, tc))
+                .collect();
+            let updates = settle_fields(&self.plan, self.config.field, &mut fields, &changed, tolerance)?;
             self.neuron_updates += updates;
             self.note_field_bytes();
         } else {

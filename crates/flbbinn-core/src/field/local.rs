@@ -1,0 +1,493 @@
+//! The steady state of a field after a local change of its world, solved in place on
+//! the order of activities a [`SteadyField`] keeps, over a box round the change that
+//! grows while the change still reaches its border: the work follows what changed,
+//! not the map's area.
+//!
+//! The sweeps are those of the warm solve (`field/excite.rs`): sparse (a neuron is
+//! updated only while its neighbours' changes since its last update may have moved it
+//! by more than half the tolerance), in activity order, with the prediction. The box's
+//! outer neighbours are held at their values; when one of them comes due the box grows
+//! round it (by a margin that doubles each time) and the sweeps go on. So the solve
+//! stops on the full solve's test, a plain sweep in which no neuron moved by more than
+//! the tolerance, with every neuron outside the box within half of it.
+//!
+//! Where the change could cut the targets off from part of the map (a door closing, a
+//! disc filling a corridor), the neurons cut off must fall to rest, which sweeps never
+//! reach; the solve then declines and a solve over the whole map
+//! ([`Field::solve_steady_after`](super::Field::solve_steady_after)) is needed. Whether
+//! it can is decided locally: the change cuts nothing when the free neurons round the
+//! newly blocked cells that carried activity still reach each other within two cells
+//! of them.
+
+use std::collections::HashMap;
+
+use super::excite::{from_ln, order_key, to_ln, Due, Excitation, Positions, Stop, MAX_REORDERS, ZERO_E};
+use super::stored::encode;
+use super::{ActivityKey, FieldParams, SteadyField, SteadyReport};
+use crate::error::{Error, Result};
+use crate::grid::{Cell, Grid};
+use crate::search::MinItem as HeapItem;
+
+/// The first margin of the box round the change, in cells; doubled at each growth.
+const MARGIN: usize = 8;
+
+/// The field's inputs as the grid and the targets give them.
+struct Inputs<'a> {
+    grid: &'a Grid,
+    targets: &'a [Cell],
+    seal: bool,
+}
+
+impl Inputs<'_> {
+    /// Blocked, with the cells off the map counted free (the field's padding holds
+    /// no activity and seals no corner).
+    fn blocked_at(&self, x: i64, y: i64) -> bool {
+        self.grid.contains(x, y) && self.grid.is_blocked((x as usize, y as usize))
+    }
+
+    /// The neighbours of `c` the kernel reads, in the kernel's order (east, west,
+    /// north, south, then the diagonals north-east, north-west, south-east,
+    /// south-west): none off the map or, with the seal, across a blocked corner.
+    fn kernel(&self, c: Cell) -> [Option<Cell>; 8] {
+        const STEPS: [(i64, i64); 8] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, 1), (1, -1), (-1, -1)];
+        let (x, y) = (c.0 as i64, c.1 as i64);
+        let mut out = STEPS.map(|(dx, dy)| {
+            let (nx, ny) = (x + dx, y + dy);
+            self.grid.contains(nx, ny).then_some((nx as usize, ny as usize))
+        });
+        if self.seal {
+            let (e, w) = (self.blocked_at(x + 1, y), self.blocked_at(x - 1, y));
+            let (n, s) = (self.blocked_at(x, y + 1), self.blocked_at(x, y - 1));
+            for (slot, closed) in [(4, n || e), (5, n || w), (6, s || e), (7, s || w)] {
+                if closed {
+                    out[slot] = None;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A rectangle of cells `lo..=hi` with one value per cell.
+struct Boxed<T> {
+    lo: Cell,
+    hi: Cell,
+    data: Vec<T>,
+}
+
+impl<T: Copy> Boxed<T> {
+    fn new(lo: Cell, hi: Cell, v: T) -> Self {
+        Self {
+            lo,
+            hi,
+            data: vec![v; (hi.0 + 1 - lo.0) * (hi.1 + 1 - lo.1)],
+        }
+    }
+    fn slot(&self, c: Cell) -> Option<usize> {
+        (c.0 >= self.lo.0 && c.0 <= self.hi.0 && c.1 >= self.lo.1 && c.1 <= self.hi.1)
+            .then(|| (c.1 - self.lo.1) * (self.hi.0 + 1 - self.lo.0) + c.0 - self.lo.0)
+    }
+    fn get(&self, c: Cell) -> Option<T> {
+        self.slot(c).map(|k| self.data[k])
+    }
+    fn cells(&self) -> impl Iterator<Item = Cell> + '_ {
+        (self.lo.1..=self.hi.1).flat_map(move |j| (self.lo.0..=self.hi.0).map(move |i| (i, j)))
+    }
+}
+
+impl SteadyField {
+    /// Brings this steady state (of a field with `params`, its targets `targets`) to
+    /// the steady state after the cells `changed` changed in `grid` (blocked or freed;
+    /// `grid` is the world now), in place, by sparse sweeps over a box round the change
+    /// that grows while the change reaches its border (see the module's notes).
+    /// `Ok(None)` where this does not apply, and nothing is changed: lateral inhibition
+    /// or parameters under which an obstacle could turn positive, no target free, a
+    /// target among the changed cells, or a change that may cut neurons off from the
+    /// targets; [`Field::solve_steady_after`](super::Field::solve_steady_after) then
+    /// solves over the whole map.
+    pub fn settle(
+        &mut self,
+        grid: &Grid,
+        params: &FieldParams,
+        targets: &[Cell],
+        changed: &[Cell],
+        tol: f64,
+        max_sweeps: usize,
+    ) -> Result<Option<SteadyReport>> {
+        crate::error::check_range("tol", tol, 0.0, 1.0)?;
+        params.validate()?;
+        let (w, h) = (self.width(), self.height());
+        if grid.width() != w || grid.height() != h {
+            return Err(Error::InvalidGrid(format!(
+                "a {w} x {h} steady field for a {} x {} grid",
+                grid.width(),
+                grid.height()
+            )));
+        }
+        for &c in targets.iter().chain(changed) {
+            if c.0 >= w || c.1 >= h {
+                return Err(Error::OutOfBounds {
+                    what: "cell".into(),
+                    x: c.0 as i64,
+                    y: c.1 as i64,
+                    width: w,
+                    height: h,
+                });
+            }
+        }
+        let inputs = Inputs {
+            grid,
+            targets,
+            seal: params.seal_corners,
+        };
+        if !Excitation::applies_to(params)
+            || !targets.iter().any(|&t| !grid.is_blocked(t))
+            || changed.iter().any(|c| targets.contains(c))
+            || self.may_cut(&inputs, changed)
+        {
+            return Ok(None);
+        }
+        let x = Excitation::with(params, 0);
+        let mut report = SteadyReport {
+            sweeps: 0,
+            max_change: 0.0,
+            converged: true,
+            updates: 0,
+        };
+        if changed.is_empty() {
+            return Ok(Some(report));
+        }
+        report.converged = false;
+        // newly blocked cells hold no activity until the obstacles are set at the end;
+        // freed ones hold none until the first pass
+        for &c in changed {
+            self.set(c, ActivityKey::NONE);
+        }
+        let fresh = self.first_pass(&inputs, &x, changed);
+        let seeds: Vec<Cell> = changed.iter().chain(&fresh).copied().collect();
+        let (mut lo, mut hi) = bounds(&seeds);
+        // what is due or pending, by cell: over the box, and for the held neurons
+        // outside it (carried as the box grows)
+        let mut outside: HashMap<Cell, f64> = HashMap::new();
+        for &c in &seeds {
+            for n in std::iter::once(c).chain(around(grid, c)) {
+                outside.insert(n, f64::INFINITY);
+            }
+        }
+        let mut touched: Vec<Cell> = changed.to_vec();
+        let mut margin = MARGIN;
+        let mut reorders = 0;
+        loop {
+            let blo = (lo.0.saturating_sub(margin), lo.1.saturating_sub(margin));
+            let bhi = ((hi.0 + margin).min(w - 1), (hi.1 + margin).min(h - 1));
+            let mut pending = Boxed::new(blo, bhi, 0.0f64);
+            outside.retain(|&c, v| match pending.slot(c) {
+                Some(k) => {
+                    pending.data[k] = *v;
+                    false
+                }
+                None => true,
+            });
+            let region = self.region(&inputs, blo, bhi, &pending, &outside);
+            let active = region.active;
+            let mut at = Positions::from_parts(
+                region.nbp,
+                region.later,
+                region.targets,
+                region.vp,
+                Some(Due::new(region.pending, 0.5 * tol, active)),
+            );
+            let stop = at.sweep(&x, tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
+            let (vp, due) = at.into_values();
+            let mut grow: Vec<Cell> = Vec::new();
+            for (p, &c) in region.cells.iter().enumerate() {
+                let d = due.as_ref().map_or(0.0, |d| d.pending(p));
+                if p < active {
+                    if vp[p] != self.value(c) {
+                        self.set(c, ActivityKey::of_ln(to_ln(vp[p])));
+                        touched.push(c);
+                    }
+                    if let Some(k) = pending.slot(c) {
+                        pending.data[k] = d;
+                    }
+                } else {
+                    if d == f64::INFINITY {
+                        grow.push(c);
+                    }
+                    if d != 0.0 {
+                        outside.insert(c, d);
+                    }
+                }
+            }
+            match stop {
+                Stop::Done => break,
+                Stop::Stalled => reorders += 1,
+                Stop::Grow => {
+                    // round the held neurons that came due
+                    grow.extend([blo, bhi]);
+                    (lo, hi) = bounds(&grow);
+                    margin *= 2;
+                }
+            }
+            if report.sweeps >= max_sweeps {
+                break;
+            }
+            for (k, c) in pending.cells().enumerate() {
+                if pending.data[k] != 0.0 {
+                    outside.insert(c, pending.data[k]);
+                }
+            }
+        }
+        // the obstacles beside what changed take their value from the final neighbours
+        let mut set = std::collections::HashSet::new();
+        for &c in &touched {
+            for n in std::iter::once(c).chain(around(grid, c)) {
+                if grid.is_blocked(n) && set.insert(n) {
+                    let key = self.obstacle(&inputs, params, n);
+                    self.set(n, key);
+                }
+            }
+        }
+        Ok(Some(report))
+    }
+
+    /// A neuron's activity as the sweeps hold it (no activity at or below zero).
+    fn value(&self, c: Cell) -> (f64, i32) {
+        match self.key(c).ln_positive() {
+            Some(l) => from_ln(l),
+            None => (0.0, ZERO_E),
+        }
+    }
+
+    fn set(&mut self, c: Cell, k: ActivityKey) {
+        let w = self.width();
+        self.keys_mut()[c.1 * w + c.0] = encode(k);
+    }
+
+    /// The steady value of obstacle `c` from its neighbours, as the field's kernel
+    /// gives it (`(B S - D E) / (A + S + E)` with `S` the weighted positive activity
+    /// around it, in plain f64).
+    fn obstacle(&self, inputs: &Inputs, p: &FieldParams, c: Cell) -> ActivityKey {
+        let wd = p.mu * std::f64::consts::FRAC_1_SQRT_2;
+        let mut se = 0.0;
+        for (slot, n) in inputs.kernel(c).into_iter().enumerate() {
+            let z = n.and_then(|n| self.key(n).ln_positive()).map_or(0.0, f64::exp);
+            se += if slot < 4 { p.mu } else { wd } * z;
+        }
+        ActivityKey::of_non_positive((p.b * se - p.d * p.e) / (p.a + se + p.e))
+    }
+
+    /// Whether blocking the newly blocked cells of `changed` may cut neurons off from
+    /// the targets: the free neurons round them that carried activity do not all reach
+    /// each other within two cells of them.
+    fn may_cut(&self, inputs: &Inputs, changed: &[Cell]) -> bool {
+        let grid = inputs.grid;
+        let closed: Vec<Cell> = changed
+            .iter()
+            .copied()
+            .filter(|&c| grid.is_blocked(c) && self.key(c).ln_positive().is_some())
+            .collect();
+        if closed.is_empty() {
+            return false;
+        }
+        let mut ring: Vec<Cell> = closed
+            .iter()
+            .flat_map(|&c| around(grid, c))
+            .filter(|&n| !grid.is_blocked(n) && self.key(n).ln_positive().is_some())
+            .collect();
+        ring.sort_unstable();
+        ring.dedup();
+        if ring.len() <= 1 {
+            return false;
+        }
+        let (lo, hi) = bounds(&closed);
+        let window = Boxed::new(
+            (lo.0.saturating_sub(2), lo.1.saturating_sub(2)),
+            ((hi.0 + 2).min(grid.width() - 1), (hi.1 + 2).min(grid.height() - 1)),
+            false,
+        );
+        let mut seen = window;
+        let mut stack = vec![ring[0]];
+        if let Some(k) = seen.slot(ring[0]) {
+            seen.data[k] = true;
+        }
+        while let Some(c) = stack.pop() {
+            for n in inputs.kernel(c).into_iter().flatten() {
+                if grid.is_blocked(n) {
+                    continue;
+                }
+                if let Some(k) = seen.slot(n) {
+                    if !seen.data[k] {
+                        seen.data[k] = true;
+                        stack.push(n);
+                    }
+                }
+            }
+        }
+        ring.iter().any(|&c| seen.get(c) != Some(true))
+    }
+
+    /// The first pass over the neurons the change lets activity reach that had none
+    /// (a freed cell, a room behind a door that opened): highest activity first, each
+    /// set from its neighbours already set. Returns them.
+    fn first_pass(&mut self, inputs: &Inputs, x: &Excitation, changed: &[Cell]) -> Vec<Cell> {
+        let grid = inputs.grid;
+        let value =
+            |f: &Self, c: Cell| x.value_of(inputs.kernel(c).map(|n| n.map_or((0.0, ZERO_E), |n| f.value(n))), false);
+        let mut heap = std::collections::BinaryHeap::new();
+        let mut best = HashMap::new();
+        let mut push = |f: &Self, heap: &mut std::collections::BinaryHeap<HeapItem>, c: Cell| {
+            let v = value(f, c);
+            if v.0 > 0.0 {
+                let key = order_key(v) as f64;
+                if best.get(&c).is_none_or(|&b| key > b) {
+                    best.insert(c, key);
+                    heap.push(HeapItem(-key, grid.index(c)));
+                }
+            }
+        };
+        for &c in changed {
+            if !grid.is_blocked(c) {
+                push(self, &mut heap, c);
+            }
+        }
+        let mut out = Vec::new();
+        while let Some(HeapItem(_, k)) = heap.pop() {
+            let c = grid.cell_of(k);
+            if self.value(c).0 > 0.0 {
+                continue;
+            }
+            let v = value(self, c);
+            self.set(c, ActivityKey::of_ln(to_ln(v)));
+            out.push(c);
+            for n in inputs.kernel(c).into_iter().flatten() {
+                if !grid.is_blocked(n) && self.value(n).0 == 0.0 {
+                    push(self, &mut heap, n);
+                }
+            }
+        }
+        out
+    }
+
+    /// The sweep positions of the box `lo..=hi`: its free neurons with activity in
+    /// activity order, then the neurons outside it they read (held), each with its
+    /// pending change.
+    fn region(
+        &self,
+        inputs: &Inputs,
+        lo: Cell,
+        hi: Cell,
+        pending: &Boxed<f64>,
+        outside: &HashMap<Cell, f64>,
+    ) -> Region {
+        let grid = inputs.grid;
+        // each value decoded once
+        let mut found: Vec<(Cell, (f64, i32))> = Vec::new();
+        for c in Boxed::new(lo, hi, ()).cells() {
+            if grid.is_blocked(c) {
+                continue;
+            }
+            if let Some(l) = self.key(c).ln_positive() {
+                found.push((c, from_ln(l)));
+            }
+        }
+        let mut keyed: Vec<(u64, u32)> = found
+            .iter()
+            .enumerate()
+            .map(|(p, &(_, v))| (!order_key(v), p as u32))
+            .collect();
+        keyed.sort_unstable();
+        let mut cells: Vec<Cell> = keyed.iter().map(|&(_, p)| found[p as usize].0).collect();
+        let mut vp: Vec<(f64, i32)> = keyed.iter().map(|&(_, p)| found[p as usize].1).collect();
+        drop(found);
+        let active = cells.len();
+        let mut pos = Boxed::new(lo, hi, u32::MAX);
+        for (p, &c) in cells.iter().enumerate() {
+            if let Some(k) = pos.slot(c) {
+                pos.data[k] = p as u32;
+            }
+        }
+        let mut held = HashMap::new();
+        let mut nbp = Vec::with_capacity(active);
+        let mut later = Vec::with_capacity(active);
+        for p in 0..active {
+            let c = cells[p];
+            let mut row = [u32::MAX; 8];
+            let mut bits = 0u8;
+            for (i, n) in inputs.kernel(c).into_iter().enumerate() {
+                let Some(n) = n else { continue };
+                let q = match pos.get(n) {
+                    Some(q) => q,
+                    None => match self.key(n).ln_positive() {
+                        Some(l) if !grid.is_blocked(n) => *held.entry(n).or_insert_with(|| {
+                            cells.push(n);
+                            vp.push(from_ln(l));
+                            (cells.len() - 1) as u32
+                        }),
+                        _ => u32::MAX,
+                    },
+                };
+                row[i] = q;
+                // a later free neighbour (the box's positions are free)
+                if q != u32::MAX && (q as usize) < active && q as usize > p && !inputs.targets.contains(&n) {
+                    bits |= 1 << i;
+                }
+            }
+            nbp.push(row);
+            later.push(bits);
+        }
+        // no activity is the last position
+        let none = cells.len() as u32;
+        for row in nbp.iter_mut() {
+            for q in row.iter_mut() {
+                if *q == u32::MAX {
+                    *q = none;
+                }
+            }
+        }
+        let targets = cells[..active].iter().map(|&c| inputs.targets.contains(&c)).collect();
+        vp.push((0.0, ZERO_E));
+        let pending = cells
+            .iter()
+            .map(|&c| pending.get(c).or_else(|| outside.get(&c).copied()).unwrap_or(0.0))
+            .collect();
+        Region {
+            cells,
+            active,
+            nbp,
+            later,
+            targets,
+            vp,
+            pending,
+        }
+    }
+}
+
+/// The sweep positions of a box ([`SteadyField::region`]).
+struct Region {
+    /// The cell of each position: the box's first, then the held ones.
+    cells: Vec<Cell>,
+    active: usize,
+    nbp: Vec<[u32; 8]>,
+    later: Vec<u8>,
+    targets: Vec<bool>,
+    vp: Vec<(f64, i32)>,
+    pending: Vec<f64>,
+}
+
+/// The map cells round `c` (up to eight).
+fn around(grid: &Grid, c: Cell) -> impl Iterator<Item = Cell> + '_ {
+    crate::grid::NEIGHBORS8.iter().filter_map(move |&(dx, dy)| {
+        let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
+        grid.contains(x, y).then_some((x as usize, y as usize))
+    })
+}
+
+/// The smallest box holding `cells` (not empty).
+fn bounds(cells: &[Cell]) -> (Cell, Cell) {
+    let lo = cells
+        .iter()
+        .fold((usize::MAX, usize::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
+    let hi = cells.iter().fold((0, 0), |a, c| (a.0.max(c.0), a.1.max(c.1)));
+    (lo, hi)
+}
