@@ -46,3 +46,14 @@ def test_fitted_exponents_recover_a_known_law():
     fit = scale.fit_exponents(rows)
     assert fit is not None
     assert abs(fit["cells"] - 1.2) < 1e-9 and abs(fit["targets"] - 0.8) < 1e-9
+
+
+def test_each_compute_model_is_the_scenarios_time_model():
+    steady = scale.scenario_data(scale.Case(40, 1, 2, "steady", False), 3)["time"]
+    loose = scale.scenario_data(scale.Case(40, 1, 2, "steady-1e-6", True), 3)["time"]
+    budget = scale.scenario_data(scale.Case(40, 1, 2, "budget", False), 3)["time"]
+    assert steady["steady"] is True and "steady_tolerance" not in steady
+    assert loose["steady"] is True and loose["steady_tolerance"] == 1e-6
+    assert budget["updates_per_s"] == 20.0 and "steady" not in budget
+    with pytest.raises(scale.FlbbinnError, match="compute 'fast'"):
+        scale.scenario_data(scale.Case(40, 1, 2, "fast", False), 3)

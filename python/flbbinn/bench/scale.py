@@ -9,9 +9,12 @@ Two parts, into the bench's results database (tables ``scale_solves`` and
   scipy's 8-connected Dijkstra (``scipy.sparse.csgraph.dijkstra``, the graph built
   beforehand and not timed), each the best of ``repeats`` runs.
 * **Whole runs.** A rescue scenario per (map size, robots, targets, compute model,
-  world): ``steady`` (every field solved to its steady state, again after each change
-  of the world) or ``budget`` (the paper's synchronous updates, 20 a second), in a
-  static world or a dynamic one (moving discs and a sudden obstacle). Each run in a
+  world): ``steady`` (every field solved to its steady state at the simulator's
+  tolerance 1e-12, after each change of the world again, in place round the change
+  where it can be), ``steady-1e-6`` (the same at the learning missions' tolerance, the
+  order of neighbouring activities robots read) or ``budget`` (the paper's synchronous
+  updates, 20 a second), in a static world or a dynamic one (moving discs and a sudden
+  obstacle). Each run in a
   fresh process, so its peak memory is its own: the real-time factor (simulated /
   wall seconds), the wall time of a control period (median and 99th percentile, timed
   between the simulator's progress calls, which come once a period), the peak resident
@@ -61,13 +64,23 @@ class Case:
     size: int
     robots: int
     targets: int
-    compute: str  # "steady" or "budget"
+    compute: str  # a key of COMPUTE
     dynamic: bool
 
     @property
     def label(self) -> str:
         return f"{self.size}^2 {self.robots}r/{self.targets}t {self.compute}{' dynamic' if self.dynamic else ''}"
 
+
+#: the compute models of the runs: each field solved to its steady state (after each
+#: change of the world again, in place round the change where it can be) at the
+#: simulator's tolerance 1e-12 or at the learning missions' 1e-6 (the order of
+#: neighbouring activities robots read), or the paper's synchronous updates, 20 a second
+COMPUTE = {
+    "steady": {"steady": True},
+    "steady-1e-6": {"steady": True, "steady_tolerance": 1e-6},
+    "budget": {"updates_per_s": 20.0},
+}
 
 #: map sizes of the field-solve comparison
 SOLVE_SIZES = (256, 512, 1024, 2048)
@@ -78,8 +91,10 @@ CASES = (
     Case(1024, 16, 64, "steady", False),
     Case(1024, 32, 128, "steady", False),
     Case(256, 4, 16, "budget", False),
-    # every change of the world solves the steady fields again, over the whole map
+    # every change of the world brings the steady fields to it again
     Case(128, 4, 8, "steady", True),
+    Case(256, 4, 16, "steady", True),
+    Case(256, 4, 16, "steady-1e-6", True),
     Case(256, 4, 16, "budget", True),
 )
 QUICK_CASES = (
@@ -113,10 +128,9 @@ def scenario_data(case: Case, seed: int) -> dict:
         # long enough to cross the map a few times; a run that does not finish says so
         "time": {"control_period_s": 0.1, "max_time_s": float(4 * case.size)},
     }
-    if case.compute == "steady":
-        data["time"]["steady"] = True
-    else:
-        data["time"]["updates_per_s"] = 20.0
+    if case.compute not in COMPUTE:
+        raise FlbbinnError(f"scale: compute {case.compute!r} is none of {sorted(COMPUTE)}")
+    data["time"] |= COMPUTE[case.compute]
     if case.dynamic:
         # the discs' ends and the sudden obstacle well away from every robot and target
         clear = [
@@ -382,7 +396,13 @@ def _plot(solves: list[dict], runs: list[dict], path: Path) -> None:
         a0.plot([r["size"] ** 2 for r in rows], [r["dijkstra_s"] for r in rows], "k^--", label="scipy Dijkstra8")
     a0.set(xscale="log", yscale="log", xlabel="map cells", ylabel="seconds (one field)", title="One steady field vs one Dijkstra")
     a0.legend(fontsize=8)
-    for (compute, dyn), mark in ((("steady", 0), "o-"), (("budget", 0), "s-"), (("steady", 1), "o:"), (("budget", 1), "s:")):
+    for (compute, dyn), mark in (
+        (("steady", 0), "o-"),
+        (("budget", 0), "s-"),
+        (("steady", 1), "o:"),
+        (("steady-1e-6", 1), "d:"),
+        (("budget", 1), "s:"),
+    ):
         rows = [r for r in runs if r["compute"] == compute and r["dynamic"] == dyn]
         if rows:
             a1.plot(
