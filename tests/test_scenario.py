@@ -109,6 +109,18 @@ def test_map_too_large_is_refused_with_an_estimate(tmp_path, monkeypatch):
         load_scenario(write(tmp_path, BASE.replace("size: [70, 70]", "size: [30000, 30000]")))
 
 
+def test_the_memory_check_counts_steady_fields_as_kept():
+    from flbbinn import _core
+
+    cells = 4096 * 4096
+    stepped = _core.field_memory_estimate(4096, 4096, 64)
+    steady = _core.field_memory_estimate(4096, 4096, 64, True)
+    assert stepped == 64 * _core.field_memory_estimate(4096, 4096)
+    # 8 bytes a cell a field kept, and the solves in flight (at most one a thread)
+    assert 64 * 8 * cells < steady < stepped / 2
+    assert _core.field_memory_estimate(4096, 4096, 1, True) > _core.field_memory_estimate(4096, 4096, 1)
+
+
 def test_map_sources(tmp_path):
     rows = (
         BASE.replace("map: {size: [70, 70]}", "map:\n  rows: ['.....', '.@@..', '.....']")

@@ -715,7 +715,7 @@ def build_scenario(data: dict, path: Path | None = None, root: yaml.Node | None 
     probs.raise_if_any()
     _check_start(spec, grid, robots_m, core, probs)
     probs.raise_if_any()
-    _check_memory(grid.width, grid.height, max(1, len(targets_m)))
+    _check_memory(grid.width, grid.height, max(1, len(targets_m)), steady=spec.time.steady)
     _check_reachable(spec, grid, robots_m, targets_m, probs)
     _check_query(spec, grid, query_m, probs)
     probs.raise_if_any()
@@ -1012,8 +1012,10 @@ def available_memory_bytes() -> int:
     return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")
 
 
-def _check_memory(width: int, height: int, fields: int) -> None:
-    need = fields * _core.field_memory_estimate(width, height) + width * height * 24
+def _check_memory(width: int, height: int, fields: int, steady: bool = False) -> None:
+    """Refuses a run whose fields (stepped, or with `steady` the kept steady fields and
+    the solves in flight) and grids would not fit in the memory free now."""
+    need = _core.field_memory_estimate(width, height, fields, steady) + width * height * 24
     have = available_memory_bytes()
     if need > 0.8 * have:
         raise MapTooLargeError(

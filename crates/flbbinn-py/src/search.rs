@@ -20,10 +20,20 @@ pub fn inflate<'py>(
     Ok(to_2d(py, f.blocked_mask(), f.width()))
 }
 
-/// Bytes a field over a width x height grid needs.
+/// Bytes the fields of `fields` targets over a width x height grid need at most: stepped
+/// fields, or with `steady` the kept steady fields and the solves in flight (one a
+/// thread of the field pool).
 #[pyfunction]
-pub fn field_memory_estimate(width: usize, height: usize) -> u64 {
-    core::Field::memory_estimate(width, height)
+#[pyo3(signature = (width, height, fields=1, steady=false))]
+pub fn field_memory_estimate(width: usize, height: usize, fields: usize, steady: bool) -> u64 {
+    let compute = if steady {
+        core::sim::ComputeModel::Steady {
+            tolerance: core::sim::ComputeModel::STEADY_TOLERANCE,
+        }
+    } else {
+        core::sim::ComputeModel::UpdatesPerSecond(1.0)
+    };
+    compute.fields_memory_estimate(width, height, fields, core::rayon::current_num_threads())
 }
 
 /// 8-connected path distances (cells) from the nearest of `sources`; inf where

@@ -315,7 +315,9 @@ impl Positions {
             later.push(bits);
         }
         let targets = order.iter().map(|&k| f.input[k] == INPUT_TARGET).collect();
-        let mut vp: Vec<(f64, i32)> = order.iter().map(|&k| v[k]).collect();
+        // the values and a last one of no activity, allocated once
+        let mut vp: Vec<(f64, i32)> = Vec::with_capacity(len + 1);
+        vp.extend(order.iter().map(|&k| v[k]));
         vp.push((0.0, ZERO_E));
         let due = due.map(|d| Due::new(order.iter().map(|&k| d.pending[k]).collect(), d.half_tol, len));
         Self::from_parts(nbp, later, targets, vp, due)
@@ -552,7 +554,10 @@ fn sorted_by_activity(order: &[usize], v: &[(f64, i32)]) -> Vec<usize> {
         .map(|(p, &k)| (!order_key(v[k]), p as u32))
         .collect();
     keyed.sort_unstable();
-    keyed.into_iter().map(|(_, p)| order[p as usize]).collect()
+    // a new vector: collecting in place would keep the keys' allocation, twice the size
+    let mut out = Vec::with_capacity(keyed.len());
+    out.extend(keyed.iter().map(|&(_, p)| order[p as usize]));
+    out
 }
 
 /// How many times a solve may sort its neurons again by their values.
@@ -669,7 +674,9 @@ impl Field {
                 _ => seen[k] = false,
             }
         }
-        let mut out = stack.clone();
+        // room for every neuron at once: grown by doubling it could hold twice as much
+        let mut out = Vec::with_capacity(self.width * self.height);
+        out.extend_from_slice(&stack);
         while let Some(k) = stack.pop() {
             for nb in kernel::kernel_neighbours(x.seal, &self.input, k, self.pw) {
                 if !seen[nb] {
@@ -766,7 +773,12 @@ impl Field {
             key[k] = kt;
             heap.push(HeapItem(-kt, k));
         }
-        let mut order = Vec::new();
+        // from rest the pass sets every reached neuron: room for all at once
+        let mut order = if done.iter().any(|&d| d) {
+            Vec::new()
+        } else {
+            Vec::with_capacity(self.width * self.height)
+        };
         while let Some(HeapItem(neg, k)) = heap.pop() {
             if done[k] || -neg < key[k] {
                 continue;

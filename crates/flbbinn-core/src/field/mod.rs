@@ -35,6 +35,13 @@ pub use stored::SteadyField;
 /// Bytes the field needs per neuron (two state arrays, double-buffered, plus inputs).
 pub const BYTES_PER_NEURON: u64 = 8 * 4 + 2 + 1;
 
+/// Bytes a steady solve holds per neuron beside the field's own, at most: the values
+/// (16), the first pass's set flags (1) and order (8), the sweeps' positions (their
+/// neighbours 32, flags 2, values 16, and the prediction's stamp, base and factor 36),
+/// and for a sparse solve after a change what is due (8 by neuron, 16 by position). The
+/// test `a_steady_solve_holds_what_its_estimate_says` counts the allocations.
+pub const STEADY_SOLVE_BYTES_PER_NEURON: u64 = 16 + 1 + 8 + 32 + 2 + 16 + 36 + 8 + 16;
+
 /// A totally ordered view of one neuron's activity: positive activity compares by its
 /// logarithm, so values far below f64's range still order correctly.
 #[derive(Debug, Clone, Copy)]
@@ -177,6 +184,12 @@ impl Field {
     /// Memory the field of a `width x height` grid needs, in bytes.
     pub fn memory_estimate(width: usize, height: usize) -> u64 {
         ((width as u64 + 2) * (height as u64 + 2)).saturating_mul(BYTES_PER_NEURON)
+    }
+
+    /// Memory a steady solve of a field of a `width x height` grid needs beside the
+    /// field itself, in bytes ([`STEADY_SOLVE_BYTES_PER_NEURON`] a neuron).
+    pub fn steady_solve_memory_estimate(width: usize, height: usize) -> u64 {
+        ((width as u64 + 2) * (height as u64 + 2)).saturating_mul(STEADY_SOLVE_BYTES_PER_NEURON)
     }
 
     /// Bytes its per-neuron arrays allocate (states, double buffer, inputs).

@@ -4,7 +4,8 @@
 
 use super::collision::P2;
 use crate::error::{check_range, Error, Result};
-use crate::field::FieldParams;
+use crate::field::stored::STEADY_BYTES_PER_NEURON;
+use crate::field::{Field, FieldParams};
 
 /// A robot: omnidirectional point with a disc footprint.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,6 +37,25 @@ pub enum ComputeModel {
 impl ComputeModel {
     /// The steady solves' default tolerance.
     pub const STEADY_TOLERANCE: f64 = 1e-12;
+
+    /// Bytes the fields of `fields` targets on a `width x height` grid need at most under
+    /// this model, `threads` solving side by side: a stepped field each
+    /// ([`Field::memory_estimate`]); under the steady model the kept order of each
+    /// ([`STEADY_BYTES_PER_NEURON`] a cell), and a field and its solve's state for each
+    /// solve in flight ([`Field::steady_solve_memory_estimate`]).
+    pub fn fields_memory_estimate(&self, width: usize, height: usize, fields: usize, threads: usize) -> u64 {
+        let stepped = Field::memory_estimate(width, height);
+        match self {
+            ComputeModel::Steady { .. } => {
+                let kept = (width as u64 * height as u64).saturating_mul(STEADY_BYTES_PER_NEURON);
+                let solving = stepped.saturating_add(Field::steady_solve_memory_estimate(width, height));
+                (fields as u64)
+                    .saturating_mul(kept)
+                    .saturating_add((fields.min(threads.max(1)) as u64).saturating_mul(solving))
+            }
+            _ => (fields as u64).saturating_mul(stepped),
+        }
+    }
 }
 
 /// The time model of a run.
