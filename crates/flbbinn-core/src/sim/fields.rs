@@ -62,28 +62,27 @@ pub(super) fn live_fields(plan: &Grid, params: FieldParams, targets: &[Cell]) ->
 
 /// The steady state of each target's field in the world `plan`, solved side by side
 /// (rayon; a solver's state lives only while it solves); returns them with the sweeps
-/// and the neuron updates they took together.
+/// they took together.
 pub(super) fn steady_fields(
     plan: &Grid,
     params: FieldParams,
     targets: &[Cell],
     tolerance: f64,
-) -> Result<(Vec<TargetField>, u64, u64)> {
+) -> Result<(Vec<TargetField>, u64)> {
     let solved = targets
         .par_iter()
         .map(|&tc| {
             let mut f = Field::new(plan, params)?;
             f.set_targets(&[tc])?;
             let r = f.solve_steady(tolerance, 100_000)?;
-            Ok((TargetField::Steady(SteadyField::of(&f)), r.sweeps as u64, r.updates))
+            Ok((TargetField::Steady(SteadyField::of(&f)), r.sweeps as u64))
         })
         .collect::<Result<Vec<_>>>()?;
-    let sweeps = solved.iter().map(|s| s.1).sum();
-    let updates = solved.iter().map(|s| s.2).sum();
-    Ok((solved.into_iter().map(|s| s.0).collect(), sweeps, updates))
+    let sweeps = solved.iter().map(|(_, s)| s).sum();
+    Ok((solved.into_iter().map(|(f, _)| f).collect(), sweeps))
 }
 
-/// Brings the steady fields `fields` (one per target of `targets`) to the world `plan`
+/// Brings the steady fields `fields` (each with its target's cell) to the world `plan`
 /// after the cells `changed` changed, side by side: each in place over a box round the
 /// change ([`SteadyField::settle`]: the work follows what changed), or where that
 /// declines (a change that may cut a region off) solved again from it over the whole

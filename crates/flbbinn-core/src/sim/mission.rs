@@ -211,8 +211,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let fields = match config.time.compute {
             ComputeModel::Steady { tolerance } => {
                 // one solve per target, independent: side by side on the cores
-                // counted as full sweeps over the map
-                let (fields, sweeps, _) = steady_fields(&plan, config.field, &target_cells, tolerance)?;
+                let (fields, sweeps) = steady_fields(&plan, config.field, &target_cells, tolerance)?;
                 neuron_updates += sweeps * plan.len() as u64;
                 fields
             }
