@@ -121,14 +121,21 @@ pub(crate) fn kernel_neighbours(seal: bool, input: &[i8], k: usize, pw: usize) -
     let mut nb = neighbours8(k, pw);
     if seal {
         let blocked = |i: usize| input[i] == INPUT_INHIBIT;
-        let (e, w, n, s) = (blocked(k + 1), blocked(k - 1), blocked(k + pw), blocked(k - pw));
-        for (slot, closed) in [(4, n || e), (5, n || w), (6, s || e), (7, s || w)] {
+        for (slot, closed) in sealed(blocked(k + 1), blocked(k - 1), blocked(k + pw), blocked(k - pw)) {
             if closed {
                 nb[slot] = 0;
             }
         }
     }
     nb
+}
+
+/// The seal rule: the diagonal slots of [`neighbours8`] order (4 north-east, 5
+/// north-west, 6 south-east, 7 south-west) and whether each is closed, given which of
+/// the east, west, north and south neighbours are blocked.
+#[inline(always)]
+pub(crate) fn sealed(e: bool, w: bool, n: bool, s: bool) -> [(usize, bool); 4] {
+    [(4, n || e), (5, n || w), (6, s || e), (7, s || w)]
 }
 
 /// Natural log of the positive part of the activity stored at `k`.

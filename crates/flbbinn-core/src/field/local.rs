@@ -22,10 +22,11 @@
 use std::collections::HashMap;
 
 use super::excite::{from_ln, order_key, to_ln, Due, Excitation, Positions, Stop, MAX_REORDERS, ZERO_E};
+use super::kernel::sealed;
 use super::stored::encode;
 use super::{ActivityKey, FieldParams, SteadyField, SteadyReport};
 use crate::error::{Error, Result};
-use crate::grid::{Cell, Grid};
+use crate::grid::{bounding_box, Cell, Grid, NEIGHBORS8};
 use crate::search::MinItem as HeapItem;
 
 /// The first margin of the box round the change, in cells; doubled at each growth.
@@ -45,20 +46,18 @@ impl Inputs<'_> {
         self.grid.contains(x, y) && self.grid.is_blocked((x as usize, y as usize))
     }
 
-    /// The neighbours of `c` the kernel reads, in the kernel's order (east, west,
-    /// north, south, then the diagonals north-east, north-west, south-east,
-    /// south-west): none off the map or, with the seal, across a blocked corner.
+    /// The neighbours of `c` the kernel reads, in the kernel's order ([`NEIGHBORS8`]):
+    /// none off the map or, with the seal, across a blocked corner ([`sealed`]).
     fn kernel(&self, c: Cell) -> [Option<Cell>; 8] {
-        const STEPS: [(i64, i64); 8] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, 1), (1, -1), (-1, -1)];
         let (x, y) = (c.0 as i64, c.1 as i64);
-        let mut out = STEPS.map(|(dx, dy)| {
+        let mut out = NEIGHBORS8.map(|(dx, dy)| {
             let (nx, ny) = (x + dx, y + dy);
             self.grid.contains(nx, ny).then_some((nx as usize, ny as usize))
         });
         if self.seal {
             let (e, w) = (self.blocked_at(x + 1, y), self.blocked_at(x - 1, y));
             let (n, s) = (self.blocked_at(x, y + 1), self.blocked_at(x, y - 1));
-            for (slot, closed) in [(4, n || e), (5, n || w), (6, s || e), (7, s || w)] {
+            for (slot, closed) in sealed(e, w, n, s) {
                 if closed {
                     out[slot] = None;
                 }
@@ -125,15 +124,7 @@ impl SteadyField {
             )));
         }
         for &c in targets.iter().chain(changed) {
-            if c.0 >= w || c.1 >= h {
-                return Err(Error::OutOfBounds {
-                    what: "cell".into(),
-                    x: c.0 as i64,
-                    y: c.1 as i64,
-                    width: w,
-                    height: h,
-                });
-            }
+            grid.check_cell("cell", c.0 as i64, c.1 as i64)?;
         }
         let inputs = Inputs {
             grid,
@@ -165,7 +156,7 @@ impl SteadyField {
         }
         let fresh = self.first_pass(&inputs, &x, changed);
         let seeds: Vec<Cell> = changed.iter().chain(&fresh).copied().collect();
-        let (mut lo, mut hi) = bounds(&seeds);
+        let mut around_change = bounding_box(&seeds);
         // what is due or pending, by cell: over the box, and for the held neurons
         // outside it (carried as the box grows)
         let mut outside: HashMap<Cell, f64> = HashMap::new();
@@ -178,8 +169,7 @@ impl SteadyField {
         let mut margin = MARGIN;
         let mut reorders = 0;
         loop {
-            let blo = (lo.0.saturating_sub(margin), lo.1.saturating_sub(margin));
-            let bhi = ((hi.0 + margin).min(w - 1), (hi.1 + margin).min(h - 1));
+            let (blo, bhi) = grid.grown(around_change, margin);
             let mut pending = Boxed::new(blo, bhi, 0.0f64);
             outside.retain(|&c, v| match pending.slot(c) {
                 Some(k) => {
@@ -225,7 +215,7 @@ impl SteadyField {
                 Stop::Grow => {
                     // round the held neurons that came due
                     grow.extend([blo, bhi]);
-                    (lo, hi) = bounds(&grow);
+                    around_change = bounding_box(&grow);
                     margin *= 2;
                 }
             }
@@ -300,13 +290,8 @@ impl SteadyField {
         if ring.len() <= 1 {
             return false;
         }
-        let (lo, hi) = bounds(&closed);
-        let window = Boxed::new(
-            (lo.0.saturating_sub(2), lo.1.saturating_sub(2)),
-            ((hi.0 + 2).min(grid.width() - 1), (hi.1 + 2).min(grid.height() - 1)),
-            false,
-        );
-        let mut seen = window;
+        let (lo, hi) = grid.grown(bounding_box(&closed), 2);
+        let mut seen = Boxed::new(lo, hi, false);
         let mut stack = vec![ring[0]];
         if let Some(k) = seen.slot(ring[0]) {
             seen.data[k] = true;
@@ -477,17 +462,8 @@ struct Region {
 
 /// The map cells round `c` (up to eight).
 fn around(grid: &Grid, c: Cell) -> impl Iterator<Item = Cell> + '_ {
-    crate::grid::NEIGHBORS8.iter().filter_map(move |&(dx, dy)| {
+    NEIGHBORS8.iter().filter_map(move |&(dx, dy)| {
         let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
         grid.contains(x, y).then_some((x as usize, y as usize))
     })
-}
-
-/// The smallest box holding `cells` (not empty).
-fn bounds(cells: &[Cell]) -> (Cell, Cell) {
-    let lo = cells
-        .iter()
-        .fold((usize::MAX, usize::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
-    let hi = cells.iter().fold((0, 0), |a, c| (a.0.max(c.0), a.1.max(c.1)));
-    (lo, hi)
 }

@@ -18,6 +18,15 @@ pub type Cell = (usize, usize);
 /// The eight neighbour offsets, orthogonal first, then diagonal.
 pub const NEIGHBORS8: [(i64, i64); 8] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, 1), (1, -1), (-1, -1)];
 
+/// The smallest box `(lo, hi)` holding `cells` (not empty).
+pub fn bounding_box(cells: &[Cell]) -> (Cell, Cell) {
+    let lo = cells
+        .iter()
+        .fold((usize::MAX, usize::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
+    let hi = cells.iter().fold((0, 0), |a, c| (a.0.max(c.0), a.1.max(c.1)));
+    (lo, hi)
+}
+
 /// Largest grid the core accepts (cells); beyond this every structure needs gigabytes.
 pub const MAX_CELLS: usize = 1 << 30;
 
@@ -136,6 +145,17 @@ impl Grid {
     }
     pub fn free_count(&self) -> usize {
         self.blocked.iter().filter(|b| !**b).count()
+    }
+
+    /// The box `lo..=hi` grown by `margin` cells on every side, clipped to the map.
+    pub fn grown(&self, (lo, hi): (Cell, Cell), margin: usize) -> (Cell, Cell) {
+        (
+            (lo.0.saturating_sub(margin), lo.1.saturating_sub(margin)),
+            (
+                (hi.0 + margin).min(self.width - 1),
+                (hi.1 + margin).min(self.height - 1),
+            ),
+        )
     }
 
     /// Checks that a cell is on the map; `what` names it in the error.

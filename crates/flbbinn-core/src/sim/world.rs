@@ -9,7 +9,7 @@ use super::mission::Mission;
 use super::outcome::{Event, EventKind, WorldChange};
 use super::{Allocation, ComputeModel};
 use crate::error::Result;
-use crate::grid::{Cell, Grid};
+use crate::grid::{bounding_box, Cell, Grid};
 
 impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
     /// The changing world at the end of a period: triggers fired by this period's
@@ -136,17 +136,13 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         for &c in changed {
             l.landscape.set_obstacle(c, self.plan.is_blocked(c))?;
         }
-        let lo = changed
-            .iter()
-            .fold((usize::MAX, usize::MAX), |a, c| (a.0.min(c.0), a.1.min(c.1)));
-        let hi = changed.iter().fold((0, 0), |a, c| (a.0.max(c.0), a.1.max(c.1)));
+        let change = bounding_box(changed);
         let (w, h) = (self.plan.width(), self.plan.height());
         // settle a window a few cells wider than the change, wider again while its
         // outermost cells still move (the ring's reach depends on sigma and beta)
         let mut margin = 4usize;
         let (lo, hi) = loop {
-            let a = (lo.0.saturating_sub(margin), lo.1.saturating_sub(margin));
-            let b = ((hi.0 + margin).min(w - 1), (hi.1 + margin).min(h - 1));
+            let (a, b) = self.plan.grown(change, margin);
             let border: Vec<Cell> = (a.1..=b.1)
                 .flat_map(|y| (a.0..=b.0).map(move |x| (x, y)))
                 .filter(|&(x, y)| x == a.0 || x == b.0 || y == a.1 || y == b.1)
