@@ -17,7 +17,6 @@
 
 use super::kernel::{self, INPUT_FREE, INPUT_INHIBIT, INPUT_TARGET, TINY};
 use super::{Field, FieldParams, SteadyReport};
-use crate::search::MinItem as HeapItem;
 
 /// Exponent of [`TINY`]: 1e-250 = m 2^-830.
 pub(super) const TINY_EXP: i32 = -830;
@@ -52,6 +51,7 @@ fn split_subnormal(v: f64) -> (f64, i32) {
 }
 
 /// The steady-state solver's view of a field: its inputs and weights.
+#[derive(Clone)]
 pub(crate) struct Excitation {
     pw: usize,
     a: f64,
@@ -169,10 +169,55 @@ fn sweep_change(gm: f64, ge: i32, e: i32) -> f64 {
     }
 }
 
+/// How far (in powers of two) a scaled value may stray from its position's reference,
+/// and a neighbour's reference from a position's own, before the sweeps rescale it or
+/// update that position in extended range: every term of a sum then lies within 2^±513,
+/// so nothing overflows or underflows in plain f64.
+const SPAN: i32 = 256;
+
+/// The exponent `split` gives a positive, normal f64 (mantissa in [1/2, 1)).
+#[inline(always)]
+fn expo(w: f64) -> i32 {
+    ((w.to_bits() >> 52) & 0x7ff) as i32 - 1022
+}
+
+/// A neuron's activity `w 2^ex` in extended range (no activity for `w = 0`).
+#[inline(always)]
+fn extended(w: f64, ex: i32) -> (f64, i32) {
+    if w == 0.0 {
+        return (0.0, ZERO_E);
+    }
+    let (m, e) = split(w);
+    (m, e + ex)
+}
+
+/// A bound on |ln(a / b)| for two positive scaled values of one position (0 when
+/// equal, infinite when one is no activity or not a number).
+#[inline(always)]
+fn ln_gap_scaled(a: f64, b: f64) -> f64 {
+    if a == b {
+        return 0.0;
+    }
+    if a > 0.0 && b > 0.0 && a < f64::INFINITY && b < f64::INFINITY {
+        // |ln(x / y)| <= |x - y| / min(x, y)
+        (a - b).abs() / a.min(b)
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// The neurons in sweep order, each with the positions of its neighbours: the sweeps
 /// run in this position space. In activity order the neighbours of a position lie near
 /// it, so a sweep reads memory almost in sequence instead of jumping along the front of
 /// the first pass.
+///
+/// Each position holds its activity as a plain f64 `w` against a reference exponent
+/// of its own, `w 2^ex`, and each neighbour's weight comes premultiplied by the ratio
+/// of the two references: a neighbour's contribution is one multiply-add, without the
+/// exponent arithmetic of extended range, at any magnitude. A value that strays more
+/// than [`SPAN`] powers of two from its reference is rescaled (exactly: a power of
+/// two), and a position whose neighbours' references lie farther than that from its
+/// own is updated in extended range.
 pub(super) struct Positions {
     /// Per position, its kernel neighbours' positions (`len` for a padding, obstacle or
     /// unreached one, which holds no activity).
@@ -180,8 +225,17 @@ pub(super) struct Positions {
     /// Per position, which neighbours come later in the order (and are free).
     later: Vec<u8>,
     targets: Vec<bool>,
-    /// The values in sweep order, and a last one that is no activity.
-    vp: Vec<(f64, i32)>,
+    /// The values `w 2^ex` in sweep order: the positions the sweeps update, the held
+    /// ones after them, and a last one that is no activity.
+    w: Vec<f64>,
+    ex: Vec<i32>,
+    /// Per position updated, its neighbours' weights times 2^(their ex - its ex), and
+    /// whether a reference is out of [`SPAN`] (the position is updated in extended range).
+    coef: Vec<[f64; 8]>,
+    wide: Vec<bool>,
+    /// The weights by neighbour slot, and the model.
+    weight: [f64; 8],
+    x: Excitation,
     /// For a sparse solve, which positions are due (none: every one, every sweep).
     due: Option<Due>,
 }
@@ -221,9 +275,10 @@ impl Due {
 
     /// A position's value changed by `gap` (a bound on |ln| of the ratio): its
     /// neighbours `nbs` are due once the changes add up to more than half the tolerance
-    /// (in the log-domain tail relative to |ln| of their value, as the sweeps' test is).
+    /// (in the log-domain tail relative to |ln| of their value, as the sweeps' test is;
+    /// `exponent` gives a position's exponent).
     #[inline]
-    fn changed(&mut self, nbs: &[u32; 8], vp: &[(f64, i32)], gap: f64) {
+    fn changed(&mut self, nbs: &[u32; 8], exponent: impl Fn(usize) -> i32, gap: f64) {
         if gap == 0.0 {
             return;
         }
@@ -240,7 +295,7 @@ impl Due {
             if *acc <= self.half_tol {
                 continue;
             }
-            let e = vp[q].1;
+            let e = exponent(q);
             if e >= TINY_EXP || *acc > self.half_tol * (-e as f64 * std::f64::consts::LN_2) {
                 *acc = f64::INFINITY;
                 self.grow |= q >= self.frozen_from;
@@ -264,12 +319,12 @@ impl Due {
         (true, std::mem::take(&mut self.swing[p]))
     }
 
-    /// Position `q` was given a prediction (now `now`, `before` it): it is due, and its
-    /// update tells its neighbours how far it moved.
+    /// Position `q` was given a prediction that moved it by `gap` (a bound on |ln|): it
+    /// is due, and its update tells its neighbours how far it moved.
     #[inline]
-    fn predicted(&mut self, q: usize, now: (f64, i32), before: (f64, i32)) {
+    fn predicted(&mut self, q: usize, gap: f64) {
         self.pending[q] = f64::INFINITY;
-        self.swing[q] = self.swing[q].max(ln_gap(now, before));
+        self.swing[q] = self.swing[q].max(gap);
     }
 }
 
@@ -288,6 +343,16 @@ pub(super) fn ln_gap(a: (f64, i32), b: (f64, i32)) -> f64 {
     (at - b.0).abs() / at.min(b.0)
 }
 
+/// The prediction of the current sweep, by position: its stamp (the sweep that gave
+/// it; a later neighbour's is read at random, and a stamp alone is 4 bytes), the
+/// position's scaled value before it, and the factor it was scaled by (not a number:
+/// none to pass on).
+struct Prediction {
+    stamp: Vec<u32>,
+    base: Vec<f64>,
+    factor: Vec<f64>,
+}
+
 impl Positions {
     fn new(f: &Field, x: &Excitation, order: &[usize], v: &[(f64, i32)], due: Option<&DueByNeuron>) -> Self {
         let n = f.z.len();
@@ -300,58 +365,249 @@ impl Positions {
         let mut nbp: Vec<[u32; 8]> = Vec::with_capacity(len);
         let mut later: Vec<u8> = Vec::with_capacity(len);
         for (p, &k) in order.iter().enumerate() {
-            let nbs = kernel::kernel_neighbours(x.seal, &f.input, k, f.pw).map(|nb| {
-                if rank[nb] == u32::MAX {
-                    none
-                } else {
-                    rank[nb]
-                }
-            });
-            let bits = nbs.iter().enumerate().fold(0u8, |bits, (i, &q)| {
-                let is_later = q != none && q as usize > p && f.input[order[q as usize]] == INPUT_FREE;
+            let nks = kernel::kernel_neighbours(x.seal, &f.input, k, f.pw);
+            let nbs = nks.map(|nb| if rank[nb] == u32::MAX { none } else { rank[nb] });
+            let bits = (0..8).fold(0u8, |bits, i| {
+                let is_later = nbs[i] != none && nbs[i] as usize > p && f.input[nks[i]] == INPUT_FREE;
                 bits | (u8::from(is_later) << i)
             });
             nbp.push(nbs);
             later.push(bits);
         }
+        drop(rank);
         let targets = order.iter().map(|&k| f.input[k] == INPUT_TARGET).collect();
         // the values and a last one of no activity, allocated once
         let mut vp: Vec<(f64, i32)> = Vec::with_capacity(len + 1);
         vp.extend(order.iter().map(|&k| v[k]));
         vp.push((0.0, ZERO_E));
         let due = due.map(|d| Due::new(order.iter().map(|&k| d.pending[k]).collect(), d.half_tol, len));
-        Self::from_parts(nbp, later, targets, vp, due)
+        Self::from_parts(x, nbp, later, targets, vp, due)
     }
 
     /// Positions from their parts: `nbp`, `later` and `targets` for the positions the
     /// sweeps update, `vp` for those and the held ones after them, then no activity.
     pub(super) fn from_parts(
+        x: &Excitation,
         nbp: Vec<[u32; 8]>,
         later: Vec<u8>,
         targets: Vec<bool>,
         vp: Vec<(f64, i32)>,
         due: Option<Due>,
     ) -> Self {
-        Self {
+        let len = nbp.len();
+        let mut w: Vec<f64> = Vec::with_capacity(vp.len());
+        w.extend(vp.iter().map(|&(m, _)| m));
+        let mut ex: Vec<i32> = Vec::with_capacity(vp.len());
+        ex.extend(vp.iter().map(|&(m, e)| if m == 0.0 { 0 } else { e }));
+        // a position with no activity yet takes its reference from its neighbours
+        for p in 0..len {
+            if w[p] == 0.0 {
+                let top = nbp[p]
+                    .iter()
+                    .map(|&q| vp[q as usize])
+                    .filter(|v| v.0 > 0.0)
+                    .map(|v| v.1)
+                    .max();
+                ex[p] = top.unwrap_or(0);
+            }
+        }
+        drop(vp);
+        let (wo, wd) = (x.wo, x.wd);
+        let mut at = Self {
             nbp,
             later,
             targets,
-            vp,
+            w,
+            ex,
+            coef: vec![[0.0; 8]; len],
+            wide: vec![false; len],
+            weight: [wo, wo, wo, wo, wd, wd, wd, wd],
+            x: x.clone(),
             due,
+        };
+        for p in 0..len {
+            at.row(p);
+        }
+        at
+    }
+
+    /// Position `p`'s coefficients from the references as they are.
+    fn row(&mut self, p: usize) {
+        let len = self.nbp.len();
+        let ep = self.ex[p];
+        let mut wide = self.targets[p] && (self.x.ee - ep).abs() > SPAN;
+        let mut c = [0.0; 8];
+        for (i, &q) in self.nbp[p].iter().enumerate() {
+            let q = q as usize;
+            // no activity that will stay so (held, or the last position) adds nothing
+            if q >= len && self.w[q] == 0.0 {
+                continue;
+            }
+            let d = self.ex[q] - ep;
+            if d.abs() > SPAN {
+                wide = true;
+            } else {
+                c[i] = self.weight[i] * pow2(d);
+            }
+        }
+        self.coef[p] = c;
+        self.wide[p] = wide;
+    }
+
+    /// [`Positions::hold`] for a new value `nw` scaled to `p`'s reference (not a
+    /// number where it is out of plain range), with `wide` the value in extended range
+    /// where it was computed so.
+    #[inline(always)]
+    fn hold_scaled(&mut self, p: usize, nw: f64, wide: Option<(f64, i32)>, pred: &mut Prediction) {
+        if nw == 0.0 || (nw > 0.0 && expo(nw).abs() <= SPAN) {
+            self.w[p] = nw;
+        } else {
+            let v = wide.unwrap_or_else(|| extended(nw, self.ex[p]));
+            self.hold(p, v, pred);
         }
     }
 
-    /// The values, and what is due.
-    pub(super) fn into_values(self) -> (Vec<(f64, i32)>, Option<Due>) {
-        (self.vp, self.due)
+    /// Position `p` (updated by the sweeps) holds `v` from now on: scaled to its
+    /// reference where that is within [`SPAN`], else under a new reference, with its
+    /// coefficients and its neighbours' brought up to date and its prediction's base
+    /// scaled along (or dropped where it would leave the range).
+    fn hold(&mut self, p: usize, v: (f64, i32), pred: &mut Prediction) {
+        if v.0 == 0.0 {
+            self.w[p] = 0.0;
+            return;
+        }
+        let d = v.1 - self.ex[p];
+        if d.abs() <= SPAN {
+            self.w[p] = v.0 * pow2(d);
+            return;
+        }
+        self.ex[p] = v.1;
+        self.w[p] = v.0;
+        let b = pred.base[p];
+        pred.base[p] = if b > 0.0 && (expo(b) - d).abs() <= 2 * SPAN {
+            b * pow2(-d)
+        } else {
+            f64::NAN
+        };
+        self.row(p);
+        let len = self.nbp.len();
+        for i in 0..8 {
+            let q = self.nbp[p][i] as usize;
+            if q < len {
+                self.row(q);
+            }
+        }
     }
 
-    /// The due state back by padded index (for a new order).
-    fn due_back(&self, order: &[usize], d: &mut DueByNeuron) {
-        if let Some(at) = &self.due {
-            for (p, &k) in order.iter().enumerate() {
-                d.pending[k] = at.pending[p];
+    /// The values in extended range, and what is due.
+    pub(super) fn into_values(self) -> (Vec<(f64, i32)>, Option<Due>) {
+        let vp = self.w.iter().zip(&self.ex).map(|(&w, &e)| extended(w, e)).collect();
+        (vp, self.due)
+    }
+
+    /// The value of position `p` in extended range.
+    fn value(&self, p: usize) -> (f64, i32) {
+        extended(self.w[p], self.ex[p])
+    }
+
+    /// The exponent of position `p`'s value (`ZERO_E` for none).
+    #[inline(always)]
+    fn exponent(w: &[f64], ex: &[i32], q: usize) -> i32 {
+        if w[q] == 0.0 {
+            ZERO_E
+        } else {
+            ex[q] + expo(w[q])
+        }
+    }
+
+    /// The positions sorted again by their values, highest first, ties kept in their
+    /// order, in place: returns the new order as old positions. The references and
+    /// coefficients move with their positions (a coefficient belongs to a neighbour
+    /// slot, not a position), so no row is built again; what is pending moves along.
+    fn reorder(&mut self) -> Vec<u32> {
+        let len = self.nbp.len();
+        // each key computed once (a key function would read two values at random in
+        // every comparison); the unstable sort on (key, place) gives the stable order
+        let mut keyed: Vec<(u64, u32)> = (0..len).map(|p| (!order_key(self.value(p)), p as u32)).collect();
+        keyed.sort_unstable();
+        let mut perm = Vec::with_capacity(len);
+        perm.extend(keyed.iter().map(|&(_, p)| p));
+        drop(keyed);
+        // old position -> new, for the neighbours (the last, no activity, stays)
+        let mut to = vec![0u32; len];
+        for (np, &op) in perm.iter().enumerate() {
+            to[op as usize] = np as u32;
+        }
+        // in place along the permutation's cycles
+        let mut moved = vec![false; len];
+        for start in 0..len {
+            if moved[start] || perm[start] as usize == start {
+                continue;
             }
+            let (nbp, coef, w, ex) = (self.nbp[start], self.coef[start], self.w[start], self.ex[start]);
+            let (target, wide) = (self.targets[start], self.wide[start]);
+            let pending = self.due.as_ref().map(|d| d.pending[start]);
+            let mut j = start;
+            loop {
+                moved[j] = true;
+                let k = perm[j] as usize;
+                if k == start {
+                    self.nbp[j] = nbp;
+                    self.coef[j] = coef;
+                    (self.w[j], self.ex[j], self.targets[j], self.wide[j]) = (w, ex, target, wide);
+                    if let (Some(d), Some(v)) = (self.due.as_mut(), pending) {
+                        d.pending[j] = v;
+                    }
+                    break;
+                }
+                self.nbp[j] = self.nbp[k];
+                self.coef[j] = self.coef[k];
+                (self.w[j], self.ex[j], self.targets[j], self.wide[j]) =
+                    (self.w[k], self.ex[k], self.targets[k], self.wide[k]);
+                if let Some(d) = self.due.as_mut() {
+                    d.pending[j] = d.pending[k];
+                }
+                j = k;
+            }
+        }
+        drop(moved);
+        for (p, nbs) in self.nbp.iter_mut().enumerate() {
+            let mut bits = 0u8;
+            for (i, q) in nbs.iter_mut().enumerate() {
+                if (*q as usize) < len {
+                    *q = to[*q as usize];
+                    bits |= u8::from(*q as usize > p && !self.targets[*q as usize]) << i;
+                }
+            }
+            self.later[p] = bits;
+        }
+        if let Some(d) = self.due.as_mut() {
+            d.swing.iter_mut().for_each(|s| *s = 0.0);
+        }
+        perm
+    }
+
+    /// Later neighbour `q` of `p` is predicted: its value `bq` before this sweep's
+    /// predictions scaled by the factor `g`, no higher than `p`'s value `cap` (`bq` in
+    /// `q`'s scale, `cap` in `p`'s).
+    #[inline(always)]
+    fn predict<const SPARSE: bool>(&mut self, p: usize, q: usize, bq: f64, g: f64, cap: f64, pred: &mut Prediction) {
+        if !self.wide[p] {
+            let v = (bq * g).min(cap * pow2(self.ex[p] - self.ex[q]));
+            if v > 0.0 && expo(v).abs() <= SPAN {
+                self.w[q] = v;
+                if let Some(d) = self.due.as_mut().filter(|_| SPARSE) {
+                    d.predicted(q, ln_gap_scaled(v, bq));
+                }
+                return;
+            }
+        }
+        // in extended range
+        let b_ext = extended(bq, self.ex[q]);
+        let v = times(b_ext, split(g), extended(cap, self.ex[p]));
+        self.hold(q, v, pred);
+        if let Some(d) = self.due.as_mut().filter(|_| SPARSE) {
+            d.predicted(q, ln_gap(v, b_ext));
         }
     }
 
@@ -359,23 +615,30 @@ impl Positions {
     /// (with `stall`) a sweep stalls ([`STALL`]), when the order no longer suits the
     /// values and a new one would do better (without `stall` a stall switches the
     /// prediction off), or a held position came due.
-    pub(super) fn sweep(
+    pub(super) fn sweep(&mut self, tol: f64, max_sweeps: usize, stall: bool, report: &mut SteadyReport) -> Stop {
+        if self.due.is_some() {
+            self.sweeps::<true>(tol, max_sweeps, stall, report)
+        } else {
+            self.sweeps::<false>(tol, max_sweeps, stall, report)
+        }
+    }
+
+    /// [`Positions::sweep`], sparse or dense.
+    fn sweeps<const SPARSE: bool>(
         &mut self,
-        x: &Excitation,
         tol: f64,
         max_sweeps: usize,
         stall: bool,
         report: &mut SteadyReport,
     ) -> Stop {
         let len = self.nbp.len();
-        // the prediction given to a neuron in the current sweep, as separate arrays: a
-        // later neighbour's stamp is read at random, and a stamp alone is 4 bytes
-        let mut stamp = vec![u32::MAX; len + 1];
-        let mut base = vec![(0.0, ZERO_E); len + 1];
-        let mut factor = vec![(1.0, 0); len + 1];
+        let mut pred = Prediction {
+            stamp: vec![u32::MAX; len + 1],
+            base: vec![0.0; len + 1],
+            factor: vec![f64::NAN; len + 1],
+        };
         let mut predict = true;
         let mut last = f64::INFINITY;
-        let (nbp, vp, due) = (&self.nbp, &mut self.vp, &mut self.due);
         while !report.converged && report.sweeps < max_sweeps {
             let sweep = if predict {
                 (report.sweeps % (u32::MAX as usize - 2)) as u32
@@ -386,7 +649,7 @@ impl Positions {
             for p in 0..len {
                 // how far the predictions of this sweep moved it (sparse solves)
                 let mut swing = 0.0;
-                if let Some(d) = due.as_mut() {
+                if let Some(d) = self.due.as_mut().filter(|_| SPARSE) {
                     let (was, s) = d.take(p);
                     if !was {
                         continue;
@@ -394,43 +657,66 @@ impl Positions {
                     swing = s;
                 }
                 report.updates += 1;
-                let nbs = nbp[p];
+                let nbs = self.nbp[p];
                 let mask = if predict { self.later[p] } else { 0 };
-                let stamped = mask != 0 && stamp[p] == sweep;
+                let stamped = mask != 0 && pred.stamp[p] == sweep;
                 if stamped {
                     // pass the prediction on to the later neighbours not yet given one
-                    let f = factor[p];
-                    for (i, &q) in nbs.iter().enumerate() {
-                        let q = q as usize;
-                        if mask & (1 << i) != 0 && stamp[q] != sweep {
-                            base[q] = vp[q];
-                            factor[q] = f;
-                            stamp[q] = sweep;
-                            // a later neighbour is predicted no higher than this one: in
-                            // an order that does not yet suit the values, a factor from
-                            // far upstream sent the far end of a 2048 x 2048 map to B
-                            vp[q] = times(vp[q], f, vp[p]);
-                            if let Some(d) = due.as_mut() {
-                                d.predicted(q, vp[q], base[q]);
+                    let f = pred.factor[p];
+                    if !f.is_nan() {
+                        let cap = self.w[p];
+                        for (i, &q) in nbs.iter().enumerate() {
+                            let q = q as usize;
+                            if mask & (1 << i) != 0 && pred.stamp[q] != sweep {
+                                let bq = self.w[q];
+                                pred.base[q] = bq;
+                                pred.factor[q] = f;
+                                pred.stamp[q] = sweep;
+                                // a later neighbour is predicted no higher than this
+                                // one: in an order that does not yet suit the values, a
+                                // factor from far upstream sent the far end of a 2048 x
+                                // 2048 map to B
+                                self.predict::<SPARSE>(p, q, bq, f, cap, &mut pred);
                             }
                         }
                     }
                 }
-                let (om, oe) = vp[p];
-                let (nm, ne) = x.value_of(nbs.map(|q| vp[q as usize]), self.targets[p]);
-                vp[p] = (nm, ne);
-                if let Some(d) = due.as_mut() {
-                    // a neighbour read the value before this sweep's predictions, one of
-                    // them, or the last (`om`)
-                    let gap = if swing > 0.0 {
-                        ln_gap((nm, ne), base[p]) + swing
+                let ow = self.w[p];
+                // the new value, scaled to p's reference (`nw`; not a number where it is
+                // out of plain range) and in extended range
+                // the new value scaled to p's reference (`nw`; not a number where that
+                // is out of plain range), and in extended range where it was computed so
+                let (nw, wide) = if self.wide[p] {
+                    let (w, ex) = (&self.w, &self.ex);
+                    let v = self
+                        .x
+                        .value_of(nbs.map(|q| extended(w[q as usize], ex[q as usize])), self.targets[p]);
+                    let d = v.1 - self.ex[p];
+                    let nw = if v.0 == 0.0 {
+                        0.0
+                    } else if d.abs() <= 2 * SPAN {
+                        v.0 * pow2(d)
                     } else {
-                        ln_gap((nm, ne), (om, oe))
+                        f64::NAN
                     };
-                    d.changed(&nbs, vp, gap);
+                    (nw, Some(v))
+                } else {
+                    (self.value_scaled(p, &nbs), None)
+                };
+                if let Some(d) = self.due.as_mut().filter(|_| SPARSE) {
+                    // a neighbour read the value before this sweep's predictions, one of
+                    // them, or the last (`ow`)
+                    let gap = if swing > 0.0 {
+                        ln_gap_scaled(nw, pred.base[p]) + swing
+                    } else {
+                        ln_gap_scaled(nw, ow)
+                    };
+                    let (w, ex) = (&self.w, &self.ex);
+                    d.changed(&nbs, |q| Self::exponent(w, ex, q), gap);
                 }
-                if om == 0.0 || nm == 0.0 {
-                    change = change.max(if om == nm { 0.0 } else { 1.0 });
+                if ow == 0.0 || nw == 0.0 {
+                    self.hold_scaled(p, nw, wide, &mut pred);
+                    change = change.max(if ow == nw { 0.0 } else { 1.0 });
                     continue;
                 }
                 // The change against the value the neuron held, prediction included: at the
@@ -438,49 +724,74 @@ impl Positions {
                 // within `tol` of its steady value given its neighbours' (the later ones
                 // were held at their predicted values, which their updates then confirmed).
                 // A bound without division first: most neurons set no new maximum.
-                let om_at = om * pow2((oe - ne).clamp(-2, 2));
-                let diff = (nm - om_at).abs();
+                let ne = match wide {
+                    Some(v) => v.1,
+                    None => self.ex[p] + expo(nw),
+                };
                 let scale_ln = if ne < TINY_EXP {
                     -ne as f64 * std::f64::consts::LN_2
                 } else {
                     1.0
                 };
-                if (oe - ne).abs() >= 2 || diff > change * scale_ln * nm.min(om_at) {
+                if nw.is_nan() || (nw - ow).abs() > change * scale_ln * nw.min(ow) {
+                    let (om, oe) = extended(ow, self.ex[p]);
+                    let (nm, _) = wide.unwrap_or_else(|| extended(nw, self.ex[p]));
                     let (hm, he) = split(nm / om);
                     change = change.max(sweep_change(hm, he + ne - oe, ne));
                 }
                 if mask == 0 {
+                    self.hold_scaled(p, nw, wide, &mut pred);
                     continue;
                 }
                 // the later neighbours are predicted to change as this one did since the
                 // last sweep: new value / value at the start of the sweep
-                let (bm, be) = if stamped { base[p] } else { (om, oe) };
-                if let Some(d) = due.as_ref() {
+                let bw = if stamped { pred.base[p] } else { ow };
+                let g = nw / bw;
+                if let Some(d) = self.due.as_ref().filter(|_| SPARSE) {
                     // a sparse solve predicts only what moved: a prediction makes the
                     // neighbours due
-                    if ln_gap((nm, ne), (bm, be)) <= d.half_tol * scale_ln {
+                    if ln_gap_scaled(nw, bw) <= d.half_tol * scale_ln {
+                        self.hold_scaled(p, nw, wide, &mut pred);
                         continue;
                     }
                 }
-                let (gm, ge) = split(nm / bm);
-                let g = (gm, ge + ne - be);
+                // a factor too large or small for plain f64 (or from a base dropped by
+                // a rescale) is not passed on
+                let g = if g > 0.0 && expo(g).abs() <= 2 * SPAN {
+                    g
+                } else {
+                    f64::NAN
+                };
+                if !nw.is_nan() {
+                    self.w[p] = nw;
+                }
+                let cap = self.w[p];
                 for (i, &q) in nbs.iter().enumerate() {
                     let q = q as usize;
                     if mask & (1 << i) != 0 {
-                        let b = if stamp[q] == sweep { base[q] } else { vp[q] };
-                        base[q] = b;
-                        factor[q] = g;
-                        stamp[q] = sweep;
-                        vp[q] = times(b, g, (nm, ne));
-                        if let Some(d) = due.as_mut() {
-                            d.predicted(q, vp[q], b);
+                        let bq = if pred.stamp[q] == sweep {
+                            pred.base[q]
+                        } else {
+                            self.w[q]
+                        };
+                        pred.base[q] = bq;
+                        pred.factor[q] = g;
+                        pred.stamp[q] = sweep;
+                        if g.is_nan() || bq.is_nan() || bq <= 0.0 || nw.is_nan() {
+                            // no prediction: the neighbour keeps its value
+                            if let Some(d) = self.due.as_mut().filter(|_| SPARSE) {
+                                d.predicted(q, 0.0);
+                            }
+                            continue;
                         }
+                        self.predict::<SPARSE>(p, q, bq, g, cap, &mut pred);
                     }
                 }
+                self.hold_scaled(p, nw, wide, &mut pred);
             }
             report.sweeps += 1;
             report.max_change = change;
-            if due.as_ref().is_some_and(|d| d.grow) {
+            if SPARSE && self.due.as_ref().is_some_and(|d| d.grow) {
                 return Stop::Grow;
             }
             if change <= tol && predict {
@@ -506,6 +817,31 @@ impl Positions {
             last = change;
         }
         Stop::Done
+    }
+
+    /// The steady value of position `p` from its neighbours `nbs`, scaled to its
+    /// reference (its row is within [`SPAN`]).
+    #[inline(always)]
+    fn value_scaled(&self, p: usize, nbs: &[u32; 8]) -> f64 {
+        let (c, w) = (&self.coef[p], &self.w);
+        let mut s = c[0] * w[nbs[0] as usize]
+            + c[1] * w[nbs[1] as usize]
+            + c[2] * w[nbs[2] as usize]
+            + c[3] * w[nbs[3] as usize];
+        s += c[4] * w[nbs[4] as usize]
+            + c[5] * w[nbs[5] as usize]
+            + c[6] * w[nbs[6] as usize]
+            + c[7] * w[nbs[7] as usize];
+        let ep = self.ex[p];
+        if self.targets[p] {
+            s += self.x.em * pow2(self.x.ee - ep);
+        }
+        if s > 0.0 {
+            // S = s 2^ep; below 2^-1023, A + S is A
+            self.x.b * s / (self.x.a + s * pow2(ep))
+        } else {
+            0.0
+        }
     }
 }
 
@@ -542,22 +878,6 @@ pub(super) fn order_key((m, e): (f64, i32)) -> u64 {
     } else {
         bits | (1 << 63)
     }
-}
-
-/// `order` sorted by activity, highest first, ties kept in their order: each key is
-/// computed once (sorting by a key function read two values at random in every
-/// comparison), and the unstable sort on (key, place) gives the stable sort's order.
-fn sorted_by_activity(order: &[usize], v: &[(f64, i32)]) -> Vec<usize> {
-    let mut keyed: Vec<(u64, u32)> = order
-        .iter()
-        .enumerate()
-        .map(|(p, &k)| (!order_key(v[k]), p as u32))
-        .collect();
-    keyed.sort_unstable();
-    // a new vector: collecting in place would keep the keys' allocation, twice the size
-    let mut out = Vec::with_capacity(keyed.len());
-    out.extend(keyed.iter().map(|&(_, p)| order[p as usize]));
-    out
 }
 
 /// How many times a solve may sort its neurons again by their values.
@@ -696,7 +1016,7 @@ impl Field {
         x: &Excitation,
         mut order: Vec<usize>,
         mut v: Vec<(f64, i32)>,
-        mut due: Option<DueByNeuron>,
+        due: Option<DueByNeuron>,
         tol: f64,
         max_sweeps: usize,
     ) -> SteadyReport {
@@ -707,21 +1027,21 @@ impl Field {
             updates: 0,
         };
         let mut reorders = 0;
+        let mut at = Positions::new(self, x, &order, &v, due.as_ref());
+        drop(due);
         loop {
-            let mut at = Positions::new(self, x, &order, &v, due.as_ref());
-            let stop = at.sweep(x, tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
-            for (&k, &vk) in order.iter().zip(&at.vp) {
-                v[k] = vk;
-            }
+            let stop = at.sweep(tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
             if stop != Stop::Stalled {
                 break;
             }
-            if let Some(d) = due.as_mut() {
-                at.due_back(&order, d);
-            }
             reorders += 1;
-            order = sorted_by_activity(&order, &v);
+            let perm = at.reorder();
+            order = perm.iter().map(|&p| order[p as usize]).collect();
         }
+        for (p, &k) in order.iter().enumerate() {
+            v[k] = at.value(p);
+        }
+        drop(at);
         // back to the field's representation; obstacles take their value from the final
         // neighbours
         for &k in &order {
@@ -755,8 +1075,7 @@ impl Field {
     /// order (neurons it does not reach keep no activity and are left out).
     fn first_pass(&self, x: &Excitation, v: &mut [(f64, i32)], done: &mut [bool], start: &[usize]) -> Vec<usize> {
         let n = self.z.len();
-        let mut key = vec![f64::NEG_INFINITY; n];
-        let mut heap = std::collections::BinaryHeap::new();
+        let mut heap = RaisingHeap::new(n);
         // m * 2^e is ordered as e + m for mantissas in [1/2, 1)
         let order_key = |m: f64, e: i32| e as f64 + m;
         for &k in start {
@@ -770,8 +1089,7 @@ impl Field {
                 }
                 order_key(tm, te)
             };
-            key[k] = kt;
-            heap.push(HeapItem(-kt, k));
+            heap.raise(k, kt);
         }
         // from rest the pass sets every reached neuron: room for all at once
         let mut order = if done.iter().any(|&d| d) {
@@ -779,10 +1097,7 @@ impl Field {
         } else {
             Vec::with_capacity(self.width * self.height)
         };
-        while let Some(HeapItem(neg, k)) = heap.pop() {
-            if done[k] || -neg < key[k] {
-                continue;
-            }
+        while let Some(k) = heap.pop() {
             done[k] = true;
             order.push(k);
             v[k] = x.value(v, &self.input, k);
@@ -791,13 +1106,152 @@ impl Field {
                     continue;
                 }
                 let (tm, te) = x.value(v, &self.input, nk);
-                let kt = order_key(tm, te);
-                if tm > 0.0 && kt > key[nk] {
-                    key[nk] = kt;
-                    heap.push(HeapItem(-kt, nk));
+                if tm > 0.0 {
+                    heap.raise(nk, order_key(tm, te));
                 }
             }
         }
         order
+    }
+}
+
+/// The first pass's queue: each neuron at most once, highest key first (ties: the
+/// lowest index, the order a heap of (key, neuron) pairs pushed anew on every rise
+/// pops them in, without its stale entries), in a 4-ary heap that knows where each
+/// neuron sits.
+struct RaisingHeap {
+    heap: Vec<(f64, u32)>,
+    /// Per neuron, its place in the heap (`u32::MAX`: not in it).
+    at: Vec<u32>,
+}
+
+impl RaisingHeap {
+    fn new(n: usize) -> Self {
+        Self {
+            heap: Vec::new(),
+            at: vec![u32::MAX; n],
+        }
+    }
+
+    /// Whether `a` comes out before `b`.
+    #[inline(always)]
+    fn before(a: (f64, u32), b: (f64, u32)) -> bool {
+        match a.0.total_cmp(&b.0) {
+            std::cmp::Ordering::Greater => true,
+            std::cmp::Ordering::Less => false,
+            std::cmp::Ordering::Equal => a.1 < b.1,
+        }
+    }
+
+    /// Neuron `k` in the queue with key `key`, or its key raised to it (a lower key
+    /// changes nothing). A neuron popped is not pushed again: the caller skips those.
+    fn raise(&mut self, k: usize, key: f64) {
+        let mut i = self.at[k] as usize;
+        if i == u32::MAX as usize {
+            i = self.heap.len();
+            self.heap.push((key, k as u32));
+        } else if key > self.heap[i].0 {
+            self.heap[i].0 = key;
+        } else {
+            return;
+        }
+        let item = self.heap[i];
+        while i > 0 {
+            let up = (i - 1) / 4;
+            let parent = self.heap[up];
+            if !Self::before(item, parent) {
+                break;
+            }
+            self.heap[i] = parent;
+            self.at[parent.1 as usize] = i as u32;
+            i = up;
+        }
+        self.heap[i] = item;
+        self.at[k] = i as u32;
+    }
+
+    /// The first neuron out, and out of the queue.
+    fn pop(&mut self) -> Option<usize> {
+        let top = *self.heap.first()?;
+        let last = self.heap.pop().expect("not empty");
+        self.at[top.1 as usize] = u32::MAX;
+        let len = self.heap.len();
+        if len > 0 {
+            let mut i = 0;
+            loop {
+                let first = 4 * i + 1;
+                if first >= len {
+                    break;
+                }
+                let mut best = first;
+                for c in first + 1..(first + 4).min(len) {
+                    if Self::before(self.heap[c], self.heap[best]) {
+                        best = c;
+                    }
+                }
+                if !Self::before(self.heap[best], last) {
+                    break;
+                }
+                self.heap[i] = self.heap[best];
+                self.at[self.heap[i].1 as usize] = i as u32;
+                i = best;
+            }
+            self.heap[i] = last;
+            self.at[last.1 as usize] = i as u32;
+        }
+        Some(top.1 as usize)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{Field, FieldParams, Grid};
+
+    /// A warm start far off everywhere: each neuron's prior ln activity moved by up to
+    /// ±400 (±577 powers of two, past [`super::SPAN`]), so that the sweeps must rescale
+    /// values beyond their references and update neurons whose neighbours' references
+    /// lie far apart in extended range. The result is the solve from rest.
+    #[test]
+    fn a_prior_far_off_is_rescaled_to_the_steady_state() {
+        // a serpentine of 2-cell corridors: activity falls to about e^-1800 at its end
+        let n = 48;
+        let mut g = Grid::new(n, n, 1.0, (0.0, 0.0)).unwrap();
+        for (k, j) in (2..n).step_by(3).enumerate() {
+            for i in 0..n {
+                let gap = if k % 2 == 0 { n - 1 } else { 0 };
+                g.set_blocked((i, j), i != gap);
+            }
+        }
+        let p = FieldParams {
+            a: 10.0,
+            seal_corners: true,
+            ..FieldParams::default()
+        };
+        let mut cold = Field::new(&g, p).unwrap();
+        cold.set_targets(&[(0, 0)]).unwrap();
+        assert!(cold.solve_steady(1e-12, 100_000).unwrap().converged);
+        let truth: Vec<f64> = (0..cold.z.len())
+            .map(|k| super::kernel::ln_pos(&cold.z, &cold.lz, k))
+            .collect();
+        let cells: Vec<(usize, usize)> = (0..n)
+            .flat_map(|j| (0..n).map(move |i| (i, j)))
+            .filter(|&c| !g.is_blocked(c))
+            .collect();
+        let far = cells.iter().map(|&c| cold.ln_positive(c)).fold(0.0, f64::min);
+        assert!(far < -1000.0, "the far end is at ln {far}");
+        let mut warm = Field::new(&g, p).unwrap();
+        warm.set_targets(&[(0, 0)]).unwrap();
+        let off = |k: usize| ((k as u64).wrapping_mul(2_654_435_761) % 801) as f64 - 400.0;
+        let free = |k: usize| warm.input[k] != super::INPUT_INHIBIT && truth[k].is_finite();
+        let prior: Vec<Option<f64>> = (0..truth.len()).map(|k| free(k).then(|| truth[k] + off(k))).collect();
+        let r = warm.solve_excitation_from(|k| prior[k], None, 1e-12, 100_000);
+        assert!(r.converged, "{r:?}");
+        for &c in &cells {
+            let (a, b) = (warm.ln_positive(c), cold.ln_positive(c));
+            assert!(
+                (a - b).abs() <= 1e-9 * b.abs().max(1.0),
+                "{c:?}: ln {a} against {b} from rest"
+            );
+        }
     }
 }

@@ -181,13 +181,14 @@ impl SteadyField {
             let region = self.region(&inputs, blo, bhi, &pending, &outside);
             let active = region.active;
             let mut at = Positions::from_parts(
+                &x,
                 region.nbp,
                 region.later,
                 region.targets,
                 region.vp,
                 Some(Due::new(region.pending, 0.5 * tol, active)),
             );
-            let stop = at.sweep(&x, tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
+            let stop = at.sweep(tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
             let (vp, due) = at.into_values();
             let mut grow: Vec<Cell> = Vec::new();
             for (p, &c) in region.cells.iter().enumerate() {
