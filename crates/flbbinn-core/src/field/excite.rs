@@ -171,9 +171,11 @@ fn sweep_change(gm: f64, ge: i32, e: i32) -> f64 {
 
 /// How far (in powers of two) a scaled value may stray from its position's reference,
 /// and a neighbour's reference from a position's own, before the sweeps rescale it or
-/// update that position in extended range: every term of a sum then lies within 2^±513,
-/// so nothing overflows or underflows in plain f64.
-const SPAN: i32 = 256;
+/// update that position in extended range: every term of a sum then lies within 2^±801,
+/// a factor and a prediction within 2^±1200 are checked before they are kept, so
+/// nothing overflows or underflows in plain f64 unseen. (256 rescaled 143 133 values in
+/// a maze512 solve, 400 58 319, 0.87x the time.)
+const SPAN: i32 = 400;
 
 /// The exponent `split` gives a positive, normal f64 (mantissa in [1/2, 1)).
 #[inline(always)]
