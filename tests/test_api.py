@@ -28,6 +28,35 @@ def test_field_from_python_bounds_and_steady_state():
     assert np.isneginf(lp[blocked]).all()
 
 
+def test_a_field_is_solved_again_after_a_change_from_its_steady_state():
+    """`solve_steady_after`: after a block appears on the far side of a wall, the
+    re-solve from the field's steady state updates a part of what a solve from rest
+    does and lands where that does; a changed cell off the map is a typed error."""
+    blocked = np.zeros((40, 60), dtype=bool)
+    blocked[8:32, 25] = True
+    params = {"A": 10.0}
+    f = flbbinn.Field(blocked, params)
+    f.set_targets([(5, 20)])
+    assert f.solve_steady(1e-12, 100_000)["converged"]
+    changed = [(40, 18), (40, 19), (41, 18), (41, 19)]
+    moved = blocked.copy()
+    for i, j in changed:
+        f.set_obstacle((i, j), True)
+        moved[j, i] = True
+    again = f.solve_steady_after(changed, 1e-12, 100_000)
+    g = flbbinn.Field(moved, params)
+    g.set_targets([(5, 20)])
+    fresh = g.solve_steady(1e-12, 100_000)
+    assert again["converged"] and fresh["converged"]
+    assert 0 < again["updates"] < fresh["updates"] / 2
+    a, b = f.ln_positive(), g.ln_positive()
+    ok = np.isfinite(b)
+    assert (np.isfinite(a) == ok).all()
+    assert np.max(np.abs(a[ok] - b[ok]) / np.maximum(np.abs(b[ok]), 1)) < 1e-9
+    with pytest.raises(OutOfMapError):
+        f.solve_steady_after([(60, 0)])
+
+
 def test_a_converged_field_is_steady_far_from_its_target(maps_dir):
     """AR0011SR, goal (392, 79): a solve that judged small activity by absolute change
     stopped (change 1.6e-14) with a room at 1e-145 that one more step raised to 1e-54,

@@ -88,16 +88,36 @@ impl Field {
     }
 
     /// Steady state from a cold start, until no neuron changes by more than `tol` in a
-    /// sweep or after `max_sweeps`; returns {"sweeps", "max_change", "converged"}.
+    /// sweep or after `max_sweeps`; returns {"sweeps", "max_change", "converged",
+    /// "updates"} (neuron updates made).
     #[pyo3(signature = (tol=1e-12, max_sweeps=100_000))]
     fn solve_steady<'py>(&mut self, py: Python<'py>, tol: f64, max_sweeps: usize) -> PyResult<Bound<'py, PyDict>> {
         let inner = &mut self.inner;
         let r = py.detach(|| inner.solve_steady(tol, max_sweeps)).py(py)?;
-        let d = PyDict::new(py);
-        d.set_item("sweeps", r.sweeps)?;
-        d.set_item("max_change", r.max_change)?;
-        d.set_item("converged", r.converged)?;
-        Ok(d)
+        report(py, &r)
+    }
+
+    /// The steady state again after a change of the world: the cells `changed` were
+    /// blocked or freed (`set_obstacle`) or made or unmade targets, and the field still
+    /// holds its steady state from before. The sweeps start from it and update only the
+    /// neurons the change reaches, to the same steady state and by the same test as
+    /// `solve_steady` (a solve from rest where the fast solve does not apply, as with
+    /// lateral inhibition); returns what `solve_steady` does.
+    #[pyo3(signature = (changed, tol=1e-12, max_sweeps=100_000))]
+    fn solve_steady_after<'py>(
+        &mut self,
+        py: Python<'py>,
+        changed: Vec<(i64, i64)>,
+        tol: f64,
+        max_sweeps: usize,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let changed = cells(py, self.grid.width(), self.grid.height(), "changed", &changed)?;
+        let prior = core::field::SteadyField::of(&self.inner);
+        let inner = &mut self.inner;
+        let r = py
+            .detach(|| inner.solve_steady_after(&prior, &changed, tol, max_sweeps))
+            .py(py)?;
+        report(py, &r)
     }
 
     /// Largest steady-state residual over all neurons.
@@ -142,4 +162,14 @@ impl Field {
             self.inner.time_s()
         )
     }
+}
+
+/// A steady solve's report as a dict.
+fn report<'py>(py: Python<'py>, r: &core::field::SteadyReport) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("sweeps", r.sweeps)?;
+    d.set_item("max_change", r.max_change)?;
+    d.set_item("converged", r.converged)?;
+    d.set_item("updates", r.updates)?;
+    Ok(d)
 }
