@@ -684,8 +684,6 @@ impl Positions {
                     }
                 }
                 let ow = self.w[p];
-                // the new value, scaled to p's reference (`nw`; not a number where it is
-                // out of plain range) and in extended range
                 // the new value scaled to p's reference (`nw`; not a number where that
                 // is out of plain range), and in extended range where it was computed so
                 let (nw, wide) = if self.wide[p] {
