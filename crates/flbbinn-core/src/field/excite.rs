@@ -347,12 +347,15 @@ pub(super) fn ln_gap(a: (f64, i32), b: (f64, i32)) -> f64 {
 
 /// The prediction of the current sweep, by position: its stamp (the sweep that gave
 /// it; a later neighbour's is read at random, and a stamp alone is 4 bytes), the
-/// position's scaled value before it, and the factor it was scaled by (not a number:
-/// none to pass on).
+/// position's value before it (scaled to its reference, times 2 to the power beside
+/// it, 0 unless the position was rescaled since), and the factor it was scaled by
+/// (`m 2^e`, plain where `e` is 0; not a number: none to pass on). Both are exact at
+/// any magnitude: in the far tail a first pass can be off by more than f64's range,
+/// and a prediction dropped there would leave the correction to creep a cell a sweep.
 struct Prediction {
     stamp: Vec<u32>,
-    base: Vec<f64>,
-    factor: Vec<f64>,
+    base: Vec<(f64, i32)>,
+    factor: Vec<(f64, i32)>,
 }
 
 impl Positions {
@@ -485,12 +488,7 @@ impl Positions {
         }
         self.ex[p] = v.1;
         self.w[p] = v.0;
-        let b = pred.base[p];
-        pred.base[p] = if b > 0.0 && (expo(b) - d).abs() <= 2 * SPAN {
-            b * pow2(-d)
-        } else {
-            f64::NAN
-        };
+        pred.base[p].1 -= d;
         self.row(p);
         let len = self.nbp.len();
         for i in 0..8 {
@@ -590,26 +588,76 @@ impl Positions {
     }
 
     /// Later neighbour `q` of `p` is predicted: its value `bq` before this sweep's
-    /// predictions scaled by the factor `g`, no higher than `p`'s value `cap` (`bq` in
-    /// `q`'s scale, `cap` in `p`'s).
+    /// predictions (scaled to `q`, times 2 to the power beside it) times the factor
+    /// `g`, no higher than `p`'s value: `cap` scaled to `p`, or `cap_ext` where that is
+    /// out of plain range.
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn predict<const SPARSE: bool>(&mut self, p: usize, q: usize, bq: f64, g: f64, cap: f64, pred: &mut Prediction) {
-        if !self.wide[p] {
-            let v = (bq * g).min(cap * pow2(self.ex[p] - self.ex[q]));
+    fn predict<const SPARSE: bool>(
+        &mut self,
+        p: usize,
+        q: usize,
+        bq: (f64, i32),
+        g: (f64, i32),
+        cap: f64,
+        cap_ext: Option<(f64, i32)>,
+        pred: &mut Prediction,
+    ) {
+        if !self.wide[p] && bq.1 == 0 && g.1 == 0 && cap_ext.is_none() {
+            let v = (bq.0 * g.0).min(cap * pow2(self.ex[p] - self.ex[q]));
             if v > 0.0 && expo(v).abs() <= SPAN {
                 self.w[q] = v;
                 if let Some(d) = self.due.as_mut().filter(|_| SPARSE) {
-                    d.predicted(q, ln_gap_scaled(v, bq));
+                    d.predicted(q, ln_gap_scaled(v, bq.0));
                 }
                 return;
             }
         }
         // in extended range
-        let b_ext = extended(bq, self.ex[q]);
-        let v = times(b_ext, split(g), extended(cap, self.ex[p]));
+        let b_ext = extended(bq.0, self.ex[q] + bq.1);
+        let (gm, ge) = split(g.0);
+        let c_ext = cap_ext.unwrap_or_else(|| extended(cap, self.ex[p]));
+        let v = times(b_ext, (gm, ge + g.1), c_ext);
         self.hold(q, v, pred);
         if let Some(d) = self.due.as_mut().filter(|_| SPARSE) {
             d.predicted(q, ln_gap(v, b_ext));
+        }
+    }
+
+    /// A bound on |ln| of the ratio of position `p`'s new value (`nw` scaled, not a
+    /// number where out of plain range; `wide` in extended range where computed so) to
+    /// a value `b` of it (scaled, times 2 to the power beside it).
+    #[inline(always)]
+    fn gap_to(&self, p: usize, nw: f64, wide: Option<(f64, i32)>, b: (f64, i32)) -> f64 {
+        if b.1 == 0 && !nw.is_nan() {
+            return ln_gap_scaled(nw, b.0);
+        }
+        let n = wide.unwrap_or_else(|| extended(nw, self.ex[p]));
+        ln_gap(n, extended(b.0, self.ex[p] + b.1))
+    }
+
+    /// The factor position `p` changed by since the start of the sweep (new value as
+    /// [`Positions::gap_to`] takes it, over `b`): plain where it is within 2^±800, else
+    /// `m 2^e`; not a number where `b` is no activity.
+    #[inline(always)]
+    fn factor(&self, p: usize, nw: f64, wide: Option<(f64, i32)>, b: (f64, i32)) -> (f64, i32) {
+        if b.1 == 0 && !nw.is_nan() {
+            let g = nw / b.0;
+            if g > 0.0 && expo(g).abs() <= 2 * SPAN {
+                return (g, 0);
+            }
+        }
+        let n = wide.unwrap_or_else(|| extended(nw, self.ex[p]));
+        let be = extended(b.0, self.ex[p] + b.1);
+        if n.0 == 0.0 || be.0 == 0.0 {
+            return (f64::NAN, 0);
+        }
+        let (gm, ge) = split(n.0 / be.0);
+        let ge = ge + n.1 - be.1;
+        if ge.abs() <= 2 * SPAN {
+            (gm * pow2(ge), 0)
+        } else {
+            (gm, ge)
         }
     }
 
@@ -636,8 +684,8 @@ impl Positions {
         let len = self.nbp.len();
         let mut pred = Prediction {
             stamp: vec![u32::MAX; len + 1],
-            base: vec![0.0; len + 1],
-            factor: vec![f64::NAN; len + 1],
+            base: vec![(0.0, 0); len + 1],
+            factor: vec![(f64::NAN, 0); len + 1],
         };
         let mut predict = true;
         let mut last = f64::INFINITY;
@@ -665,12 +713,12 @@ impl Positions {
                 if stamped {
                     // pass the prediction on to the later neighbours not yet given one
                     let f = pred.factor[p];
-                    if !f.is_nan() {
+                    if !f.0.is_nan() {
                         let cap = self.w[p];
                         for (i, &q) in nbs.iter().enumerate() {
                             let q = q as usize;
                             if mask & (1 << i) != 0 && pred.stamp[q] != sweep {
-                                let bq = self.w[q];
+                                let bq = (self.w[q], 0);
                                 pred.base[q] = bq;
                                 pred.factor[q] = f;
                                 pred.stamp[q] = sweep;
@@ -678,7 +726,7 @@ impl Positions {
                                 // one: in an order that does not yet suit the values, a
                                 // factor from far upstream sent the far end of a 2048 x
                                 // 2048 map to B
-                                self.predict::<SPARSE>(p, q, bq, f, cap, &mut pred);
+                                self.predict::<SPARSE>(p, q, bq, f, cap, None, &mut pred);
                             }
                         }
                     }
@@ -703,16 +751,18 @@ impl Positions {
                 } else {
                     (self.value_scaled(p, &nbs), None)
                 };
-                if let Some(d) = self.due.as_mut().filter(|_| SPARSE) {
+                if SPARSE {
                     // a neighbour read the value before this sweep's predictions, one of
                     // them, or the last (`ow`)
                     let gap = if swing > 0.0 {
-                        ln_gap_scaled(nw, pred.base[p]) + swing
+                        self.gap_to(p, nw, wide, pred.base[p]) + swing
                     } else {
                         ln_gap_scaled(nw, ow)
                     };
-                    let (w, ex) = (&self.w, &self.ex);
-                    d.changed(&nbs, |q| Self::exponent(w, ex, q), gap);
+                    if let Some(d) = self.due.as_mut() {
+                        let (w, ex) = (&self.w, &self.ex);
+                        d.changed(&nbs, |q| Self::exponent(w, ex, q), gap);
+                    }
                 }
                 if ow == 0.0 || nw == 0.0 {
                     self.hold_scaled(p, nw, wide, &mut pred);
@@ -745,23 +795,19 @@ impl Positions {
                 }
                 // the later neighbours are predicted to change as this one did since the
                 // last sweep: new value / value at the start of the sweep
-                let bw = if stamped { pred.base[p] } else { ow };
-                let g = nw / bw;
+                let bw = if stamped { pred.base[p] } else { (ow, 0) };
                 if let Some(d) = self.due.as_ref().filter(|_| SPARSE) {
                     // a sparse solve predicts only what moved: a prediction makes the
                     // neighbours due
-                    if ln_gap_scaled(nw, bw) <= d.half_tol * scale_ln {
+                    if self.gap_to(p, nw, wide, bw) <= d.half_tol * scale_ln {
                         self.hold_scaled(p, nw, wide, &mut pred);
                         continue;
                     }
                 }
-                // a factor too large or small for plain f64 (or from a base dropped by
-                // a rescale) is not passed on
-                let g = if g > 0.0 && expo(g).abs() <= 2 * SPAN {
-                    g
-                } else {
-                    f64::NAN
-                };
+                let g = self.factor(p, nw, wide, bw);
+                // p's new value as its later neighbours' cap: scaled, or where that is
+                // out of plain range, in extended range
+                let cap_ext = if nw.is_nan() { wide } else { None };
                 if !nw.is_nan() {
                     self.w[p] = nw;
                 }
@@ -772,19 +818,19 @@ impl Positions {
                         let bq = if pred.stamp[q] == sweep {
                             pred.base[q]
                         } else {
-                            self.w[q]
+                            (self.w[q], 0)
                         };
                         pred.base[q] = bq;
                         pred.factor[q] = g;
                         pred.stamp[q] = sweep;
-                        if g.is_nan() || bq.is_nan() || bq <= 0.0 || nw.is_nan() {
+                        if g.0.is_nan() || bq.0 <= 0.0 {
                             // no prediction: the neighbour keeps its value
                             if let Some(d) = self.due.as_mut().filter(|_| SPARSE) {
                                 d.predicted(q, 0.0);
                             }
                             continue;
                         }
-                        self.predict::<SPARSE>(p, q, bq, g, cap, &mut pred);
+                        self.predict::<SPARSE>(p, q, bq, g, cap, cap_ext, &mut pred);
                     }
                 }
                 self.hold_scaled(p, nw, wide, &mut pred);

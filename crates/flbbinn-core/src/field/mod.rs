@@ -38,10 +38,10 @@ pub const BYTES_PER_NEURON: u64 = 8 * 4 + 2 + 1;
 /// Bytes a steady solve holds per neuron beside the field's own, at most: the values
 /// (16), the first pass's set flags (1) and order (8), the sweeps' positions (their
 /// neighbours 32, flags 3, scaled values and references 12, coefficients 64, and the
-/// prediction's stamp, base and factor 20), the values back in extended range (16), and
+/// prediction's stamp, base and factor 36), the values back in extended range (16), and
 /// for a sparse solve after a change what is due (8 by neuron, 16 by position). The
 /// test `a_steady_solve_holds_what_its_estimate_says` counts the allocations.
-pub const STEADY_SOLVE_BYTES_PER_NEURON: u64 = 16 + 1 + 8 + 32 + 3 + 12 + 64 + 20 + 16 + 8 + 16;
+pub const STEADY_SOLVE_BYTES_PER_NEURON: u64 = 16 + 1 + 8 + 32 + 3 + 12 + 64 + 36 + 16 + 8 + 16;
 
 /// A totally ordered view of one neuron's activity: positive activity compares by its
 /// logarithm, so values far below f64's range still order correctly.
