@@ -263,6 +263,10 @@ fn climbing_reaches_the_target_from_everywhere_on_512() {
         f.set_targets(&[target]).unwrap();
         let rep = f.solve_steady(tol, 100_000).unwrap();
         assert!(rep.converged, "A = {a}: {rep:?}");
+        // the prediction carries corrections down the far tail (e^-180 000 at A = 5):
+        // without it, or with it dropped where values leave f64's range, they creep a
+        // cell a sweep (58 800 sweeps)
+        assert!(rep.sweeps < 100, "A = {a}, tolerance {tol:e}: {rep:?}");
         let checked = assert_no_stall(&f, &g, target);
         eprintln!(
             "A = {a}, tolerance {tol:e}: {} sweeps, {checked} cells climb, far end {:.0} cells of path away",
