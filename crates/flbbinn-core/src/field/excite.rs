@@ -524,7 +524,7 @@ impl Positions {
     /// order, in place: returns the new order as old positions. The references and
     /// coefficients move with their positions (a coefficient belongs to a neighbour
     /// slot, not a position), so no row is built again; what is pending moves along.
-    fn reorder(&mut self) -> Vec<u32> {
+    pub(super) fn reorder(&mut self) -> Vec<u32> {
         let len = self.nbp.len();
         // each key computed once (a key function would read two values at random in
         // every comparison); the unstable sort on (key, place) gives the stable order

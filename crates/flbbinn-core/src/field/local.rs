@@ -5,9 +5,10 @@
 //!
 //! The sweeps are those of the warm solve (`field/excite.rs`): sparse (a neuron is
 //! updated only while its neighbours' changes since its last update may have moved it
-//! by more than half the tolerance), in activity order, with the prediction. The box's
-//! outer neighbours are held at their values; when one of them comes due the box grows
-//! round it (by a margin that doubles each time) and the sweeps go on. So the solve
+//! by more than half the tolerance), in activity order, with the prediction, ordered
+//! again in place where they stall. The box's outer neighbours are held at their
+//! values; when one of them comes due the box grows round it (by a margin that doubles
+//! each time) and the sweeps go on. So the solve
 //! stops on the full solve's test, a plain sweep in which no neuron moved by more than
 //! the tolerance, with every neuron outside the box within half of it.
 //!
@@ -180,6 +181,9 @@ impl SteadyField {
             });
             let region = self.region(&inputs, blo, bhi, &pending, &outside);
             let active = region.active;
+            let mut cells = region.cells;
+            // the values the box held, to write back only what the sweeps moved
+            let mut before = region.vp[..active].to_vec();
             let mut at = Positions::from_parts(
                 &x,
                 region.nbp,
@@ -188,13 +192,24 @@ impl SteadyField {
                 region.vp,
                 Some(Due::new(region.pending, 0.5 * tol, active)),
             );
-            let stop = at.sweep(tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
+            let stop = loop {
+                let stop = at.sweep(tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
+                if stop != Stop::Stalled {
+                    break stop;
+                }
+                // a new order for the box, in place (its held neurons stay after it)
+                reorders += 1;
+                let perm = at.reorder();
+                before = perm.iter().map(|&q| before[q as usize]).collect();
+                let order: Vec<Cell> = perm.iter().map(|&q| cells[q as usize]).collect();
+                cells[..active].copy_from_slice(&order);
+            };
             let (vp, due) = at.into_values();
             let mut grow: Vec<Cell> = Vec::new();
-            for (p, &c) in region.cells.iter().enumerate() {
+            for (p, &c) in cells.iter().enumerate() {
                 let d = due.as_ref().map_or(0.0, |d| d.pending(p));
                 if p < active {
-                    if vp[p] != self.value(c) {
+                    if vp[p] != before[p] {
                         self.set(c, ActivityKey::of_ln(to_ln(vp[p])));
                         touched.push(c);
                     }
@@ -211,8 +226,8 @@ impl SteadyField {
                 }
             }
             match stop {
-                Stop::Done => break,
-                Stop::Stalled => reorders += 1,
+                // (a stall was ordered again above)
+                Stop::Done | Stop::Stalled => break,
                 Stop::Grow => {
                     // round the held neurons that came due
                     grow.extend([blo, bhi]);
@@ -230,10 +245,13 @@ impl SteadyField {
             }
         }
         // the obstacles beside what changed take their value from the final neighbours
-        let mut set = std::collections::HashSet::new();
+        let (lo, hi) = grid.grown(bounding_box(&touched), 1);
+        let mut set = Boxed::new(lo, hi, false);
         for &c in &touched {
             for n in std::iter::once(c).chain(around(grid, c)) {
-                if grid.is_blocked(n) && set.insert(n) {
+                let Some(k) = set.slot(n) else { continue };
+                if grid.is_blocked(n) && !set.data[k] {
+                    set.data[k] = true;
                     let key = self.obstacle(&inputs, params, n);
                     self.set(n, key);
                 }
