@@ -1,7 +1,8 @@
 """Fingerprints of what flbbinn computes, for checking that a change which should not
 change results (a redesign, a speed-up) did not: learned feature sets, plans of every
 kind (the paper's rules, the defaults, corners; with and without the planning index
-built up front), the paper scenarios' results and the bench adapters' paths.
+built up front), the paper scenarios' results, steady fields in changing worlds (the
+scale benchmark's dynamic cases) and the bench adapters' paths.
 
     python scripts/fingerprint.py --out before.json          # on the old build
     python scripts/fingerprint.py --out after.json           # on the new one
@@ -128,6 +129,25 @@ def scenarios_section(out: dict, names: list[str]) -> None:
         print(f"scenario {name}: {time.perf_counter() - t0:.1f} s", file=sys.stderr)
 
 
+#: the scale benchmark's cases whose steady fields follow a changing world (the
+#: in-place and whole-map solves after each change, `SteadyField::settle`), which no
+#: paper scenario runs: their compute model steps the fields
+STEADY_DYNAMIC = [(64, 2, 4, "steady"), (128, 4, 8, "steady"), (128, 4, 8, "steady-1e-6")]
+
+
+def steady_dynamic_section(out: dict) -> None:
+    from flbbinn import sim
+    from flbbinn.bench.scale import Case, scenario_data
+    from flbbinn.scenario import build_scenario
+
+    for size, robots, targets, compute in STEADY_DYNAMIC:
+        t0 = time.perf_counter()
+        case = Case(size, robots, targets, compute, True)
+        doc = sim.simulate(build_scenario(scenario_data(case, 0)))
+        out[f"steady-dynamic/{case.label}"] = digest(strip_timings(doc))
+        print(f"steady-dynamic {case.label}: {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+
+
 def bench_section(out: dict, planners: list[str]) -> None:
     import sqlite3
     import subprocess
@@ -163,7 +183,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path)
     ap.add_argument("--compare", nargs=2, type=Path)
-    ap.add_argument("--only", choices=["plans", "scenarios", "bench", "reproduce"], help="one section only")
+    ap.add_argument("--only", choices=["plans", "scenarios", "steady-dynamic", "bench", "reproduce"], help="one section only")
     ap.add_argument("--scenarios", nargs="*", default=["static", "moving", "sudden", "house-open", "house-closed", "real-map", "static-a5"])
     ap.add_argument("--drop", nargs="*", default=[], metavar="KEY", help="keys left out of every hash (outputs added since the build compared with)")
     a = ap.parse_args()
@@ -180,6 +200,8 @@ def main() -> int:
         plans_section(out)
     if a.only in (None, "scenarios"):
         scenarios_section(out, a.scenarios)
+    if a.only in (None, "steady-dynamic"):
+        steady_dynamic_section(out)
     if a.only in (None, "bench"):
         bench_section(out, ["flbbinn", "flbbinn+corners", "binn"])
     if a.only in (None, "reproduce"):
