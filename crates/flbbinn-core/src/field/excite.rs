@@ -1061,7 +1061,7 @@ impl Field {
         &mut self,
         x: &Excitation,
         mut order: Vec<usize>,
-        mut v: Vec<(f64, i32)>,
+        v: Vec<(f64, i32)>,
         due: Option<DueByNeuron>,
         tol: f64,
         max_sweeps: usize,
@@ -1074,7 +1074,8 @@ impl Field {
         };
         let mut reorders = 0;
         let mut at = Positions::new(self, x, &order, &v, due.as_ref());
-        drop(due);
+        // the positions hold the values now
+        drop((due, v));
         loop {
             let stop = at.sweep(tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
             if stop != Stop::Stalled {
@@ -1084,14 +1085,10 @@ impl Field {
             let perm = at.reorder();
             order = perm.iter().map(|&p| order[p as usize]).collect();
         }
-        for (p, &k) in order.iter().enumerate() {
-            v[k] = at.value(p);
-        }
-        drop(at);
         // back to the field's representation; obstacles take their value from the final
         // neighbours
-        for &k in &order {
-            let (mk, ek) = v[k];
+        for (p, &k) in order.iter().enumerate() {
+            let (mk, ek) = at.value(p);
             if mk == 0.0 {
                 continue;
             }
@@ -1105,6 +1102,7 @@ impl Field {
                 self.lz[k] = to_ln((mk, ek));
             }
         }
+        drop(at);
         let c = self.consts;
         let pw = self.pw;
         let blocked: Vec<usize> = self.map_indices().filter(|&k| self.input[k] == INPUT_INHIBIT).collect();

@@ -8,9 +8,9 @@
 //! by more than half the tolerance), in activity order, with the prediction, ordered
 //! again in place where they stall. The box's outer neighbours are held at their
 //! values; when one of them comes due the box grows round it (by a margin that doubles
-//! each time) and the sweeps go on. So the solve
-//! stops on the full solve's test, a plain sweep in which no neuron moved by more than
-//! the tolerance, with every neuron outside the box within half of it.
+//! each time) and the sweeps go on. So the solve stops on the full solve's test, a
+//! plain sweep in which no neuron moved by more than the tolerance, with every neuron
+//! outside the box within half of it.
 //!
 //! Where the change could cut the targets off from part of the map (a door closing, a
 //! disc filling a corridor), the neurons cut off must fall to rest, which sweeps never
