@@ -524,7 +524,7 @@ impl Positions {
     /// order, in place: returns the new order as old positions. The references and
     /// coefficients move with their positions (a coefficient belongs to a neighbour
     /// slot, not a position), so no row is built again; what is pending moves along.
-    pub(super) fn reorder(&mut self) -> Vec<u32> {
+    fn reorder(&mut self) -> Vec<u32> {
         let len = self.nbp.len();
         // each key computed once (a key function would read two values at random in
         // every comparison); the unstable sort on (key, place) gives the stable order
@@ -665,11 +665,33 @@ impl Positions {
     /// (with `stall`) a sweep stalls ([`STALL`]), when the order no longer suits the
     /// values and a new one would do better (without `stall` a stall switches the
     /// prediction off), or a held position came due.
-    pub(super) fn sweep(&mut self, tol: f64, max_sweeps: usize, stall: bool, report: &mut SteadyReport) -> Stop {
+    fn sweep(&mut self, tol: f64, max_sweeps: usize, stall: bool, report: &mut SteadyReport) -> Stop {
         if self.due.is_some() {
             self.sweeps::<true>(tol, max_sweeps, stall, report)
         } else {
             self.sweeps::<false>(tol, max_sweeps, stall, report)
+        }
+    }
+
+    /// [`Positions::sweep`]s until they converge, run out or a held position comes due:
+    /// where they stall, the positions are sorted again in place ([`Positions::reorder`];
+    /// `moved` is given each new order as old positions) and the sweeps go on, up to
+    /// [`MAX_REORDERS`] times counted in `reorders`. Never returns [`Stop::Stalled`].
+    pub(super) fn sweep_in_order(
+        &mut self,
+        tol: f64,
+        max_sweeps: usize,
+        reorders: &mut usize,
+        report: &mut SteadyReport,
+        mut moved: impl FnMut(&[u32]),
+    ) -> Stop {
+        loop {
+            let stop = self.sweep(tol, max_sweeps, *reorders < MAX_REORDERS, report);
+            if stop != Stop::Stalled {
+                return stop;
+            }
+            *reorders += 1;
+            moved(&self.reorder());
         }
     }
 
@@ -927,7 +949,7 @@ pub(super) fn order_key((m, e): (f64, i32)) -> u64 {
 }
 
 /// How many times a solve may sort its neurons again by their values.
-pub(super) const MAX_REORDERS: usize = 8;
+const MAX_REORDERS: usize = 8;
 
 /// A sweep whose change is above this share of the last one's has stalled: the
 /// neurons are sorted again (and the prediction starts over), or once they have been
@@ -1076,15 +1098,9 @@ impl Field {
         let mut at = Positions::new(self, x, &order, &v, due.as_ref());
         // the positions hold the values now
         drop((due, v));
-        loop {
-            let stop = at.sweep(tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
-            if stop != Stop::Stalled {
-                break;
-            }
-            reorders += 1;
-            let perm = at.reorder();
+        at.sweep_in_order(tol, max_sweeps, &mut reorders, &mut report, |perm| {
             order = perm.iter().map(|&p| order[p as usize]).collect();
-        }
+        });
         // back to the field's representation; obstacles take their value from the final
         // neighbours
         for (p, &k) in order.iter().enumerate() {

@@ -22,7 +22,7 @@
 
 use std::collections::HashMap;
 
-use super::excite::{from_ln, order_key, to_ln, Due, Excitation, Positions, Stop, MAX_REORDERS, ZERO_E};
+use super::excite::{from_ln, order_key, to_ln, Due, Excitation, Positions, Stop, ZERO_E};
 use super::kernel::sealed;
 use super::stored::encode;
 use super::{ActivityKey, FieldParams, SteadyField, SteadyReport};
@@ -192,18 +192,12 @@ impl SteadyField {
                 region.vp,
                 Some(Due::new(region.pending, 0.5 * tol, active)),
             );
-            let stop = loop {
-                let stop = at.sweep(tol, max_sweeps, reorders < MAX_REORDERS, &mut report);
-                if stop != Stop::Stalled {
-                    break stop;
-                }
-                // a new order for the box, in place (its held neurons stay after it)
-                reorders += 1;
-                let perm = at.reorder();
+            // a new order for the box keeps its held neurons after it
+            let stop = at.sweep_in_order(tol, max_sweeps, &mut reorders, &mut report, |perm| {
                 before = perm.iter().map(|&q| before[q as usize]).collect();
                 let order: Vec<Cell> = perm.iter().map(|&q| cells[q as usize]).collect();
                 cells[..active].copy_from_slice(&order);
-            };
+            });
             let (vp, due) = at.into_values();
             let mut grow: Vec<Cell> = Vec::new();
             for (p, &c) in cells.iter().enumerate() {
@@ -226,7 +220,7 @@ impl SteadyField {
                 }
             }
             match stop {
-                // (a stall was ordered again above)
+                // (a stall was ordered again in the sweeps)
                 Stop::Done | Stop::Stalled => break,
                 Stop::Grow => {
                     // round the held neurons that came due
