@@ -82,6 +82,16 @@ def test_steady_tolerance_is_checked_and_reaches_the_core(tmp_path):
         load_scenario(write(tmp_path, BASE + "time: {steady_tolerance: 1.0e-6}\n"))
 
 
+def test_fields_solved_where_read_are_a_switch_of_the_steady_model(tmp_path):
+    # our addition: off by default (the paper's fields cover the map)
+    plain = load_scenario(write(tmp_path, BASE + "time: {steady: true}\n")).spec.time
+    assert not plain.to_core().steady_where_read and "where read" not in plain.describe()
+    sc = load_scenario(write(tmp_path, BASE + "time: {steady: true, steady_where_read: true}\n"))
+    assert sc.spec.time.to_core().steady_where_read and "solved where read" in sc.spec.time.describe()
+    with pytest.raises(ScenarioError, match="steady_where_read applies only with steady"):
+        load_scenario(write(tmp_path, BASE + "time: {steady_where_read: true}\n"))
+
+
 def test_malformed_yaml_names_the_line(tmp_path):
     with pytest.raises(ScenarioError, match=r"s.yaml:6:\d+: malformed yaml"):
         load_scenario(write(tmp_path, BASE.replace("obstacles:", "obstacles: [")))

@@ -205,6 +205,7 @@ class TimeModel:
         neuron_updates_per_s: float | None = None,
         steady: bool = False,
         steady_tolerance: float | None = None,
+        steady_where_read: bool = False,
     ) -> TimeModel: ...
     @property
     def control_period_s(self) -> float: ...
@@ -212,6 +213,8 @@ class TimeModel:
     def max_time_s(self) -> float: ...
     @property
     def compute(self) -> tuple[Literal["updates_per_s", "neuron_updates_per_s", "steady"], float]: ...
+    @property
+    def steady_where_read(self) -> bool: ...
 
 @final
 class SimConfig:

@@ -182,19 +182,25 @@ class TimeSpec(_Strict):
     of every field), ``neuron_updates_per_s`` (a budget shared by all fields) or
     ``steady: true`` (every field solved to its steady state before the robots move:
     converged BINN, for static worlds and large maps; ``steady_tolerance``, default
-    1e-12, is the relative change per sweep at which a solve stops)."""
+    1e-12, is the relative change per sweep at which a solve stops;
+    ``steady_where_read: true``, our addition, solves each field only down to where
+    robots read it, and further when a read goes below: the same order of activity
+    where it is read, at a fraction of the time and memory on large maps)."""
 
     control_period_s: float = 0.1
     updates_per_s: float | None = None
     neuron_updates_per_s: float | None = None
     steady: bool = False
     steady_tolerance: float | None = None
+    steady_where_read: bool = False
     max_time_s: float = 600.0
 
     def to_core(self) -> _core.TimeModel:
         """The core's time model (`ScenarioError` when more than one compute model is
         given, `ParameterError` naming a value out of range)."""
         d: dict[str, Any] = {"control_period_s": self.control_period_s, "max_time_s": self.max_time_s, "steady": self.steady}
+        if self.steady_where_read:
+            d["steady_where_read"] = True
         for k in ("updates_per_s", "neuron_updates_per_s", "steady_tolerance"):
             if getattr(self, k) is not None:
                 d[k] = getattr(self, k)
@@ -204,7 +210,8 @@ class TimeSpec(_Strict):
         """The time model in words, as the core reads it (results.json's `time_model`)."""
         kind, value = self.to_core().compute
         if kind == "steady":
-            return f"period {self.control_period_s} s, fields at their steady state"
+            where = " (solved where read)" if self.steady_where_read else ""
+            return f"period {self.control_period_s} s, fields at their steady state{where}"
         if kind == "neuron_updates_per_s":
             return f"period {self.control_period_s} s, compute budget {value:.3g} neuron-updates/s shared by all fields"
         return f"period {self.control_period_s} s, {value:g} field updates/s"
@@ -933,7 +940,7 @@ def _build_dynamics(spec: ScenarioSpec, grid: OccupancyMap, probs: _Problems) ->
 #: where in a scenario file each of the core's named values lives
 _CORE_PLACES = {
     **{k: ("parameters", k) for k in ("A", "B", "D", "E", "mu", "sigma", "beta", "seal_corners")},
-    **{k: ("time", k) for k in ("control_period_s", "max_time_s", "updates_per_s", "neuron_updates_per_s", "steady_tolerance")},
+    **{k: ("time", k) for k in ("control_period_s", "max_time_s", "updates_per_s", "neuron_updates_per_s", "steady_tolerance", "steady_where_read")},
     "stall_timeout_s": ("stall_timeout_s",),
     "robot_margin_m": ("robot_margin_m",),
     "deadlock_timeout_s": ("deadlock_timeout_s",),

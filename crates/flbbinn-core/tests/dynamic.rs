@@ -560,7 +560,10 @@ fn a_robot_gives_back_a_target_a_disc_parked_on() {
     let g = walled(40, 20);
     let d = one_disc((30.5, 3.5), (30.5, 10.5), 2.0, 2.25);
     let mut cfg = config(10.0, 1000.0);
-    cfg.time.compute = ComputeModel::Steady { tolerance: 1e-10 };
+    cfg.time.compute = ComputeModel::Steady {
+        tolerance: 1e-10,
+        where_read: false,
+    };
     let out = run(
         &Problem::new(&g, &[robot(20.5, 10.5)], &[(30.5, 10.5), (3.5, 10.5)], &cfg).with_dynamics(&d),
         None,

@@ -1,6 +1,7 @@
 //! Invariants of the neural field.
 
-use flbbinn_core::field::{Field, FieldParams};
+use flbbinn_core::field::partial::Reach;
+use flbbinn_core::field::{ActivityKey, Field, FieldParams, SteadyField};
 use flbbinn_core::grid::{Cell, Grid, NEIGHBORS8};
 use flbbinn_core::search::dijkstra;
 use proptest::prelude::*;
@@ -777,4 +778,144 @@ fn closing_a_door_declines_and_opening_it_is_solved_in_place() {
     assert!(rep.converged, "{rep:?}");
     same_order(&solve(&g), &kept, 30, 20).unwrap();
     assert_no_stall_by(|c, allowed| kept.command_neuron(c, allowed), &g, target);
+}
+
+/// Checks a field solved where read (`field/partial.rs`) against the whole solve
+/// `full` (to 1e-13): every key it knows is the whole solve's to `slack` in ln (a
+/// non-positive one to 1e-6), every neuron it does not know is below its floor in the
+/// whole solve, and from every free cell it knows the command neuron is the whole
+/// solve's or one within `slack` of it. Returns how many cells it knows.
+fn check_where_read(g: &Grid, full: &Field, s: &SteadyField, slack: f64) -> usize {
+    let mut known = 0;
+    for j in 0..g.height() {
+        for i in 0..g.width() {
+            let c = (i, j);
+            let Some(k) = s.known(c) else {
+                if let Some(l) = full.key(c).ln_positive() {
+                    assert!(
+                        l < s.floor() + 1e-9,
+                        "{c:?} at ln {l} unknown above the floor {}",
+                        s.floor()
+                    );
+                }
+                continue;
+            };
+            known += 1;
+            let f = full.key(c);
+            match (k.ln_positive(), f.ln_positive()) {
+                (Some(a), Some(b)) => assert!((a - b).abs() <= slack, "{c:?}: ln {a} against {b}"),
+                (None, None) => {
+                    let (a, b) = (k.non_positive().unwrap(), f.non_positive().unwrap());
+                    assert!((a - b).abs() <= 1e-6, "{c:?}: {a} against {b}");
+                }
+                (a, b) => panic!("{c:?}: {a:?} against {b:?}"),
+            }
+            if !g.is_blocked(c) {
+                let allowed = |_: Cell, dx: i64, dy: i64| g.step_allowed(c, dx, dy);
+                let (mine, theirs) = (s.command_neuron(c, allowed), full.command_neuron(c, allowed));
+                if mine != theirs {
+                    // a tie to the tolerance
+                    let ln = |n: Option<Cell>| n.map_or(full.key(c), |n| full.key(n)).ln_positive().unwrap();
+                    assert!(
+                        ln(mine) >= ln(theirs) - slack,
+                        "from {c:?}: {mine:?} against {theirs:?}"
+                    );
+                }
+            }
+        }
+    }
+    known
+}
+
+/// The whole solve of `target`'s field to `tol`.
+fn whole(g: &Grid, p: FieldParams, target: Cell, tol: f64) -> Field {
+    let mut f = Field::new(g, p).unwrap();
+    f.set_targets(&[target]).unwrap();
+    assert!(f.solve_steady(tol, 100_000).unwrap().converged);
+    f
+}
+
+/// The largest difference in ln between two fields' positive activities.
+fn ln_gap(g: &Grid, a: &Field, b: &Field) -> f64 {
+    (0..g.len())
+        .map(|k| g.cell_of(k))
+        .filter_map(|c| Some((a.key(c).ln_positive()? - b.key(c).ln_positive()?).abs()))
+        .fold(0.0, f64::max)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// A field solved where read (our addition `where_read`) knows the steady state's
+    /// order where it says it does, down to the cells it must reach: one of the robots
+    /// (the assignment's read; then the highest robot is the whole solve's) or all of
+    /// them, on random maps of rectangles, decay rates and tolerances.
+    #[test]
+    fn a_field_solved_where_read_is_the_steady_state_where_it_knows_it(
+        n in 48usize..128,
+        seed in 0u64..1000,
+        a in prop::sample::select(vec![7.5, 10.0, 20.0]),
+        seal in any::<bool>(),
+        tol in prop::sample::select(vec![1e-6, 1e-10]),
+        picks in prop::collection::vec(0usize..1_000_000, 1..6),
+    ) {
+        let (g, target) = rectangles(n, seed);
+        let p = FieldParams { a, seal_corners: seal, ..FieldParams::default() };
+        let full = whole(&g, p, target, 1e-13);
+        // what the whole solve to `tol` is off by, and as much again
+        let slack = 2.0 * ln_gap(&g, &full, &whole(&g, p, target, tol)) + tol;
+        let reached: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| full.key(c).ln_positive().is_some()).collect();
+        let robots: Vec<Cell> = picks.iter().map(|&k| reached[k % reached.len()]).collect();
+        for reach in [Reach::Any(&robots), Reach::All(&robots)] {
+            let (s, _, _) = SteadyField::solve_where_read(&g, p, target, reach, None, tol, 100_000).unwrap();
+            check_where_read(&g, &full, &s, slack);
+            match reach {
+                Reach::Any(r) => {
+                    let best = |key: &dyn Fn(Cell) -> ActivityKey| r.iter().copied().max_by_key(|&c| key(c));
+                    prop_assert!(r.iter().any(|&c| s.known(c).is_some()));
+                    prop_assert_eq!(best(&|c| s.key(c)), best(&|c| full.key(c)));
+                }
+                Reach::All(r) => prop_assert!(r.iter().all(|&c| s.known(c).is_some())),
+            }
+        }
+    }
+}
+
+/// On a large map a robot near the target needs a small part of its field: solved
+/// where read the field knows a few per cent of the map, in a box round them, right;
+/// a read further away solves further, and a field solved from a given stop stops
+/// there.
+#[test]
+fn a_field_solved_where_read_knows_little_of_a_large_map_and_grows_with_its_reads() {
+    let (g, target) = rectangles(384, 3);
+    let p = FieldParams {
+        a: 10.0,
+        seal_corners: true,
+        ..FieldParams::default()
+    };
+    let full = whole(&g, p, target, 1e-13);
+    let tol = 1e-6;
+    let slack = 2.0 * ln_gap(&g, &full, &whole(&g, p, target, tol)) + tol;
+    let near = (target.0 + 6..g.width())
+        .map(|i| (i, target.1))
+        .find(|&c| !g.is_blocked(c))
+        .unwrap();
+    let (s, _, solves) = SteadyField::solve_where_read(&g, p, target, Reach::All(&[near]), None, tol, 100_000).unwrap();
+    let known = check_where_read(&g, &full, &s, slack);
+    assert_eq!(solves, 1);
+    assert!(!s.is_whole() && known < g.len() / 20, "knows {known} of {}", g.len());
+    assert!(s.bytes() < (g.len() as u64) * 8 / 10, "{} bytes", s.bytes());
+    // a cell far down: further solves, each deeper
+    let far = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .filter(|&c| s.known(c).is_none() && full.key(c).ln_positive().is_some_and(|l| l > 3.0 * s.floor()))
+        .min_by(|a, b| full.key(*a).cmp(&full.key(*b)))
+        .unwrap();
+    let (t, _, _) =
+        SteadyField::solve_where_read(&g, p, target, Reach::All(&[far]), Some(s.stop()), tol, 100_000).unwrap();
+    let more = check_where_read(&g, &full, &t, slack);
+    assert!(t.known(far).is_some() && more > known && t.floor() < s.floor());
+    let (u, _, solves) =
+        SteadyField::solve_where_read(&g, p, target, Reach::All(&[]), Some(s.stop()), tol, 100_000).unwrap();
+    assert_eq!((solves, u.stop(), u.floor()), (1, s.stop(), s.floor()));
 }

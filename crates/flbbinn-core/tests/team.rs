@@ -175,6 +175,7 @@ fn steady(allocation: Allocation) -> SimConfig {
     let mut c = with(allocation);
     c.time.compute = ComputeModel::Steady {
         tolerance: ComputeModel::STEADY_TOLERANCE,
+        where_read: false,
     };
     c
 }
@@ -354,7 +355,10 @@ fn door_that_keeps_changing(rule: DeadlockRule, period_s: f64) -> flbbinn_core::
     let cfg = SimConfig {
         deadlocks: rule,
         time: flbbinn_core::sim::TimeModel {
-            compute: ComputeModel::Steady { tolerance: 1e-9 },
+            compute: ComputeModel::Steady {
+                tolerance: 1e-9,
+                where_read: false,
+            },
             ..config(10.0, 120.0).time
         },
         ..with(Allocation::Routes(vec![vec![0], vec![]]))

@@ -29,6 +29,7 @@ pub fn field_memory_estimate(width: usize, height: usize, fields: usize, steady:
     let compute = if steady {
         core::sim::ComputeModel::Steady {
             tolerance: core::sim::ComputeModel::STEADY_TOLERANCE,
+            where_read: false,
         }
     } else {
         core::sim::ComputeModel::UpdatesPerSecond(1.0)

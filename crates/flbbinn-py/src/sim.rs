@@ -75,7 +75,8 @@ pub struct TimeModel(pub core::sim::TimeModel);
 #[pymethods]
 impl TimeModel {
     #[new]
-    #[pyo3(signature = (*, control_period_s = 0.1, max_time_s = 600.0, updates_per_s = None, neuron_updates_per_s = None, steady = false, steady_tolerance = None))]
+    #[pyo3(signature = (*, control_period_s = 0.1, max_time_s = 600.0, updates_per_s = None, neuron_updates_per_s = None, steady = false, steady_tolerance = None, steady_where_read = false))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         control_period_s: f64,
@@ -84,6 +85,7 @@ impl TimeModel {
         neuron_updates_per_s: Option<f64>,
         steady: bool,
         steady_tolerance: Option<f64>,
+        steady_where_read: bool,
     ) -> PyResult<Self> {
         let chosen = [updates_per_s.is_some(), neuron_updates_per_s.is_some(), steady];
         if chosen.iter().filter(|&&c| c).count() > 1 {
@@ -96,9 +98,15 @@ impl TimeModel {
                 "steady_tolerance applies only with steady: true",
             ));
         }
+        if steady_where_read && !steady {
+            return Err(ScenarioError::new_err(
+                "steady_where_read applies only with steady: true",
+            ));
+        }
         let compute = if steady {
             ComputeModel::Steady {
                 tolerance: steady_tolerance.unwrap_or(ComputeModel::STEADY_TOLERANCE),
+                where_read: steady_where_read,
             }
         } else if let Some(b) = neuron_updates_per_s {
             ComputeModel::NeuronUpdatesPerSecond(b)
@@ -133,8 +141,13 @@ impl TimeModel {
         match self.0.compute {
             ComputeModel::UpdatesPerSecond(r) => ("updates_per_s", r),
             ComputeModel::NeuronUpdatesPerSecond(b) => ("neuron_updates_per_s", b),
-            ComputeModel::Steady { tolerance } => ("steady", tolerance),
+            ComputeModel::Steady { tolerance, .. } => ("steady", tolerance),
         }
+    }
+    /// Whether steady fields are solved only where robots read them (our addition).
+    #[getter]
+    fn steady_where_read(&self) -> bool {
+        matches!(self.0.compute, ComputeModel::Steady { where_read: true, .. })
     }
     fn __repr__(&self) -> String {
         format!(

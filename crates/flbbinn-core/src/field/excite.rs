@@ -985,7 +985,19 @@ impl Field {
         let mut v = vec![(0.0f64, ZERO_E); n];
         let mut done = vec![false; n];
         let targets: Vec<usize> = self.map_indices().filter(|&k| self.input[k] == INPUT_TARGET).collect();
-        let order = self.first_pass(&x, &mut v, &mut done, &targets);
+        let order = self.first_pass(&x, &mut v, &mut done, &targets, &mut Cut::none());
+        self.excitation_sweeps(&x, order, v, None, tol, max_sweeps)
+    }
+
+    /// [`Field::solve_excitation`] over the neurons the first pass sets before `cut`
+    /// stops it (`field/partial.rs`): the neurons it leaves are held at rest.
+    pub(crate) fn solve_excitation_cut(&mut self, cut: &mut Cut, tol: f64, max_sweeps: usize) -> SteadyReport {
+        let x = Excitation::new(self);
+        let n = self.z.len();
+        let mut v = vec![(0.0f64, ZERO_E); n];
+        let mut done = vec![false; n];
+        let targets: Vec<usize> = self.map_indices().filter(|&k| self.input[k] == INPUT_TARGET).collect();
+        let order = self.first_pass(&x, &mut v, &mut done, &targets, cut);
         self.excitation_sweeps(&x, order, v, None, tol, max_sweeps)
     }
 
@@ -1030,7 +1042,7 @@ impl Field {
                 .copied()
                 .filter(|&k| self.input[k] == INPUT_TARGET || self.around(k).any(|(nk, _)| done[nk] && v[nk].0 > 0.0))
                 .collect();
-            self.first_pass(&x, &mut v, &mut done, &edge);
+            self.first_pass(&x, &mut v, &mut done, &edge, &mut Cut::none());
         }
         order.sort_unstable_by_key(|&k| std::cmp::Reverse(order_key(v[k])));
         let due = changed.map(|changed| {
@@ -1132,8 +1144,16 @@ impl Field {
     /// The first pass: free and target neurons not yet `done` (from rest: all of them)
     /// highest activity first, each set from its neighbours already set, starting from
     /// `start` (the targets, or the neurons bordering those set). Returns them in that
-    /// order (neurons it does not reach keep no activity and are left out).
-    fn first_pass(&self, x: &Excitation, v: &mut [(f64, i32)], done: &mut [bool], start: &[usize]) -> Vec<usize> {
+    /// order (neurons it does not reach keep no activity and are left out). It stops
+    /// where `cut` says (the neurons after it, too, keep no activity).
+    fn first_pass(
+        &self,
+        x: &Excitation,
+        v: &mut [(f64, i32)],
+        done: &mut [bool],
+        start: &[usize],
+        cut: &mut Cut,
+    ) -> Vec<usize> {
         let n = self.z.len();
         let mut heap = RaisingHeap::new(n);
         // m * 2^e is ordered as e + m for mantissas in [1/2, 1)
@@ -1158,9 +1178,13 @@ impl Field {
             Vec::with_capacity(self.width * self.height)
         };
         while let Some(k) = heap.pop() {
+            let vk = x.value(v, &self.input, k);
+            if cut.stops_at(k, vk) {
+                break;
+            }
             done[k] = true;
             order.push(k);
-            v[k] = x.value(v, &self.input, k);
+            v[k] = vk;
             for (nk, _) in self.around(k) {
                 if done[nk] || self.input[nk] == INPUT_INHIBIT {
                     continue;
@@ -1172,6 +1196,62 @@ impl Field {
             }
         }
         order
+    }
+}
+
+/// Where a first pass stops: at the first neuron whose value (from the neurons set
+/// before it) is below `stop` in ln, once it has set the neurons of `wanted` (all of
+/// them, or with `any` one), after which `stop` is `min(scale l - offset, -offset)`,
+/// `l` the ln of that neuron's value.
+#[derive(Debug)]
+pub(crate) struct Cut {
+    pub(crate) stop: f64,
+    /// Padded indices, sorted.
+    wanted: Vec<usize>,
+    left: usize,
+    scale: f64,
+    offset: f64,
+    /// Whether it stopped the pass before the pass set every neuron it reaches.
+    pub(crate) stopped: bool,
+}
+
+impl Cut {
+    /// A cut that never stops the pass.
+    fn none() -> Self {
+        Self::new(f64::NEG_INFINITY, Vec::new(), true, (1.0, 0.0))
+    }
+
+    pub(crate) fn new(stop: f64, mut wanted: Vec<usize>, any: bool, (scale, offset): (f64, f64)) -> Self {
+        wanted.sort_unstable();
+        wanted.dedup();
+        let left = if any { wanted.len().min(1) } else { wanted.len() };
+        Self {
+            stop: if left > 0 { f64::NEG_INFINITY } else { stop },
+            wanted,
+            left,
+            scale,
+            offset,
+            stopped: false,
+        }
+    }
+
+    #[inline(always)]
+    fn stops_at(&mut self, k: usize, v: (f64, i32)) -> bool {
+        if self.stop == f64::NEG_INFINITY && self.left == 0 {
+            return false;
+        }
+        let l = if v.0 > 0.0 { to_ln(v) } else { f64::NEG_INFINITY };
+        if l < self.stop {
+            self.stopped = true;
+            return true;
+        }
+        if self.left > 0 && self.wanted.binary_search(&k).is_ok() {
+            self.left -= 1;
+            if self.left == 0 {
+                self.stop = (self.scale * l - self.offset).min(-self.offset);
+            }
+        }
+        false
     }
 }
 

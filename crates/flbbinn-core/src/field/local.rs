@@ -101,7 +101,8 @@ impl SteadyField {
     /// `grid` is the world now), in place, by sparse sweeps over a box round the change
     /// that grows while the change reaches its border (see the module's notes).
     /// `Ok(None)` where this does not apply, and nothing is changed: lateral inhibition
-    /// or parameters under which an obstacle could turn positive, no target free, a
+    /// or parameters under which an obstacle could turn positive, a field known only
+    /// where read (`field/partial.rs`), no target free, a
     /// target among the changed cells, or a change that may cut neurons off from the
     /// targets; [`Field::solve_steady_after`](super::Field::solve_steady_after) then
     /// solves over the whole map.
@@ -133,6 +134,7 @@ impl SteadyField {
             seal: params.seal_corners,
         };
         if !Excitation::applies_to(params)
+            || !self.is_whole()
             || !targets.iter().any(|&t| !grid.is_blocked(t))
             || changed.iter().any(|c| targets.contains(c))
             || self.may_cut(&inputs, changed)

@@ -19,6 +19,7 @@ mod excite;
 pub mod kernel;
 mod local;
 pub mod params;
+pub mod partial;
 pub mod safety;
 pub mod stored;
 
@@ -350,6 +351,27 @@ impl Field {
         std::mem::swap(&mut self.lz, &mut self.lz_next);
     }
 
+    /// [`Field::solve_steady`] over the neurons its first pass sets before `cut` stops
+    /// it, the others held at rest (`field/partial.rs`; where the excitation solver
+    /// applies and there are targets).
+    fn solve_steady_cut(&mut self, cut: &mut excite::Cut, tol: f64, max_sweeps: usize) -> Result<SteadyReport> {
+        crate::error::check_range("tol", tol, 0.0, 1.0)?;
+        self.reset();
+        if self.z.len() >= u32::MAX as usize {
+            return Err(Error::InvalidGrid(format!(
+                "{} x {} neurons: too many for the steady solve (at most 2^32)",
+                self.width, self.height
+            )));
+        }
+        Ok(self.solve_excitation_cut(cut, tol, max_sweeps))
+    }
+
+    /// Whether padded index `k` is a neuron of the map (not of the padding).
+    fn in_map(&self, k: usize) -> bool {
+        let (i, j) = (k % self.pw, k / self.pw);
+        i >= 1 && j >= 1 && i <= self.width && j <= self.height
+    }
+
     /// Solves for the steady state (d zeta / dt = 0) of the current inputs from a cold
     /// start, by Gauss-Seidel sweeps of `zeta <- zeta*`: for beta = 0 with targets, in
     /// the order of a first pass that sets the neurons highest activity first (in
@@ -537,7 +559,8 @@ impl Field {
         }
         self.reset();
         let pw = self.pw;
-        let ln = |k: usize| prior.key((k % pw - 1, k / pw - 1)).ln_positive();
+        // a neuron a field solved where read does not know starts afresh
+        let ln = |k: usize| prior.known((k % pw - 1, k / pw - 1)).and_then(|k| k.ln_positive());
         let changed: Option<Vec<usize>> = changed.map(|c| c.iter().map(|&c| self.pidx(c)).collect());
         Ok(self.solve_excitation_from(ln, changed.as_deref(), tol, max_sweeps))
     }

@@ -16,16 +16,34 @@ use crate::grid::Cell;
 /// (an f32) in its lower half. No logarithm of a positive activity is a NaN.
 const NON_POSITIVE: u64 = 0x7ffc_0000_0000_0000;
 const UPPER: u64 = 0xffff_ffff_0000_0000;
+/// Another NaN: the key of a neuron a field solved where read (`field/partial.rs`) does
+/// not know, whose activity is below the field's floor.
+pub(super) const UNKNOWN: u64 = 0x7ffd_0000_0000_0000;
 
 /// Bytes a [`SteadyField`] holds per neuron.
 pub const STEADY_BYTES_PER_NEURON: u64 = 8;
 
 /// The order of a field's activities at its steady state, one `u64` a neuron.
+///
+/// A field solved where read (`field/partial.rs`) knows the order only down to its
+/// `floor` (ln of activity): every neuron it does not know is below it, and it keeps
+/// keys only over the box round those it knows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SteadyField {
     width: usize,
     height: usize,
+    /// The box the keys cover: its lower corner and size (the whole map for a field
+    /// solved over it).
+    x0: usize,
+    y0: usize,
+    bw: usize,
+    bh: usize,
     keys: Vec<u64>,
+    /// Below it the order is not known; `-inf` for a field solved over the whole map.
+    floor: f64,
+    /// ln of activity where the first pass of a field solved where read stopped (its
+    /// next solve goes further down); `-inf` for a field solved over the whole map.
+    stop: f64,
 }
 
 pub(super) fn encode(k: ActivityKey) -> u64 {
@@ -36,7 +54,10 @@ pub(super) fn encode(k: ActivityKey) -> u64 {
 }
 
 fn decode(bits: u64) -> ActivityKey {
-    if bits & UPPER == NON_POSITIVE {
+    if bits == UNKNOWN {
+        // below every activity the field knows
+        ActivityKey::of_ln(f64::NEG_INFINITY)
+    } else if bits & UPPER == NON_POSITIVE {
         ActivityKey {
             positive: false,
             value: f64::from(f32::from_bits(bits as u32)),
@@ -59,19 +80,92 @@ impl SteadyField {
                 keys.push(encode(field.key((i, j))));
             }
         }
+        Self::whole(w, h, keys)
+    }
+
+    /// A field known over the whole `w x h` map, its keys row by row.
+    fn whole(w: usize, h: usize, keys: Vec<u64>) -> Self {
         Self {
             width: w,
             height: h,
+            x0: 0,
+            y0: 0,
+            bw: w,
+            bh: h,
             keys,
+            floor: f64::NEG_INFINITY,
+            stop: f64::NEG_INFINITY,
         }
+    }
+
+    /// A field known only at the cells where `key` gives `Some` (none outside the box
+    /// at `(x0, y0)` of `bw x bh`), every other neuron below `floor`.
+    pub(super) fn partial(
+        (w, h): (usize, usize),
+        (x0, y0, bw, bh): (usize, usize, usize, usize),
+        key: impl Fn(Cell) -> Option<ActivityKey>,
+        floor: f64,
+        stop: f64,
+    ) -> Self {
+        let mut keys = Vec::with_capacity(bw * bh);
+        for j in y0..y0 + bh {
+            for i in x0..x0 + bw {
+                keys.push(key((i, j)).map_or(UNKNOWN, encode));
+            }
+        }
+        Self {
+            width: w,
+            height: h,
+            x0,
+            y0,
+            bw,
+            bh,
+            keys,
+            floor,
+            stop,
+        }
+    }
+
+    /// Whether it knows the order everywhere (solved over the whole map).
+    pub fn is_whole(&self) -> bool {
+        self.floor == f64::NEG_INFINITY
+    }
+
+    /// ln of the activity below which it does not know the order (`-inf`: nowhere).
+    pub fn floor(&self) -> f64 {
+        self.floor
+    }
+
+    /// ln of the activity where the first pass of its solve stopped (`-inf`: it did
+    /// not stop).
+    pub fn stop(&self) -> f64 {
+        self.stop
+    }
+
+    fn bits(&self, c: Cell) -> u64 {
+        let (i, j) = (c.0.wrapping_sub(self.x0), c.1.wrapping_sub(self.y0));
+        if i < self.bw && j < self.bh {
+            self.keys[j * self.bw + i]
+        } else {
+            UNKNOWN
+        }
+    }
+
+    /// The key of `c`'s activity where the field knows it; `None` where it is below
+    /// the floor.
+    pub fn known(&self, c: Cell) -> Option<ActivityKey> {
+        let b = self.bits(c);
+        (b != UNKNOWN).then(|| decode(b))
     }
 
     pub fn width(&self) -> usize {
         self.width
     }
 
-    /// The keys, row by row from the bottom (for a solve in place, `field/local.rs`).
+    /// The keys, row by row from the bottom (for a solve in place, `field/local.rs`;
+    /// a field known over the whole map).
     pub(super) fn keys_mut(&mut self) -> &mut [u64] {
+        debug_assert!(self.is_whole());
         &mut self.keys
     }
     pub fn height(&self) -> usize {
@@ -84,12 +178,14 @@ impl SteadyField {
     }
 
     /// The ordered key of a neuron's activity, as [`Field::key`] gave it (activity at
-    /// or below zero to single precision).
+    /// or below zero to single precision); below every key it knows where it does not
+    /// know it ([`SteadyField::known`]).
     pub fn key(&self, c: Cell) -> ActivityKey {
-        decode(self.keys[c.1 * self.width + c.0])
+        decode(self.bits(c))
     }
 
-    /// [`Field::command_neuron`] on the stored order.
+    /// [`Field::command_neuron`] on the stored order (exact from a cell it knows: a
+    /// neighbour it does not know is below the floor, so below that cell).
     pub fn command_neuron(&self, from: Cell, allowed: impl Fn(Cell, i64, i64) -> bool) -> Option<Cell> {
         command_neuron(self.width, self.height, |c| self.key(c), from, allowed)
     }

@@ -10,6 +10,7 @@ use super::mission::{robot_cells_now, Mission};
 use super::outcome::EventKind;
 use super::Allocation;
 use crate::assign::{self, Bidder};
+use crate::field::partial::Reach;
 use crate::grid::Cell;
 use crate::search::dijkstra;
 
@@ -116,6 +117,15 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             return;
         }
         let robot_cells: Vec<Cell> = self.states.iter().map(|s| robot_cells_now(&self.plan, s.pos)).collect();
+        for &c in &open {
+            // a field solved where read, down to the highest of the robots that may
+            // hold the target: below its floor the others are below that robot
+            let able: Vec<Cell> = (0..self.robots.len())
+                .filter(|&i| !self.banned[c][i] && self.states[i].out.failed_at_s.is_none())
+                .map(|i| robot_cells[i])
+                .collect();
+            self.reach(c, Reach::Any(&able));
+        }
         let act: Vec<Vec<_>> = open
             .iter()
             .map(|&c| {
@@ -163,6 +173,25 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         }
     }
 
+    /// The target among `targets` whose field is highest at `cell` (ties: the last). A
+    /// field solved where read is solved down to `cell` only where it could be the
+    /// highest: where the best key known beats its floor, its unknown key cannot win.
+    fn highest_at(&self, targets: &[usize], cell: Cell) -> Option<usize> {
+        loop {
+            let best = targets.iter().copied().max_by_key(|&c| self.fields[c].key(cell))?;
+            let top = self.fields[best].key(cell);
+            let short = targets.iter().copied().find(|&c| {
+                !self.fields[c].knows(cell)
+                    && (!self.fields[best].knows(cell) || top.ln_positive() <= Some(self.fields[c].floor()))
+            });
+            // (a solve that failed is kept for `step` to return)
+            match short.map(|c| self.reach(c, Reach::All(&[cell]))) {
+                Some(Some(())) => {}
+                _ => return Some(best),
+            }
+        }
+    }
+
     /// Picks the next target of robot `i` when it has none: its assigned targets one by
     /// one, highest activity first (FLBBINN: shortest plan first).
     pub(super) fn pursue(&mut self, i: usize, cell: Cell) {
@@ -184,7 +213,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 })
                 .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
                 .map(|(_, c)| c),
-            None => mine.max_by_key(|&c| self.fields[c].key(cell)),
+            None => self.highest_at(&mine.collect::<Vec<_>>(), cell),
         };
         if let Some(c) = best {
             self.states[i].pursuit = Some(c);

@@ -31,7 +31,11 @@ pub enum ComputeModel {
     /// Robots keep clear of each other through the move check alone. Each solve runs
     /// until no neuron changes by more than `tolerance` (relative) in a sweep
     /// ([`crate::field::Field::solve_steady`]); [`ComputeModel::STEADY_TOLERANCE`] by default.
-    Steady { tolerance: f64 },
+    /// With `where_read` (our addition; off is the paper's fields over the whole map)
+    /// a field is solved only down to where robots read it, and further when a read
+    /// goes below (`field/partial.rs`): the same order of activities where it is read,
+    /// at a fraction of the solve and of the memory on a large map.
+    Steady { tolerance: f64, where_read: bool },
 }
 
 impl ComputeModel {
@@ -234,7 +238,7 @@ impl SimConfig {
         match self.time.compute {
             ComputeModel::UpdatesPerSecond(r) => check_range("updates_per_s", r, 1e-6, 1e6)?,
             ComputeModel::NeuronUpdatesPerSecond(r) => check_range("neuron_updates_per_s", r, 1.0, 1e13)?,
-            ComputeModel::Steady { tolerance } => check_range("steady_tolerance", tolerance, 1e-15, 1e-2)?,
+            ComputeModel::Steady { tolerance, .. } => check_range("steady_tolerance", tolerance, 1e-15, 1e-2)?,
         }
         check_range("stall_timeout_s", self.stall_timeout_s, 0.0, 1e6)?;
         check_range("robot_margin_m", self.robot_margin_m, 0.0, 1e3)?;

@@ -178,7 +178,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 break;
             }
             let at = cell;
-            match self.fields[c].command_neuron(at, |_, dx, dy| plan.step_allowed(at, dx, dy)) {
+            match self.command_neuron(c, at, |_, dx, dy| plan.step_allowed(at, dx, dy)) {
                 Some(n) => {
                     pts.push(plan.cell_center(n));
                     cell = n;

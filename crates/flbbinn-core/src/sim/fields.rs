@@ -1,11 +1,17 @@
 //! The targets' fields: one per unrescued target. Under a compute budget a field is
 //! the model itself, stepped every period; under the steady compute model it is solved
 //! to its steady state and kept as the order of its activities (8 bytes a neuron,
-//! [`SteadyField`]), the solver's state dropped. A rescued target's field is released.
+//! [`SteadyField`]), the solver's state dropped. With `where_read` (our addition) a
+//! steady field is solved only down to where robots read it, and further down when a
+//! read goes below what it knows (`field/partial.rs`). A rescued target's field is
+//! released.
+
+use std::cell::RefCell;
 
 use rayon::prelude::*;
 
 use crate::error::Result;
+use crate::field::partial::{margin, Reach};
 use crate::field::{ActivityKey, Field, FieldParams, SteadyField};
 use crate::grid::{Cell, Grid};
 
@@ -16,24 +22,86 @@ pub(super) enum TargetField {
     Live(Box<Field>),
     /// Solved to its steady state; what robots read of it.
     Steady(SteadyField),
+    /// Solved to its steady state where robots read it, solved further down by a read
+    /// below what it knows ([`TargetField::reach`]).
+    WhereRead(RefCell<SteadyField>),
     /// Its target is rescued: nothing is kept.
     Released,
 }
 
+/// What a field solved where read is solved again from: the world, the field's
+/// parameters, its target and the tolerance.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Solve<'g> {
+    pub(super) plan: &'g Grid,
+    pub(super) params: FieldParams,
+    pub(super) target: Cell,
+    pub(super) tolerance: f64,
+}
+
 impl TargetField {
+    /// The key of `c`'s activity; for a field solved where read, below every key it
+    /// knows where `c` is below its floor (see [`TargetField::reach`]).
     pub(super) fn key(&self, c: Cell) -> ActivityKey {
         match self {
             Self::Live(f) => f.key(c),
             Self::Steady(s) => s.key(c),
+            Self::WhereRead(s) => s.borrow().key(c),
             Self::Released => ActivityKey::NONE,
         }
     }
 
-    /// The command neuron (12) from `from` among the neighbours `allowed` accepts.
+    /// Whether the field knows `c`'s key (all but a field solved where read do).
+    pub(super) fn knows(&self, c: Cell) -> bool {
+        match self {
+            Self::WhereRead(s) => s.borrow().known(c).is_some(),
+            _ => true,
+        }
+    }
+
+    /// ln of the activity below which the field does not know the order (`-inf`: it
+    /// knows it everywhere).
+    pub(super) fn floor(&self) -> f64 {
+        match self {
+            Self::WhereRead(s) => s.borrow().floor(),
+            _ => f64::NEG_INFINITY,
+        }
+    }
+
+    /// A field solved where read solved further down until it knows what `reach` asks
+    /// (no change for the others). Returns the neuron updates that took.
+    pub(super) fn reach(&self, at: Solve, reach: Reach) -> Result<u64> {
+        let Self::WhereRead(s) = self else { return Ok(0) };
+        let knows = |s: &SteadyField, c: &Cell| s.known(*c).is_some();
+        let done = |s: &SteadyField| match reach {
+            Reach::Any(cells) => cells.is_empty() || cells.iter().any(|c| knows(s, c)),
+            Reach::All(cells) => cells.iter().all(|c| knows(s, c)),
+        };
+        if s.borrow().is_whole() || done(&s.borrow()) {
+            return Ok(0);
+        }
+        let deeper = 1.5 * s.borrow().stop() - margin(at.tolerance, &at.params);
+        let (f, r, _) = SteadyField::solve_where_read(
+            at.plan,
+            at.params,
+            at.target,
+            reach,
+            Some(deeper),
+            at.tolerance,
+            100_000,
+        )?;
+        *s.borrow_mut() = f;
+        Ok(r.updates)
+    }
+
+    /// The command neuron (12) from `from` among the neighbours `allowed` accepts (of a
+    /// field solved where read, exact where it knows `from`: [`TargetField::reach`]
+    /// first).
     pub(super) fn command_neuron(&self, from: Cell, allowed: impl Fn(Cell, i64, i64) -> bool) -> Option<Cell> {
         match self {
             Self::Live(f) => f.command_neuron(from, allowed),
             Self::Steady(s) => s.command_neuron(from, allowed),
+            Self::WhereRead(s) => s.borrow().command_neuron(from, allowed),
             Self::Released => None,
         }
     }
@@ -43,6 +111,7 @@ impl TargetField {
         match self {
             Self::Live(f) => f.bytes(),
             Self::Steady(s) => s.bytes(),
+            Self::WhereRead(s) => s.borrow().bytes(),
             Self::Released => 0,
         }
     }
@@ -82,11 +151,35 @@ pub(super) fn steady_fields(
     Ok((solved.into_iter().map(|(f, _)| f).collect(), sweeps))
 }
 
+/// Each target's steady field solved where read: down to the highest of the robots'
+/// cells `robots` (the assignment's read), side by side. Returns them with the neuron
+/// updates they took together.
+pub(super) fn fields_where_read(
+    plan: &Grid,
+    params: FieldParams,
+    targets: &[Cell],
+    robots: &[Cell],
+    tolerance: f64,
+) -> Result<(Vec<TargetField>, u64)> {
+    let solved = targets
+        .par_iter()
+        .map(|&tc| {
+            let (s, r, _) =
+                SteadyField::solve_where_read(plan, params, tc, Reach::Any(robots), None, tolerance, 100_000)?;
+            Ok((TargetField::WhereRead(RefCell::new(s)), r.updates))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let updates = solved.iter().map(|(_, u)| u).sum();
+    Ok((solved.into_iter().map(|(f, _)| f).collect(), updates))
+}
+
 /// Brings the steady fields `fields` (each with its target's cell) to the world `plan`
 /// after the cells `changed` changed, side by side: each in place over a box round the
 /// change ([`SteadyField::settle`]: the work follows what changed), or where that
 /// declines (a change that may cut a region off) solved again from it over the whole
-/// map ([`Field::solve_steady_after`]). Returns the neuron updates they took together.
+/// map ([`Field::solve_steady_after`]); a field solved where read that knows only part
+/// of the map is solved over the whole map. Returns the neuron updates they took
+/// together.
 pub(super) fn settle_fields(
     plan: &Grid,
     params: FieldParams,
@@ -98,18 +191,38 @@ pub(super) fn settle_fields(
         .par_iter_mut()
         .map(|(field, tc)| {
             let target = [*tc];
-            if let TargetField::Steady(s) = field {
-                if let Some(r) = s.settle(plan, &params, &target, changed, tolerance, 100_000)? {
-                    return Ok(r.updates);
+            let where_read = matches!(field, TargetField::WhereRead(_));
+            let kept = match field {
+                TargetField::Steady(s) => Some(s),
+                TargetField::WhereRead(s) => Some(s.get_mut()),
+                _ => None,
+            };
+            let mut whole = true;
+            if let Some(s) = kept {
+                whole = s.is_whole();
+                if whole {
+                    if let Some(r) = s.settle(plan, &params, &target, changed, tolerance, 100_000)? {
+                        return Ok(r.updates);
+                    }
                 }
             }
             let mut f = Field::new(plan, params)?;
             f.set_targets(&target)?;
+            // a field solved where read is solved over the whole map once the world
+            // changes: solving its part again at every change costs more than solving
+            // the whole once and in place after (5x the updates on the scale
+            // benchmark's 256^2 dynamic case)
             let r = match field {
                 TargetField::Steady(s) => f.solve_steady_after(s, changed, tolerance, 100_000)?,
+                TargetField::WhereRead(s) if whole => f.solve_steady_after(s.get_mut(), changed, tolerance, 100_000)?,
                 _ => f.solve_steady(tolerance, 100_000)?,
             };
-            **field = TargetField::Steady(SteadyField::of(&f));
+            let s = SteadyField::of(&f);
+            **field = if where_read {
+                TargetField::WhereRead(RefCell::new(s))
+            } else {
+                TargetField::Steady(s)
+            };
             Ok(r.updates)
         })
         .collect::<Result<Vec<u64>>>()?;

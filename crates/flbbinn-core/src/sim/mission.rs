@@ -1,12 +1,15 @@
 //! One run in progress: the world, the fields, the robots and what has been recorded;
 //! its set-up, its control period, and its end.
 
+use std::cell::RefCell;
 use std::time::Instant;
+
+use rayon::prelude::*;
 
 use super::collision::{Motion, P2};
 use super::deadlock::Yield;
 use super::dynamic::{Dynamics, WorldState};
-use super::fields::{live_fields, steady_fields, TargetField};
+use super::fields::{fields_where_read, live_fields, steady_fields, Solve, TargetField};
 use super::livelock::PursuitProgress;
 use super::outcome::{
     Collision, Deadlock, EndReason, Event, EventKind, Livelock, Outcome, RobotOutcome, TargetOutcome, Timings,
@@ -16,6 +19,8 @@ use super::world::{dynamic_cover, Cover};
 use super::{Allocation, ComputeModel, Features, PathDistances, RobotSpec, SimConfig};
 use crate::assign;
 use crate::error::{Error, Result};
+use crate::field::partial::Reach;
+use crate::field::ActivityKey;
 use crate::grid::{Cell, Grid};
 use crate::search::dijkstra;
 
@@ -96,6 +101,14 @@ impl RobotState {
     }
 }
 
+/// What the solves that reads of fields solved where read took since `step` counted.
+#[derive(Debug, Default)]
+pub(super) struct ReadSolves {
+    updates: u64,
+    seconds: f64,
+    error: Option<Error>,
+}
+
 /// One run in progress: the world, the fields, the robots and what has been recorded.
 pub(super) struct Mission<'r, 'f, 'a> {
     /// The static obstacles.
@@ -129,6 +142,9 @@ pub(super) struct Mission<'r, 'f, 'a> {
     pub(super) features: Option<&'f mut Features<'a>>,
     pub(super) target_cells: Vec<Cell>,
     pub(super) fields: Vec<TargetField>,
+    /// What solving fields further down where they were read took (`where_read`), for
+    /// `step` to count or return: reads need not be mutable.
+    pub(super) read_solves: RefCell<ReadSolves>,
     /// The most bytes the fields held at once.
     pub(super) field_bytes_peak: u64,
     pub(super) states: Vec<RobotState>,
@@ -209,7 +225,16 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let clock = Instant::now();
         let mut neuron_updates = 0u64;
         let fields = match config.time.compute {
-            ComputeModel::Steady { tolerance } => {
+            ComputeModel::Steady {
+                tolerance,
+                where_read: true,
+            } => {
+                // each down to the robots' highest: side by side on the cores
+                let (fields, updates) = fields_where_read(&plan, config.field, &target_cells, &start_cells, tolerance)?;
+                neuron_updates += updates;
+                fields
+            }
+            ComputeModel::Steady { tolerance, .. } => {
                 // one solve per target, independent: side by side on the cores
                 let (fields, sweeps) = steady_fields(&plan, config.field, &target_cells, tolerance)?;
                 neuron_updates += sweeps * plan.len() as u64;
@@ -243,6 +268,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             features,
             target_cells,
             fields,
+            read_solves: RefCell::default(),
             field_bytes_peak,
             states,
             targets: targets
@@ -318,6 +344,8 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         self.assign();
         self.report_repairs(None);
         self.timings.compute_s += clock.elapsed().as_secs_f64();
+        // the assignment's reads are in its time
+        self.read_solves.get_mut().seconds = 0.0;
         let mut motions: Vec<Motion> = Vec::with_capacity(self.robots.len());
         let mut learned = false;
         let mut reassign = false;
@@ -350,7 +378,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         for s in self.states.iter_mut() {
             s.out.trajectory.push((t, s.pos.0, s.pos.1));
         }
-        Ok(())
+        self.count_read_solves()
     }
 
     /// Breakdowns: the robot stops for good, gives its targets back and becomes an
@@ -489,6 +517,72 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                 s.pursuit = None;
             }
         }
+    }
+
+    /// What solving target `c`'s field again takes (a field solved where read).
+    pub(super) fn solve_of(&self, c: usize) -> Solve<'_> {
+        let tolerance = match self.config.time.compute {
+            ComputeModel::Steady { tolerance, .. } => tolerance,
+            _ => ComputeModel::STEADY_TOLERANCE,
+        };
+        Solve {
+            plan: &self.plan,
+            params: self.config.field,
+            target: self.target_cells[c],
+            tolerance,
+        }
+    }
+
+    /// Target `c`'s field solved further down until it knows what `reach` asks (a field
+    /// solved where read; what that took, or its error, is kept for `step`). `None`
+    /// where the solve failed.
+    pub(super) fn reach(&self, c: usize, reach: Reach) -> Option<()> {
+        let clock = Instant::now();
+        let r = self.fields[c].reach(self.solve_of(c), reach);
+        let mut kept = self.read_solves.borrow_mut();
+        match r {
+            Ok(updates) => {
+                if updates > 0 {
+                    kept.updates += updates;
+                    kept.seconds += clock.elapsed().as_secs_f64();
+                }
+                Some(())
+            }
+            Err(e) => {
+                kept.error.get_or_insert(e);
+                None
+            }
+        }
+    }
+
+    /// The command neuron (12) of target `c`'s field from `from` among the neighbours
+    /// `allowed` accepts, its field solved down to `from` first.
+    pub(super) fn command_neuron(
+        &self,
+        c: usize,
+        from: Cell,
+        allowed: impl Fn(Cell, i64, i64) -> bool,
+    ) -> Option<Cell> {
+        self.reach(c, Reach::All(&[from]))?;
+        self.fields[c].command_neuron(from, allowed)
+    }
+
+    /// The key of `cell`'s activity in target `c`'s field, solved down to it first.
+    pub(super) fn key_at(&self, c: usize, cell: Cell) -> ActivityKey {
+        self.reach(c, Reach::All(&[cell]));
+        self.fields[c].key(cell)
+    }
+
+    /// Counts what the solves that reads took since the last call took (updates,
+    /// compute time, the fields' bytes), and returns the first error one met.
+    fn count_read_solves(&mut self) -> Result<()> {
+        let kept = std::mem::take(self.read_solves.get_mut());
+        if kept.updates > 0 {
+            self.neuron_updates += kept.updates;
+            self.timings.compute_s += kept.seconds;
+            self.note_field_bytes();
+        }
+        kept.error.map_or(Ok(()), Err)
     }
 
     /// Keeps the most bytes the fields have held at once.
@@ -781,30 +875,39 @@ fn distance_matrix(
     target_cells: &[Cell],
     between: bool,
 ) -> Result<PathDistances> {
-    let mut distance_m = Vec::with_capacity(target_cells.len());
-    let mut between_m = Vec::with_capacity(if between { target_cells.len() } else { 0 });
-    for (c, &tc) in target_cells.iter().enumerate() {
-        let d = dijkstra::distances(plan, &[tc]);
-        let read =
-            |d: &[f64], g: &Grid, cells: &[Cell]| -> Vec<f64> { cells.iter().map(|&s| d[g.index(s)] * res).collect() };
-        let mut row = read(&d, plan, start_cells);
-        let mut to_targets = if between {
-            read(&d, plan, target_cells)
-        } else {
-            Vec::new()
-        };
-        if let Some(sp) = static_plan.filter(|_| row.iter().chain(&to_targets).any(|v| !v.is_finite())) {
-            let ds = dijkstra::distances(sp, &[tc]);
-            for (v, s) in row
-                .iter_mut()
-                .zip(read(&ds, sp, start_cells))
-                .chain(to_targets.iter_mut().zip(read(&ds, sp, target_cells)))
-            {
-                if !v.is_finite() {
-                    *v = s;
+    // one search a target, side by side on the cores
+    let rows: Vec<(Vec<f64>, Vec<f64>)> = target_cells
+        .par_iter()
+        .map(|&tc| {
+            let d = dijkstra::distances(plan, &[tc]);
+            let read = |d: &[f64], g: &Grid, cells: &[Cell]| -> Vec<f64> {
+                cells.iter().map(|&s| d[g.index(s)] * res).collect()
+            };
+            let mut row = read(&d, plan, start_cells);
+            let mut to_targets = if between {
+                read(&d, plan, target_cells)
+            } else {
+                Vec::new()
+            };
+            drop(d);
+            if let Some(sp) = static_plan.filter(|_| row.iter().chain(&to_targets).any(|v| !v.is_finite())) {
+                let ds = dijkstra::distances(sp, &[tc]);
+                for (v, s) in row
+                    .iter_mut()
+                    .zip(read(&ds, sp, start_cells))
+                    .chain(to_targets.iter_mut().zip(read(&ds, sp, target_cells)))
+                {
+                    if !v.is_finite() {
+                        *v = s;
+                    }
                 }
             }
-        }
+            (row, to_targets)
+        })
+        .collect();
+    let mut distance_m = Vec::with_capacity(target_cells.len());
+    let mut between_m = Vec::with_capacity(if between { target_cells.len() } else { 0 });
+    for (c, ((row, to_targets), &tc)) in rows.into_iter().zip(target_cells).enumerate() {
         if row.iter().all(|v| !v.is_finite()) {
             return Err(Error::Unreachable {
                 index: c,

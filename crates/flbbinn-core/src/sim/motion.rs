@@ -87,7 +87,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
                     Some(l) => learned |= l,
                     None => {
                         self.states[i].blocked_by = self.binn_blocker(cell, c, i);
-                        waiting_with_activity = self.fields[c].key(cell).ln_positive().is_some();
+                        waiting_with_activity = self.key_at(c, cell).ln_positive().is_some();
                         if self.states[i].blocked_by.is_none() {
                             // under a compute budget the other robots are inhibitory
                             // inputs: one may hold the activity back
@@ -214,7 +214,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let others = self.others(i);
         let r = self.robots[i].radius_m + self.config.robot_margin_m;
         let plan = &self.plan;
-        let n = self.fields[c].command_neuron(cell, |n, dx, dy| {
+        let n = self.command_neuron(c, cell, |n, dx, dy| {
             if !plan.step_allowed(cell, dx, dy) {
                 return false;
             }
@@ -265,7 +265,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
     /// step, it waits for activity or stands at a maximum).
     fn binn_blocker(&self, cell: Cell, c: usize, i: usize) -> Option<usize> {
         let plan = &self.plan;
-        let n = self.fields[c].command_neuron(cell, |_, dx, dy| plan.step_allowed(cell, dx, dy))?;
+        let n = self.command_neuron(c, cell, |_, dx, dy| plan.step_allowed(cell, dx, dy))?;
         self.blocker(i, plan.cell_center(cell), plan.cell_center(n))
     }
 

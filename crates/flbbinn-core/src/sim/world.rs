@@ -77,7 +77,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         if changed.is_empty() {
             return Ok(());
         }
-        if let ComputeModel::Steady { tolerance } = self.config.time.compute {
+        if let ComputeModel::Steady { tolerance, .. } = self.config.time.compute {
             // brought to the world as it is now, each from its state before
             let active = self.active();
             let mut fields: Vec<(&mut TargetField, Cell)> = self
