@@ -55,5 +55,8 @@ def test_each_compute_model_is_the_scenarios_time_model():
     assert steady["steady"] is True and "steady_tolerance" not in steady
     assert loose["steady"] is True and loose["steady_tolerance"] == 1e-6
     assert budget["updates_per_s"] == 20.0 and "steady" not in budget
+    read = scale.scenario_data(scale.Case(40, 1, 2, "steady-read", False), 3)["time"]
+    assert read["steady"] is True and read["steady_where_read"] is True
+    assert "steady_where_read" not in steady
     with pytest.raises(scale.FlbbinnError, match="compute 'fast'"):
         scale.scenario_data(scale.Case(40, 1, 2, "fast", False), 3)

@@ -75,10 +75,13 @@ class Case:
 #: the compute models of the runs: each field solved to its steady state (after each
 #: change of the world again, in place round the change where it can be) at the
 #: simulator's tolerance 1e-12 or at the learning missions' 1e-6 (the order of
-#: neighbouring activities robots read), or the paper's synchronous updates, 20 a second
+#: neighbouring activities robots read), or only where robots read it (our addition
+#: `steady_where_read`, at 1e-12), or the paper's synchronous updates, 20 a second
 COMPUTE = {
     "steady": {"steady": True},
     "steady-1e-6": {"steady": True, "steady_tolerance": 1e-6},
+    # our addition: each field solved only down to where robots read it
+    "steady-read": {"steady": True, "steady_where_read": True},
     "budget": {"updates_per_s": 20.0},
 }
 
@@ -90,6 +93,11 @@ CASES = (
     Case(512, 8, 32, "steady", False),
     Case(1024, 16, 64, "steady", False),
     Case(1024, 32, 128, "steady", False),
+    # our addition: the same runs with each field solved only where robots read it
+    Case(256, 4, 16, "steady-read", False),
+    Case(512, 8, 32, "steady-read", False),
+    Case(1024, 16, 64, "steady-read", False),
+    Case(1024, 32, 128, "steady-read", False),
     Case(256, 4, 16, "budget", False),
     # every change of the world brings the steady fields to it again
     Case(128, 4, 8, "steady", True),
@@ -100,6 +108,7 @@ CASES = (
 QUICK_CASES = (
     Case(64, 2, 4, "steady", False),
     Case(128, 4, 8, "steady", False),
+    Case(128, 4, 8, "steady-read", False),
     Case(64, 2, 4, "budget", False),
     Case(64, 2, 4, "steady", True),
 )
@@ -356,7 +365,10 @@ def report(db: str | Path, out_dir: str | Path, experiment: int | None = None) -
         "Each run in a fresh process. Real-time factor = simulated seconds / wall seconds of the run; a period is the "
         "wall time between two of the simulator's progress calls (one a control period of 0.1 s), the fields' first "
         "solve apart (`setup`); peak RSS is the process's; field bytes are the most the targets' fields held at once, "
-        "from their allocation sizes, per cell and field.",
+        "from their allocation sizes, per cell and field. Compute: `steady` the paper's fields solved to their steady "
+        "state over the whole map (tolerance 1e-12; `steady-1e-6` at 1e-6), `steady-read` the same solved only down to "
+        "where robots read them (our addition `steady_where_read`, 1e-12: the same runs, event for event), `budget` "
+        "the paper's synchronous updates, 20 a second.",
         "",
         "| map | robots | targets | compute | world | rescued | end | simulated s | wall s | setup s | real-time factor "
         "| period median (ms) | period p99 (ms) | peak RSS (MB) | field B / cell / field |",
@@ -398,6 +410,7 @@ def _plot(solves: list[dict], runs: list[dict], path: Path) -> None:
     a0.legend(fontsize=8)
     for (compute, dyn), mark in (
         (("steady", 0), "o-"),
+        (("steady-read", 0), "^-"),
         (("budget", 0), "s-"),
         (("steady", 1), "o:"),
         (("steady-1e-6", 1), "d:"),
@@ -409,7 +422,7 @@ def _plot(solves: list[dict], runs: list[dict], path: Path) -> None:
                 [r["size"] ** 2 * r["targets"] for r in rows],
                 [r["wall_s"] for r in rows],
                 mark,
-                label=f"{compute}, {'dynamic' if dyn else 'static'}",
+                label=f"{compute}{' (ours: solved where read)' if compute == 'steady-read' else ''}, {'dynamic' if dyn else 'static'}",
             )
     a1.set(xscale="log", yscale="log", xlabel="map cells x targets", ylabel="wall seconds (whole run)", title="Whole runs")
     a1.legend(fontsize=8)
