@@ -398,20 +398,20 @@ fn steady_fields_keep_eight_bytes_a_neuron() {
 }
 
 /// Fields solved only where robots read them (our addition `where_read`) give the run
-/// the whole fields give, event for event, holding less: on a 200 x 200 map of
-/// scattered blocks with robots far apart, whose reads solve the fields further down
-/// (a robot takes its next target from where it rescued the last).
+/// the whole fields give, event for event, holding less: on a 400 x 400 map of
+/// scattered blocks with robots far apart, whose reads (the assignment after each
+/// rescue, the climbs) solve the fields further down.
 #[test]
 fn fields_solved_where_read_give_the_run_whole_fields_give() {
     use flbbinn_core::sim::ComputeModel;
-    let n = 200;
+    let n = 400;
     let mut g = walled(n, n);
     let mut s = 7u64;
     let mut rnd = |k: usize| {
         s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((s >> 33) as usize) % k
     };
-    for _ in 0..260 {
+    for _ in 0..1000 {
         let (x, y, w, h) = (2 + rnd(n - 12), 2 + rnd(n - 12), 1 + rnd(6), 1 + rnd(6));
         for j in y..y + h {
             for i in x..x + w {
@@ -422,18 +422,18 @@ fn fields_solved_where_read_give_the_run_whole_fields_give() {
     let mut free = std::iter::repeat_with(|| (rnd(n), rnd(n))).filter(|&c| {
         (c.0.saturating_sub(1)..=c.0 + 1).all(|i| (c.1.saturating_sub(1)..=c.1 + 1).all(|j| !g.is_blocked((i, j))))
     });
-    let robots: Vec<RobotSpec> = (0..3)
+    let robots: Vec<RobotSpec> = (0..4)
         .map(|_| free.next().unwrap())
         .map(|(i, j)| robot(i as f64 + 0.5, j as f64 + 0.5))
         .collect();
-    let targets: Vec<(f64, f64)> = (0..9)
+    let targets: Vec<(f64, f64)> = (0..12)
         .map(|_| free.next().unwrap())
         .map(|(i, j)| (i as f64 + 0.5, j as f64 + 0.5))
         .collect();
     let outcome = |where_read: bool| {
-        let mut c = config(10.0, 1500.0);
+        let mut c = config(10.0, 3000.0);
         c.time.compute = ComputeModel::Steady {
-            tolerance: 1e-10,
+            tolerance: 1e-6,
             where_read,
         };
         run(&Problem::new(&g, &robots, &targets, &c), None, |_| true).unwrap().0
@@ -445,7 +445,7 @@ fn fields_solved_where_read_give_the_run_whole_fields_give() {
     assert_eq!(read.robots, whole.robots);
     assert_eq!(read.end_time_s, whole.end_time_s);
     assert!(
-        read.field_bytes_peak < whole.field_bytes_peak && read.neuron_updates < whole.neuron_updates,
+        read.field_bytes_peak * 2 < whole.field_bytes_peak && read.neuron_updates < whole.neuron_updates,
         "{} bytes and {} updates against {} and {}",
         read.field_bytes_peak,
         read.neuron_updates,

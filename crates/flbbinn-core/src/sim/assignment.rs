@@ -173,23 +173,14 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         }
     }
 
-    /// The target among `targets` whose field is highest at `cell` (ties: the last). A
-    /// field solved where read is solved down to `cell` only where it could be the
-    /// highest: where the best key known beats its floor, its unknown key cannot win.
+    /// The target among `targets` whose field is highest at `cell` (ties: the last),
+    /// each field solved down to `cell` first (a field solved where read; a robot holds
+    /// the targets it is highest for, so their fields know its cell already).
     fn highest_at(&self, targets: &[usize], cell: Cell) -> Option<usize> {
-        loop {
-            let best = targets.iter().copied().max_by_key(|&c| self.fields[c].key(cell))?;
-            let top = self.fields[best].key(cell);
-            let short = targets.iter().copied().find(|&c| {
-                !self.fields[c].knows(cell)
-                    && (!self.fields[best].knows(cell) || top.ln_positive() <= Some(self.fields[c].floor()))
-            });
-            // (a solve that failed is kept for `step` to return)
-            match short.map(|c| self.reach(c, Reach::All(&[cell]))) {
-                Some(Some(())) => {}
-                _ => return Some(best),
-            }
+        for &c in targets {
+            self.reach(c, Reach::All(&[cell]));
         }
+        targets.iter().copied().max_by_key(|&c| self.fields[c].key(cell))
     }
 
     /// Picks the next target of robot `i` when it has none: its assigned targets one by

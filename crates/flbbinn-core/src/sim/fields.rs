@@ -51,23 +51,6 @@ impl TargetField {
         }
     }
 
-    /// Whether the field knows `c`'s key (all but a field solved where read do).
-    pub(super) fn knows(&self, c: Cell) -> bool {
-        match self {
-            Self::WhereRead(s) => s.borrow().known(c).is_some(),
-            _ => true,
-        }
-    }
-
-    /// ln of the activity below which the field does not know the order (`-inf`: it
-    /// knows it everywhere).
-    pub(super) fn floor(&self) -> f64 {
-        match self {
-            Self::WhereRead(s) => s.borrow().floor(),
-            _ => f64::NEG_INFINITY,
-        }
-    }
-
     /// A field solved where read solved further down until it knows what `reach` asks
     /// (no change for the others). Returns the neuron updates that took.
     pub(super) fn reach(&self, at: Solve, reach: Reach) -> Result<u64> {
