@@ -979,14 +979,7 @@ impl Field {
     /// the neurons are sorted again by their current values and the sweeps go on in
     /// that order.
     pub(crate) fn solve_excitation(&mut self, tol: f64, max_sweeps: usize) -> SteadyReport {
-        let x = Excitation::new(self);
-        let n = self.z.len();
-        // (mantissa, exponent) side by side: a neighbour is one read
-        let mut v = vec![(0.0f64, ZERO_E); n];
-        let mut done = vec![false; n];
-        let targets: Vec<usize> = self.map_indices().filter(|&k| self.input[k] == INPUT_TARGET).collect();
-        let order = self.first_pass(&x, &mut v, &mut done, &targets, &mut Cut::none());
-        self.excitation_sweeps(&x, order, v, None, tol, max_sweeps)
+        self.solve_excitation_cut(&mut Cut::none(), tol, max_sweeps)
     }
 
     /// [`Field::solve_excitation`] over the neurons the first pass sets before `cut`
@@ -994,6 +987,7 @@ impl Field {
     pub(crate) fn solve_excitation_cut(&mut self, cut: &mut Cut, tol: f64, max_sweeps: usize) -> SteadyReport {
         let x = Excitation::new(self);
         let n = self.z.len();
+        // (mantissa, exponent) side by side: a neighbour is one read
         let mut v = vec![(0.0f64, ZERO_E); n];
         let mut done = vec![false; n];
         let targets: Vec<usize> = self.map_indices().filter(|&k| self.input[k] == INPUT_TARGET).collect();

@@ -355,6 +355,15 @@ impl Field {
     /// it, the others held at rest (`field/partial.rs`; where the excitation solver
     /// applies and there are targets).
     fn solve_steady_cut(&mut self, cut: &mut excite::Cut, tol: f64, max_sweeps: usize) -> Result<SteadyReport> {
+        self.start_solve(tol)?;
+        Ok(self.solve_excitation_cut(cut, tol, max_sweeps))
+    }
+
+    /// A cold solve's start: the tolerance checked, the field at rest, and a size the
+    /// solvers' u32 ranks and stamps hold (half the memory traffic of the sweeps'
+    /// random reads; a field of 2^32 neurons is far beyond what the memory check
+    /// admits).
+    fn start_solve(&mut self, tol: f64) -> Result<()> {
         crate::error::check_range("tol", tol, 0.0, 1.0)?;
         self.reset();
         if self.z.len() >= u32::MAX as usize {
@@ -363,7 +372,7 @@ impl Field {
                 self.width, self.height
             )));
         }
-        Ok(self.solve_excitation_cut(cut, tol, max_sweeps))
+        Ok(())
     }
 
     /// Whether padded index `k` is a neuron of the map (not of the padding).
@@ -381,16 +390,7 @@ impl Field {
     /// positive; absolute where it is not, or with lateral inhibition; relative in ln
     /// for activity below 1e-250) or after `max_sweeps`.
     pub fn solve_steady(&mut self, tol: f64, max_sweeps: usize) -> Result<SteadyReport> {
-        crate::error::check_range("tol", tol, 0.0, 1.0)?;
-        self.reset();
-        // u32 ranks and stamps: half the memory traffic of the sweeps' random reads
-        // (a field of 2^32 neurons is far beyond what the memory check admits)
-        if self.z.len() >= u32::MAX as usize {
-            return Err(Error::InvalidGrid(format!(
-                "{} x {} neurons: too many for the steady solve (at most 2^32)",
-                self.width, self.height
-            )));
-        }
+        self.start_solve(tol)?;
         if self.input.contains(&INPUT_TARGET) && excite::Excitation::applies(self) {
             return Ok(self.solve_excitation(tol, max_sweeps));
         }

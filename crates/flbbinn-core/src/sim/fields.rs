@@ -121,17 +121,12 @@ pub(super) fn steady_fields(
     targets: &[Cell],
     tolerance: f64,
 ) -> Result<(Vec<TargetField>, u64)> {
-    let solved = targets
-        .par_iter()
-        .map(|&tc| {
-            let mut f = Field::new(plan, params)?;
-            f.set_targets(&[tc])?;
-            let r = f.solve_steady(tolerance, 100_000)?;
-            Ok((TargetField::Steady(SteadyField::of(&f)), r.sweeps as u64))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let sweeps = solved.iter().map(|(_, s)| s).sum();
-    Ok((solved.into_iter().map(|(f, _)| f).collect(), sweeps))
+    solve_each(targets, |tc| {
+        let mut f = Field::new(plan, params)?;
+        f.set_targets(&[tc])?;
+        let r = f.solve_steady(tolerance, 100_000)?;
+        Ok((TargetField::Steady(SteadyField::of(&f)), r.sweeps as u64))
+    })
 }
 
 /// Each target's steady field solved where read: down to the highest of the robots'
@@ -144,16 +139,21 @@ pub(super) fn fields_where_read(
     robots: &[Cell],
     tolerance: f64,
 ) -> Result<(Vec<TargetField>, u64)> {
-    let solved = targets
-        .par_iter()
-        .map(|&tc| {
-            let (s, r, _) =
-                SteadyField::solve_where_read(plan, params, tc, Reach::Any(robots), None, tolerance, 100_000)?;
-            Ok((TargetField::WhereRead(RefCell::new(s)), r.updates))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let updates = solved.iter().map(|(_, u)| u).sum();
-    Ok((solved.into_iter().map(|(f, _)| f).collect(), updates))
+    solve_each(targets, |tc| {
+        let (s, r, _) = SteadyField::solve_where_read(plan, params, tc, Reach::Any(robots), None, tolerance, 100_000)?;
+        Ok((TargetField::WhereRead(RefCell::new(s)), r.updates))
+    })
+}
+
+/// `solve` for each target's cell, side by side: the fields, and the sum of the
+/// counts they came with.
+fn solve_each(
+    targets: &[Cell],
+    solve: impl Fn(Cell) -> Result<(TargetField, u64)> + Sync,
+) -> Result<(Vec<TargetField>, u64)> {
+    let solved = targets.par_iter().map(|&tc| solve(tc)).collect::<Result<Vec<_>>>()?;
+    let count = solved.iter().map(|(_, n)| n).sum();
+    Ok((solved.into_iter().map(|(f, _)| f).collect(), count))
 }
 
 /// Brings the steady fields `fields` (each with its target's cell) to the world `plan`
