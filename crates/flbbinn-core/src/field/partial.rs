@@ -36,8 +36,7 @@ use crate::grid::{Cell, Grid};
 /// their steady ones), by a quarter more on what the property test needed (margins
 /// found too small there, at 1e-6: 13 at A = 10, 20 at A = 7.5).
 pub fn margin(tol: f64, p: &FieldParams) -> f64 {
-    let gain = p.mu * p.b * (4.0 + 4.0 * std::f64::consts::FRAC_1_SQRT_2);
-    let slow = 1.0 + p.mu * p.b / (p.a - gain);
+    let slow = 1.0 + p.mu * p.b / (p.a - p.lateral_gain() * p.b);
     1.25 * slow * (0.5 * (1.0 / tol).ln() + 6.0)
 }
 
@@ -50,11 +49,21 @@ pub enum Reach<'a> {
     All(&'a [Cell]),
 }
 
+impl Reach<'_> {
+    /// Whether `s` knows what this asks (any of no cells: yes).
+    pub fn met_by(&self, s: &SteadyField) -> bool {
+        let knows = |c: &Cell| s.known(*c).is_some();
+        match self {
+            Reach::Any(cells) => cells.is_empty() || cells.iter().any(knows),
+            Reach::All(cells) => cells.iter().all(knows),
+        }
+    }
+}
+
 /// Whether a field of these parameters can be solved where read: no lateral
 /// inhibition, obstacles that cannot turn positive, and free space that decays.
 pub fn applies(p: &FieldParams) -> bool {
-    let gain = p.mu * p.b * (4.0 + 4.0 * std::f64::consts::FRAC_1_SQRT_2);
-    Excitation::applies_to(p) && p.a > gain
+    Excitation::applies_to(p) && p.a > p.lateral_gain() * p.b
 }
 
 impl SteadyField {
@@ -106,13 +115,7 @@ impl SteadyField {
                 return Ok((SteadyField::of(&f), r, solves));
             }
             let s = f.known_where_read(d, cut.stop);
-            let knows = |c: &Cell| s.known(*c).is_some();
-            let done = if any {
-                cells.is_empty() || cells.iter().any(knows)
-            } else {
-                cells.iter().all(knows)
-            };
-            if done {
+            if reach.met_by(&s) {
                 return Ok((s, r, solves));
             }
             let stop = 1.5 * cut.stop - d;
@@ -156,13 +159,17 @@ impl Field {
             }
         }
         let floor = top + d;
-        let knows = |k: usize| set(k) && self.ln_at(k) >= floor;
-        // the box round the neurons it knows
+        // the free neurons it knows (padded indices; each ln taken once), and their box
+        let mut knows = vec![false; self.z.len()];
         let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
         for k in self.map_indices() {
-            if knows(k) {
-                let (i, j) = (k % pw - 1, k / pw - 1);
-                (x0, y0, x1, y1) = (x0.min(i), y0.min(j), x1.max(i), y1.max(j));
+            if matches!(self.input[k], INPUT_FREE | INPUT_TARGET) {
+                let l = self.ln_at(k);
+                if l > f64::NEG_INFINITY && l >= floor {
+                    knows[k] = true;
+                    let (i, j) = (k % pw - 1, k / pw - 1);
+                    (x0, y0, x1, y1) = (x0.min(i), y0.min(j), x1.max(i), y1.max(j));
+                }
             }
         }
         if x0 == usize::MAX {
@@ -172,9 +179,9 @@ impl Field {
         let key = |c: Cell| {
             let k = self.pidx(c);
             let known = if self.input[k] == INPUT_INHIBIT {
-                self.around(k).all(|(j, _)| self.input[j] == INPUT_INHIBIT || knows(j))
+                self.around(k).all(|(j, _)| self.input[j] == INPUT_INHIBIT || knows[j])
             } else {
-                knows(k)
+                knows[k]
             };
             known.then(|| self.key(c))
         };

@@ -51,16 +51,23 @@ impl TargetField {
         }
     }
 
+    /// Whether the field knows what `reach` asks (all but a field solved where read
+    /// know everything).
+    pub(super) fn reaches(&self, reach: Reach) -> bool {
+        match self {
+            Self::WhereRead(s) => {
+                let s = s.borrow();
+                s.is_whole() || reach.met_by(&s)
+            }
+            _ => true,
+        }
+    }
+
     /// A field solved where read solved further down until it knows what `reach` asks
     /// (no change for the others). Returns the neuron updates that took.
     pub(super) fn reach(&self, at: Solve, reach: Reach) -> Result<u64> {
         let Self::WhereRead(s) = self else { return Ok(0) };
-        let knows = |s: &SteadyField, c: &Cell| s.known(*c).is_some();
-        let done = |s: &SteadyField| match reach {
-            Reach::Any(cells) => cells.is_empty() || cells.iter().any(|c| knows(s, c)),
-            Reach::All(cells) => cells.iter().all(|c| knows(s, c)),
-        };
-        if s.borrow().is_whole() || done(&s.borrow()) {
+        if self.reaches(reach) {
             return Ok(0);
         }
         let deeper = 1.5 * s.borrow().stop() - margin(at.tolerance, &at.params);

@@ -537,6 +537,10 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
     /// solved where read; what that took, or its error, is kept for `step`). `None`
     /// where the solve failed.
     pub(super) fn reach(&self, c: usize, reach: Reach) -> Option<()> {
+        // every climb's step reads through here: no clock where nothing is to solve
+        if self.fields[c].reaches(reach) {
+            return Some(());
+        }
         let clock = Instant::now();
         let r = self.fields[c].reach(self.solve_of(c), reach);
         let mut kept = self.read_solves.borrow_mut();
