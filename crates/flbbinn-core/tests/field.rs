@@ -881,6 +881,64 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// A field solved where read stays the steady state where it knows it when the
+    /// world changes where it says no change can move that (`SteadyField::moved_by`):
+    /// cells blocked or freed just outside that box and further away, on random maps
+    /// of rectangles, decay rates and tolerances, checked against the whole solve of
+    /// the changed world; every cell it knows is inside the box.
+    #[test]
+    fn a_field_solved_where_read_is_kept_by_changes_that_cannot_move_it(
+        n in 96usize..160,
+        seed in 0u64..1000,
+        a in prop::sample::select(vec![7.5, 10.0, 20.0]),
+        seal in any::<bool>(),
+        tol in prop::sample::select(vec![1e-6, 1e-10]),
+        pick in 0usize..1_000_000,
+        flips in prop::collection::vec(0usize..1_000_000, 1..40),
+    ) {
+        let (g, target) = rectangles(n, seed);
+        let p = FieldParams { a, seal_corners: seal, ..FieldParams::default() };
+        let full = whole(&g, p, target, 1e-13);
+        // a robot among the highest twentieth of the cells the field reaches
+        let mut reached: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| full.key(c).ln_positive().is_some()).collect();
+        reached.sort_by_key(|c| std::cmp::Reverse(full.key(*c)));
+        let robot = reached[pick % (reached.len() / 20).max(1)];
+        let (s, _, _) = SteadyField::solve_where_read(&g, p, target, Reach::All(&[robot]), None, tol, 100_000).unwrap();
+        prop_assume!(!s.is_whole());
+        for k in 0..g.len() {
+            let c = g.cell_of(k);
+            prop_assert!(s.known(c).is_none() || s.moved_by(c), "{:?} known outside its box", c);
+        }
+        // half the changes on the cells just outside the box, half anywhere outside it
+        let outside: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| !s.moved_by(c)).collect();
+        prop_assume!(!outside.is_empty());
+        let beside: Vec<Cell> = outside
+            .iter()
+            .copied()
+            .filter(|&c| {
+                NEIGHBORS8.iter().any(|&(dx, dy)| {
+                    let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
+                    g.contains(x, y) && s.moved_by((x as usize, y as usize))
+                })
+            })
+            .collect();
+        let mut h = g.clone();
+        for (k, &f) in flips.iter().enumerate() {
+            let c = if k % 2 == 0 && !beside.is_empty() { beside[f % beside.len()] } else { outside[f % outside.len()] };
+            h.set_blocked(c, !h.is_blocked(c));
+        }
+        let changed = whole(&h, p, target, 1e-13);
+        let slack = [(&g, &full), (&h, &changed)]
+            .iter()
+            .map(|(m, f)| 2.0 * ln_gap(m, f, &whole(m, p, target, tol)) + tol)
+            .fold(0.0, f64::max);
+        check_where_read(&h, &changed, &s, slack);
+    }
+}
+
 /// On a large map a robot near the target needs a small part of its field: solved
 /// where read the field knows a few per cent of the map, in a box round them, right;
 /// a read further away solves further, and a field solved from a given stop stops

@@ -4,7 +4,9 @@ mod common;
 use common::{config, robot, walled};
 use flbbinn_core::field::FieldParams;
 use flbbinn_core::grid::Grid;
-use flbbinn_core::sim::{run, EndReason, EventKind, Problem, RobotSpec, Unrescued};
+use flbbinn_core::sim::{
+    run, Dynamics, EndReason, EventKind, MovingDisc, Outcome, Problem, RobotSpec, Sudden, Trigger, Unrescued,
+};
 use flbbinn_core::{Error, Field};
 
 #[test]
@@ -397,21 +399,18 @@ fn steady_fields_keep_eight_bytes_a_neuron() {
     assert_eq!(b.field_bytes_peak, q * 34 * (w + 2) * (h + 2));
 }
 
-/// Fields solved only where robots read them (our addition `where_read`) give the run
-/// the whole fields give, event for event, holding less: on a 400 x 400 map of
-/// scattered blocks with robots far apart, whose reads (the assignment after each
-/// rescue, the climbs) solve the fields further down.
-#[test]
-fn fields_solved_where_read_give_the_run_whole_fields_give() {
+/// An `n x n` map of `blocks` scattered blocks with 4 robots far apart and `targets`
+/// targets, and the outcomes of its run with whole fields and with fields solved where
+/// read (1e-6), in the world `dynamics` changes.
+fn where_read_against_whole(n: usize, blocks: usize, targets: usize, dynamics: &Dynamics) -> (Outcome, Outcome) {
     use flbbinn_core::sim::ComputeModel;
-    let n = 400;
     let mut g = walled(n, n);
     let mut s = 7u64;
     let mut rnd = |k: usize| {
         s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((s >> 33) as usize) % k
     };
-    for _ in 0..1000 {
+    for _ in 0..blocks {
         let (x, y, w, h) = (2 + rnd(n - 12), 2 + rnd(n - 12), 1 + rnd(6), 1 + rnd(6));
         for j in y..y + h {
             for i in x..x + w {
@@ -426,7 +425,7 @@ fn fields_solved_where_read_give_the_run_whole_fields_give() {
         .map(|_| free.next().unwrap())
         .map(|(i, j)| robot(i as f64 + 0.5, j as f64 + 0.5))
         .collect();
-    let targets: Vec<(f64, f64)> = (0..12)
+    let targets: Vec<(f64, f64)> = (0..targets)
         .map(|_| free.next().unwrap())
         .map(|(i, j)| (i as f64 + 0.5, j as f64 + 0.5))
         .collect();
@@ -436,9 +435,19 @@ fn fields_solved_where_read_give_the_run_whole_fields_give() {
             tolerance: 1e-6,
             where_read,
         };
-        run(&Problem::new(&g, &robots, &targets, &c), None, |_| true).unwrap().0
+        let problem = Problem::new(&g, &robots, &targets, &c).with_dynamics(dynamics);
+        run(&problem, None, |_| true).unwrap().0
     };
-    let (whole, read) = (outcome(false), outcome(true));
+    (outcome(false), outcome(true))
+}
+
+/// Fields solved only where robots read them (our addition `where_read`) give the run
+/// the whole fields give, event for event, holding less: on a 400 x 400 map of
+/// scattered blocks with robots far apart, whose reads (the assignment after each
+/// rescue, the climbs) solve the fields further down.
+#[test]
+fn fields_solved_where_read_give_the_run_whole_fields_give() {
+    let (whole, read) = where_read_against_whole(400, 1000, 12, &Dynamics::default());
     assert!(whole.success, "{:?}", whole.end_reason);
     assert_eq!(read.events, whole.events);
     assert_eq!(read.targets, whole.targets);
@@ -452,4 +461,34 @@ fn fields_solved_where_read_give_the_run_whole_fields_give() {
         whole.field_bytes_peak,
         whole.neuron_updates
     );
+}
+
+/// In a world that changes (a disc crossing a 200 x 200 map, a sudden wall) fields
+/// solved where read give the run whole fields give too: a field that knows only part
+/// of the map is kept through the changes that cannot move what it knows
+/// (`SteadyField::moved_by`) and solved over the whole map at the first that can.
+#[test]
+fn fields_solved_where_read_give_the_run_whole_fields_give_in_a_changing_world() {
+    let dynamics = Dynamics {
+        discs: vec![MovingDisc {
+            from_m: (10.5, 190.5),
+            to_m: (190.5, 10.5),
+            speed_mps: 1.0,
+            lambda_m2: 4.0,
+            start_s: 0.0,
+        }],
+        sudden: vec![Sudden {
+            // a wall across the map, open at one end
+            cells: (1..170).flat_map(|i| (100..102).map(move |j| (i, j))).collect(),
+            trigger: Trigger::At(30.0),
+        }],
+        lookahead_s: 1.0,
+        ..Dynamics::default()
+    };
+    let (whole, read) = where_read_against_whole(200, 250, 8, &dynamics);
+    assert!(whole.success, "{:?}", whole.end_reason);
+    assert_eq!(read.events, whole.events);
+    assert_eq!(read.targets, whole.targets);
+    assert_eq!(read.robots, whole.robots);
+    assert_eq!(read.end_time_s, whole.end_time_s);
 }

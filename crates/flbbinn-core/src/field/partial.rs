@@ -20,6 +20,11 @@
 //! tolerance. The bound uses the solved values of the set neurons, lower bounds of
 //! their steady values, so it is an estimate; the property test compares what it
 //! knows with the whole solve.
+//!
+//! Changing worlds. The same bound holds whatever the world outside the set neurons,
+//! their ring and the ring's neighbours, so a cell blocked or freed beyond that box
+//! ([`SteadyField::moved_by`]) moves what the field knows by no more than holding
+//! those neurons at rest did: the simulator keeps such a field through that change.
 
 use super::excite::{Cut, Excitation};
 use super::kernel::{self, INPUT_FREE, INPUT_INHIBIT, INPUT_TARGET};
@@ -159,21 +164,36 @@ impl Field {
             }
         }
         let floor = top + d;
-        // the free neurons it knows (padded indices; each ln taken once), and their box
+        // the free neurons it knows (padded indices; each ln taken once), and their box;
+        // the box of the set neurons, for the changes that can move what it knows
         let mut knows = vec![false; self.z.len()];
         let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+        let (mut sx0, mut sy0, mut sx1, mut sy1) = (usize::MAX, usize::MAX, 0, 0);
         for k in self.map_indices() {
             if matches!(self.input[k], INPUT_FREE | INPUT_TARGET) {
                 let l = self.ln_at(k);
-                if l > f64::NEG_INFINITY && l >= floor {
-                    knows[k] = true;
+                if l > f64::NEG_INFINITY {
                     let (i, j) = (k % pw - 1, k / pw - 1);
-                    (x0, y0, x1, y1) = (x0.min(i), y0.min(j), x1.max(i), y1.max(j));
+                    (sx0, sy0, sx1, sy1) = (sx0.min(i), sy0.min(j), sx1.max(i), sy1.max(j));
+                    if l >= floor {
+                        knows[k] = true;
+                        (x0, y0, x1, y1) = (x0.min(i), y0.min(j), x1.max(i), y1.max(j));
+                    }
                 }
             }
         }
+        // What it knows follows from the set neurons, their inputs and connections
+        // (which the cells beside them decide, corners sealed or not) and the ring's
+        // bound, which reads the ring's neighbours: two cells beyond the set neurons.
+        // Every other neuron is below the ring's highest whatever the world there (no
+        // maximum but the target), so a change elsewhere moves what it knows by no more
+        // than holding those neurons at rest did. (The target is set: never empty.)
+        let moved = (
+            (sx0.saturating_sub(2), sy0.saturating_sub(2)),
+            ((sx1 + 2).min(self.width - 1), (sy1 + 2).min(self.height - 1)),
+        );
         if x0 == usize::MAX {
-            return SteadyField::partial((self.width, self.height), (0, 0, 0, 0), |_| None, floor, stop);
+            return SteadyField::partial((self.width, self.height), (0, 0, 0, 0), |_| None, floor, stop, moved);
         }
         // an obstacle takes its value from its neighbours: known where they all are
         let key = |c: Cell| {
@@ -191,6 +211,7 @@ impl Field {
             key,
             floor,
             stop,
+            moved,
         )
     }
 

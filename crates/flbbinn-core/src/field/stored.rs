@@ -44,6 +44,10 @@ pub struct SteadyField {
     /// ln of activity where the first pass of a field solved where read stopped (its
     /// next solve goes further down); `-inf` for a field solved over the whole map.
     stop: f64,
+    /// The cells (lower and upper corner, inclusive) where a change of the world can
+    /// move what it knows: the whole map, or for a field solved where read the box round
+    /// the neurons its solve set and two cells beyond (`field/partial.rs`).
+    moved: (Cell, Cell),
 }
 
 pub(super) fn encode(k: ActivityKey) -> u64 {
@@ -95,17 +99,20 @@ impl SteadyField {
             keys,
             floor: f64::NEG_INFINITY,
             stop: f64::NEG_INFINITY,
+            moved: ((0, 0), (w.saturating_sub(1), h.saturating_sub(1))),
         }
     }
 
     /// A field known only at the cells where `key` gives `Some` (none outside the box
-    /// at `(x0, y0)` of `bw x bh`), every other neuron below `floor`.
+    /// at `(x0, y0)` of `bw x bh`), every other neuron below `floor`, what it knows
+    /// moved by changes of the world within the box `moved` only.
     pub(super) fn partial(
         (w, h): (usize, usize),
         (x0, y0, bw, bh): (usize, usize, usize, usize),
         key: impl Fn(Cell) -> Option<ActivityKey>,
         floor: f64,
         stop: f64,
+        moved: (Cell, Cell),
     ) -> Self {
         let mut keys = Vec::with_capacity(bw * bh);
         for j in y0..y0 + bh {
@@ -123,6 +130,7 @@ impl SteadyField {
             keys,
             floor,
             stop,
+            moved,
         }
     }
 
@@ -140,6 +148,15 @@ impl SteadyField {
     /// not stop).
     pub fn stop(&self) -> f64 {
         self.stop
+    }
+
+    /// Whether a change of the world at `c` (a cell blocked or freed) can move what it
+    /// knows: anywhere for a field solved over the whole map; for a field solved where
+    /// read only near the neurons its solve set (`field/partial.rs`), since every other
+    /// neuron is below its ring's bound whatever the world there.
+    pub fn moved_by(&self, c: Cell) -> bool {
+        let ((x0, y0), (x1, y1)) = self.moved;
+        (x0..=x1).contains(&c.0) && (y0..=y1).contains(&c.1)
     }
 
     fn bits(&self, c: Cell) -> u64 {

@@ -168,8 +168,9 @@ fn solve_each(
 /// change ([`SteadyField::settle`]: the work follows what changed), or where that
 /// declines (a change that may cut a region off) solved again from it over the whole
 /// map ([`Field::solve_steady_after`]); a field solved where read that knows only part
-/// of the map is solved over the whole map. Returns the neuron updates they took
-/// together.
+/// of the map is kept as it is where no changed cell can move what it knows
+/// ([`SteadyField::moved_by`]), and otherwise solved over the whole map. Returns the
+/// neuron updates they took together.
 pub(super) fn settle_fields(
     plan: &Grid,
     params: FieldParams,
@@ -190,6 +191,9 @@ pub(super) fn settle_fields(
             let mut whole = true;
             if let Some(s) = kept {
                 whole = s.is_whole();
+                if !whole && !changed.iter().any(|&c| s.moved_by(c)) {
+                    return Ok(0);
+                }
                 if whole {
                     if let Some(r) = s.settle(plan, &params, &target, changed, tolerance, 100_000)? {
                         return Ok(r.updates);
@@ -217,4 +221,52 @@ pub(super) fn settle_fields(
         })
         .collect::<Result<Vec<u64>>>()?;
     Ok(updates.into_iter().sum())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A field solved where read near its target on a large room is kept through a
+    /// change far from it (no updates, the same keys), and solved over the whole map at
+    /// a change beside what it knows: then it is the whole solve of the changed world.
+    #[test]
+    fn a_field_solved_where_read_is_kept_through_changes_that_cannot_move_it_only() {
+        let n = 160;
+        let mut g = Grid::new(n, n, 1.0, (0.0, 0.0)).unwrap();
+        for k in 0..n {
+            for c in [(k, 0), (k, n - 1), (0, k), (n - 1, k)] {
+                g.set_blocked(c, true);
+            }
+        }
+        let params = FieldParams {
+            a: 10.0,
+            seal_corners: true,
+            ..FieldParams::default()
+        };
+        let (target, robot, tol) = ((20, 20), (26, 20), 1e-6);
+        let (mut fields, _) = fields_where_read(&g, params, &[target], &[robot], tol).unwrap();
+        let TargetField::WhereRead(s) = &fields[0] else {
+            panic!("not solved where read")
+        };
+        let before = s.borrow().clone();
+        assert!(!before.is_whole() && before.known(robot).is_some());
+        let far = (140, 140);
+        assert!(!before.moved_by(far) && before.moved_by((24, 24)));
+        g.set_blocked(far, true);
+        let updates = settle_fields(&g, params, &mut [(&mut fields[0], target)], &[far], tol).unwrap();
+        let TargetField::WhereRead(s) = &fields[0] else {
+            panic!("not solved where read")
+        };
+        assert_eq!((updates, &*s.borrow()), (0, &before));
+        g.set_blocked((24, 24), true);
+        let updates = settle_fields(&g, params, &mut [(&mut fields[0], target)], &[(24, 24)], tol).unwrap();
+        let mut f = Field::new(&g, params).unwrap();
+        f.set_targets(&[target]).unwrap();
+        let r = f.solve_steady(tol, 100_000).unwrap();
+        let TargetField::WhereRead(s) = &fields[0] else {
+            panic!("not solved where read")
+        };
+        assert_eq!((updates, &*s.borrow()), (r.updates, &SteadyField::of(&f)));
+    }
 }
