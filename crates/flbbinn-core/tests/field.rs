@@ -939,6 +939,79 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// A field solved where read and settled in place after the world changed where it
+    /// can move what it knows (cells blocked or freed among and beside the neurons it
+    /// knows, as a disc or a sudden obstacle does), its neurons held at rest kept so,
+    /// is the steady state where it then says it knows it: checked against the whole
+    /// solve of the changed world, on random maps of rectangles, decay rates and
+    /// tolerances. It stays known only where read: its box and what it knows do not
+    /// grow past its neurons.
+    #[test]
+    fn a_field_solved_where_read_settled_in_place_is_the_steady_state_where_it_knows_it(
+        n in 96usize..160,
+        seed in 0u64..1000,
+        a in prop::sample::select(vec![7.5, 10.0, 20.0]),
+        seal in any::<bool>(),
+        tol in prop::sample::select(vec![1e-6, 1e-10]),
+        pick in 0usize..1_000_000,
+        flips in prop::collection::vec(0usize..1_000_000, 1..8),
+    ) {
+        let (g, target) = rectangles(n, seed);
+        let p = FieldParams { a, seal_corners: seal, ..FieldParams::default() };
+        let full = whole(&g, p, target, 1e-13);
+        let mut reached: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| full.key(c).ln_positive().is_some()).collect();
+        reached.sort_by_key(|c| std::cmp::Reverse(full.key(*c)));
+        let robot = reached[pick % (reached.len() / 20).max(1)];
+        let (mut s, _, _) = SteadyField::solve_where_read(&g, p, target, Reach::All(&[robot]), None, tol, 100_000).unwrap();
+        prop_assume!(!s.is_whole());
+        // half the changes among the cells it knows, half anywhere a change can move it
+        let inside: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| s.moved_by(c) && c != target).collect();
+        let known: Vec<Cell> = inside.iter().copied().filter(|&c| s.known(c).is_some()).collect();
+        let mut h = g.clone();
+        let mut changed = Vec::new();
+        for (k, &f) in flips.iter().enumerate() {
+            let c = if k % 2 == 0 && !known.is_empty() { known[f % known.len()] } else { inside[f % inside.len()] };
+            if !changed.contains(&c) {
+                h.set_blocked(c, !h.is_blocked(c));
+                changed.push(c);
+            }
+        }
+        let before = s.clone();
+        let Some(_) = s.settle(&h, &p, &[target], &changed, tol, 100_000).unwrap() else {
+            // a change that may cut a region off: declined, nothing changed
+            prop_assert_eq!(&s, &before);
+            return Ok(());
+        };
+        prop_assert!(!s.is_whole());
+        let now = whole(&h, p, target, 1e-13);
+        // what the whole solves to `tol` are off by, and the whole field settled in place
+        // to `tol` (its sweeps stop on the same test, from another start), and as much
+        // again
+        let mut settled = SteadyField::of(&whole(&g, p, target, tol));
+        let off = settled.settle(&h, &p, &[target], &changed, tol, 100_000).unwrap().map_or(0.0, |_| {
+            (0..h.len())
+                .map(|k| h.cell_of(k))
+                .filter_map(|c| Some((settled.key(c).ln_positive()? - now.key(c).ln_positive()?).abs()))
+                .fold(0.0, f64::max)
+        });
+        let slack = [(&g, &full), (&h, &now)]
+            .iter()
+            .map(|(m, f)| ln_gap(m, f, &whole(m, p, target, tol)))
+            .fold(off, f64::max)
+            * 2.0
+            + tol;
+        check_where_read(&h, &now, &s, slack);
+        prop_assert!(s.bytes() <= before.bytes());
+        for k in 0..g.len() {
+            let c = g.cell_of(k);
+            prop_assert!(s.known(c).is_none() || s.moved_by(c), "{:?} known outside its box", c);
+        }
+    }
+}
+
 /// On a large map a robot near the target needs a small part of its field: solved
 /// where read the field knows a few per cent of the map, in a box round them, right;
 /// a read further away solves further, and a field solved from a given stop stops

@@ -12,6 +12,10 @@
 //! plain sweep in which no neuron moved by more than the tolerance, with every neuron
 //! outside the box within half of it.
 //!
+//! A field solved where read (`field/partial.rs`) is settled the same way over the
+//! neurons its solve set, those it held at rest kept at rest; what it knows is then
+//! worked out again from its ring's bound, as after its solve.
+//!
 //! Where the change could cut the targets off from part of the map (a door closing, a
 //! disc filling a corridor), the neurons cut off must fall to rest, which sweeps never
 //! reach; the solve then declines and a solve over the whole map
@@ -24,7 +28,7 @@ use std::collections::HashMap;
 
 use super::excite::{from_ln, order_key, to_ln, Due, Excitation, Positions, Stop, ZERO_E};
 use super::kernel::sealed;
-use super::stored::encode;
+use super::partial::{margin, Known, SetNeurons};
 use super::{ActivityKey, FieldParams, SteadyField, SteadyReport};
 use crate::error::{Error, Result};
 use crate::grid::{bounding_box, Cell, Grid, NEIGHBORS8};
@@ -100,12 +104,14 @@ impl SteadyField {
     /// the steady state after the cells `changed` changed in `grid` (blocked or freed;
     /// `grid` is the world now), in place, by sparse sweeps over a box round the change
     /// that grows while the change reaches its border (see the module's notes).
-    /// `Ok(None)` where this does not apply, and nothing is changed: lateral inhibition
-    /// or parameters under which an obstacle could turn positive, a field known only
-    /// where read (`field/partial.rs`), no target free, a
-    /// target among the changed cells, or a change that may cut neurons off from the
-    /// targets; [`Field::solve_steady_after`](super::Field::solve_steady_after) then
-    /// solves over the whole map.
+    /// A field solved where read (`field/partial.rs`) is settled as it was solved: the
+    /// neurons its solve held at rest stay so (as do the cells off its box), and what it
+    /// knows is worked out again from its ring. `Ok(None)` where this does not apply,
+    /// and nothing is changed: lateral inhibition or parameters under which an obstacle
+    /// could turn positive, no target free, a target among the changed cells, or a
+    /// change that may cut neurons off from the targets;
+    /// [`Field::solve_steady_after`](super::Field::solve_steady_after) then solves over
+    /// the whole map (or a field solved where read is solved so again).
     pub fn settle(
         &mut self,
         grid: &Grid,
@@ -134,7 +140,6 @@ impl SteadyField {
             seal: params.seal_corners,
         };
         if !Excitation::applies_to(params)
-            || !self.is_whole()
             || !targets.iter().any(|&t| !grid.is_blocked(t))
             || changed.iter().any(|c| targets.contains(c))
             || self.may_cut(&inputs, changed)
@@ -253,20 +258,51 @@ impl SteadyField {
                 }
             }
         }
+        if !self.is_whole() {
+            self.know_again(&inputs, params, tol);
+        }
         Ok(Some(report))
+    }
+
+    /// What a field solved where read knows after it was settled in place: the bound
+    /// of its ring again, from its neurons as they settled (`field/partial.rs`).
+    fn know_again(&mut self, inputs: &Inputs, params: &FieldParams, tol: f64) {
+        let Some(within) = self.key_box() else { return };
+        let settled = Settled { field: self, inputs };
+        let Some(known) = Known::of(&settled, params, margin(tol, params), within) else {
+            return;
+        };
+        let marks = known.knows(&settled);
+        let cells = Boxed::new(within.0, within.1, ());
+        let knows: Vec<bool> = cells.cells().map(&marks).collect();
+        drop(marks);
+        self.set_known(|c| cells.slot(c).is_some_and(|k| knows[k]));
+        self.set_bounds(known.floor, known.moved);
     }
 
     /// A neuron's activity as the sweeps hold it (no activity at or below zero).
     fn value(&self, c: Cell) -> (f64, i32) {
-        match self.key(c).ln_positive() {
+        match self.ln_solved(c) {
             Some(l) => from_ln(l),
             None => (0.0, ZERO_E),
         }
     }
 
+    /// ln of the positive activity the solve left at `c` (known or not: a field solved
+    /// where read is settled as it was solved, `field/partial.rs`).
+    fn ln_solved(&self, c: Cell) -> Option<f64> {
+        self.solved(c).and_then(|k| k.ln_positive())
+    }
+
+    /// Whether the solve held `c` at rest (a field solved where read, beyond the
+    /// neurons it set): it stays so.
+    fn held(&self, c: Cell) -> bool {
+        self.solved(c).is_none()
+    }
+
     fn set(&mut self, c: Cell, k: ActivityKey) {
-        let w = self.width();
-        self.keys_mut()[c.1 * w + c.0] = encode(k);
+        // (a field solved where read keeps what lies off its box held at rest)
+        self.set_solved(c, k);
     }
 
     /// The steady value of obstacle `c` from its neighbours, as the field's kernel
@@ -276,7 +312,7 @@ impl SteadyField {
         let wd = p.mu * std::f64::consts::FRAC_1_SQRT_2;
         let mut se = 0.0;
         for (slot, n) in inputs.kernel(c).into_iter().enumerate() {
-            let z = n.and_then(|n| self.key(n).ln_positive()).map_or(0.0, f64::exp);
+            let z = n.and_then(|n| self.ln_solved(n)).map_or(0.0, f64::exp);
             se += if slot < 4 { p.mu } else { wd } * z;
         }
         ActivityKey::of_non_positive((p.b * se - p.d * p.e) / (p.a + se + p.e))
@@ -290,7 +326,7 @@ impl SteadyField {
         let closed: Vec<Cell> = changed
             .iter()
             .copied()
-            .filter(|&c| grid.is_blocked(c) && self.key(c).ln_positive().is_some())
+            .filter(|&c| grid.is_blocked(c) && self.ln_solved(c).is_some())
             .collect();
         if closed.is_empty() {
             return false;
@@ -298,7 +334,7 @@ impl SteadyField {
         let mut ring: Vec<Cell> = closed
             .iter()
             .flat_map(|&c| around(grid, c))
-            .filter(|&n| !grid.is_blocked(n) && self.key(n).ln_positive().is_some())
+            .filter(|&n| !grid.is_blocked(n) && self.ln_solved(n).is_some())
             .collect();
         ring.sort_unstable();
         ring.dedup();
@@ -347,7 +383,7 @@ impl SteadyField {
             }
         };
         for &c in changed {
-            if !grid.is_blocked(c) {
+            if !grid.is_blocked(c) && !self.held(c) {
                 push(self, &mut heap, c);
             }
         }
@@ -361,7 +397,7 @@ impl SteadyField {
             self.set(c, ActivityKey::of_ln(to_ln(v)));
             out.push(c);
             for n in inputs.kernel(c).into_iter().flatten() {
-                if !grid.is_blocked(n) && self.value(n).0 == 0.0 {
+                if !grid.is_blocked(n) && self.value(n).0 == 0.0 && !self.held(n) {
                     push(self, &mut heap, n);
                 }
             }
@@ -387,7 +423,7 @@ impl SteadyField {
             if grid.is_blocked(c) {
                 continue;
             }
-            if let Some(l) = self.key(c).ln_positive() {
+            if let Some(l) = self.ln_solved(c) {
                 found.push((c, from_ln(l)));
             }
         }
@@ -418,7 +454,7 @@ impl SteadyField {
                 let Some(n) = n else { continue };
                 let q = match pos.get(n) {
                     Some(q) => q,
-                    None => match self.key(n).ln_positive() {
+                    None => match self.ln_solved(n) {
                         Some(l) if !grid.is_blocked(n) => *held.entry(n).or_insert_with(|| {
                             cells.push(n);
                             vp.push(from_ln(l));
@@ -460,6 +496,30 @@ impl SteadyField {
             vp,
             pending,
         }
+    }
+}
+
+/// A field solved where read as it settled, for what it knows ([`Known`]).
+struct Settled<'a> {
+    field: &'a SteadyField,
+    inputs: &'a Inputs<'a>,
+}
+
+impl SetNeurons for Settled<'_> {
+    fn size(&self) -> (usize, usize) {
+        (self.field.width(), self.field.height())
+    }
+    fn blocked(&self, c: Cell) -> bool {
+        self.inputs.grid.is_blocked(c)
+    }
+    fn free(&self, c: Cell) -> bool {
+        !self.blocked(c) && !self.inputs.targets.contains(&c)
+    }
+    fn set_ln(&self, c: Cell) -> f64 {
+        self.field.ln_solved(c).unwrap_or(f64::NEG_INFINITY)
+    }
+    fn kernel(&self, c: Cell) -> [Option<Cell>; 8] {
+        self.inputs.kernel(c)
     }
 }
 

@@ -26,8 +26,9 @@ pub const STEADY_BYTES_PER_NEURON: u64 = 8;
 /// The order of a field's activities at its steady state, one `u64` a neuron.
 ///
 /// A field solved where read (`field/partial.rs`) knows the order only down to its
-/// `floor` (ln of activity): every neuron it does not know is below it, and it keeps
-/// keys only over the box round those it knows.
+/// `floor` (ln of activity): every neuron it does not know is below it. It keeps what
+/// its solve left over the box round the neurons the solve set (so that a change of
+/// the world settles it in place, `field/local.rs`), and which of them it knows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SteadyField {
     width: usize,
@@ -38,7 +39,12 @@ pub struct SteadyField {
     y0: usize,
     bw: usize,
     bh: usize,
+    /// What the solve left, row by row over the box ([`UNKNOWN`] where it held a
+    /// neuron at rest).
     keys: Vec<u64>,
+    /// One bit a cell of the box, set where it knows the order; empty for a field
+    /// solved over the whole map (it knows every neuron).
+    knows: Vec<u64>,
     /// Below it the order is not known; `-inf` for a field solved over the whole map.
     floor: f64,
     /// ln of activity where the first pass of a field solved where read stopped (its
@@ -97,19 +103,21 @@ impl SteadyField {
             bw: w,
             bh: h,
             keys,
+            knows: Vec::new(),
             floor: f64::NEG_INFINITY,
             stop: f64::NEG_INFINITY,
             moved: ((0, 0), (w.saturating_sub(1), h.saturating_sub(1))),
         }
     }
 
-    /// A field known only at the cells where `key` gives `Some` (none outside the box
-    /// at `(x0, y0)` of `bw x bh`), every other neuron below `floor`, what it knows
-    /// moved by changes of the world within the box `moved` only.
+    /// A field whose solve left `solved` (`None`: held at rest) over the box at
+    /// `(x0, y0)` of `bw x bh` (nothing outside it), known where `knows` says, every
+    /// other neuron below `floor`, what it knows moved by changes of the world within
+    /// the box `moved` only.
     pub(super) fn partial(
         (w, h): (usize, usize),
         (x0, y0, bw, bh): (usize, usize, usize, usize),
-        key: impl Fn(Cell) -> Option<ActivityKey>,
+        solved: impl Fn(Cell) -> Option<ActivityKey>,
         floor: f64,
         stop: f64,
         moved: (Cell, Cell),
@@ -117,7 +125,7 @@ impl SteadyField {
         let mut keys = Vec::with_capacity(bw * bh);
         for j in y0..y0 + bh {
             for i in x0..x0 + bw {
-                keys.push(key((i, j)).map_or(UNKNOWN, encode));
+                keys.push(solved((i, j)).map_or(UNKNOWN, encode));
             }
         }
         Self {
@@ -128,10 +136,37 @@ impl SteadyField {
             bw,
             bh,
             keys,
+            knows: vec![0; (bw * bh).div_ceil(64).max(1)],
             floor,
             stop,
             moved,
         }
+    }
+
+    /// Marks which cells of its box it knows (a field solved where read; clears the
+    /// rest).
+    pub(super) fn set_known(&mut self, knows: impl Fn(Cell) -> bool) {
+        debug_assert!(!self.is_whole());
+        self.knows.fill(0);
+        for j in 0..self.bh {
+            for i in 0..self.bw {
+                if knows((self.x0 + i, self.y0 + j)) {
+                    let k = j * self.bw + i;
+                    self.knows[k / 64] |= 1 << (k % 64);
+                }
+            }
+        }
+    }
+
+    /// Its floor and the box where changes can move what it knows, after a solve in
+    /// place (`field/local.rs`).
+    pub(super) fn set_bounds(&mut self, floor: f64, moved: (Cell, Cell)) {
+        (self.floor, self.moved) = (floor, moved);
+    }
+
+    /// The box its keys cover (lower and upper corner, inclusive); `None` for none.
+    pub(super) fn key_box(&self) -> Option<(Cell, Cell)> {
+        (self.bw > 0 && self.bh > 0).then(|| ((self.x0, self.y0), (self.x0 + self.bw - 1, self.y0 + self.bh - 1)))
     }
 
     /// Whether it knows the order everywhere (solved over the whole map).
@@ -159,13 +194,31 @@ impl SteadyField {
         (x0..=x1).contains(&c.0) && (y0..=y1).contains(&c.1)
     }
 
-    fn bits(&self, c: Cell) -> u64 {
+    /// Where `c`'s key is kept, if it is.
+    fn slot(&self, c: Cell) -> Option<usize> {
         let (i, j) = (c.0.wrapping_sub(self.x0), c.1.wrapping_sub(self.y0));
-        if i < self.bw && j < self.bh {
-            self.keys[j * self.bw + i]
-        } else {
-            UNKNOWN
+        (i < self.bw && j < self.bh).then_some(j * self.bw + i)
+    }
+
+    fn bits(&self, c: Cell) -> u64 {
+        match self.slot(c) {
+            Some(k) if self.knows.is_empty() || self.knows[k / 64] >> (k % 64) & 1 == 1 => self.keys[k],
+            _ => UNKNOWN,
         }
+    }
+
+    /// What its solve left at `c`, known or not (for a solve in place,
+    /// `field/local.rs`); `None` where it held the neuron at rest (and off its box).
+    pub(super) fn solved(&self, c: Cell) -> Option<ActivityKey> {
+        let b = self.slot(c).map_or(UNKNOWN, |k| self.keys[k]);
+        (b != UNKNOWN).then(|| decode(b))
+    }
+
+    /// Sets what a solve in place leaves at `c`; `false` (and nothing set) off its box.
+    pub(super) fn set_solved(&mut self, c: Cell, k: ActivityKey) -> bool {
+        let Some(slot) = self.slot(c) else { return false };
+        self.keys[slot] = encode(k);
+        true
     }
 
     /// The key of `c`'s activity where the field knows it; `None` where it is below
@@ -179,19 +232,14 @@ impl SteadyField {
         self.width
     }
 
-    /// The keys, row by row from the bottom (for a solve in place, `field/local.rs`;
-    /// a field known over the whole map).
-    pub(super) fn keys_mut(&mut self) -> &mut [u64] {
-        debug_assert!(self.is_whole());
-        &mut self.keys
-    }
     pub fn height(&self) -> usize {
         self.height
     }
 
-    /// Bytes its keys take (what it allocates: [`STEADY_BYTES_PER_NEURON`] a neuron).
+    /// Bytes its keys take (what it allocates: [`STEADY_BYTES_PER_NEURON`] a neuron of
+    /// its box, and a bit more for a field solved where read).
     pub fn bytes(&self) -> u64 {
-        (self.keys.capacity() * std::mem::size_of::<u64>()) as u64
+        ((self.keys.capacity() + self.knows.capacity()) * std::mem::size_of::<u64>()) as u64
     }
 
     /// The ordered key of a neuron's activity, as [`Field::key`] gave it (activity at

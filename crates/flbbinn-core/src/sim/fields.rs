@@ -167,10 +167,11 @@ fn solve_each(
 /// after the cells `changed` changed, side by side: each in place over a box round the
 /// change ([`SteadyField::settle`]: the work follows what changed), or where that
 /// declines (a change that may cut a region off) solved again from it over the whole
-/// map ([`Field::solve_steady_after`]); a field solved where read that knows only part
+/// map ([`Field::solve_steady_after`]). A field solved where read that knows only part
 /// of the map is kept as it is where no changed cell can move what it knows
-/// ([`SteadyField::moved_by`]), and otherwise solved over the whole map. Returns the
-/// neuron updates they took together.
+/// ([`SteadyField::moved_by`]), and otherwise settled in place as it was solved (its
+/// neurons held at rest stay so) or, where that declines, solved where read again from
+/// its first pass's stop. Returns the neuron updates they took together.
 pub(super) fn settle_fields(
     plan: &Grid,
     params: FieldParams,
@@ -182,42 +183,30 @@ pub(super) fn settle_fields(
         .par_iter_mut()
         .map(|(field, tc)| {
             let target = [*tc];
-            let where_read = matches!(field, TargetField::WhereRead(_));
             let kept = match field {
-                TargetField::Steady(s) => Some(s),
-                TargetField::WhereRead(s) => Some(s.get_mut()),
-                _ => None,
+                TargetField::Steady(s) => s,
+                TargetField::WhereRead(s) => s.get_mut(),
+                _ => return Ok(0),
             };
-            let mut whole = true;
-            if let Some(s) = kept {
-                whole = s.is_whole();
-                if !whole && !changed.iter().any(|&c| s.moved_by(c)) {
-                    return Ok(0);
-                }
-                if whole {
-                    if let Some(r) = s.settle(plan, &params, &target, changed, tolerance, 100_000)? {
-                        return Ok(r.updates);
-                    }
-                }
+            if !kept.is_whole() && !changed.iter().any(|&c| kept.moved_by(c)) {
+                return Ok(0);
             }
-            let mut f = Field::new(plan, params)?;
-            f.set_targets(&target)?;
-            // a field solved where read is solved over the whole map once the world
-            // changes: solving its part again at every change costs more than solving
-            // the whole once and in place after (5x the updates on the scale
-            // benchmark's 256^2 dynamic case)
-            let r = match field {
-                TargetField::Steady(s) => f.solve_steady_after(s, changed, tolerance, 100_000)?,
-                TargetField::WhereRead(s) if whole => f.solve_steady_after(s.get_mut(), changed, tolerance, 100_000)?,
-                _ => f.solve_steady(tolerance, 100_000)?,
-            };
-            let s = SteadyField::of(&f);
-            **field = if where_read {
-                TargetField::WhereRead(RefCell::new(s))
+            if let Some(r) = kept.settle(plan, &params, &target, changed, tolerance, 100_000)? {
+                return Ok(r.updates);
+            }
+            let (s, updates) = if kept.is_whole() {
+                let mut f = Field::new(plan, params)?;
+                f.set_targets(&target)?;
+                let r = f.solve_steady_after(kept, changed, tolerance, 100_000)?;
+                (SteadyField::of(&f), r.updates)
             } else {
-                TargetField::Steady(s)
+                let stop = Some(kept.stop());
+                let (s, r, _) =
+                    SteadyField::solve_where_read(plan, params, *tc, Reach::Any(&[]), stop, tolerance, 100_000)?;
+                (s, r.updates)
             };
-            Ok(r.updates)
+            *kept = s;
+            Ok(updates)
         })
         .collect::<Result<Vec<u64>>>()?;
     Ok(updates.into_iter().sum())
@@ -228,8 +217,10 @@ mod tests {
     use super::*;
 
     /// A field solved where read near its target on a large room is kept through a
-    /// change far from it (no updates, the same keys), and solved over the whole map at
-    /// a change beside what it knows: then it is the whole solve of the changed world.
+    /// change far from it (no updates, the same keys), and settled in place at a change
+    /// beside what it knows: then it still knows only part of the map, the robot's cell
+    /// among it, as the whole solve of the changed world has it, for fewer updates than
+    /// that solve took.
     #[test]
     fn a_field_solved_where_read_is_kept_through_changes_that_cannot_move_it_only() {
         let n = 160;
@@ -267,6 +258,20 @@ mod tests {
         let TargetField::WhereRead(s) = &fields[0] else {
             panic!("not solved where read")
         };
-        assert_eq!((updates, &*s.borrow()), (r.updates, &SteadyField::of(&f)));
+        let s = s.borrow();
+        assert!(!s.is_whole() && s.known(robot).is_some() && *s != before);
+        assert!(
+            updates > 0 && updates < r.updates,
+            "{updates} updates against {}",
+            r.updates
+        );
+        for j in 0..n {
+            for i in 0..n {
+                if let Some(l) = s.known((i, j)).and_then(|k| k.ln_positive()) {
+                    let w = f.key((i, j)).ln_positive().unwrap();
+                    assert!((l - w).abs() < 1e-4, "({i}, {j}): ln {l} against {w}");
+                }
+            }
+        }
     }
 }
