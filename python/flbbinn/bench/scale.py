@@ -104,6 +104,11 @@ CASES = (
     Case(256, 4, 16, "steady", True),
     Case(256, 4, 16, "steady-1e-6", True),
     Case(256, 4, 16, "budget", True),
+    # our addition in a changing world: each field kept, or settled in place over the
+    # neurons it knows, where the change can move what it knows
+    Case(256, 4, 16, "steady-read", True),
+    Case(512, 8, 32, "steady", True),
+    Case(512, 8, 32, "steady-read", True),
 )
 QUICK_CASES = (
     Case(64, 2, 4, "steady", False),
@@ -415,6 +420,7 @@ def _plot(solves: list[dict], runs: list[dict], path: Path) -> None:
         (("steady", 1), "o:"),
         (("steady-1e-6", 1), "d:"),
         (("budget", 1), "s:"),
+        (("steady-read", 1), "^:"),
     ):
         rows = [r for r in runs if r["compute"] == compute and r["dynamic"] == dyn]
         if rows:

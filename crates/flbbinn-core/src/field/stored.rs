@@ -209,7 +209,7 @@ impl SteadyField {
 
     /// What its solve left at `c`, known or not (for a solve in place,
     /// `field/local.rs`); `None` where it held the neuron at rest (and off its box).
-    pub(super) fn solved(&self, c: Cell) -> Option<ActivityKey> {
+    pub(crate) fn solved(&self, c: Cell) -> Option<ActivityKey> {
         let b = self.slot(c).map_or(UNKNOWN, |k| self.keys[k]);
         (b != UNKNOWN).then(|| decode(b))
     }

@@ -220,7 +220,7 @@ mod tests {
     /// change far from it (no updates, the same keys), and settled in place at a change
     /// beside what it knows: then it still knows only part of the map, the robot's cell
     /// among it, as the whole solve of the changed world has it, for fewer updates than
-    /// that solve took.
+    /// that solve took, the neurons its solve held at rest still held so.
     #[test]
     fn a_field_solved_where_read_is_kept_through_changes_that_cannot_move_it_only() {
         let n = 160;
@@ -265,6 +265,32 @@ mod tests {
             "{updates} updates against {}",
             r.updates
         );
+        // a set neuron beside the neurons held at rest, blocked and freed again: those
+        // are still held so (the first pass that sets it again stops there)
+        let cells = || (0..n * n).map(|k| (k % n, k / n));
+        let held = |f: &SteadyField, c: Cell| f.solved(c).is_none();
+        let edge = cells()
+            .find(|&(i, j)| {
+                s.solved((i, j)).is_some_and(|k| k.ln_positive().is_some())
+                    && i > 0
+                    && !g.is_blocked((i - 1, j))
+                    && held(&s, (i - 1, j))
+            })
+            .unwrap();
+        let was = s.clone();
+        drop(s);
+        for blocked in [true, false] {
+            g.set_blocked(edge, blocked);
+            settle_fields(&g, params, &mut [(&mut fields[0], target)], &[edge], tol).unwrap();
+        }
+        let TargetField::WhereRead(s) = &fields[0] else {
+            panic!("not solved where read")
+        };
+        let s = s.borrow();
+        assert!(s.solved(edge).is_some_and(|k| k.ln_positive().is_some()));
+        for c in cells().filter(|&c| held(&was, c)) {
+            assert!(held(&s, c), "{c:?} held at rest no longer");
+        }
         for j in 0..n {
             for i in 0..n {
                 if let Some(l) = s.known((i, j)).and_then(|k| k.ln_positive()) {
