@@ -881,6 +881,42 @@ proptest! {
     }
 }
 
+/// On a random map of rectangles of `n` cells a side, a target's field with decay
+/// rate `a` solved where read to `tol`, down to a robot among the highest twentieth of
+/// the cells the field reaches (`pick`): the map, the target, the parameters, the whole
+/// solve to 1e-13 and the field.
+fn solved_near_target(
+    n: usize,
+    seed: u64,
+    a: f64,
+    seal: bool,
+    tol: f64,
+    pick: usize,
+) -> (Grid, Cell, FieldParams, Field, SteadyField) {
+    let (g, target) = rectangles(n, seed);
+    let p = FieldParams {
+        a,
+        seal_corners: seal,
+        ..FieldParams::default()
+    };
+    let full = whole(&g, p, target, 1e-13);
+    let mut reached: Vec<Cell> = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .filter(|&c| full.key(c).ln_positive().is_some())
+        .collect();
+    reached.sort_by_key(|c| std::cmp::Reverse(full.key(*c)));
+    let robot = reached[pick % (reached.len() / 20).max(1)];
+    let (s, _, _) = SteadyField::solve_where_read(&g, p, target, Reach::All(&[robot]), None, tol, 100_000).unwrap();
+    (g, target, p, full, s)
+}
+
+/// Whether every cell `s` knows lies where a change of the world can move it.
+fn known_inside_its_box(g: &Grid, s: &SteadyField) -> bool {
+    (0..g.len())
+        .map(|k| g.cell_of(k))
+        .all(|c| s.known(c).is_none() || s.moved_by(c))
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
 
@@ -899,19 +935,9 @@ proptest! {
         pick in 0usize..1_000_000,
         flips in prop::collection::vec(0usize..1_000_000, 1..40),
     ) {
-        let (g, target) = rectangles(n, seed);
-        let p = FieldParams { a, seal_corners: seal, ..FieldParams::default() };
-        let full = whole(&g, p, target, 1e-13);
-        // a robot among the highest twentieth of the cells the field reaches
-        let mut reached: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| full.key(c).ln_positive().is_some()).collect();
-        reached.sort_by_key(|c| std::cmp::Reverse(full.key(*c)));
-        let robot = reached[pick % (reached.len() / 20).max(1)];
-        let (s, _, _) = SteadyField::solve_where_read(&g, p, target, Reach::All(&[robot]), None, tol, 100_000).unwrap();
+        let (g, target, p, full, s) = solved_near_target(n, seed, a, seal, tol, pick);
         prop_assume!(!s.is_whole());
-        for k in 0..g.len() {
-            let c = g.cell_of(k);
-            prop_assert!(s.known(c).is_none() || s.moved_by(c), "{:?} known outside its box", c);
-        }
+        prop_assert!(known_inside_its_box(&g, &s));
         // half the changes on the cells just outside the box, half anywhere outside it
         let outside: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| !s.moved_by(c)).collect();
         prop_assume!(!outside.is_empty());
@@ -959,13 +985,7 @@ proptest! {
         pick in 0usize..1_000_000,
         flips in prop::collection::vec(0usize..1_000_000, 1..8),
     ) {
-        let (g, target) = rectangles(n, seed);
-        let p = FieldParams { a, seal_corners: seal, ..FieldParams::default() };
-        let full = whole(&g, p, target, 1e-13);
-        let mut reached: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| full.key(c).ln_positive().is_some()).collect();
-        reached.sort_by_key(|c| std::cmp::Reverse(full.key(*c)));
-        let robot = reached[pick % (reached.len() / 20).max(1)];
-        let (mut s, _, _) = SteadyField::solve_where_read(&g, p, target, Reach::All(&[robot]), None, tol, 100_000).unwrap();
+        let (g, target, p, full, mut s) = solved_near_target(n, seed, a, seal, tol, pick);
         prop_assume!(!s.is_whole());
         // half the changes among the cells it knows, half anywhere a change can move it
         let inside: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| s.moved_by(c) && c != target).collect();
@@ -1005,10 +1025,7 @@ proptest! {
             + tol;
         check_where_read(&h, &now, &s, slack);
         prop_assert!(s.bytes() <= before.bytes());
-        for k in 0..g.len() {
-            let c = g.cell_of(k);
-            prop_assert!(s.known(c).is_none() || s.moved_by(c), "{:?} known outside its box", c);
-        }
+        prop_assert!(known_inside_its_box(&g, &s));
     }
 }
 
