@@ -835,6 +835,17 @@ fn whole(g: &Grid, p: FieldParams, target: Cell, tol: f64) -> Field {
     f
 }
 
+/// The slack of a check against the whole solves to 1e-13 (`full` on each map of
+/// `worlds`): twice what the whole solves to `tol` are off by from them, or `off`
+/// where that is more, and the tolerance.
+fn slack(worlds: &[(&Grid, &Field)], p: FieldParams, target: Cell, tol: f64, off: f64) -> f64 {
+    2.0 * worlds
+        .iter()
+        .map(|(m, f)| ln_gap(m, f, &whole(m, p, target, tol)))
+        .fold(off, f64::max)
+        + tol
+}
+
 /// The largest difference in ln between two fields' positive activities.
 fn ln_gap(g: &Grid, a: &Field, b: &Field) -> f64 {
     (0..g.len())
@@ -863,7 +874,7 @@ proptest! {
         let p = FieldParams { a, seal_corners: seal, ..FieldParams::default() };
         let full = whole(&g, p, target, 1e-13);
         // what the whole solve to `tol` is off by, and as much again
-        let slack = 2.0 * ln_gap(&g, &full, &whole(&g, p, target, tol)) + tol;
+        let slack = slack(&[(&g, &full)], p, target, tol, 0.0);
         let reached: Vec<Cell> = (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| full.key(c).ln_positive().is_some()).collect();
         let robots: Vec<Cell> = picks.iter().map(|&k| reached[k % reached.len()]).collect();
         for reach in [Reach::Any(&robots), Reach::All(&robots)] {
@@ -957,10 +968,7 @@ proptest! {
             h.set_blocked(c, !h.is_blocked(c));
         }
         let changed = whole(&h, p, target, 1e-13);
-        let slack = [(&g, &full), (&h, &changed)]
-            .iter()
-            .map(|(m, f)| 2.0 * ln_gap(m, f, &whole(m, p, target, tol)) + tol)
-            .fold(0.0, f64::max);
+        let slack = slack(&[(&g, &full), (&h, &changed)], p, target, tol, 0.0);
         check_where_read(&h, &changed, &s, slack);
     }
 }
@@ -1017,12 +1025,7 @@ proptest! {
                 .filter_map(|c| Some((settled.key(c).ln_positive()? - now.key(c).ln_positive()?).abs()))
                 .fold(0.0, f64::max)
         });
-        let slack = [(&g, &full), (&h, &now)]
-            .iter()
-            .map(|(m, f)| ln_gap(m, f, &whole(m, p, target, tol)))
-            .fold(off, f64::max)
-            * 2.0
-            + tol;
+        let slack = slack(&[(&g, &full), (&h, &now)], p, target, tol, off);
         check_where_read(&h, &now, &s, slack);
         prop_assert!(s.bytes() <= before.bytes());
         prop_assert!(known_inside_its_box(&g, &s));
@@ -1043,7 +1046,7 @@ fn a_field_solved_where_read_knows_little_of_a_large_map_and_grows_with_its_read
     };
     let full = whole(&g, p, target, 1e-13);
     let tol = 1e-6;
-    let slack = 2.0 * ln_gap(&g, &full, &whole(&g, p, target, tol)) + tol;
+    let slack = slack(&[(&g, &full)], p, target, tol, 0.0);
     let near = (target.0 + 6..g.width())
         .map(|i| (i, target.1))
         .find(|&c| !g.is_blocked(c))

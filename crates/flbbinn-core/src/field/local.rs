@@ -160,7 +160,7 @@ impl SteadyField {
         // newly blocked cells hold no activity until the obstacles are set at the end;
         // freed ones hold none until the first pass
         for &c in changed {
-            self.set(c, ActivityKey::NONE);
+            self.set_solved(c, ActivityKey::NONE);
         }
         let fresh = self.first_pass(&inputs, &x, changed);
         let seeds: Vec<Cell> = changed.iter().chain(&fresh).copied().collect();
@@ -211,7 +211,7 @@ impl SteadyField {
                 let d = due.as_ref().map_or(0.0, |d| d.pending(p));
                 if p < active {
                     if vp[p] != before[p] {
-                        self.set(c, ActivityKey::of_ln(to_ln(vp[p])));
+                        self.set_solved(c, ActivityKey::of_ln(to_ln(vp[p])));
                         touched.push(c);
                     }
                     if let Some(k) = pending.slot(c) {
@@ -254,7 +254,7 @@ impl SteadyField {
                 if grid.is_blocked(n) && !set.data[k] {
                     set.data[k] = true;
                     let key = self.obstacle(&inputs, params, n);
-                    self.set(n, key);
+                    self.set_solved(n, key);
                 }
             }
         }
@@ -298,11 +298,6 @@ impl SteadyField {
     /// neurons it set): it stays so.
     fn held(&self, c: Cell) -> bool {
         self.solved(c).is_none()
-    }
-
-    fn set(&mut self, c: Cell, k: ActivityKey) {
-        // (a field solved where read keeps what lies off its box held at rest)
-        self.set_solved(c, k);
     }
 
     /// The steady value of obstacle `c` from its neighbours, as the field's kernel
@@ -394,7 +389,7 @@ impl SteadyField {
                 continue;
             }
             let v = value(self, c);
-            self.set(c, ActivityKey::of_ln(to_ln(v)));
+            self.set_solved(c, ActivityKey::of_ln(to_ln(v)));
             out.push(c);
             for n in inputs.kernel(c).into_iter().flatten() {
                 if !grid.is_blocked(n) && self.value(n).0 == 0.0 && !self.held(n) {

@@ -214,11 +214,12 @@ impl SteadyField {
         (b != UNKNOWN).then(|| decode(b))
     }
 
-    /// Sets what a solve in place leaves at `c`; `false` (and nothing set) off its box.
-    pub(super) fn set_solved(&mut self, c: Cell, k: ActivityKey) -> bool {
-        let Some(slot) = self.slot(c) else { return false };
-        self.keys[slot] = encode(k);
-        true
+    /// Sets what a solve in place leaves at `c`; nothing off its box (a field solved
+    /// where read keeps what lies there held at rest).
+    pub(super) fn set_solved(&mut self, c: Cell, k: ActivityKey) {
+        if let Some(slot) = self.slot(c) {
+            self.keys[slot] = encode(k);
+        }
     }
 
     /// The key of `c`'s activity where the field knows it; `None` where it is below
