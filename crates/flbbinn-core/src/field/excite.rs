@@ -46,6 +46,8 @@ fn split(v: f64) -> (f64, i32) {
 
 #[cold]
 fn split_subnormal(v: f64) -> (f64, i32) {
+    // zero would recurse without end
+    assert!(v > 0.0, "split of {v}: no activity has no mantissa");
     let (m, e) = split(v * pow2(64));
     (m, e - 64)
 }

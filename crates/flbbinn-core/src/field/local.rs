@@ -211,7 +211,7 @@ impl SteadyField {
                 let d = due.as_ref().map_or(0.0, |d| d.pending(p));
                 if p < active {
                     if vp[p] != before[p] {
-                        self.set_solved(c, ActivityKey::of_ln(to_ln(vp[p])));
+                        self.set_solved(c, key_of(vp[p]));
                         touched.push(c);
                     }
                     if let Some(k) = pending.slot(c) {
@@ -344,7 +344,8 @@ impl SteadyField {
         }
         while let Some(c) = stack.pop() {
             for n in inputs.kernel(c).into_iter().flatten() {
-                if grid.is_blocked(n) {
+                // (neurons held at rest carry no activity)
+                if grid.is_blocked(n) || self.held(n) {
                     continue;
                 }
                 if let Some(k) = seen.slot(n) {
@@ -389,7 +390,7 @@ impl SteadyField {
                 continue;
             }
             let v = value(self, c);
-            self.set_solved(c, ActivityKey::of_ln(to_ln(v)));
+            self.set_solved(c, key_of(v));
             out.push(c);
             for n in inputs.kernel(c).into_iter().flatten() {
                 if !grid.is_blocked(n) && self.value(n).0 == 0.0 && !self.held(n) {
@@ -530,10 +531,79 @@ struct Region {
     pending: Vec<f64>,
 }
 
+/// The key of a value the sweeps hold (`m 2^e`): no activity where `m` is zero.
+fn key_of(v: (f64, i32)) -> ActivityKey {
+    if v.0 > 0.0 {
+        ActivityKey::of_ln(to_ln(v))
+    } else {
+        ActivityKey::NONE
+    }
+}
+
 /// The map cells round `c` (up to eight).
 fn around(grid: &Grid, c: Cell) -> impl Iterator<Item = Cell> + '_ {
     NEIGHBORS8.iter().filter_map(move |&(dx, dy)| {
         let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
         grid.contains(x, y).then_some((x as usize, y as usize))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::partial::Reach;
+
+    /// A neuron at the edge of what a field solved where read set, whose set neighbours
+    /// all close (a disc passing there), is cut off from the targets: its other
+    /// neighbours are held at rest and carry no activity, whatever ways run through
+    /// them. So the settle declines (the simulator solves the field where read again)
+    /// and changes nothing. Until it did, the sweeps set that neuron to no activity as
+    /// the logarithm of zero, and the next settle over it recursed without end.
+    #[test]
+    fn a_neuron_cut_off_behind_neurons_held_at_rest_declines() {
+        let n = 80;
+        let mut g = Grid::new(n, n, 1.0, (0.0, 0.0)).unwrap();
+        for k in 0..n {
+            for c in [(k, 0), (k, n - 1), (0, k), (n - 1, k)] {
+                g.set_blocked(c, true);
+            }
+        }
+        let params = FieldParams {
+            a: 10.0,
+            seal_corners: true,
+            ..FieldParams::default()
+        };
+        let (target, robot, tol) = ((10, 40), (16, 40), 1e-6);
+        let (mut s, _, _) =
+            SteadyField::solve_where_read(&g, params, target, Reach::All(&[robot]), None, tol, 100_000).unwrap();
+        assert!(!s.is_whole());
+        let inputs = Inputs {
+            grid: &g,
+            targets: &[target],
+            seal: true,
+        };
+        let set = |s: &SteadyField, c: Cell| !g.is_blocked(c) && s.ln_solved(c).is_some();
+        // a set neuron beside held ones, away from the target
+        let edge = (0..g.len())
+            .map(|k| g.cell_of(k))
+            .find(|&c| {
+                let nbs = inputs.kernel(c);
+                set(&s, c) && c.0 > target.0 + 2 && nbs.iter().flatten().any(|&m| !g.is_blocked(m) && s.held(m))
+            })
+            .unwrap();
+        let closed: Vec<Cell> = around(&g, edge).filter(|&m| set(&s, m)).collect();
+        assert!(!closed.is_empty() && !closed.contains(&target));
+        let mut h = g.clone();
+        for &c in &closed {
+            h.set_blocked(c, true);
+        }
+        let before = s.clone();
+        let r = s.settle(&h, &params, &[target], &closed, tol, 100_000).unwrap();
+        assert!(
+            r.is_none(),
+            "settled a cut-off neuron: {:?} at {edge:?}",
+            s.solved(edge)
+        );
+        assert_eq!(s, before);
+    }
 }
