@@ -837,13 +837,17 @@ fn whole(g: &Grid, p: FieldParams, target: Cell, tol: f64) -> Field {
 
 /// The slack of a check against the whole solves to 1e-13 (`full` on each map of
 /// `worlds`): twice what the whole solves to `tol` are off by from them, or `off`
-/// where that is more, and the tolerance.
+/// where that is more, and twice the tolerance. A solve that stops where no neuron
+/// moved by more than `tol` in a sweep is off by about `tol` over one less the
+/// sweeps' contraction (0.3-0.45 a sweep), which the whole solves' error need not show:
+/// they often stop well below it (a field solved where read on a 141^2 map at A = 10
+/// and 1e-6 was off by 1.11e-6, the whole solve to 1e-6 by 4.3e-8).
 fn slack(worlds: &[(&Grid, &Field)], p: FieldParams, target: Cell, tol: f64, off: f64) -> f64 {
     2.0 * worlds
         .iter()
         .map(|(m, f)| ln_gap(m, f, &whole(m, p, target, tol)))
         .fold(off, f64::max)
-        + tol
+        + 2.0 * tol
 }
 
 /// The largest difference in ln between two fields' positive activities.
@@ -1070,3 +1074,4 @@ fn a_field_solved_where_read_knows_little_of_a_large_map_and_grows_with_its_read
         SteadyField::solve_where_read(&g, p, target, Reach::All(&[]), Some(s.stop()), tol, 100_000).unwrap();
     assert_eq!((solves, u.stop(), u.floor()), (1, s.stop(), s.floor()));
 }
+
