@@ -14,21 +14,27 @@
 //!
 //! A field solved where read (`field/partial.rs`) is settled the same way over the
 //! neurons its solve set, those it held at rest kept at rest; what it knows is then
-//! worked out again from its ring's bound, as after its solve.
+//! worked out again from its ring's bound, as after its solve, over the cells round
+//! those the settle changed where the ring's highest neuron is not among them and the
+//! boxes of what it set and knows keep their borders (else over its box; the same
+//! either way).
 //!
 //! Where the change could cut the targets off from part of the map (a door closing, a
 //! disc filling a corridor), the neurons cut off must fall to rest, which sweeps never
-//! reach; the solve then declines and a solve over the whole map
-//! ([`Field::solve_steady_after`](super::Field::solve_steady_after)) is needed. Whether
-//! it can is decided locally: the change cuts nothing when the free neurons round the
-//! newly blocked cells that carried activity still reach each other within two cells
-//! of them.
+//! reach. Whether it can is decided locally: the change cuts nothing when the free
+//! neurons round the newly blocked cells that carried activity still reach each other
+//! within two cells of them, through neurons not held at rest. Where it may, a whole
+//! field declines and a solve over the whole map
+//! ([`Field::solve_steady_after`](super::Field::solve_steady_after)) is needed; a
+//! field solved where read finds what no longer reaches its target through the
+//! neurons it set (a pass over its box) and sets it to rest, its steady state with the
+//! held neurons at rest.
 
 use std::collections::HashMap;
 
 use super::excite::{from_ln, order_key, to_ln, Due, Excitation, Positions, Stop, ZERO_E};
 use super::kernel::sealed;
-use super::partial::{margin, Known, SetNeurons};
+use super::partial::{margin, round, Known, SetNeurons};
 use super::{ActivityKey, FieldParams, SteadyField, SteadyReport};
 use crate::error::{Error, Result};
 use crate::grid::{bounding_box, Cell, Grid, NEIGHBORS8};
@@ -105,11 +111,12 @@ impl SteadyField {
     /// `grid` is the world now), in place, by sparse sweeps over a box round the change
     /// that grows while the change reaches its border (see the module's notes).
     /// A field solved where read (`field/partial.rs`) is settled as it was solved: the
-    /// neurons its solve held at rest stay so (as do the cells off its box), and what it
-    /// knows is worked out again from its ring. `Ok(None)` where this does not apply,
-    /// and nothing is changed: lateral inhibition or parameters under which an obstacle
-    /// could turn positive, no target free, a target among the changed cells, or a
-    /// change that may cut neurons off from the targets;
+    /// neurons its solve held at rest stay so (as do the cells off its box), those the
+    /// change cut off fall to rest, and what it knows is worked out again from its
+    /// ring. `Ok(None)` where this does not apply, and nothing is changed: lateral
+    /// inhibition or parameters under which an obstacle could turn positive, no target
+    /// free, a target among the changed cells, or (a whole field) a change that may
+    /// cut neurons off from the targets;
     /// [`Field::solve_steady_after`](super::Field::solve_steady_after) then solves over
     /// the whole map (or a field solved where read is solved so again).
     pub fn settle(
@@ -142,8 +149,11 @@ impl SteadyField {
         if !Excitation::applies_to(params)
             || !targets.iter().any(|&t| !grid.is_blocked(t))
             || changed.iter().any(|c| targets.contains(c))
-            || self.may_cut(&inputs, changed)
         {
+            return Ok(None);
+        }
+        let cut = self.may_cut(&inputs, changed);
+        if cut && self.is_whole() {
             return Ok(None);
         }
         let x = Excitation::with(params, 0);
@@ -162,6 +172,12 @@ impl SteadyField {
         for &c in changed {
             self.set_solved(c, ActivityKey::NONE);
         }
+        let mut changed = changed.to_vec();
+        if cut {
+            // (a field solved where read: what the change cut off falls to rest)
+            changed.extend(self.cut_off(&inputs));
+        }
+        let changed = &changed[..];
         let fresh = self.first_pass(&inputs, &x, changed);
         let seeds: Vec<Cell> = changed.iter().chain(&fresh).copied().collect();
         let mut around_change = bounding_box(&seeds);
@@ -259,25 +275,48 @@ impl SteadyField {
             }
         }
         if !self.is_whole() {
-            self.know_again(&inputs, params, tol);
+            // (the first pass set the fresh neurons before the sweeps' values were kept)
+            touched.extend(&fresh);
+            self.know_again(&inputs, params, tol, &touched);
         }
         Ok(Some(report))
     }
 
-    /// What a field solved where read knows after it was settled in place: the bound
-    /// of its ring again, from its neurons as they settled (`field/partial.rs`).
-    fn know_again(&mut self, inputs: &Inputs, params: &FieldParams, tol: f64) {
+    /// What a field solved where read knows after it was settled in place, the cells
+    /// `touched` changed (their activity, or blocked or freed): the bound of its ring
+    /// again, from its neurons as they settled (`field/partial.rs`). Worked out round
+    /// those cells where the ring's highest neuron and the boxes allow it
+    /// ([`Known::again`]), else over its box; the same either way.
+    fn know_again(&mut self, inputs: &Inputs, params: &FieldParams, tol: f64, touched: &[Cell]) {
         let Some(within) = self.key_box() else { return };
+        let d = margin(tol, params);
+        let old = self.bound();
         let settled = Settled { field: self, inputs };
-        let Some(known) = Known::of(&settled, params, margin(tol, params), within) else {
+        let again = old.and_then(|b| Known::again(&settled, params, d, within, &b, touched));
+        let Some(known) = again.or_else(|| Known::of(&settled, params, d, within)) else {
             return;
         };
-        let marks = known.knows(&settled);
-        let cells = Boxed::new(within.0, within.1, ());
-        let knows: Vec<bool> = cells.cells().map(&marks).collect();
-        drop(marks);
-        self.set_known(|c| cells.slot(c).is_some_and(|k| knows[k]));
-        self.set_bounds(known.floor, known.moved);
+        // the same floor and box of what is above it: what it knows changed round the
+        // touched cells only
+        let kept = old.and_then(|b| known.above_kept(&settled, &b, touched));
+        let bound = if kept.is_some() {
+            let marks = known.knows(&settled, kept);
+            let zone: Vec<(Cell, bool)> = round(touched, within).into_iter().map(|c| (c, marks(c))).collect();
+            drop(marks);
+            for (c, k) in zone {
+                self.set_knows(c, k);
+            }
+            known.bound(kept)
+        } else {
+            let above = known.above(&settled);
+            let marks = known.knows(&settled, above);
+            let cells = Boxed::new(within.0, within.1, ());
+            let knows: Vec<bool> = cells.cells().map(&marks).collect();
+            drop(marks);
+            self.set_known(|c| cells.slot(c).is_some_and(|k| knows[k]));
+            known.bound(above)
+        };
+        self.set_bounds(known.floor, known.moved, bound);
     }
 
     /// A neuron's activity as the sweeps hold it (no activity at or below zero).
@@ -357,6 +396,47 @@ impl SteadyField {
             }
         }
         ring.iter().any(|&c| seen.get(c) != Some(true))
+    }
+
+    /// The neurons of a field solved where read that hold activity but reach no target
+    /// any more through neurons that are neither obstacles nor held at rest (whatever
+    /// ways run through those held): set to no activity, their steady state with the
+    /// held ones at rest, and returned. (Under the model's parameters here free space
+    /// decays, so no region without a target sustains activity: `partial::applies`.)
+    fn cut_off(&mut self, inputs: &Inputs) -> Vec<Cell> {
+        let Some((lo, hi)) = self.key_box() else {
+            return Vec::new();
+        };
+        let grid = inputs.grid;
+        let mut seen = Boxed::new(lo, hi, false);
+        let mut stack = Vec::new();
+        for &t in inputs.targets {
+            if let Some(k) = seen.slot(t).filter(|_| !grid.is_blocked(t) && !self.held(t)) {
+                seen.data[k] = true;
+                stack.push(t);
+            }
+        }
+        while let Some(c) = stack.pop() {
+            for n in inputs.kernel(c).into_iter().flatten() {
+                if grid.is_blocked(n) || self.held(n) {
+                    continue;
+                }
+                if let Some(k) = seen.slot(n).filter(|&k| !seen.data[k]) {
+                    seen.data[k] = true;
+                    stack.push(n);
+                }
+            }
+        }
+        let cut: Vec<Cell> = seen
+            .cells()
+            .zip(&seen.data)
+            .filter(|&(c, &reached)| !reached && !grid.is_blocked(c) && self.ln_solved(c).is_some())
+            .map(|(c, _)| c)
+            .collect();
+        for &c in &cut {
+            self.set_solved(c, ActivityKey::NONE);
+        }
+        cut
     }
 
     /// The first pass over the neurons the change lets activity reach that had none
@@ -550,17 +630,146 @@ fn around(grid: &Grid, c: Cell) -> impl Iterator<Item = Cell> + '_ {
 
 #[cfg(test)]
 mod tests {
+    use proptest::prelude::*;
+
     use super::*;
     use crate::field::partial::Reach;
 
-    /// A neuron at the edge of what a field solved where read set, whose set neighbours
-    /// all close (a disc passing there), is cut off from the targets: its other
-    /// neighbours are held at rest and carry no activity, whatever ways run through
-    /// them. So the settle declines (the simulator solves the field where read again)
-    /// and changes nothing. Until it did, the sweeps set that neuron to no activity as
-    /// the logarithm of zero, and the next settle over it recursed without end.
+    /// A walled `n` x `n` map of seeded random rectangles (2-16 cells a side, about a
+    /// third of it) and a free cell near its centre.
+    fn rectangles(n: usize, seed: u64) -> (Grid, Cell) {
+        let mut g = Grid::new(n, n, 1.0, (0.0, 0.0)).unwrap();
+        let mut s = seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
+        let mut rnd = |m: usize| {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 33) as usize) % m
+        };
+        for k in 0..n {
+            for c in [(k, 0), (k, n - 1), (0, k), (n - 1, k)] {
+                g.set_blocked(c, true);
+            }
+        }
+        for _ in 0..(0.3 * (n * n) as f64 / 81.0) as usize {
+            let (w, h) = (2 + rnd(15), 2 + rnd(15));
+            let (x, y) = (rnd(n - w), rnd(n - h));
+            for j in y..y + h {
+                for i in x..x + w {
+                    g.set_blocked((i, j), true);
+                }
+            }
+        }
+        let centre = (0..g.len())
+            .map(|k| g.cell_of(k))
+            .filter(|&c| !g.is_blocked(c))
+            .min_by_key(|&(i, j)| i.abs_diff(n / 2) + j.abs_diff(n / 2))
+            .unwrap();
+        (g, centre)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        /// What a field solved where read knows after settles in place, worked out
+        /// round the cells each changed where it can be, is what working it out over
+        /// its whole box gives (its floor, where changes move it, every cell it knows
+        /// and what it keeps of the bound), settle after settle: random maps of
+        /// rectangles, decay rates and tolerances, cells flipped where a change can move
+        /// what it knows.
+        #[test]
+        fn what_a_settled_field_knows_worked_out_round_the_change_is_what_its_box_gives(
+            n in 60usize..120,
+            seed in 0u64..1000,
+            a in prop::sample::select(vec![7.5, 10.0, 20.0]),
+            seal in any::<bool>(),
+            tol in prop::sample::select(vec![1e-6, 1e-10]),
+            reach in 2usize..30,
+            rounds in prop::collection::vec(prop::collection::vec(0usize..1_000_000, 1..6), 1..6),
+        ) {
+            let (mut g, target) = rectangles(n, seed);
+            let params = FieldParams { a, seal_corners: seal, ..FieldParams::default() };
+            let robot = (target.0.saturating_sub(reach).max(1)..target.0)
+                .map(|i| (i, target.1))
+                .find(|&c| !g.is_blocked(c))
+                .unwrap_or(target);
+            let (mut s, _, _) =
+                SteadyField::solve_where_read(&g, params, target, Reach::All(&[robot]), None, tol, 100_000).unwrap();
+            prop_assume!(!s.is_whole());
+            let on_edge = |b: Option<(Cell, Cell)>, c: Cell| {
+                b.is_some_and(|((x0, y0), (x1, y1))| c.0 == x0 || c.0 == x1 || c.1 == y0 || c.1 == y1)
+            };
+            for flips in rounds {
+                // anywhere a change can move what it knows, the free neurons it knows on
+                // the edge of their box, and the set neurons on the edge of theirs (where
+                // the boxes may shrink)
+                let cells = || (0..g.len()).map(|k| g.cell_of(k)).filter(|&c| s.moved_by(c) && c != target);
+                let inside: Vec<Cell> = cells().collect();
+                let free_known = |c: Cell| !g.is_blocked(c) && s.known(c).is_some();
+                let known_box = cells().filter(|&c| free_known(c)).fold(None, |b, c| Some(crate::field::partial::hold(b, c)));
+                let pools = [
+                    inside.clone(),
+                    cells().filter(|&c| free_known(c) && on_edge(known_box, c)).collect(),
+                    // the fewest on one edge (all of them closed, the box shrinks)
+                    {
+                        let ((x0, y0), (x1, y1)) = s.key_box().unwrap();
+                        let set: Vec<Cell> = cells().filter(|&c| !g.is_blocked(c) && s.ln_solved(c).is_some()).collect();
+                        [(0, x0), (0, x1), (1, y0), (1, y1)]
+                            .map(|(axis, at)| set.iter().copied().filter(|c| [c.0, c.1][axis] == at).collect::<Vec<Cell>>())
+                            .into_iter()
+                            .filter(|e| !e.is_empty())
+                            .min_by_key(Vec::len)
+                            .unwrap_or_default()
+                    },
+                ];
+                // a round flips cells of one pool; of the edge's set neurons, all where
+                // they are few
+                let pool = match &pools[flips[0] % 3] {
+                    p if p.is_empty() => &inside,
+                    p => p,
+                };
+                let picks: Vec<Cell> = if flips[0] % 3 == 2 && pool.len() <= 6 {
+                    pool.clone()
+                } else {
+                    flips.iter().map(|&f| pool[f % pool.len()]).collect()
+                };
+                let mut changed = Vec::new();
+                for c in picks {
+                    if !changed.contains(&c) {
+                        g.set_blocked(c, !g.is_blocked(c));
+                        changed.push(c);
+                    }
+                }
+                if s.settle(&g, &params, &[target], &changed, tol, 100_000).unwrap().is_none() {
+                    // declined: the simulator solves it where read again
+                    return Ok(());
+                }
+                let inputs = Inputs { grid: &g, targets: &[target], seal };
+                let settled = Settled { field: &s, inputs: &inputs };
+                let within = s.key_box().unwrap();
+                let known = Known::of(&settled, &params, margin(tol, &params), within).unwrap();
+                let above = known.above(&settled);
+                let knows = known.knows(&settled, above);
+                prop_assert_eq!(s.floor(), known.floor);
+                prop_assert_eq!(s.bound(), Some(known.bound(above)));
+                for c in (0..g.len()).map(|k| g.cell_of(k)) {
+                    prop_assert_eq!(s.moved_by(c), (known.moved.0.0..=known.moved.1.0).contains(&c.0) && (known.moved.0.1..=known.moved.1.1).contains(&c.1));
+                    let inside = (within.0.0..=within.1.0).contains(&c.0) && (within.0.1..=within.1.1).contains(&c.1);
+                    prop_assert_eq!(s.known(c).is_some(), inside && knows(c), "{:?}", c);
+                }
+            }
+        }
+    }
+
+    /// Two neurons at the edge of what a field solved where read set, whose other set
+    /// neighbours all close (a disc passing there), are cut off from the target: the
+    /// rest of their neighbours are held at rest and carry no activity, whatever ways
+    /// run through them. So they fall to rest at once (their steady state then), and
+    /// are not known; freed again, they take activity from the first pass. Until the
+    /// cut check passed only through neurons that carry activity, the sweeps shrank
+    /// such a pair a factor a sweep and never converged (a single one they set to zero,
+    /// kept as a logarithm of minus infinity, on which the next settle recursed without
+    /// end).
     #[test]
-    fn a_neuron_cut_off_behind_neurons_held_at_rest_declines() {
+    fn neurons_cut_off_behind_neurons_held_at_rest_fall_to_rest() {
         let n = 80;
         let mut g = Grid::new(n, n, 1.0, (0.0, 0.0)).unwrap();
         for k in 0..n {
@@ -583,27 +792,51 @@ mod tests {
             seal: true,
         };
         let set = |s: &SteadyField, c: Cell| !g.is_blocked(c) && s.ln_solved(c).is_some();
-        // a set neuron beside held ones, away from the target
-        let edge = (0..g.len())
+        let beside_held = |s: &SteadyField, c: Cell| {
+            inputs
+                .kernel(c)
+                .iter()
+                .flatten()
+                .any(|&m| !g.is_blocked(m) && s.held(m))
+        };
+        // two set neurons side by side, each beside held ones, away from the target
+        let pair = (0..g.len())
             .map(|k| g.cell_of(k))
-            .find(|&c| {
-                let nbs = inputs.kernel(c);
-                set(&s, c) && c.0 > target.0 + 2 && nbs.iter().flatten().any(|&m| !g.is_blocked(m) && s.held(m))
+            .filter(|&c| set(&s, c) && c.0 > target.0 + 2 && beside_held(&s, c))
+            .find_map(|c| {
+                let m = inputs.kernel(c)[..4]
+                    .iter()
+                    .flatten()
+                    .copied()
+                    .find(|&m| set(&s, m) && beside_held(&s, m))?;
+                Some([c, m])
             })
             .unwrap();
-        let closed: Vec<Cell> = around(&g, edge).filter(|&m| set(&s, m)).collect();
+        let mut closed: Vec<Cell> = pair
+            .iter()
+            .flat_map(|&c| around(&g, c))
+            .filter(|&m| set(&s, m) && !pair.contains(&m))
+            .collect();
+        closed.sort_unstable();
+        closed.dedup();
         assert!(!closed.is_empty() && !closed.contains(&target));
         let mut h = g.clone();
         for &c in &closed {
             h.set_blocked(c, true);
         }
-        let before = s.clone();
-        let r = s.settle(&h, &params, &[target], &closed, tol, 100_000).unwrap();
-        assert!(
-            r.is_none(),
-            "settled a cut-off neuron: {:?} at {edge:?}",
-            s.solved(edge)
-        );
-        assert_eq!(s, before);
+        let r = s.settle(&h, &params, &[target], &closed, tol, 1000).unwrap().unwrap();
+        assert!(r.converged, "{r:?}");
+        for c in pair {
+            assert_eq!(s.solved(c), Some(ActivityKey::NONE), "{c:?} of {pair:?}");
+            assert!(s.known(c).is_none());
+        }
+        for &c in &closed {
+            h.set_blocked(c, false);
+        }
+        let r = s.settle(&h, &params, &[target], &closed, tol, 1000).unwrap().unwrap();
+        assert!(r.converged, "{r:?}");
+        for c in pair {
+            assert!(s.ln_solved(c).is_some(), "{c:?} of {pair:?}");
+        }
     }
 }

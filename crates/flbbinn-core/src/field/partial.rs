@@ -29,7 +29,13 @@
 //! solve set, the others still held at rest: the bound holds for any set of neurons
 //! held so, with the values they settle to, so what the field knows is worked out
 //! again from its ring. For that a field solved where read keeps what its solve left
-//! over the box round the neurons it set, with a bit a cell for what it knows.
+//! over the box round the neurons it set, with a bit a cell for what it knows, and
+//! of the bound ([`Bound`]) its highest ring neuron and the boxes of the neurons it
+//! set and of those above its floor: a ring neuron's bound reads only its eight
+//! neighbours, so after a settle the bound is worked out again round the cells the
+//! settle changed, unless the highest ring neuron is among them or a box may shrink
+//! ([`Known::again`]). Neurons a change cuts off from the target through the neurons
+//! it set (their other ways through held ones) fall to rest, as held ones are.
 
 use super::excite::{Cut, Excitation};
 use super::kernel::{self, INPUT_FREE, INPUT_INHIBIT, INPUT_TARGET};
@@ -165,56 +171,158 @@ pub(super) struct Known {
     /// Where a change of the world can move what it knows: the set neurons' box and
     /// two cells beyond.
     pub(super) moved: (Cell, Cell),
+    /// ln of the ring's highest bound (the floor less the margin), and the ring neuron
+    /// it came from (the first in the map's row order among equal ones).
+    top: (f64, Cell),
+}
+
+/// What a field solved where read keeps of how it worked out what it knows, so that a
+/// settle in place works it out again round the cells it changed ([`Known::again`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Bound {
+    /// ln of the ring's highest bound and its ring neuron ([`Known`]).
+    top: (f64, Cell),
+    /// The set neurons' box.
+    set: (Cell, Cell),
+    /// The box of the neurons at or above the floor that are not obstacles (`None`:
+    /// none).
+    above: Option<(Cell, Cell)>,
+}
+
+/// The ring's bound at one neuron: the logarithms of the kernel's two weights (four
+/// orthogonal neighbours, then four diagonal ones) and the weights.
+struct Ring {
+    ln_w: [f64; 2],
+    w: [f64; 2],
+    a: f64,
+    b: f64,
+}
+
+impl Ring {
+    fn new(p: &FieldParams) -> Self {
+        let ln_w = [p.mu.ln(), (p.mu * std::f64::consts::FRAC_1_SQRT_2).ln()];
+        Self {
+            ln_w,
+            w: ln_w.map(f64::exp),
+            a: p.a,
+            b: p.b,
+        }
+    }
+
+    /// ln of the most the steady value of free neuron `c` of `s` can be when it is a
+    /// ring neuron (left at rest beside set ones): `(B / A) S / (1 - B s / A)` with `S`
+    /// from the set neurons beside it and `s` the weight of its other free neighbours
+    /// (module notes); `None` where no set neuron is beside it.
+    fn bound(&self, s: &impl SetNeurons, c: Cell) -> Option<f64> {
+        let (mut ln_s, mut sum) = (f64::NEG_INFINITY, 0.0);
+        for (slot, n) in s.kernel(c).into_iter().enumerate() {
+            let Some(n) = n else { continue };
+            let k = usize::from(slot >= 4);
+            if is_set(s, n) {
+                ln_s = ln_add(ln_s, self.ln_w[k] + s.set_ln(n));
+            } else if s.free(n) {
+                sum += self.w[k];
+            }
+        }
+        (ln_s > f64::NEG_INFINITY).then(|| (self.b / self.a).ln() + ln_s - (1.0 - self.b * sum / self.a).ln())
+    }
+}
+
+/// Whether the solve set `c` (a free neuron or target with activity).
+fn is_set(s: &impl SetNeurons, c: Cell) -> bool {
+    !s.blocked(c) && s.set_ln(c) > f64::NEG_INFINITY
+}
+
+/// `(lo, hi)` grown to hold `c`.
+pub(super) fn hold(b: Option<(Cell, Cell)>, c: Cell) -> (Cell, Cell) {
+    match b {
+        None => (c, c),
+        Some(((x0, y0), (x1, y1))) => ((x0.min(c.0), y0.min(c.1)), (x1.max(c.0), y1.max(c.1))),
+    }
+}
+
+/// Whether `c` lies on the border of the box `b`.
+fn on_border(((x0, y0), (x1, y1)): (Cell, Cell), c: Cell) -> bool {
+    (x0..=x1).contains(&c.0) && (y0..=y1).contains(&c.1) && (c.0 == x0 || c.0 == x1 || c.1 == y0 || c.1 == y1)
+}
+
+/// `(x, y)` before `(u, v)` in the map's row order.
+fn row_before(a: Cell, b: Cell) -> bool {
+    (a.1, a.0) < (b.1, b.0)
 }
 
 impl Known {
     /// What the set neurons of `s` (all inside `within`, inclusive corners) let a field
     /// know, `d` above its ring's highest activity; `None` where the solve set none.
     pub(super) fn of(s: &impl SetNeurons, p: &FieldParams, d: f64, within: (Cell, Cell)) -> Option<Self> {
-        let (w, h) = s.size();
-        let set = |c: Cell| !s.blocked(c) && s.set_ln(c) > f64::NEG_INFINITY;
-        // the kernel's slots: four orthogonal neighbours, then four diagonal ones
-        let (wo, wd) = (p.mu.ln(), (p.mu * std::f64::consts::FRAC_1_SQRT_2).ln());
-        let ln_w = |slot: usize| if slot < 4 { wo } else { wd };
-        let weight = |slot: usize| ln_w(slot).exp();
+        let (lo, hi) = ring_box(s, within);
+        let ring = Ring::new(p);
         // the ring (free neurons left at rest beside set ones, so at most a cell beyond
         // the set ones) and the box of the set neurons, for the changes that can move
         // what it knows
-        let ((ax, ay), (bx, by)) = within;
-        let (lo, hi) = (
-            (ax.saturating_sub(1), ay.saturating_sub(1)),
-            ((bx + 1).min(w - 1), (by + 1).min(h - 1)),
-        );
-        let mut top = f64::NEG_INFINITY;
-        let (mut sx0, mut sy0, mut sx1, mut sy1) = (usize::MAX, usize::MAX, 0, 0);
+        let mut top = (f64::NEG_INFINITY, lo);
+        let mut set = None;
         for j in lo.1..=hi.1 {
             for i in lo.0..=hi.0 {
                 let c = (i, j);
-                if set(c) {
-                    (sx0, sy0, sx1, sy1) = (sx0.min(i), sy0.min(j), sx1.max(i), sy1.max(j));
-                    continue;
-                }
-                if !s.free(c) {
-                    continue;
-                }
-                let (mut ln_s, mut sum) = (f64::NEG_INFINITY, 0.0);
-                for (slot, n) in s.kernel(c).into_iter().enumerate() {
-                    let Some(n) = n else { continue };
-                    if set(n) {
-                        ln_s = ln_add(ln_s, ln_w(slot) + s.set_ln(n));
-                    } else if s.free(n) {
-                        sum += weight(slot);
+                if is_set(s, c) {
+                    set = Some(hold(set, c));
+                } else if s.free(c) {
+                    if let Some(m) = ring.bound(s, c).filter(|&m| m > top.0) {
+                        top = (m, c);
                     }
-                }
-                if ln_s > f64::NEG_INFINITY {
-                    let m = (p.b / p.a).ln() + ln_s - (1.0 - p.b * sum / p.a).ln();
-                    top = top.max(m);
                 }
             }
         }
-        if sx0 == usize::MAX {
-            return None;
+        Some(Self::with(s, d, set?, top))
+    }
+
+    /// The same after the cells `touched` changed (their activity, or blocked or freed;
+    /// every other cell as it was), worked out round them from `old`, what it kept of
+    /// the bound before: the ring's bound where the change reaches it (a cell from the
+    /// change) and the set neurons' box. `None` where it must be worked out over the
+    /// whole box again ([`Known::of`]): where the ring's highest neuron is among those
+    /// cells (its bound may have fallen), or a touched cell on the border of the set
+    /// neurons' box is no longer set (the box may shrink).
+    pub(super) fn again(
+        s: &impl SetNeurons,
+        p: &FieldParams,
+        d: f64,
+        within: (Cell, Cell),
+        old: &Bound,
+        touched: &[Cell],
+    ) -> Option<Self> {
+        let (lo, hi) = ring_box(s, within);
+        let ring = Ring::new(p);
+        let mut set = Some(old.set);
+        for &c in touched {
+            if is_set(s, c) {
+                set = Some(hold(set, c));
+            } else if on_border(old.set, c) {
+                return None;
+            }
         }
+        let mut top = old.top;
+        for c in round(touched, (lo, hi)) {
+            if c == old.top.1 {
+                return None;
+            }
+            if is_set(s, c) || !s.free(c) {
+                continue;
+            }
+            if let Some(m) = ring
+                .bound(s, c)
+                .filter(|&m| m > top.0 || m == top.0 && row_before(c, top.1))
+            {
+                top = (m, c);
+            }
+        }
+        Some(Self::with(s, d, set?, top))
+    }
+
+    fn with(s: &impl SetNeurons, d: f64, set: (Cell, Cell), top: (f64, Cell)) -> Self {
+        let (w, h) = s.size();
+        let ((sx0, sy0), (sx1, sy1)) = set;
         // What it knows follows from the set neurons, their inputs and connections
         // (which the cells beside them decide, corners sealed or not) and the ring's
         // bound, which reads the ring's neighbours: two cells beyond the set neurons.
@@ -225,33 +333,75 @@ impl Known {
             (sx0.saturating_sub(2), sy0.saturating_sub(2)),
             ((sx1 + 2).min(w - 1), (sy1 + 2).min(h - 1)),
         );
-        Some(Self {
-            floor: top + d,
-            set: ((sx0, sy0), (sx1, sy1)),
+        Self {
+            floor: top.0 + d,
+            set,
             moved,
-        })
+            top,
+        }
     }
 
-    /// Which cells it knows: the free neurons and target at or above the floor, and
-    /// inside their box the obstacles (which take their values from their neighbours)
-    /// whose neighbours on the map are all obstacles or known.
-    pub(super) fn knows<'s>(&self, s: &'s impl SetNeurons) -> impl Fn(Cell) -> bool + 's {
-        let floor = self.floor;
-        let above = move |c: Cell| !s.blocked(c) && s.set_ln(c) >= floor;
+    /// The box of the neurons of `s` at or above the floor that are not obstacles
+    /// (`None`: none), over the set neurons' box.
+    pub(super) fn above(&self, s: &impl SetNeurons) -> Option<(Cell, Cell)> {
         let ((x0, y0), (x1, y1)) = self.set;
-        let (mut kx0, mut ky0, mut kx1, mut ky1) = (usize::MAX, usize::MAX, 0, 0);
+        let mut b = None;
         for j in y0..=y1 {
             for i in x0..=x1 {
-                if above((i, j)) {
-                    (kx0, ky0, kx1, ky1) = (kx0.min(i), ky0.min(j), kx1.max(i), ky1.max(j));
+                if self.is_above(s, (i, j)) {
+                    b = Some(hold(b, (i, j)));
                 }
             }
         }
+        b
+    }
+
+    /// The box of [`Known::above`] after the cells `touched` changed, where neither
+    /// the floor nor that box moved from what `old` kept: what it knows then changed
+    /// round those cells only. `None` otherwise (a touched cell above the floor outside
+    /// the box, or one on its border no longer above it).
+    pub(super) fn above_kept(&self, s: &impl SetNeurons, old: &Bound, touched: &[Cell]) -> Option<(Cell, Cell)> {
+        let b = old.above.filter(|_| self.top.0 == old.top.0)?;
+        let ((x0, y0), (x1, y1)) = b;
+        for &c in touched {
+            let inside = (x0..=x1).contains(&c.0) && (y0..=y1).contains(&c.1);
+            if if self.is_above(s, c) { !inside } else { on_border(b, c) } {
+                return None;
+            }
+        }
+        Some(b)
+    }
+
+    fn is_above(&self, s: &impl SetNeurons, c: Cell) -> bool {
+        !s.blocked(c) && s.set_ln(c) >= self.floor
+    }
+
+    /// What it keeps of the bound, with `above` the box of [`Known::above`].
+    pub(super) fn bound(&self, above: Option<(Cell, Cell)>) -> Bound {
+        Bound {
+            top: self.top,
+            set: self.set,
+            above,
+        }
+    }
+
+    /// Which cells it knows, with `above` the box of [`Known::above`]: the free
+    /// neurons and target at or above the floor, and inside that box the obstacles
+    /// (which take their values from their neighbours) whose neighbours on the map are
+    /// all obstacles or known.
+    pub(super) fn knows<'s>(
+        &'s self,
+        s: &'s impl SetNeurons,
+        above: Option<(Cell, Cell)>,
+    ) -> impl Fn(Cell) -> bool + 's {
         let (w, h) = s.size();
         move |c: Cell| {
             if !s.blocked(c) {
-                return above(c);
+                return self.is_above(s, c);
             }
+            let Some(((kx0, ky0), (kx1, ky1))) = above else {
+                return false;
+            };
             let inside = (kx0..=kx1).contains(&c.0) && (ky0..=ky1).contains(&c.1);
             inside
                 && NEIGHBORS8.iter().all(|&(dx, dy)| {
@@ -260,7 +410,7 @@ impl Known {
                         return true;
                     }
                     let n = (x as usize, y as usize);
-                    s.blocked(n) || above(n)
+                    s.blocked(n) || self.is_above(s, n)
                 })
         }
     }
@@ -275,6 +425,7 @@ impl Known {
         stop: f64,
     ) -> SteadyField {
         let ((x0, y0), (x1, y1)) = self.set;
+        let above = self.above(s);
         let mut f = SteadyField::partial(
             s.size(),
             (x0, y0, x1 - x0 + 1, y1 - y0 + 1),
@@ -282,10 +433,48 @@ impl Known {
             self.floor,
             stop,
             self.moved,
+            self.bound(above),
         );
-        f.set_known(self.knows(s));
+        f.set_known(self.knows(s, above));
         f
     }
+}
+
+/// The cells the ring's bound reads for the set neurons inside `within`: that box and
+/// a cell beyond, on the map.
+fn ring_box(s: &impl SetNeurons, ((ax, ay), (bx, by)): (Cell, Cell)) -> (Cell, Cell) {
+    let (w, h) = s.size();
+    (
+        (ax.saturating_sub(1), ay.saturating_sub(1)),
+        ((bx + 1).min(w - 1), (by + 1).min(h - 1)),
+    )
+}
+
+/// The cells `touched` and their eight neighbours inside the box `(lo, hi)`, each once.
+pub(super) fn round(touched: &[Cell], (lo, hi): (Cell, Cell)) -> Vec<Cell> {
+    let Some(((x0, y0), (x1, y1))) = touched.iter().fold(None, |b, &c| Some(hold(b, c))) else {
+        return Vec::new();
+    };
+    let (bx0, by0) = (x0.saturating_sub(1).max(lo.0), y0.saturating_sub(1).max(lo.1));
+    let (bx1, by1) = ((x1 + 1).min(hi.0), (y1 + 1).min(hi.1));
+    if bx0 > bx1 || by0 > by1 {
+        return Vec::new();
+    }
+    let bw = bx1 + 1 - bx0;
+    let mut seen = vec![false; bw * (by1 + 1 - by0)];
+    let mut out = Vec::new();
+    for &(x, y) in touched {
+        for j in y.saturating_sub(1).max(by0)..=(y + 1).min(by1) {
+            for i in x.saturating_sub(1).max(bx0)..=(x + 1).min(bx1) {
+                let k = (j - by0) * bw + i - bx0;
+                if !seen[k] {
+                    seen[k] = true;
+                    out.push((i, j));
+                }
+            }
+        }
+    }
+    out
 }
 
 impl SetNeurons for Field {

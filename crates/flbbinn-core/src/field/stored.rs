@@ -9,6 +9,7 @@
 //! under lateral inhibition), where no robot climbs, in single precision inside an f64
 //! NaN, so its order is kept to about 7 digits.
 
+use super::partial::Bound;
 use super::{command_neuron, ActivityKey, Field};
 use crate::grid::Cell;
 
@@ -54,6 +55,9 @@ pub struct SteadyField {
     /// move what it knows: the whole map, or for a field solved where read the box round
     /// the neurons its solve set and two cells beyond (`field/partial.rs`).
     moved: (Cell, Cell),
+    /// What a field solved where read keeps of the bound that worked out what it knows
+    /// (`field/partial.rs`); `None` for a field solved over the whole map.
+    bound: Option<Bound>,
 }
 
 pub(super) fn encode(k: ActivityKey) -> u64 {
@@ -107,6 +111,7 @@ impl SteadyField {
             floor: f64::NEG_INFINITY,
             stop: f64::NEG_INFINITY,
             moved: ((0, 0), (w.saturating_sub(1), h.saturating_sub(1))),
+            bound: None,
         }
     }
 
@@ -121,6 +126,7 @@ impl SteadyField {
         floor: f64,
         stop: f64,
         moved: (Cell, Cell),
+        bound: Bound,
     ) -> Self {
         let mut keys = Vec::with_capacity(bw * bh);
         for j in y0..y0 + bh {
@@ -140,6 +146,7 @@ impl SteadyField {
             floor,
             stop,
             moved,
+            bound: Some(bound),
         }
     }
 
@@ -158,10 +165,28 @@ impl SteadyField {
         }
     }
 
-    /// Its floor and the box where changes can move what it knows, after a solve in
-    /// place (`field/local.rs`).
-    pub(super) fn set_bounds(&mut self, floor: f64, moved: (Cell, Cell)) {
-        (self.floor, self.moved) = (floor, moved);
+    /// Marks whether it knows cell `c` of its box (a field solved where read).
+    pub(super) fn set_knows(&mut self, c: Cell, knows: bool) {
+        debug_assert!(!self.is_whole());
+        if let Some(k) = self.slot(c) {
+            let bit = 1 << (k % 64);
+            if knows {
+                self.knows[k / 64] |= bit;
+            } else {
+                self.knows[k / 64] &= !bit;
+            }
+        }
+    }
+
+    /// Its floor, the box where changes can move what it knows and what it keeps of
+    /// the bound, after a solve in place (`field/local.rs`).
+    pub(super) fn set_bounds(&mut self, floor: f64, moved: (Cell, Cell), bound: Bound) {
+        (self.floor, self.moved, self.bound) = (floor, moved, Some(bound));
+    }
+
+    /// What a field solved where read keeps of its bound (`None` for a whole field).
+    pub(super) fn bound(&self) -> Option<Bound> {
+        self.bound
     }
 
     /// The box its keys cover (lower and upper corner, inclusive); `None` for none.
