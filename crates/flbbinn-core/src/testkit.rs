@@ -1,5 +1,6 @@
-//! What the unit tests of the features and the planner share: seeded small worlds, the
-//! safety landscape they are learned on, and learning missions along shortest paths.
+//! What the unit tests share: seeded small worlds, the safety landscape the features
+//! are learned on, learning missions along shortest paths, and walled rooms and maps
+//! of rectangles for the targets' fields.
 
 use crate::features::FeatureSet;
 use crate::field::{Field, FieldParams};
@@ -86,4 +87,50 @@ pub fn scattered(seed: u64) -> (Grid, Field) {
     }
     let f = safety(&g);
     (g, f)
+}
+
+/// An `n` x `n` room walled round its border.
+pub fn walled_room(n: usize) -> Grid {
+    let mut g = Grid::new(n, n, 1.0, (0.0, 0.0)).unwrap();
+    for k in 0..n {
+        for c in [(k, 0), (k, n - 1), (0, k), (n - 1, k)] {
+            g.set_blocked(c, true);
+        }
+    }
+    g
+}
+
+/// A target's field at decay rate `a`, its corners sealed (as the missions solve it).
+pub fn sealed(a: f64) -> FieldParams {
+    FieldParams {
+        a,
+        seal_corners: true,
+        ..FieldParams::default()
+    }
+}
+
+/// A walled `n` x `n` map of seeded random rectangles (2-16 cells a side, about a
+/// third of it) and the free cell nearest its centre.
+pub fn rectangles(n: usize, seed: u64) -> (Grid, Cell) {
+    let mut g = walled_room(n);
+    let mut s = seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
+    let mut rnd = |m: usize| {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((s >> 33) as usize) % m
+    };
+    for _ in 0..(0.3 * (n * n) as f64 / 81.0) as usize {
+        let (w, h) = (2 + rnd(15), 2 + rnd(15));
+        let (x, y) = (rnd(n - w), rnd(n - h));
+        for j in y..y + h {
+            for i in x..x + w {
+                g.set_blocked((i, j), true);
+            }
+        }
+    }
+    let centre = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .filter(|&c| !g.is_blocked(c))
+        .min_by_key(|&(i, j)| i.abs_diff(n / 2) + j.abs_diff(n / 2))
+        .unwrap();
+    (g, centre)
 }

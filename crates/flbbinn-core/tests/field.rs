@@ -1074,4 +1074,3 @@ fn a_field_solved_where_read_knows_little_of_a_large_map_and_grows_with_its_read
         SteadyField::solve_where_read(&g, p, target, Reach::All(&[]), Some(s.stop()), tol, 100_000).unwrap();
     assert_eq!((solves, u.stop(), u.floor()), (1, s.stop(), s.floor()));
 }
-

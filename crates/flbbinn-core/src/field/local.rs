@@ -634,37 +634,7 @@ mod tests {
 
     use super::*;
     use crate::field::partial::Reach;
-
-    /// A walled `n` x `n` map of seeded random rectangles (2-16 cells a side, about a
-    /// third of it) and a free cell near its centre.
-    fn rectangles(n: usize, seed: u64) -> (Grid, Cell) {
-        let mut g = Grid::new(n, n, 1.0, (0.0, 0.0)).unwrap();
-        let mut s = seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
-        let mut rnd = |m: usize| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((s >> 33) as usize) % m
-        };
-        for k in 0..n {
-            for c in [(k, 0), (k, n - 1), (0, k), (n - 1, k)] {
-                g.set_blocked(c, true);
-            }
-        }
-        for _ in 0..(0.3 * (n * n) as f64 / 81.0) as usize {
-            let (w, h) = (2 + rnd(15), 2 + rnd(15));
-            let (x, y) = (rnd(n - w), rnd(n - h));
-            for j in y..y + h {
-                for i in x..x + w {
-                    g.set_blocked((i, j), true);
-                }
-            }
-        }
-        let centre = (0..g.len())
-            .map(|k| g.cell_of(k))
-            .filter(|&c| !g.is_blocked(c))
-            .min_by_key(|&(i, j)| i.abs_diff(n / 2) + j.abs_diff(n / 2))
-            .unwrap();
-        (g, centre)
-    }
+    use crate::testkit::{rectangles, sealed, walled_room};
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(48))]
@@ -770,18 +740,8 @@ mod tests {
     /// end).
     #[test]
     fn neurons_cut_off_behind_neurons_held_at_rest_fall_to_rest() {
-        let n = 80;
-        let mut g = Grid::new(n, n, 1.0, (0.0, 0.0)).unwrap();
-        for k in 0..n {
-            for c in [(k, 0), (k, n - 1), (0, k), (n - 1, k)] {
-                g.set_blocked(c, true);
-            }
-        }
-        let params = FieldParams {
-            a: 10.0,
-            seal_corners: true,
-            ..FieldParams::default()
-        };
+        let g = walled_room(80);
+        let params = sealed(10.0);
         let (target, robot, tol) = ((10, 40), (16, 40), 1e-6);
         let (mut s, _, _) =
             SteadyField::solve_where_read(&g, params, target, Reach::All(&[robot]), None, tol, 100_000).unwrap();

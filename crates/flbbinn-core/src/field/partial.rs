@@ -261,12 +261,13 @@ impl Known {
         // the set ones) and the box of the set neurons, for the changes that can move
         // what it knows
         let mut top = (f64::NEG_INFINITY, lo);
-        let mut set = None;
+        let (mut set, mut lowest) = (None, f64::INFINITY);
         for j in lo.1..=hi.1 {
             for i in lo.0..=hi.0 {
                 let c = (i, j);
                 if is_set(s, c) {
                     set = Some(hold(set, c));
+                    lowest = lowest.min(s.set_ln(c));
                 } else if s.free(c) {
                     if let Some(m) = ring.bound(s, c).filter(|&m| m > top.0) {
                         top = (m, c);
@@ -274,7 +275,11 @@ impl Known {
                 }
             }
         }
-        Some(Self::with(s, d, set?, top))
+        // no ring (no free neuron beside a set one reads it: a change closed the set
+        // neurons' part of the map off from the rest): it knows every set neuron, and
+        // every other free one is at rest
+        let floor = if top.0 > f64::NEG_INFINITY { top.0 + d } else { lowest };
+        Some(Self::with(s, set?, top, floor))
     }
 
     /// The same after the cells `touched` changed (their activity, or blocked or freed;
@@ -283,7 +288,7 @@ impl Known {
     /// change) and the set neurons' box. `None` where it must be worked out over the
     /// whole box again ([`Known::of`]): where the ring's highest neuron is among those
     /// cells (its bound may have fallen), or a touched cell on the border of the set
-    /// neurons' box is no longer set (the box may shrink).
+    /// neurons' box is no longer set (the box may shrink), or it had no ring.
     pub(super) fn again(
         s: &impl SetNeurons,
         p: &FieldParams,
@@ -292,6 +297,9 @@ impl Known {
         old: &Bound,
         touched: &[Cell],
     ) -> Option<Self> {
+        if old.top.0 == f64::NEG_INFINITY {
+            return None;
+        }
         let (lo, hi) = ring_box(s, within);
         let ring = Ring::new(p);
         let mut set = Some(old.set);
@@ -317,10 +325,10 @@ impl Known {
                 top = (m, c);
             }
         }
-        Some(Self::with(s, d, set?, top))
+        Some(Self::with(s, set?, top, top.0 + d))
     }
 
-    fn with(s: &impl SetNeurons, d: f64, set: (Cell, Cell), top: (f64, Cell)) -> Self {
+    fn with(s: &impl SetNeurons, set: (Cell, Cell), top: (f64, Cell), floor: f64) -> Self {
         let (w, h) = s.size();
         let ((sx0, sy0), (sx1, sy1)) = set;
         // What it knows follows from the set neurons, their inputs and connections
@@ -333,12 +341,7 @@ impl Known {
             (sx0.saturating_sub(2), sy0.saturating_sub(2)),
             ((sx1 + 2).min(w - 1), (sy1 + 2).min(h - 1)),
         );
-        Self {
-            floor: top.0 + d,
-            set,
-            moved,
-            top,
-        }
+        Self { floor, set, moved, top }
     }
 
     /// The box of the neurons of `s` at or above the floor that are not obstacles

@@ -215,6 +215,7 @@ pub(super) fn settle_fields(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testkit::{sealed, walled_room};
 
     /// A field solved where read near its target on a large room is kept through a
     /// change far from it (no updates, the same keys), and settled in place at a change
@@ -224,17 +225,8 @@ mod tests {
     #[test]
     fn a_field_solved_where_read_is_kept_through_changes_that_cannot_move_it_only() {
         let n = 160;
-        let mut g = Grid::new(n, n, 1.0, (0.0, 0.0)).unwrap();
-        for k in 0..n {
-            for c in [(k, 0), (k, n - 1), (0, k), (n - 1, k)] {
-                g.set_blocked(c, true);
-            }
-        }
-        let params = FieldParams {
-            a: 10.0,
-            seal_corners: true,
-            ..FieldParams::default()
-        };
+        let mut g = walled_room(n);
+        let params = sealed(10.0);
         let (target, robot, tol) = ((20, 20), (26, 20), 1e-6);
         let (mut fields, _) = fields_where_read(&g, params, &[target], &[robot], tol).unwrap();
         let TargetField::WhereRead(s) = &fields[0] else {
