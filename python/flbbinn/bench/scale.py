@@ -109,6 +109,8 @@ CASES = (
     Case(256, 4, 16, "steady-read", True),
     Case(512, 8, 32, "steady", True),
     Case(512, 8, 32, "steady-read", True),
+    # the dynamic case; with whole fields it would take hours
+    Case(1024, 32, 128, "steady-read", True),
 )
 QUICK_CASES = (
     Case(64, 2, 4, "steady", False),
