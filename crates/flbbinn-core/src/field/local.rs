@@ -375,45 +375,20 @@ impl SteadyField {
         if ring.len() <= 1 {
             return false;
         }
-        let (lo, hi) = grid.grown(bounding_box(&closed), 2);
-        let mut seen = Boxed::new(lo, hi, false);
-        let mut stack = vec![ring[0]];
-        if let Some(k) = seen.slot(ring[0]) {
-            seen.data[k] = true;
-        }
-        while let Some(c) = stack.pop() {
-            for n in inputs.kernel(c).into_iter().flatten() {
-                // (neurons held at rest carry no activity)
-                if grid.is_blocked(n) || self.held(n) {
-                    continue;
-                }
-                if let Some(k) = seen.slot(n) {
-                    if !seen.data[k] {
-                        seen.data[k] = true;
-                        stack.push(n);
-                    }
-                }
-            }
-        }
+        let seen = self.reached(inputs, grid.grown(bounding_box(&closed), 2), [ring[0]]);
         ring.iter().any(|&c| seen.get(c) != Some(true))
     }
 
-    /// The neurons of a field solved where read that hold activity but reach no target
-    /// any more through neurons that are neither obstacles nor held at rest (whatever
-    /// ways run through those held): set to no activity, their steady state with the
-    /// held ones at rest, and returned. (Under the model's parameters here free space
-    /// decays, so no region without a target sustains activity: `partial::applies`.)
-    fn cut_off(&mut self, inputs: &Inputs) -> Vec<Cell> {
-        let Some((lo, hi)) = self.key_box() else {
-            return Vec::new();
-        };
+    /// The cells of the box `lo..=hi` that the cells `from` (inside it) reach through
+    /// free neurons not held at rest (held ones carry no activity), `from` among them.
+    fn reached(&self, inputs: &Inputs, (lo, hi): (Cell, Cell), from: impl IntoIterator<Item = Cell>) -> Boxed<bool> {
         let grid = inputs.grid;
         let mut seen = Boxed::new(lo, hi, false);
         let mut stack = Vec::new();
-        for &t in inputs.targets {
-            if let Some(k) = seen.slot(t).filter(|_| !grid.is_blocked(t) && !self.held(t)) {
+        for c in from {
+            if let Some(k) = seen.slot(c).filter(|&k| !seen.data[k]) {
                 seen.data[k] = true;
-                stack.push(t);
+                stack.push(c);
             }
         }
         while let Some(c) = stack.pop() {
@@ -427,6 +402,25 @@ impl SteadyField {
                 }
             }
         }
+        seen
+    }
+
+    /// The neurons of a field solved where read that hold activity but reach no target
+    /// any more through neurons that are neither obstacles nor held at rest (whatever
+    /// ways run through those held): set to no activity, their steady state with the
+    /// held ones at rest, and returned. (Under the model's parameters here free space
+    /// decays, so no region without a target sustains activity: `partial::applies`.)
+    fn cut_off(&mut self, inputs: &Inputs) -> Vec<Cell> {
+        let Some((lo, hi)) = self.key_box() else {
+            return Vec::new();
+        };
+        let grid = inputs.grid;
+        let targets = inputs
+            .targets
+            .iter()
+            .copied()
+            .filter(|&t| !grid.is_blocked(t) && !self.held(t));
+        let seen = self.reached(inputs, (lo, hi), targets);
         let cut: Vec<Cell> = seen
             .cells()
             .zip(&seen.data)
