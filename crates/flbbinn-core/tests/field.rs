@@ -539,7 +539,13 @@ fn rectangles(n: usize, seed: u64) -> (Grid, Cell) {
             }
         }
     }
-    let centre = (n / 2..n).map(|i| (i, n / 2)).find(|&c| !g.is_blocked(c)).unwrap();
+    // right of the centre on its row, else the first free cell (a row all blocked:
+    // n = 48, seed 158)
+    let centre = (n / 2..n)
+        .map(|i| (i, n / 2))
+        .chain((0..n * n).map(|k| (k % n, k / n)))
+        .find(|&c| !g.is_blocked(c))
+        .unwrap();
     (g, centre)
 }
 
