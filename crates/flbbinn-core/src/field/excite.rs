@@ -35,7 +35,7 @@ pub(super) const ZERO_E: i32 = -(1 << 29);
 
 /// `v = m * 2^e` with m in [1/2, 1), for a positive, finite `v`.
 #[inline(always)]
-fn split(v: f64) -> (f64, i32) {
+pub(super) fn split(v: f64) -> (f64, i32) {
     let bits = v.to_bits();
     let ex = ((bits >> 52) & 0x7ff) as i32;
     if ex == 0 {

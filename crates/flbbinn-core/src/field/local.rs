@@ -12,12 +12,14 @@
 //! plain sweep in which no neuron moved by more than the tolerance, with every neuron
 //! outside the box within half of it.
 //!
-//! A field solved where read (`field/partial.rs`) is settled the same way over the
-//! neurons its solve set, those it held at rest kept at rest; what it knows is then
-//! worked out again from its ring's bound, as after its solve, over the cells round
-//! those the settle changed where the ring's highest neuron is not among them and the
-//! boxes of what it set and knows keep their borders (else over its box; the same
-//! either way).
+//! A field solved where read (`field/partial.rs`) is settled over the neurons its
+//! solve set, those it held at rest kept at rest, by relaxation over the neurons the
+//! change reaches instead of sweeps over a box (`field/relax.rs`: its box grew to the
+//! far side of what the field set, and building and sorting it took most of the
+//! time); what it knows is then worked out again from its ring's bound, as after its
+//! solve, over the cells round those the settle changed where the ring's highest
+//! neuron is not among them and the boxes of what it set and knows keep their borders
+//! (else over its box; the same either way).
 //!
 //! Where the change could cut the targets off from part of the map (a door closing, a
 //! disc filling a corridor), the neurons cut off must fall to rest, which sweeps never
@@ -35,6 +37,7 @@ use std::collections::HashMap;
 use super::excite::{from_ln, order_key, to_ln, Due, Excitation, Positions, Stop, ZERO_E};
 use super::kernel::sealed;
 use super::partial::{margin, round, Known, SetNeurons};
+use super::relax::{relax, Neurons};
 use super::{ActivityKey, FieldParams, SteadyField, SteadyReport};
 use crate::error::{Error, Result};
 use crate::grid::{bounding_box, Cell, Grid, NEIGHBORS8};
@@ -110,10 +113,11 @@ impl SteadyField {
     /// the steady state after the cells `changed` changed in `grid` (blocked or freed;
     /// `grid` is the world now), in place, by sparse sweeps over a box round the change
     /// that grows while the change reaches its border (see the module's notes).
-    /// A field solved where read (`field/partial.rs`) is settled as it was solved: the
-    /// neurons its solve held at rest stay so (as do the cells off its box), those the
-    /// change cut off fall to rest, and what it knows is worked out again from its
-    /// ring. `Ok(None)` where this does not apply, and nothing is changed: lateral
+    /// A field solved where read (`field/partial.rs`) is settled as it was solved, by
+    /// relaxation over the neurons the change reaches (`field/relax.rs`): the neurons
+    /// its solve held at rest stay so (as do the cells off its box), those the change
+    /// cut off fall to rest, and what it knows is worked out again from its ring.
+    /// `Ok(None)` where this does not apply, and nothing is changed: lateral
     /// inhibition or parameters under which an obstacle could turn positive, no target
     /// free, a target among the changed cells, or (a whole field) a change that may
     /// cut neurons off from the targets;
@@ -180,16 +184,73 @@ impl SteadyField {
         let changed = &changed[..];
         let fresh = self.first_pass(&inputs, &x, changed);
         let seeds: Vec<Cell> = changed.iter().chain(&fresh).copied().collect();
-        let mut around_change = bounding_box(&seeds);
+        let mut touched: Vec<Cell> = changed.to_vec();
+        if self.is_whole() {
+            self.sweep_box(&inputs, &x, &seeds, &mut touched, tol, max_sweeps, &mut report);
+        } else {
+            // (a field solved where read: the neurons the change reaches, no box)
+            let due = seeds.iter().flat_map(|&c| std::iter::once(c).chain(around(grid, c)));
+            let settled = Settled {
+                field: self,
+                inputs: &inputs,
+            };
+            let (moved, r) = relax(&settled, params, due, tol, max_sweeps);
+            report = r;
+            for (c, ln) in moved {
+                let key = if ln > f64::NEG_INFINITY {
+                    ActivityKey::of_ln(ln)
+                } else {
+                    ActivityKey::NONE
+                };
+                self.set_solved(c, key);
+                touched.push(c);
+            }
+        }
+        // the obstacles beside what changed take their value from the final neighbours
+        let (lo, hi) = grid.grown(bounding_box(&touched), 1);
+        let mut set = Boxed::new(lo, hi, false);
+        for &c in &touched {
+            for n in std::iter::once(c).chain(around(grid, c)) {
+                let Some(k) = set.slot(n) else { continue };
+                if grid.is_blocked(n) && !set.data[k] {
+                    set.data[k] = true;
+                    let key = self.obstacle(&inputs, params, n);
+                    self.set_solved(n, key);
+                }
+            }
+        }
+        if !self.is_whole() {
+            // (the first pass set the fresh neurons before the sweeps' values were kept)
+            touched.extend(&fresh);
+            self.know_again(&inputs, params, tol, &touched);
+        }
+        Ok(Some(report))
+    }
+
+    /// The sparse sweeps of a settle over a box round the change that grows while the
+    /// change reaches its border (see the module's notes): `seeds` and their
+    /// neighbours due first; the neurons whose activity moved are added to `touched`.
+    #[allow(clippy::too_many_arguments)]
+    fn sweep_box(
+        &mut self,
+        inputs: &Inputs,
+        x: &Excitation,
+        seeds: &[Cell],
+        touched: &mut Vec<Cell>,
+        tol: f64,
+        max_sweeps: usize,
+        report: &mut SteadyReport,
+    ) {
+        let grid = inputs.grid;
+        let mut around_change = bounding_box(seeds);
         // what is due or pending, by cell: over the box, and for the held neurons
         // outside it (carried as the box grows)
         let mut outside: HashMap<Cell, f64> = HashMap::new();
-        for &c in &seeds {
+        for &c in seeds {
             for n in std::iter::once(c).chain(around(grid, c)) {
                 outside.insert(n, f64::INFINITY);
             }
         }
-        let mut touched: Vec<Cell> = changed.to_vec();
         let mut margin = MARGIN;
         let mut reorders = 0;
         loop {
@@ -202,13 +263,13 @@ impl SteadyField {
                 }
                 None => true,
             });
-            let region = self.region(&inputs, blo, bhi, &pending, &outside);
+            let region = self.region(inputs, blo, bhi, &pending, &outside);
             let active = region.active;
             let mut cells = region.cells;
             // the values the box held, to write back only what the sweeps moved
             let mut before = region.vp[..active].to_vec();
             let mut at = Positions::from_parts(
-                &x,
+                x,
                 region.nbp,
                 region.later,
                 region.targets,
@@ -216,7 +277,7 @@ impl SteadyField {
                 Some(Due::new(region.pending, 0.5 * tol, active)),
             );
             // a new order for the box keeps its held neurons after it
-            let stop = at.sweep_in_order(tol, max_sweeps, &mut reorders, &mut report, |perm| {
+            let stop = at.sweep_in_order(tol, max_sweeps, &mut reorders, report, |perm| {
                 before = perm.iter().map(|&q| before[q as usize]).collect();
                 let order: Vec<Cell> = perm.iter().map(|&q| cells[q as usize]).collect();
                 cells[..active].copy_from_slice(&order);
@@ -261,25 +322,6 @@ impl SteadyField {
                 }
             }
         }
-        // the obstacles beside what changed take their value from the final neighbours
-        let (lo, hi) = grid.grown(bounding_box(&touched), 1);
-        let mut set = Boxed::new(lo, hi, false);
-        for &c in &touched {
-            for n in std::iter::once(c).chain(around(grid, c)) {
-                let Some(k) = set.slot(n) else { continue };
-                if grid.is_blocked(n) && !set.data[k] {
-                    set.data[k] = true;
-                    let key = self.obstacle(&inputs, params, n);
-                    self.set_solved(n, key);
-                }
-            }
-        }
-        if !self.is_whole() {
-            // (the first pass set the fresh neurons before the sweeps' values were kept)
-            touched.extend(&fresh);
-            self.know_again(&inputs, params, tol, &touched);
-        }
-        Ok(Some(report))
     }
 
     /// What a field solved where read knows after it was settled in place, the cells
@@ -593,6 +635,22 @@ impl SetNeurons for Settled<'_> {
     }
 }
 
+impl Neurons for Settled<'_> {
+    fn kernel(&self, c: Cell) -> [Option<Cell>; 8] {
+        self.inputs.kernel(c)
+    }
+    fn ln_updated(&self, c: Cell) -> Option<f64> {
+        if self.inputs.grid.is_blocked(c) {
+            None
+        } else {
+            self.field.ln_solved(c)
+        }
+    }
+    fn target(&self, c: Cell) -> bool {
+        self.inputs.targets.contains(&c)
+    }
+}
+
 /// The sweep positions of a box ([`SteadyField::region`]).
 struct Region {
     /// The cell of each position: the box's first, then the held ones.
@@ -627,6 +685,7 @@ mod tests {
     use proptest::prelude::*;
 
     use super::*;
+    use crate::field::excite::TINY_EXP;
     use crate::field::partial::Reach;
     use crate::testkit::{rectangles, sealed, walled_room};
 
@@ -718,6 +777,60 @@ mod tests {
                     prop_assert_eq!(s.moved_by(c), (known.moved.0.0..=known.moved.1.0).contains(&c.0) && (known.moved.0.1..=known.moved.1.1).contains(&c.1));
                     let inside = (within.0.0..=within.1.0).contains(&c.0) && (within.0.1..=within.1.1).contains(&c.1);
                     prop_assert_eq!(s.known(c).is_some(), inside && knows(c), "{:?}", c);
+                }
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        /// What the relaxation promises (`field/relax.rs`): after each settle of a
+        /// field solved where read, as a block steps across it, every neuron it set
+        /// with activity is within the tolerance of its steady value given its
+        /// neighbours (what its solve left, and half the tolerance more for what the
+        /// change reached), relative as the sweeps' test measures it: random maps of
+        /// rectangles, decay rates and tolerances.
+        #[test]
+        fn a_relaxed_settle_leaves_every_set_neuron_at_its_steady_value_given_its_neighbours(
+            n in 48usize..96,
+            seed in 0u64..1000,
+            a in prop::sample::select(vec![7.5, 10.0, 20.0]),
+            tol in prop::sample::select(vec![1e-6, 1e-10]),
+            steps in 1usize..10,
+        ) {
+            let (mut g, target) = rectangles(n, seed);
+            let params = sealed(a);
+            let robot = (0..g.len()).rev().map(|k| g.cell_of(k)).find(|&c| !g.is_blocked(c)).unwrap();
+            let (mut s, _, _) = SteadyField::solve_where_read(&g, params, target, Reach::Any(&[robot]), None, tol, 100_000).unwrap();
+            prop_assume!(!s.is_whole());
+            let x = Excitation::with(&params, 0);
+            let base = g.clone();
+            let mut block: Vec<Cell> = Vec::new();
+            for k in 0..steps {
+                // a 2 x 2 block three rows off the target's, a cell a step
+                let at = (target.0 + 2 + k, target.1 + 3);
+                let now: Vec<Cell> = [(0, 0), (1, 0), (0, 1), (1, 1)]
+                    .iter()
+                    .map(|&(dx, dy)| (at.0 + dx, at.1 + dy))
+                    .filter(|&c| c.0 < n && c.1 < n && !base.is_blocked(c) && c != target)
+                    .collect();
+                let changed: Vec<Cell> = block.iter().filter(|c| !now.contains(c)).chain(now.iter().filter(|c| !block.contains(c))).copied().collect();
+                for &c in &changed {
+                    g.set_blocked(c, now.contains(&c));
+                }
+                block = now;
+                let Some(r) = s.settle(&g, &params, &[target], &changed, tol, 100_000).unwrap() else { continue };
+                prop_assert!(r.converged, "{:?}", r);
+                let inputs = Inputs { grid: &g, targets: &[target], seal: true };
+                for c in (0..g.len()).map(|k| g.cell_of(k)) {
+                    let Some(l) = s.ln_solved(c).filter(|_| !g.is_blocked(c)) else { continue };
+                    let nb = inputs.kernel(c).map(|m| m.map_or((0.0, ZERO_E), |m| s.value(m)));
+                    let steady = x.value_of(nb, c == target);
+                    prop_assert!(steady.0 > 0.0, "{:?} has activity, its neighbours none", c);
+                    let scale = if l >= TINY_EXP as f64 * std::f64::consts::LN_2 { 1.0 } else { -l };
+                    let off = (to_ln(steady) - l).abs();
+                    prop_assert!(off <= 3.0 * tol * scale + 1e-13 * l.abs(), "{:?} step {}: off {:e}, tolerance {:e}", c, k, off, tol * scale);
                 }
             }
         }

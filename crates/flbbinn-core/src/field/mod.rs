@@ -13,13 +13,16 @@
 //! * After a change of the world, the same sweeps from the steady state before: over
 //!   the whole field ([`Field::solve_steady_from`]), only where the change reaches
 //!   ([`Field::solve_steady_after`]), or in place on the kept order of activities over a
-//!   box round the change that grows with it ([`SteadyField::settle`], `field/local.rs`).
+//!   box round the change that grows with it ([`SteadyField::settle`], `field/local.rs`);
+//!   a field solved where read by relaxation over the neurons the change reaches
+//!   (`field/relax.rs`).
 
 mod excite;
 pub mod kernel;
 mod local;
 pub mod params;
 pub mod partial;
+mod relax;
 pub mod safety;
 pub mod stored;
 
