@@ -48,7 +48,8 @@ struct Node {
     pending: f64,
     /// Its neighbours' nodes (built on its first update).
     nbs: Option<[u32; 8]>,
-    updated: bool,
+    /// Whether the relaxation updates it (else it holds no activity throughout).
+    free: bool,
     target: bool,
     due: bool,
     updates: u32,
@@ -99,7 +100,7 @@ impl<N: Neurons> Relaxation<'_, N> {
             before: v,
             pending: 0.0,
             nbs: None,
-            updated: ln.is_some(),
+            free: ln.is_some(),
             target: ln.is_some() && self.neurons.target(c),
             due: false,
             updates: 0,
@@ -200,7 +201,7 @@ impl Radix {
         self.len += 1;
     }
 
-    /// The entry of the lowest key (of those equal, the last pushed).
+    /// The entry of the lowest key (ties in an order the pushes fix).
     fn pop(&mut self) -> Option<(u64, u32)> {
         if self.len == 0 {
             return None;
@@ -255,7 +256,7 @@ pub(super) fn relax(
     for c in seeds {
         let k = r.node(c);
         let node = &mut r.nodes[k as usize];
-        if node.updated && !node.due {
+        if node.free && !node.due {
             node.due = true;
             heap.push(!order_key(node.v), k);
         }
@@ -289,7 +290,7 @@ pub(super) fn relax(
                     continue;
                 }
                 let n = &r.nodes[q as usize];
-                if !n.updated || n.due {
+                if !n.free || n.due {
                     continue;
                 }
                 let (v, pending) = (n.v, n.pending + g);
@@ -311,6 +312,7 @@ pub(super) fn relax(
         if next.is_empty() {
             break;
         }
+        // (a new round: the heap is empty, any key may come first)
         heap.last = 0;
         for q in next.drain(..) {
             heap.push(!order_key(r.nodes[q as usize].v), q);
@@ -318,7 +320,7 @@ pub(super) fn relax(
     }
     // (what is still pending, where the relaxation ran out)
     for n in &r.nodes {
-        if n.updated && n.v.0 > 0.0 {
+        if n.free && n.v.0 > 0.0 {
             let scale = if n.v.1 >= TINY_EXP {
                 1.0
             } else {
@@ -330,7 +332,7 @@ pub(super) fn relax(
     let moved = r
         .nodes
         .iter()
-        .filter(|n| n.updated && n.v != n.before)
+        .filter(|n| n.free && n.v != n.before)
         .map(|n| (n.cell, if n.v.0 > 0.0 { to_ln(n.v) } else { f64::NEG_INFINITY }))
         .collect();
     (moved, report)
