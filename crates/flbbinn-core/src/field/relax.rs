@@ -149,7 +149,10 @@ impl<N: Neurons> Relaxation<'_, N> {
 /// round with A = 10: 65 rounds to 1e-12 on the scale benchmark's fields); over-relaxed
 /// the rounds are fewer. Measured on the first 100 simulated seconds of the 1024^2
 /// dynamic case with 32 targets (101 changes): 21.2 M updates plain, 14.3 M at 1.1,
-/// 10.6 M at 1.15, 10.4 M at 1.2, 13.8 M at 1.25, 18.2 M at 1.3, 57.5 M at 1.5.
+/// 10.6 M at 1.15, 10.4 M at 1.2, 13.8 M at 1.25, 18.2 M at 1.3, 57.5 M at 1.5. Tuned
+/// at A = 10; over its first 30 simulated seconds with 16 targets, 1.2 against plain:
+/// 106.8 M updates against 175.6 M at A = 7.5, but 1.79 M against 1.03 M at A = 20,
+/// where the correction shrinks faster on its own.
 const OVER: f64 = 1.2;
 
 /// `steady` over-relaxed from `old` by [`OVER`] where the change is small (at most a
