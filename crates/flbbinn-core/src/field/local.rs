@@ -114,9 +114,10 @@ impl SteadyField {
     /// `grid` is the world now), in place, by sparse sweeps over a box round the change
     /// that grows while the change reaches its border (see the module's notes).
     /// A field solved where read (`field/partial.rs`) is settled as it was solved, by
-    /// relaxation over the neurons the change reaches (`field/relax.rs`): the neurons
-    /// its solve held at rest stay so (as do the cells off its box), those the change
-    /// cut off fall to rest, and what it knows is worked out again from its ring.
+    /// relaxation over the neurons the change reaches (`field/relax.rs`; the report's
+    /// `sweeps` is then the most updates one neuron took): the neurons its solve held
+    /// at rest stay so (as do the cells off its box), those the change cut off fall to
+    /// rest, and what it knows is worked out again from its ring.
     /// `Ok(None)` where this does not apply, and nothing is changed: lateral
     /// inhibition or parameters under which an obstacle could turn positive, no target
     /// free, a target among the changed cells, or (a whole field) a change that may
