@@ -197,13 +197,8 @@ impl SteadyField {
             };
             let (moved, r) = relax(&settled, params, due, tol, max_sweeps);
             report = r;
-            for (c, ln) in moved {
-                let key = if ln > f64::NEG_INFINITY {
-                    ActivityKey::of_ln(ln)
-                } else {
-                    ActivityKey::NONE
-                };
-                self.set_solved(c, key);
+            for (c, v) in moved {
+                self.set_solved(c, key_of(v));
                 touched.push(c);
             }
         }
@@ -362,6 +357,15 @@ impl SteadyField {
         self.set_bounds(known.floor, known.moved, bound);
     }
 
+    /// The steady value of free neuron `c` given its neighbours' activities as the
+    /// field holds them (`target`: with the target's input).
+    fn steady_at(&self, inputs: &Inputs, x: &Excitation, c: Cell, target: bool) -> (f64, i32) {
+        x.value_of(
+            inputs.kernel(c).map(|n| n.map_or((0.0, ZERO_E), |n| self.value(n))),
+            target,
+        )
+    }
+
     /// A neuron's activity as the sweeps hold it (no activity at or below zero).
     fn value(&self, c: Cell) -> (f64, i32) {
         match self.ln_solved(c) {
@@ -481,8 +485,7 @@ impl SteadyField {
     /// set from its neighbours already set. Returns them.
     fn first_pass(&mut self, inputs: &Inputs, x: &Excitation, changed: &[Cell]) -> Vec<Cell> {
         let grid = inputs.grid;
-        let value =
-            |f: &Self, c: Cell| x.value_of(inputs.kernel(c).map(|n| n.map_or((0.0, ZERO_E), |n| f.value(n))), false);
+        let value = |f: &Self, c: Cell| f.steady_at(inputs, x, c, false);
         let mut heap = std::collections::BinaryHeap::new();
         let mut best = HashMap::new();
         let mut push = |f: &Self, heap: &mut std::collections::BinaryHeap<HeapItem>, c: Cell| {
@@ -826,8 +829,7 @@ mod tests {
                 let inputs = Inputs { grid: &g, targets: &[target], seal: true };
                 for c in (0..g.len()).map(|k| g.cell_of(k)) {
                     let Some(l) = s.ln_solved(c).filter(|_| !g.is_blocked(c)) else { continue };
-                    let nb = inputs.kernel(c).map(|m| m.map_or((0.0, ZERO_E), |m| s.value(m)));
-                    let steady = x.value_of(nb, c == target);
+                    let steady = s.steady_at(&inputs, &x, c, c == target);
                     prop_assert!(steady.0 > 0.0, "{:?} has activity, its neighbours none", c);
                     let scale = if l >= TINY_EXP as f64 * std::f64::consts::LN_2 { 1.0 } else { -l };
                     let off = (to_ln(steady) - l).abs();

@@ -20,9 +20,12 @@
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
-use super::excite::{from_ln, ln_gap, order_key, split, to_ln, Excitation, TINY_EXP, ZERO_E};
+use super::excite::{from_ln, ln_gap, order_key, split, Excitation, TINY_EXP, ZERO_E};
 use super::{FieldParams, SteadyReport};
 use crate::grid::Cell;
+
+/// An activity `m 2^e` at any magnitude (mantissa 0: none).
+type Activity = (f64, i32);
 
 /// No neighbour (off the map, across a sealed corner).
 const NONE: u32 = u32::MAX;
@@ -228,7 +231,7 @@ impl Radix {
 
 /// Relaxes the field `neurons` describes to its steady state after a change (with
 /// `params`, to `tol`): `seeds` and their neighbours due first. Returns the neurons
-/// whose activity moved, each with the ln of its new one (`-inf`: none), and the
+/// whose activity moved, each with its new one (`m 2^e`, mantissa 0: none), and the
 /// report: `sweeps` the most updates any neuron took (at most `max_sweeps`; where a
 /// neuron would take more the relaxation stops, not converged), `max_change` the
 /// largest change still pending, relative as the sweeps' test measures it.
@@ -238,7 +241,7 @@ pub(super) fn relax(
     seeds: impl IntoIterator<Item = Cell>,
     tol: f64,
     max_sweeps: usize,
-) -> (Vec<(Cell, f64)>, SteadyReport) {
+) -> (Vec<(Cell, Activity)>, SteadyReport) {
     let mut r = Relaxation {
         neurons,
         nodes: Vec::new(),
@@ -336,7 +339,7 @@ pub(super) fn relax(
         .nodes
         .iter()
         .filter(|n| n.free && n.v != n.before)
-        .map(|n| (n.cell, if n.v.0 > 0.0 { to_ln(n.v) } else { f64::NEG_INFINITY }))
+        .map(|n| (n.cell, n.v))
         .collect();
     (moved, report)
 }
@@ -346,6 +349,7 @@ mod tests {
     use proptest::prelude::*;
 
     use super::*;
+    use crate::field::excite::to_ln;
 
     proptest! {
         /// The radix heap pops what a binary heap pops, key for key, under any pushes
