@@ -741,49 +741,61 @@ fn same_order(f: &Field, s: &flbbinn_core::field::SteadyField, w: usize, h: usiz
 }
 
 /// Closing the only door of a room cuts it off: its neurons must fall to rest, which
-/// no sweep reaches, so the solve in place declines; opening the door again (the room
-/// has no activity, a first pass sets it) is solved in place and gives what a solve
-/// from rest gives.
+/// no relaxation reaches. Where free space decays (A = 10) the solve in place finds
+/// them and sets them to rest, and gives what a solve from rest gives; where it does
+/// not (A = 5, a region cut off may keep activity of its own) it declines and changes
+/// nothing. Opening the door again (the room has no activity, a first pass sets it) is
+/// solved in place and gives what a solve from rest gives.
 #[test]
-fn closing_a_door_declines_and_opening_it_is_solved_in_place() {
+fn closing_a_door_is_solved_in_place_where_free_space_decays_and_opening_it_is_too() {
     use flbbinn_core::field::SteadyField;
-    let mut g = room(30, 20);
-    for j in 0..20 {
-        if j != 10 {
-            g.set_blocked((15, j), true);
+    for a in [10.0, 5.0] {
+        let mut g = room(30, 20);
+        for j in 0..20 {
+            if j != 10 {
+                g.set_blocked((15, j), true);
+            }
+        }
+        let target = (3, 4);
+        let p = FieldParams {
+            seal_corners: true,
+            ..binn(a)
+        };
+        let solve = |g: &Grid| {
+            let mut f = Field::new(g, p).unwrap();
+            f.set_targets(&[target]).unwrap();
+            assert!(f.solve_steady(1e-13, 100_000).unwrap().converged);
+            f
+        };
+        let open = SteadyField::of(&solve(&g));
+        assert!(open.key((25, 10)).ln_positive().is_some());
+        g.set_blocked((15, 10), true);
+        let closed = solve(&g);
+        assert!(closed.ln_positive((25, 10)).is_infinite());
+        let mut kept = open.clone();
+        let rep = kept.settle(&g, &p, &[target], &[(15, 10)], 1e-13, 100_000).unwrap();
+        if a < 6.83 {
+            assert_eq!(rep, None, "A = {a}");
+            assert_eq!(kept, open, "a solve that declines changes nothing");
+        } else {
+            let rep = rep.expect("free space decays: solved in place");
+            assert!(rep.converged, "{rep:?}");
+            assert!(kept.key((25, 10)).ln_positive().is_none());
+            same_order(&closed, &kept, 30, 20).unwrap();
+            assert_no_stall_by(|c, allowed| kept.command_neuron(c, allowed), &g, target);
+        }
+        let mut kept = SteadyField::of(&closed);
+        g.set_blocked((15, 10), false);
+        let rep = kept
+            .settle(&g, &p, &[target], &[(15, 10)], 1e-13, 100_000)
+            .unwrap()
+            .expect("a door opening is local");
+        assert!(rep.converged, "{rep:?}");
+        same_order(&solve(&g), &kept, 30, 20).unwrap();
+        if a >= 10.0 {
+            assert_no_stall_by(|c, allowed| kept.command_neuron(c, allowed), &g, target);
         }
     }
-    let target = (3, 4);
-    let p = FieldParams {
-        seal_corners: true,
-        ..binn(10.0)
-    };
-    let solve = |g: &Grid| {
-        let mut f = Field::new(g, p).unwrap();
-        f.set_targets(&[target]).unwrap();
-        assert!(f.solve_steady(1e-13, 100_000).unwrap().converged);
-        f
-    };
-    let open = SteadyField::of(&solve(&g));
-    assert!(open.key((25, 10)).ln_positive().is_some());
-    g.set_blocked((15, 10), true);
-    let mut kept = open.clone();
-    assert_eq!(
-        kept.settle(&g, &p, &[target], &[(15, 10)], 1e-13, 100_000).unwrap(),
-        None
-    );
-    assert_eq!(kept, open, "a solve that declines changes nothing");
-    let closed = solve(&g);
-    assert!(closed.ln_positive((25, 10)).is_infinite());
-    let mut kept = SteadyField::of(&closed);
-    g.set_blocked((15, 10), false);
-    let rep = kept
-        .settle(&g, &p, &[target], &[(15, 10)], 1e-13, 100_000)
-        .unwrap()
-        .expect("a door opening is local");
-    assert!(rep.converged, "{rep:?}");
-    same_order(&solve(&g), &kept, 30, 20).unwrap();
-    assert_no_stall_by(|c, allowed| kept.command_neuron(c, allowed), &g, target);
 }
 
 /// Checks a field solved where read (`field/partial.rs`) against the whole solve

@@ -222,15 +222,14 @@ fn ln_gap_scaled(a: f64, b: f64) -> f64 {
 /// than [`SPAN`] powers of two from its reference is rescaled (exactly: a power of
 /// two), and a position whose neighbours' references lie farther than that from its
 /// own is updated in extended range.
-pub(super) struct Positions {
+struct Positions {
     /// Per position, its kernel neighbours' positions (`len` for a padding, obstacle or
     /// unreached one, which holds no activity).
     nbp: Vec<[u32; 8]>,
     /// Per position, which neighbours come later in the order (and are free).
     later: Vec<u8>,
     targets: Vec<bool>,
-    /// The values `w 2^ex` in sweep order: the positions the sweeps update, the held
-    /// ones after them, and a last one that is no activity.
+    /// The values `w 2^ex` in sweep order, and a last one that is no activity.
     w: Vec<f64>,
     ex: Vec<i32>,
     /// Per position updated, its neighbours' weights times 2^(their ex - its ex), and
@@ -249,7 +248,7 @@ pub(super) struct Positions {
 /// than half the tolerance. A position not due is within that of its steady value
 /// given its neighbours (or within its prior's residual more, if it was not updated
 /// since the solve began), so skipping it changes no sweep's test.
-pub(super) struct Due {
+struct Due {
     /// Per position, a bound on |ln| of the change of its steady value since its last
     /// update: the sum of |ln| of its neighbours' changes since, each of which moves
     /// the value by at most as much (`B S / (A + S)` changes by a smaller factor than
@@ -259,21 +258,15 @@ pub(super) struct Due {
     /// value before them (a bound on |ln|): a neighbour updated meanwhile read one.
     swing: Vec<f64>,
     half_tol: f64,
-    /// Positions from here on are held (a solve over a region: its border), and
-    /// whether one of them came due (the region must grow).
-    frozen_from: usize,
-    grow: bool,
 }
 
 impl Due {
-    pub(super) fn new(pending: Vec<f64>, half_tol: f64, frozen_from: usize) -> Self {
+    fn new(pending: Vec<f64>, half_tol: f64) -> Self {
         let n = pending.len();
         Self {
             pending,
             swing: vec![0.0; n],
             half_tol,
-            frozen_from,
-            grow: false,
         }
     }
 
@@ -302,14 +295,8 @@ impl Due {
             let e = exponent(q);
             if e >= TINY_EXP || *acc > self.half_tol * (-e as f64 * std::f64::consts::LN_2) {
                 *acc = f64::INFINITY;
-                self.grow |= q >= self.frozen_from;
             }
         }
-    }
-
-    /// The change pending at position `p` (infinite: due).
-    pub(super) fn pending(&self, p: usize) -> f64 {
-        self.pending[p]
     }
 
     /// Position `p` is updated now: it is no longer due and has nothing pending.
@@ -387,21 +374,7 @@ impl Positions {
         let mut vp: Vec<(f64, i32)> = Vec::with_capacity(len + 1);
         vp.extend(order.iter().map(|&k| v[k]));
         vp.push((0.0, ZERO_E));
-        let due = due.map(|d| Due::new(order.iter().map(|&k| d.pending[k]).collect(), d.half_tol, len));
-        Self::from_parts(x, nbp, later, targets, vp, due)
-    }
-
-    /// Positions from their parts: `nbp`, `later` and `targets` for the positions the
-    /// sweeps update, `vp` for those and the held ones after them, then no activity.
-    pub(super) fn from_parts(
-        x: &Excitation,
-        nbp: Vec<[u32; 8]>,
-        later: Vec<u8>,
-        targets: Vec<bool>,
-        vp: Vec<(f64, i32)>,
-        due: Option<Due>,
-    ) -> Self {
-        let len = nbp.len();
+        let due = due.map(|d| Due::new(order.iter().map(|&k| d.pending[k]).collect(), d.half_tol));
         let mut w: Vec<f64> = Vec::with_capacity(vp.len());
         w.extend(vp.iter().map(|&(m, _)| m));
         let mut ex: Vec<i32> = Vec::with_capacity(vp.len());
@@ -446,8 +419,8 @@ impl Positions {
         let mut c = [0.0; 8];
         for (i, &q) in self.nbp[p].iter().enumerate() {
             let q = q as usize;
-            // no activity that will stay so (held, or the last position) adds nothing
-            if q >= len && self.w[q] == 0.0 {
+            // the last position (no activity) adds nothing
+            if q >= len {
                 continue;
             }
             let d = self.ex[q] - ep;
@@ -499,12 +472,6 @@ impl Positions {
                 self.row(q);
             }
         }
-    }
-
-    /// The values in extended range, and what is due.
-    pub(super) fn into_values(self) -> (Vec<(f64, i32)>, Option<Due>) {
-        let vp = self.w.iter().zip(&self.ex).map(|(&w, &e)| extended(w, e)).collect();
-        (vp, self.due)
     }
 
     /// The value of position `p` in extended range.
@@ -666,7 +633,7 @@ impl Positions {
     /// Gauss-Seidel sweeps until the change is below `tol`, `max_sweeps` are done in all,
     /// (with `stall`) a sweep stalls ([`STALL`]), when the order no longer suits the
     /// values and a new one would do better (without `stall` a stall switches the
-    /// prediction off), or a held position came due.
+    /// prediction off).
     fn sweep(&mut self, tol: f64, max_sweeps: usize, stall: bool, report: &mut SteadyReport) -> Stop {
         if self.due.is_some() {
             self.sweeps::<true>(tol, max_sweeps, stall, report)
@@ -675,22 +642,21 @@ impl Positions {
         }
     }
 
-    /// [`Positions::sweep`]s until they converge, run out or a held position comes due:
-    /// where they stall, the positions are sorted again in place ([`Positions::reorder`];
-    /// `moved` is given each new order as old positions) and the sweeps go on, up to
-    /// [`MAX_REORDERS`] times counted in `reorders`. Never returns [`Stop::Stalled`].
-    pub(super) fn sweep_in_order(
+    /// [`Positions::sweep`]s until they converge or run out: where they stall, the
+    /// positions are sorted again in place ([`Positions::reorder`]; `moved` is given
+    /// each new order as old positions) and the sweeps go on, up to [`MAX_REORDERS`]
+    /// times counted in `reorders`.
+    fn sweep_in_order(
         &mut self,
         tol: f64,
         max_sweeps: usize,
         reorders: &mut usize,
         report: &mut SteadyReport,
         mut moved: impl FnMut(&[u32]),
-    ) -> Stop {
+    ) {
         loop {
-            let stop = self.sweep(tol, max_sweeps, *reorders < MAX_REORDERS, report);
-            if stop != Stop::Stalled {
-                return stop;
+            if self.sweep(tol, max_sweeps, *reorders < MAX_REORDERS, report) == Stop::Done {
+                return;
             }
             *reorders += 1;
             moved(&self.reorder());
@@ -861,9 +827,6 @@ impl Positions {
             }
             report.sweeps += 1;
             report.max_change = change;
-            if SPARSE && self.due.as_ref().is_some_and(|d| d.grow) {
-                return Stop::Grow;
-            }
             if change <= tol && predict {
                 // A sweep with predictions can settle where a neuron was computed from
                 // a later neighbour held at its prediction (capped at the neuron's own
@@ -917,13 +880,11 @@ impl Positions {
 
 /// Why [`Positions::sweep`] stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Stop {
+enum Stop {
     /// Converged, or out of sweeps.
     Done,
     /// The order no longer suits the values.
     Stalled,
-    /// A held position came due: the region must grow.
-    Grow,
 }
 
 /// `exp(l)` as `m 2^e` with m in [1/2, 1), at any magnitude.

@@ -1,40 +1,41 @@
 //! The steady state of a field after a local change of its world, solved in place on
-//! the order of activities a [`SteadyField`] keeps, over a box round the change that
-//! grows while the change still reaches its border: the work follows what changed,
-//! not the map's area.
+//! the activities a [`SteadyField`] keeps: the work follows what changed, not the
+//! map's area.
 //!
-//! The sweeps are those of the warm solve (`field/excite.rs`): sparse (a neuron is
-//! updated only while its neighbours' changes since its last update may have moved it
-//! by more than half the tolerance), in activity order, with the prediction, ordered
-//! again in place where they stall. The box's outer neighbours are held at their
-//! values; when one of them comes due the box grows round it (by a margin that doubles
-//! each time) and the sweeps go on. So the solve stops on the full solve's test, a
-//! plain sweep in which no neuron moved by more than the tolerance, with every neuron
-//! outside the box within half of it.
+//! The neurons the change lets activity reach that had none (a freed cell, a room
+//! behind a door that opened) are set first, highest activity first, each from its
+//! neighbours already set, as the cold solve's first pass does; then the neurons the
+//! change reaches are relaxed (`field/relax.rs`): a neuron is updated only while its
+//! neighbours' changes since its last update may have moved it by more than half the
+//! tolerance, highest activity first, until none is due. Every neuron is then within
+//! half the tolerance of its steady value given its neighbours. Until session 23 this
+//! was the warm solve's sparse sweeps (`field/excite.rs`) over a box round the change
+//! that grew while the change reached its border; building and sorting that box took
+//! most of a settle's time once it grew to the far side of what a field set, and the
+//! relaxation visits the neurons the change reaches only (docs/design.md).
 //!
 //! A field solved where read (`field/partial.rs`) is settled over the neurons its
-//! solve set, those it held at rest kept at rest, by relaxation over the neurons the
-//! change reaches instead of sweeps over a box (`field/relax.rs`: its box grew to the
-//! far side of what the field set, and building and sorting it took most of the
-//! time); what it knows is then worked out again from its ring's bound, as after its
-//! solve, over the cells round those the settle changed where the ring's highest
-//! neuron is not among them and the boxes of what it set and knows keep their borders
-//! (else over its box; the same either way).
+//! solve set, those it held at rest kept at rest; what it knows is then worked out
+//! again from its ring's bound, as after its solve, over the cells round those the
+//! settle changed where the ring's highest neuron is not among them and the boxes of
+//! what it set and knows keep their borders (else over its box; the same either way).
 //!
 //! Where the change could cut the targets off from part of the map (a door closing, a
 //! disc filling a corridor), the neurons cut off must fall to rest, which sweeps never
 //! reach. Whether it can is decided locally: the change cuts nothing when the free
 //! neurons round the newly blocked cells that carried activity still reach each other
-//! within two cells of them, through neurons not held at rest. Where it may, a whole
-//! field declines and a solve over the whole map
-//! ([`Field::solve_steady_after`](super::Field::solve_steady_after)) is needed; a
-//! field solved where read finds what no longer reaches its target through the
-//! neurons it set (a pass over its box) and sets it to rest, its steady state with the
-//! held neurons at rest.
+//! within two cells of them, through neurons not held at rest. Where it may, the
+//! settle finds what no longer reaches a target through the neurons the field set (a
+//! pass over its box: the whole map for a whole field) and sets it to rest, its steady
+//! state where free space decays (`partial::applies`; for a field solved where read,
+//! with the held neurons at rest). Where free space does not decay a region cut off
+//! may keep activity of its own, and a whole field declines: a solve over the whole
+//! map ([`Field::solve_steady_after`](super::Field::solve_steady_after)) is needed.
+//! Until session 23 a whole field declined on every change that may cut.
 
 use std::collections::HashMap;
 
-use super::excite::{from_ln, order_key, to_ln, Due, Excitation, Positions, Stop, ZERO_E};
+use super::excite::{from_ln, order_key, to_ln, Excitation, ZERO_E};
 use super::kernel::sealed;
 use super::partial::{margin, round, Known, SetNeurons};
 use super::relax::{relax, Neurons};
@@ -42,9 +43,6 @@ use super::{ActivityKey, FieldParams, SteadyField, SteadyReport};
 use crate::error::{Error, Result};
 use crate::grid::{bounding_box, Cell, Grid, NEIGHBORS8};
 use crate::search::MinItem as HeapItem;
-
-/// The first margin of the box round the change, in cells; doubled at each growth.
-const MARGIN: usize = 8;
 
 /// The field's inputs as the grid and the targets give them.
 struct Inputs<'a> {
@@ -111,17 +109,16 @@ impl<T: Copy> Boxed<T> {
 impl SteadyField {
     /// Brings this steady state (of a field with `params`, its targets `targets`) to
     /// the steady state after the cells `changed` changed in `grid` (blocked or freed;
-    /// `grid` is the world now), in place, by sparse sweeps over a box round the change
-    /// that grows while the change reaches its border (see the module's notes).
-    /// A field solved where read (`field/partial.rs`) is settled as it was solved, by
-    /// relaxation over the neurons the change reaches (`field/relax.rs`; the report's
-    /// `sweeps` is then the most updates one neuron took): the neurons its solve held
-    /// at rest stay so (as do the cells off its box), those the change cut off fall to
-    /// rest, and what it knows is worked out again from its ring.
+    /// `grid` is the world now), in place, by relaxation over the neurons the change
+    /// reaches (see the module's notes; the report's `sweeps` is the most updates one
+    /// neuron took). A field solved where read (`field/partial.rs`) is settled as it
+    /// was solved: the neurons its solve held at rest stay so (as do the cells off its
+    /// box) and what it knows is worked out again from its ring. The neurons a change
+    /// cut off from the targets fall to rest.
     /// `Ok(None)` where this does not apply, and nothing is changed: lateral
     /// inhibition or parameters under which an obstacle could turn positive, no target
-    /// free, a target among the changed cells, or (a whole field) a change that may
-    /// cut neurons off from the targets;
+    /// free, a target among the changed cells, or a change that may cut neurons off
+    /// from the targets where free space does not decay (`partial::applies`);
     /// [`Field::solve_steady_after`](super::Field::solve_steady_after) then solves over
     /// the whole map (or a field solved where read is solved so again).
     pub fn settle(
@@ -158,20 +155,19 @@ impl SteadyField {
             return Ok(None);
         }
         let cut = self.may_cut(&inputs, changed);
-        if cut && self.is_whole() {
+        if cut && !super::partial::applies(params) {
+            // (a region cut off may sustain activity of its own)
             return Ok(None);
         }
-        let x = Excitation::with(params, 0);
-        let mut report = SteadyReport {
-            sweeps: 0,
-            max_change: 0.0,
-            converged: true,
-            updates: 0,
-        };
         if changed.is_empty() {
-            return Ok(Some(report));
+            return Ok(Some(SteadyReport {
+                sweeps: 0,
+                max_change: 0.0,
+                converged: true,
+                updates: 0,
+            }));
         }
-        report.converged = false;
+        let x = Excitation::with(params, 0);
         // newly blocked cells hold no activity until the obstacles are set at the end;
         // freed ones hold none until the first pass
         for &c in changed {
@@ -179,28 +175,23 @@ impl SteadyField {
         }
         let mut changed = changed.to_vec();
         if cut {
-            // (a field solved where read: what the change cut off falls to rest)
+            // what the change cut off falls to rest
             changed.extend(self.cut_off(&inputs));
         }
         let changed = &changed[..];
         let fresh = self.first_pass(&inputs, &x, changed);
         let seeds: Vec<Cell> = changed.iter().chain(&fresh).copied().collect();
         let mut touched: Vec<Cell> = changed.to_vec();
-        if self.is_whole() {
-            self.sweep_box(&inputs, &x, &seeds, &mut touched, tol, max_sweeps, &mut report);
-        } else {
-            // (a field solved where read: the neurons the change reaches, no box)
-            let due = seeds.iter().flat_map(|&c| std::iter::once(c).chain(around(grid, c)));
-            let settled = Settled {
-                field: self,
-                inputs: &inputs,
-            };
-            let (moved, r) = relax(&settled, params, due, tol, max_sweeps);
-            report = r;
-            for (c, v) in moved {
-                self.set_solved(c, key_of(v));
-                touched.push(c);
-            }
+        // the neurons the change reaches, no box round it
+        let due = seeds.iter().flat_map(|&c| std::iter::once(c).chain(around(grid, c)));
+        let settled = Settled {
+            field: self,
+            inputs: &inputs,
+        };
+        let (moved, report) = relax(&settled, params, due, tol, max_sweeps);
+        for (c, v) in moved {
+            self.set_solved(c, key_of(v));
+            touched.push(c);
         }
         // the obstacles beside what changed take their value from the final neighbours
         let (lo, hi) = grid.grown(bounding_box(&touched), 1);
@@ -216,108 +207,11 @@ impl SteadyField {
             }
         }
         if !self.is_whole() {
-            // (the first pass set the fresh neurons before the sweeps' values were kept)
+            // (the first pass set the fresh neurons before the relaxation's values were kept)
             touched.extend(&fresh);
             self.know_again(&inputs, params, tol, &touched);
         }
         Ok(Some(report))
-    }
-
-    /// The sparse sweeps of a settle over a box round the change that grows while the
-    /// change reaches its border (see the module's notes): `seeds` and their
-    /// neighbours due first; the neurons whose activity moved are added to `touched`.
-    #[allow(clippy::too_many_arguments)]
-    fn sweep_box(
-        &mut self,
-        inputs: &Inputs,
-        x: &Excitation,
-        seeds: &[Cell],
-        touched: &mut Vec<Cell>,
-        tol: f64,
-        max_sweeps: usize,
-        report: &mut SteadyReport,
-    ) {
-        let grid = inputs.grid;
-        let mut around_change = bounding_box(seeds);
-        // what is due or pending, by cell: over the box, and for the held neurons
-        // outside it (carried as the box grows)
-        let mut outside: HashMap<Cell, f64> = HashMap::new();
-        for &c in seeds {
-            for n in std::iter::once(c).chain(around(grid, c)) {
-                outside.insert(n, f64::INFINITY);
-            }
-        }
-        let mut margin = MARGIN;
-        let mut reorders = 0;
-        loop {
-            let (blo, bhi) = grid.grown(around_change, margin);
-            let mut pending = Boxed::new(blo, bhi, 0.0f64);
-            outside.retain(|&c, v| match pending.slot(c) {
-                Some(k) => {
-                    pending.data[k] = *v;
-                    false
-                }
-                None => true,
-            });
-            let region = self.region(inputs, blo, bhi, &pending, &outside);
-            let active = region.active;
-            let mut cells = region.cells;
-            // the values the box held, to write back only what the sweeps moved
-            let mut before = region.vp[..active].to_vec();
-            let mut at = Positions::from_parts(
-                x,
-                region.nbp,
-                region.later,
-                region.targets,
-                region.vp,
-                Some(Due::new(region.pending, 0.5 * tol, active)),
-            );
-            // a new order for the box keeps its held neurons after it
-            let stop = at.sweep_in_order(tol, max_sweeps, &mut reorders, report, |perm| {
-                before = perm.iter().map(|&q| before[q as usize]).collect();
-                let order: Vec<Cell> = perm.iter().map(|&q| cells[q as usize]).collect();
-                cells[..active].copy_from_slice(&order);
-            });
-            let (vp, due) = at.into_values();
-            let mut grow: Vec<Cell> = Vec::new();
-            for (p, &c) in cells.iter().enumerate() {
-                let d = due.as_ref().map_or(0.0, |d| d.pending(p));
-                if p < active {
-                    if vp[p] != before[p] {
-                        self.set_solved(c, key_of(vp[p]));
-                        touched.push(c);
-                    }
-                    if let Some(k) = pending.slot(c) {
-                        pending.data[k] = d;
-                    }
-                } else {
-                    if d == f64::INFINITY {
-                        grow.push(c);
-                    }
-                    if d != 0.0 {
-                        outside.insert(c, d);
-                    }
-                }
-            }
-            match stop {
-                // (a stall was ordered again in the sweeps)
-                Stop::Done | Stop::Stalled => break,
-                Stop::Grow => {
-                    // round the held neurons that came due
-                    grow.extend([blo, bhi]);
-                    around_change = bounding_box(&grow);
-                    margin *= 2;
-                }
-            }
-            if report.sweeps >= max_sweeps {
-                break;
-            }
-            for (k, c) in pending.cells().enumerate() {
-                if pending.data[k] != 0.0 {
-                    outside.insert(c, pending.data[k]);
-                }
-            }
-        }
     }
 
     /// What a field solved where read knows after it was settled in place, the cells
@@ -366,7 +260,7 @@ impl SteadyField {
         )
     }
 
-    /// A neuron's activity as the sweeps hold it (no activity at or below zero).
+    /// A neuron's activity as the relaxation holds it (no activity at or below zero).
     fn value(&self, c: Cell) -> (f64, i32) {
         match self.ln_solved(c) {
             Some(l) => from_ln(l),
@@ -452,10 +346,10 @@ impl SteadyField {
         seen
     }
 
-    /// The neurons of a field solved where read that hold activity but reach no target
-    /// any more through neurons that are neither obstacles nor held at rest (whatever
-    /// ways run through those held): set to no activity, their steady state with the
-    /// held ones at rest, and returned. (Under the model's parameters here free space
+    /// The neurons that hold activity but reach no target any more through neurons
+    /// that are neither obstacles nor held at rest (for a field solved where read,
+    /// whatever ways run through those held): set to no activity, their steady state
+    /// (with the held ones at rest), and returned. (Under the model's parameters here free space
     /// decays, so no region without a target sustains activity: `partial::applies`.)
     fn cut_off(&mut self, inputs: &Inputs) -> Vec<Cell> {
         let Some((lo, hi)) = self.key_box() else {
@@ -520,99 +414,6 @@ impl SteadyField {
         }
         out
     }
-
-    /// The sweep positions of the box `lo..=hi`: its free neurons with activity in
-    /// activity order, then the neurons outside it they read (held), each with its
-    /// pending change.
-    fn region(
-        &self,
-        inputs: &Inputs,
-        lo: Cell,
-        hi: Cell,
-        pending: &Boxed<f64>,
-        outside: &HashMap<Cell, f64>,
-    ) -> Region {
-        let grid = inputs.grid;
-        // each value decoded once
-        let mut found: Vec<(Cell, (f64, i32))> = Vec::new();
-        for c in Boxed::new(lo, hi, ()).cells() {
-            if grid.is_blocked(c) {
-                continue;
-            }
-            if let Some(l) = self.ln_solved(c) {
-                found.push((c, from_ln(l)));
-            }
-        }
-        let mut keyed: Vec<(u64, u32)> = found
-            .iter()
-            .enumerate()
-            .map(|(p, &(_, v))| (!order_key(v), p as u32))
-            .collect();
-        keyed.sort_unstable();
-        let mut cells: Vec<Cell> = keyed.iter().map(|&(_, p)| found[p as usize].0).collect();
-        let mut vp: Vec<(f64, i32)> = keyed.iter().map(|&(_, p)| found[p as usize].1).collect();
-        drop(found);
-        let active = cells.len();
-        let mut pos = Boxed::new(lo, hi, u32::MAX);
-        for (p, &c) in cells.iter().enumerate() {
-            if let Some(k) = pos.slot(c) {
-                pos.data[k] = p as u32;
-            }
-        }
-        let mut held = HashMap::new();
-        let mut nbp = Vec::with_capacity(active);
-        let mut later = Vec::with_capacity(active);
-        for p in 0..active {
-            let c = cells[p];
-            let mut row = [u32::MAX; 8];
-            let mut bits = 0u8;
-            for (i, n) in inputs.kernel(c).into_iter().enumerate() {
-                let Some(n) = n else { continue };
-                let q = match pos.get(n) {
-                    Some(q) => q,
-                    None => match self.ln_solved(n) {
-                        Some(l) if !grid.is_blocked(n) => *held.entry(n).or_insert_with(|| {
-                            cells.push(n);
-                            vp.push(from_ln(l));
-                            (cells.len() - 1) as u32
-                        }),
-                        _ => u32::MAX,
-                    },
-                };
-                row[i] = q;
-                // a later free neighbour (the box's positions are free)
-                if q != u32::MAX && (q as usize) < active && q as usize > p && !inputs.targets.contains(&n) {
-                    bits |= 1 << i;
-                }
-            }
-            nbp.push(row);
-            later.push(bits);
-        }
-        // no activity is the last position
-        let none = cells.len() as u32;
-        for row in nbp.iter_mut() {
-            for q in row.iter_mut() {
-                if *q == u32::MAX {
-                    *q = none;
-                }
-            }
-        }
-        let targets = cells[..active].iter().map(|&c| inputs.targets.contains(&c)).collect();
-        vp.push((0.0, ZERO_E));
-        let pending = cells
-            .iter()
-            .map(|&c| pending.get(c).or_else(|| outside.get(&c).copied()).unwrap_or(0.0))
-            .collect();
-        Region {
-            cells,
-            active,
-            nbp,
-            later,
-            targets,
-            vp,
-            pending,
-        }
-    }
 }
 
 /// A field solved where read as it settled, for what it knows ([`Known`]).
@@ -655,19 +456,7 @@ impl Neurons for Settled<'_> {
     }
 }
 
-/// The sweep positions of a box ([`SteadyField::region`]).
-struct Region {
-    /// The cell of each position: the box's first, then the held ones.
-    cells: Vec<Cell>,
-    active: usize,
-    nbp: Vec<[u32; 8]>,
-    later: Vec<u8>,
-    targets: Vec<bool>,
-    vp: Vec<(f64, i32)>,
-    pending: Vec<f64>,
-}
-
-/// The key of a value the sweeps hold (`m 2^e`): no activity where `m` is zero.
+/// The key of a value the relaxation holds (`m 2^e`): no activity where `m` is zero.
 fn key_of(v: (f64, i32)) -> ActivityKey {
     if v.0 > 0.0 {
         ActivityKey::of_ln(to_ln(v))
@@ -691,6 +480,7 @@ mod tests {
     use super::*;
     use crate::field::excite::TINY_EXP;
     use crate::field::partial::Reach;
+    use crate::field::Field;
     use crate::testkit::{rectangles, sealed, walled_room};
 
     proptest! {
@@ -790,8 +580,8 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(24))]
 
         /// What the relaxation promises (`field/relax.rs`): after each settle of a
-        /// field solved where read, as a block steps across it, every neuron it set
-        /// with activity is within the tolerance of its steady value given its
+        /// field, whole or solved where read, as a block steps across it, every neuron
+        /// it set with activity is within the tolerance of its steady value given its
         /// neighbours (what its solve left, and half the tolerance more for what the
         /// change reached), relative as the sweeps' test measures it: random maps of
         /// rectangles, decay rates and tolerances.
@@ -802,12 +592,21 @@ mod tests {
             a in prop::sample::select(vec![7.5, 10.0, 20.0]),
             tol in prop::sample::select(vec![1e-6, 1e-10]),
             steps in 1usize..10,
+            whole in any::<bool>(),
         ) {
             let (mut g, target) = rectangles(n, seed);
             let params = sealed(a);
-            let robot = (0..g.len()).rev().map(|k| g.cell_of(k)).find(|&c| !g.is_blocked(c)).unwrap();
-            let (mut s, _, _) = SteadyField::solve_where_read(&g, params, target, Reach::Any(&[robot]), None, tol, 100_000).unwrap();
-            prop_assume!(!s.is_whole());
+            let mut s = if whole {
+                let mut f = Field::new(&g, params).unwrap();
+                f.set_targets(&[target]).unwrap();
+                f.solve_steady(tol, 100_000).unwrap();
+                SteadyField::of(&f)
+            } else {
+                let robot = (0..g.len()).rev().map(|k| g.cell_of(k)).find(|&c| !g.is_blocked(c)).unwrap();
+                let (s, _, _) = SteadyField::solve_where_read(&g, params, target, Reach::Any(&[robot]), None, tol, 100_000).unwrap();
+                prop_assume!(!s.is_whole());
+                s
+            };
             let x = Excitation::with(&params, 0);
             let base = g.clone();
             let mut block: Vec<Cell> = Vec::new();

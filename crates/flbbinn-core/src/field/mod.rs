@@ -12,10 +12,9 @@
 //!   (`field/excite.rs`), otherwise in order of path distance from the targets.
 //! * After a change of the world, the same sweeps from the steady state before: over
 //!   the whole field ([`Field::solve_steady_from`]), only where the change reaches
-//!   ([`Field::solve_steady_after`]), or in place on the kept order of activities over a
-//!   box round the change that grows with it ([`SteadyField::settle`], `field/local.rs`);
-//!   a field solved where read by relaxation over the neurons the change reaches
-//!   (`field/relax.rs`).
+//!   ([`Field::solve_steady_after`]), or in place on the kept activities by relaxation
+//!   over the neurons the change reaches ([`SteadyField::settle`], `field/local.rs`,
+//!   `field/relax.rs`).
 
 mod excite;
 pub mod kernel;

@@ -2,7 +2,7 @@
 //! reaches: no box round the change, no pass over neurons it leaves alone. A neuron
 //! is due once the changes of its neighbours since its last update add up to more
 //! than half the tolerance (relative to |ln activity| below 2^-830), as a sparse
-//! sweep's neuron is (`field/excite.rs`, `Due`). The due neurons are updated in
+//! sweep's neuron is in a warm solve (`field/excite.rs`, `Due`). The due neurons are updated in
 //! rounds, highest activity first: one made due by a neuron before it in the round's
 //! order is updated in the same round, one before it in the next. An update takes a
 //! neuron a little past its steady value given its neighbours (successive
@@ -11,11 +11,11 @@
 //! of its steady value given its neighbours, as after the last sparse sweep. Values
 //! are kept as `m 2^e` (any magnitude, the sweeps' extended range).
 //!
-//! It serves fields solved where read (`field/partial.rs`), whose settles after a
-//! moving disc's step spent most of their time building and sorting a box round the
-//! change that grew to the far side of what they set. Its values agree with the
-//! sweeps' to the tolerance (the settle tests compare it with a full solve); whole
-//! fields keep the sweeps over a box, so their runs are as they were.
+//! It settles every kept steady field (`field/local.rs`). It replaced sparse sweeps
+//! over a box round the change, which spent most of a settle's time building and
+//! sorting the box once it grew to the far side of what a field set (session 22 for
+//! fields solved where read, session 23 for whole ones). Its values agree with a full
+//! solve's to the tolerance (the settle tests compare them).
 
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
