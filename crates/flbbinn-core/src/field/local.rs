@@ -207,7 +207,7 @@ impl SteadyField {
             }
         }
         if !self.is_whole() {
-            // (the first pass set the fresh neurons before the relaxation's values were kept)
+            // (the first pass set the fresh neurons before the relaxation's were kept)
             touched.extend(&fresh);
             self.know_again(&inputs, params, tol, &touched);
         }
@@ -349,8 +349,9 @@ impl SteadyField {
     /// The neurons that hold activity but reach no target any more through neurons
     /// that are neither obstacles nor held at rest (for a field solved where read,
     /// whatever ways run through those held): set to no activity, their steady state
-    /// (with the held ones at rest), and returned. (Under the model's parameters here free space
-    /// decays, so no region without a target sustains activity: `partial::applies`.)
+    /// (with the held ones at rest), and returned. (Where the settle calls it free
+    /// space decays, so no region without a target sustains activity:
+    /// `partial::applies`.)
     fn cut_off(&mut self, inputs: &Inputs) -> Vec<Cell> {
         let Some((lo, hi)) = self.key_box() else {
             return Vec::new();

@@ -2,14 +2,14 @@
 //! reaches: no box round the change, no pass over neurons it leaves alone. A neuron
 //! is due once the changes of its neighbours since its last update add up to more
 //! than half the tolerance (relative to |ln activity| below 2^-830), as a sparse
-//! sweep's neuron is in a warm solve (`field/excite.rs`, `Due`). The due neurons are updated in
-//! rounds, highest activity first: one made due by a neuron before it in the round's
-//! order is updated in the same round, one before it in the next. An update takes a
-//! neuron a little past its steady value given its neighbours (successive
-//! over-relaxation, [`OVER`]), and what it is then off by stays pending on it. The
-//! relaxation ends when no neuron is due: every one is then within half the tolerance
-//! of its steady value given its neighbours, as after the last sparse sweep. Values
-//! are kept as `m 2^e` (any magnitude, the sweeps' extended range).
+//! sweep's neuron is in a warm solve (`field/excite.rs`, `Due`). The due neurons are
+//! updated in rounds, highest activity first: one made due by a neuron before it in
+//! the round's order is updated in the same round, one before it in the next. An
+//! update takes a neuron a little past its steady value given its neighbours
+//! (successive over-relaxation, [`OVER`]), and what it is then off by stays pending on
+//! it. The relaxation ends when no neuron is due: every one is then within half the
+//! tolerance of its steady value given its neighbours, as after the last sparse sweep.
+//! Values are kept as `m 2^e` (any magnitude, the sweeps' extended range).
 //!
 //! It settles every kept steady field (`field/local.rs`). It replaced sparse sweeps
 //! over a box round the change, which spent most of a settle's time building and

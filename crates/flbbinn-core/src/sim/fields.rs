@@ -167,11 +167,11 @@ fn solve_each(
 /// after the cells `changed` changed, side by side: each in place by relaxation over
 /// the neurons the change reaches ([`SteadyField::settle`]: the work follows what
 /// changed), or where that declines (a change that may cut a region off) solved again
-/// from it over the whole map ([`Field::solve_steady_after`]). A field solved where read that knows only part
-/// of the map is kept as it is where no changed cell can move what it knows
-/// ([`SteadyField::moved_by`]), and otherwise settled in place as it was solved (its
-/// neurons held at rest stay so) or, where that declines, solved where read again from
-/// its first pass's stop. Returns the neuron updates they took together.
+/// from it over the whole map ([`Field::solve_steady_after`]). A field solved where
+/// read that knows only part of the map is kept as it is where no changed cell can
+/// move what it knows ([`SteadyField::moved_by`]), and otherwise settled in place as
+/// it was solved (its neurons held at rest stay so) or, where that declines, solved
+/// where read again from its first pass's stop. Returns the neuron updates they took together.
 pub(super) fn settle_fields(
     plan: &Grid,
     params: FieldParams,
