@@ -21,6 +21,19 @@ use super::{Field, FieldParams, SteadyReport};
 /// Exponent of [`TINY`]: 1e-250 = m 2^-830.
 pub(super) const TINY_EXP: i32 = -830;
 
+/// What a change in ln of an activity of exponent `e` is measured against: 1 down to
+/// 2^[`TINY_EXP`] (a relative change), below it |ln activity| (about `-e ln 2`), where
+/// the field keeps a value's logarithm. The tolerance of every solve and settle is
+/// read so.
+#[inline(always)]
+pub(super) fn ln_scale(e: i32) -> f64 {
+    if e < TINY_EXP {
+        -e as f64 * std::f64::consts::LN_2
+    } else {
+        1.0
+    }
+}
+
 /// 2^d as an f64 (0 below the normal range: such a term is below rounding next to a
 /// term of exponent 0 or more, which every sum here has).
 #[inline(always)]
@@ -293,7 +306,7 @@ impl Due {
                 continue;
             }
             let e = exponent(q);
-            if e >= TINY_EXP || *acc > self.half_tol * (-e as f64 * std::f64::consts::LN_2) {
+            if *acc > self.half_tol * ln_scale(e) {
                 *acc = f64::INFINITY;
             }
         }
@@ -768,11 +781,7 @@ impl Positions {
                     Some(v) => v.1,
                     None => self.ex[p] + expo(nw),
                 };
-                let scale_ln = if ne < TINY_EXP {
-                    -ne as f64 * std::f64::consts::LN_2
-                } else {
-                    1.0
-                };
+                let scale_ln = ln_scale(ne);
                 if nw.is_nan() || (nw - ow).abs() > change * scale_ln * nw.min(ow) {
                     let (om, oe) = extended(ow, self.ex[p]);
                     let (nm, _) = wide.unwrap_or_else(|| extended(nw, self.ex[p]));

@@ -20,7 +20,7 @@
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
-use super::excite::{from_ln, ln_gap, order_key, split, Excitation, TINY_EXP, ZERO_E};
+use super::excite::{from_ln, ln_gap, ln_scale, order_key, split, Excitation, ZERO_E};
 use super::{FieldParams, SteadyReport};
 use crate::grid::Cell;
 
@@ -136,13 +136,14 @@ impl<N: Neurons> Relaxation<'_, N> {
     }
 
     /// Whether a neuron of activity `v` with `pending` accumulated is due: once that
-    /// is more than half the tolerance (below 2^[`TINY_EXP`] relative to |ln v|, as the
-    /// sweeps' test measures), and one of no activity at the first change round it.
+    /// is more than half the tolerance (below 2^-830 relative to |ln v|: [`ln_scale`],
+    /// as the sweeps' test measures), and one of no activity at the first change round
+    /// it.
     fn is_due(&self, v: (f64, i32), pending: f64) -> bool {
         if v.0 == 0.0 {
             return pending > 0.0;
         }
-        pending > self.half_tol && (v.1 >= TINY_EXP || pending > self.half_tol * (-v.1 as f64 * std::f64::consts::LN_2))
+        pending > self.half_tol * ln_scale(v.1)
     }
 }
 
@@ -327,12 +328,7 @@ pub(super) fn relax(
     // (what is still pending, where the relaxation ran out)
     for n in &r.nodes {
         if n.free && n.v.0 > 0.0 {
-            let scale = if n.v.1 >= TINY_EXP {
-                1.0
-            } else {
-                -n.v.1 as f64 * std::f64::consts::LN_2
-            };
-            report.max_change = report.max_change.max(n.pending / scale);
+            report.max_change = report.max_change.max(n.pending / ln_scale(n.v.1));
         }
     }
     let moved = r
