@@ -15,6 +15,8 @@ import pytest
 from conftest import ROOT
 from flbbinn.reproduce.methods import FLBBINN_METHODS, LABELS, METHODS, direction
 from flbbinn.reproduce.paper import implied_waits, robot_speed
+from flbbinn.reproduce.report import table3_trend
+from flbbinn.reproduce.sigma import TABLE3_METHODS
 
 
 @pytest.fixture(scope="module")
@@ -38,18 +40,34 @@ def test_every_table_shows_the_papers_method_beside_ours(quick):
         for k in METHODS:
             r = row[k]
             if k != "chi":  # Chi et al.'s plans keep no ring and may touch an obstacle
-                assert r["success"] and r["collisions"] == 0, (name, k)
+                assert r["collisions"] == 0, (name, k)
+            if k not in ("chi", "paper_a5"):  # the paper's A = 5 stalls on its plateau
+                assert r["success"], (name, k)
             # neurons counted the same way for all: what the plan used, each part in its own field
             if r["feature_neurons"] is None or r["fallback"] or r["repaired_neurons"]:
                 assert r["neurons"] == row["grid_neurons"], (name, k)
             else:
                 assert r["neurons"] == r["feature_neurons"] + r["corner_neurons"] + r["searched_cells"], (name, k)
-        assert row["paper"]["rules"] == "paper" and row["ours"]["rules"] == "flbbinn"
+        assert row["paper"]["rules"] == "paper" and row["ours"]["rules"] == "flbbinn" and row["printed"]["rules"] == "printed"
+        # the paper's A = 5 beside our A = 10, its mission's stalls and rescues counted
+        for k in ("paper", "paper_a5"):
+            m = row["missions"][k]
+            assert 0 <= m["rescued"] <= m["targets"] and m["stalls"] >= 0
+        assert 0.0 <= row["r_rep_sensed"]["paper"] <= 1.0
     for t in doc["table1_random"].values():
         assert set(METHODS) <= set(t["summary"])
         assert len(t["rows"]) == len(doc["seeds"])
     for e in doc["table3"]["sigma"].values():
-        assert {"paper", "paper_early", "ours"} <= set(e)
+        assert {"printed", "paper", "paper_early", "ours"} <= set(e)
+    # Fig. 4: three sigma under the paper's method and ours, each path with its clearances
+    for name in ("paper", "ours"):
+        runs = doc["fig4"][name]
+        assert set(runs) == {"-1.5", "-0.5", "-0.1"}
+        for r in runs.values():
+            assert r["path_length_m"] > 0 and r["min_clearance_m"] is not None and r["mean_clearance_near_m"] is not None
+            assert f"{r['path_length_m']:.1f}" in md
+    assert doc["fig4"]["paper"]["-0.5"]["beta"] == doc["paper_beta"] > 0 and doc["fig4"]["ours"]["-0.5"]["beta"] == 0
+    assert set(doc["fig4"]["beta_sweep"]) == {"0.25", "0.5", "1"}
     # every figure the report links exists
     figs = [doc["figures"]["parameters"], doc["figures"]["random"], doc["figures"]["sigma"]]
     figs += [p for v in doc["figures"].values() if isinstance(v, list) for p in v]
@@ -68,6 +86,9 @@ def test_every_direction_sentence_agrees_with_its_numbers(quick):
             assert text in md
             assert doc["claims"][name][k]["lower_time"] == d["lower_time"]
             f, b = row[k], row["binn"]
+            if not (f["success"] and b["success"]):
+                assert "did not reach the query target" in text
+                continue
             if f["path_length_m"] < b["path_length_m"] - 1e-9:
                 assert "its path is shorter" in text
             elif f["path_length_m"] > b["path_length_m"] + 1e-9:
@@ -77,13 +98,30 @@ def test_every_direction_sentence_agrees_with_its_numbers(quick):
             assert ("never established" in text) == (f["fallback_cause"] == "incomplete")
     # each claim of the paper not reproduced is listed, with the paper's rules among them
     for k in FLBBINN_METHODS:
+        failed = [n for n, r in rows.items() if not r[k]["success"]]
+        head = f"{LABELS[k]}, the worked example: did not reach the query target in "
+        assert [f for f in doc["findings"] if f.startswith(head)] == (
+            [head + f"{len(failed)} of {len(rows)} scenarios: " + _after(doc, head)] if failed else []
+        )
         for claim, words in (("fewer_neurons", "far fewer neurons"), ("lower_time", "less time"), ("shorter_path", "a path no longer")):
-            bad = [n for n, r in rows.items() if not direction(r, k)[claim]]
+            bad = [n for n, r in rows.items() if not direction(r, k)[claim] and r[k]["success"]]
             head = f"{LABELS[k]}, the worked example: not {words} than BINN in "
             listed = [f for f in doc["findings"] if f.startswith(head)]
             assert listed == ([head + f"{len(bad)} of {len(rows)} scenarios: " + listed[0].split("scenarios: ", 1)[1]] if bad else []), (k, claim)
             for n in bad:
                 assert n in listed[0]
+    # Table III against the paper's direction (travel rising with sigma, 20/20 each)
+    t3 = doc["table3"]
+    for k, _, _ in TABLE3_METHODS:
+        tr = table3_trend(t3, k)
+        listed = [f for f in doc["findings"] if f.startswith(f"{LABELS[k]}, Table III:")]
+        assert bool(listed) == (not tr["travel_rises"] or any(v < t3["reps"] for v in tr["success"])), k
+    # every random variant whose R_rep reached 1 under the paper's gate is named
+    for n, t in doc["table1_random"].items():
+        for r in t["rows"]:
+            for k in ("printed", "paper"):
+                if r[k]["fallback"] is None and r[k]["success"] and r["binn"]["success"] or r[k]["fallback_cause"] == "does_not_terminate":
+                    assert any(f.startswith(f"{LABELS[k]}, {n} seed {r['seed']}: R_rep reached 1") for f in doc["findings"]), (k, n, r["seed"])
     section = md.split("## Where the paper's claims are not reproduced")[1].split("## Direction checks")[0]
     for f in doc["findings"]:
         assert f in section
@@ -97,7 +135,7 @@ def test_time_model_is_calibrated_once_and_reported(quick):
     assert abs(tm["waits"]["static"]["ours_s"] - implied_waits()["static"]) < 0.2
     # a larger network waits longer under the same budget
     assert tm["waits"]["real-map"]["ours_s"] > 5 * tm["waits"]["static"]["ours_s"]
-    assert "the paper's implied wait" in md
+    assert "the paper's implied wait" in md and "the paper's stated wait" in md and "45.3 s" in md
 
 
 def test_table3_says_how_clearance_follows_sigma(quick):
@@ -105,7 +143,7 @@ def test_table3_says_how_clearance_follows_sigma(quick):
     t3 = doc["table3"]
     assert set(t3["sigma"]) == {"-1.5", "-0.5", "-0.1"}
     for e in t3["sigma"].values():
-        for k in ("paper", "paper_early", "ours"):
+        for k, _, _ in TABLE3_METHODS:
             assert e[k]["collisions"] == 0
             assert len(e[k]["runs"]) == t3["reps"]
     for k in ("ours",):
@@ -139,3 +177,8 @@ def test_outside_a_checkout_reproduce_finds_the_scenarios_installed_with_the_pac
     assert (ROOT / "scenarios" / "paper").resolve() == ROOT / "python" / "flbbinn" / "scenarios" / "paper"
     for f in sorted((ROOT / "scenarios" / "paper").glob("*.yaml")):
         assert (PAPER_SCENARIOS / f.name).read_bytes() == f.read_bytes(), f.name
+
+
+def _after(doc: dict, head: str) -> str:
+    """The rest of the finding that starts with `head`, after its count."""
+    return next(f for f in doc["findings"] if f.startswith(head)).split("scenarios: ", 1)[1]

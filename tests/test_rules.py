@@ -57,10 +57,10 @@ def test_the_kernel_rule_is_ours_and_off_under_the_papers_rules_or_preset(tmp_pa
     p = tmp_path / "s.yaml"
     p.write_text(STATIC.read_text().replace("parameters: {A: 10,", "parameters: {preset: paper, A: 10,"))
     assert not load_scenario(p).spec.field_dict()["seal_corners"]
-    p.write_text(STATIC.read_text().replace("features:\n", "features:\n  rules: paper\n", 1).replace("beta: 0}", "beta: 0, seal_corners: true}", 1))
+    p.write_text(STATIC.read_text().replace("features:\n", "features:\n  rules: paper\n", 1).replace("sigma: -0.5}", "sigma: -0.5, seal_corners: true}", 1))
     with pytest.raises(ScenarioError, match="seal_corners"):
         load_scenario(p)
-    p.write_text(STATIC.read_text().replace("beta: 0}", "beta: 0, seal_corners: true}", 1))
+    p.write_text(STATIC.read_text().replace("sigma: -0.5}", "sigma: -0.5, seal_corners: true}", 1))
     with pytest.raises(ScenarioError, match="seal_corners"):
         with_rules(load_scenario(p), "paper")
 

@@ -237,8 +237,8 @@ def learn(
     the map's own cells (`flbbinn.spacing`)."""
     if not isinstance(grid, OccupancyMap):
         raise ParameterError(f"learn: map must be an OccupancyMap (flbbinn.load_map), not {type(grid).__name__}")
-    if rules not in ("flbbinn", "paper"):
-        raise ParameterError(f"learn: rules = {rules!r}: must be 'flbbinn' or 'paper'")
+    if rules not in ("flbbinn", "paper", "printed"):
+        raise ParameterError(f"learn: rules = {rules!r}: must be 'flbbinn', 'paper' or 'printed'")
     if not (isinstance(missions, int) and missions >= 1):
         raise ParameterError(f"learn: missions = {missions!r}: must be a whole number >= 1")
     if not (math.isfinite(robot_radius_m) and robot_radius_m >= 0):
@@ -256,7 +256,7 @@ def learn(
         missions,
         seed,
         field=field,
-        features=_core.FeatureParams.paper() if rules == "paper" else None,
+        features=_core.FeatureParams.paper() if rules == "paper" else _core.FeatureParams.printed() if rules == "printed" else None,
         progress=progress,
         deadline=_deadline(timeout_s),
         cancel=cancel,

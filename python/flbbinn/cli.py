@@ -92,9 +92,11 @@ out = Console()
 
 
 class Rules(str, Enum):
-    """``--rules``: the paper's Algorithms 2 and 3 as written, or ours (with our additions)."""
+    """``--rules``: the paper's method as printed (``printed``), as printed with the fix
+    its Algorithm 3 needs to run (``paper``), or ours (``flbbinn``, with our additions)."""
 
     paper = "paper"
+    printed = "printed"
     flbbinn = "flbbinn"
 
 
@@ -110,7 +112,10 @@ class Unknown(str, Enum):
 PLAN_EXIT_CODES: dict[type, int] = {StartOutsideMapError: 3, GoalOutsideMapError: 4, StartOccupiedError: 5, GoalOccupiedError: 6, PlanTimeoutError: 7}
 
 SPACING_HELP = "With a map: the neurons' spacing (m), whole map cells, each blocked where any of its cells is (default: a third of the robot's radius; --spacing 0: one a map cell)."
-RULES_HELP = "Feature learning and planning by the paper's rules (every addition of ours off) or ours (flbbinn); default: the scenario's features.rules."
+RULES_HELP = (
+    "Feature learning and planning by the paper's method as printed with the fix its Algorithm 3 needs to run (paper), "
+    "exactly as printed (printed: its loop does not terminate), or ours (flbbinn); default: the scenario's features.rules."
+)
 
 
 def _load(scenario: Path, rules: Rules | None) -> scn.Scenario:
@@ -728,12 +733,12 @@ def _learn_map(
     """A feature map learned from seeded random BINN missions on `grid`, its safety ring
     `clearance_m` wide (or at `sigma`), by `rules`, within `timeout_s` wall seconds, its
     neurons `spacing_m` apart (default: `flbbinn.spacing`'s)."""
-    paper = rules is Rules.paper
+    paper = rules in (Rules.paper, Rules.printed)
     step = spacing.neuron_step(grid.resolution_m, radius_m, spacing_m)
     sigma_here = sigma if sigma is not None else api.landscape_parameters(grid.resolution_m * step, clearance_m)["sigma"]
     console.print(
         f"learning from {missions} random BINN missions (seed {seed}, sigma {sigma_here:g}, neurons {step * grid.resolution_m:g} m apart)"
-        f"{' by the paper rules' if paper else ''}",
+        f"{f' by the paper rules ({rules.value})' if paper and rules is not None else ''}",
         highlight=False,
     )
     with _bar("learning", "{task.completed}/{task.total} missions", transient=True) as bar:
@@ -743,7 +748,7 @@ def _learn_map(
             radius_m,
             missions,
             seed,
-            rules="paper" if paper else "flbbinn",
+            rules=rules.value if rules is not None else "flbbinn",
             progress=lambda k, n, neurons, rep: bar.update(task, completed=k),
             clearance_m=clearance_m,
             sigma=sigma,
@@ -874,7 +879,7 @@ def plan(
                 raise outside(f"{what} {text} ({frame}) is outside the map ({grid.width} x {grid.height} cells, {_extent(grid)})")
             if grown[c[1], c[0]]:
                 raise occupied(f"{what} {text} ({frame}) is inside an obstacle, or closer to one than the robot's radius {radius_here:g} m")
-        if rules is Rules.paper and corners:
+        if rules in (Rules.paper, Rules.printed) and corners:
             raise typer.BadParameter("--corners is an addition of ours: the paper's rules (--rules paper) have none")
         fm: api.FeatureMap
         if feature_map is not None:
@@ -946,8 +951,8 @@ def plan(
 def _plan_scen(grid, queries, feature_map, json_out, radius_m, missions, seed, clearance_m, sigma, corners, rules, spacing_m) -> None:
     """`plan --scen`: one feature map (loaded, or learned once), every query planned and
     checked; a table (or JSON) and the exit code by whether every query got a valid path."""
-    if rules is Rules.paper and corners:
-        raise typer.BadParameter("--corners is an addition of ours: the paper's rules (--rules paper) have none")
+    if rules in (Rules.paper, Rules.printed) and corners:
+        raise typer.BadParameter(f"--corners is an addition of ours: the paper's rules (--rules {rules.value}) have none")
     fm = (
         api.FeatureMap.load(feature_map, grid)
         if feature_map is not None

@@ -110,6 +110,11 @@ class IncompleteError(NoPathError):
     matrix is not established before R_rep = 1: no plan, the robot uses BINN."""
 
 
+class LoopDoesNotTerminateError(NoPathError):
+    """Algorithm 3's loop as printed (``rules: printed``) would run for ever: it starts
+    at f_target, whose cost is infinite, so it never improves a neighbour (docs/design.md)."""
+
+
 class OutputError(FlbbinnError):
     """An output place (--out, a database) cannot be written: not a folder, not a
     regular file, or not writable. Checked before any work starts."""
@@ -127,6 +132,7 @@ __all__ = [
     "GoalOccupiedError",
     "GoalOutsideMapError",
     "IncompleteError",
+    "LoopDoesNotTerminateError",
     "NoPathError",
     "PlanTimeoutError",
     "PlanningError",

@@ -36,7 +36,7 @@ from .errors import (
     StartBlockedError,
 )
 from .maps import OccupancyMap, planning_blocked
-from .scenario import Parameters, feature_params_dict, rules_of
+from .scenario import PAPER_RULES, Parameters, feature_params_dict, rules_of
 
 SCHEMA = "flbbinn/feature-map"
 VERSION = 1
@@ -363,8 +363,12 @@ def learn_random(
     time_model = _core.TimeModel(
         control_period_s=0.1, steady=True, steady_tolerance=LEARNING_TOLERANCE, max_time_s=20.0 * (grid.width + grid.height) * grid.resolution_m
     )
-    # the missions' fields: the default parameters under the rules being learned by
-    config = _core.SimConfig(params=Parameters().to_core(rules_of(fmap.params)), time=time_model)
+    # the missions' fields: under the paper's rules the robots climb the landscape (7)
+    # the checks read; under ours the default parameters (plain BINN)
+    rules = rules_of(fmap.params)
+    land = {**DEFAULT_FIELD, **(field or {})}
+    mission = Parameters(**{k: v for k, v in land.items() if k in Parameters.model_fields}) if rules in PAPER_RULES else Parameters()
+    config = _core.SimConfig(params=mission.to_core(rules), time=time_model)
     watched = deadline is not None or cancel is not None
     for k in range(missions):
         stopped()

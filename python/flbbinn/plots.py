@@ -155,8 +155,10 @@ def landscape_heatmap(scenario: Scenario, activity: np.ndarray, ln_pos: np.ndarr
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_aspect("equal")
-    p = scenario.spec.parameters
-    fig.suptitle(f"{scenario.name}: steady activity landscape, all targets (cyan stars) (A={p.a:g}, μ={p.mu:g}, β={p.beta:g}, σ={p.sigma:g})", fontsize=10)
+    p = scenario.spec.field_dict()
+    fig.suptitle(
+        f"{scenario.name}: steady activity landscape, all targets (cyan stars) (A={p['A']:g}, μ={p['mu']:g}, β={p['beta']:g}, σ={p['sigma']:g})", fontsize=10
+    )
     return _finish(fig, path, 110)
 
 

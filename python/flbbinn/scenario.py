@@ -123,13 +123,26 @@ class RobotSpec(_Strict):
 LATERAL_GAIN = 4.0 + 4.0 / 2.0**0.5
 #: A where the preset leaves it: ours avoids the plateau (A = 10 > 6.83), the paper's is 5.
 PRESET_A = {"flbbinn": 10.0, "paper": 5.0}
+#: beta of equation (7) under the paper's method, which says only "a positive constant,
+#: beta in [0, 1]" (docs/design.md says how it was chosen)
+PAPER_BETA = 1.0
+#: the rules that are the paper's method: as printed, and as printed with the fix its
+#: Algorithm 3 needs to run
+PAPER_RULES = ("paper", "printed")
 
 
 class Parameters(_Strict):
     """Equation (7). ``preset: flbbinn`` (the default) has A = 10, above the lateral gain
     6.83 mu B, so free space has no plateau and no true local maximum;
-    ``preset: paper`` is the paper's A = 5. Every other value is the paper's (beta = 0:
-    plain BINN), and a value given here overrides the preset's.
+    ``preset: paper`` is the paper's A = 5. Every other value is the paper's, and a value
+    given here overrides the preset's.
+
+    ``beta`` (v_kl = beta w_kl, the safety term's weight), unset, is the paper's
+    ``PAPER_BETA`` under the paper's method (``features.rules: paper`` or ``printed``, or
+    ``preset: paper``): its robots climb (7), whose negative ring sigma shapes. Under our
+    rules it is 0 (the robots' fields are plain BINN, equation (2)), and the clearance
+    comes from the safety landscape the feature checks read (``features.sigma``,
+    ``features.beta``). Traditional BINN, the comparison method, is beta = 0 always.
 
     ``seal_corners`` is our kernel rule (docs/design.md): a diagonal neighbour across a
     blocked corner is not connected, as a robot may not step there, so activity cannot
@@ -144,13 +157,19 @@ class Parameters(_Strict):
     mu: float = 1.0
     E: float = 70.0
     sigma: float = -0.5
-    beta: float = 0.0
+    beta: float | None = None
     seal_corners: bool | None = None
 
     @property
     def a(self) -> float:
         """A as given, else the preset's."""
         return self.A if self.A is not None else PRESET_A[self.preset]
+
+    def beta_for(self, rules: str = "flbbinn") -> float:
+        """``beta`` as given, else the paper's under its method or preset, else 0."""
+        if self.beta is not None:
+            return self.beta
+        return PAPER_BETA if rules in PAPER_RULES or self.preset == "paper" else 0.0
 
     def seal(self, rules: str = "flbbinn") -> bool:
         """``seal_corners`` as given, else on for ``preset: flbbinn`` under our rules."""
@@ -160,11 +179,20 @@ class Parameters(_Strict):
 
     def field_dict(self, rules: str = "flbbinn") -> dict[str, float | bool]:
         """The field parameters by the core's names (A and the kernel rule resolved)."""
-        return {"A": self.a, "B": self.B, "D": self.D, "mu": self.mu, "E": self.E, "sigma": self.sigma, "beta": self.beta, "seal_corners": self.seal(rules)}
+        return {
+            "A": self.a,
+            "B": self.B,
+            "D": self.D,
+            "mu": self.mu,
+            "E": self.E,
+            "sigma": self.sigma,
+            "beta": self.beta_for(rules),
+            "seal_corners": self.seal(rules),
+        }
 
     def to_core(self, rules: str = "flbbinn") -> _core.FieldParams:
         """The core's field parameters."""
-        return _core.FieldParams(a=self.a, b=self.B, d=self.D, mu=self.mu, e=self.E, sigma=self.sigma, beta=self.beta, seal_corners=self.seal(rules))
+        return _core.FieldParams(a=self.a, b=self.B, d=self.D, mu=self.mu, e=self.E, sigma=self.sigma, beta=self.beta_for(rules), seal_corners=self.seal(rules))
 
     def warnings(self) -> list[str]:
         """Why these parameters may fail on a user's map: the plateau regime."""
@@ -250,9 +278,21 @@ class AssignmentSpec(_Strict):
 
 
 #: The switches of our additions to Algorithms 2 and 3 (each off in the paper's rules).
-ADDITIONS = ("chain", "repair", "join_radius", "connect_nearest", "corners", "plan_incomplete", "replan_after_fallback")
+ADDITIONS = (
+    "chain",
+    "repair",
+    "join_radius",
+    "connect_nearest",
+    "corners",
+    "plan_incomplete",
+    "replan_after_fallback",
+    "join_visible",
+    "string_pull",
+    "fusion_guard",
+    "safety_landscape",
+)
 #: Every feature parameter, as the core's FeatureParams names them.
-FEATURE_KEYS = ("th_theta_deg", "th1", "th2", "fusion_degree", *ADDITIONS)
+FEATURE_KEYS = ("th_theta_deg", "th1", "th2", "fusion_degree", *ADDITIONS, "loop_as_printed")
 
 
 def feature_params_dict(p: _core.FeatureParams) -> dict:
@@ -264,27 +304,41 @@ def feature_params_dict(p: _core.FeatureParams) -> dict:
 
 
 def rules_of(p: _core.FeatureParams) -> str:
-    """``paper`` when every addition of `p` is off, else ``flbbinn``."""
-    return "paper" if p.is_paper else "flbbinn"
+    """``printed`` when every addition of `p` is off and Algorithm 3's loop runs as
+    printed, ``paper`` when every addition is off, else ``flbbinn``."""
+    if not p.is_paper:
+        return "flbbinn"
+    return "printed" if p.loop_as_printed else "paper"
 
 
 class FeaturesSpec(_Strict):
     """Feature learning (Algorithm 2) during the run, and an optional query planned
     afterwards with the feature matrix and, for comparison, with plain BINN.
-    Thresholds are in cells. The checks read the safety landscape: equation (7) with the
-    obstacles as its only inputs, whose negative ring (the clearance) is set by
-    ``sigma`` and ``beta``.
+    Thresholds are in cells.
 
-    ``rules`` picks the method: ``flbbinn`` (the default) is ours, the paper's
-    Algorithms 2 and 3 with our additions on; ``paper`` is the paper's rules, every
-    addition off. Each addition is also a switch of its own (``chain``, ``repair``,
-    ``join_radius``, ``connect_nearest``, ``corners``, ``plan_incomplete``,
-    ``replan_after_fallback``; unset: as the
-    rules have it); with ``rules: paper`` switching one on is an error (ablations of
-    ours switch them off under ``rules: flbbinn``)."""
+    ``rules`` picks the method:
+
+    * ``flbbinn`` (the default) is ours, the paper's Algorithms 2 and 3 with our
+      additions on. The checks read the safety landscape: equation (7) with the
+      obstacles as its only inputs, whose negative ring (the clearance) is set by
+      ``sigma`` (``parameters.sigma`` unless given here) and ``beta``.
+    * ``paper`` is the paper's method as printed, with the fix its Algorithm 3 needs to
+      run (the loop read as the Dijkstra it describes), every addition off. The robots
+      climb (7) with ``parameters.beta`` (the paper's, unset) and ``parameters.sigma``,
+      and the checks read that same landscape, with the targets still waiting (a
+      plan's goal afterwards) as its inputs; ``sigma`` and ``beta`` here are then an
+      error (they are ours).
+    * ``printed`` is the paper's method exactly as printed, its Algorithm 3's loop too
+      (which does not terminate: docs/design.md).
+
+    Each addition is also a switch of its own (``chain``, ``repair``, ``join_radius``,
+    ``connect_nearest``, ``corners``, ``plan_incomplete``, ``replan_after_fallback``,
+    ``join_visible``, ``string_pull``, ``fusion_guard``, ``safety_landscape``; unset: as
+    the rules have it); under the paper's rules switching one on is an error
+    (ablations of ours switch them off under ``rules: flbbinn``)."""
 
     enabled: bool = True
-    rules: Literal["flbbinn", "paper"] = "flbbinn"
+    rules: Literal["flbbinn", "paper", "printed"] = "flbbinn"
     th_theta_deg: Annotated[float, Field(ge=0, le=180, allow_inf_nan=False)] = 30.0
     th1: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = 3.0
     th2: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = 5.0
@@ -317,6 +371,21 @@ class FeaturesSpec(_Strict):
     the 8-connected optimum through the same cells (property-tested), at the cost of a
     larger planning graph (read from tables up to 2048 neurons and corners, searched per
     query beyond)."""
+    join_visible: bool | None = None
+    """A plan's ends join every feature neuron they see and the route is the best over
+    them (our addition, on under ``rules: flbbinn``; the paper joins each end to its
+    corresponding feature neuron, the one that represents its cell)."""
+    string_pull: bool | None = None
+    """A plan goes straight when start and goal see each other and its route is
+    string-pulled (our addition, on under ``rules: flbbinn``; the paper returns the
+    loop's path as it is)."""
+    fusion_guard: bool | None = None
+    """The secondary distance fusion removes a neuron only if every cell it represents
+    still sees another (our addition, on under ``rules: flbbinn``: R_rep never falls)."""
+    safety_landscape: bool | None = None
+    """The checks read the target-free safety landscape (our addition, on under
+    ``rules: flbbinn``; the paper's read the landscape the robots climb, with the
+    targets of the moment)."""
     query_start: Point | None = None
     query_target: Point | None = None
 
@@ -324,18 +393,24 @@ class FeaturesSpec(_Strict):
     def _both(self):
         if (self.query_start is None) != (self.query_target is None):
             raise ValueError("give both query_start and query_target, or neither")
-        if self.rules == "paper":
+        if self.rules in PAPER_RULES:
             on = [k for k in ADDITIONS if getattr(self, k)]
             if on:
                 raise ValueError(
-                    f"{', '.join(f'{k} = {getattr(self, k)}' for k in on)}: an addition of ours, and rules: paper has every "
+                    f"{', '.join(f'{k} = {getattr(self, k)}' for k in on)}: an addition of ours, and rules: {self.rules} has every "
                     "addition off (switch additions off under rules: flbbinn for an ablation)"
+                )
+            ours = [k for k in ("sigma", "beta") if k in self.model_fields_set]
+            if ours:
+                raise ValueError(
+                    f"{', '.join(f'features.{k} = {getattr(self, k)}' for k in ours)}: our safety landscape's, and under rules: "
+                    f"{self.rules} the checks read the landscape the robots climb (set parameters.sigma and parameters.beta)"
                 )
         return self
 
     def to_core(self) -> _core.FeatureParams:
         """The core's feature parameters: the rules' switches, then those set here."""
-        base = _core.FeatureParams.paper() if self.rules == "paper" else _core.FeatureParams()
+        base = {"paper": _core.FeatureParams.paper, "printed": _core.FeatureParams.printed}.get(self.rules, _core.FeatureParams)()
         d: dict[str, Any] = feature_params_dict(base) | {"th_theta_deg": self.th_theta_deg, "th1": self.th1, "th2": self.th2}
         d |= {k: getattr(self, k) for k in ADDITIONS if getattr(self, k) is not None}
         return _core.FeatureParams(**d)
@@ -469,12 +544,12 @@ class ScenarioSpec(_Strict):
 
     @model_validator(mode="after")
     def _paper_kernel(self) -> ScenarioSpec:
-        if self.rules == "paper" and self.parameters.seal_corners:
+        if self.rules in PAPER_RULES and self.parameters.seal_corners:
             raise ValueError(
                 "parameters.seal_corners = True: an addition of ours, and features.rules: paper has every addition off "
                 "(switch it off under rules: flbbinn for an ablation)"
             )
-        if self.rules == "paper" and self.deadlock_rule not in (None, "off"):
+        if self.rules in PAPER_RULES and self.deadlock_rule not in (None, "off"):
             raise ValueError(f"deadlock_rule = {self.deadlock_rule}: an addition of ours, and features.rules: paper has every addition off")
         return self
 
@@ -643,7 +718,7 @@ def with_rules(scenario: Scenario, rules: str) -> Scenario:
         raise ScenarioError(
             f"{where}: features with rules: {rules}: " + "; ".join(err["msg"] for err in e.errors()), [str(err["msg"]) for err in e.errors()]
         ) from None
-    if rules == "paper" and scenario.spec.parameters.seal_corners:
+    if rules in PAPER_RULES and scenario.spec.parameters.seal_corners:
         msg = "parameters.seal_corners = True: an addition of ours, and rules: paper has every addition off"
         raise ScenarioError(f"{where}: {msg}", [msg])
     out = copy.copy(scenario)
@@ -651,6 +726,22 @@ def with_rules(scenario: Scenario, rules: str) -> Scenario:
     if scenario.core is not None:
         out.core = dataclasses.replace(scenario.core, config=out.spec.sim_config())
     return out
+
+
+def with_parameters(scenario: Scenario, **values: Any) -> Scenario:
+    """`scenario` with the field parameters `values` (``parameters`` names: ``beta``,
+    ``sigma``, ``A``, ...) set, its run configuration built again."""
+    out = copy.copy(scenario)
+    out.spec = scenario.spec.model_copy(update={"parameters": scenario.spec.parameters.model_copy(update=values)})
+    if scenario.core is not None:
+        out.core = dataclasses.replace(scenario.core, config=out.spec.sim_config())
+    return out
+
+
+def traditional_binn(scenario: Scenario) -> Scenario:
+    """`scenario` as traditional BINN, the paper's comparison method, runs it: equation
+    (2) (beta = 0: no safety term), the paper's kernel and rules."""
+    return with_parameters(with_rules(scenario, "paper"), beta=0.0)
 
 
 #: the paper's scenario files, installed with the package (the repository's

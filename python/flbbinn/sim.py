@@ -11,7 +11,7 @@ from . import _core, results
 from .allocation import solve_routes
 from .errors import PlanningError, ScenarioError
 from .maps import planning_blocked
-from .scenario import CoreRun, FeaturesSpec, Scenario, rules_of
+from .scenario import PAPER_RULES, CoreRun, FeaturesSpec, Scenario, rules_of, with_parameters
 
 Progress = Callable[[float, float, int, int], object]
 #: a world position (x, y) in metres
@@ -65,9 +65,16 @@ def core_of(scenario: Scenario) -> CoreRun:
 
 
 def landscape_parameters(scenario: Scenario) -> dict:
-    """Field parameters of the scenario's safety landscape (its beta and sigma)."""
+    """Field parameters of the landscape the scenario's feature checks read: under the
+    paper's rules the robots' own (7); under ours the safety landscape's (the
+    features block's beta, and its sigma where given)."""
     fs = features_of(scenario)
-    params = {**scenario.spec.field_dict(), "beta": fs.beta}
+    if fs.rules in PAPER_RULES:
+        return scenario.spec.field_dict()
+    # the ring is a clearance, not a way the robot steps: no corner is sealed in it (a
+    # sealed diagonal halves the inhibition beside a straight wall, and sigma = -0.1
+    # then keeps sigma = -0.5's one-cell ring)
+    params = {**scenario.spec.field_dict(), "beta": fs.beta, "seal_corners": False}
     if fs.sigma is not None:
         params["sigma"] = fs.sigma
     return params
@@ -293,10 +300,13 @@ def follow_query(scenario: Scenario, fmap: _core.FeatureMap, s: Point, g: Point)
 
 def query(scenario: Scenario, fmap: _core.FeatureMap, start_m: Point | None = None, target_m: Point | None = None) -> dict:
     """A query run twice in the simulator, each time by one robot from rest: once
-    following the feature-matrix plan (`follow_query`) and once with plain BINN.
+    following the feature-matrix plan (`follow_query`) and once with plain BINN
+    (equation (2), beta = 0, whatever the scenario's beta).
     Defaults to the scenario's own query."""
     s, g = query_ends(scenario, start_m, target_m)
-    return {"start_m": list(s), "target_m": list(g), "flbbinn": follow_query(scenario, fmap, s, g), "binn": drive(scenario, s, g)}
+    # plain BINN, the comparison: equation (2) (beta = 0) on the scenario's kernel
+    binn = drive(with_parameters(scenario, beta=0.0), s, g)
+    return {"start_m": list(s), "target_m": list(g), "flbbinn": follow_query(scenario, fmap, s, g), "binn": binn}
 
 
 def compare(scenario: Scenario, fmap: _core.FeatureMap, queries: int, seed: int, progress: Callable[[int, int], object] | None = None) -> dict:
@@ -330,6 +340,7 @@ def compare(scenario: Scenario, fmap: _core.FeatureMap, queries: int, seed: int,
         return stats_of([r["flbbinn"][key] / r["binn"][key] for r in both if r["binn"][key]])
 
     with_ref = [r for r in rows if r["flbbinn"].get("success") and r["flbbinn"].get("plan") and r["reference"]["success"]]
+    checks = landscape_parameters(scenario)
     return {
         "queries": queries,
         "seed": seed,
@@ -346,9 +357,9 @@ def compare(scenario: Scenario, fmap: _core.FeatureMap, queries: int, seed: int,
         "reference": "exact shortest polyline with cell-centre vertices whose segments touch only cells with safety activity >= 0",
         "neurons": {"flbbinn": len(fmap.neurons), "binn": int(m.width * m.height)},
         "clearance": {
-            "flbbinn": f"segments clear of the safety ring (beta {features_of(scenario).beta:g}, sigma "
-            f"{features_of(scenario).sigma if features_of(scenario).sigma is not None else scenario.spec.parameters.sigma:g})",
-            "binn": f"climbs its target field (beta {scenario.spec.parameters.beta:g}, sigma {scenario.spec.parameters.sigma:g}): no ring when beta = 0",
+            "flbbinn": f"segments clear of the {'landscape (7) of the goal' if features_of(scenario).rules in PAPER_RULES else 'safety ring'} "
+            f"(beta {checks['beta']:g}, sigma {checks['sigma']:g})",
+            "binn": f"climbs its target field by equation (2) (beta 0, sigma {scenario.spec.parameters.sigma:g}): no ring",
         },
         "runs": [
             {k: v for k, v in r.items() if k in ("start_m", "target_m", "reference")}

@@ -408,10 +408,9 @@ proptest! {
         pool.install(|| { for _ in 0..20 { one.step(dt).unwrap(); } });
         prop_assert_eq!(one.activity_grid(), f.activity_grid());
         // The steady solve converges fast when free space decays (A >= 6.83 mu B). Below
-        // that, in the plateau regime, it can creep: A = 4.51, beta = 0.51, sigma = -0.67
-        // on a 22 x 23 map (seed 568, density 0.092) still changes by 1e-5 after 100 000
-        // sweeps, shrinking only like 1/sweeps (docs/design.md). So convergence is
-        // asserted where the field decays, and bounds everywhere.
+        // that, in the plateau regime, it may creep (the case kept below crept until the
+        // solves measured positive activity relatively). So convergence is asserted
+        // where the field decays, and bounds everywhere.
         let mut st = f.clone();
         let rep = st.solve_steady(1e-13, 20_000).unwrap();
         for v in st.activity_grid() {
@@ -497,8 +496,10 @@ fn a_diagonal_pinhole_leaks_activity_unless_sealed() {
 }
 
 #[test]
-fn the_steady_solve_creeps_in_a_plateau_case() {
-    // the case the property test found: measured and kept, so a faster solver shows here
+fn the_steady_solve_converges_in_a_plateau_case_with_the_safety_term() {
+    // the case the property test found: until the solves of (7) measured positive
+    // activity relatively (docs/design.md) it still changed by 1e-5 after 100 000
+    // sweeps, shrinking only like 1/sweeps; now it converges in about 240
     let (w, h, seed, density) = (22usize, 23usize, 568u64, 0.09241504733289961);
     let (g, target) = scattered(w, h, seed, density);
     let p = FieldParams {
@@ -516,8 +517,8 @@ fn the_steady_solve_creeps_in_a_plateau_case() {
         r.max_change,
         f.residual()
     );
-    // not converged, but creeping toward a state in bounds
-    assert!(!r.converged && r.max_change < 1e-3);
+    assert!(r.converged && r.sweeps < 2_000, "{r:?}");
+    assert!(f.residual() < 1e-9);
 }
 
 /// A `n` x `n` walled map of seeded random rectangles (2-16 cells a side) covering
@@ -1091,4 +1092,47 @@ fn a_field_solved_where_read_knows_little_of_a_large_map_and_grows_with_its_read
     let (u, _, solves) =
         SteadyField::solve_where_read(&g, p, target, Reach::All(&[]), Some(s.stop()), tol, 100_000).unwrap();
     assert_eq!((solves, u.stop(), u.floor()), (1, s.stop(), s.floor()));
+}
+
+/// Equation (7) on a 3 x 1 map (obstacle, free cell, target) solved by the core against
+/// its fixed point worked out here by hand: each neuron's steady value given its
+/// neighbours, `(B S_e - D S_i) / (A + S_e + S_i)` with `S_e = [I]+ + w [zeta_l]+` and
+/// `S_i = [I]- + beta w [zeta_l - sigma]-` (w = mu between orthogonal neighbours; the
+/// padding beyond the map is at rest and adds nothing), iterated to convergence.
+#[test]
+fn equation_7_with_beta_matches_its_fixed_point_on_a_tiny_map() {
+    for (beta, sigma) in [(1.0, -0.5), (1.0, -0.1), (0.5, -0.5), (0.25, -0.1), (0.0, -0.5)] {
+        let p = FieldParams {
+            a: 10.0,
+            beta,
+            sigma,
+            ..FieldParams::default()
+        };
+        let mut g = room(3, 1);
+        g.set_blocked((0, 0), true);
+        let mut f = Field::new(&g, p).unwrap();
+        f.set_targets(&[(2, 0)]).unwrap();
+        f.solve_steady(1e-14, 100_000).unwrap();
+        let pos = |z: f64| z.max(0.0);
+        let below = |z: f64| (p.sigma - z).max(0.0);
+        let steady = |input: f64, ns: &[f64]| {
+            let se = input.max(0.0) + ns.iter().map(|&z| p.mu * pos(z)).sum::<f64>();
+            let si = (-input).max(0.0) + ns.iter().map(|&z| p.beta * p.mu * below(z)).sum::<f64>();
+            (p.b * se - p.d * si) / (p.a + se + si)
+        };
+        let mut z = [0.0f64; 3];
+        for _ in 0..10_000 {
+            z = [steady(-p.e, &[z[1]]), steady(0.0, &[z[0], z[2]]), steady(p.e, &[z[1]])];
+        }
+        for (i, &want) in z.iter().enumerate() {
+            let got = f.activity((i, 0));
+            assert!(
+                (got - want).abs() < 1e-12,
+                "beta {beta} sigma {sigma} cell {i}: {got} vs {want}"
+            );
+        }
+        // the safety term lowers the free cell beside the obstacle exactly when beta > 0
+        let plain = 1.0 * pos(z[2]) / (p.a + pos(z[2]));
+        assert_eq!(z[1] < plain - 1e-9, beta > 0.0, "beta {beta}: {} vs {plain}", z[1]);
+    }
 }

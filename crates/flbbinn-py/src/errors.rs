@@ -20,6 +20,7 @@ pyo3::import_exception!(flbbinn.errors, StartBlockedError);
 pyo3::import_exception!(flbbinn.errors, GoalBlockedError);
 pyo3::import_exception!(flbbinn.errors, NoPathError);
 pyo3::import_exception!(flbbinn.errors, IncompleteError);
+pyo3::import_exception!(flbbinn.errors, LoopDoesNotTerminateError);
 
 /// `err` with attributes set on its exception value.
 fn with(py: Python<'_>, err: PyErr, attrs: &[(&str, Py<PyAny>)]) -> PyErr {
@@ -104,6 +105,9 @@ pub fn plan_to_py(py: Python<'_>, f: PlanFailure, start: (usize, usize), goal: (
         )),
         PlanFailure::Incomplete => IncompleteError::new_err(format!(
             "the feature matrix is not established (R_rep < 1): by the paper's rules a plan from {start:?} to {goal:?} waits for R_rep = 1 and the robot uses BINN"
+        )),
+        PlanFailure::DoesNotTerminate => LoopDoesNotTerminateError::new_err(format!(
+            "Algorithm 3's loop as printed does not end for {start:?} to {goal:?}: it starts at f_target, whose cost is infinite, so it never improves a neighbour (rules: paper runs it as the Dijkstra it describes)"
         )),
     };
     with(py, err, &[("start", obj(py, start)), ("goal", obj(py, goal))])

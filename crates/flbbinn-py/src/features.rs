@@ -37,13 +37,17 @@ impl FeatureMap {
         goal: (i64, i64),
     ) -> PyResult<(core::plan::Plan, f64)> {
         let (s, g) = (self.end(py, "start", start)?, self.end(py, "goal", goal)?);
-        let (set, index, landscape) = (&self.set, &mut self.index, &self.landscape);
+        let (set, index, landscape) = (&mut self.set, &mut self.index, &mut self.landscape);
         // without the GIL: other Python threads run while this one plans
-        let (plan, time_s) = py.detach(|| {
-            let t = std::time::Instant::now();
-            let plan = core::plan::plan(set, index, landscape, s, g);
-            (plan, t.elapsed().as_secs_f64())
-        });
+        let (plan, time_s) = py
+            .detach(|| {
+                let t = std::time::Instant::now();
+                // the paper's landscape is the goal's field (7): aimed at it first
+                set.aim(landscape, &[g])?;
+                let plan = core::plan::plan(set, index, landscape, s, g);
+                Ok::<_, core::Error>((plan, t.elapsed().as_secs_f64()))
+            })
+            .py(py)?;
         plan.map(|p| (p, time_s)).map_err(|f| plan_to_py(py, f, s, g))
     }
 }
@@ -59,7 +63,16 @@ fn landscape_of(
     let fp = field_params(py, params)?;
     let features = feature_params(py, features)?;
     let g = grid_from(py, blocked, 1.0, (0.0, 0.0))?;
-    let landscape = py.detach(|| core::field::safety_field(&g, fp)).py(py)?;
+    let landscape = py
+        .detach(|| {
+            let mut f = core::field::safety_field(&g, fp)?;
+            // ours: the ring closes no passage the robot fits through
+            if features.safety_landscape {
+                f.open_passages();
+            }
+            Ok::<_, core::Error>(f)
+        })
+        .py(py)?;
     Ok((g, landscape, features))
 }
 
@@ -219,6 +232,28 @@ impl FeatureMap {
     /// none).
     fn corner_count(&self) -> usize {
         self.index.corner_count(&self.set)
+    }
+
+    /// The cells in sight of any of `cells` through the landscape (a segment from its
+    /// centre touching only cells with activity >= 0): what robots at those cells
+    /// sensed, as a (height, width) bool array.
+    fn seen_from<'py>(&self, py: Python<'py>, cells: Vec<(i64, i64)>) -> PyResult<Bound<'py, PyArray2<bool>>> {
+        let (w, h) = (self.set.width(), self.set.height());
+        let mut from = Vec::with_capacity(cells.len());
+        for c in cells {
+            from.push(self.end(py, "cell", c)?);
+        }
+        from.sort_unstable();
+        from.dedup();
+        let land = &self.landscape;
+        let seen = py.detach(|| {
+            let mut seen = vec![false; w * h];
+            for &o in &from {
+                core::visibility::visible_from(o, w, h, |c| land.activity(c) >= 0.0, |c| seen[c.1 * w + c.0] = true);
+            }
+            seen
+        });
+        Ok(to_2d(py, &seen, w))
     }
 
     /// Cells represented by a feature neuron.

@@ -116,7 +116,7 @@ pub struct FeatureParams(pub core::features::FeatureParams);
 #[pymethods]
 impl FeatureParams {
     #[new]
-    #[pyo3(signature = (*, th_theta_deg = 30.0, th1 = 3.0, th2 = 5.0, fusion_degree = 3, chain = true, repair = true, join_radius = 60, connect_nearest = 0, corners = false, plan_incomplete = true, replan_after_fallback = true))]
+    #[pyo3(signature = (*, th_theta_deg = 30.0, th1 = 3.0, th2 = 5.0, fusion_degree = 3, chain = true, repair = true, join_radius = 60, connect_nearest = 0, corners = false, plan_incomplete = true, replan_after_fallback = true, join_visible = true, string_pull = true, fusion_guard = true, safety_landscape = true, loop_as_printed = false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -131,6 +131,11 @@ impl FeatureParams {
         corners: bool,
         plan_incomplete: bool,
         replan_after_fallback: bool,
+        join_visible: bool,
+        string_pull: bool,
+        fusion_guard: bool,
+        safety_landscape: bool,
+        loop_as_printed: bool,
     ) -> PyResult<Self> {
         let p = core::features::FeatureParams {
             th_theta_rad: th_theta_deg.to_radians(),
@@ -144,15 +149,27 @@ impl FeatureParams {
             corners,
             plan_incomplete,
             replan_after_fallback,
+            join_visible,
+            string_pull,
+            fusion_guard,
+            safety_landscape,
+            loop_as_printed,
         };
         p.validate().py(py)?;
         Ok(Self(p))
     }
 
-    /// The paper's rules: its thresholds and every addition of ours off.
+    /// The paper's method as printed with the fix its Algorithm 3 needs to run (the
+    /// loop read as a Dijkstra): its thresholds and every addition of ours off.
     #[staticmethod]
     fn paper() -> Self {
         Self(core::features::FeatureParams::paper())
+    }
+
+    /// The paper's method exactly as printed, Algorithm 3's loop too.
+    #[staticmethod]
+    fn printed() -> Self {
+        Self(core::features::FeatureParams::printed())
     }
 
     /// Turning-angle channel threshold (degrees).
@@ -211,6 +228,34 @@ impl FeatureParams {
     fn replan_after_fallback(&self) -> bool {
         self.0.replan_after_fallback
     }
+    /// Ours: a plan's ends join every feature neuron they see (the paper's: their
+    /// corresponding neuron only).
+    #[getter]
+    fn join_visible(&self) -> bool {
+        self.0.join_visible
+    }
+    /// Ours: straight when start and goal see each other, and the route string-pulled.
+    #[getter]
+    fn string_pull(&self) -> bool {
+        self.0.string_pull
+    }
+    /// Ours: the fusion removes a neuron only if its cells still see another one.
+    #[getter]
+    fn fusion_guard(&self) -> bool {
+        self.0.fusion_guard
+    }
+    /// Ours: the checks read the target-free safety landscape (the paper's: the
+    /// robots' landscape (7) with the targets of the moment).
+    #[getter]
+    fn safety_landscape(&self) -> bool {
+        self.0.safety_landscape
+    }
+    /// Algorithm 3's loop exactly as printed (the paper's method as printed); off, the
+    /// loop is read as the Dijkstra it describes.
+    #[getter]
+    fn loop_as_printed(&self) -> bool {
+        self.0.loop_as_printed
+    }
     /// Whether every addition is off.
     #[getter]
     fn is_paper(&self) -> bool {
@@ -221,7 +266,7 @@ impl FeatureParams {
         let p = &self.0;
         let b = |v: bool| if v { "True" } else { "False" };
         format!(
-            "FeatureParams(th_theta_deg={}, th1={}, th2={}, fusion_degree={}, chain={}, repair={}, join_radius={}, connect_nearest={}, corners={}, plan_incomplete={}, replan_after_fallback={})",
+            "FeatureParams(th_theta_deg={}, th1={}, th2={}, fusion_degree={}, chain={}, repair={}, join_radius={}, connect_nearest={}, corners={}, plan_incomplete={}, replan_after_fallback={}, join_visible={}, string_pull={}, fusion_guard={}, safety_landscape={}, loop_as_printed={})",
             (p.th_theta_rad.to_degrees() * 1e9).round() / 1e9,
             p.th1,
             p.th2,
@@ -232,7 +277,12 @@ impl FeatureParams {
             p.connect_nearest,
             b(p.corners),
             b(p.plan_incomplete),
-            b(p.replan_after_fallback)
+            b(p.replan_after_fallback),
+            b(p.join_visible),
+            b(p.string_pull),
+            b(p.fusion_guard),
+            b(p.safety_landscape),
+            b(p.loop_as_printed)
         )
     }
 }
@@ -332,12 +382,17 @@ pub fn feature_params(py: Python<'_>, arg: Option<&Bound<'_, PyAny>>) -> PyResul
             "corners" => p.corners = flag(py, &key, &v)?,
             "plan_incomplete" => p.plan_incomplete = flag(py, &key, &v)?,
             "replan_after_fallback" => p.replan_after_fallback = flag(py, &key, &v)?,
+            "join_visible" => p.join_visible = flag(py, &key, &v)?,
+            "string_pull" => p.string_pull = flag(py, &key, &v)?,
+            "fusion_guard" => p.fusion_guard = flag(py, &key, &v)?,
+            "safety_landscape" => p.safety_landscape = flag(py, &key, &v)?,
+            "loop_as_printed" => p.loop_as_printed = flag(py, &key, &v)?,
             _ => {
                 return Err(bad_value(
                     py,
                     &key,
                     &v,
-                    "is not a feature parameter (th_theta_deg, th1, th2, fusion_degree, chain, repair, join_radius, connect_nearest, corners, plan_incomplete, replan_after_fallback)",
+                    "is not a feature parameter (th_theta_deg, th1, th2, fusion_degree, chain, repair, join_radius, connect_nearest, corners, plan_incomplete, replan_after_fallback, join_visible, string_pull, fusion_guard, safety_landscape, loop_as_printed)",
                 ))
             }
         }

@@ -757,6 +757,7 @@ fn event_fields(d: &Bound<'_, PyDict>, kind: &core::sim::EventKind) -> PyResult<
                 FallbackCause::Plan(core::plan::PlanFailure::GoalBlocked) => "goal_blocked",
                 FallbackCause::Plan(core::plan::PlanFailure::NoPath) => "no_path",
                 FallbackCause::Plan(core::plan::PlanFailure::Incomplete) => "incomplete",
+                FallbackCause::Plan(core::plan::PlanFailure::DoesNotTerminate) => "does_not_terminate",
                 FallbackCause::KeptFailing => "kept_failing",
             };
             d.set_item("cause", name)?;

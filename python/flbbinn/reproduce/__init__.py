@@ -30,17 +30,17 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from .. import results, sim
+from .. import results
 from .._io import safe_name, scratch_dir
 from .._version import __version__
 from ..baselines.chi import gap_comparison
 from ..errors import FlbbinnError
-from ..scenario import PAPER_SCENARIOS, build_scenario
-from . import figures
+from ..scenario import PAPER_BETA, PAPER_SCENARIOS, build_scenario
+from . import fig4, figures
 from .methods import COMPARED, LABELS, METHODS, direction, run_methods
 from .paper import PAPER, TABLE1, implied_speeds, implied_waits, robot_speed
 from .report import SCHEMA, VERSION, claims, findings, markdown, sentence, table3_notes
-from .sigma import table3, with_sigma
+from .sigma import table3
 from .variants import load_data, random_table
 
 NAMES = [*TABLE1, "real-map"]
@@ -89,7 +89,15 @@ def reproduce(out_dir: Path, quick: bool = False, progress: Progress | None = No
     with scratch_dir(out_dir) as tmp:
         figdir = tmp / "figures"
         figdir.mkdir()
-        doc: dict = {"schema": SCHEMA, "version": VERSION, "flbbinn_version": __version__, "quick": quick, "seeds": seed_list, "methods": LABELS}
+        doc: dict = {
+            "schema": SCHEMA,
+            "version": VERSION,
+            "flbbinn_version": __version__,
+            "quick": quick,
+            "seeds": seed_list,
+            "methods": LABELS,
+            "paper_beta": PAPER_BETA,
+        }
         rows, figs = {}, {}
         for name in NAMES:
             path = paper_dir / f"{name}.yaml"
@@ -119,10 +127,11 @@ def reproduce(out_dir: Path, quick: bool = False, progress: Progress | None = No
         gap = gap_comparison()
         figures.gap_figure(gap, figdir / "fig6-gap.png")
         doc["gap"] = {k: ({kk: vv for kk, vv in v.items() if kk != "landscape"} if isinstance(v, dict) else v) for k, v in gap.items()}
+        sigma_png, doc["fig4"] = _sigma_figure(paper_dir, figdir)
         doc["figures"] = figs | {
             "parameters": "figures/parameters.png",
             "random": "figures/random-ratios.png",
-            "sigma": _sigma_figure(paper_dir, figdir),
+            "sigma": sigma_png,
             "gap": "figures/fig6-gap.png",
         }
         every = dict(doc["table1"]) | {"real-map": doc["table2"]}
@@ -154,20 +163,13 @@ def _budget(paper_dir: Path) -> float | None:
     return float(v) if v is not None else None
 
 
-def _sigma_figure(paper_dir: Path, figdir: Path) -> str:
-    """Fig. 4: the real map's query in the static world, by our rules at each sigma."""
-    path = paper_dir / "real-map.yaml"
-    data = load_data(path)
-    paths, lands = {}, {}
-    base = None
-    for s in SIGMAS:
-        sc = with_sigma(path, s, data=data)
-        base = base or sc
-        _, fmap = sim.run_learning(sc, with_query=False)
-        r = sim.follow_query(sc, fmap, *sim.query_ends(sc))
-        paths[f"{s:g}"] = r["path_m"] if r["success"] else []
-        lands[f"{s:g}"] = fmap.landscape()
-    assert base is not None
+def _sigma_figure(paper_dir: Path, figdir: Path) -> tuple[str, dict]:
+    """Fig. 4 (`fig4`): its runs, drawn; the figure's path and the document (paths left out)."""
+    doc = fig4.fig4(paper_dir)
+    path = fig4.scenario_path(paper_dir)
     out = figdir / "fig4-sigma.png"
-    figures.sigma_figure(base, paths, lands, out)
-    return f"figures/{out.name}"
+    figures.sigma_figure(build_scenario(load_data(path), path), doc, out)
+    for name, _ in fig4.METHODS:
+        for r in doc[name].values():
+            r.pop("path_m", None)
+    return f"figures/{out.name}", doc

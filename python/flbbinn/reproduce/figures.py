@@ -76,15 +76,15 @@ def ratio_figure(tables: dict, out: Path) -> None:
     random seeds (below 1: better than BINN)."""
     names = [n for n in TABLE1 if n in tables]
     fig, axes = plots.subplots(1, 2, figsize=(12, 4.4))
-    colors = {"paper": "tab:orange", "paper_early": "tab:olive", "chi": "tab:purple", "ours": "tab:green"}
-    width = 0.2
+    colors = {"printed": "tab:red", "paper": "tab:orange", "paper_early": "tab:olive", "paper_a5": "tab:brown", "chi": "tab:purple", "ours": "tab:green"}
+    width = 0.8 / len(COMPARED)
     for ax, key, label in zip(axes, ("mission_time_s", "path_length_m"), ("time", "path length")):
         for k, m in enumerate(COMPARED):
             data = []
             for n in names:
                 rows = tables[n]["rows"]
                 data.append([r[m][key] / r["binn"][key] for r in rows if r[m]["success"] and r["binn"]["success"] and r["binn"][key]] or [np.nan])
-            pos = np.arange(len(names)) + (k - 1.5) * width
+            pos = np.arange(len(names)) + (k - (len(COMPARED) - 1) / 2) * width
             bp = ax.boxplot(data, positions=pos, widths=width * 0.9, showmeans=True, patch_artist=True, manage_ticks=False)
             for b in bp["boxes"]:
                 b.set_facecolor(colors[m])
@@ -99,32 +99,42 @@ def ratio_figure(tables: dict, out: Path) -> None:
     fig.savefig(out, dpi=110)
 
 
-def sigma_figure(sc: Scenario, paths: dict[str, list], landscapes: dict[str, np.ndarray], out: Path) -> None:
-    """Fig. 4: the same rescue at each sigma on one map, with each sigma's safety ring."""
+def sigma_figure(sc: Scenario, runs: dict, out: Path) -> None:
+    """Fig. 4: one robot rescuing one target at each sigma, under the paper's method
+    (left: its robot climbs (7)) and under ours (right: a plan over the learned neurons
+    through the safety landscape), each path's length and clearances in the legend.
+    `runs`: the Fig. 4 document (`fig4.fig4`); `sc`: its scenario."""
     m = sc.map
-    fig, ax = plots.subplots(figsize=(9, 9 * m.height / m.width + 1.0))
-    plots._draw_map(ax, sc)
     colors = {"-1.5": "tab:blue", "-0.5": "tab:red", "-0.1": "tab:green"}
-    for s, p in paths.items():
-        ring = (landscapes[s] < 0) & ~m.blocked
-        ax.contour(
-            *np.meshgrid(
-                *[np.linspace(a, b, n) for (a, b), n in (((m.extent_m()[0], m.extent_m()[1]), m.width), ((m.extent_m()[2], m.extent_m()[3]), m.height))]
-            ),
-            ring.astype(float),
-            levels=[0.5],
-            colors=colors.get(s, "k"),
-            linewidths=0.5,
-            alpha=0.7,
-        )
-        if p:
-            xy = np.array(p)
-            ax.plot(xy[:, 0], xy[:, 1], "-", color=colors.get(s, "k"), lw=1.8, label=f"σ = {s}: {np.hypot(*np.diff(xy, axis=0).T).sum():.1f} m")
+    fig, axes = plots.subplots(1, 2, figsize=(13, 13 * m.height / m.width / 2 + 1.6))
+    titles = {"paper": "the paper's method: the robot climbs (7), β = {beta:g}", "ours": "ours: a plan through the safety landscape"}
     start, goal = sim.query_ends(sc)
-    ax.plot(*start, "s", ms=9, color="k")
-    ax.plot(*goal, "*", ms=14, color="gold", mec="k")
-    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
-    ax.set_title("Fig. 4: one rescue at three σ (FLBBINN, ours; thin lines: each σ's safety ring)", fontsize=10)
+    for ax, name in zip(axes, ("paper", "ours")):
+        plots._draw_map(ax, sc)
+        beta = next(iter(runs[name].values()))["beta"]
+        for s, r in runs[name].items():
+            if not r["path_m"]:
+                continue
+            xy = np.array(r["path_m"])
+            clear = "–" if r["mean_clearance_near_m"] is None else f"{r['mean_clearance_near_m']:.2f}"
+            low = "–" if r["min_clearance_m"] is None else f"{r['min_clearance_m']:.2f}"
+            how = f", {r['fallback_cause']}" if r["fallback_cause"] else ""
+            ax.plot(
+                xy[:, 0],
+                xy[:, 1],
+                "-",
+                color=colors.get(s, "k"),
+                lw=1.8,
+                label=f"σ = {s}: {r['path_length_m']:.1f} m, clearance mean {clear} / min {low} m{how}",
+            )
+        ax.plot(*start, "s", ms=9, color="k")
+        ax.plot(*goal, "*", ms=14, color="gold", mec="k")
+        ax.legend(loc="upper left", fontsize=7.5, framealpha=0.92)
+        ax.set_title(titles[name].format(beta=beta), fontsize=10)
+    fig.suptitle(
+        f"Fig. 4: one robot, one target at three σ (clearance: robot footprint to the nearest obstacle, mean over the points within {runs['near_m']:g} m)",
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(out, dpi=120)
 

@@ -1,18 +1,27 @@
 """The methods every table compares, run on one scenario.
 
-* ``binn``: plain BINN climbs the query target's field (the paper's baseline, with
-  the paper's kernel: no ``seal_corners``).
-* ``paper``: FLBBINN by the paper's rules (Algorithms 2 and 3 as written, every
-  addition of ours off), learned in a mission of its own. The paper establishes the
-  feature matrix at R_rep = 1; below it the query robot uses BINN.
-* ``paper_early``: the same learned neurons, planned over before R_rep = 1 (one rule
-  of ours, ``plan_incomplete``, and nothing else): what the paper's Algorithm 3 does
-  with the paper's Algorithm 2's neurons once it is allowed to run.
+* ``binn``: traditional BINN climbs the query target's field: equation (2) (beta = 0),
+  the paper's kernel (no ``seal_corners``). The paper's comparison method.
+* ``printed``: FLBBINN, the paper's method exactly as printed (``rules: printed``):
+  its robots climb (7) (the paper's beta, ``scenario.PAPER_BETA``), Algorithm 2's
+  checks read that landscape, Algorithm 3's loop runs as printed (from f_target with
+  the cost zero at f_start: it does not terminate unless both ends share their
+  feature neuron), each end joined to its corresponding feature neuron, every
+  addition of ours off. The paper establishes the matrix at R_rep = 1; below it the
+  query robot climbs (7).
+* ``paper``: the same with the fix Algorithm 3 needs to run (``rules: paper``): the
+  loop read as the Dijkstra it describes, from f_target with cost zero there.
+* ``paper_early``: ``paper``'s learned neurons planned over before R_rep = 1 (one
+  rule of ours, ``plan_incomplete``, and nothing else): what the paper's Algorithm 3
+  does with the paper's Algorithm 2's neurons once it is allowed to run.
+* ``paper_a5``: ``paper`` with the paper's own A = 5 (our scenarios use A = 10): the
+  plateau regime, whose stalls and rescues the row's mission counts.
 * ``chi``: Chi et al.'s feature matrix (`baselines.chi`) over the neurons the paper's
   rules learned: joined wherever the segment is clear of the obstacles grown by the
   robot's radius, with no activity ring.
 * ``ours``: FLBBINN by our rules (the scenario as written: chains, repair, local joins,
-  planning before R_rep = 1, trying the matrix again after a fallback).
+  planning before R_rep = 1, trying the matrix again after a fallback, the safety
+  landscape with its passages open).
 
 Each method's neurons are counted the same way: everything its query's plan used, the
 feature neurons, the corners and the grid cells a local join searched, each also in a
@@ -27,21 +36,35 @@ import numpy as np
 
 from .. import _core, sim
 from ..baselines.chi import chi_map, narrow_passes
-from ..scenario import Scenario, with_rules
+from ..scenario import Scenario, traditional_binn, with_parameters, with_rules
 
-METHODS = ["binn", "paper", "paper_early", "chi", "ours"]
+METHODS = ["binn", "printed", "paper", "paper_early", "paper_a5", "chi", "ours"]
 #: the methods that plan over features, each set against BINN
-COMPARED = ["paper", "paper_early", "chi", "ours"]
+COMPARED = ["printed", "paper", "paper_early", "paper_a5", "chi", "ours"]
 #: FLBBINN's: the paper's claims are about these
-FLBBINN_METHODS = ["paper", "paper_early", "ours"]
+FLBBINN_METHODS = ["printed", "paper", "paper_early", "paper_a5", "ours"]
+#: the paper's method: as printed, and as printed with the fix its loop needs
+PAPER_METHODS = ["printed", "paper", "paper_early", "paper_a5"]
 LABELS = {
-    "binn": "BINN",
-    "paper": "FLBBINN, the paper's rules",
-    "paper_early": "FLBBINN, the paper's rules, planned below R_rep = 1",
+    "binn": "BINN (equation (2))",
+    "printed": "FLBBINN, the paper's method as printed",
+    "paper": "FLBBINN, the paper's method as printed, with the fix its Algorithm 3 needs to run",
+    "paper_early": "FLBBINN, as printed with the fix, planned below R_rep = 1",
+    "paper_a5": "FLBBINN, as printed with the fix, at the paper's A = 5",
     "chi": "Chi et al.'s matrix (the paper's neurons, no ring)",
     "ours": "FLBBINN, ours",
 }
-SHORT = {"binn": "BINN", "paper": "paper's rules", "paper_early": "paper's rules < R_rep 1", "chi": "Chi et al.", "ours": "ours"}
+SHORT = {
+    "binn": "BINN",
+    "printed": "paper as printed",
+    "paper": "paper, fixed",
+    "paper_early": "paper, fixed, < R_rep 1",
+    "paper_a5": "paper, fixed, A = 5",
+    "chi": "Chi et al.",
+    "ours": "ours",
+}
+#: the paper's A (our scenarios use 10: docs/design.md)
+PAPER_A = 5.0
 
 
 def reference_m(sc: Scenario, fmap: _core.FeatureMap) -> float | None:
@@ -96,13 +119,23 @@ def run_methods(sc: Scenario) -> dict:
     tables' row, with the learned feature maps and result documents behind it."""
     ours_sc = with_rules(sc, "flbbinn")
     paper_sc = with_rules(sc, "paper")
+    printed_sc = with_rules(sc, "printed")
+    a5_sc = with_parameters(paper_sc, A=PAPER_A)
     ours_doc, ours_map = sim.run_learning(ours_sc)
     paper_doc, paper_map = sim.run_learning(paper_sc, with_query=False)
+    printed_doc, printed_map = sim.run_learning(printed_sc, with_query=False)
+    a5_doc, a5_map = sim.run_learning(a5_sc, with_query=False)
     s, g = sim.query_ends(sc)
     speed = sc.spec.robots[0].speed_mps
     cells = sc.map.width * sc.map.height
     q = ours_doc["query"]
-    runs = {"binn": sim.drive(paper_sc, s, g), "ours": q["flbbinn"], "paper": sim.follow_query(paper_sc, paper_map, s, g)}
+    runs = {
+        "binn": sim.drive(traditional_binn(sc), s, g),
+        "ours": q["flbbinn"],
+        "printed": sim.follow_query(printed_sc, printed_map, s, g),
+        "paper": sim.follow_query(paper_sc, paper_map, s, g),
+        "paper_a5": sim.follow_query(a5_sc, a5_map, s, g),
+    }
     paper_map.set_plan_incomplete(True)
     try:
         runs["paper_early"] = sim.follow_query(paper_sc, paper_map, s, g)
@@ -111,6 +144,8 @@ def run_methods(sc: Scenario) -> dict:
     radius = max(r.radius_m for r in sc.spec.robots)
     chi = chi_map(sc.map, radius, [(i, j) for _, i, j in paper_map.neurons])
     runs["chi"] = sim.follow_query(paper_sc, chi, s, g)
+    docs = {"ours": ours_doc, "paper": paper_doc, "printed": printed_doc, "paper_a5": a5_doc}
+    maps = {"ours": ours_map, "paper": paper_map, "printed": printed_map, "paper_a5": a5_map}
     row: dict = {
         "scenario": sc.name,
         "mission_success": ours_doc["totals"]["success"],
@@ -118,10 +153,13 @@ def run_methods(sc: Scenario) -> dict:
         "speed_mps": speed,
         "grid_neurons": cells,
         "reference_m": reference_m(sc, ours_map),
-        "learned": {
-            "ours": {"feature_neurons": len(ours_map.neurons), "r_rep": ours_map.representativeness(), "components": graph_parts(ours_map)},
-            "paper": {"feature_neurons": len(paper_map.neurons), "r_rep": paper_map.representativeness(), "components": graph_parts(paper_map)},
-        },
+        "learned": {k: {"feature_neurons": len(f.neurons), "r_rep": f.representativeness(), "components": graph_parts(f)} for k, f in maps.items()},
+        # R_rep's denominator: every non-negative cell (the paper's reading, above)
+        # against the cells its mission's robots sensed
+        "r_rep_sensed": {k: r_rep_sensed(sc, maps[k], docs[k]) for k in ("paper", "ours")},
+        # each learning mission: targets rescued of all, stalls (the paper's A = 5 has
+        # true local maxima: docs/design.md)
+        "missions": {k: mission_counts(d) for k, d in docs.items()},
     }
     row |= {k: _row(runs[k], speed, cells) for k in METHODS}
     for k in METHODS:
@@ -131,7 +169,28 @@ def run_methods(sc: Scenario) -> dict:
     row["chi"]["rules"] = "chi"
     row["binn"]["neurons"] = cells
     row["binn"]["feature_neurons"] = None
-    return {"row": row, "docs": {"ours": ours_doc, "paper": paper_doc}, "maps": {"ours": ours_map, "paper": paper_map}}
+    return {"row": row, "docs": docs, "maps": maps}
+
+
+def r_rep_sensed(sc: Scenario, fmap: _core.FeatureMap, doc: dict) -> float | None:
+    """R_rep over the cells the mission's robots sensed (in sight, through the
+    landscape, of a cell one of them passed) instead of every non-negative cell: the
+    represented ones among them over all of them; None when they sensed none."""
+    m = sc.map
+    passed = sorted({m.world_to_cell(x, y) for r in doc["robots"] for _, x, y in r["trajectory"]})
+    sensed = fmap.seen_from(passed) & (fmap.landscape() >= 0)
+    represented = np.zeros_like(sensed)
+    for i, _, _ in fmap.neurons:
+        for a, b in fmap.represented_by(i):
+            represented[b, a] = True
+    n = int(sensed.sum())
+    return float((represented & sensed).sum() / n) if n else None
+
+
+def mission_counts(doc: dict) -> dict:
+    """A learning mission's targets rescued (of all), stalls and collisions."""
+    t = doc["totals"]
+    return {"rescued": t["rescued"], "targets": t["targets"], "stalls": t["stalls"], "collisions": t["collisions"]}
 
 
 def graph_parts(fmap: _core.FeatureMap) -> int:

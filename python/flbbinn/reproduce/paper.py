@@ -19,6 +19,10 @@ PAPER: dict[str, dict[str, tuple[int, float, float]]] = {
 #: Table III of the paper: sigma -> (travel distance m, successes of 20); Yuan et al.'s row apart
 PAPER_SIGMA: dict[float, tuple[float, int]] = {-1.5: (41.6, 20), -0.5: (45.5, 20), -0.1: (58.2, 20)}
 PAPER_YUAN: tuple[float, int] = (42.3, 13)
+#: the waits the paper's text states for its BINN robot (s): "waits for 10.1 s to stay at
+#: the start position" (the house-like scenario, door closed) and "costs 45.3 s for the
+#: robot to remain in the starting position" (the real map)
+PAPER_STATED_WAITS: dict[str, float] = {"house-closed": 10.1, "real-map": 45.3}
 
 TABLE1 = ["static", "moving", "sudden", "house-open", "house-closed"]
 #: The scenarios whose FLBBINN rows give the robots' speed: the four whose path / time

@@ -31,18 +31,18 @@ def _cell(r: dict) -> str:
 
 
 def table(doc: dict) -> str:
-    """The table: per scenario, BINN, FLBBINN by the paper's rules (the paper's method as
-    written), ours, and the paper's own numbers."""
+    """The table: per scenario, BINN, FLBBINN by the paper's method as printed and with
+    the fix its Algorithm 3 needs to run, ours, and the paper's own numbers."""
     rows = dict(doc["table1"]) | {"real-map": doc["table2"]}
     out = [
         BEGIN,
-        "| scenario | BINN | FLBBINN, the paper's method as written | FLBBINN, ours | the paper: BINN | the paper: FLBBINN |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| scenario | BINN | FLBBINN, the paper's method as printed | as printed, with the fix its loop needs to run | FLBBINN, ours | the paper: BINN | the paper: FLBBINN |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, r in rows.items():
         p = PAPER[name]
         out.append(
-            f"| {name} | {_cell(r['binn'])} | {_cell(r['paper'])} | {_cell(r['ours'])} | "
+            f"| {name} | {_cell(r['binn'])} | {_cell(r['printed'])} | {_cell(r['paper'])} | {_cell(r['ours'])} | "
             f"{p['binn'][0]} / {p['binn'][1]} / {p['binn'][2]} | {p['flbbinn'][0]} / {p['flbbinn'][1]} / {p['flbbinn'][2]} |"
         )
     out.append(END)

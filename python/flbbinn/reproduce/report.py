@@ -7,8 +7,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .methods import COMPARED, FLBBINN_METHODS, LABELS, METHODS, SHORT, direction
-from .paper import PAPER, PAPER_SIGMA, PAPER_YUAN, SPEED_FROM
+from . import fig4
+from .methods import COMPARED, FLBBINN_METHODS, LABELS, METHODS, PAPER_A, PAPER_METHODS, SHORT, direction
+from .paper import PAPER, PAPER_SIGMA, PAPER_STATED_WAITS, PAPER_YUAN, SPEED_FROM
+from .sigma import TABLE3_METHODS
 
 SCHEMA = "flbbinn/reproduction"
 VERSION = 2
@@ -88,7 +90,7 @@ def sentence(name: str, row: dict, method: str) -> str:
         elif f["world_events"]:
             out.append(f"the world changed on its way ({f['world_events']} changes) and each method met them at other places and times")
         else:
-            out.append("it keeps out of the safety ring (beta = 1) while BINN (beta = 0) passes right beside the obstacles")
+            out.append("it keeps out of its landscape's negative ring while BINN (equation (2), beta = 0) passes right beside the obstacles")
     return "; ".join(out) + "."
 
 
@@ -99,8 +101,15 @@ def findings(doc: dict) -> list[str]:
     out = []
     rows = dict(doc["table1"]) | {"real-map": doc["table2"]}
     for method in FLBBINN_METHODS:
+        failed = [n for n, r in rows.items() if not r[method]["success"]]
+        if failed:
+            out.append(
+                f"{LABELS[method]}, the worked example: did not reach the query target in {len(failed)} of {len(rows)} scenarios: "
+                + ", ".join(f"{n} ({_failure(rows[n][method])})" for n in failed)
+                + "."
+            )
         for claim, words in (("fewer_neurons", "far fewer neurons"), ("lower_time", "less time"), ("shorter_path", "a path no longer")):
-            bad = [n for n, r in rows.items() if not direction(r, method)[claim]]
+            bad = [n for n, r in rows.items() if not direction(r, method)[claim] and r[method]["success"]]
             if bad:
                 detail = ", ".join(
                     f"{n} ({rows[n][method]['neurons']} against {rows[n]['binn']['neurons']} neurons)"
@@ -120,6 +129,58 @@ def findings(doc: dict) -> list[str]:
             out.append(
                 f"{LABELS[method]}, random positions: mean time not lower than BINN's in {len(slow)} of {len(doc['table1_random'])} scenarios: {', '.join(slow)}."
             )
+    for n, t in doc["table1_random"].items():
+        for r in t["rows"]:
+            for k in ("printed", "paper"):
+                if r[k]["fallback"] is None and r[k]["success"] and r["binn"]["success"]:
+                    out.append(
+                        f"{LABELS[k]}, {n} seed {r['seed']}: R_rep reached 1, so its matrix was established and planned over: "
+                        f"{fmt(r[k]['path_length_m'])} m / {fmt(r[k]['mission_time_s'])} s against BINN's {fmt(r['binn']['path_length_m'])} m / "
+                        f"{fmt(r['binn']['mission_time_s'])} s."
+                    )
+                elif r[k]["fallback_cause"] == "does_not_terminate":
+                    out.append(
+                        f"{LABELS[k]}, {n} seed {r['seed']}: R_rep reached 1 and Algorithm 3's loop as printed did not terminate; the robot climbed (7)."
+                    )
+    a5 = [(n, r["missions"]["paper_a5"]) for n, r in rows.items() if r["missions"]["paper_a5"]["rescued"] < r["missions"]["paper_a5"]["targets"]]
+    if a5:
+        out.append(
+            f"{LABELS['paper_a5']}: its learning missions left targets unrescued in {len(a5)} of {len(rows)} scenarios ("
+            + ", ".join(f"{n} {m['rescued']}/{m['targets']} with {m['stalls']} stalls" for n, m in a5)
+            + f"): the plateau of A = {PAPER_A:g} has true local maxima."
+        )
+    gate = [(n, r["r_rep_sensed"]["paper"]) for n, r in rows.items() if r["r_rep_sensed"]["paper"] is not None and r["r_rep_sensed"]["paper"] < 1.0]
+    if gate:
+        out.append(
+            f"With the cells its robots sensed as R_rep's denominator the paper's gate still stays shut in {len(gate)} of {len(rows)} scenarios "
+            f"(R_rep {', '.join(f'{n} {v:.3f}' for n, v in gate)})."
+        )
+    if "table3" in doc:
+        t3 = doc["table3"]
+        for k, _, _ in TABLE3_METHODS:
+            tr = table3_trend(t3, k)
+            if not tr["travel_rises"] or any(v < t3["reps"] for v in tr["success"]):
+                out.append(
+                    f"{LABELS[k]}, Table III: travel {'rises' if tr['travel_rises'] else 'does not rise'} with σ "
+                    f"({', '.join(fmt(v) for v in tr['travel_m'])} m against the paper's {', '.join(f'{v[0]:g}' for v in PAPER_SIGMA.values())} m), "
+                    f"successes {', '.join(str(v) + '/' + str(t3['reps']) for v in tr['success'])} against the paper's 20/20."
+                )
+    if doc.get("fig4"):
+        for name, _ in fig4.METHODS:
+            hits = {s: r["collisions"] for s, r in doc["fig4"][name].items() if r["collisions"]}
+            if hits:
+                out.append(
+                    f"{LABELS[name]}, Fig. 4: collisions with the obstacles at σ = "
+                    + ", ".join(f"{s} ({n})" for s, n in hits.items())
+                    + ": with no ring a segment between two free cells passes a block's corner closer than the robot's radius (the paper: at σ = -1.5 'the robot might have collisions with obstacles')."
+                )
+            o = fig4.ordered_like_the_paper(doc["fig4"][name])
+            if not (o["length"] and o["clearance"]):
+                runs = doc["fig4"][name]
+                out.append(
+                    f"{LABELS[name]}, Fig. 4: length {'rises' if o['length'] else 'does not rise'} and clearance {'rises' if o['clearance'] else 'does not rise'} "
+                    f"with σ ({', '.join(fmt(r['path_length_m']) + ' m' for r in runs.values())} at σ = {', '.join(runs)}); the paper's rise."
+                )
     incomplete = [n for n, r in rows.items() if r["paper"]["fallback_cause"] == "incomplete"]
     if incomplete:
         reps = ", ".join(f"{n} {rows[n]['learned']['paper']['r_rep']:.3f}" for n in incomplete)
@@ -147,16 +208,30 @@ def markdown(doc: dict) -> str:
     a("")
     a("Every table shows these side by side (docs/design.md lists each addition of ours with its switch):")
     a("")
-    a("- **BINN**: plain BINN climbs the query target's field; its robot waits until activity reaches it.")
+    a("- **BINN**: traditional BINN, equation (2) (beta = 0), climbs the query target's field; its robot waits until activity reaches it.")
     a(
-        "- **FLBBINN, the paper's rules** (`features.rules: paper`): Algorithms 2 and 3 as written, every addition of ours off, learned in its own "
-        "mission. The paper establishes the feature matrix at R_rep = 1; until then its robots use BINN, and so does this column."
+        "- **FLBBINN, the paper's method as printed** (`features.rules: printed`): its robots climb equation (7) with beta = "
+        f'{doc.get("paper_beta", 1.0):g} (the paper: "a positive constant"; docs/design.md says how it was chosen); Algorithm 2\'s channels '
+        "and connection checks read that same landscape, with the targets still waiting as its inputs (a query's goal afterwards); Algorithm 3's "
+        "loop runs as printed, each end joined to its corresponding feature neuron, no shortcut and no string pulling; every addition of ours "
+        "off. As printed the loop starts at f_target, whose cost is infinite, so it never improves a neighbour and ends only where both ends "
+        "share their feature neuron (`LoopDoesNotTerminateError`). The paper establishes the matrix at R_rep = 1; until then its robots climb "
+        "(7), and so does this column."
     )
     a(
-        "- **FLBBINN, the paper's rules, planned below R_rep = 1**: the same learned neurons with one rule of ours (`plan_incomplete`): what "
+        "- **FLBBINN, as printed with the fix its Algorithm 3 needs to run** (`features.rules: paper`): the same, with the loop read as the "
+        "Dijkstra it describes (cost zero at f_target, where it starts; f_curr the open neuron of least cost)."
+    )
+    a(
+        "- **FLBBINN, as printed with the fix, planned below R_rep = 1**: the same learned neurons with one rule of ours (`plan_incomplete`): what "
         "Algorithm 3 does with the paper's Algorithm 2 once it may run."
     )
-    a("- **FLBBINN, ours** (`features.rules: flbbinn`, the default): chains, repair, local joins, planning below R_rep = 1.")
+    a(f"- **FLBBINN, as printed with the fix, at the paper's A = {PAPER_A:g}** (our scenarios use A = 10): its own mission and query.")
+    a(
+        "- **FLBBINN, ours** (`features.rules: flbbinn`, the default): plain BINN fields (2); the checks read the safety landscape, (7) with "
+        "the obstacles as its only inputs, whose ring closes no passage the robot fits through; chains, repair, local joins, planning below "
+        "R_rep = 1, string pulling."
+    )
     a("")
     a(
         "*Neurons* counts, for every method alike, what its query used: the feature neurons (F), the corners and the grid cells a local "
@@ -175,10 +250,17 @@ def markdown(doc: dict) -> str:
         "for every scenario (`python -m flbbinn.reproduce.calibrate`)."
     )
     a("")
-    a("| scenario | BINN neurons | BINN wait here s | the paper's implied wait s |")
-    a("| --- | --- | --- | --- |")
+    a("| scenario | BINN neurons | BINN wait here s | the paper's implied wait s | the paper's stated wait s |")
+    a("| --- | --- | --- | --- | --- |")
     for n, w in tm["waits"].items():
-        a(f"| {n} | {w['neurons']} | {fmt(w['ours_s'])} | {w['paper_s']:.1f} |")
+        stated = PAPER_STATED_WAITS.get(n)
+        a(f"| {n} | {w['neurons']} | {fmt(w['ours_s'])} | {w['paper_s']:.1f} | {fmt(stated)} |")
+    a("")
+    a(
+        "The paper's text states two waits of its own: "
+        + "; ".join(f"{n} {v:g} s (its rows imply {tm['waits'][n]['paper_s']:.1f} s)" for n, v in PAPER_STATED_WAITS.items())
+        + ". Stated and implied disagree by several times on the house, so the calibration uses the static row alone."
+    )
     a("")
     a("## Table I: the worked example (each scenario's fixed query)")
     a("")
@@ -188,7 +270,7 @@ def markdown(doc: dict) -> str:
         for k in METHODS:
             r = row[k]
             p = PAPER[name]["binn" if k == "binn" else "flbbinn"]
-            paper = f"{p[0]} / {p[1]} / {p[2]}" if k in ("binn", "paper") else ""
+            paper = f"{p[0]} / {p[1]} / {p[2]}" if k in ("binn", "printed", "paper") else ""
             a(
                 f"| {name} | {SHORT[k]} | {_neurons(r)} | {fmt(r['path_length_m'])} | {fmt(r['mission_time_s'])} | "
                 f"{fmt(r['wait_s']) if k == 'binn' else ''} | {fmt(r['min_clearance_m'], 2)} | {r['narrow_passes']} | {r['fallback_cause'] or ''} | {paper} |"
@@ -201,6 +283,27 @@ def markdown(doc: dict) -> str:
             f"{n} {r['learned']['paper']['feature_neurons']} neurons in {r['learned']['paper']['components']} part(s) by the paper's rules, "
             f"{r['learned']['ours']['feature_neurons']} in {r['learned']['ours']['components']} by ours"
             for n, r in doc["table1"].items()
+        )
+        + "."
+    )
+    a("")
+    a(
+        f"The paper's A = {PAPER_A:g} against our A = 10, the paper's method's learning missions (targets rescued of all, stalls): "
+        + "; ".join(
+            f"{n} A = {PAPER_A:g}: {r['missions']['paper_a5']['rescued']}/{r['missions']['paper_a5']['targets']}, {r['missions']['paper_a5']['stalls']} stalls; "
+            f"A = 10: {r['missions']['paper']['rescued']}/{r['missions']['paper']['targets']}, {r['missions']['paper']['stalls']} stalls"
+            for n, r in (dict(doc["table1"]) | {"real-map": doc["table2"]}).items()
+        )
+        + f". At A = {PAPER_A:g} the lateral gain 6.83 mu B exceeds A: free space settles on a plateau with true local maxima (docs/design.md)."
+    )
+    a("")
+    a(
+        "R_rep's denominator (the paper's gate is R_rep = 1): every cell with non-negative activity, the paper's reading, against the cells its "
+        "mission's robots sensed (in sight of a cell they passed), for the paper's method and ours: "
+        + "; ".join(
+            f"{n} {r['learned']['paper']['r_rep']:.3f} against {fmt(r['r_rep_sensed']['paper'], 3)} (ours {r['learned']['ours']['r_rep']:.3f} against "
+            f"{fmt(r['r_rep_sensed']['ours'], 3)})"
+            for n, r in (dict(doc["table1"]) | {"real-map": doc["table2"]}).items()
         )
         + "."
     )
@@ -268,11 +371,7 @@ def markdown(doc: dict) -> str:
         "activity fall faster with distance from a target, larger mu spreads it further."
     )
     a("")
-    if doc["figures"].get("sigma"):
-        a("### Fig. 4: one rescue at three σ")
-        a("")
-        a(f"![one rescue at three sigma]({doc['figures']['sigma']})")
-        a("")
+    fig4_section(doc, a)
     for name, files in doc["figures"].items():
         if isinstance(files, list):
             a(f"### {name}")
@@ -318,10 +417,10 @@ def _table3(doc: dict, a) -> None:
     a("| sigma | method | learned neurons (parts) | success | travel m | min clearance m | mean min clearance m | collisions | fallbacks | paper m (success) |")
     a("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for s, e in t3["sigma"].items():
-        for k, rules in (("paper", "paper"), ("paper_early", "paper"), ("ours", "flbbinn")):
+        for k, rules, _ in TABLE3_METHODS:
             v = e[k]
             learned = e["learned"][rules]
-            paper = f"{PAPER_SIGMA[float(s)][0]} ({PAPER_SIGMA[float(s)][1]}/20)" if k == "ours" else ""
+            paper = f"{PAPER_SIGMA[float(s)][0]} ({PAPER_SIGMA[float(s)][1]}/20)" if k == "printed" else ""
             a(
                 f"| {s} | {SHORT[k]} | {learned['feature_neurons']} ({learned['components']}) | {v['success']}/{t3['reps']} | {ms(v['path_length_m'])} | "
                 f"{fmt(v['min_clearance_m'], 3)} | {fmt(v['mean_min_clearance_m'], 3)} | {v['collisions']} | {v['fallbacks']} | {paper} |"
@@ -398,17 +497,97 @@ def table3_notes(t3: dict) -> list[str]:
         for s, e in t3["sigma"].items()
     )
     out.append(f"Parts of the learned feature graph: {parts}.")
-    for k in ("paper", "paper_early", "ours"):
+    for k, _, _ in TABLE3_METHODS:
         fb = {s: t3["sigma"][s][k]["fallbacks"] for s in sig}
+        climbs = "(7), whose ring follows σ" if k in PAPER_METHODS else "BINN (2), which keeps no ring, so its clearance does not follow σ"
         if any(fb.values()):
-            out.append(
-                f"{LABELS[k]} fell back to BINN in {', '.join(f'{v}/{reps} runs at σ = {s}' for s, v in fb.items())}; a fallback climbs BINN, "
-                "which keeps no ring (beta = 0), so its clearance does not follow σ."
-            )
+            out.append(f"{LABELS[k]} fell back in {', '.join(f'{v}/{reps} runs at σ = {s}' for s, v in fb.items())}; a fallback climbs {climbs}.")
+        failed = {s: reps - t3["sigma"][s][k]["success"] for s in sig}
+        if any(failed.values()):
+            why = "; ".join(f"σ = {s}: {_why(t3['sigma'][s][k])}" for s, v in failed.items() if v)
+            out.append(f"{LABELS[k]} did not reach the target cleanly in {', '.join(f'{v}/{reps} at σ = {s}' for s, v in failed.items() if v)} ({why}).")
         clear = [t3["sigma"][s][k]["mean_min_clearance_m"] for s in sig]
         if all(c is not None for c in clear):
             rises = all(b >= a_ - 1e-9 for a_, b in zip(clear, clear[1:])) and clear[-1] > clear[0] + 1e-3
             out.append(
                 f"{LABELS[k]}: the mean min clearance {'rises' if rises else 'does not rise'} with σ ({', '.join(f'{c:.3f}' for c in clear)} m at σ = {', '.join(sig)})."
             )
+        trend = table3_trend(t3, k)
+        out.append(
+            f"{LABELS[k]}: travel {'rises' if trend['travel_rises'] else 'does not rise'} with σ "
+            f"({', '.join(fmt(v) for v in trend['travel_m'])} m; the paper {', '.join(f'{PAPER_SIGMA[float(x)][0]:g}' for x in sig)} m, rising), "
+            f"successes {', '.join(f'{v}/{reps}' for v in trend['success'])} (the paper 20/20 each)."
+        )
     return out
+
+
+def _why(e: dict) -> str:
+    """Why a method's runs at one sigma failed: fallback causes, collisions, not reached."""
+    causes: dict[str, int] = {}
+    for r in e["runs"]:
+        if r["success"]:
+            continue
+        c = "collision" if r["collisions"] else (r["fallback_cause"] or "no way") if r["reached"] else f"not reached ({r['fallback_cause'] or 'no fallback'})"
+        causes[c] = causes.get(c, 0) + 1
+    return ", ".join(f"{n} {c}" for c, n in causes.items())
+
+
+def table3_trend(t3: dict, method: str) -> dict:
+    """Table III for one method in the paper's terms: mean travel at each sigma (None
+    where no run succeeded), whether it rises with sigma as the paper's does, and the
+    successes."""
+    sig = list(t3["sigma"])
+    travel = [t3["sigma"][s][method]["path_length_m"].get("mean") for s in sig]
+    ok = [v for v in travel if v is not None]
+    rises = len(ok) == len(travel) and all(b >= a - 1e-9 for a, b in zip(travel, travel[1:])) and travel[-1] > travel[0] + 1e-6  # type: ignore[operator]
+    return {"travel_m": travel, "travel_rises": rises, "success": [t3["sigma"][s][method]["success"] for s in sig]}
+
+
+def fig4_section(doc: dict, a) -> None:
+    """Fig. 4 and the beta sweep: each run's length and clearances."""
+    f = doc.get("fig4")
+    if not f:
+        return
+    a("### Fig. 4: one rescue at three σ")
+    a("")
+    a(f"![one rescue at three sigma]({doc['figures']['sigma']})")
+    a("")
+    a(
+        f"`{f['scenario']}`: one robot, one target across four blocks; each method learns from the mission at each σ, then one robot from "
+        f"rest drives the same way. Clearance: from the robot's footprint to the nearest obstacle cell, the minimum and the mean over the "
+        f"points within {f['near_m']:g} m of one."
+    )
+    a("")
+    a("| method | σ | beta | path m | min clearance m | mean clearance m | collisions | how |")
+    a("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for name, _ in fig4.METHODS:
+        for s, r in f[name].items():
+            how = f"climbed (7): {r['fallback_cause']}" if r["fallback_cause"] else "planned over the feature matrix"
+            a(
+                f"| {SHORT[name]} | {s} | {r['beta']:g} | {fmt(r['path_length_m'])} | {fmt(r['min_clearance_m'], 2)} | {fmt(r['mean_clearance_near_m'], 2)} | {how} |"
+            )
+    a("")
+    for name, _ in fig4.METHODS:
+        o = fig4.ordered_like_the_paper(f[name])
+        a(
+            f"- {LABELS[name]}: {fig4.distinct_paths(f[name])} different paths at the three σ; length {'rises' if o['length'] else 'does not rise'} "
+            f"and clearance {'rises' if o['clearance'] else 'does not rise'} with σ (the paper's Fig. 4: both rise)."
+        )
+    a("")
+    a('The beta sweep (the paper\'s method on the same map; the paper leaves beta open, "a positive constant, beta in [0, 1]"):')
+    a("")
+    a("| beta | " + " | ".join(f"σ = {s}: path m / mean clearance m" for s in next(iter(f["beta_sweep"].values()))) + " | different paths |")
+    a("| --- | " + " | ".join("---" for _ in next(iter(f["beta_sweep"].values()))) + " | --- |")
+    for b, per in f["beta_sweep"].items():
+        a(
+            f"| {b} | "
+            + " | ".join(f"{fmt(r['path_length_m'])} / {fmt(r['mean_clearance_near_m'], 2)}" for r in per.values())
+            + f" | {fig4.distinct_paths(per)} |"
+        )
+    a("")
+
+
+def _failure(r: dict) -> str:
+    """Why a method's query did not reach its target, as far as the row tells."""
+    how = f"fell back ({r['fallback_cause']}) and " if r["fallback"] else ""
+    return f"{how}stopped after {fmt(r['path_length_m'])} m"

@@ -1,7 +1,8 @@
 """Table III as the paper ran it: the real map with moving people and objects and sudden
 obstacles, one long route across it repeated with different dynamic elements, at
-sigma = -1.5, -0.5 and -0.1, by FLBBINN with the paper's rules and with ours (and by
-Yuan et al.'s frozen model, `baselines.yuan`).
+sigma = -1.5, -0.5 and -0.1, by FLBBINN with the paper's method (as printed, and with
+the fix its Algorithm 3 needs to run: its robots climb (7) at each sigma) and with ours
+(and by Yuan et al.'s frozen model, `baselines.yuan`).
 
 The route is the scenario's query, from the west end of the map to the east corridor.
 Each repetition k draws, seeded by (seed, k): `PEOPLE` moving discs (a person or a
@@ -34,15 +35,20 @@ Progress = Callable[[str], None]
 
 PEOPLE = 3
 BOXES = 2
+#: Table III's methods: (name, the rules it learned and plans by, planned below R_rep = 1)
+TABLE3_METHODS = [("printed", "printed", False), ("paper", "paper", False), ("paper_early", "paper", True), ("ours", "flbbinn", False)]
 PERSON_LAMBDA_M2 = 0.09
 BOX_M = 0.6
 
 
 def with_sigma(path: Path, sigma: float, dynamic: dict | None = None, data: dict | None = None) -> Scenario:
-    """The scenario at `path` (or its `data`) with the safety landscape at `sigma`, and
-    `dynamic` as its changing obstacles (a scenario file's ``dynamic`` block)."""
+    """The scenario at `path` (or its `data`) with equation (7)'s sigma at `sigma` (the
+    paper's robots climb it and its checks read it; ours' safety landscape takes it
+    too), and `dynamic` as its changing obstacles (a scenario file's ``dynamic``
+    block)."""
     d = copy.deepcopy(data if data is not None else load_data(path))
-    d["features"]["sigma"] = sigma
+    d["parameters"] = {**d.get("parameters", {}), "sigma": sigma}
+    d["features"].pop("sigma", None)
     d["name"] = f"{d.get('name', path.stem)}-sigma{sigma:g}"
     if dynamic is not None:
         d["dynamic"] = dynamic
@@ -174,22 +180,23 @@ def table3(path: Path, sigmas: list[float], reps: int, seed: int, progress: Prog
         out["yuan"] = {"skipped": why}
     for sig in sigmas:
         learned = {}
-        for rules in ("paper", "flbbinn"):
+        for rules in ("printed", "paper", "flbbinn"):
             sc = with_rules(with_sigma(path, sig, data=data), rules)
             _, fmap = sim.run_learning(sc, with_query=False)
             learned[rules] = fmap
         # the parts of our graph before repair: what the repair joins
         d0 = copy.deepcopy(data)
-        d0["features"] |= {"sigma": sig, "repair": False}
+        d0["parameters"] = {**d0.get("parameters", {}), "sigma": sig}
+        d0["features"] |= {"repair": False}
         _, unrepaired = sim.run_learning(build_scenario(d0, path), with_query=False)
         entry: dict = {
             "learned": {k: {"feature_neurons": len(f.neurons), "components": graph_parts(f), "r_rep": f.representativeness()} for k, f in learned.items()}
             | {"flbbinn_before_repair": {"feature_neurons": len(unrepaired.neurons), "components": graph_parts(unrepaired)}},
         }
-        runs: dict[str, list] = {"paper": [], "paper_early": [], "ours": []}
+        runs: dict[str, list] = {name: [] for name, _, _ in TABLE3_METHODS}
         for k, dyn in enumerate(dyns):
             sc_k = with_sigma(path, sig, dyn, data=data)
-            for name, rules, early in (("paper", "paper", False), ("paper_early", "paper", True), ("ours", "flbbinn", False)):
+            for name, rules, early in TABLE3_METHODS:
                 fmap = learned[rules]
                 fmap.set_plan_incomplete(early or rules == "flbbinn")
                 r = sim.follow_query(with_rules(sc_k, rules), fmap, s, g)

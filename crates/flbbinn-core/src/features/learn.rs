@@ -63,10 +63,10 @@ impl FeatureSet {
 
     /// Secondary distance fusion: for every neuron with more than `fusion_degree`
     /// connections (N_D), its connected neighbours closer than Th2 are removed. Our
-    /// guards: a neighbour goes only if every cell it represents still sees another
-    /// feature neuron, so fusion never lowers R_rep (the paper is silent on this), and,
-    /// with `chain`, only if each of its neighbours is also a neighbour of N_D, so no
-    /// path through the graph is lost.
+    /// guards: with `fusion_guard`, a neighbour goes only if every cell it represents
+    /// still sees another feature neuron, so fusion never lowers R_rep (the paper is
+    /// silent on this), and, with `chain`, only if each of its neighbours is also a
+    /// neighbour of N_D, so no path through the graph is lost.
     fn fuse(&mut self, field: &Field) -> usize {
         let mut removed = 0;
         for i in 0..self.slots.len() {
@@ -84,7 +84,7 @@ impl FeatureSet {
                 if self.slots[h].is_none() || self.slots[i].is_none() || !keeps_links || self.kept[h] == self.epoch {
                     continue;
                 }
-                if self.replaceable(field, h) {
+                if !self.params.fusion_guard || self.replaceable(field, h) {
                     self.remove(field, h);
                     removed += 1;
                 } else {

@@ -1,5 +1,7 @@
 //! The thresholds of Algorithm 2's channels, and the switches of our additions to it and
-//! to Algorithm 3. [`FeatureParams::paper`] is the paper's rules: every addition off.
+//! to Algorithm 3. [`FeatureParams::paper`] is the paper's method as printed with the
+//! fixes its Algorithm 3 needs to run, every addition off; [`FeatureParams::printed`]
+//! is the paper's method as printed, its Algorithm 3's loop too.
 
 use crate::error::{check_range, Result};
 
@@ -55,6 +57,37 @@ pub struct FeatureParams {
     /// that blocked the only edge has passed, or BINN has brought the robot to where the
     /// graph reaches). The paper's robot climbs BINN for the rest of the way.
     pub replan_after_fallback: bool,
+    /// Our addition (`plan/mod.rs`): a plan's ends join every feature neuron they see
+    /// (or their `connect_nearest` nearest), and the route is the best over all of
+    /// them. Off is the paper's rule: each end is joined to its corresponding feature
+    /// neuron only, the one that represents its cell (R_rep's representative: the
+    /// nearest feature neuron it sees), and the loop runs between those two.
+    pub join_visible: bool,
+    /// Our addition (`plan/mod.rs`): a plan goes straight when start and goal see each
+    /// other, and its route is shortened by string pulling (a vertex goes when its
+    /// neighbours see each other). The paper's Algorithm 3 returns the loop's path as
+    /// it is.
+    pub string_pull: bool,
+    /// Our addition (`features/learn.rs`): the secondary distance fusion removes a
+    /// neighbour of an N_D only if every cell it represents still sees another feature
+    /// neuron, so fusion never lowers R_rep. The paper removes it.
+    pub fusion_guard: bool,
+    /// Our addition (`field/safety.rs`): the channels and the connection checks read
+    /// the safety landscape, equation (7) with the obstacles as its only inputs, so the
+    /// learned set does not depend on where the targets were. Off is the paper's rule:
+    /// they read the landscape (7) the robots climb, with the targets of the moment as
+    /// its excitatory inputs (the targets still waiting during a mission, a plan's goal
+    /// afterwards), brought there by [`crate::features::FeatureSet::aim`].
+    pub safety_landscape: bool,
+    /// The paper's Algorithm 3 loop exactly as printed (`plan/printed.rs`): from
+    /// f_target with `C(f_start) = 0` and every other cost infinite, `f_curr` moving to
+    /// each neighbour it improves. As printed it never relaxes a neighbour (the cost at
+    /// f_target is infinite), so it ends only where f_target is f_start; the plan then
+    /// fails with [`PlanFailure::DoesNotTerminate`](crate::plan::PlanFailure::DoesNotTerminate)
+    /// instead of spinning. Off (the fix it needs to run): the loop is read as the
+    /// Dijkstra it describes, from f_target with `C(f_target) = 0`, `f_curr` the open
+    /// neuron of least cost. Only acts where `join_visible` is off.
+    pub loop_as_printed: bool,
 }
 
 impl Default for FeatureParams {
@@ -65,14 +98,19 @@ impl Default for FeatureParams {
             join_radius: 60,
             plan_incomplete: true,
             replan_after_fallback: true,
+            join_visible: true,
+            string_pull: true,
+            fusion_guard: true,
+            safety_landscape: true,
             ..Self::paper()
         }
     }
 }
 
 impl FeatureParams {
-    /// The paper's rules: its thresholds (Th_theta, which it leaves open, at 30
-    /// degrees) and every addition of ours off.
+    /// The paper's method as printed, with the fix its Algorithm 3 needs to run (the
+    /// loop read as a Dijkstra from f_target): its thresholds (Th_theta, which it
+    /// leaves open, at 30 degrees) and every addition of ours off.
     pub fn paper() -> Self {
         Self {
             th_theta_rad: std::f64::consts::PI / 6.0,
@@ -86,10 +124,25 @@ impl FeatureParams {
             corners: false,
             plan_incomplete: false,
             replan_after_fallback: false,
+            join_visible: false,
+            string_pull: false,
+            fusion_guard: false,
+            safety_landscape: false,
+            loop_as_printed: false,
         }
     }
 
-    /// Whether these are the paper's rules (every addition off, whatever the thresholds).
+    /// The paper's method exactly as printed, Algorithm 3's loop too
+    /// ([`FeatureParams::loop_as_printed`]).
+    pub fn printed() -> Self {
+        Self {
+            loop_as_printed: true,
+            ..Self::paper()
+        }
+    }
+
+    /// Whether these are the paper's rules (every addition off, whatever the thresholds
+    /// and however the loop is read).
     pub fn is_paper(&self) -> bool {
         !self.chain
             && !self.repair
@@ -98,6 +151,10 @@ impl FeatureParams {
             && !self.corners
             && !self.plan_incomplete
             && !self.replan_after_fallback
+            && !self.join_visible
+            && !self.string_pull
+            && !self.fusion_guard
+            && !self.safety_landscape
     }
 
     pub fn validate(&self) -> Result<()> {

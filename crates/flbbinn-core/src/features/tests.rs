@@ -352,3 +352,72 @@ proptest! {
         prop_assert!(n_parts <= 1, "{} parts from one trajectory of {} cells", n_parts, path.len());
     }
 }
+
+#[test]
+fn the_papers_landscape_is_the_steady_field_of_the_targets_of_the_moment() {
+    let (g, _) = world(2);
+    let params = FieldParams {
+        a: 10.0,
+        beta: 1.0,
+        sigma: -0.5,
+        ..FieldParams::default()
+    };
+    let mut land = safety_field(&g, params).unwrap();
+    let mut set = FeatureSet::new(g.width(), g.height(), FeatureParams::paper()).unwrap();
+    learn(&g, &land, &mut set, 3, 20, |_| {});
+    assert!(set.len() > 3);
+    // a target in the ring beside an obstacle: negative without it, positive with it
+    let target = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .find(|&c| !g.is_blocked(c) && land.activity(c) < 0.0)
+        .expect("a ring cell");
+    let up = set.aim(&mut land, &[target]).unwrap();
+    assert!(up.is_some(), "the landscape took the target");
+    assert!(land.activity(target) > 0.0);
+    let mut fresh = crate::field::Field::new(&g, params).unwrap();
+    fresh.set_targets(&[target]).unwrap();
+    fresh.solve_steady(1e-12, 100_000).unwrap();
+    for k in 0..g.len() {
+        let c = g.cell_of(k);
+        assert!((land.activity(c) - fresh.activity(c)).abs() < 1e-9, "{c:?}");
+    }
+    // the set is valid in the new landscape: neurons non-negative, edges exactly the
+    // pairs that see each other, each cell's representative the nearest it sees
+    let live = set.neurons();
+    for &(_, c) in &live {
+        assert!(land.activity(c) >= 0.0);
+    }
+    for (x, &(a, ca)) in live.iter().enumerate() {
+        for &(b, cb) in &live[x + 1..] {
+            assert_eq!(
+                set.connected(a, b),
+                cells_see_each_other(&land, ca, cb),
+                "{ca:?} {cb:?}"
+            );
+        }
+    }
+    for k in 0..g.len() {
+        let c = g.cell_of(k);
+        let nearest = live
+            .iter()
+            .filter(|&&(_, f)| land.activity(c) >= 0.0 && cells_see_each_other(&land, c, f))
+            .map(|&(_, f)| dist(c, f))
+            .fold(f64::INFINITY, f64::min);
+        let rep = set
+            .representative(c)
+            .map_or(f64::INFINITY, |i| dist(c, set.cell(i).unwrap()));
+        assert!(
+            (rep - nearest).abs() < 1e-9 || rep == nearest,
+            "{c:?}: {rep} vs {nearest}"
+        );
+    }
+    // the same targets again: nothing to do; the targets gone: the safety landscape
+    assert!(set.aim(&mut land, &[target]).unwrap().is_none());
+    assert!(set.aim(&mut land, &[]).unwrap().is_some());
+    let bare = safety_field(&g, params).unwrap();
+    assert!((land.activity(target) - bare.activity(target)).abs() < 1e-9);
+    // ours reads the safety landscape whatever the targets
+    let mut ours = FeatureSet::new(g.width(), g.height(), FeatureParams::default()).unwrap();
+    assert!(ours.aim(&mut land, &[target]).unwrap().is_none());
+    assert!(land.activity(target) < 0.0);
+}

@@ -4,6 +4,8 @@
 //! and cells whose view changed get the nearest neuron they see.
 
 use super::set::{FeatureSet, NONE};
+use crate::error::Result;
+use crate::field::safety::{LANDSCAPE_SWEEPS, LANDSCAPE_TOLERANCE};
 use crate::field::Field;
 use crate::geom::dist;
 use crate::grid::Cell;
@@ -21,6 +23,33 @@ pub struct WorldUpdate {
 }
 
 impl FeatureSet {
+    /// The paper's landscape ([`FeatureParams::safety_landscape`](super::FeatureParams::safety_landscape)
+    /// off): the field (7) the robots climb, with `targets` (the targets still waiting,
+    /// or a plan's goal) as its excitatory inputs, solved to its steady state; the
+    /// channels then keep the set valid over the whole map, as after any change of the
+    /// landscape ([`FeatureSet::world_changed`]). Nothing to do when the set reads the
+    /// safety landscape (ours) or `landscape` has these targets already; `None` then.
+    pub fn aim(&mut self, landscape: &mut Field, targets: &[Cell]) -> Result<Option<WorldUpdate>> {
+        if self.params().safety_landscape {
+            return Ok(None);
+        }
+        let mut want: Vec<Cell> = targets.to_vec();
+        want.sort_unstable();
+        want.dedup();
+        let mut have = landscape.targets();
+        have.sort_unstable();
+        if have == want {
+            return Ok(None);
+        }
+        landscape.set_targets(&want)?;
+        landscape.solve_steady(LANDSCAPE_TOLERANCE, LANDSCAPE_SWEEPS)?;
+        let (w, h) = (landscape.width(), landscape.height());
+        if w == 0 || h == 0 {
+            return Ok(None);
+        }
+        Ok(Some(self.world_changed(landscape, (0, 0), (w - 1, h - 1))))
+    }
+
     /// The landscape changed inside the box `lo..=hi` (an obstacle appeared, moved or
     /// went): the channels keep the set valid without a rebuild. Feature neurons now
     /// negative go (neural activity channel, their cells handed on as on any removal);

@@ -37,7 +37,7 @@ pub(crate) struct Consts {
     ln_wd: f64,
     ln_b: f64,
     ln_a: f64,
-    safety: bool,
+    pub(crate) safety: bool,
     /// Diagonals across a blocked corner are not connected ([`FieldParams::seal_corners`]).
     pub(crate) seal: bool,
     /// The widest row pass this CPU runs, detected once.
@@ -128,6 +128,18 @@ pub(crate) fn kernel_neighbours(seal: bool, input: &[i8], k: usize, pw: usize) -
         }
     }
     nb
+}
+
+/// Whether neuron `k` has lateral inhibition now: with the safety term (beta > 0), a
+/// neighbour below sigma. Its activity is then a difference `B S_e - D S_i` that
+/// cancels near zero, so only an absolute change measures it; any other positive
+/// activity is a product of ratios with full relative precision.
+#[inline(always)]
+pub(crate) fn inhibited(c: &Consts, z: &[f64], inputs: &[i8], k: usize, pw: usize) -> bool {
+    c.safety
+        && kernel_neighbours(c.seal, inputs, k, pw)
+            .iter()
+            .any(|&nb| z[nb] < c.sigma)
 }
 
 /// The seal rule: the diagonal slots of [`neighbours8`] order (4 north-east, 5

@@ -21,6 +21,7 @@ pub mod kernel;
 mod local;
 pub mod params;
 pub mod partial;
+mod passages;
 mod relax;
 pub mod safety;
 pub mod stored;
@@ -138,6 +139,9 @@ pub struct Field {
     lz_next: Vec<f64>,
     time_s: f64,
     updates: u64,
+    /// Ours, on the safety landscape: ring cells that read as clear so that the ring
+    /// closes no passage ([`Field::open_passages`]); row-major, empty for none.
+    open: Vec<bool>,
 }
 
 fn alloc<T: Clone>(n: usize, v: T, what: &str) -> Result<Vec<T>> {
@@ -182,6 +186,7 @@ impl Field {
             lz_next: alloc(n, f64::NEG_INFINITY, &what)?,
             time_s: 0.0,
             updates: 0,
+            open: Vec::new(),
         })
     }
 
@@ -281,6 +286,14 @@ impl Field {
         }
         self.rebuild_input();
         Ok(())
+    }
+
+    /// The targets (excitatory input +E where not an obstacle), as set.
+    pub fn targets(&self) -> Vec<Cell> {
+        self.targets
+            .iter()
+            .map(|&k| (k % self.pw - 1, k / self.pw - 1))
+            .collect()
     }
 
     /// Replaces the extra inhibitory cells (other robots), on top of the static input.
@@ -388,9 +401,12 @@ impl Field {
     /// the order of a first pass that sets the neurons highest activity first (in
     /// extended-range floats where obstacles cannot turn positive, `field/excite.rs`),
     /// otherwise in order of 8-connected path distance from the targets. Stops when no
-    /// neuron changes by more than `tol` (for beta = 0 relative where activity is
-    /// positive; absolute where it is not, or with lateral inhibition; relative in ln
-    /// for activity below 1e-250) or after `max_sweeps`.
+    /// neuron changes by more than `tol` (relative where activity is positive, with
+    /// the safety term too, except at neurons it inhibits, whose activity is a
+    /// difference that cancels near zero: far from a target (7)'s activity is as small
+    /// as (2)'s, and an absolute test stopped its solve with false maxima left in it;
+    /// absolute where activity is not positive; relative in ln for activity below
+    /// 1e-250) or after `max_sweeps`.
     pub fn solve_steady(&mut self, tol: f64, max_sweeps: usize) -> Result<SteadyReport> {
         self.start_solve(tol)?;
         if self.input.contains(&INPUT_TARGET) && excite::Excitation::applies(self) {
@@ -412,7 +428,7 @@ impl Field {
         let mut pre_f = vec![1.0; self.z.len()];
         let mut predict = true;
         let (pw, c) = (self.pw, self.consts);
-        let relative = self.params.beta == 0.0;
+        let decays = self.params.a > self.params.lateral_gain() * self.params.b;
         let mut report = SteadyReport {
             sweeps: 0,
             max_change: f64::INFINITY,
@@ -462,7 +478,13 @@ impl Field {
                     f64::NAN
                 };
                 let (zn, l) = kernel::update(&c, &self.z, &self.lz, &self.input, k, pw, f64::INFINITY);
-                let d = difference(z_old, l_old - pre_k, zn, l, relative);
+                let d = difference(
+                    z_old,
+                    l_old - pre_k,
+                    zn,
+                    l,
+                    !kernel::inhibited(&c, &self.z, &self.input, k, pw),
+                );
                 change = change.max(d);
                 if !predict {
                     self.store(k, zn, l);
@@ -496,16 +518,56 @@ impl Field {
             }
             report.sweeps += 1;
             report.updates += order.len() as u64;
+            // where free space decays, positive activity that the safety term has cut
+            // off from every target decays to rest by a constant ratio a sweep, which a
+            // relative test would never call converged: it is set to rest, its steady
+            // state (below that decay rate such a region may keep activity of its own)
+            let cut = c.safety && decays && !self.targets.is_empty() && self.rest_cut_off();
             if change >= report.max_change {
                 predict = false;
             }
             report.max_change = change;
-            if change <= tol {
+            if change <= tol && !cut {
                 report.converged = true;
                 break;
             }
         }
         Ok(report)
+    }
+
+    /// Sets to rest every positive neuron that no chain of positive neurons (the
+    /// kernel's connections) joins to a target; whether there was one. Such a neuron
+    /// gets no excitation from outside its chain, so where free space decays rest is
+    /// the steady state it falls to.
+    fn rest_cut_off(&mut self) -> bool {
+        let (pw, seal) = (self.pw, self.consts.seal);
+        let positive = |z: &[f64], lz: &[f64], k: usize| z[k] > 0.0 || (z[k] == 0.0 && lz[k] > f64::NEG_INFINITY);
+        let mut reached = vec![false; self.z.len()];
+        let mut stack: Vec<usize> = self
+            .targets
+            .iter()
+            .copied()
+            .filter(|&k| positive(&self.z, &self.lz, k))
+            .collect();
+        for &k in &stack {
+            reached[k] = true;
+        }
+        while let Some(k) = stack.pop() {
+            for nb in kernel::kernel_neighbours(seal, &self.input, k, pw) {
+                if !reached[nb] && self.in_map(nb) && positive(&self.z, &self.lz, nb) {
+                    reached[nb] = true;
+                    stack.push(nb);
+                }
+            }
+        }
+        let cut: Vec<usize> = (0..self.z.len())
+            .filter(|&k| !reached[k] && self.in_map(k) && positive(&self.z, &self.lz, k))
+            .collect();
+        for &k in &cut {
+            self.z[k] = 0.0;
+            self.lz[k] = f64::NEG_INFINITY;
+        }
+        !cut.is_empty()
     }
 
     /// [`Field::solve_steady`] starting from `prior`, the steady state of this field's
@@ -577,6 +639,7 @@ impl Field {
         crate::error::check_range("tol", tol, 0.0, 1.0)?;
         let (x1, y1) = (hi.0.min(self.width - 1), hi.1.min(self.height - 1));
         let (pw, c) = (self.pw, self.consts);
+        // a landscape's window: its signs are what is read
         let relative = self.params.beta == 0.0;
         let mut report = SteadyReport {
             sweeps: 0,
@@ -758,9 +821,41 @@ impl Field {
         }
     }
 
-    /// The activity of a neuron (plain f64; may be 0 where the true value is below 1e-308).
+    /// The activity of a neuron (plain f64; may be 0 where the true value is below
+    /// 1e-308), and 0 at a free cell [`Field::open_passages`] opened.
     pub fn activity(&self, c: Cell) -> f64 {
+        let k = self.pidx(c);
+        let v = self.z[k];
+        if v < 0.0 && !self.open.is_empty() && self.open[c.1 * self.width + c.0] && self.input[k] != INPUT_INHIBIT {
+            return 0.0;
+        }
+        v
+    }
+
+    /// The activity of a neuron as its state holds it (no passage opened).
+    pub(crate) fn state(&self, c: Cell) -> f64 {
         self.z[self.pidx(c)]
+    }
+
+    /// Ours, for the safety landscape: the ring yields where it would close a passage
+    /// (`field/passages.rs`): of every door or corridor that is all ring, the way
+    /// through its cells farthest from the walls reads as clear (activity 0), the rest
+    /// of the ring as (7) makes it. Worked out again from the state as it is now; the
+    /// cells whose reading changed are returned.
+    pub fn open_passages(&mut self) -> Vec<Cell> {
+        let new = passages::passage_cells(self);
+        let w = self.width;
+        let changed: Vec<Cell> = (0..new.len())
+            .filter(|&k| new[k] != self.open.get(k).copied().unwrap_or(false))
+            .map(|k| (k % w, k / w))
+            .collect();
+        self.open = if new.iter().any(|&o| o) { new } else { Vec::new() };
+        changed
+    }
+
+    /// Whether a free cell reads as clear only because [`Field::open_passages`] opened it.
+    pub fn opened(&self, c: Cell) -> bool {
+        !self.open.is_empty() && self.open[c.1 * self.width + c.0] && self.state(c) < 0.0
     }
 
     /// ln of the positive part of the activity (`-inf` where activity <= 0).
@@ -809,9 +904,10 @@ impl Field {
         out
     }
 
-    /// Steady-state residual of every neuron, measured as the solvers' change: for
-    /// beta = 0 relative `|zeta - zeta*| / max` where both are positive, else
-    /// `|zeta - zeta*|`, and `|ln zeta - ln zeta*| / |ln zeta|` in the log-domain tail.
+    /// Steady-state residual of every neuron, measured as the solvers' change: relative
+    /// `|zeta - zeta*| / max` where both are positive (and the safety term does not
+    /// inhibit the neuron), else `|zeta - zeta*|`, and
+    /// `|ln zeta - ln zeta*| / |ln zeta|` in the log-domain tail.
     pub fn residual(&self) -> f64 {
         let (pw, c) = (self.pw, self.consts);
         let mut worst: f64 = 0.0;
@@ -824,7 +920,7 @@ impl Field {
                     kernel::ln_pos(&self.z, &self.lz, k),
                     zs,
                     l,
-                    self.params.beta == 0.0,
+                    !kernel::inhibited(&c, &self.z, &self.input, k, pw),
                 );
                 worst = worst.max(d);
             }
@@ -869,11 +965,12 @@ pub(crate) fn command_neuron(
     best.map(|(_, c)| c)
 }
 
-/// How far apart two activities are: with `relative` (beta = 0, where positive activity
-/// is a product of ratios and has full relative precision) relative when both are
-/// positive (the change over the larger); absolute where one is zero or negative (or,
-/// with lateral inhibition, whose differences cancel near zero, where either is at
-/// least 1e-250),
+/// How far apart two activities are: with `relative` (where positive activity
+/// is a product of ratios and has full relative precision: not at a neuron the safety
+/// term inhibits, whose activity is a difference that cancels near zero,
+/// [`kernel::inhibited`]) relative when both are positive (the change over the
+/// larger); absolute where one is zero or negative (or, without `relative`, where
+/// either is at least 1e-250),
 /// otherwise (both in the log domain) the difference of their logarithms relative to
 /// their size (a log value of magnitude L carries only about L * 2.2e-16 of precision).
 /// An absolute measure for small positive activity would call a field converged whose

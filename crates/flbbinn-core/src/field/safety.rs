@@ -13,9 +13,14 @@ use crate::grid::{Cell, Grid};
 /// much excitation reaches it, SPEC section 4.)
 pub fn safety_field(grid: &Grid, params: FieldParams) -> Result<Field> {
     let mut f = Field::new(grid, params)?;
-    f.solve_steady(1e-12, 10_000)?;
+    f.solve_steady(LANDSCAPE_TOLERANCE, LANDSCAPE_SWEEPS)?;
     Ok(f)
 }
+
+/// The tolerance every landscape the feature checks read is solved to.
+pub const LANDSCAPE_TOLERANCE: f64 = 1e-12;
+/// The most sweeps a landscape's solve takes.
+pub const LANDSCAPE_SWEEPS: usize = 100_000;
 
 /// The box `lo..=hi` of `field` (clipped to the map) as a grid of its own whose blocked
 /// cells are those with negative activity, and the map cell of its cell (0, 0).

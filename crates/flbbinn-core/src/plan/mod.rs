@@ -3,7 +3,10 @@
 //! the feature graph is searched for the shortest way, and the way is shortened by
 //! string pulling. Every segment of the result is collision-free through the landscape.
 //!
-//! * this file: Algorithm 3 ([`plan`]) and its string pulling;
+//! * this file: Algorithm 3 ([`plan`]) with our joins of every neuron an end sees, and
+//!   string pulling;
+//! * [`printed`]: Algorithm 3 as the paper prints it (each end joined to its
+//!   corresponding neuron, the loop from f_target), and the fix its loop needs to run;
 //! * [`route`]: the shortest way through the graph (the paper's search, and the same
 //!   optimum read from the index);
 //! * [`index`]: the planning index (ours: tables, sight rows, the corner graph), owned
@@ -14,6 +17,7 @@
 
 pub mod additions;
 pub mod index;
+mod printed;
 pub mod route;
 
 use std::cell::OnceCell;
@@ -45,6 +49,10 @@ pub enum PlanFailure {
     /// [`FeatureParams::plan_incomplete`](crate::features::FeatureParams::plan_incomplete)
     /// is off (the paper's rule; its robots use BINN until R_rep = 1).
     Incomplete,
+    /// Algorithm 3's loop as printed
+    /// ([`FeatureParams::loop_as_printed`](crate::features::FeatureParams::loop_as_printed))
+    /// would run for ever: a pass of it changed nothing (`plan/printed.rs`).
+    DoesNotTerminate,
 }
 
 /// A plan over the feature matrix: waypoints (cells, start and goal included), the
@@ -63,10 +71,12 @@ pub struct Plan {
 }
 
 /// Algorithm 3 from `start` to `goal` over `set`, its checks reading `field` (the
-/// landscape the set was learned on, as it is now), with `index` brought to the set's
-/// state first and its parts built as the plan needs them; then our local join
-/// (`join_radius`), unless the plan ran over a corner graph with the corners' siblings
-/// (`additions/corners.rs`), which holds the ways that search looks for.
+/// landscape the set was learned on, as it is now): with `join_visible` (ours) each end
+/// joined to every neuron it sees, `index` brought to the set's state first and its
+/// parts built as the plan needs them; without, as printed (`plan/printed.rs`). Then our
+/// local join (`join_radius`), unless the plan ran over a corner graph with the
+/// corners' siblings (`additions/corners.rs`), which holds the ways that search looks
+/// for.
 pub fn plan(
     set: &FeatureSet,
     index: &mut PlanIndex,
@@ -75,7 +85,11 @@ pub fn plan(
     goal: Cell,
 ) -> Result<Plan, PlanFailure> {
     index.follow(set);
-    let graph = plan_graph(set, index, field, start, goal);
+    let graph = if set.params().join_visible {
+        plan_graph(set, index, field, start, goal)
+    } else {
+        printed::plan(set, field, start, goal)
+    };
     // a corner graph with its siblings holds the taut ways the local join looks for
     let taut = set.params().corners && index.built_corner_graph().is_some_and(|c| c.siblings());
     if taut && graph.is_ok() {
@@ -115,7 +129,7 @@ fn plan_graph(
         Some(bits) => bits.clear(a, b),
         None => cells_see_each_other(field, a, b),
     };
-    if clear(start, goal) {
+    if params.string_pull && clear(start, goal) {
         return Ok(Plan {
             waypoints: vec![start, goal],
             via: Vec::new(),
@@ -216,7 +230,11 @@ fn plan_graph(
             None => clear(ca, cb),
         }
     };
-    let kept = pull_string(nodes.len(), sees);
+    let kept = if params.string_pull {
+        pull_string(nodes.len(), sees)
+    } else {
+        (0..nodes.len()).collect()
+    };
     let mut waypoints: Vec<Cell> = kept.iter().map(|&k| nodes[k].0).collect();
     if params.corners {
         for i in 1..waypoints.len().saturating_sub(1) {

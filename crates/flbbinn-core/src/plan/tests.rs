@@ -663,3 +663,74 @@ fn the_papers_rules_are_every_addition_off() {
         assert!(!p.is_paper(), "{p:?} counts as the paper's rules");
     }
 }
+
+/// A block in the middle of a 30 x 20 room and four neurons round it: start and goal
+/// below it on either side, so the only way runs over the top.
+fn round_a_block(params: FeatureParams) -> (Field, FeatureSet) {
+    let mut g = Grid::new(30, 20, 1.0, (0.0, 0.0)).unwrap();
+    for j in 0..14 {
+        for i in 13..17 {
+            g.set_blocked((i, j), true);
+        }
+    }
+    let f = safety(&g);
+    let cells = [(5, 5), (5, 17), (25, 17), (25, 5)];
+    let set = FeatureSet::from_neurons(30, 20, params, &f, &cells).unwrap();
+    (f, set)
+}
+
+#[test]
+fn the_printed_loop_never_leaves_f_target_unless_it_is_f_start() {
+    // R_rep < 1 here: planned below it, the loop alone is what is tested
+    let printed = FeatureParams {
+        plan_incomplete: true,
+        ..FeatureParams::printed()
+    };
+    let (f, set) = round_a_block(printed);
+    let (start, goal) = ((3, 3), (27, 3));
+    assert_ne!(set.representative(start), set.representative(goal));
+    assert_eq!(
+        plan(&set, &mut PlanIndex::new(), &f, start, goal),
+        Err(PlanFailure::DoesNotTerminate)
+    );
+    // both ends represented by the same neuron: the loop ends at once, and the plan
+    // goes through that neuron even though the ends see each other (no shortcut)
+    let near = (8, 3);
+    assert!(cells_see_each_other(&f, start, near));
+    let p = plan(&set, &mut PlanIndex::new(), &f, start, near).expect("f_target is f_start");
+    assert_eq!(p.waypoints, vec![start, (5, 5), near]);
+}
+
+#[test]
+fn the_papers_loop_read_as_a_dijkstra_joins_the_ends_representatives_unpulled() {
+    let paper = FeatureParams {
+        plan_incomplete: true,
+        ..FeatureParams::paper()
+    };
+    let (f, set) = round_a_block(paper);
+    let (start, goal) = ((3, 3), (27, 3));
+    let p = plan(&set, &mut PlanIndex::new(), &f, start, goal).expect("a way over the block");
+    // every neuron of the route stays: no string pulling
+    assert_eq!(p.waypoints, vec![start, (5, 5), (5, 17), (25, 17), (25, 5), goal]);
+    assert_eq!(p.via.len(), 4);
+    let len: f64 = p.waypoints.windows(2).map(|w| dist(w[0], w[1])).sum();
+    assert!((p.length - len).abs() < 1e-9);
+    // ends that see each other still go through their neuron; with ours' string
+    // pulling they go straight
+    let near = (8, 3);
+    let p = plan(&set, &mut PlanIndex::new(), &f, start, near).unwrap();
+    assert_eq!(p.waypoints, vec![start, (5, 5), near]);
+    let pulled = FeatureParams {
+        string_pull: true,
+        ..paper
+    };
+    let (f, set) = round_a_block(pulled);
+    let p = plan(&set, &mut PlanIndex::new(), &f, start, near).unwrap();
+    assert_eq!(p.waypoints, vec![start, near]);
+    // string-pulled, the way over the block is shorter and still clear
+    let q = plan(&set, &mut PlanIndex::new(), &f, start, goal).unwrap();
+    assert!(q.length < len - 1e-9, "{} >= {len}", q.length);
+    for w in q.waypoints.windows(2) {
+        assert!(cells_see_each_other(&f, w[0], w[1]), "{w:?}");
+    }
+}

@@ -328,7 +328,24 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         }
         // A robot starting on a target rescues it at once.
         m.rescue(0.0);
+        m.aim_landscape()?;
         Ok(m)
+    }
+
+    /// Under the paper's landscape (`safety_landscape` off) the feature set's landscape
+    /// is the field (7) of the targets still waiting: brought there when they changed.
+    fn aim_landscape(&mut self) -> Result<()> {
+        let waiting: Vec<Cell> = (0..self.target_cells.len())
+            .filter(|&c| self.targets[c].rescued_by.is_none())
+            .map(|c| self.target_cells[c])
+            .collect();
+        let t = self.t;
+        if let Some(l) = self.features.as_deref_mut() {
+            if l.set.aim(l.landscape, &waiting)?.is_some() {
+                l.record(t);
+            }
+        }
+        Ok(())
     }
 
     pub(super) fn dt(&self) -> f64 {
@@ -359,6 +376,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             // A rescue changes who is nearest.
             self.reopen();
         }
+        self.aim_landscape()?;
         self.check(&motions, period_end);
         self.periods += 1;
         self.t = self.periods as f64 * self.dt();

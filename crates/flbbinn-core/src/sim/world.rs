@@ -160,6 +160,15 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
             }
             margin *= 2;
         };
+        // ours: the ring closes no passage (what it opens may move beyond the window)
+        let (lo, hi) = if l.set.params().safety_landscape {
+            let opened = l.landscape.open_passages();
+            opened.iter().fold((lo, hi), |(a, b), &c| {
+                ((a.0.min(c.0), a.1.min(c.1)), (b.0.max(c.0), b.1.max(c.1)))
+            })
+        } else {
+            (lo, hi)
+        };
         let up = l.set.world_changed(l.landscape, lo, hi);
         if up.removed > 0 || up.edges_removed > 0 || up.edges_added > 0 {
             l.record(self.t);

@@ -45,7 +45,8 @@ targets:
   - [60, 35]
   - [13, 57]
   - [59, 60]
-parameters: {A: 10, B: 1, D: 1, mu: 1, E: 70, sigma: -0.5, beta: 0}
+# beta unset: the paper's under its rules (robots climb (7)), 0 under ours (plain BINN)
+parameters: {A: 10, B: 1, D: 1, mu: 1, E: 70, sigma: -0.5}
 time:
   control_period_s: 0.1
   neuron_updates_per_s: 26300   # calibrated: python -m flbbinn.reproduce.calibrate
@@ -57,6 +58,5 @@ features:
   th_theta_deg: 30
   th1: 3
   th2: 5
-  beta: 1.0
   query_start: [40, 35]
   query_target: [13, 57]

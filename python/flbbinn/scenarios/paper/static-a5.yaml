@@ -53,7 +53,7 @@ targets:
   - [63, 67]
   - [23, 55]
   - [7, 52]
-parameters: {A: 5, B: 1, D: 1, mu: 1, E: 70, sigma: -0.5, beta: 0}
+parameters: {A: 5, B: 1, D: 1, mu: 1, E: 70, sigma: -0.5}
 time:
   control_period_s: 0.1
   neuron_updates_per_s: 26300   # calibrated: python -m flbbinn.reproduce.calibrate

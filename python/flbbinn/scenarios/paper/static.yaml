@@ -50,7 +50,8 @@ targets:
   - [63, 67]
   - [23, 55]
   - [7, 52]
-parameters: {A: 10, B: 1, D: 1, mu: 1, E: 70, sigma: -0.5, beta: 0}
+# beta unset: the paper's under its rules (robots climb (7)), 0 under ours (plain BINN)
+parameters: {A: 10, B: 1, D: 1, mu: 1, E: 70, sigma: -0.5}
 time:
   control_period_s: 0.1
   neuron_updates_per_s: 26300   # calibrated: python -m flbbinn.reproduce.calibrate
@@ -58,12 +59,12 @@ time:
 stall_timeout_s: 5
 # Feature learning while the two robots rescue (Algorithm 2), then the paper's query:
 # a new robot at (35, 2) and a new target at (60, 52), planned with the feature matrix
-# and, for comparison, with plain BINN. Checks read the safety landscape (beta = 1,
-# sigma = -0.5: a one-cell ring around obstacles).
+# and, for comparison, with plain BINN. Under our rules the checks read the safety
+# landscape (beta = 1, sigma = -0.5: a one-cell ring around obstacles); under the
+# paper's the robots climb (7) with its beta and the checks read that landscape.
 features:
   th_theta_deg: 30
   th1: 3
   th2: 5
-  beta: 1.0
   query_start: [35, 2]
   query_target: [60, 52]
