@@ -114,8 +114,10 @@ def test_every_direction_sentence_agrees_with_its_numbers(quick):
     t3 = doc["table3"]
     for k, _, _ in TABLE3_METHODS:
         tr = table3_trend(t3, k)
-        listed = [f for f in doc["findings"] if f.startswith(f"{LABELS[k]}, Table III:")]
-        assert bool(listed) == (not tr["travel_rises"] or any(v < t3["reps"] for v in tr["success"])), k
+        same = tr["travel_rises"] and all(v == t3["reps"] for v in tr["success"])
+        way = "the paper's direction" if same else "not the paper's direction"
+        head = f"{LABELS[k]}, Table III ({way}):"
+        assert len([f for f in doc["findings"] if f.startswith(head)]) == 1, k
     # every random variant whose R_rep reached 1 under the paper's gate is named
     for n, t in doc["table1_random"].items():
         for r in t["rows"]:

@@ -171,7 +171,7 @@ def empty(grid: OccupancyMap, radius_m: float, field: dict | None = None, featur
     dict of its names over `DEFAULT_FEATURES`."""
     if not isinstance(features, _core.FeatureParams):
         features = {**DEFAULT_FEATURES, **(features or {})}
-    return _core.FeatureMap(planning_blocked(grid, radius_m), {**DEFAULT_FIELD, **(field or {})}, features)
+    return _core.FeatureMap(planning_blocked(grid, radius_m), {**DEFAULT_FIELD, **(field or {})}, features, margin=radius_m > 0)
 
 
 def document(fmap: _core.FeatureMap, grid: OccupancyMap, radius_m: float, field: dict, step: int = 1) -> dict:
@@ -290,7 +290,10 @@ def from_document(doc: Any, grid: OccupancyMap, where: str) -> _core.FeatureMap:
             raise FlbbinnError(f"{where}: feature_neurons[{k}].cell: {list(c)} is outside the {grid_name}")
         if c not in cells:
             cells.append(c)
-    return _core.FeatureMap.from_neurons(neurons, cells, f.landscape_parameters, f.feature_parameters)
+    # as learned: the ring's margin for a robot with a radius on the map's own cells
+    # (`learn` on a coarser neural grid learns for a point, its plans checked on the map)
+    margin = radius > 0 and f.neuron_step == 1
+    return _core.FeatureMap.from_neurons(neurons, cells, f.landscape_parameters, f.feature_parameters, margin=margin)
 
 
 def largest_region(blocked: np.ndarray, rng: np.random.Generator, tries: int = 8) -> np.ndarray:

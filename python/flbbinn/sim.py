@@ -87,8 +87,9 @@ def feature_parameters(scenario: Scenario) -> _core.FeatureParams:
 
 def feature_map_for(scenario: Scenario) -> _core.FeatureMap:
     """An empty feature map over the scenario's planning grid and safety landscape."""
-    blocked = planning_blocked(scenario.map, max(r.radius_m for r in scenario.spec.robots))
-    return _core.FeatureMap(blocked, landscape_parameters(scenario), feature_parameters(scenario))
+    radius = max(r.radius_m for r in scenario.spec.robots)
+    blocked = planning_blocked(scenario.map, radius)
+    return _core.FeatureMap(blocked, landscape_parameters(scenario), feature_parameters(scenario), margin=radius > 0)
 
 
 def simulate(scenario: Scenario, progress: Progress | None = None, feature_map: _core.FeatureMap | None = None, progress_every_s: float = 1.0) -> dict:

@@ -59,6 +59,7 @@ fn landscape_of(
     blocked: PyReadonlyArray2<'_, bool>,
     params: Option<&Bound<'_, PyAny>>,
     features: Option<&Bound<'_, PyAny>>,
+    margin: bool,
 ) -> PyResult<(core::Grid, core::Field, core::features::FeatureParams)> {
     let fp = field_params(py, params)?;
     let features = feature_params(py, features)?;
@@ -68,7 +69,7 @@ fn landscape_of(
             let mut f = core::field::safety_field(&g, fp)?;
             // ours: the ring closes no passage the robot fits through
             if features.safety_landscape {
-                f.open_passages();
+                f.fit_ring(margin);
             }
             Ok::<_, core::Error>(f)
         })
@@ -81,16 +82,19 @@ impl FeatureMap {
     /// An empty feature map. `blocked` is the planning grid (already inflated); `params`
     /// the field parameters of the safety landscape (sigma and beta set its clearance),
     /// a `FieldParams` or a dict; `features` the channel thresholds and switches, a
-    /// `FeatureParams` or a dict (th_theta_deg, th1, th2 in cells, ...).
+    /// `FeatureParams` or a dict (th_theta_deg, th1, th2 in cells, ...); `margin`: the
+    /// robot has a radius, so under our safety landscape its ring is at least a cell
+    /// beside every obstacle (a point robot needs none).
     #[new]
-    #[pyo3(signature = (blocked, params=None, features=None))]
+    #[pyo3(signature = (blocked, params=None, features=None, *, margin=false))]
     fn new(
         py: Python<'_>,
         blocked: PyReadonlyArray2<'_, bool>,
         params: Option<&Bound<'_, PyAny>>,
         features: Option<&Bound<'_, PyAny>>,
+        margin: bool,
     ) -> PyResult<Self> {
-        let (g, landscape, features) = landscape_of(py, blocked, params, features)?;
+        let (g, landscape, features) = landscape_of(py, blocked, params, features, margin)?;
         let set = core::features::FeatureSet::new(g.width(), g.height(), features).py(py)?;
         Ok(Self {
             set,
@@ -102,15 +106,16 @@ impl FeatureMap {
     /// A feature map made of the given neuron cells, in order (loading a saved or edited
     /// map): the matrix and the representation are rebuilt against the landscape.
     #[staticmethod]
-    #[pyo3(signature = (blocked, cells, params=None, features=None))]
+    #[pyo3(signature = (blocked, cells, params=None, features=None, *, margin=false))]
     fn from_neurons(
         py: Python<'_>,
         blocked: PyReadonlyArray2<'_, bool>,
         cells: Vec<(i64, i64)>,
         params: Option<&Bound<'_, PyAny>>,
         features: Option<&Bound<'_, PyAny>>,
+        margin: bool,
     ) -> PyResult<Self> {
-        let (g, landscape, features) = landscape_of(py, blocked, params, features)?;
+        let (g, landscape, features) = landscape_of(py, blocked, params, features, margin)?;
         let neurons = crate::convert::cells(py, g.width(), g.height(), "feature neuron", &cells)?;
         let set =
             core::features::FeatureSet::from_neurons(g.width(), g.height(), features, &landscape, &neurons).py(py)?;

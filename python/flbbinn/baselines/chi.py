@@ -25,8 +25,12 @@ NO_RING = {"beta": 0.0, "sigma": -1.5}
 
 
 def chi_params() -> _core.FeatureParams:
-    """Planning over the matrix alone (the paper's rules, no joins or corners), at any R_rep."""
-    return _core.FeatureParams(**(feature_params_dict(_core.FeatureParams.paper()) | {"plan_incomplete": True}))
+    """Planning over the matrix alone (no local joins, no corners, no repair), at any
+    R_rep: each end joined to every neuron it sees and the route string-pulled, over a
+    landscape of the grown obstacles alone (target-free: `NO_RING` has no ring for a
+    goal to change)."""
+    ours_planning = {"plan_incomplete": True, "join_visible": True, "string_pull": True, "safety_landscape": True}
+    return _core.FeatureParams(**(feature_params_dict(_core.FeatureParams.paper()) | ours_planning))
 
 
 def chi_map(grid: OccupancyMap, radius_m: float, cells: list[tuple[int, int]]) -> _core.FeatureMap:
@@ -131,11 +135,13 @@ def follow(grid: OccupancyMap, fmap: _core.FeatureMap, start: tuple[int, int], g
 
 
 def gap_comparison(radius_m: float = 0.3) -> dict:
-    """Chi et al. and FLBBINN (ring at sigma = -0.5, beta = 1) on `gap_example`: the two
-    matrices over the same neurons and each one's run across the room."""
+    """Chi et al. and FLBBINN (the paper's landscape (7), ring at sigma = -0.5, beta = 1)
+    on `gap_example`: the two matrices over the same neurons, planned alike, and each
+    one's run across the room."""
     grid, cells, (s, g) = gap_example()
     blocked = planning_blocked(grid, radius_m)
-    flbbinn = _core.FeatureMap.from_neurons(blocked, cells, {"beta": 1.0, "sigma": -0.5}, chi_params())
+    papers = _core.FeatureParams(**(feature_params_dict(chi_params()) | {"safety_landscape": False}))
+    flbbinn = _core.FeatureMap.from_neurons(blocked, cells, {"beta": 1.0, "sigma": -0.5}, papers)
     out: dict = {"neurons": [list(c) for c in cells], "start": list(s), "goal": list(g)}
     for name, fmap in (("chi", chi_map(grid, radius_m, cells)), ("flbbinn", flbbinn)):
         out[name] = follow(grid, fmap, s, g, radius_m) | {

@@ -159,12 +159,14 @@ def findings(doc: dict) -> list[str]:
         t3 = doc["table3"]
         for k, _, _ in TABLE3_METHODS:
             tr = table3_trend(t3, k)
-            if not tr["travel_rises"] or any(v < t3["reps"] for v in tr["success"]):
-                out.append(
-                    f"{LABELS[k]}, Table III: travel {'rises' if tr['travel_rises'] else 'does not rise'} with σ "
-                    f"({', '.join(fmt(v) for v in tr['travel_m'])} m against the paper's {', '.join(f'{v[0]:g}' for v in PAPER_SIGMA.values())} m), "
-                    f"successes {', '.join(str(v) + '/' + str(t3['reps']) for v in tr['success'])} against the paper's 20/20."
-                )
+            # the direction against the paper's, whichever way it goes
+            same = tr["travel_rises"] and all(v == t3["reps"] for v in tr["success"])
+            way = "the paper's direction" if same else "not the paper's direction"
+            out.append(
+                f"{LABELS[k]}, Table III ({way}): travel {'rises' if tr['travel_rises'] else 'does not rise'} with σ "
+                f"({', '.join(fmt(v) for v in tr['travel_m'])} m against the paper's {', '.join(f'{v[0]:g}' for v in PAPER_SIGMA.values())} m), "
+                f"successes {', '.join(str(v) + '/' + str(t3['reps']) for v in tr['success'])} against the paper's 20/20."
+            )
     if doc.get("fig4"):
         for name, _ in fig4.METHODS:
             hits = {s: r["collisions"] for s, r in doc["fig4"][name].items() if r["collisions"]}

@@ -139,9 +139,12 @@ pub struct Field {
     lz_next: Vec<f64>,
     time_s: f64,
     updates: u64,
-    /// Ours, on the safety landscape: ring cells that read as clear so that the ring
-    /// closes no passage ([`Field::open_passages`]); row-major, empty for none.
-    open: Vec<bool>,
+    /// Ours, on the safety landscape ([`Field::fit_ring`]): how each cell reads,
+    /// row-major ([`passages::AS_STATE`], [`passages::OPEN`] or [`passages::CLOSED`]);
+    /// empty: every cell as its state.
+    reading: Vec<u8>,
+    /// Whether [`Field::fit_ring`] fitted the ring, with its margin or without.
+    ring_margin: Option<bool>,
 }
 
 fn alloc<T: Clone>(n: usize, v: T, what: &str) -> Result<Vec<T>> {
@@ -186,7 +189,8 @@ impl Field {
             lz_next: alloc(n, f64::NEG_INFINITY, &what)?,
             time_s: 0.0,
             updates: 0,
-            open: Vec::new(),
+            reading: Vec::new(),
+            ring_margin: None,
         })
     }
 
@@ -822,14 +826,19 @@ impl Field {
     }
 
     /// The activity of a neuron (plain f64; may be 0 where the true value is below
-    /// 1e-308), and 0 at a free cell [`Field::open_passages`] opened.
+    /// 1e-308), as [`Field::fit_ring`] reads a free cell: 0 where it opened a passage, a
+    /// negative zero's neighbour (`-f64::MIN_POSITIVE`) in the ring's margin.
     pub fn activity(&self, c: Cell) -> f64 {
         let k = self.pidx(c);
         let v = self.z[k];
-        if v < 0.0 && !self.open.is_empty() && self.open[c.1 * self.width + c.0] && self.input[k] != INPUT_INHIBIT {
-            return 0.0;
+        if self.reading.is_empty() || self.input[k] == INPUT_INHIBIT {
+            return v;
         }
-        v
+        match self.reading[c.1 * self.width + c.0] {
+            passages::OPEN if v < 0.0 => 0.0,
+            passages::CLOSED if v >= 0.0 => -f64::MIN_POSITIVE,
+            _ => v,
+        }
     }
 
     /// The activity of a neuron as its state holds it (no passage opened).
@@ -837,25 +846,43 @@ impl Field {
         self.z[self.pidx(c)]
     }
 
-    /// Ours, for the safety landscape: the ring yields where it would close a passage
-    /// (`field/passages.rs`): of every door or corridor that is all ring, the way
-    /// through its cells farthest from the walls reads as clear (activity 0), the rest
-    /// of the ring as (7) makes it. Worked out again from the state as it is now; the
-    /// cells whose reading changed are returned.
-    pub fn open_passages(&mut self) -> Vec<Cell> {
-        let new = passages::passage_cells(self);
+    /// Ours, for the safety landscape (`field/passages.rs`): with `margin` (a robot
+    /// with a radius) the ring is at least one cell wide beside every obstacle (a
+    /// segment between two free cell centres then keeps the robot's radius from the
+    /// obstacles, which the planning grid alone does not give at a corner), and it
+    /// yields where it would close a passage: of every door or corridor that is all
+    /// ring, the way through its cells farthest from the walls reads as clear (activity
+    /// 0), the rest of the ring as (7) makes it. Worked out from the state as it is now;
+    /// the cells whose reading changed are returned.
+    pub fn fit_ring(&mut self, margin: bool) -> Vec<Cell> {
+        self.ring_margin = Some(margin);
+        let new = passages::reading(self, margin);
         let w = self.width;
+        let reads = |r: &[u8], k: usize| r.get(k).copied().unwrap_or(passages::AS_STATE);
         let changed: Vec<Cell> = (0..new.len())
-            .filter(|&k| new[k] != self.open.get(k).copied().unwrap_or(false))
+            .filter(|&k| reads(&new, k) != reads(&self.reading, k))
             .map(|k| (k % w, k / w))
             .collect();
-        self.open = if new.iter().any(|&o| o) { new } else { Vec::new() };
+        self.reading = if new.iter().any(|&r| r != passages::AS_STATE) {
+            new
+        } else {
+            Vec::new()
+        };
         changed
     }
 
-    /// Whether a free cell reads as clear only because [`Field::open_passages`] opened it.
+    /// [`Field::fit_ring`] again, as it was fitted last (nothing where it never was):
+    /// after a change of the state. The cells whose reading changed.
+    pub fn refit_ring(&mut self) -> Vec<Cell> {
+        match self.ring_margin {
+            Some(margin) => self.fit_ring(margin),
+            None => Vec::new(),
+        }
+    }
+
+    /// Whether a free cell reads as clear only because [`Field::fit_ring`] opened it.
     pub fn opened(&self, c: Cell) -> bool {
-        !self.open.is_empty() && self.open[c.1 * self.width + c.0] && self.state(c) < 0.0
+        self.activity(c) >= 0.0 && self.state(c) < 0.0
     }
 
     /// ln of the positive part of the activity (`-inf` where activity <= 0).

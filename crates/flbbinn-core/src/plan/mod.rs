@@ -71,13 +71,55 @@ pub struct Plan {
 }
 
 /// Algorithm 3 from `start` to `goal` over `set`, its checks reading `field` (the
-/// landscape the set was learned on, as it is now): with `join_visible` (ours) each end
-/// joined to every neuron it sees, `index` brought to the set's state first and its
+/// landscape the set was learned on, as it is now). Ours, with `join_radius`: an end
+/// inside the ring (beside a wall, where the robot fits) first steps out of it on the
+/// grid. With `join_visible` (ours) each end joined to every neuron it sees, `index` brought to the set's state first and its
 /// parts built as the plan needs them; without, as printed (`plan/printed.rs`). Then our
 /// local join (`join_radius`), unless the plan ran over a corner graph with the
 /// corners' siblings (`additions/corners.rs`), which holds the ways that search looks
 /// for.
 pub fn plan(
+    set: &FeatureSet,
+    index: &mut PlanIndex,
+    field: &Field,
+    start: Cell,
+    goal: Cell,
+) -> Result<Plan, PlanFailure> {
+    // ours (`join_radius`): an end inside the ring steps out of it on the grid first
+    let head = additions::join::out_of_ring(set, field, start);
+    let tail = additions::join::out_of_ring(set, field, goal);
+    if head.is_none() && tail.is_none() {
+        return plan_between(set, index, field, start, goal);
+    }
+    let s = head.as_ref().map_or(start, |(w, _)| *w.last().expect("non-empty"));
+    let g = tail.as_ref().map_or(goal, |(w, _)| *w.last().expect("non-empty"));
+    let inner = if s == g {
+        Plan {
+            waypoints: vec![s],
+            via: Vec::new(),
+            corners: 0,
+            length: 0.0,
+            searched_cells: 0,
+        }
+    } else {
+        plan_between(set, index, field, s, g)?
+    };
+    let mut waypoints: Vec<Cell> = head.as_ref().map_or(vec![], |(w, _)| w[..w.len() - 1].to_vec());
+    waypoints.extend(&inner.waypoints);
+    if let Some((w, _)) = &tail {
+        waypoints.extend(w.iter().rev().skip(1));
+    }
+    let searched = head.as_ref().map_or(0, |h| h.1) + tail.as_ref().map_or(0, |t| t.1);
+    Ok(Plan {
+        length: waypoints.windows(2).map(|w| dist(w[0], w[1])).sum(),
+        waypoints,
+        searched_cells: inner.searched_cells + searched,
+        ..inner
+    })
+}
+
+/// [`plan`] between two ends out of the ring (or that stay in it).
+fn plan_between(
     set: &FeatureSet,
     index: &mut PlanIndex,
     field: &Field,

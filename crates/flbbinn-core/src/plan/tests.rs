@@ -48,15 +48,38 @@ fn plans_are_chains_of_clear_segments() {
     eprintln!("{ok}/200 planned ({straight} straight)");
     assert!(ok > 150, "only {ok} of 200 queries planned");
     // a blocked start or goal is a typed failure
-    let blocked = (0..g.len())
-        .map(|k| g.cell_of(k))
-        .find(|&c| f.activity(c) < 0.0)
-        .unwrap();
+    let blocked = (0..g.len()).map(|k| g.cell_of(k)).find(|&c| g.is_blocked(c)).unwrap();
     assert_eq!(
         plan(&set, &mut ix, &f, blocked, free[0]),
         Err(PlanFailure::StartBlocked)
     );
     assert_eq!(plan(&set, &mut ix, &f, free[0], blocked), Err(PlanFailure::GoalBlocked));
+    // an end in the ring (free on the map) steps out of it by grid moves first (ours,
+    // with join_radius); by the paper's rules it is a typed failure
+    let ring = (0..g.len())
+        .map(|k| g.cell_of(k))
+        .find(|&c| !g.is_blocked(c) && f.activity(c) < 0.0)
+        .unwrap();
+    let p = plan(&set, &mut ix, &f, ring, free[0]).expect("out of the ring");
+    assert_eq!(p.waypoints[0], ring);
+    let (a, b) = (p.waypoints[0], p.waypoints[1]);
+    assert!(
+        a.0.abs_diff(b.0) <= 1
+            && a.1.abs_diff(b.1) <= 1
+            && g.step_allowed(a, b.0 as i64 - a.0 as i64, b.1 as i64 - a.1 as i64)
+    );
+    let paper = FeatureSet::from_neurons(
+        g.width(),
+        g.height(),
+        FeatureParams::paper(),
+        &f,
+        &set.neurons().into_iter().map(|(_, c)| c).collect::<Vec<_>>(),
+    )
+    .unwrap();
+    assert_eq!(
+        plan(&paper, &mut PlanIndex::new(), &f, ring, free[0]),
+        Err(PlanFailure::StartBlocked)
+    );
 }
 
 #[test]

@@ -287,10 +287,24 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         let mut from = self.plan.world_to_grid(s.pos);
         s.route.iter().all(|&p| {
             let to = self.plan.world_to_grid(p);
-            let ok = segment_clear(l.landscape, from, to);
+            let ok = segment_clear(l.landscape, from, to) || self.grid_step(from, to);
             from = to;
             ok
         })
+    }
+
+    /// Whether the segment between two grid points is one move of the planning grid
+    /// (the cells holding them equal or 8-adjacent, the step allowed: no corner cut):
+    /// the way a plan's end steps out of the ring (`plan/additions/join.rs`), clear of
+    /// obstacles as a BINN step is, though the ring reads it negative.
+    fn grid_step(&self, from: (f64, f64), to: (f64, f64)) -> bool {
+        let cell = |p: (f64, f64)| (p.0.floor() as i64, p.1.floor() as i64);
+        let ((ax, ay), (bx, by)) = (cell(from), cell(to));
+        let (dx, dy) = (bx - ax, by - ay);
+        if dx.abs() > 1 || dy.abs() > 1 || ax < 0 || ay < 0 || self.plan.is_blocked_i(ax, ay) {
+            return false;
+        }
+        (dx == 0 && dy == 0) || self.plan.step_allowed((ax as usize, ay as usize), dx, dy)
     }
 
     /// FLBBINN: plans robot `i`'s polyline to target `c` over the feature set; on failure

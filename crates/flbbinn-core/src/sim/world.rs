@@ -162,7 +162,7 @@ impl<'r, 'f, 'a> Mission<'r, 'f, 'a> {
         };
         // ours: the ring closes no passage (what it opens may move beyond the window)
         let (lo, hi) = if l.set.params().safety_landscape {
-            let opened = l.landscape.open_passages();
+            let opened = l.landscape.refit_ring();
             opened.iter().fold((lo, hi), |(a, b), &c| {
                 ((a.0.min(c.0), a.1.min(c.1)), (b.0.max(c.0), b.1.max(c.1)))
             })

@@ -134,3 +134,35 @@ pub(crate) fn join<'s>(
         radius *= 2;
     }
 }
+
+/// How far (cells) an end inside the ring looks for a cell out of it.
+pub(crate) const OUT_OF_RING: usize = 16;
+
+/// Ours, with `join_radius`: the way out of the ring from an end that stands in it
+/// (free on the planning grid, negative in the landscape: beside a wall, where the
+/// robot fits but a segment from it could pass a corner too close): the shortest
+/// 8-connected grid way, no corner cut, through the planning grid's free cells to the
+/// nearest non-negative cell within [`OUT_OF_RING`] cells, both ends included, and
+/// the cells it searched. `None` for an end out of the ring, an obstacle, or with no
+/// way out near.
+pub(crate) fn out_of_ring(set: &FeatureSet, field: &Field, p: Cell) -> Option<(Vec<Cell>, usize)> {
+    let free = |c: Cell| field.input(c) != crate::field::kernel::INPUT_INHIBIT;
+    if set.params().join_radius == 0
+        || p.0 >= set.width()
+        || p.1 >= set.height()
+        || !free(p)
+        || field.activity(p) >= 0.0
+    {
+        return None;
+    }
+    let r = OUT_OF_RING.min(set.params().join_radius);
+    let (x0, y0) = (p.0.saturating_sub(r), p.1.saturating_sub(r));
+    let (x1, y1) = ((p.0 + r).min(set.width() - 1), (p.1 + r).min(set.height() - 1));
+    let (w, h) = (x1 - x0 + 1, y1 - y0 + 1);
+    let mask: Vec<bool> = (0..w * h).map(|k| !free((x0 + k % w, y0 + k / w))).collect();
+    let window = crate::grid::Grid::from_blocked(w, h, 1.0, (0.0, 0.0), mask).ok()?;
+    let (path, _) = crate::search::dijkstra::nearest(&window, (p.0 - x0, p.1 - y0), |c| {
+        field.activity((c.0 + x0, c.1 + y0)) >= 0.0
+    })?;
+    Some((path.into_iter().map(|(i, j)| (i + x0, j + y0)).collect(), w * h))
+}
