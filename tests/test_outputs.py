@@ -84,7 +84,8 @@ def test_a_fallback_is_named_in_the_figures_legend(fell_back, monkeypatch):
 def test_query_method_names_each_case():
     assert results.query_method({"rules": "flbbinn", "fallback": None}) == "FLBBINN (ours)"
     assert (
-        results.query_method({"rules": "paper", "fallback": "binn", "fallback_cause": "incomplete"}) == "BINN (FLBBINN (the paper's rules) waits for R_rep = 1)"
+        results.query_method({"rules": "paper", "fallback": "binn", "fallback_cause": "incomplete"})
+        == "climbing (7) (FLBBINN (the paper's method, fixed loop) waits for R_rep = 1)"
     )
     assert results.query_method({"rules": "flbbinn", "fallback": "binn", "fallback_cause": "no_path", "replans": 2}) == "FLBBINN (ours), then BINN (no_path)"
     n = results.query_neurons({"feature_neurons": 7, "corner_neurons": 0, "searched_cells": 30, "fallback": None}, 600)

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from conftest import ROOT
-from flbbinn.reproduce.methods import FLBBINN_METHODS, LABELS, METHODS, direction
+from flbbinn.reproduce.methods import FLBBINN_METHODS, LABELS, METHODS, RANDOM_METHODS, direction
 from flbbinn.reproduce.paper import implied_waits, robot_speed
 from flbbinn.reproduce.report import table3_trend
 from flbbinn.reproduce.sigma import TABLE3_METHODS
@@ -55,7 +55,7 @@ def test_every_table_shows_the_papers_method_beside_ours(quick):
             assert 0 <= m["rescued"] <= m["targets"] and m["stalls"] >= 0
         assert 0.0 <= row["r_rep_sensed"]["paper"] <= 1.0
     for t in doc["table1_random"].values():
-        assert set(METHODS) <= set(t["summary"])
+        assert set(RANDOM_METHODS) <= set(t["summary"])
         assert len(t["rows"]) == len(doc["seeds"])
     for e in doc["table3"]["sigma"].values():
         assert {"printed", "paper", "paper_early", "ours"} <= set(e)

@@ -1011,7 +1011,7 @@ def _summary(doc: dict) -> None:
         q = doc["query"]
         for k, label, neurons in (
             ("flbbinn", res.query_method(q["flbbinn"]), res.query_neurons(q["flbbinn"], tot["neurons"])),
-            ("binn", "BINN", f"{tot['neurons']} grid neurons"),
+            ("binn", "BINN (equation (2))", f"{tot['neurons']} grid neurons"),
         ):
             r = q[k]
             if r.get("path_length_m") is not None and r.get("success"):

@@ -193,16 +193,19 @@ def assignment_section(out: dict, speeds_mps: list[float]) -> dict:
 
 def query_method(run: dict, name: str | None = None) -> str:
     """What drove a FLBBINN query, in words: the method (`name`, else FLBBINN with its
-    rules), and BINN after a fallback with its cause (e.g. "FLBBINN (ours), then BINN
-    (no_path)")."""
+    rules), and the field its robot climbed after a fallback, with the cause (e.g.
+    "FLBBINN (ours), then BINN (no_path)"; under the paper's method the robot climbs
+    its own landscape, equation (7))."""
     rules = run.get("rules")
-    name = name or "FLBBINN" + (" (the paper's rules)" if rules == "paper" else " (ours)" if rules == "flbbinn" else "")
+    names = {"paper": " (the paper's method, fixed loop)", "printed": " (the paper's method as printed)", "flbbinn": " (ours)"}
+    name = name or "FLBBINN" + names.get(rules or "", "")
+    climbed = "climbing (7)" if rules in ("paper", "printed") else "BINN"
     cause = run.get("fallback_cause")
     if run.get("fallback") is None:
         return name
     if cause == "incomplete":
-        return f"BINN ({name} waits for R_rep = 1)"
-    return f"{name}, then BINN ({cause})" if run.get("replans") else f"BINN ({name}: {cause})"
+        return f"{climbed} ({name} waits for R_rep = 1)"
+    return f"{name}, then {climbed} ({cause})" if run.get("replans") else f"{climbed} ({name}: {cause})"
 
 
 def query_neurons(run: dict, grid_neurons: int) -> str:
@@ -210,7 +213,8 @@ def query_neurons(run: dict, grid_neurons: int) -> str:
     or the whole grid when it climbed BINN."""
     feature = run.get("feature_neurons", run.get("neurons"))
     if run.get("fallback") is not None:
-        return f"{grid_neurons} grid neurons (BINN; {feature} feature neurons learned)"
+        climbed = "climbing (7)" if run.get("rules") in ("paper", "printed") else "BINN"
+        return f"{grid_neurons} grid neurons ({climbed}; {feature} feature neurons learned)"
     parts = [f"{feature} feature neurons"]
     if run.get("corner_neurons"):
         parts.append(f"{run['corner_neurons']} corners")

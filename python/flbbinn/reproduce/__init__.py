@@ -137,7 +137,7 @@ def reproduce(out_dir: Path, quick: bool = False, progress: Progress | None = No
         every = dict(doc["table1"]) | {"real-map": doc["table2"]}
         doc["checks"] = {n: {k: direction(r, k) for k in COMPARED} for n, r in every.items()}
         for n, t in doc["table1_random"].items():
-            for k in COMPARED:
+            for k in (m for m in COMPARED if m in t["summary"]):
                 fm, bm = t["summary"][k]["mission_time_s"], t["summary"]["binn"]["mission_time_s"]
                 doc["checks"][n][k]["lower_mean_time_random"] = bool(fm.get("n") and bm.get("n") and fm["mean"] < bm["mean"])
         doc["sentences"] = {n: {k: sentence(n, r, k) for k in COMPARED} for n, r in every.items()}

@@ -63,7 +63,7 @@ def scenario_figures(sc: Scenario, run: dict, figdir: Path) -> list[str]:
         r = row[method]
         q["flbbinn"] = {k: r[k] for k in ("path_m", "path_length_m", "success", "rules", "fallback", "fallback_cause", "replans")}
         doc["query"] = q
-        label = results.query_method(q["flbbinn"], "FLBBINN (the paper's rules, planned below R_rep = 1)" if method == "paper_early" else None)
+        label = results.query_method(q["flbbinn"], "FLBBINN (the paper's method, fixed loop, planned below R_rep = 1)" if method == "paper_early" else None)
         plots.feature_neurons(sc, doc, maps[rules].landscape(), f, label=label)
     plots.trajectories(sc, docs["ours"], files[2])
     act, ln_pos = sim.landscape(sc)
@@ -77,14 +77,15 @@ def ratio_figure(tables: dict, out: Path) -> None:
     names = [n for n in TABLE1 if n in tables]
     fig, axes = plots.subplots(1, 2, figsize=(12, 4.4))
     colors = {"printed": "tab:red", "paper": "tab:orange", "paper_early": "tab:olive", "paper_a5": "tab:brown", "chi": "tab:purple", "ours": "tab:green"}
-    width = 0.8 / len(COMPARED)
+    shown = [m for m in COMPARED if all(m in tables[n]["summary"] for n in names)]
+    width = 0.8 / len(shown)
     for ax, key, label in zip(axes, ("mission_time_s", "path_length_m"), ("time", "path length")):
-        for k, m in enumerate(COMPARED):
+        for k, m in enumerate(shown):
             data = []
             for n in names:
                 rows = tables[n]["rows"]
                 data.append([r[m][key] / r["binn"][key] for r in rows if r[m]["success"] and r["binn"]["success"] and r["binn"][key]] or [np.nan])
-            pos = np.arange(len(names)) + (k - (len(COMPARED) - 1) / 2) * width
+            pos = np.arange(len(names)) + (k - (len(shown) - 1) / 2) * width
             bp = ax.boxplot(data, positions=pos, widths=width * 0.9, showmeans=True, patch_artist=True, manage_ticks=False)
             for b in bp["boxes"]:
                 b.set_facecolor(colors[m])

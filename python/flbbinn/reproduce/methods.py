@@ -65,6 +65,9 @@ SHORT = {
 }
 #: the paper's A (our scenarios use 10: docs/design.md)
 PAPER_A = 5.0
+#: the methods of the random variants: the paper's A = 5 only in the worked example
+#: (its missions stall on the plateau and run to the time limit)
+RANDOM_METHODS = [k for k in METHODS if k != "paper_a5"]
 
 
 def reference_m(sc: Scenario, fmap: _core.FeatureMap) -> float | None:
@@ -114,9 +117,11 @@ def _row(run: dict, speed: float, cells: int) -> dict:
     }
 
 
-def run_methods(sc: Scenario) -> dict:
-    """Every method on the scenario's query after its learning mission(s): the
-    tables' row, with the learned feature maps and result documents behind it."""
+def run_methods(sc: Scenario, methods: list[str] | None = None) -> dict:
+    """Every method of `methods` (all, `METHODS`, by default) on the scenario's query
+    after its learning mission(s): the tables' row, with the learned feature maps and
+    result documents behind it."""
+    wanted = METHODS if methods is None else methods
     ours_sc = with_rules(sc, "flbbinn")
     paper_sc = with_rules(sc, "paper")
     printed_sc = with_rules(sc, "printed")
@@ -124,7 +129,6 @@ def run_methods(sc: Scenario) -> dict:
     ours_doc, ours_map = sim.run_learning(ours_sc)
     paper_doc, paper_map = sim.run_learning(paper_sc, with_query=False)
     printed_doc, printed_map = sim.run_learning(printed_sc, with_query=False)
-    a5_doc, a5_map = sim.run_learning(a5_sc, with_query=False)
     s, g = sim.query_ends(sc)
     speed = sc.spec.robots[0].speed_mps
     cells = sc.map.width * sc.map.height
@@ -134,8 +138,12 @@ def run_methods(sc: Scenario) -> dict:
         "ours": q["flbbinn"],
         "printed": sim.follow_query(printed_sc, printed_map, s, g),
         "paper": sim.follow_query(paper_sc, paper_map, s, g),
-        "paper_a5": sim.follow_query(a5_sc, a5_map, s, g),
     }
+    docs = {"ours": ours_doc, "paper": paper_doc, "printed": printed_doc}
+    maps = {"ours": ours_map, "paper": paper_map, "printed": printed_map}
+    if "paper_a5" in wanted:
+        docs["paper_a5"], maps["paper_a5"] = sim.run_learning(a5_sc, with_query=False)
+        runs["paper_a5"] = sim.follow_query(a5_sc, maps["paper_a5"], s, g)
     paper_map.set_plan_incomplete(True)
     try:
         runs["paper_early"] = sim.follow_query(paper_sc, paper_map, s, g)
@@ -144,8 +152,6 @@ def run_methods(sc: Scenario) -> dict:
     radius = max(r.radius_m for r in sc.spec.robots)
     chi = chi_map(sc.map, radius, [(i, j) for _, i, j in paper_map.neurons])
     runs["chi"] = sim.follow_query(paper_sc, chi, s, g)
-    docs = {"ours": ours_doc, "paper": paper_doc, "printed": printed_doc, "paper_a5": a5_doc}
-    maps = {"ours": ours_map, "paper": paper_map, "printed": printed_map, "paper_a5": a5_map}
     row: dict = {
         "scenario": sc.name,
         "mission_success": ours_doc["totals"]["success"],
@@ -161,8 +167,8 @@ def run_methods(sc: Scenario) -> dict:
         # true local maxima: docs/design.md)
         "missions": {k: mission_counts(d) for k, d in docs.items()},
     }
-    row |= {k: _row(runs[k], speed, cells) for k in METHODS}
-    for k in METHODS:
+    row |= {k: _row(runs[k], speed, cells) for k in wanted}
+    for k in wanted:
         row[k]["narrow_passes"] = narrow_passes(sc.map, row[k]["path_m"] or [], radius)
     # the paper's learned set, planned below R_rep = 1: the paper's rules but for that one
     row["paper_early"]["rules"] = "paper"

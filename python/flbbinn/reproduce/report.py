@@ -122,6 +122,8 @@ def findings(doc: dict) -> list[str]:
                 out.append(f"{LABELS[method]}, the worked example: not {words} than BINN in {len(bad)} of {len(rows)} scenarios: {detail}.")
         slow = []
         for n, t in doc["table1_random"].items():
+            if method not in t["summary"]:
+                continue
             fm, bm = t["summary"][method]["mission_time_s"], t["summary"]["binn"]["mission_time_s"]
             if not (fm.get("n") and bm.get("n") and fm["mean"] < bm["mean"]):
                 slow.append(f"{n} ({ms(fm)} against {ms(bm)} s)")
@@ -328,7 +330,7 @@ def markdown(doc: dict) -> str:
     for name, t in doc["table1_random"].items():
         n = len(t["seeds"])
         s = t["summary"]
-        for k in METHODS:
+        for k in (m for m in METHODS if m in s):
             v = s[k]
             ratio = ms(v["time_ratio"], 2) if k != "binn" else ""
             faster = f"{v['lower_time']}/{n}" if k != "binn" else ""

@@ -16,7 +16,7 @@ from ..errors import FlbbinnError, ScenarioError
 from ..featuremap import largest_region
 from ..maps import OccupancyMap
 from ..scenario import Scenario, build_scenario, world_of
-from .methods import COMPARED, METHODS, direction, ratio, run_methods
+from .methods import COMPARED, RANDOM_METHODS, direction, ratio, run_methods
 
 Progress = Callable[[str], None]
 
@@ -120,7 +120,7 @@ def summarise(rows: list[dict]) -> dict:
     neurons used, collisions, fallbacks; per FLBBINN method, its ratios to BINN and how
     many queries went the paper's way."""
     out: dict = {"runs": len(rows)}
-    for k in METHODS:
+    for k in RANDOM_METHODS:
         ok = [r for r in rows if r[k]["success"]]
         out[k] = {
             "success": len(ok),
@@ -133,7 +133,7 @@ def summarise(rows: list[dict]) -> dict:
             "min_clearance_m": min((r[k]["min_clearance_m"] for r in rows if r[k]["min_clearance_m"] is not None), default=None),
             "narrow_passes": sum(r[k]["narrow_passes"] for r in rows),
         }
-    for k in COMPARED:
+    for k in (m for m in COMPARED if m in RANDOM_METHODS):
         out[k]["time_ratio"] = stats(ratio(r, k, "mission_time_s") for r in rows)
         out[k]["path_ratio"] = stats(ratio(r, k, "path_length_m") for r in rows)
         out[k]["lower_time"] = sum(direction(r, k)["lower_time"] for r in rows)
@@ -153,8 +153,8 @@ def random_table(path: Path, seeds: list[int], progress: Progress | None = None)
     left out) and the summary of each method."""
     rows = []
     for s in seeds:
-        r = run_methods(random_variant(path, s))["row"]
-        for k in METHODS:
+        r = run_methods(random_variant(path, s), RANDOM_METHODS)["row"]
+        for k in RANDOM_METHODS:
             r[k].pop("path_m", None)
         rows.append(r | {"seed": s})
         if progress:
