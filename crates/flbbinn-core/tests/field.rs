@@ -280,7 +280,7 @@ fn climbing_reaches_the_target_from_everywhere_on_512() {
     }
 }
 
-/// SPEC section 1: a 70 x 70 walled room with a long inner wall. At A = 5 free space
+/// The plateau room (docs/design/field.md): a 70 x 70 walled room with a long inner wall. At A = 5 free space
 /// settles on a plateau and the exact model itself has strict local maxima far from
 /// the target (they persist in 80-bit arithmetic, so they are not rounding); a robot
 /// climbing there stalls and the simulator reports it. At A = 10 there is none.

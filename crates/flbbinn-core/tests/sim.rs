@@ -70,7 +70,7 @@ fn a_failed_robot_gives_its_target_to_another() {
 
 #[test]
 fn a_robot_at_a_true_local_maximum_reports_a_stall() {
-    // SPEC's plateau room at A = 5: find a strict local maximum of the settled field
+    // the plateau room at A = 5 (docs/design/field.md): find a strict local maximum of the settled field
     let mut g = walled(70, 70);
     for i in 1..60 {
         g.set_blocked((i, 35), true);

@@ -108,7 +108,8 @@ proptest! {
 /// of the negative ring is 0 cells at sigma = -1.5 (plain BINN: the safety term never
 /// fires), 1 cell at -0.5 and, at -0.1, 2 cells at A = 10 but 3 at A = 5, where the
 /// second ring cell (-0.1009) falls just below sigma and makes the third barely
-/// negative (-4.6e-4). SPEC measured 0 / 1 / 2 with a target in the field.
+/// negative (-4.6e-4). With a target in the field the ring measured 0 / 1 / 2 (a straight
+/// wall, beta = 1, steady) and thins beside the target.
 #[test]
 fn safety_ring_width_follows_sigma() {
     for (a, sigma, width) in [

@@ -1,5 +1,5 @@
 //! The world update: when an obstacle appears, moves or goes, the same channels keep
-//! the learned set valid without a rebuild (SPEC section 4, last item): neurons that
+//! the learned set valid without a rebuild (the paper's neural activity channel): neurons that
 //! turned negative go, connections are checked again where the change can touch them,
 //! and cells whose view changed get the nearest neuron they see.
 

@@ -1,4 +1,4 @@
-//! The safety landscape: the field every feature check reads (SPEC section 4), and the
+//! The safety landscape: the field every feature check reads under our rules, and the
 //! grid of its non-negative cells that local searches walk.
 
 use super::{Field, FieldParams};
@@ -10,7 +10,7 @@ use crate::grid::{Cell, Grid};
 /// exactly 0 (collision-free), and the negative ring around obstacles is set by sigma
 /// and beta alone, so the learned set does not depend on where the targets were and
 /// can be reused for new ones. (The sign of a target field near a wall depends on how
-/// much excitation reaches it, SPEC section 4.)
+/// much excitation reaches it: docs/design/features.md.)
 pub fn safety_field(grid: &Grid, params: FieldParams) -> Result<Field> {
     let mut f = Field::new(grid, params)?;
     f.solve_steady(LANDSCAPE_TOLERANCE, LANDSCAPE_SWEEPS)?;
