@@ -15,8 +15,8 @@ def test_the_readme_table_is_the_one_the_committed_reproduction_gives():
     block = readme.block_of(text)
     assert block is not None, "the README has lost its generated block"
     assert block == readme.table(doc), "README.md's table differs from docs/reproduction: run python -m flbbinn.reproduce.readme --write"
-    # the table says which column is the paper's method as written
-    assert "the paper's method as written" in block
+    # the table says which columns are the paper's method, as printed and with the fix
+    assert "the paper's method as printed" in block and "as printed, with the fix its loop needs to run" in block
 
 
 def test_every_picture_the_readme_shows_exists():

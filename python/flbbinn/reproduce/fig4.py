@@ -26,8 +26,10 @@ SIGMAS = [-1.5, -0.5, -0.1]
 BETAS = [0.25, 0.5, 1.0]
 #: points of a path this near an obstacle (m, footprint to cell) count for the mean
 NEAR_M = 3.0
-#: Fig. 4's methods: (name in the document, rules)
-METHODS = [("paper", "paper"), ("ours", "flbbinn")]
+#: Fig. 4's methods: (name in the document, rules); the figure draws the last two
+#: (as printed, the loop never runs below R_rep = 1, and its robot climbs as the fixed
+#: method's does: the table shows it)
+METHODS = [("printed", "printed"), ("paper", "paper"), ("ours", "flbbinn")]
 
 
 def scenario_path(paper_dir: Path) -> Path:
@@ -94,8 +96,10 @@ def _no_path(run: dict) -> dict:
 
 
 def distinct_paths(runs: dict) -> int:
-    """How many different path lengths (to a centimetre) the runs of one method drove."""
-    return len({round(r["path_length_m"], 2) for r in runs.values() if r["path_length_m"] is not None})
+    """How many different paths the runs of one method drove, told apart by their
+    length and clearances (to a centimetre)."""
+    key = lambda r: tuple(None if r[k] is None else round(r[k], 2) for k in ("path_length_m", "min_clearance_m", "mean_clearance_near_m"))  # noqa: E731
+    return len({key(r) for r in runs.values() if r["path_length_m"] is not None})
 
 
 def ordered_like_the_paper(runs: dict) -> dict:

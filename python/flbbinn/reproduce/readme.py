@@ -22,7 +22,9 @@ def _cell(r: dict) -> str:
     if r["feature_neurons"] is None:
         n = f"{r['neurons']}"
     elif r["fallback"]:
-        n = f"{r['neurons']} (BINN: {r['fallback_cause']})"
+        # the paper's method's robot climbs its own landscape (7), ours BINN (2)
+        climbed = "climbed (7)" if r.get("rules") in ("paper", "printed") else "BINN"
+        n = f"{r['neurons']} ({climbed}: {r['fallback_cause']})"
     elif r.get("repaired_neurons"):
         n = f"{r['neurons']} (graph repaired by a grid search)"
     else:

@@ -568,7 +568,8 @@ def fig4_section(doc: dict, a) -> None:
         for s, r in f[name].items():
             how = f"climbed (7): {r['fallback_cause']}" if r["fallback_cause"] else "planned over the feature matrix"
             a(
-                f"| {SHORT[name]} | {s} | {r['beta']:g} | {fmt(r['path_length_m'])} | {fmt(r['min_clearance_m'], 2)} | {fmt(r['mean_clearance_near_m'], 2)} | {how} |"
+                f"| {SHORT[name]} | {s} | {r['beta']:g} | {fmt(r['path_length_m'])} | {fmt(r['min_clearance_m'], 2)} | "
+                f"{fmt(r['mean_clearance_near_m'], 2)} | {r['collisions']} | {how} |"
             )
     a("")
     for name, _ in fig4.METHODS:
