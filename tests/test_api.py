@@ -187,7 +187,8 @@ def test_learn_and_plan_speak_metres_and_a_feature_map_pickles():
     assert p.path_m.shape[1] == 2 and np.allclose(p.path_m[0], start) and np.allclose(p.path_m[-1], goal)
     seg = np.linalg.norm(np.diff(p.path_m, axis=0), axis=1).sum()
     assert p.length_m == pytest.approx(seg, rel=1e-9) and p.planning_time_s > 0 and p.method in ("flbbinn", "binn")
-    assert p.path_cells[0] == m.world_to_cell(*start)
+    # cells of the feature map's own grid: the known part of the map
+    assert p.path_cells[0] == fm.map.world_to_cell(*start)
     # as poses (Nav2's shape): each faces the next waypoint
     poses = p.poses()
     assert poses.shape == (len(p.path_m), 3) and np.allclose(poses[:, :2], p.path_m)
@@ -299,3 +300,76 @@ def test_a_scenario_pickles_and_runs_the_same_where_it_is_unpickled():
         for k in ("compute_time_s", "wall_time_s"):
             doc["totals"].pop(k)
     assert a == b
+
+
+@pytest.fixture(scope="module")
+def small_house():
+    from conftest import ROOT
+
+    m = flbbinn.load_map(ROOT / "tests" / "data" / "maps" / "ros" / "aws-small-house" / "map.yaml")
+    return m, flbbinn.learn(m, robot_radius_m=0.2, missions=2, seed=0)
+
+
+def test_a_plan_starts_and_ends_exactly_where_asked_and_keeps_clear(small_house):
+    from flbbinn.bench.validate import segment_hits
+    from flbbinn.maps import planning_blocked
+
+    m, fm = small_house
+    blocked = planning_blocked(m, 0.2)
+    free = np.argwhere(~blocked)
+    rng = np.random.default_rng(5)
+    planned = 0
+    for _ in range(30):
+        (j0, i0), (j1, i1) = free[rng.choice(len(free), 2, replace=False)]
+        s = np.array(m.cell_center(int(i0), int(j0))) + rng.uniform(-0.024, 0.024, 2)
+        g = np.array(m.cell_center(int(i1), int(j1))) + rng.uniform(-0.024, 0.024, 2)
+        try:
+            p = fm.plan(tuple(s), tuple(g), goal_yaw=0.5)
+        except flbbinn.errors.NoPathError:
+            continue
+        planned += 1
+        assert np.array_equal(p.path_m[0], s) and np.array_equal(p.path_m[-1], g)
+        assert abs(p.length_m - np.hypot(*np.diff(p.path_m, axis=0).T).sum()) < 1e-9
+        assert p.poses()[-1][2] == 0.5 and p.goal_yaw == 0.5
+        # every segment clear of the planning grid's obstacles, in map-cell coordinates
+        pts = [((x - m.origin_m[0]) / m.resolution_m - 0.5, (y - m.origin_m[1]) / m.resolution_m - 0.5) for x, y in p.path_m]
+        for a, b in zip(pts, pts[1:]):
+            assert segment_hits(blocked, a, b) is None
+        assert p.fallback is None or not any(ch.isdigit() for ch in p.fallback.split("(")[0])
+    assert planned >= 20
+    with pytest.raises(ParameterError, match="goal_yaw"):
+        fm.plan(tuple(s), tuple(g), goal_yaw=float("nan"))
+
+
+def test_a_learned_map_refuses_learning_options_and_a_fallback_is_pulled(small_house):
+    m, fm = small_house
+    with pytest.raises(ParameterError, match="robot_radius_m"):
+        flbbinn.plan(fm, (0.0, 0.0), (1.0, 1.0), robot_radius_m=0.3)
+    # by the paper's rules (R_rep < 1) every plan climbs the goal's field: string-pulled,
+    # far fewer waypoints than the climb's cells (Fig. 4's map of four blocks, 1 m cells)
+    small = flbbinn.load_scenario(SCENARIOS / "paper" / "fig4.yaml").map
+    paper = flbbinn.learn(small, robot_radius_m=0.3, missions=1, seed=0, rules="paper")
+    p = paper.plan((1.5, 1.5), (38.5, 28.5))
+    assert p.method == "binn" and "R_rep" in p.fallback
+    cells = sum(max(abs(a[0] - b[0]), abs(a[1] - b[1])) for a, b in zip(p.path_cells, p.path_cells[1:]))
+    assert cells > 30 and len(p.path_cells) < cells / 3
+
+
+def test_plans_do_not_depend_on_unknown_border_cells_or_a_float32_resolution(small_house):
+    m, fm = small_house
+    x0, y0, w, h = m.known_part().meta["known_part"]
+    # a user's crop that keeps part of the unknown border, and the map read with its
+    # resolution in single precision
+    user = m.cropped(x0 // 2, y0 // 2, x0 // 2 + w + (m.width - x0 - w) // 2, y0 // 2 + h + (m.height - y0 - h) // 2)
+    single = flbbinn.OccupancyMap(m.occupancy, np.float32(m.resolution_m), m.origin_m, m.unknown, "float32")
+    others = [flbbinn.learn(g, robot_radius_m=0.2, missions=2, seed=0) for g in (user, single)]
+    assert (fm.map.width, fm.map.height) == (w, h) == (others[0].map.width, others[0].map.height)
+    free = np.argwhere(~flbbinn.maps.planning_blocked(fm.map, 0.2))
+    rng = np.random.default_rng(9)
+    for _ in range(10):
+        (j0, i0), (j1, i1) = free[rng.choice(len(free), 2, replace=False)]
+        s, g = fm.map.cell_center(int(i0), int(j0)), fm.map.cell_center(int(i1), int(j1))
+        p = fm.plan(s, g)
+        for o in others:
+            q = o.plan(s, g)
+            assert q.path_m.shape == p.path_m.shape and np.abs(q.path_m - p.path_m).max() < 1e-6

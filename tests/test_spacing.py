@@ -48,9 +48,11 @@ def test_plans_over_coarser_neurons_are_valid_on_the_maps_own_cells():
     m = _house()
     fm = flbbinn.learn(m, robot_radius_m=0.3, missions=4, seed=2)
     assert fm.neuron_step == 2 and fm.spacing_m == 0.1 and "0.1 m apart" in repr(fm)
+    # learned on the known part of the map; the plans' cells are its cells
+    m = fm.map
     fine = planning_blocked(m, 0.3)
     # the neural grid is far smaller than the map's, and the feature neurons lie on it
-    assert len(fm.core.neurons) > 0 and fm.core.landscape().shape == (m.height // 2, m.width // 2)
+    assert len(fm.core.neurons) > 0 and fm.core.landscape().shape == ((m.height + 1) // 2, (m.width + 1) // 2)
     rng = np.random.default_rng(0)
     free = np.argwhere(~fine)
     planned = 0
@@ -100,7 +102,8 @@ def test_a_spaced_feature_map_saves_loads_and_plans_alike_from_the_command_line(
     fm = flbbinn.learn(m, robot_radius_m=0.3, missions=2, seed=1)
     f = fm.save(tmp_path / "fm.json")
     doc = json.loads(f.read_text())
-    assert doc["neuron_step"] == 2 and doc["map"]["width"] == m.width
+    # the file names the grid it was learned on: the known part of the map
+    assert doc["neuron_step"] == 2 and doc["map"]["width"] == m.known_part().width < m.width
     again = flbbinn.FeatureMap.load(f, m)
     assert again.neuron_step == 2 and np.array_equal(again.neurons_m, fm.neurons_m)
     start, goal = (-8.4, -2.6), (7.9, -1.0)

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from . import _core, featuremap, results, sim, spacing
+from .bench.validate import segment_hits
 from .errors import (
     CancelledError,
     GoalOccupiedError,
@@ -39,26 +40,33 @@ from .scenario import Scenario, rules_of
 Point = tuple[float, float]
 
 
-def poses_facing_next(path_m) -> np.ndarray:
+def poses_facing_next(path_m, goal_yaw: float | None = None) -> np.ndarray:
     """Waypoints (n, 2) in metres as poses, an (n, 3) array of x, y and yaw: each facing
-    the next waypoint, the last keeping the last heading."""
+    the next waypoint, the last keeping the last heading, or turned to `goal_yaw` (rad)
+    where given."""
     p = np.asarray(path_m, dtype=float).reshape(-1, 2)
     yaw = np.zeros(len(p))
     if len(p) > 1:
         d = np.diff(p, axis=0)
         yaw[:-1] = np.arctan2(d[:, 1], d[:, 0])
         yaw[-1] = yaw[-2]
+    if goal_yaw is not None and len(p):
+        yaw[-1] = goal_yaw
     return np.column_stack([p, yaw])
 
 
 @dataclass(frozen=True)
 class Plan:
-    """A planned path. `path_m`: the waypoints, an (n, 2) array of world metres;
-    `length_m`; `planning_time_s` (the plan's own wall time); `method`: ``flbbinn``
-    (Algorithm 3 over the feature matrix) or ``binn`` (the goal's field climbed where the
-    matrix had no way); the feature neurons it went through (their ids) and how many
+    """A planned path. `path_m`: the waypoints, an (n, 2) array of world metres, from
+    exactly the requested start to exactly the requested goal; `length_m`;
+    `planning_time_s` (the plan's own wall time); `method`: ``flbbinn`` (Algorithm 3
+    over the feature matrix) or ``binn`` (the goal's field climbed where the matrix had
+    no way, string-pulled); the feature neurons it went through (their ids) and how many
     corners; `fallback` says why it fell back (None when it did not); `path_cells` the
-    same waypoints as planning-grid cells."""
+    cells of the plan on the feature map's own grid (``FeatureMap.map``, the known part
+    of the map it was learned on), the ends' cells at either end: `path_m` starts and
+    ends at the requested points instead of their centres; `goal_yaw` the heading asked
+    for at the goal (rad), None for none."""
 
     path_m: np.ndarray
     length_m: float
@@ -68,12 +76,13 @@ class Plan:
     corners: int
     fallback: str | None
     path_cells: list[tuple[int, int]]
+    goal_yaw: float | None = None
 
     def poses(self) -> np.ndarray:
         """The waypoints as poses in the map frame, an (n, 3) array of x (m), y (m) and
-        yaw (rad): each pose faces the next waypoint, the last keeps the last heading (as
-        a Nav2 planner returns them)."""
-        return poses_facing_next(self.path_m)
+        yaw (rad): each pose faces the next waypoint, the last keeps the last heading or
+        takes `goal_yaw` (as a Nav2 planner returns them)."""
+        return poses_facing_next(self.path_m, self.goal_yaw)
 
     def to_nav_path(self, msg=None, frame_id: str = "map"):
         """The plan as a ``nav_msgs/Path``: fills `msg` (e.g. rclpy's ``Path()``, whose
@@ -102,9 +111,20 @@ class FeatureMap:
     feature neurons and matrix (``core``, the native `flbbinn._core.FeatureMap`), the map,
     and the safety landscape's parameters it was learned with."""
 
-    def __init__(self, core: _core.FeatureMap, grid: OccupancyMap, robot_radius_m: float, landscape_parameters: dict, neuron_step: int = 1):
+    def __init__(
+        self,
+        core: _core.FeatureMap,
+        grid: OccupancyMap,
+        robot_radius_m: float,
+        landscape_parameters: dict,
+        neuron_step: int = 1,
+        whole_map: OccupancyMap | None = None,
+    ):
         self.core = core
+        #: the grid it was learned on: the known part of `whole_map` (`OccupancyMap.known_part`)
         self.map = grid
+        #: the map it was given, unknown border and all: where a plan's ends are checked
+        self.whole_map = whole_map if whole_map is not None else grid
         self.robot_radius_m = float(robot_radius_m)
         self.landscape_parameters = dict(landscape_parameters)
         #: map cells a neuron's side stands for (`flbbinn.spacing`; 1: a neuron a cell)
@@ -143,16 +163,20 @@ class FeatureMap:
         k = self.neuron_step
         return np.array([self.map.cell_center(*spacing.neuron_cell((i, j), k)) for _, i, j in self.core.neurons], dtype=float).reshape(-1, 2)
 
-    def plan(self, start_m: Point, goal_m: Point, corners: bool = False) -> Plan:
+    def plan(self, start_m: Point, goal_m: Point, corners: bool = False, goal_yaw: float | None = None) -> Plan:
         """A path from `start_m` to `goal_m` (world metres), as the robots plan one: over
-        the feature matrix, and where it has no way by BINN's climb. Nav2's failures as
-        typed errors, the point in metres: `StartOutsideMapError`, `StartOccupiedError`
-        (the robot does not fit there), `GoalOutsideMapError`, `GoalOccupiedError`
-        (subclasses of `StartBlockedError` / `GoalBlockedError`), `NoPathError`; each
-        has Nav2's ComputePathToPose code as ``NAV2_ERROR_CODE``. With
-        `corners`, the free space's convex corners join the planning graph (ours; never
-        longer than the 8-connected optimum)."""
+        the feature matrix, and where it has no way by BINN's climb. It starts exactly
+        at `start_m` and ends exactly at `goal_m`: the first and last waypoints are the
+        points themselves where the segment to the next waypoint is clear, else a short
+        stub joins each point to its own cell's centre. Nav2's failures as typed errors,
+        the point in metres: `StartOutsideMapError`, `StartOccupiedError` (the robot
+        does not fit there), `GoalOutsideMapError`, `GoalOccupiedError` (subclasses of
+        `StartBlockedError` / `GoalBlockedError`), `NoPathError`; each has Nav2's
+        ComputePathToPose code as ``NAV2_ERROR_CODE``. With `corners`, the free space's
+        convex corners join the planning graph (ours; never longer than the 8-connected
+        optimum). `goal_yaw` (rad), where given, is the last pose's heading."""
         ends = []
+        points = []
         for what, p, outside, occupied in (
             ("start", start_m, StartOutsideMapError, StartOccupiedError),
             ("goal", goal_m, GoalOutsideMapError, GoalOccupiedError),
@@ -161,18 +185,60 @@ class FeatureMap:
             if not (math.isfinite(x) and math.isfinite(y)):
                 raise outside(f"{what} ({x}, {y}): both coordinates must be finite numbers (m)")
             i, j = self.map.world_to_cell(x, y)
-            if not self.map.contains_cell(i, j):
-                x0, x1, y0, y1 = self.map.extent_m()
+            if not self.whole_map.contains_cell(*self.whole_map.world_to_cell(x, y)):
+                x0, x1, y0, y1 = self.whole_map.extent_m()
                 raise outside(f"{what} ({x:g}, {y:g}) m is off the map (x {x0:g} to {x1:g} m, y {y0:g} to {y1:g} m)")
-            if self._blocked[j, i]:
+            if not self.map.contains_cell(i, j) or self._blocked[j, i]:
                 raise occupied(f"{what} ({x:g}, {y:g}) m is inside an obstacle, or closer to one than the robot's radius {self.robot_radius_m:g} m")
             ends.append((i, j))
+            points.append((x, y))
+        if goal_yaw is not None and not math.isfinite(float(goal_yaw)):
+            raise ParameterError(f"goal_yaw = {goal_yaw!r}: must be a finite angle (rad)")
         if corners != self.core.plans_use_corners():
             self.core.set_corners(corners)
         cp = featuremap.plan_or_climb(self.core, self._blocked, ends[0], ends[1], self.neuron_step, self._neurons, self._ring)
-        res = self.map.resolution_m
-        path = np.array([self.map.cell_center(i, j) for i, j in cp.waypoints], dtype=float).reshape(-1, 2)
-        return Plan(path, cp.length * res, cp.planning_time_s, cp.method, list(cp.via), cp.corners, cp.fallback, list(cp.waypoints))
+        path = self._exact_ends([self.map.cell_center(i, j) for i, j in cp.waypoints], points[0], points[1], ends)
+        length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
+        yaw = None if goal_yaw is None else float(goal_yaw)
+        return Plan(path, length, cp.planning_time_s, cp.method, list(cp.via), cp.corners, cp.fallback, list(cp.waypoints), yaw)
+
+    def _exact_ends(self, centres: list, start: Point, goal: Point, cells: list[tuple[int, int]]) -> np.ndarray:
+        """The plan's waypoints (cell centres, m) from exactly `start` to exactly `goal`:
+        an end takes the place of its cell's centre where the segment from it to the next
+        waypoint touches no cell the plan may not cross (blocked on the planning grid, or
+        in the safety ring, its own cell apart), else joins the centre by a stub inside
+        its own cell."""
+        check = self._blocked.copy()
+        if self.neuron_step == 1:
+            check |= np.asarray(self.core.landscape()) < 0
+        for i, j in cells:
+            check[j, i] = False
+        m = self.map
+
+        def grid(p: Point) -> tuple[float, float]:
+            gx, gy = m.world_to_grid(*p)
+            return gx - 0.5, gy - 0.5
+
+        def clear(a: Point, b: Point) -> bool:
+            return segment_hits(check, grid(a), grid(b)) is None
+
+        seq: list[Point] = [(float(c[0]), float(c[1])) for c in centres]
+        # the start's cell centre goes where the start sees the next waypoint, then the
+        # goal's where the waypoint before it sees the goal
+        if len(seq) >= 2 and clear(start, seq[1]):
+            seq.pop(0)
+        if clear(seq[-2] if len(seq) >= 2 else start, goal):
+            seq.pop()
+        # an end within a micrometre of its cell's centre takes its place (no stub that
+        # short: a resolution read in single precision moves the centres by that much)
+        if seq and math.dist(seq[0], start) < 1e-6:
+            seq.pop(0)
+        if seq and math.dist(seq[-1], goal) < 1e-6:
+            seq.pop()
+        out = [start, *seq, goal]
+        if math.dist(start, goal) < 1e-6 and not seq:
+            out = [start]
+        return np.array(out, dtype=float).reshape(-1, 2)
 
     def save(self, path: str | os.PathLike) -> Path:
         """Writes the feature-map file (``flbbinn/feature-map`` v1), whole or not at all."""
@@ -181,18 +247,20 @@ class FeatureMap:
     @classmethod
     def load(cls, path: str | os.PathLike, grid: OccupancyMap) -> FeatureMap:
         """A feature-map file learned on `grid` (refused, with its place, otherwise)."""
-        core, doc = featuremap.load(path, grid)
-        return cls(core, grid, float(doc["robot_radius_m"]), doc["landscape_parameters"], int(doc.get("neuron_step", 1)))
+        known = grid.known_part()
+        core, doc = featuremap.load(path, known)
+        return cls(core, known, float(doc["robot_radius_m"]), doc["landscape_parameters"], int(doc.get("neuron_step", 1)), grid)
 
     def __getstate__(self) -> dict:
         doc = featuremap.document(self.core, self.map, self.robot_radius_m, self.landscape_parameters, self.neuron_step)
-        return {"document": doc, "map": self.map}
+        return {"document": doc, "map": self.map, "whole_map": self.whole_map}
 
     def __setstate__(self, state: dict) -> None:
         grid = state["map"]
         doc = state["document"]
         core = featuremap.from_document(doc, grid, "<pickle>")
-        self.__init__(core, grid, doc["robot_radius_m"], doc["landscape_parameters"], doc.get("neuron_step", 1))  # type: ignore[misc]
+        whole = state.get("whole_map", grid)
+        self.__init__(core, grid, doc["robot_radius_m"], doc["landscape_parameters"], doc.get("neuron_step", 1), whole)  # type: ignore[misc]
 
     def __repr__(self) -> str:
         m = self.map
@@ -237,6 +305,8 @@ def learn(
     the map's own cells (`flbbinn.spacing`)."""
     if not isinstance(grid, OccupancyMap):
         raise ParameterError(f"learn: map must be an OccupancyMap (flbbinn.load_map), not {type(grid).__name__}")
+    # unknown border rows and columns a user could crop away change nothing
+    whole, grid = grid, grid.known_part()
     if rules not in ("flbbinn", "paper", "printed"):
         raise ParameterError(f"learn: rules = {rules!r}: must be 'flbbinn', 'paper' or 'printed'")
     if not (isinstance(missions, int) and missions >= 1):
@@ -261,7 +331,7 @@ def learn(
         deadline=_deadline(timeout_s),
         cancel=cancel,
     )
-    return FeatureMap(core, grid, robot_radius_m, field, step)
+    return FeatureMap(core, grid, robot_radius_m, field, step, whole)
 
 
 def _deadline(timeout_s: float | None) -> float | None:
@@ -280,16 +350,25 @@ def plan(
     corners: bool = False,
     timeout_s: float | None = None,
     cancel: Any = None,
+    goal_yaw: float | None = None,
     **learn_options,
 ) -> Plan:
     """A path from `start_m` to `goal_m` (world metres) on a `FeatureMap`, or on an
-    `OccupancyMap` after learning one (`learn`'s options apply). `timeout_s` (wall
-    seconds) bounds the learning and the plan together: `PlanTimeoutError` (Nav2's
-    TIMEOUT) when it runs out first; `cancel` (a `threading.Event`) stops it with
-    `CancelledError`."""
+    `OccupancyMap` after learning one (`learn`'s options apply; given with a
+    `FeatureMap`, which plans as it was learned, they are a `ParameterError`).
+    `timeout_s` (wall seconds) bounds the learning and the plan together:
+    `PlanTimeoutError` (Nav2's TIMEOUT) when it runs out first; `cancel` (a
+    `threading.Event`) stops it with `CancelledError`; `goal_yaw` (rad) is the last
+    pose's heading."""
     deadline = _deadline(timeout_s)
     if isinstance(map_or_feature_map, FeatureMap):
         fm = map_or_feature_map
+        if learn_options:
+            # a feature map plans as it was learned: options that would change it are refused
+            given = ", ".join(f"{k} = {v!r}" for k, v in sorted(learn_options.items()))
+            raise ParameterError(
+                f"plan: {given}: options for learning, but a learned FeatureMap was given ({fm!r}); learn a new one with them, or leave them out"
+            )
     else:
         left = None if deadline is None else max(deadline - time.monotonic(), 1e-9)
         fm = learn(map_or_feature_map, timeout_s=left, cancel=cancel, **learn_options)
@@ -297,7 +376,7 @@ def plan(
         raise CancelledError("the plan was cancelled")
     if deadline is not None and time.monotonic() >= deadline:
         raise PlanTimeoutError(f"the time budget of {timeout_s:g} s ran out before planning")
-    return fm.plan(start_m, goal_m, corners=corners)
+    return fm.plan(start_m, goal_m, corners=corners, goal_yaw=goal_yaw)
 
 
 @dataclass(frozen=True)

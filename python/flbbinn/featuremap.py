@@ -24,10 +24,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from . import _core, spacing
 from ._io import atomic_write_bytes
+from .bench.validate import segment_hits
 from .errors import (
     CancelledError,
     FlbbinnError,
     GoalBlockedError,
+    IncompleteError,
+    LoopDoesNotTerminateError,
     MapError,
     NoPathError,
     ParameterError,
@@ -136,12 +139,66 @@ def _length(cells: list[tuple[int, int]]) -> float:
 
 
 def _climbed(fmap: _core.FeatureMap, blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], why: str, stalled: str, t0: float) -> CellPlan:
-    """The fallback of `plan_or_climb`: BINN's climb on `blocked`, made because `why`;
-    `NoPathError` saying `why` and `stalled` when the climb stalls too."""
+    """The fallback of `plan_or_climb`: BINN's climb on `blocked`, made because `why`,
+    string-pulled; `NoPathError` saying `why` and `stalled` when the climb stalls too."""
     climbed = binn_path(blocked, start, goal, rules_of(fmap.params))
     if climbed is None:
         raise NoPathError(f"{why}; and {stalled}: no path")
-    return CellPlan(climbed, [], _length(climbed), "binn", 0, why, time.perf_counter() - t0)
+    land = np.asarray(fmap.landscape())
+    # where a pulled segment may not go: the obstacles, and on the map's own cells the
+    # ring (its margin keeps a robot's radius off the corners); elsewhere the cells
+    # beside an obstacle, which hold that margin
+    ring = land < 0 if land.shape == blocked.shape else _beside(blocked)
+    pulled = pull_string(climbed, blocked | ring)
+    return CellPlan(pulled, [], _length(pulled), "binn", 0, why, time.perf_counter() - t0)
+
+
+def _beside(blocked: np.ndarray) -> np.ndarray:
+    """The free cells beside a blocked one or the map's edge (8-neighbours)."""
+    pad = np.pad(blocked, 1, constant_values=True)
+    h, w = blocked.shape
+    near = np.zeros_like(blocked)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            near |= pad[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w]
+    return near & ~blocked
+
+
+#: how many of the next cells string pulling tries to reach from each kept one
+PULL_AHEAD = 32
+
+
+def pull_string(cells: list[tuple[int, int]], avoid: np.ndarray) -> list[tuple[int, int]]:
+    """A grid way (8-connected moves) string-pulled: from each kept cell, a jump to the
+    farthest of the next `PULL_AHEAD` whose segment touches no cell of `avoid` (a move
+    to the next cell is always kept: it is the way's own step). Never longer."""
+    if len(cells) < 3:
+        return list(cells)
+    kept = [0]
+    at = 0
+    while at + 1 < len(cells):
+        nxt = at + 1
+        for j in range(min(len(cells) - 1, at + PULL_AHEAD), at + 1, -1):
+            if segment_hits(avoid, (float(cells[at][0]), float(cells[at][1])), (float(cells[j][0]), float(cells[j][1]))) is None:
+                nxt = j
+                break
+        kept.append(nxt)
+        at = nxt
+    return [cells[k] for k in kept]
+
+
+def fallback_reason(e: PlanningError) -> str:
+    """Why the feature matrix gave no plan, in words with no unit (the cells of the
+    core's own message would be wrong in a metres API)."""
+    if isinstance(e, StartBlockedError):
+        return "the start lies in the safety ring of an obstacle, where the robot fits but the feature graph keeps out"
+    if isinstance(e, GoalBlockedError):
+        return "the goal lies in the safety ring of an obstacle, where the robot fits but the feature graph keeps out"
+    if isinstance(e, IncompleteError):
+        return "the feature matrix is not established (R_rep < 1: by the paper's rules a robot climbs until it is)"
+    if isinstance(e, LoopDoesNotTerminateError):
+        return "Algorithm 3's loop as printed does not terminate (it starts where the cost is infinite)"
+    return "no collision-free chain of feature neurons joins the start and the goal"
 
 
 def _plan_or_climb_cells(fmap: _core.FeatureMap, blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> CellPlan:
@@ -150,7 +207,7 @@ def _plan_or_climb_cells(fmap: _core.FeatureMap, blocked: np.ndarray, start: tup
     try:
         info = fmap.plan_info((start[0], start[1]), (goal[0], goal[1]))
     except (NoPathError, StartBlockedError, GoalBlockedError) as e:
-        why = f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})"
+        why = f"{fallback_reason(e)} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})"
     except PlanningError as e:
         raise type(e)(f"{e} ({len(fmap.neurons)} feature neurons, R_rep {fmap.representativeness():.3f})") from None
     else:

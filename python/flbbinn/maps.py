@@ -65,6 +65,24 @@ class OccupancyMap:
         meta = {**self.meta, "crop": [x0, y0, width, height]}
         return OccupancyMap(occ, self.resolution_m, origin, self.unknown, f"{self.source}[crop {x0},{y0} {width}x{height}]", meta)
 
+    def known_part(self) -> OccupancyMap:
+        """The map with every border row and column that is all unknown cut away, in the
+        same world frame (itself when there is none, or when unknown cells are free):
+        `learn` and the feature-map files work on it, so that a map and the same map
+        cropped by a user to its known area give the same feature map and the same
+        plans."""
+        if self.unknown != "obstacle":
+            return self
+        known = self.occupancy != UNKNOWN
+        rows, cols = np.flatnonzero(known.any(axis=1)), np.flatnonzero(known.any(axis=0))
+        if rows.size == 0:
+            return self
+        y0, y1, x0, x1 = int(rows[0]), int(rows[-1]), int(cols[0]), int(cols[-1])
+        if (x0, y0, x1, y1) == (0, 0, self.width - 1, self.height - 1):
+            return self
+        out = self.cropped(x0, y0, x1 - x0 + 1, y1 - y0 + 1)
+        return OccupancyMap(out.occupancy, out.resolution_m, out.origin_m, out.unknown, self.source, {**self.meta, "known_part": out.meta["crop"]})
+
     def resampled(self, resolution_m: float) -> OccupancyMap:
         """The map at another resolution, same origin and extent (rounded up to whole
         cells): each new cell takes the value of the old cell its centre lies in

@@ -29,7 +29,7 @@ class Verdict:
     reason: str = ""
 
 
-def _segment_hits(blocked: np.ndarray, a: tuple[float, float], b: tuple[float, float]) -> tuple[int, int] | None:
+def segment_hits(blocked: np.ndarray, a: tuple[float, float], b: tuple[float, float]) -> tuple[int, int] | None:
     """A blocked cell whose closed square the segment a-b meets, or None (slab test,
     vectorised over the blocked cells of the segment's bounding box)."""
     h, w = blocked.shape
@@ -75,10 +75,10 @@ def check_path(blocked: np.ndarray, start: tuple[float, float], goal: tuple[floa
         if not (-0.5 <= x <= w - 0.5 and -0.5 <= y <= h - 0.5):
             return Verdict(False, f"({x:.3f}, {y:.3f}) is off the {w}x{h} map")
     if len(pts) == 1:
-        hit = _segment_hits(blocked, pts[0], pts[0])
+        hit = segment_hits(blocked, pts[0], pts[0])
         return Verdict(False, f"stands in blocked cell {hit}") if hit else Verdict(True)
     for k, (a, b) in enumerate(zip(pts, pts[1:])):
-        hit = _segment_hits(blocked, a, b)
+        hit = segment_hits(blocked, a, b)
         if hit is not None:
             return Verdict(False, f"segment {k} ({a[0]:.3f}, {a[1]:.3f})-({b[0]:.3f}, {b[1]:.3f}) meets blocked cell {hit}")
     return Verdict(True)
