@@ -95,6 +95,18 @@ def test_learn_and_plan_commands(learned, tmp_path):
     assert r.returncode == 5 and "START 20.5,25.5 (m) is inside an obstacle" in r.stderr
     r = cli("plan", d / "map.yaml", "1,2,3", "59.5,51.5")
     assert r.returncode == 2
+    # off-centre ends are where the path starts and ends; a goal heading is the last pose's
+    r = cli("plan", d / "map.yaml", "34.31,1.62", "59.73,51.48,1.25", "--feature-map", tmp_path / "fm.json", "--json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["path"][0] == [34.31, 1.62] and doc["path"][-1] == [59.73, 51.48] and doc["goal_yaw"] == 1.25
+    # a feature map plans as it was learned: another radius, spacing or sigma is refused,
+    # both values named
+    for opt, value, named in (("--radius", "0.22", "0.3"), ("--sigma", "-0.1", "-0.5")):
+        r = cli("plan", d / "map.yaml", "34.5,1.5", "59.5,51.5", "--feature-map", tmp_path / "fm.json", opt, value)
+        assert r.returncode == 2 and opt in r.stderr and value in r.stderr and named in r.stderr, r.stderr
+    r = cli("plan", d / "map.yaml", "34.5,1.5", "59.5,51.5", "--feature-map", tmp_path / "fm.json", "--radius", "0.3")
+    assert r.returncode == 0, r.stderr
 
 
 def test_plan_on_a_movingai_map_in_its_own_cells(maps_dir):

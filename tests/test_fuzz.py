@@ -159,7 +159,7 @@ def test_command_line_points_parse_or_raise_a_bad_parameter(text):
 
     import typer
 
-    from flbbinn.cli import _point
+    from flbbinn.cli.common import _point
 
     try:
         x, y = _point(text, "START")

@@ -1,0 +1,5 @@
+"""``python -m flbbinn.cli``: the command line."""
+
+from . import main
+
+main()
