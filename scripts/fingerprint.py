@@ -203,7 +203,7 @@ def main() -> int:
     if a.only in (None, "steady-dynamic"):
         steady_dynamic_section(out)
     if a.only in (None, "bench"):
-        bench_section(out, ["flbbinn", "flbbinn+corners", "binn"])
+        bench_section(out, ["flbbinn", "flbbinn-neurons", "binn"])
     if a.only in (None, "reproduce"):
         reproduce_section(out)
     text = json.dumps(out, indent=1, sort_keys=True)

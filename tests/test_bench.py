@@ -72,9 +72,10 @@ def test_adapters_agree_on_a_map_whose_optimum_is_known():
     for name in ("skfmm", "binn"):
         if name in got:
             assert opt8 - 1e-9 <= got[name] <= 1.2 * opt8, name
-    assert got["flbbinn"] >= ref - 1e-9
-    # through the corners: between the any-angle reference and the 8-connected optimum
-    assert ref - 1e-9 <= got["flbbinn+corners"] <= opt8 + 1e-9
+    assert got["flbbinn-neurons"] >= ref - 1e-9
+    # the defaults, through the corners: between the any-angle reference and the
+    # 8-connected optimum
+    assert ref - 1e-9 <= got["flbbinn"] <= opt8 + 1e-9
     # Polyanya is optimal in the continuous plane: round the corners, 0.01 cells off them
     if "polyanya" in got:
         assert got["polyanya"] == pytest.approx(2 * math.hypot(1.49, 2.51) + 1.02, abs=1e-4)
@@ -91,13 +92,14 @@ def test_flbbinn_falls_back_to_binn_when_its_graph_has_no_way():
 
     b = _map()
     m = A.BenchMap("hand", "test", b)
-    p = A.Flbbinn(missions=1)
+    p = A.Flbbinn(missions=1, corners=False)
     p.prepare(m, 0)
     s, g = (1, 3), (5, 3)
     assert p.plan(s, g, 0.5) and p.run_message is None
-    # a feature map with no neuron (and no local joins): no way through the graph, so
-    # BINN plans it
-    p.fmap = _core.FeatureMap.from_neurons(np.ascontiguousarray(b), [], {**DEFAULT_FIELD, "sigma": -1.5}, {**DEFAULT_FEATURES, "join_radius": 0})
+    # a feature map with no neuron (and no local joins, no corners): no way through the
+    # graph, so BINN plans it
+    no_way = {**DEFAULT_FEATURES, "join_radius": 0, "corners": False}
+    p.fmap = _core.FeatureMap.from_neurons(np.ascontiguousarray(b), [], {**DEFAULT_FIELD, "sigma": -1.5}, no_way)
     path = p.plan(s, g, 0.5)
     assert p.run_message == A.FALLBACK_NOTE
     assert check_path(b, s, g, path).valid

@@ -186,7 +186,10 @@ def test_robots_follow_the_feature_matrix_in_the_simulator(learned):
 
     q = sim.query(sc, fmap)
     assert q["flbbinn"]["success"] and q["binn"]["success"]
-    assert q["flbbinn"]["fallback"] is None and q["flbbinn"]["neurons"] == len(fmap.neurons)
+    f = q["flbbinn"]
+    # it planned over the neurons and the corners of the free space (the defaults)
+    assert f["fallback"] is None and f["feature_neurons"] == len(fmap.neurons) and f["corner_neurons"] == fmap.corner_count() > 0
+    assert f["neurons"] == f["feature_neurons"] + f["corner_neurons"] + f["searched_cells"]
     assert q["flbbinn"]["mission_time_s"] < q["binn"]["mission_time_s"]
     assert q["flbbinn"]["path_length_m"] <= q["binn"]["path_length_m"] + 1e-9
     with pytest.raises(ValueError, match="feature_map"):

@@ -17,7 +17,7 @@ from flbbinn.scenario import load_scenario
 
 #: Two rooms joined by a door in the wall at x = 15; the robots and their targets stay in
 #: the west room, so the learned graph has no neuron the query's east target sees; with
-#: the local joins and the repair off the query must fall back to BINN.
+#: the local joins, the repair and the corners off the query must fall back to BINN.
 ROOMS = """schema: flbbinn/scenario
 version: 1
 name: rooms
@@ -34,6 +34,7 @@ time: {steady: true, max_time_s: 300}
 features:
   join_radius: 0
   repair: false
+  corners: false
   query_start: [4, 4]
   query_target: [26, 16]
 """

@@ -83,9 +83,15 @@ def test_steady_tolerance_is_checked_and_reaches_the_core(tmp_path):
 
 
 def test_fields_solved_where_read_are_a_switch_of_the_steady_model(tmp_path):
-    # our addition: off by default (the paper's fields cover the map)
-    plain = load_scenario(write(tmp_path, BASE + "time: {steady: true}\n")).spec.time
-    assert not plain.to_core().steady_where_read and "where read" not in plain.describe()
+    # our addition: on by default for steady fields under our rules (the same runs),
+    # off under the paper's (its fields cover the map) and where switched off
+    plain = load_scenario(write(tmp_path, BASE + "time: {steady: true}\n")).spec
+    assert plain.time.to_core().steady_where_read and "solved where read" in plain.describe_time()
+    assert not plain.time.to_core(ours=False).steady_where_read and "where read" not in plain.time.describe(ours=False)
+    off = load_scenario(write(tmp_path, BASE + "time: {steady: true, steady_where_read: false}\n")).spec
+    assert not off.time.to_core().steady_where_read and "where read" not in off.describe_time()
+    paper = load_scenario(write(tmp_path, BASE + "features: {rules: paper}\ntime: {steady: true}\n")).spec
+    assert "where read" not in paper.describe_time() and "where_read: false" in repr(paper.sim_config())
     sc = load_scenario(write(tmp_path, BASE + "time: {steady: true, steady_where_read: true}\n"))
     assert sc.spec.time.to_core().steady_where_read and "solved where read" in sc.spec.time.describe()
     with pytest.raises(ScenarioError, match="steady_where_read applies only with steady"):

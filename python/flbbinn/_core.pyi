@@ -91,7 +91,7 @@ class FeatureParams:
         repair: bool = True,
         join_radius: int = 60,
         connect_nearest: int = 0,
-        corners: bool = False,
+        corners: bool = True,
         plan_incomplete: bool = True,
         replan_after_fallback: bool = True,
         join_visible: bool = True,

@@ -163,7 +163,7 @@ class FeatureMap:
         k = self.neuron_step
         return np.array([self.map.cell_center(*spacing.neuron_cell((i, j), k)) for _, i, j in self.core.neurons], dtype=float).reshape(-1, 2)
 
-    def plan(self, start_m: Point, goal_m: Point, corners: bool = False, goal_yaw: float | None = None) -> Plan:
+    def plan(self, start_m: Point, goal_m: Point, corners: bool | None = None, goal_yaw: float | None = None) -> Plan:
         """A path from `start_m` to `goal_m` (world metres), as the robots plan one: over
         the feature matrix, and where it has no way by BINN's climb. It starts exactly
         at `start_m` and ends exactly at `goal_m`: the first and last waypoints are the
@@ -172,8 +172,9 @@ class FeatureMap:
         the point in metres: `StartOutsideMapError`, `StartOccupiedError` (the robot
         does not fit there), `GoalOutsideMapError`, `GoalOccupiedError` (subclasses of
         `StartBlockedError` / `GoalBlockedError`), `NoPathError`; each has Nav2's
-        ComputePathToPose code as ``NAV2_ERROR_CODE``. With `corners`, the free space's
-        convex corners join the planning graph (ours; never longer than the 8-connected
+        ComputePathToPose code as ``NAV2_ERROR_CODE``. `corners` (unset: as learned, on
+        under our rules) has the free space's convex corners join the planning graph
+        (ours, our default; never longer than the 8-connected
         optimum). `goal_yaw` (rad), where given, is the last pose's heading."""
         ends = []
         points = []
@@ -194,7 +195,7 @@ class FeatureMap:
             points.append((x, y))
         if goal_yaw is not None and not math.isfinite(float(goal_yaw)):
             raise ParameterError(f"goal_yaw = {goal_yaw!r}: must be a finite angle (rad)")
-        if corners != self.core.plans_use_corners():
+        if corners is not None and corners != self.core.plans_use_corners():
             self.core.set_corners(corners)
         cp = featuremap.plan_or_climb(self.core, self._blocked, ends[0], ends[1], self.neuron_step, self._neurons, self._ring)
         path = self._exact_ends([self.map.cell_center(i, j) for i, j in cp.waypoints], points[0], points[1], ends)
@@ -347,7 +348,7 @@ def plan(
     map_or_feature_map: OccupancyMap | FeatureMap,
     start_m: Point,
     goal_m: Point,
-    corners: bool = False,
+    corners: bool | None = None,
     timeout_s: float | None = None,
     cancel: Any = None,
     goal_yaw: float | None = None,

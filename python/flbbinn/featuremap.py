@@ -420,8 +420,13 @@ def learn_random(
     if len(free) == 0:
         raise MapError(f"{grid.source}: no free cell for a robot of radius {radius_m} m")
     cells = np.argwhere(largest_region(blocked, rng))
+    # fields solved where read under our rules: the same missions, event for event
     time_model = _core.TimeModel(
-        control_period_s=0.1, steady=True, steady_tolerance=LEARNING_TOLERANCE, max_time_s=20.0 * (grid.width + grid.height) * grid.resolution_m
+        control_period_s=0.1,
+        steady=True,
+        steady_tolerance=LEARNING_TOLERANCE,
+        steady_where_read=rules_of(fmap.params) == "flbbinn",
+        max_time_s=20.0 * (grid.width + grid.height) * grid.resolution_m,
     )
     # the missions' fields: under the paper's rules the robots climb the landscape (7)
     # the checks read; under ours the default parameters (plain BINN)

@@ -151,7 +151,7 @@ def build(scenario: Scenario, out: dict, features: dict | None = None, query: di
             "version": VERSION,
             "flbbinn_version": __version__,
             "scenario": scenario.to_dict(),
-            "time_model": scenario.spec.time.describe(),
+            "time_model": scenario.spec.describe_time(),
             "robots": robots,
             "targets": [dict(index=c, **t) for c, t in enumerate(out["targets"])],
             "totals": totals,

@@ -211,34 +211,40 @@ class TimeSpec(_Strict):
     ``steady: true`` (every field solved to its steady state before the robots move:
     converged BINN, for static worlds and large maps; ``steady_tolerance``, default
     1e-12, is the relative change per sweep at which a solve stops;
-    ``steady_where_read: true``, our addition, solves each field only down to where
-    robots read it, and further when a read goes below: the same order of activity
-    where it is read, at a fraction of the time and memory on large maps)."""
+    ``steady_where_read``, our addition, solves each field only down to where robots
+    read it, and further when a read goes below: the same runs event for event, at a
+    fraction of the time and memory on large maps; unset, it is on with ``steady:
+    true`` under our rules and off under the paper's, whose fields cover the map)."""
 
     control_period_s: float = 0.1
     updates_per_s: float | None = None
     neuron_updates_per_s: float | None = None
     steady: bool = False
     steady_tolerance: float | None = None
-    steady_where_read: bool = False
+    steady_where_read: bool | None = None
     max_time_s: float = 600.0
 
-    def to_core(self) -> _core.TimeModel:
-        """The core's time model (`ScenarioError` when more than one compute model is
-        given, `ParameterError` naming a value out of range)."""
+    def where_read(self, ours: bool) -> bool:
+        """``steady_where_read`` as given, else on for steady fields under our rules."""
+        return self.steady_where_read if self.steady_where_read is not None else (self.steady and ours)
+
+    def to_core(self, ours: bool = True) -> _core.TimeModel:
+        """The core's time model under our rules (`ours`) or the paper's
+        (`ScenarioError` when more than one compute model is given, `ParameterError`
+        naming a value out of range)."""
         d: dict[str, Any] = {"control_period_s": self.control_period_s, "max_time_s": self.max_time_s, "steady": self.steady}
-        if self.steady_where_read:
+        if self.where_read(ours):
             d["steady_where_read"] = True
         for k in ("updates_per_s", "neuron_updates_per_s", "steady_tolerance"):
             if getattr(self, k) is not None:
                 d[k] = getattr(self, k)
         return _core.TimeModel(**d)
 
-    def describe(self) -> str:
+    def describe(self, ours: bool = True) -> str:
         """The time model in words, as the core reads it (results.json's `time_model`)."""
-        kind, value = self.to_core().compute
+        kind, value = self.to_core(ours).compute
         if kind == "steady":
-            where = " (solved where read)" if self.steady_where_read else ""
+            where = " (solved where read)" if self.where_read(ours) else ""
             return f"period {self.control_period_s} s, fields at their steady state{where}"
         if kind == "neuron_updates_per_s":
             return f"period {self.control_period_s} s, compute budget {value:.3g} neuron-updates/s shared by all fields"
@@ -366,8 +372,8 @@ class FeaturesSpec(_Strict):
     period (our addition, on under ``rules: flbbinn``; the paper's robot climbs BINN
     for the rest of the way)."""
     corners: bool | None = None
-    """Plans also route through the convex corners of the free space (our addition; off
-    is the paper's rule: the learned neurons alone). With them no plan is longer than
+    """Plans also route through the convex corners of the free space (our addition, on
+    under ``rules: flbbinn``; off is the paper's rule: the learned neurons alone). With them no plan is longer than
     the 8-connected optimum through the same cells (property-tested), at the cost of a
     larger planning graph (read from tables up to 2048 neurons and corners, searched per
     query beyond)."""
@@ -569,6 +575,10 @@ class ScenarioSpec(_Strict):
         """The run's field parameters by the core's names, resolved under its rules."""
         return self.parameters.field_dict(self.rules)
 
+    def describe_time(self) -> str:
+        """The run's time model in words, resolved under its rules."""
+        return self.time.describe(self.rules == "flbbinn")
+
     def sim_config(self, routes: list[list[int]] | None = None) -> _core.SimConfig:
         """The core's configuration of a run: field parameters under the scenario's
         rules, time model, stall timeout, robot gap and allocation. A ``routing``
@@ -580,7 +590,7 @@ class ScenarioSpec(_Strict):
         allocation = "routes" if routes is not None else ("auction" if method == "routing" else method)
         return _core.SimConfig(
             params=self.parameters.to_core(self.rules),
-            time=self.time.to_core(),
+            time=self.time.to_core(self.rules == "flbbinn"),
             stall_timeout_s=self.stall_timeout_s,
             robot_margin_m=self.robot_margin_m,
             allocation=allocation,

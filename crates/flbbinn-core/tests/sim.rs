@@ -351,10 +351,11 @@ fn robots_follow_feature_plans_and_fall_back_to_binn() {
         "FLBBINN faster in only {faster} of {} queries",
         targets.len()
     );
-    // with an empty feature set (and no local joins) every plan that is not a straight
-    // line fails: BINN does it
+    // with an empty feature set (and no local joins, no corners) every plan that is not
+    // a straight line fails: BINN does it
     let paper = FeatureParams {
         join_radius: 0,
+        corners: false,
         ..FeatureParams::default()
     };
     let mut empty = FeatureSet::new(g.width(), g.height(), paper).unwrap();

@@ -116,7 +116,7 @@ pub struct FeatureParams(pub core::features::FeatureParams);
 #[pymethods]
 impl FeatureParams {
     #[new]
-    #[pyo3(signature = (*, th_theta_deg = 30.0, th1 = 3.0, th2 = 5.0, fusion_degree = 3, chain = true, repair = true, join_radius = 60, connect_nearest = 0, corners = false, plan_incomplete = true, replan_after_fallback = true, join_visible = true, string_pull = true, fusion_guard = true, safety_landscape = true, loop_as_printed = false))]
+    #[pyo3(signature = (*, th_theta_deg = 30.0, th1 = 3.0, th2 = 5.0, fusion_degree = 3, chain = true, repair = true, join_radius = 60, connect_nearest = 0, corners = true, plan_incomplete = true, replan_after_fallback = true, join_visible = true, string_pull = true, fusion_guard = true, safety_landscape = true, loop_as_printed = false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,

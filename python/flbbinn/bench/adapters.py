@@ -161,17 +161,18 @@ class Flbbinn(MatrixPlanner):
     sigma = -1.5 (no ring: the same point-robot clearance as the other planners). With
     `paper`, learned and planned by the paper's rules (every addition of ours off)."""
 
-    def __init__(self, missions: int = 8, sigma: float = -1.5, corners: bool = False, paper: bool = False):
-        if paper and corners:
-            raise ValueError("corners are ours: the paper's rules have none")
+    def __init__(self, missions: int = 2, sigma: float = -1.5, corners: bool = True, paper: bool = False):
+        corners = corners and not paper
         if paper:
             note = "feature matrix after K random BINN missions by the paper's rules (no chains, no repair, no local joins); BINN when the graph has no way; sigma = -1.5 (no safety ring, point robot)"
         else:
             note = "feature matrix after K random BINN missions, parts of a free region joined, detours bridged; BINN when the graph has no way; sigma = -1.5 (no safety ring, point robot)"
         if corners:
             note += "; plans also through the free space's convex corners (feature parameter corners)"
-        name = "flbbinn-paper" if paper else "flbbinn+corners" if corners else "flbbinn"
-        extra = {"corners": True} if corners else {"rules": "paper"} if paper else {}
+        # the defaults (corners: ours, our best) are `flbbinn`; the learned neurons alone
+        # (the ablation of corners) `flbbinn-neurons`
+        name = "flbbinn-paper" if paper else "flbbinn" if corners else "flbbinn-neurons"
+        extra = {"corners": corners} if not paper else {"rules": "paper"}
         super().__init__(name, note, {"missions": missions, "sigma": sigma, "fallback": "binn", **extra})
         self.corners = corners
         self.paper = paper
@@ -549,18 +550,20 @@ def _dedup(pts: list) -> list:
     return out
 
 
-#: Learning missions of the flbbinn+corners planner: with the corners in the graph the
-#: plans' length no longer depends on how much the missions covered (docs/benchmarks/query.md,
-#: second table), so it learns from fewer.
+#: Learning missions of the flbbinn planner (corners, the defaults): with the corners in
+#: the graph the plans' length no longer depends on how much the missions covered
+#: (docs/benchmarks/query.md, second table), so it learns from fewer.
 CORNERS_MISSIONS = 2
 
 
 def all_planners(missions: int = 8) -> list[Planner]:
-    """Every planner `flbbinn bench` compares, FLBBINN learning from `missions` random
-    missions (its paper-rules variant, `Flbbinn(paper=True)`, is asked for by name)."""
+    """Every planner `flbbinn bench` compares: FLBBINN with its defaults (corners,
+    learning from `CORNERS_MISSIONS`), and over its learned neurons alone learning from
+    `missions` random missions (its paper-rules variant, `Flbbinn(paper=True)`, is asked
+    for by name)."""
     return [
-        Flbbinn(missions),
-        Flbbinn(CORNERS_MISSIONS, corners=True),
+        Flbbinn(CORNERS_MISSIONS),
+        Flbbinn(missions, corners=False),
         Chi(missions),
         Binn(),
         Dijkstra8(),

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import save_figure
 from ..errors import FlbbinnError
 from ..plots import subplots
 from . import db as dbm
@@ -129,15 +130,15 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
         (experiment,),
     ).fetchall()
     notes = dict(con.execute("SELECT name, note FROM planners").fetchall())
-    # the variant through corners learns from its own number of missions
+    # the default (through corners) learns from its own number of missions
     cm = {
         json.loads(q).get("missions")
         for (q,) in con.execute(
-            "SELECT DISTINCT p.params FROM runs r JOIN planners p ON p.id = r.planner_id WHERE r.experiment_id = ? AND p.name = 'flbbinn+corners'",
+            "SELECT DISTINCT p.params FROM runs r JOIN planners p ON p.id = r.planner_id WHERE r.experiment_id = ? AND p.name = 'flbbinn'",
             (experiment,),
         )
     } - {None}
-    corner_missions = f" (flbbinn+corners: {', '.join(str(k) for k in sorted(cm))})" if cm else ""
+    corner_missions = f" (flbbinn, through corners: {', '.join(str(k) for k in sorted(cm))})" if cm else ""
     con.close()
     planners = sorted({r["planner"] for r in runs}, key=lambda p: (not p.startswith("flbbinn"), p))
     variants = [p for p in planners if p.startswith("flbbinn")]
@@ -278,7 +279,7 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
                 ax.set_ylabel(ylabel)
             ax.tick_params(axis="x", labelrotation=45, labelsize=8)
         fig.tight_layout()
-        fig.savefig(out / file, dpi=100)
+        save_figure(fig, out / file, dpi=100)
         figs.append(file)
 
     per_kind(
@@ -320,7 +321,7 @@ def report(db_path: str | Path, out: str | Path, experiment: int | None = None) 
     ax.legend(fontsize=7, ncol=2)
     ax.set_title("planning time against map size", fontsize=9)
     fig.tight_layout()
-    fig.savefig(out / "time-vs-size.png", dpi=100)
+    save_figure(fig, out / "time-vs-size.png", dpi=100)
     figs.append("time-vs-size.png")
     a("## Plots")
     a("")

@@ -185,7 +185,10 @@ def plan(
     ),
     sigma: float = typer.Option(None, help="Safety threshold sigma itself, over --clearance: -1.5 no ring, -0.5 one cell, -0.1 two cells."),
     corners: bool = typer.Option(
-        False, "--corners", help="Plan also through the free space's convex corners (never longer than the 8-connected optimum; our addition)."
+        None,
+        "--corners/--no-corners",
+        help="Plan also through the free space's convex corners (never longer than the 8-connected optimum; our addition, on by default "
+        "under our rules; --no-corners plans over the learned neurons alone).",
     ),
     rules: Rules = typer.Option(
         None,
@@ -241,10 +244,11 @@ def plan(
     _show_plan(grid, fm, planned, ends, json_out, mcap)
 
 
-def _feature_map(grid, feature_map: Path | None, learning: Learning, corners: bool, deadline: float | None) -> api.FeatureMap:
+def _feature_map(grid, feature_map: Path | None, learning: Learning, corners: bool | None, deadline: float | None) -> api.FeatureMap:
     """The feature map `plan` plans over: the file's (checked against the options given),
-    or one learned here within what is left of the deadline; with `corners`, its
-    corner graph built now, so that a map whose corners do not fit is told at once."""
+    or one learned here within what is left of the deadline; planning through corners
+    where `corners` says so (unset: as learned, on under our rules), their graph built
+    now, so that a map whose corners do not fit is told at once."""
     if learning.rules in (Rules.paper, Rules.printed) and corners:
         raise typer.BadParameter(f"--corners is an addition of ours: the paper's rules (--rules {learning.rules.value}) have none")
     if feature_map is not None:
@@ -253,8 +257,9 @@ def _feature_map(grid, feature_map: Path | None, learning: Learning, corners: bo
     else:
         console.print("no feature map given: ", end="", highlight=False)
         fm = learning.learn(grid, None if deadline is None else max(deadline - time.monotonic(), 1e-9))
-    if corners:
-        fm.core.set_corners(True)
+    if corners is not None:
+        fm.core.set_corners(corners)
+    if fm.core.params.corners or corners:
         fm.core.prepare_planning()
         if not fm.core.plans_use_corners():
             console.print(
@@ -310,7 +315,7 @@ def _show_plan(grid, fm: api.FeatureMap, planned: api.Plan, ends: Ends, json_out
 
 
 def _plan_scen(
-    grid, map_file: Path, scen: Path, bucket: list[int] | None, ends: tuple, feature_map: Path | None, json_out: bool, learning: Learning, corners: bool
+    grid, map_file: Path, scen: Path, bucket: list[int] | None, ends: tuple, feature_map: Path | None, json_out: bool, learning: Learning, corners: bool | None
 ) -> None:
     """`plan --scen`: one feature map (loaded, or learned once), every query planned and
     checked; a table (or JSON) and the exit code by whether every query got a valid path."""

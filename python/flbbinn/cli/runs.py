@@ -36,7 +36,7 @@ def validate(scenario: Path = typer.Argument(..., help="Scenario YAML file to ch
         _fail(e)
     out.print(
         f"{scenario}: valid: {sc.map.width}x{sc.map.height} map ({sc.map.free_count()} free cells), "
-        f"{len(sc.robots_m)} robots, {len(sc.targets_m)} targets; {sc.spec.time.describe()}",
+        f"{len(sc.robots_m)} robots, {len(sc.targets_m)} targets; {sc.spec.describe_time()}",
         highlight=False,
     )
     for w in sc.warnings:
@@ -75,7 +75,7 @@ def run(
     for w in sc.warnings:
         console.print(f"warning: {scenario}: {w}", style="yellow", highlight=False, markup=False)
     console.print(
-        f"{sc.name}: {sc.map.width}x{sc.map.height} map, {len(sc.robots_m)} robots, {len(sc.targets_m)} targets; {sc.spec.time.describe()}", highlight=False
+        f"{sc.name}: {sc.map.width}x{sc.map.height} map, {len(sc.robots_m)} robots, {len(sc.targets_m)} targets; {sc.spec.describe_time()}", highlight=False
     )
     with _bar("[progress.description]{task.description}", "{task.fields[info]}") as bar:
         task = bar.add_task("simulating", total=sc.spec.time.max_time_s, info="")

@@ -103,7 +103,7 @@ def reproduce(out_dir: Path, quick: bool = False, progress: Progress | None = No
             path = paper_dir / f"{name}.yaml"
             sc = build_scenario(load_data(path), path)
             run = run_methods(sc)
-            rows[name] = run["row"] | {"time_model": sc.spec.time.describe()}
+            rows[name] = run["row"] | {"time_model": sc.spec.describe_time()}
             figs[name] = figures.scenario_figures(sc, run, figdir)
             for rules, d in run["docs"].items():
                 results.write(tmp / "runs" / f"{safe_name(name)}-{rules}.json", d)

@@ -7,8 +7,8 @@ use crate::error::{check_range, Result};
 
 /// Thresholds of the channels (distances in cells, angles in radians) and the switches
 /// of our additions. The paper's rules are every addition switched off
-/// ([`FeatureParams::paper`]); the default switches on the additions that make the
-/// learned graph hold together (`chain`, `join_radius`, `repair`).
+/// ([`FeatureParams::paper`]); the default, our best, switches on every addition but
+/// `connect_nearest` (a speed knob that costs length).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FeatureParams {
     /// Turning-angle channel threshold Th_theta (the paper leaves it open; 30 degrees).
@@ -43,9 +43,9 @@ pub struct FeatureParams {
     /// corners of the free space (every free cell with a blocked diagonal neighbour
     /// whose two orthogonal neighbours between are free: where a taut way bends), joined
     /// to every corner and neuron they see. With them no plan is longer than the
-    /// 8-connected optimum through the same cells (property-tested, not proven). Off by
-    /// default (the paper plans over the learned neurons alone). With `connect_nearest`
-    /// > 0 plans use the neurons alone.
+    /// 8-connected optimum through the same cells (property-tested, not proven). On by
+    /// default: our best; off under the paper's rules (the paper plans over the learned
+    /// neurons alone). With `connect_nearest` > 0 plans use the neurons alone.
     pub corners: bool,
     /// Our addition: plans over the feature matrix before the representativeness R_rep
     /// reaches 1. The paper establishes the matrix "upon completion of the feature
@@ -96,6 +96,7 @@ impl Default for FeatureParams {
             chain: true,
             repair: true,
             join_radius: 60,
+            corners: true,
             plan_incomplete: true,
             replan_after_fallback: true,
             join_visible: true,

@@ -100,8 +100,10 @@ fn an_end_that_sees_no_neuron_joins_the_graph_by_a_short_clear_way() {
     let f = safety(&g);
     let cells = [(15, 9), (25, 9)];
     let (start, goal) = ((1, 15), (35, 3));
+    // the learned neurons alone (no corners): the local join is what finds the way
     let paper = FeatureParams {
         join_radius: 0,
+        corners: false,
         ..FeatureParams::default()
     };
     let set = FeatureSet::from_neurons(40, 20, paper, &f, &cells).unwrap();
@@ -113,7 +115,11 @@ fn an_end_that_sees_no_neuron_joins_the_graph_by_a_short_clear_way() {
         plan(&set, &mut PlanIndex::new(), &f, start, goal),
         Err(PlanFailure::NoPath)
     );
-    let set = FeatureSet::from_neurons(40, 20, FeatureParams::default(), &f, &cells).unwrap();
+    let joined = FeatureParams {
+        corners: false,
+        ..FeatureParams::default()
+    };
+    let set = FeatureSet::from_neurons(40, 20, joined, &f, &cells).unwrap();
     let p = plan(&set, &mut PlanIndex::new(), &f, start, goal).expect("joined");
     assert_eq!((p.waypoints[0], *p.waypoints.last().unwrap()), (start, goal));
     for w in p.waypoints.windows(2) {
@@ -298,6 +304,7 @@ fn an_end_deeper_in_an_unseen_pocket_than_join_radius_still_joins() {
     let (start, goal) = ((80, 58), (5, 2));
     let params = FeatureParams {
         join_radius: 10,
+        corners: false,
         ..FeatureParams::default()
     };
     let set = FeatureSet::from_neurons(90, 70, params, &f, &cells).unwrap();
