@@ -133,6 +133,7 @@ class FeatureMap:
         self._neurons = spacing.coarsen(self._blocked, self.neuron_step)
         # where a plan over the neurons may not end (their safety ring), kept for every plan
         self._ring = np.asarray(core.landscape()) < 0 if self.neuron_step > 1 else None
+        self._kept_no_cross: np.ndarray | None = None
 
     @property
     def spacing_m(self) -> float:
@@ -203,17 +204,26 @@ class FeatureMap:
         yaw = None if goal_yaw is None else float(goal_yaw)
         return Plan(path, length, cp.planning_time_s, cp.method, list(cp.via), cp.corners, cp.fallback, list(cp.waypoints), yaw)
 
+    def _no_cross(self) -> np.ndarray:
+        """The cells a plan may not cross: blocked on the planning grid, or (neurons a
+        cell apart) in the safety ring. Kept under our rules, whose landscape is fixed;
+        the paper's aims its landscape at each goal, so it is read after each plan."""
+        if self.neuron_step != 1:
+            return self._blocked
+        if self._kept_no_cross is not None:
+            return self._kept_no_cross
+        out = self._blocked | (np.asarray(self.core.landscape()) < 0)
+        if self.core.params.safety_landscape:
+            self._kept_no_cross = out
+        return out
+
     def _exact_ends(self, centres: list, start: Point, goal: Point, cells: list[tuple[int, int]]) -> np.ndarray:
         """The plan's waypoints (cell centres, m) from exactly `start` to exactly `goal`:
         an end takes the place of its cell's centre where the segment from it to the next
         waypoint touches no cell the plan may not cross (blocked on the planning grid, or
         in the safety ring, its own cell apart), else joins the centre by a stub inside
         its own cell."""
-        check = self._blocked.copy()
-        if self.neuron_step == 1:
-            check |= np.asarray(self.core.landscape()) < 0
-        for i, j in cells:
-            check[j, i] = False
+        check = self._no_cross()
         m = self.map
 
         def grid(p: Point) -> tuple[float, float]:
@@ -221,7 +231,7 @@ class FeatureMap:
             return gx - 0.5, gy - 0.5
 
         def clear(a: Point, b: Point) -> bool:
-            return segment_hits(check, grid(a), grid(b)) is None
+            return segment_hits(check, grid(a), grid(b), cells) is None
 
         seq: list[Point] = [(float(c[0]), float(c[1])) for c in centres]
         # the start's cell centre goes where the start sees the next waypoint, then the

@@ -5,6 +5,7 @@
 use numpy::{PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::sync::{PoisonError, RwLock};
 
 use crate::convert::{cell, grid_from, to_2d};
 use crate::errors::{bad_value, plan_to_py, IntoPy};
@@ -16,35 +17,70 @@ type PlanTuple = (Vec<(usize, usize)>, Vec<usize>, f64);
 
 /// A learned feature map: feature neurons, the feature matrix and representation,
 /// over the safety landscape of a grid (equation (7) with obstacles as the only
-/// inputs), with the index its plans read.
-#[pyclass(module = "flbbinn._core")]
+/// inputs), with the index its plans read. Shared by any number of Python threads:
+/// plans under our rules read it together (the GIL released), the rest take turns.
+/// Every lock is taken without the GIL, so a thread that holds one never waits for it.
+#[pyclass(module = "flbbinn._core", frozen)]
 pub struct FeatureMap {
+    pub(crate) inner: RwLock<Inner>,
+    /// Width and height (fixed for the map's life): checked with the GIL held.
+    size: (usize, usize),
+}
+
+/// What a `FeatureMap` holds.
+pub(crate) struct Inner {
     pub(crate) set: core::features::FeatureSet,
     pub(crate) landscape: core::Field,
     pub(crate) index: core::plan::PlanIndex,
 }
 
 impl FeatureMap {
+    fn of(inner: Inner) -> Self {
+        let size = (inner.set.width(), inner.set.height());
+        Self {
+            inner: RwLock::new(inner),
+            size,
+        }
+    }
+
     fn end(&self, py: Python<'_>, what: &str, c: (i64, i64)) -> PyResult<(usize, usize)> {
-        cell(py, self.set.width(), self.set.height(), what, c)
+        cell(py, self.size.0, self.size.1, what, c)
+    }
+
+    /// Reads the map without the GIL (other threads plan meanwhile).
+    fn read<T: Send>(&self, py: Python<'_>, f: impl FnOnce(&Inner) -> T + Send) -> T {
+        py.detach(|| f(&self.inner.read().unwrap_or_else(PoisonError::into_inner)))
+    }
+
+    /// Changes the map without the GIL, once no plan reads it.
+    fn write<T: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut Inner) -> T + Send) -> T {
+        py.detach(|| f(&mut self.inner.write().unwrap_or_else(PoisonError::into_inner)))
     }
 
     /// The plan and the seconds the core took for it (the binding's conversions apart).
-    fn plan_or_raise(
-        &mut self,
-        py: Python<'_>,
-        start: (i64, i64),
-        goal: (i64, i64),
-    ) -> PyResult<(core::plan::Plan, f64)> {
+    /// Under our rules the landscape is fixed and plans share the map; the paper's aims
+    /// its landscape at each goal, so its plans take turns.
+    fn plan_or_raise(&self, py: Python<'_>, start: (i64, i64), goal: (i64, i64)) -> PyResult<(core::plan::Plan, f64)> {
         let (s, g) = (self.end(py, "start", start)?, self.end(py, "goal", goal)?);
-        let (set, index, landscape) = (&mut self.set, &mut self.index, &mut self.landscape);
-        // without the GIL: other Python threads run while this one plans
+        let lock = &self.inner;
         let (plan, time_s) = py
             .detach(|| {
                 let t = std::time::Instant::now();
-                // the paper's landscape is the goal's field (7): aimed at it first
-                set.aim(landscape, &[g])?;
-                let plan = core::plan::plan(set, index, landscape, s, g);
+                let shared = {
+                    let m = lock.read().unwrap_or_else(PoisonError::into_inner);
+                    let ready = m.set.params().safety_landscape && m.index.follows(&m.set);
+                    ready.then(|| core::plan::plan_shared(&m.set, &m.index, &m.landscape, s, g))
+                };
+                let plan = match shared {
+                    Some(p) => p,
+                    None => {
+                        let mut m = lock.write().unwrap_or_else(PoisonError::into_inner);
+                        let Inner { set, landscape, index } = &mut *m;
+                        // the paper's landscape is the goal's field (7): aimed at it first
+                        set.aim(landscape, &[g])?;
+                        core::plan::plan(set, index, landscape, s, g)
+                    }
+                };
                 Ok::<_, core::Error>((plan, t.elapsed().as_secs_f64()))
             })
             .py(py)?;
@@ -96,11 +132,11 @@ impl FeatureMap {
     ) -> PyResult<Self> {
         let (g, landscape, features) = landscape_of(py, blocked, params, features, margin)?;
         let set = core::features::FeatureSet::new(g.width(), g.height(), features).py(py)?;
-        Ok(Self {
+        Ok(Self::of(Inner {
             set,
             landscape,
             index: core::plan::PlanIndex::new(),
-        })
+        }))
     }
 
     /// A feature map made of the given neuron cells, in order (loading a saved or edited
@@ -117,39 +153,42 @@ impl FeatureMap {
     ) -> PyResult<Self> {
         let (g, landscape, features) = landscape_of(py, blocked, params, features, margin)?;
         let neurons = crate::convert::cells(py, g.width(), g.height(), "feature neuron", &cells)?;
-        let set =
-            core::features::FeatureSet::from_neurons(g.width(), g.height(), features, &landscape, &neurons).py(py)?;
-        Ok(Self {
+        let set = py
+            .detach(|| core::features::FeatureSet::from_neurons(g.width(), g.height(), features, &landscape, &neurons))
+            .py(py)?;
+        Ok(Self::of(Inner {
             set,
             landscape,
             index: core::plan::PlanIndex::new(),
-        })
+        }))
     }
 
     /// Offers a pose to Algorithm 2's channels: the cell entered and the headings
     /// (radians) into and out of it. Returns whether the set changed.
-    fn offer(&mut self, py: Python<'_>, at: (i64, i64), theta_prev: f64, theta_cur: f64) -> PyResult<bool> {
+    fn offer(&self, py: Python<'_>, at: (i64, i64), theta_prev: f64, theta_cur: f64) -> PyResult<bool> {
         let c = self.end(py, "cell", at)?;
-        let o = self.set.offer(&self.landscape, c, theta_prev, theta_cur);
+        let o = self.write(py, |m| m.set.offer(&m.landscape, c, theta_prev, theta_cur));
         Ok(o.added || o.replaced || o.removed > 0)
     }
 
     /// Feature neurons as (id, i, j).
     #[getter]
-    fn neurons(&self) -> Vec<(usize, usize, usize)> {
-        self.set.neurons().into_iter().map(|(id, c)| (id, c.0, c.1)).collect()
+    fn neurons(&self, py: Python<'_>) -> Vec<(usize, usize, usize)> {
+        self.read(py, |m| {
+            m.set.neurons().into_iter().map(|(id, c)| (id, c.0, c.1)).collect()
+        })
     }
 
     /// The channel thresholds and switches.
     #[getter]
-    fn params(&self) -> FeatureParams {
-        FeatureParams(*self.set.params())
+    fn params(&self, py: Python<'_>) -> FeatureParams {
+        FeatureParams(self.read(py, |m| *m.set.params()))
     }
 
     /// The dense feature matrix L(g, h) (18) over the live neurons (in `neurons` order),
     /// in cells: their distance when connected, else 0.
     fn matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let (ids, m) = self.set.matrix();
+        let (ids, m) = self.read(py, |m| m.set.matrix());
         let n = ids.len();
         if n == 0 {
             return PyArray2::zeros(py, [0, 0], false);
@@ -158,15 +197,14 @@ impl FeatureMap {
     }
 
     /// R_rep (17): represented cells over the cells with safety activity >= 0.
-    fn representativeness(&self) -> f64 {
-        self.set.representativeness(&self.landscape)
+    fn representativeness(&self, py: Python<'_>) -> f64 {
+        self.read(py, |m| m.set.representativeness(&m.landscape))
     }
 
     /// Joins the parts of the feature graph whose represented cells touch (our
     /// addition, run after learning); returns the number of neurons added.
-    fn connect_components(&mut self, py: Python<'_>) -> usize {
-        let (set, landscape) = (&mut self.set, &self.landscape);
-        py.detach(|| set.connect_components(landscape))
+    fn connect_components(&self, py: Python<'_>) -> usize {
+        self.write(py, |m| m.set.connect_components(&m.landscape))
     }
 
     /// Bridges the feature graph's detours: where the cells of two neurons touch and
@@ -174,84 +212,81 @@ impl FeatureMap {
     /// cells, that way becomes new neurons (our addition, run after learning); returns
     /// the number of neurons added.
     #[pyo3(signature = (ratio=1.5))]
-    fn bridge_detours(&mut self, py: Python<'_>, ratio: f64) -> PyResult<usize> {
+    fn bridge_detours(&self, py: Python<'_>, ratio: f64) -> PyResult<usize> {
         if !(ratio >= 1.0 && ratio.is_finite()) {
             let v = ratio.into_pyobject(py)?;
             return Err(bad_value(py, "ratio", v.as_any(), "must be a finite number >= 1"));
         }
-        let (set, landscape) = (&mut self.set, &self.landscape);
-        Ok(py.detach(|| set.bridge_detours(landscape, ratio)))
+        Ok(self.write(py, |m| m.set.bridge_detours(&m.landscape, ratio)))
     }
 
     /// With the feature parameter `repair` (our addition; off in the paper's rules):
     /// `connect_components`, then `bridge_detours(1.5)`. Returns the neurons added.
-    fn repair(&mut self, py: Python<'_>) -> usize {
-        let (set, landscape) = (&mut self.set, &self.landscape);
-        py.detach(|| set.repair(landscape))
+    fn repair(&self, py: Python<'_>) -> usize {
+        self.write(py, |m| m.set.repair(&m.landscape))
     }
 
     /// Builds what plans read now (the planning index: the all-pairs tables of the
     /// feature graph and the cells' sight rows, or with `corners` the corner graph;
     /// plans build them on first use otherwise), so that it can be timed as
     /// preprocessing; returns whether plans read the tables or the corner graph.
-    fn prepare_planning(&mut self, py: Python<'_>) -> bool {
-        let (set, landscape, index) = (&self.set, &self.landscape, &mut self.index);
-        py.detach(|| index.prepare(set, landscape))
+    fn prepare_planning(&self, py: Python<'_>) -> bool {
+        self.write(py, |m| m.index.prepare(&m.set, &m.landscape))
     }
 
     /// Switches the feature parameter `corners`: plans also route through the free
     /// space's convex corners (the learned neurons stay as they are).
-    fn set_corners(&mut self, on: bool) {
-        self.set.set_corners(on);
+    fn set_corners(&self, py: Python<'_>, on: bool) {
+        self.write(py, |m| m.set.set_corners(on));
     }
 
     /// An independent copy (the learned set and the landscape; its planning index is
     /// rebuilt on first use). A run in a changing world changes the map it plans over:
     /// run each on a copy to start every run from the same learned map.
-    fn copy(&self) -> Self {
-        Self {
-            set: self.set.clone(),
-            landscape: self.landscape.clone(),
+    fn copy(&self, py: Python<'_>) -> Self {
+        Self::of(self.read(py, |m| Inner {
+            set: m.set.clone(),
+            landscape: m.landscape.clone(),
             index: core::plan::PlanIndex::new(),
-        }
+        }))
     }
-    fn __copy__(&self) -> Self {
-        self.copy()
+    fn __copy__(&self, py: Python<'_>) -> Self {
+        self.copy(py)
     }
 
     /// Switches the feature parameter `plan_incomplete`: plans follow the feature matrix
     /// before R_rep reaches 1 (ours), or wait for R_rep = 1 as the paper's rules do (the
     /// learned neurons stay as they are).
-    fn set_plan_incomplete(&mut self, on: bool) {
-        self.set.set_plan_incomplete(on);
+    fn set_plan_incomplete(&self, py: Python<'_>, on: bool) {
+        self.write(py, |m| m.set.set_plan_incomplete(on));
     }
 
     /// Whether plans also route through the free space's convex corners (asked for by
     /// the feature parameter `corners` and built: tabled up to 2048 neurons and corners,
     /// searched per query beyond, up to 2^26 edges).
-    fn plans_use_corners(&self) -> bool {
-        self.index.uses_corners(&self.set)
+    fn plans_use_corners(&self, py: Python<'_>) -> bool {
+        self.read(py, |m| m.index.uses_corners(&m.set))
     }
 
     /// The corners in the planning graph beside the feature neurons (0 while plans use
     /// none).
-    fn corner_count(&self) -> usize {
-        self.index.corner_count(&self.set)
+    fn corner_count(&self, py: Python<'_>) -> usize {
+        self.read(py, |m| m.index.corner_count(&m.set))
     }
 
     /// The cells in sight of any of `cells` through the landscape (a segment from its
     /// centre touching only cells with activity >= 0): what robots at those cells
     /// sensed, as a (height, width) bool array.
     fn seen_from<'py>(&self, py: Python<'py>, cells: Vec<(i64, i64)>) -> PyResult<Bound<'py, PyArray2<bool>>> {
-        let (w, h) = (self.set.width(), self.set.height());
+        let (w, h) = self.size;
         let mut from = Vec::with_capacity(cells.len());
         for c in cells {
             from.push(self.end(py, "cell", c)?);
         }
         from.sort_unstable();
         from.dedup();
-        let land = &self.landscape;
-        let seen = py.detach(|| {
+        let seen = self.read(py, |m| {
+            let land = &m.landscape;
             let mut seen = vec![false; w * h];
             for &o in &from {
                 core::visibility::visible_from(o, w, h, |c| land.activity(c) >= 0.0, |c| seen[c.1 * w + c.0] = true);
@@ -262,19 +297,20 @@ impl FeatureMap {
     }
 
     /// Cells represented by a feature neuron.
-    fn represented_by(&self, id: usize) -> Vec<(usize, usize)> {
-        self.set.represented_by(id)
+    fn represented_by(&self, py: Python<'_>, id: usize) -> Vec<(usize, usize)> {
+        self.read(py, |m| m.set.represented_by(id))
     }
 
     /// Safety-landscape activity (height, width).
     fn landscape<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        to_2d(py, &self.landscape.activity_grid(), self.landscape.width())
+        let a = self.read(py, |m| m.landscape.activity_grid());
+        to_2d(py, &a, self.size.0)
     }
 
     /// Plans over the feature matrix between two cells (Algorithm 3); returns
     /// (waypoints, via ids, length in cells) or raises a `PlanningError` naming the
     /// failure (`StartBlockedError`, `GoalBlockedError`, `NoPathError`).
-    fn plan(&mut self, py: Python<'_>, start: (i64, i64), goal: (i64, i64)) -> PyResult<PlanTuple> {
+    fn plan(&self, py: Python<'_>, start: (i64, i64), goal: (i64, i64)) -> PyResult<PlanTuple> {
         let (p, _) = self.plan_or_raise(py, start, goal)?;
         Ok((p.waypoints, p.via, p.length))
     }
@@ -284,7 +320,7 @@ impl FeatureMap {
     /// corners (waypoints that are corners of the free space, not neurons) and time_s
     /// (seconds the core planned for, the binding's conversions apart: the time a
     /// benchmark sets beside a peer that times its own search).
-    fn plan_info<'py>(&mut self, py: Python<'py>, start: (i64, i64), goal: (i64, i64)) -> PyResult<Bound<'py, PyDict>> {
+    fn plan_info<'py>(&self, py: Python<'py>, start: (i64, i64), goal: (i64, i64)) -> PyResult<Bound<'py, PyDict>> {
         let (p, time_s) = self.plan_or_raise(py, start, goal)?;
         let d = PyDict::new(py);
         d.set_item("waypoints", p.waypoints)?;
@@ -296,13 +332,11 @@ impl FeatureMap {
         Ok(d)
     }
 
-    fn __repr__(&self) -> String {
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let (n, r) = self.read(py, |m| (m.set.len(), m.set.representativeness(&m.landscape)));
         format!(
-            "FeatureMap({} x {}, {} feature neurons, R_rep {:.3})",
-            self.set.width(),
-            self.set.height(),
-            self.set.len(),
-            self.set.representativeness(&self.landscape)
+            "FeatureMap({} x {}, {n} feature neurons, R_rep {r:.3})",
+            self.size.0, self.size.1
         )
     }
 }

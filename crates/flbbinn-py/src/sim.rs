@@ -575,16 +575,18 @@ pub fn simulate(
     let config = config.0;
     let mut py_err: Option<PyErr> = None;
     let mut last_report = -1.0;
-    let mut fm = feature_map.as_ref().map(|f| f.borrow_mut());
-    let mut features = fm
-        .as_deref_mut()
-        .map(|f| core::sim::Features::new(&mut f.set, &mut f.index, &mut f.landscape, learn, plan));
     let problem = core::sim::Problem::new(&grid, &specs, &targets, &config).with_dynamics(&dynamics);
     // the run holds no GIL (other Python threads run beside it); the progress callback
-    // takes it back for its call
+    // takes it back for its call. A feature map's lock is taken without the GIL too.
     let progress: Option<Py<PyAny>> = progress.map(Bound::unbind);
+    let fm = feature_map.as_ref().map(|f| f.get());
     let result = py.detach(|| {
-        core::sim::run(&problem, features.as_mut(), |p| {
+        let mut guard = fm.map(|f| f.inner.write().unwrap_or_else(std::sync::PoisonError::into_inner));
+        let mut features = guard.as_deref_mut().map(|m| {
+            let crate::features::Inner { set, landscape, index } = m;
+            core::sim::Features::new(set, index, landscape, learn, plan)
+        });
+        let run = core::sim::run(&problem, features.as_mut(), |p| {
             let Some(cb) = &progress else { return true };
             // report about once every progress_every_s, and let Ctrl-C through
             if p.time_s - last_report < progress_every_s && p.rescued < p.targets {
@@ -604,16 +606,17 @@ pub fn simulate(
                     }
                 }
             })
-        })
+        });
+        run.map(|r| (r, features.map(|l| (l.history, l.changes))))
     });
     if let Some(e) = py_err {
         return Err(e);
     }
-    let (outcome, timings) = result.py(py)?;
+    let ((outcome, timings), learning) = result.py(py)?;
     Ok(Outcome {
         outcome,
         timings,
-        learning: features.map(|l| (l.history, l.changes)),
+        learning,
     })
 }
 

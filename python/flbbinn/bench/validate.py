@@ -29,9 +29,10 @@ class Verdict:
     reason: str = ""
 
 
-def segment_hits(blocked: np.ndarray, a: tuple[float, float], b: tuple[float, float]) -> tuple[int, int] | None:
+def segment_hits(blocked: np.ndarray, a: tuple[float, float], b: tuple[float, float], allowed: Sequence[tuple[int, int]] = ()) -> tuple[int, int] | None:
     """A blocked cell whose closed square the segment a-b meets, or None (slab test,
-    vectorised over the blocked cells of the segment's bounding box)."""
+    vectorised over the blocked cells of the segment's bounding box); the cells (i, j)
+    in `allowed` are not hits."""
     h, w = blocked.shape
     x0, x1 = sorted((a[0], b[0]))
     y0, y1 = sorted((a[1], b[1]))
@@ -43,6 +44,9 @@ def segment_hits(blocked: np.ndarray, a: tuple[float, float], b: tuple[float, fl
     if ii.size == 0:
         return None
     ii, jj = ii + i0, jj + j0
+    for i, j in allowed:
+        keep = (ii != i) | (jj != j)
+        ii, jj = ii[keep], jj[keep]
     tmin = np.zeros(ii.shape)
     tmax = np.ones(ii.shape)
     for p, d, c in ((a[0], b[0] - a[0], ii), (a[1], b[1] - a[1], jj)):

@@ -233,7 +233,7 @@ impl PlanIndex {
     }
 
     /// Whether the index was last brought to this state of `set`.
-    fn follows(&self, set: &FeatureSet) -> bool {
+    pub fn follows(&self, set: &FeatureSet) -> bool {
         self.built_for == Some((set.versions(), set.params().corners))
     }
 

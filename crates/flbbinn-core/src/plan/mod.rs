@@ -85,6 +85,26 @@ pub fn plan(
     start: Cell,
     goal: Cell,
 ) -> Result<Plan, PlanFailure> {
+    index.follow(set);
+    plan_shared(set, index, field, start, goal)
+}
+
+/// [`plan`] over an index shared with other threads: `index` is read, never changed
+/// (its parts are built once, by whichever plan asks first). An index not brought to
+/// `set`'s state by [`PlanIndex::follow`] is not read: the plan then builds what it
+/// needs for itself (the same plan, slower).
+pub fn plan_shared(
+    set: &FeatureSet,
+    index: &PlanIndex,
+    field: &Field,
+    start: Cell,
+    goal: Cell,
+) -> Result<Plan, PlanFailure> {
+    if !index.follows(set) {
+        let mut own = PlanIndex::new();
+        own.follow(set);
+        return plan_shared(set, &own, field, start, goal);
+    }
     // ours (`join_radius`): an end inside the ring steps out of it on the grid first
     let head = additions::join::out_of_ring(set, field, start);
     let tail = additions::join::out_of_ring(set, field, goal);
@@ -121,12 +141,11 @@ pub fn plan(
 /// [`plan`] between two ends out of the ring (or that stay in it).
 fn plan_between(
     set: &FeatureSet,
-    index: &mut PlanIndex,
+    index: &PlanIndex,
     field: &Field,
     start: Cell,
     goal: Cell,
 ) -> Result<Plan, PlanFailure> {
-    index.follow(set);
     let graph = if set.params().join_visible {
         plan_graph(set, index, field, start, goal)
     } else {
