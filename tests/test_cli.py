@@ -114,16 +114,24 @@ def test_output_places_are_checked_before_any_work(tmp_path):
 def test_a_killed_runs_scratch_folder_is_swept_by_the_next_write(tmp_path):
     import os
 
-    from flbbinn._io import SCRATCH_PREFIX, scratch_dir
+    from flbbinn._io import SCRATCH_PREFIX, _started, scratch_dir
 
-    dead = tmp_path / f"{SCRATCH_PREFIX}999999999-abc"  # no such process
+    dead = tmp_path / f"{SCRATCH_PREFIX}999999999-5-abc"  # no such process
     dead.mkdir()
     (dead / "results.json").write_text("{")
-    live = tmp_path / f"{SCRATCH_PREFIX}{os.getppid()}-abc"  # a process that is running
+    parent = os.getppid()
+    live = tmp_path / f"{SCRATCH_PREFIX}{parent}-{_started(parent)}-abc"  # a process that is running
     live.mkdir()
+    reused = tmp_path / f"{SCRATCH_PREFIX}{parent}-{_started(parent) + 1}-abc"  # its id, another start
+    reused.mkdir()
+    # a user's folders whose names only look like ours are never touched
+    users = [tmp_path / ".flbbinn-2024-notes", tmp_path / ".flbbinn-999999999", tmp_path / f"{SCRATCH_PREFIX}notes"]
+    for u in users:
+        u.mkdir()
     with scratch_dir(tmp_path) as tmp:
-        assert tmp.name.startswith(f"{SCRATCH_PREFIX}{os.getpid()}-")
-    assert not dead.exists() and live.exists() and not tmp.exists()
+        assert tmp.name.startswith(f"{SCRATCH_PREFIX}{os.getpid()}-{_started(os.getpid())}-")
+    assert not dead.exists() and not reused.exists() and live.exists() and not tmp.exists()
+    assert all(u.is_dir() for u in users)
 
 
 def test_bench_reads_and_writes_only_its_own_databases(tmp_path):

@@ -137,7 +137,7 @@ def test_export_writes_the_same_bag_from_results_json(run_and_bag, tmp_path):
 
 def test_export_of_a_run_on_a_map_file_needs_its_scenario(tmp_path):
     sc = load_scenario(ROOT / "scenarios" / "paper" / "real-map.yaml")
-    doc = {"schema": res.SCHEMA, "version": res.VERSION, "scenario": sc.to_dict()}
+    doc = {"schema": res.SCHEMA, "version": res.VERSION, "scenario": sc.to_dict(), "robots": [], "targets": [], "totals": {}, "events": []}
     f = tmp_path / "results.json"
     f.write_text(json.dumps(doc))
     r = subprocess.run([sys.executable, "-m", "flbbinn.cli", "export", str(f), "--mcap", str(tmp_path / "b")], capture_output=True, text=True)

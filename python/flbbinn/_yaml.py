@@ -9,10 +9,15 @@ from typing import Any
 
 import yaml
 
+from ._io import read_input
 
-class _UniqueKeys(yaml.SafeLoader):
-    """yaml's safe loader, but a key given twice in one mapping is an error (the safe
-    loader keeps the last and drops the first without a word)."""
+#: yaml's C parser where it is built (libyaml), else its pure-Python one
+_Composer = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _UniqueKeys(yaml.constructor.SafeConstructor):
+    """yaml's safe constructor, but a key given twice in one mapping is an error (the
+    safe loader keeps the last and drops the first without a word)."""
 
     def construct_mapping(self, node, deep=False):  # type: ignore[no-untyped-def]
         seen: dict = {}
@@ -30,15 +35,15 @@ class _UniqueKeys(yaml.SafeLoader):
 
 def read_yaml(path: str | os.PathLike, error: type[Exception]) -> tuple[str, Any, yaml.Node | None]:
     """Reads a YAML file; returns (text, data, node tree). Any failure raises `error`
-    with the file and, for a syntax error, its line and column."""
+    with the file and, for a syntax error, its line and column. The text is parsed once
+    (by libyaml where built); the data are built from the node tree, so a refusal of a
+    million-point file comes in seconds. Only a regular file is read
+    (`_io.read_input`)."""
     path = Path(path)
+    text = read_input(path, error)
     try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise error(f"{path}: cannot read: {getattr(e, 'strerror', None) or e}") from e
-    try:
-        root = yaml.compose(text)
-        data = yaml.load(text, Loader=_UniqueKeys)
+        root = yaml.compose(text, Loader=_Composer)
+        data = None if root is None else _UniqueKeys().construct_document(root)
     except RecursionError:
         raise error(f"{path}: malformed yaml: nested too deeply") from None
     except yaml.YAMLError as e:

@@ -14,6 +14,7 @@ is, and saves and loads the files ``flbbinn learn`` writes.
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import time
 from collections.abc import Callable
@@ -120,6 +121,10 @@ class FeatureMap:
         neuron_step: int = 1,
         whole_map: OccupancyMap | None = None,
     ):
+        if not isinstance(core, _core.FeatureMap):
+            raise ParameterError(f"FeatureMap: core must be a flbbinn._core.FeatureMap (flbbinn.learn makes one), not {type(core).__name__}")
+        if not isinstance(grid, OccupancyMap):
+            raise ParameterError(f"FeatureMap: grid must be an OccupancyMap, not {type(grid).__name__}")
         self.core = core
         #: the grid it was learned on: the known part of `whole_map` (`OccupancyMap.known_part`)
         self.map = grid
@@ -258,6 +263,8 @@ class FeatureMap:
     @classmethod
     def load(cls, path: str | os.PathLike, grid: OccupancyMap) -> FeatureMap:
         """A feature-map file learned on `grid` (refused, with its place, otherwise)."""
+        if not isinstance(grid, OccupancyMap):
+            raise ParameterError(f"FeatureMap.load: grid must be an OccupancyMap (flbbinn.load_map), not {type(grid).__name__}")
         known = grid.known_part()
         core, doc = featuremap.load(path, known)
         return cls(core, known, float(doc["robot_radius_m"]), doc["landscape_parameters"], int(doc.get("neuron_step", 1)), grid)
@@ -320,12 +327,15 @@ def learn(
     whole, grid = grid, grid.known_part()
     if rules not in ("flbbinn", "paper", "printed"):
         raise ParameterError(f"learn: rules = {rules!r}: must be 'flbbinn', 'paper' or 'printed'")
-    if not (isinstance(missions, int) and missions >= 1):
-        raise ParameterError(f"learn: missions = {missions!r}: must be a whole number >= 1")
-    if not (math.isfinite(robot_radius_m) and robot_radius_m >= 0):
-        raise ParameterError(f"learn: robot_radius_m = {robot_radius_m!r}: must be a finite number >= 0")
-    if spacing_m is not None and not (math.isfinite(spacing_m) and spacing_m >= 0):
-        raise ParameterError(f"learn: spacing_m = {spacing_m!r}: must be a finite number >= 0 (m; below a map cell, a neuron a cell)")
+    missions = _whole("learn", "missions", missions, 1, MAX_MISSIONS)
+    seed = _whole("learn", "seed", seed, 0, 2**64 - 1)
+    robot_radius_m = _real("learn", "robot_radius_m", robot_radius_m, 0.0, 1e3)
+    clearance_m = _real("learn", "clearance_m", clearance_m, 0.0, 1e3)
+    if spacing_m is not None:
+        spacing_m = _real("learn", "spacing_m", spacing_m, 0.0, 1e6, "(m; below a map cell, a neuron a cell)")
+    if sigma is not None:
+        sigma = _real("learn", "sigma", sigma, -1e6, 0.0)
+    _check_cancel("learn", cancel)
     step = spacing.neuron_step(grid.resolution_m, robot_radius_m, spacing_m)
     # with neurons coarser than the map's cells, they learn on their own grid, built from
     # the map's planning grid (the obstacles grown at the map's resolution): radius 0 there
@@ -343,6 +353,31 @@ def learn(
         cancel=cancel,
     )
     return FeatureMap(core, grid, robot_radius_m, field, step, whole)
+
+
+#: the most learning missions asked for at once
+MAX_MISSIONS = 100_000
+
+
+def _whole(fn: str, name: str, v: Any, lo: int, hi: int) -> int:
+    """`v` as a whole number in lo..=hi (any integer type, numpy's too; not a bool), or a
+    `ParameterError` naming it."""
+    if isinstance(v, bool) or not isinstance(v, numbers.Integral) or not lo <= int(v) <= hi:
+        raise ParameterError(f"{fn}: {name} = {v!r}: must be a whole number from {lo} to {hi}")
+    return int(v)
+
+
+def _real(fn: str, name: str, v: Any, lo: float, hi: float, unit: str = "") -> float:
+    """`v` as a finite number in lo..=hi (not a bool), or a `ParameterError` naming it."""
+    if isinstance(v, bool) or not isinstance(v, numbers.Real) or not (math.isfinite(float(v)) and lo <= float(v) <= hi):
+        raise ParameterError(f"{fn}: {name} = {v!r}: must be a finite number from {lo:g} to {hi:g}" + (f" {unit}" if unit else ""))
+    return float(v)
+
+
+def _check_cancel(fn: str, cancel: Any) -> None:
+    """`cancel` is None or has a callable ``is_set`` (a `threading.Event`)."""
+    if cancel is not None and not callable(getattr(cancel, "is_set", None)):
+        raise ParameterError(f"{fn}: cancel = {cancel!r}: must be a threading.Event (anything with is_set()) or None")
 
 
 def _deadline(timeout_s: float | None) -> float | None:
@@ -372,6 +407,7 @@ def plan(
     `threading.Event`) stops it with `CancelledError`; `goal_yaw` (rad) is the last
     pose's heading."""
     deadline = _deadline(timeout_s)
+    _check_cancel("plan", cancel)
     if isinstance(map_or_feature_map, FeatureMap):
         fm = map_or_feature_map
         if learn_options:
@@ -485,4 +521,9 @@ class RunResult:
 def run(scenario: Scenario, progress: Callable[[float, float, int, int], object] | None = None) -> RunResult:
     """Runs a scenario (`flbbinn.load_scenario`); `progress(time_s, max_time_s, rescued,
     targets)` about once a simulated second (returning False cancels it)."""
+    if not isinstance(scenario, Scenario):
+        hint = " (flbbinn.load_scenario loads one by file or bundled name)" if isinstance(scenario, (str, os.PathLike)) else ""
+        raise ParameterError(f"run: scenario must be a Scenario, not {type(scenario).__name__}{hint}")
+    if progress is not None and not callable(progress):
+        raise ParameterError(f"run: progress = {progress!r}: must be callable or None")
     return RunResult(sim.run(scenario, progress))

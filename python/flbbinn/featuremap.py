@@ -23,7 +23,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from . import _core, spacing
-from ._io import atomic_write_bytes
+from ._io import atomic_write_bytes, available_memory_bytes, read_input
 from .bench.validate import segment_hits
 from .errors import (
     CancelledError,
@@ -32,6 +32,7 @@ from .errors import (
     IncompleteError,
     LoopDoesNotTerminateError,
     MapError,
+    MapTooLargeError,
     NoPathError,
     ParameterError,
     PlanningError,
@@ -302,9 +303,9 @@ class _File(BaseModel):
 def peek_radius(path: str | os.PathLike) -> float:
     """The robot radius a feature-map file was learned for (its full check is `load`'s)."""
     try:
-        r = json.loads(Path(path).read_text()).get("robot_radius_m")
-        return float(r) if isinstance(r, (int, float)) and math.isfinite(r) and 0 <= r <= 1e3 else 0.0
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError, AttributeError):
+        r = json.loads(read_input(path, OSError)).get("robot_radius_m")
+        return float(r) if isinstance(r, (int, float)) and not isinstance(r, bool) and math.isfinite(r) and 0 <= r <= 1e3 else 0.0
+    except (OSError, json.JSONDecodeError, RecursionError, AttributeError):
         return 0.0
 
 
@@ -314,9 +315,10 @@ def load(path: str | os.PathLike, grid: OccupancyMap) -> tuple[_core.FeatureMap,
     value's place (e.g. ``fm.json: feature_neurons[3].cell: ...``); the same neuron twice
     is kept once."""
     path = Path(path)
+    text = read_input(path, FlbbinnError, "feature map")
     try:
-        doc = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
+        doc = json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as e:
         raise FlbbinnError(f"{path}: cannot read a feature map: {e}") from e
     return from_document(doc, grid, str(path)), doc
 
@@ -339,18 +341,36 @@ def from_document(doc: Any, grid: OccupancyMap, where: str) -> _core.FeatureMap:
         raise MapError(f"{where}: the feature map was learned on another map ({f.map.width}x{f.map.height} {f.map.source}), not on {grid.source}")
     neurons = spacing.coarsen(blocked, f.neuron_step)
     hh, ww = neurons.shape
-    cells: list[tuple[int, int]] = []
+    seen: dict[tuple[int, int], None] = {}
     for k, n in enumerate(f.feature_neurons):
         c = (int(n.cell[0]), int(n.cell[1]))
         if not (0 <= c[0] < ww and 0 <= c[1] < hh):
             grid_name = f"{ww}x{hh} neural grid" if f.neuron_step > 1 else f"{grid.width}x{grid.height} map"
             raise FlbbinnError(f"{where}: feature_neurons[{k}].cell: {list(c)} is outside the {grid_name}")
-        if c not in cells:
-            cells.append(c)
+        seen.setdefault(c)
+    cells = list(seen)
+    # the matrix of n neurons is rebuilt pair by pair: refused before it would not fit
+    need = len(cells) ** 2 * PAIR_BYTES
+    have = available_memory_bytes()
+    if need > 0.8 * have:
+        raise MapTooLargeError(
+            f"{where}: feature_neurons: {len(cells)} neurons need about {need / 2**30:.1f} GiB to rebuild their matrix; "
+            f"this process may use {have / 2**30:.1f} GiB (a learned map of this one has far fewer)"
+        )
     # as learned: the ring's margin for a robot with a radius on the map's own cells
     # (`learn` on a coarser neural grid learns for a point, its plans checked on the map)
     margin = radius > 0 and f.neuron_step == 1
-    return _core.FeatureMap.from_neurons(neurons, cells, f.landscape_parameters, f.feature_parameters, margin=margin)
+    try:
+        return _core.FeatureMap.from_neurons(neurons, cells, f.landscape_parameters, f.feature_parameters, margin=margin)
+    except (ParameterError, ValueError, TypeError) as e:
+        key = str(e).split(" = ", 1)[0].strip()
+        place = "landscape_parameters" if key in f.landscape_parameters else "feature_parameters" if key in f.feature_parameters else "parameters"
+        raise FlbbinnError(f"{where}: {place}.{key}: {str(e).split(' = ', 1)[-1]}" if place != "parameters" else f"{where}: {e}") from None
+
+
+#: bytes a pair of feature neurons costs while a set is rebuilt from its neurons
+#: (measured: 270 MB at 2000 neurons, 75 MB at 500, on a 100 x 100 map)
+PAIR_BYTES = 64
 
 
 def largest_region(blocked: np.ndarray, rng: np.random.Generator, tries: int = 8) -> np.ndarray:

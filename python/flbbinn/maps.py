@@ -23,7 +23,7 @@ import numpy as np
 import yaml
 
 from . import _core
-from ._io import atomic_write, atomic_write_bytes
+from ._io import atomic_write, atomic_write_bytes, available_memory_bytes, read_input
 from ._yaml import read_yaml
 from .errors import MapError, MapFormatError, MapTooLargeError
 
@@ -46,12 +46,32 @@ class OccupancyMap:
     meta: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        self.occupancy = np.asarray(self.occupancy, dtype=np.int8)
-        self.origin_m = (float(self.origin_m[0]), float(self.origin_m[1]))
-        if self.occupancy.ndim != 2 or 0 in self.occupancy.shape:
+        raw = np.asarray(self.occupancy)
+        if raw.ndim != 2 or 0 in raw.shape:
             raise MapFormatError(f"{self.source}: occupancy must be a non-empty 2-D array")
-        if not (math.isfinite(self.resolution_m) and self.resolution_m > 0):
+        if raw.dtype != np.int8:
+            if not (np.issubdtype(raw.dtype, np.integer) or np.issubdtype(raw.dtype, np.floating) or raw.dtype == bool):
+                raise MapFormatError(f"{self.source}: occupancy of dtype {raw.dtype} must hold the numbers {UNKNOWN}, {FREE} and {OCCUPIED}")
+        bad = ~np.isin(raw, (UNKNOWN, FREE, OCCUPIED))
+        if bad.any():
+            j, i = (int(v) for v in np.argwhere(bad)[0])
+            raise MapFormatError(
+                f"{self.source}: occupancy[{j}, {i}] = {raw[j, i]!r}: must be {FREE} (free), {OCCUPIED} (occupied) or {UNKNOWN} (unknown); "
+                "OccupancyMap.from_occupancy_grid or from_blocked classify other values"
+            )
+        self.occupancy = raw.astype(np.int8)
+        try:
+            ox, oy = self.origin_m
+            self.origin_m = (float(ox), float(oy))
+        except (TypeError, ValueError):
+            raise MapFormatError(f"{self.source}: origin_m = {self.origin_m!r}: must be two numbers (x, y) in metres") from None
+        if not all(math.isfinite(v) and abs(v) <= 1e12 for v in self.origin_m):
+            raise MapFormatError(f"{self.source}: origin_m = {self.origin_m!r}: must be finite, within 1e12 m")
+        if isinstance(self.resolution_m, bool) or not isinstance(self.resolution_m, (int, float, np.floating, np.integer)):
             raise MapFormatError(f"{self.source}: resolution {self.resolution_m!r} must be a positive number")
+        if not (math.isfinite(self.resolution_m) and 1e-9 <= self.resolution_m <= 1e6):
+            raise MapFormatError(f"{self.source}: resolution {self.resolution_m:.6g} m must be a positive number from 1e-9 to 1e6 m")
+        self.resolution_m = float(self.resolution_m)
         if self.unknown not in ("obstacle", "free"):
             raise MapFormatError(f"{self.source}: unknown={self.unknown!r} must be 'obstacle' or 'free'")
 
@@ -203,6 +223,17 @@ class OccupancyMap:
         """Whether cell (i, j) is on the map."""
         return 0 <= i < self.width and 0 <= j < self.height
 
+    def files(self) -> list[str]:
+        """The files this map was read from (a ROS map's yaml and its image; a MovingAI
+        ``.map``): what a command must not write over."""
+        if not self.source or not os.path.exists(self.source):
+            return []
+        out = [self.source]
+        image = self.meta.get("image")
+        if isinstance(image, str):
+            out.append(image if os.path.isabs(image) else os.path.join(os.path.dirname(self.source), image))
+        return out
+
     def extent_m(self) -> tuple[float, float, float, float]:
         """(xmin, xmax, ymin, ymax) in world metres, for plots."""
         x0, y0 = self.origin_m
@@ -284,6 +315,14 @@ def _read_image(path: Path) -> np.ndarray:
             # the header's size is checked before a pixel is read
             if im.size[0] * im.size[1] > MAX_IMAGE_PIXELS:
                 raise MapTooLargeError(f"{path}: a {im.size[0]} x {im.size[1]} image is over {MAX_IMAGE_PIXELS} pixels")
+            # and against the memory this process may take: the pixels, a float copy
+            # (three for colour) and the grids made from them
+            need = im.size[0] * im.size[1] * (8 * (3 if im.mode in ("RGB", "RGBA", "P", "PA", "LA") else 1) + 24)
+            have = available_memory_bytes()
+            if need > 0.8 * have:
+                raise MapTooLargeError(
+                    f"{path}: a {im.size[0]} x {im.size[1]} image needs about {need / 2**30:.1f} GiB to read; this process may use {have / 2**30:.1f} GiB"
+                )
             im.load()
             if im.mode in ("RGB", "RGBA", "LA", "P", "PA"):
                 # map_server averages the colour channels and ignores alpha
@@ -291,8 +330,12 @@ def _read_image(path: Path) -> np.ndarray:
             elif im.mode in ("L", "1"):
                 arr = np.asarray(im.convert("L"), dtype=np.float64)
             elif im.mode.startswith("I"):
+                # 16-bit: Pillow scales a PGM's maxval to 65535 and keeps a PNG's 0-65535,
+                # so the full scale is 65535 (never the brightest pixel: a dark map stays dark)
                 arr = np.asarray(im, dtype=np.float64)
-                arr = arr * (255.0 / max(arr.max(), 1.0))
+                if arr.size and (arr.min() < 0 or arr.max() > 65535):
+                    raise MapFormatError(f"{path}: {im.mode} image values beyond 0-65535 (a 16-bit map image is read)")
+                arr = arr * (255.0 / 65535.0)
             else:
                 raise MapFormatError(f"{path}: unsupported image mode {im.mode}")
     except MapTooLargeError:
@@ -359,11 +402,7 @@ def read_movingai(path: str | os.PathLike) -> OccupancyMap:
     ``@ O T W``. Cells are 1 m; MovingAI cell (x, y) with y counted from the top is
     our cell (x, height - 1 - y)."""
     path = Path(path)
-    _regular(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as e:
-        raise MapFormatError(f"{path}: cannot read: {e}") from e
+    lines = read_input(path, MapFormatError).splitlines()
     header: dict[str, str] = {}
     n = 0
     while n < len(lines) and lines[n].strip() != "map":
@@ -424,10 +463,7 @@ class ScenQuery:
 def read_scen(path: str | os.PathLike) -> list[ScenQuery]:
     """Reads a MovingAI ``.scen`` file (``version 1`` and the older headerless form)."""
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as e:
-        raise MapFormatError(f"{path}: cannot read: {e}") from e
+    lines = read_input(path, MapFormatError).splitlines()
     out = []
     for n, line in enumerate(lines, 1):
         if not line.strip() or (n == 1 and line.startswith("version")):

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import results as res
+from ._io import save_figure
 from .maps import OccupancyMap
 from .scenario import Scenario
 from .sim import ActivityLandscape, world_at
@@ -55,7 +56,7 @@ def _finish(fig: Figure, path: Path | None, dpi: int) -> Figure:
     """Lays out the figure and writes it to `path` when one is given."""
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=dpi, bbox_inches="tight")
+        save_figure(fig, path, dpi=dpi, bbox_inches="tight")
     return fig
 
 

@@ -60,7 +60,7 @@ import os
 from pathlib import Path
 
 from . import _core
-from ._io import atomic_write_bytes
+from ._io import atomic_write_bytes, read_input
 from ._version import __version__
 from .allocation import makespan_lower_bound
 from .errors import FlbbinnError
@@ -231,8 +231,16 @@ def write(path: str | os.PathLike, results: dict) -> Path:
 
 def read(path: str | os.PathLike) -> dict:
     """A results.json, checked to be this schema and version."""
-    with open(path) as f:
-        doc = json.load(f)
-    if doc.get("schema") != SCHEMA or doc.get("version") != VERSION:
+    try:
+        doc = json.loads(read_input(path, FlbbinnError, "results"))
+    except (json.JSONDecodeError, RecursionError) as e:
+        raise FlbbinnError(f"{path}: not a {SCHEMA} file: {e}") from None
+    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA or doc.get("version") != VERSION:
         raise FlbbinnError(f"{path}: not a {SCHEMA} v{VERSION} file")
+    # the parts every reader of a results document opens, each of its kind
+    for key, kind in (("scenario", dict), ("robots", list), ("targets", list), ("totals", dict), ("events", list)):
+        if not isinstance(doc.get(key), kind):
+            raise FlbbinnError(f"{path}: {key}: missing or not a {kind.__name__} (not a whole {SCHEMA} file)")
+    if not isinstance(doc["scenario"].get("map"), dict):
+        raise FlbbinnError(f"{path}: scenario.map: missing or not a dict (not a whole {SCHEMA} file)")
     return doc

@@ -28,6 +28,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from . import _core
+from ._io import available_memory_bytes
 from ._yaml import read_yaml
 from .errors import MapError, MapTooLargeError, ParameterError, ScenarioError
 from .maps import OCCUPIED, OccupancyMap, load_map, planning_blocked
@@ -1108,18 +1109,6 @@ def _points_in_polygon(x: np.ndarray, y: np.ndarray, poly: np.ndarray) -> np.nda
     return inside
 
 
-def available_memory_bytes() -> int:
-    """The memory this machine has free now (MemAvailable), in bytes."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")
-
-
 def _check_memory(width: int, height: int, fields: int, steady: bool = False) -> None:
     """Refuses a run whose fields (stepped, or with `steady` the kept steady fields and
     the solves in flight) and grids would not fit in the memory free now."""
@@ -1127,7 +1116,7 @@ def _check_memory(width: int, height: int, fields: int, steady: bool = False) ->
     have = available_memory_bytes()
     if need > 0.8 * have:
         raise MapTooLargeError(
-            f"a {width}x{height} map with {fields} target field(s) needs about {need / 2**30:.1f} GiB; this machine has {have / 2**30:.1f} GiB available"
+            f"a {width}x{height} map with {fields} target field(s) needs about {need / 2**30:.1f} GiB; this process may use {have / 2**30:.1f} GiB"
         )
 
 

@@ -26,6 +26,7 @@ import itertools
 import json
 import multiprocessing
 import os
+import signal
 import sqlite3
 import time
 from collections.abc import Callable, Iterator
@@ -163,13 +164,50 @@ def run_one(base_data: dict, base_path: str, values: dict, seed: int) -> dict:
 def _init_worker(threads: int) -> None:
     # each worker's field solves share the cores instead of each taking them all
     os.environ["RAYON_NUM_THREADS"] = str(threads)
+    # Ctrl-C reaches the whole process group: the sweep's own process stops its
+    # workers, which must not die half-way through a run meanwhile
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+#: the tables a sweep database holds (SQLite's own apart)
+_TABLES = {"sweeps", "sweep_runs"}
+
+
+class NotASweepDatabase(FlbbinnError):
+    """A file given as the sweep database that is not one a sweep wrote."""
 
 
 def connect(db: str | os.PathLike) -> sqlite3.Connection:
-    """The sweep database (created when new)."""
-    con = sqlite3.connect(db, timeout=60)
+    """The sweep database (created when new). An existing file is opened only if it is
+    one a sweep wrote (its tables and no others): no other SQLite file gains tables."""
+    path = Path(db)
+    if path.exists() and (not path.is_file() or path.stat().st_size > 0):
+        if not path.is_file():
+            raise NotASweepDatabase(f"{path}: not a regular file")
+        try:
+            con = sqlite3.connect(f"{path.resolve().as_uri()}?mode=rw", uri=True, timeout=10)
+            tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")} - {"sqlite_sequence"}
+        except sqlite3.DatabaseError as e:
+            raise NotASweepDatabase(f"{path}: not a flbbinn sweep database ({e}); nothing was changed") from None
+        if tables != _TABLES:
+            con.close()
+            have = ", ".join(sorted(tables)) or "none"
+            raise NotASweepDatabase(f"{path}: not a flbbinn sweep database (its tables: {have}); nothing was changed")
+        return con
+    con = sqlite3.connect(path, timeout=60)
     con.executescript(DDL)
     return con
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Stops a pool at once: queued runs cancelled, running ones' workers terminated."""
+    procs = list(getattr(pool, "_processes", {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(timeout=5)
 
 
 def run(
@@ -215,14 +253,28 @@ def run(
         # spawned, not forked: a child forked after this process started the core's
         # thread pool would wait on threads it does not have
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init_worker, initargs=(threads,)) as pool:
+        pool = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init_worker, initargs=(threads,))
+        futures: dict = {}
+        stored: set = set()
+        try:
             futures = {pool.submit(run_one, sw.base_data, str(sw.base_path), v, s): (k, v, s) for k, v, s in todo}
             for f in as_completed(futures):
                 key, values, seed = futures[f]
                 store(key, values, seed, f.result())
+                stored.add(key)
                 finished += 1
                 if progress:
                     progress(finished, total)
+        except BaseException:
+            # interrupted (Ctrl-C, SIGTERM): every run finished is kept, the rest stopped
+            # at once; the sweep resumes where it stopped
+            for f, (key, values, seed) in futures.items():
+                if key not in stored and f.done() and not f.cancelled() and f.exception() is None:
+                    store(key, values, seed, f.result())
+            _stop(pool)
+            con.close()
+            raise
+        pool.shutdown()
     n = con.execute("SELECT COUNT(*) FROM sweep_runs WHERE sweep = ?", (sw.hash,)).fetchone()[0]
     con.close()
     return {"sweep": sw.hash, "ran": finished, "rows": n, "runs": sum(1 for _ in sw.runs())}

@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import io
 import json
 import sqlite3
 from datetime import datetime, timezone
 from pathlib import Path
 
+from .._io import atomic_write_bytes
 from ..errors import FlbbinnError
 
 SCHEMA_VERSION = 1
@@ -323,10 +325,12 @@ def export_csv(db: str | Path, out: str | Path) -> list[Path]:
     for t in (t for t in TABLES if t in present):
         cur = con.execute(f"SELECT * FROM {t}")
         f = out / f"{t}.csv"
-        with f.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow([d[0] for d in cur.description])
-            w.writerows(cur.fetchall())
+        buf = io.StringIO(newline="")
+        w = csv.writer(buf)
+        w.writerow([d[0] for d in cur.description])
+        w.writerows(cur.fetchall())
+        # whole or not at all: a full disk leaves the old file, never an empty one
+        atomic_write_bytes(f, buf.getvalue().encode())
         files.append(f)
     con.close()
     return files

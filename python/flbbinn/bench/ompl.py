@@ -11,7 +11,8 @@ the planner's preparation of that map (learning, for FLBBINN), apart; ``memory``
 peak resident set (MB); ``solved`` whether a path came back, ``correct_solution``
 whether the bench's validator accepted it; ``status`` an enum whose value 0 is an
 exact solution and the others flbbinn's failure kinds. flbbinn's planners are not
-anytime, so ``progress`` is there and empty.
+anytime, so ``progress`` is there and empty. The file's SQLite ``application_id`` is
+``APPLICATION_ID``: an export replaces only a file an export wrote.
 """
 
 from __future__ import annotations
@@ -22,7 +23,30 @@ import sqlite3
 import tempfile
 from pathlib import Path
 
+from ..errors import OutputError
 from . import db as dbm
+
+#: SQLite's application_id of an OMPL export ("FLBO"): the mark of a file export may replace
+APPLICATION_ID = 0x464C424F
+
+
+def check_replaceable(out: str | Path) -> None:
+    """An existing `out` is replaced only if it is empty or an earlier export (its
+    application_id): `OutputError` for any other file, which is left as it is."""
+    out = Path(out)
+    if not out.exists() or (out.is_file() and out.stat().st_size == 0):
+        return
+    try:
+        con = sqlite3.connect(f"{out.resolve().as_uri()}?mode=ro", uri=True, timeout=10)
+        try:
+            app = con.execute("PRAGMA application_id").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.DatabaseError:
+        app = None
+    if app != APPLICATION_ID:
+        raise OutputError(f"--ompl {out}: exists and is not an OMPL export of flbbinn bench; nothing was replaced (remove it or name another file)")
+
 
 DDL = """
 CREATE TABLE experiments
@@ -73,6 +97,7 @@ def export(db_path: str | Path, out: str | Path) -> dict:
     os.close(fd)
     try:
         dst = sqlite3.connect(tmp)
+        dst.execute(f"PRAGMA application_id = {APPLICATION_ID}")
         dst.executescript(DDL)
         for name, kind in RUN_PROPERTIES:
             dst.execute(f"ALTER TABLE runs ADD {name} {kind}")

@@ -225,6 +225,14 @@ def assignment_instances(
             progress(None, None, f"assignment instances on {m.name}")
 
 
+def check_planners(planners: list[str] | None) -> None:
+    """Every name in `planners` is one of the bench's (`FlbbinnError` listing them)."""
+    names = [p.name for p in all_planners()]
+    unknown = sorted(set(planners or ()) - set(names))
+    if unknown:
+        raise FlbbinnError(f"--planner {', '.join(unknown)}: no such planner (the bench has {', '.join(names)})")
+
+
 def bench(
     db_path: Path,
     maps_dir: Path | None = None,
@@ -246,7 +254,9 @@ def bench(
     budget_s = budget_s or (0.2 if quick else 1.0)
     missions = missions or (4 if quick else 8)
     instances = (1 if quick else 3) if instances is None else instances
-    chosen = [p for p in all_planners(missions) if planners is None or p.name in planners]
+    every = all_planners(missions)
+    check_planners(planners)
+    chosen = [p for p in every if planners is None or p.name in planners]
     config = {
         "quick": quick,
         "per_map": per_map,

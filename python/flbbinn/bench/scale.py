@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _core, sim
-from .._io import atomic_write_bytes
+from .._io import atomic_write_bytes, save_figure
 from .._version import __version__
 from ..errors import FlbbinnError
 from ..featuremap import largest_region
@@ -435,4 +435,4 @@ def _plot(solves: list[dict], runs: list[dict], path: Path) -> None:
     a1.set(xscale="log", yscale="log", xlabel="map cells x targets", ylabel="wall seconds (whole run)", title="Whole runs")
     a1.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)

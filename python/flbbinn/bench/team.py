@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import mapf, sim
-from .._io import atomic_write_bytes
+from .._io import atomic_write_bytes, save_figure
 from .._version import __version__
 from ..allocation import routing_available
 from ..errors import FlbbinnError
@@ -431,7 +431,7 @@ def _plot_team(team: list[dict], methods: list[str], path: Path) -> None:
         ax.set_xticks(sizes, [str(k) for k in sizes])
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
 
 
 def _plot_dense(dense: list[dict], path: Path) -> None:
@@ -455,4 +455,4 @@ def _plot_dense(dense: list[dict], path: Path) -> None:
     a1.set(xlabel="robots (each to its own MAPF goal; none breaks down)", ylabel="makespan s", title="Last rescue", ylim=(0, None))
     a1.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), title="map, deadlock rule", title_fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)

@@ -10,7 +10,7 @@ import typer
 from .._io import check_output_dir, check_output_file
 from .._lazy import lazy_import
 from ..errors import FlbbinnError
-from .common import _fail, _labelled_bar, app, console, out
+from .common import _fail, _labelled_bar, app, console, finite, out
 
 if TYPE_CHECKING:
     from .. import maps
@@ -49,15 +49,18 @@ def bench(
     quick: bool = typer.Option(False, "--quick", help="Four 32x32 maps, 3 queries each, 0.2 s budgets (for CI)."),
     maps: Path = typer.Option(None, "--maps", help="Folder with movingai/ and ros/ (default: ../shared/maps)."),
     queries: int = typer.Option(None, "--queries", min=1, help="Queries a map (default 10; --quick 3)."),
-    budget: float = typer.Option(None, "--budget", min=0.01, help="Planning budget in seconds for the anytime planners (default 1; --quick 0.2)."),
+    budget: float = typer.Option(
+        None, "--budget", min=0.01, callback=finite, help="Planning budget in seconds for the anytime planners (default 1; --quick 0.2)."
+    ),
     planner: list[str] = typer.Option(None, "--planner", help="Run only these planners (repeatable)."),
-    seed: int = typer.Option(0, help="Seed of the queries and of FLBBINN's learning missions."),
+    seed: int = typer.Option(0, min=0, help="Seed of the queries and of FLBBINN's learning missions."),
 ) -> None:
     """Run the benchmark into the results database (without a subcommand), or export or
     report one. Exit 0 when it ran, 2 on error."""
     if ctx.invoked_subcommand is not None:
         return
     try:
+        brun.check_planners(planner or None)
         _check_bench_db(db)
     except FlbbinnError as e:
         _fail(e)
@@ -97,7 +100,8 @@ def bench_export(
         if csv_dir is not None:
             check_output_dir(csv_dir, "--csv")
         if ompl is not None:
-            check_output_file(ompl, "--ompl")
+            check_output_file(ompl, "--ompl", reads=[db])
+            bompl.check_replaceable(ompl)
         if csv_dir is not None:
             for f in bdb.export_csv(db, csv_dir):
                 out.print(f"wrote {f}", highlight=False)
@@ -132,7 +136,7 @@ def bench_scale(
     out_dir: Path = typer.Option(None, "--out", "-o", help="Also write the report (README.md and scale.png) into this folder."),
     quick: bool = typer.Option(False, "--quick", help="64 and 128 cell maps, a few robots and targets (for CI)."),
     repeats: int = typer.Option(3, "--repeats", min=1, help="Runs of each field solve and Dijkstra; the best counts."),
-    seed: int = typer.Option(0, help="Seed of the maps, robots, targets and obstacles."),
+    seed: int = typer.Option(0, min=0, help="Seed of the maps, robots, targets and obstacles."),
 ) -> None:
     """What the fields cost as maps, teams and targets grow: one steady field against
     scipy's Dijkstra8, and whole runs (real-time factor, period times, memory) into the
@@ -159,7 +163,7 @@ def bench_team(
     maps_dir: Path = typer.Option(None, "--maps", help="The maps folder (movingai/NAME.map and NAME-random-1.scen); default ../shared/maps."),
     quick: bool = typer.Option(False, "--quick", help="Two small maps, a few robots and targets, short routing (for CI)."),
     instances: int = typer.Option(None, "--instances", min=1, help="Random instances of each team size (default 2; --quick 1)."),
-    time_limit: float = typer.Option(None, "--time-limit", min=0.01, help="The routing solver's time limit a run, s (default 5; --quick 2)."),
+    time_limit: float = typer.Option(None, "--time-limit", min=0.01, callback=finite, help="The routing solver's time limit a run, s (default 5; --quick 2)."),
     seed: int = typer.Option(0, min=0, help="Seed of the robots and targets."),
 ) -> None:
     """How well the team does its job: the activity comparison's makespan, distance and

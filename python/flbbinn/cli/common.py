@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import typer
 from rich.console import Console
 
+from .._io import check_new_dir, read_input
 from .._lazy import lazy_import
 from ..errors import FlbbinnError, GoalOccupiedError, GoalOutsideMapError, PlanTimeoutError, ScenarioError, StartOccupiedError, StartOutsideMapError
 
@@ -113,9 +114,13 @@ def _labelled_bar(name: str) -> Iterator[Callable[[int | None, int | None, str],
 
 
 def _check_bag_path(path: Path) -> None:
-    """A bag is written as a new folder: refused before the run when it exists."""
-    if path.exists():
-        raise FlbbinnError(f"--mcap {path}: already exists (a bag is written as a new folder)")
+    """Before the run: a bag is written as a new folder in a writable one, by rosbags
+    (`flbbinn[ros]`), so each is refused now rather than after the work."""
+    import importlib.util
+
+    check_new_dir(path, "--mcap")
+    if importlib.util.find_spec("rosbags") is None:
+        raise rosbag.RosbagUnavailable(f"--mcap {path}: writing a ROS 2 bag needs rosbags: pip install 'flbbinn[ros]'")
 
 
 def _write_bag(path: Path, sc: scn.Scenario, doc: dict) -> None:
@@ -176,10 +181,19 @@ def _is_map_file(path: Path) -> bool:
     if path.suffix == ".map":
         return True
     try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):  # the scenario loader reports it
+        # a map_server yaml is a few lines: a larger file is a scenario, parsed once by its loader
+        data = yaml.load(read_input(path, OSError, limit=1 << 16), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    except (OSError, yaml.YAMLError):  # the scenario loader reports it
         return False
     return isinstance(data, dict) and "image" in data and "schema" not in data
+
+
+def finite(value: float | None) -> float | None:
+    """A number option's check beside its range: NaN and infinity are refused (a NaN
+    passes every range check)."""
+    if value is not None and not math.isfinite(value):
+        raise typer.BadParameter(f"{value!r} is not a finite number")
+    return value
 
 
 def _point(text: str, what: str) -> tuple[float, float]:

@@ -13,7 +13,7 @@ from .. import _core
 from .._io import atomic_write_bytes, check_output_file
 from .._lazy import lazy_import
 from ..errors import FlbbinnError
-from .common import RULES_HELP, SPACING_HELP, Rules, Unknown, _bar, _fail, _is_map_file, _learn_map, app, console, out
+from .common import RULES_HELP, SPACING_HELP, Rules, Unknown, _bar, _fail, _is_map_file, _learn_map, app, console, finite, out
 
 if TYPE_CHECKING:
     import rich.table as rtable
@@ -30,10 +30,13 @@ else:
     sim = lazy_import("flbbinn.sim")
 
 
-def _learn_from(scenario: Path, rules: Rules | None = None) -> tuple[scn.Scenario, _core.FeatureMap]:
+def _learn_from(scenario: Path, rules: Rules | None = None, out_file: Path | None = None) -> tuple[scn.Scenario, _core.FeatureMap]:
     """Loads a scenario (learning switched on if it was not, by `rules` when given) and
-    runs it; returns the scenario and the feature map its robots learned."""
+    runs it; returns the scenario and the feature map its robots learned. `out_file`,
+    where given, is checked not to be its map's file before the run."""
     sc = scn.load_scenario(scenario)
+    if out_file is not None:
+        check_output_file(out_file, reads=sc.map.files())
     if sc.spec.features is None or not sc.spec.features.enabled:
         sc.spec = sc.spec.model_copy(update={"features": scn.FeaturesSpec()})
     if rules is not None:
@@ -52,26 +55,27 @@ def learn(
     ),
     out_file: Path = typer.Option(Path("feature-map.json"), "--out", "-o", help="Feature map file to write."),
     rules: Rules = typer.Option(None, "--rules", help=RULES_HELP),
-    radius_m: float = typer.Option(0.3, "--radius", min=0.0, help="With a map: the robot's radius (m)."),
+    radius_m: float = typer.Option(0.3, "--radius", min=0.0, callback=finite, help="With a map: the robot's radius (m)."),
     missions: int = typer.Option(8, min=1, help="With a map: random BINN missions to learn from."),
     seed: int = typer.Option(0, min=0, help="With a map: seed of the missions."),
-    clearance_m: float = typer.Option(0.1, "--clearance", min=0.0, help="With a map: the safety ring's clearance (m), as for plan."),
+    clearance_m: float = typer.Option(0.1, "--clearance", min=0.0, callback=finite, help="With a map: the safety ring's clearance (m), as for plan."),
     unknown: Unknown = typer.Option(Unknown.obstacle, help="With a ROS map: unknown cells are obstacle or free."),
-    spacing_m: float = typer.Option(None, "--spacing", min=0.0, help=SPACING_HELP),
+    spacing_m: float = typer.Option(None, "--spacing", min=0.0, callback=finite, help=SPACING_HELP),
 ) -> None:
     """Learn a feature map and write it (JSON, schema flbbinn/feature-map v1), which
     `flbbinn plan --feature-map` and the API load back: from a scenario's run, or from
     seeded random missions on a map (learn once, plan many times)."""
 
     try:
-        check_output_file(out_file)
+        check_output_file(out_file, reads=[scenario])
         if _is_map_file(scenario):
             grid = maps.load_map(scenario, unknown.value)  # type: ignore[arg-type]
+            check_output_file(out_file, reads=grid.files())
             fm = _learn_map(grid, radius_m, missions, seed, clearance_m, None, rules, spacing_m=spacing_m)
             fm.save(out_file)
             fmap = fm.core
         else:
-            sc, fmap = _learn_from(scenario, rules)
+            sc, fmap = _learn_from(scenario, rules, out_file)
             radius = max(r.radius_m for r in sc.spec.robots)
             featuremap.save(out_file, fmap, sc.map, radius, sim.landscape_parameters(sc))
     except FlbbinnError as e:
@@ -83,7 +87,7 @@ def learn(
 def compare(
     scenario: Path = typer.Argument(..., help="Scenario YAML file: its robots learn first (BINN missions)."),
     queries: int = typer.Option(20, "--queries", "-n", min=1, help="Random start-goal pairs in free space."),
-    seed: int = typer.Option(0, help="Seed of the random pairs."),
+    seed: int = typer.Option(0, min=0, help="Seed of the random pairs."),
     out_file: Path = typer.Option(None, "--out", "-o", help="Write the report as JSON here too."),
     rules: Rules = typer.Option(None, "--rules", help=RULES_HELP),
 ) -> None:

@@ -24,7 +24,7 @@ from ..errors import (
     StartOccupiedError,
     StartOutsideMapError,
 )
-from .common import PLAN_EXIT_CODES, SPACING_HELP, Rules, Unknown, _check_bag_path, _extent, _fail, _learn_map, _point, app, console, out
+from .common import PLAN_EXIT_CODES, SPACING_HELP, Rules, Unknown, _check_bag_path, _extent, _fail, _learn_map, _point, app, console, finite, out
 
 if TYPE_CHECKING:
     import numpy as np
@@ -171,7 +171,10 @@ def plan(
         help="START, GOAL and the path in the map file's own cells: (i, j) is the centre of cell (i, j); for MovingAI x = column, y = row from the top.",
     ),
     radius_m: float = typer.Option(
-        None, "--radius", help=f"Robot radius (m) to learn a feature map for (default {DEFAULT_RADIUS_M:g}); with --feature-map it must be the file's."
+        None,
+        "--radius",
+        callback=finite,
+        help=f"Robot radius (m) to learn a feature map for (default {DEFAULT_RADIUS_M:g}); with --feature-map it must be the file's.",
     ),
     unknown: Unknown = typer.Option(Unknown.obstacle, help="Unknown cells of a ROS map: obstacle or free."),
     seed: int = typer.Option(0, min=0, help="Seed of the random learning missions."),
@@ -180,10 +183,11 @@ def plan(
         None,
         "--clearance",
         min=0.0,
+        callback=finite,
         help=f"Clearance (m) the safety ring keeps beyond the robot's radius when learning here (default {DEFAULT_CLEARANCE_M:g}): the ring "
         "is this wide in cells (0 to 2), so it means the same at every resolution (a 1 m grid gets none, a 0.05 m grid two cells).",
     ),
-    sigma: float = typer.Option(None, help="Safety threshold sigma itself, over --clearance: -1.5 no ring, -0.5 one cell, -0.1 two cells."),
+    sigma: float = typer.Option(None, callback=finite, help="Safety threshold sigma itself, over --clearance: -1.5 no ring, -0.5 one cell, -0.1 two cells."),
     corners: bool = typer.Option(
         None,
         "--corners/--no-corners",
@@ -195,12 +199,16 @@ def plan(
         "--rules",
         help="Learn here by the paper's rules (every addition of ours off) or ours (flbbinn, the default); with --feature-map, the file's rules must match.",
     ),
-    spacing_m: float = typer.Option(None, "--spacing", min=0.0, help=SPACING_HELP.replace("With a map: the", "When learning here: the")),
+    spacing_m: float = typer.Option(None, "--spacing", min=0.0, callback=finite, help=SPACING_HELP.replace("With a map: the", "When learning here: the")),
     mcap: Path = typer.Option(
         None, "--mcap", help="Also write the plan as a ROS 2 bag in MCAP storage in this new folder: /map, /plan, /start_goal, /features (needs flbbinn[ros])."
     ),
     timeout: float = typer.Option(
-        None, "--timeout", min=0.001, help="Time budget (s) for learning and planning together; exit 7 (Nav2's TIMEOUT) when it runs out first."
+        None,
+        "--timeout",
+        min=0.001,
+        callback=finite,
+        help="Time budget (s) for learning and planning together; exit 7 (Nav2's TIMEOUT) when it runs out first.",
     ),
 ) -> None:
     """Plan a path with the feature matrix (Algorithm 3), or with --scen every query of

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import typer
 
-from .._io import check_output_dir, scratch_dir
+from .._io import check_output_dir, check_output_file, scratch_dir
 from .._lazy import lazy_import
 from ..errors import FlbbinnError, ScenarioError
 from .common import RULES_HELP, Rules, _bar, _check_bag_path, _fail, _load, _write_bag, app, console, out
@@ -43,6 +43,10 @@ def validate(scenario: Path = typer.Argument(..., help="Scenario YAML file to ch
         console.print(f"warning: {scenario}: {w}", style="yellow", highlight=False, markup=False)
 
 
+#: the files `run` writes into its folder
+RUN_OUTPUTS = ("results.json", "trajectories.png", "features.png", "landscape.png", "landscape3d.png", "run.gif")
+
+
 @app.command()
 def run(
     scenario: Path = typer.Argument(
@@ -67,6 +71,8 @@ def run(
 
     try:
         check_output_dir(out_dir)
+        for name in RUN_OUTPUTS:
+            check_output_file(out_dir / name)
         if mcap is not None:
             _check_bag_path(mcap)
         sc = _load(scenario, rules)
@@ -105,10 +111,18 @@ def run(
             with _bar("animating", "{task.completed}/{task.total} frames") as bar:
                 task = bar.add_task("a", total=frames)
                 plots.animate(sc, doc, tmp / "run.gif", frames=frames, progress=lambda k, n: bar.update(task, completed=k))
-        for f in tmp.iterdir():
+        # the bag first (a new folder, moved in whole), then the files, each checked
+        # again before any moves: a failure leaves the old outputs as they were
+        if mcap is not None:
+            _write_bag(mcap, sc, doc)
+        made = sorted(tmp.iterdir())
+        try:
+            for f in made:
+                check_output_file(out_dir / f.name)
+        except FlbbinnError as e:
+            _fail(e)
+        for f in made:
             f.replace(out_dir / f.name)
-    if mcap is not None:
-        _write_bag(mcap, sc, doc)
     _summary(doc)
     out.print(
         f"wrote {out_dir / 'results.json'}"

@@ -10,7 +10,7 @@ import typer
 from .._io import atomic_write_bytes, check_output_dir, check_output_file
 from .._lazy import lazy_import
 from ..errors import FlbbinnError
-from .common import _bar, _fail, app, console, out
+from .common import _bar, _fail, app, console, finite, out
 
 if TYPE_CHECKING:
     import rich.table as rtable
@@ -74,15 +74,15 @@ def from_mapf(
     out_file: Path = typer.Option(..., "--out", "-o", help="Scenario file to write."),
     robots: int = typer.Option(..., "--robots", min=1, help="Robots, at the first starts of the file."),
     targets: int = typer.Option(None, "--targets", min=1, help="Targets, at the first goals (default: as many as robots)."),
-    radius_m: float = typer.Option(0.3, "--radius", min=0.0, help="Robot radius (m; the map's cells are 1 m)."),
-    speed_mps: float = typer.Option(1.0, "--speed", min=0.0, help="Robot speed (m/s)."),
+    radius_m: float = typer.Option(0.3, "--radius", min=0.0, callback=finite, help="Robot radius (m; the map's cells are 1 m)."),
+    speed_mps: float = typer.Option(1.0, "--speed", min=0.0, callback=finite, help="Robot speed (m/s)."),
 ) -> None:
     """Write a multi-robot rescue scenario from a MAPF instance: robots at the first
     starts of a -random-N.scen, targets at its first goals (steady fields; the map file
     named relative to the scenario). It is validated before it is written. Exit 0, or 2
     on invalid input."""
     try:
-        check_output_file(out_file)
+        check_output_file(out_file, reads=[map_file, scen])
         data = mapf.rescue_scenario(map_file, scen, robots, targets, out_file, radius_m, speed_mps)
         # validated with the map where it is now (the file's folder may not exist yet)
         sc = scn.build_scenario(data | {"map": {"file": str(map_file.resolve())}}, out_file)
@@ -110,13 +110,19 @@ def sweep_cmd(
     database, and print the metrics against each varied value. Exit 0 when every run
     ran (its scenario may still fail), 2 on invalid input."""
     try:
-        check_output_file(db, "--db")
+        check_output_file(db, "--db", reads=[sweep_file])
         if out_dir is not None:
             check_output_dir(out_dir)
         sw = sweep_mod.load(sweep_file)
-        with _bar("sweep", "{task.completed}/{task.total} runs") as bar:
-            task = bar.add_task("s", total=None)
-            counts = sweep_mod.run(sw, db, jobs, ray_address, progress=lambda k, n: bar.update(task, completed=k, total=n))
+        sweep_mod.connect(db).close()
+        try:
+            with _bar("sweep", "{task.completed}/{task.total} runs") as bar:
+                task = bar.add_task("s", total=None)
+                counts = sweep_mod.run(sw, db, jobs, ray_address, progress=lambda k, n: bar.update(task, completed=k, total=n))
+        except (KeyboardInterrupt, SystemExit) as stop:
+            code = stop.code if isinstance(stop, SystemExit) and isinstance(stop.code, int) else 130
+            console.print(f"stopped: the runs finished so far are in {db}; the same command resumes the sweep", style="yellow", highlight=False)
+            raise typer.Exit(code) from None
         summary = sweep_mod.summary(sw, db)
     except FlbbinnError as e:
         _fail(e)
@@ -140,7 +146,7 @@ def sweep_cmd(
 @app.command()
 def soak(
     n: int = typer.Argument(50, min=1, help="How many random scenarios."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the first scenario (case k has seed S + k)."),
+    seed: int = typer.Option(0, "--seed", min=0, max=2**62, help="Seed of the first scenario (case k has seed S + k)."),
     out_dir: Path = typer.Option(None, "--out", "-o", help="Directory for soak.json and the failed cases' scenario files."),
 ) -> None:
     """Run N seeded random scenarios (maps, robots, targets, moving and sudden obstacles,

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _core, plots, results, sim
-from .._io import safe_name
+from .._io import safe_name, save_figure
 from ..baselines.chi import gap_example
 from ..maps import planning_blocked
 from ..scenario import Scenario, build_scenario
@@ -43,7 +43,7 @@ def parameter_figure(path: Path, out: Path) -> dict:
         info[f"A={a:g},mu={mu:g}"] = {"sweeps": rep["sweeps"], "log10_min": float(finite.min()), "log10_max": float(finite.max())}
     fig.suptitle("Parameter study: steady activity landscapes of the static map, all ten targets", fontsize=11)
     fig.tight_layout()
-    fig.savefig(out, dpi=100)
+    save_figure(fig, out, dpi=100)
     return info
 
 
@@ -97,7 +97,7 @@ def ratio_figure(tables: dict, out: Path) -> None:
         ax.legend(fontsize=8)
     fig.suptitle("Random variants: each method over BINN per query (below 1: better than BINN)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
+    save_figure(fig, out, dpi=110)
 
 
 def sigma_figure(sc: Scenario, runs: dict, out: Path) -> None:
@@ -137,7 +137,7 @@ def sigma_figure(sc: Scenario, runs: dict, out: Path) -> None:
         fontsize=10,
     )
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
+    save_figure(fig, out, dpi=120)
 
 
 def gap_figure(cmp: dict, out: Path) -> None:
@@ -174,4 +174,4 @@ def gap_figure(cmp: dict, out: Path) -> None:
         ax.set_aspect("equal")
     fig.suptitle("Fig. 6: N1 and N2 see each other through a 0.8 m gap (a 0.6 m robot); Chi et al. join them, FLBBINN does not", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
+    save_figure(fig, out, dpi=110)
