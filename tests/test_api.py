@@ -206,7 +206,7 @@ def test_learn_and_plan_speak_metres_and_a_feature_map_pickles():
         fm.plan((100.0, 0.0), goal)
     # Nav2's ComputePathToPose codes, and the broader classes still catch them
     assert e.value.NAV2_ERROR_CODE == 303 and isinstance(e.value, StartBlockedError)
-    wall = tuple(m.cell_center(*map(int, np.argwhere(m.blocked)[0][::-1])))
+    wall = tuple(m.cell_center(*map(int, np.argwhere(m.occupancy == 100)[0][::-1])))
     with pytest.raises(GoalOccupiedError, match="inside an obstacle") as e2:
         fm.plan(start, wall)
     assert e2.value.NAV2_ERROR_CODE == 306 and isinstance(e2.value, GoalBlockedError)

@@ -302,3 +302,28 @@ def test_numbers_on_the_command_line_are_finite_and_in_range(tmp_path):
         assert r.returncode == 2 and what in _said(r) and "Traceback" not in _said(r), _said(r)
     r = cli("bench", "--quick", "--planner", "nosuch", "--db", tmp_path / "b.sqlite")
     assert r.returncode == 2 and "no such planner" in _said(r) and not (tmp_path / "b.sqlite").exists()
+
+
+def test_small_things_a_user_trips_on(tmp_path):
+    from flbbinn import OccupancyMap
+    from flbbinn.errors import GoalOccupiedError, ScenarioError
+
+    r = cli("--version")
+    assert r.returncode == 0 and r.stdout.startswith("flbbinn ")
+    # a mistyped bundled name or key gets a suggestion
+    with pytest.raises(ScenarioError, match=r"did you mean 'static'\?"):
+        flbbinn.load_scenario("stattic")
+    text = STATIC.read_text().replace("max_time_s", "max_tme_s", 1)
+    (tmp_path / "s.yaml").write_text(text)
+    with pytest.raises(ScenarioError, match=r"time\.max_tme_s: no such key \(did you mean 'max_time_s'\?\)"):
+        flbbinn.load_scenario(tmp_path / "s.yaml")
+    # an end in unknown space is told apart from one inside an obstacle
+    occ = np.zeros((20, 40), np.int8)
+    occ[:, 30:] = -1
+    occ[5:15, 10] = 100
+    m = OccupancyMap(occ, 0.1)
+    fm = flbbinn.learn(m, robot_radius_m=0.0, missions=1)
+    with pytest.raises(GoalOccupiedError, match="in unknown space"):
+        fm.plan((0.25, 0.25), (3.55, 1.05))
+    with pytest.raises(GoalOccupiedError, match="inside an obstacle"):
+        fm.plan((0.25, 0.25), (1.05, 1.05))

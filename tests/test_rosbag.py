@@ -52,12 +52,16 @@ def test_the_bag_holds_every_topic_with_its_ros2_type(run_and_bag):
         "/targets": "visualization_msgs/msg/MarkerArray",
         "/features": "visualization_msgs/msg/MarkerArray",
         "/events": "std_msgs/msg/String",
+        "/clock": "rosgraph_msgs/msg/Clock",
     }
     for r in doc["robots"]:
         expected[f"/robots/{r['name']}/pose"] = "geometry_msgs/msg/PoseStamped"
         expected[f"/robots/{r['name']}/path"] = "nav_msgs/msg/Path"
     assert types == expected
     assert (bag / "metadata.yaml").exists()
+    # the clock ticks every control period, from 0 to the end, in order
+    clock = [m.ros_msg.clock.sec + m.ros_msg.clock.nanosec * 1e-9 for m in messages(bag) if m.channel.topic == "/clock"]
+    assert clock[0] == 0.0 and clock == sorted(clock) and clock[-1] == pytest.approx(doc["totals"]["end_time_s"], abs=0.11)
 
 
 def test_poses_transforms_and_events_are_those_of_results_json(run_and_bag):
@@ -170,6 +174,23 @@ def test_plan_writes_its_path_ends_and_feature_neurons(tmp_path):
     printed = json.loads(r.stdout)
     by = {m.channel.topic: m.ros_msg for m in messages(bag)}
     assert set(by) == {"/map", "/plan", "/start_goal", "/features"}
+    # /map is the input map as map_server publishes it: cell for cell, unknown -1 kept
+    from flbbinn import load_map
+
+    m = load_map(house)
+    grid = by["/map"]
+    assert (grid.info.width, grid.info.height) == (m.width, m.height) and grid.info.resolution == pytest.approx(m.resolution_m)
+    assert (grid.info.origin.position.x, grid.info.origin.position.y) == pytest.approx(m.origin_m)
+    data = np.asarray(grid.data, dtype=np.int8).reshape(m.height, m.width)
+    assert np.array_equal(data, m.occupancy) and (data == -1).any()
+    # offered latched, as map_server offers it (the profile in the bag's metadata)
+    import yaml
+
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    topic = next(t["topic_metadata"] for t in meta["topics_with_message_count"] if t["topic_metadata"]["name"] == "/map")
+    qos = topic["offered_qos_profiles"]
+    qos = yaml.safe_load(qos) if isinstance(qos, str) else qos
+    assert qos[0]["durability"] in (1, "transient_local") and qos[0]["reliability"] in (1, "reliable")
     got = [(p.pose.position.x, p.pose.position.y) for p in by["/plan"].poses]
     assert np.allclose(got, printed["path"])
     # each pose faces the next waypoint

@@ -196,11 +196,20 @@ class FeatureMap:
                 x0, x1, y0, y1 = self.whole_map.extent_m()
                 raise outside(f"{what} ({x:g}, {y:g}) m is off the map (x {x0:g} to {x1:g} m, y {y0:g} to {y1:g} m)")
             if not self.map.contains_cell(i, j) or self._blocked[j, i]:
-                raise occupied(f"{what} ({x:g}, {y:g}) m is inside an obstacle, or closer to one than the robot's radius {self.robot_radius_m:g} m")
+                why = self.whole_map.why_blocked(*self.whole_map.world_to_cell(x, y), self.robot_radius_m)
+                raise occupied(f"{what} ({x:g}, {y:g}) m is {why}")
             ends.append((i, j))
             points.append((x, y))
         if goal_yaw is not None and not math.isfinite(float(goal_yaw)):
             raise ParameterError(f"goal_yaw = {goal_yaw!r}: must be a finite angle (rad)")
+        # ends in parts of the map no way joins: told at once (no field is solved to find it)
+        parts = self._parts()
+        (si, sj), (gi, gj) = ends
+        if parts[sj, si] != parts[gj, gi]:
+            raise NoPathError(
+                f"no way from the start ({points[0][0]:g}, {points[0][1]:g}) m to the goal ({points[1][0]:g}, {points[1][1]:g}) m: "
+                f"they lie in parts of the map no way joins for a robot of radius {self.robot_radius_m:g} m"
+            )
         if corners is not None and corners != self.core.plans_use_corners():
             self.core.set_corners(corners)
         cp = featuremap.plan_or_climb(self.core, self._blocked, ends[0], ends[1], self.neuron_step, self._neurons, self._ring)

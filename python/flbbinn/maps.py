@@ -223,6 +223,18 @@ class OccupancyMap:
         """Whether cell (i, j) is on the map."""
         return 0 <= i < self.width and 0 <= j < self.height
 
+    def why_blocked(self, i: int, j: int, radius_m: float) -> str:
+        """Why a robot of `radius_m` cannot stand at cell (i, j), which the planning grid
+        blocks: in unknown space, inside an obstacle, or closer to one than its radius."""
+        if not self.contains_cell(i, j):
+            return "off the map"
+        v = int(self.occupancy[j, i])
+        if v == UNKNOWN and self.unknown == "obstacle":
+            return "in unknown space (unknown cells are obstacles)"
+        if v == OCCUPIED:
+            return "inside an obstacle"
+        return f"closer to an obstacle than the robot's radius {radius_m:g} m"
+
     def files(self) -> list[str]:
         """The files this map was read from (a ROS map's yaml and its image; a MovingAI
         ``.map``): what a command must not write over."""

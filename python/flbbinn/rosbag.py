@@ -5,16 +5,20 @@ clock starts at 0).
 
 Topics (frame ``map``, the scenario's world frame in metres):
 
-* ``/map`` (``nav_msgs/msg/OccupancyGrid``): the static obstacles, once at 0 s (free 0,
-  occupied 100, as map_server writes them).
+* ``/map`` (``nav_msgs/msg/OccupancyGrid``): the input map as map_server publishes it
+  (free 0, occupied 100, unknown -1; its origin and resolution), once at 0 s, offered
+  reliable and transient_local (latched, as map_server's), its QoS profile in the bag's
+  metadata so that ``ros2 bag play`` offers it so to Nav2 and RViz.
+* ``/clock`` (``rosgraph_msgs/msg/Clock``): the simulated time, every control period (the
+  robots' trajectory times), for ``use_sim_time`` nodes.
 * ``/world`` (``nav_msgs/msg/OccupancyGrid``): static and changing obstacles as they are,
   at 0 s and whenever they change (moving discs, sudden obstacles, doors), looked at every
   ``SAMPLE_S`` and at every world event; only for a scenario with changing obstacles.
 * ``/activity`` (``nav_msgs/msg/OccupancyGrid``): the activity landscape the robots climb,
   the steady state of (7) with the targets still waiting as inputs, in the world as it is
   (the landscape of the animation, `sim.ActivityLandscape`): log10 of positive activity
-  scaled to 1..100 over the run's range, 0 where activity is not positive, -1 on
-  obstacles; at 0 s and whenever it changes (a rescue, a change of the world).
+  scaled to 1..100 over the run's range, 0 where activity is not positive (no target's
+  activity reaches there), -1 on obstacles; at 0 s and whenever it changes (a rescue, a change of the world).
 * ``/robots/NAME/pose`` (``geometry_msgs/msg/PoseStamped``): every point of the robot's
   trajectory (one a control period), facing the way it last moved.
 * ``/robots/NAME/path`` (``nav_msgs/msg/Path``): the way it has driven so far (a pose
@@ -186,13 +190,26 @@ class _Sink:
 
     def put(self, topic: str, msgtype: str, t: float, msg) -> None:
         if topic not in self.conns:
-            self.conns[topic] = self.w.add_connection(topic, msgtype, typestore=self.M.store)
+            qos = _latched() if topic in LATCHED else ()
+            self.conns[topic] = self.w.add_connection(topic, msgtype, typestore=self.M.store, offered_qos_profiles=qos)
         self.msgs.append((_ns(t), len(self.msgs), topic, msg))
 
     def flush(self) -> None:
         for ns, _, topic, msg in sorted(self.msgs, key=lambda x: (x[0], x[1])):
             conn = self.conns[topic]
             self.w.write(conn, ns, self.M.store.serialize_cdr(msg, conn.msgtype))
+
+
+#: topics offered latched (reliable, transient_local, keep last 1), as map_server offers /map
+LATCHED = frozenset({"/map"})
+
+
+def _latched() -> tuple:
+    """The QoS profile map_server offers /map with."""
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+    never = QosTime(sec=0, nsec=0)
+    return (Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL, never, never, QosLiveliness.AUTOMATIC, never, False),)
 
 
 def _write_bag(path: str | os.PathLike, fill: Callable[[_Sink], None]) -> Path:
@@ -237,7 +254,7 @@ def write_plan(
 
     def fill(sink: _Sink) -> None:
         M, T = sink.M, sink.M.T
-        sink.put("/map", "nav_msgs/msg/OccupancyGrid", 0.0, M.grid(0.0, grid, np.where(grid.blocked, 100, 0)))
+        sink.put("/map", "nav_msgs/msg/OccupancyGrid", 0.0, M.grid(0.0, grid, grid.occupancy))
         poses = [M.pose_stamped(0.0, x, y, a) for x, y, a in poses_facing_next(path_m)]
         sink.put("/plan", "nav_msgs/msg/Path", 0.0, T["nav_msgs/msg/Path"](header=M.header(0.0), poses=poses))
         size = 0.6 if grid.resolution_m > 0.5 else 0.3
@@ -270,8 +287,8 @@ def _feature_markers(M: _Messages, t: float, neurons_m: list, matrix) -> list:
 def _write_topics(sink: _Sink, scenario: Scenario, results: dict, progress) -> None:
     M, T, put = sink.M, sink.M.T, sink.put
     m = scenario.map
-    occupancy = np.where(m.blocked, 100, 0).astype(np.int8)
-    put("/map", "nav_msgs/msg/OccupancyGrid", 0.0, M.grid(0.0, m, occupancy))
+    # the map as map_server would publish its file: unknown stays -1
+    put("/map", "nav_msgs/msg/OccupancyGrid", 0.0, M.grid(0.0, m, m.occupancy))
 
     # the changing world and the landscape, where they change
     times = _sample_times(results)
@@ -323,6 +340,7 @@ def _write_topics(sink: _Sink, scenario: Scenario, results: dict, progress) -> N
             tf.setdefault(_ns(t), []).append(T["geometry_msgs/msg/TransformStamped"](header=M.header(t), child_frame_id=name, transform=tr))
     for ns in sorted(tf):
         put("/tf", "tf2_msgs/msg/TFMessage", ns / 1e9, T["tf2_msgs/msg/TFMessage"](transforms=tf[ns]))
+        put("/clock", "rosgraph_msgs/msg/Clock", ns / 1e9, T["rosgraph_msgs/msg/Clock"](clock=M.stamp(ns / 1e9)))
 
     # targets: waiting red, rescued green
     rescues = sorted({0.0} | {float(g["time_s"]) for g in results["targets"] if g["time_s"] is not None})

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import difflib
 import math
 import os
 from dataclasses import dataclass
@@ -775,10 +776,45 @@ def load_scenario(path: str | os.PathLike) -> Scenario:
     """Reads, validates and builds a scenario file (or a bundled paper scenario by name:
     `scenario_path`). Raises ScenarioError listing every problem."""
     path = scenario_path(path)
+    if not path.exists() and path.parent == Path(".") and path.suffix == "":
+        names = sorted(p.stem for p in PAPER_SCENARIOS.glob("*.yaml"))
+        near = difflib.get_close_matches(path.name, names, n=1)
+        hint = f"did you mean {near[0]!r}? " if near else ""
+        raise ScenarioError(f"{path}: no such file, nor a bundled scenario ({hint}the bundled ones: {', '.join(names)})")
     _, data, root = read_yaml(path, ScenarioError)
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: a scenario must be a YAML mapping")
     return build_scenario(data, path, root)
+
+
+def _known_keys() -> list[str]:
+    """Every key some part of a scenario file may have (its models' field names and
+    aliases): what a mistyped key is matched against."""
+    keys: set[str] = set()
+    todo: list[type[BaseModel]] = [ScenarioSpec]
+    while todo:
+        model = todo.pop()
+        for name, f in model.model_fields.items():
+            keys |= {name, f.alias or name}
+            for t in _models_in(f.annotation):
+                if t not in todo and t is not model:
+                    todo.append(t)
+    return sorted(keys)
+
+
+def _models_in(annotation: Any, depth: int = 0) -> list[type[BaseModel]]:
+    """The pydantic models an annotation names (inside lists, unions, Annotated)."""
+    if depth > 6:
+        return []
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    out: list[type[BaseModel]] = []
+    for a in getattr(annotation, "__args__", ()) or ():
+        out += _models_in(a, depth + 1)
+    meta = getattr(annotation, "__origin__", None)
+    if meta is not None and isinstance(meta, type) and issubclass(meta, BaseModel):
+        out.append(meta)
+    return out
 
 
 def _validated_map(data: dict, path: Path | None, probs: _Problems):
@@ -794,7 +830,11 @@ def _validated_map(data: dict, path: Path | None, probs: _Problems):
         spec = ScenarioSpec.model_validate(data)
     except ValidationError as e:
         for err in e.errors():
-            probs.add(tuple(err["loc"]), err["msg"].removeprefix("Value error, "))
+            msg = err["msg"].removeprefix("Value error, ")
+            if err["type"] == "extra_forbidden" and err["loc"]:
+                near = difflib.get_close_matches(str(err["loc"][-1]), _known_keys(), n=1, cutoff=0.7)
+                msg = f"no such key{f' (did you mean {near[0]!r}?)' if near else ''}"
+            probs.add(tuple(err["loc"]), msg)
         probs.raise_if_any()
         raise  # pragma: no cover
     base = path.parent if path else Path.cwd()

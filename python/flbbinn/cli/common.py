@@ -15,6 +15,7 @@ from rich.console import Console
 
 from .._io import check_new_dir, read_input
 from .._lazy import lazy_import
+from .._version import __version__
 from ..errors import FlbbinnError, GoalOccupiedError, GoalOutsideMapError, PlanTimeoutError, ScenarioError, StartOccupiedError, StartOutsideMapError
 
 if TYPE_CHECKING:
@@ -45,6 +46,19 @@ console = Console(stderr=True)
 
 
 out = Console()
+
+
+def _version(value: bool) -> None:
+    if value:
+        out.print(f"flbbinn {__version__}", highlight=False)
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _main(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version and exit."),
+) -> None:
+    """flbbinn: bio-inspired neural network planning for multi-robot rescue (Li & Yang, IEEE TIE 2024)."""
 
 
 class Rules(str, Enum):

@@ -128,7 +128,7 @@ def _ends(grid, start: str, goal: str, cells: bool, radius_m: float) -> Ends:
         if not grid.contains_cell(*c):
             raise outside(f"{what} {text} ({frame}) is outside the map ({grid.width} x {grid.height} cells, {_extent(grid)})")
         if grown[c[1], c[0]]:
-            raise occupied(f"{what} {text} ({frame}) is inside an obstacle, or closer to one than the robot's radius {radius_m:g} m")
+            raise occupied(f"{what} {text} ({frame}) is {grid.why_blocked(*c, radius_m)}")
         points.append(grid.cell_center(*c) if cells else p)
         yaw = heading if heading is not None else yaw
     return Ends(points[0], points[1], yaw, (start, goal), cells, movingai)
