@@ -30,6 +30,7 @@ from .errors import (
     CancelledError,
     GoalOccupiedError,
     GoalOutsideMapError,
+    NoPathError,
     ParameterError,
     PlanTimeoutError,
     StartOccupiedError,
@@ -139,6 +140,7 @@ class FeatureMap:
         # where a plan over the neurons may not end (their safety ring), kept for every plan
         self._ring = np.asarray(core.landscape()) < 0 if self.neuron_step > 1 else None
         self._kept_no_cross: np.ndarray | None = None
+        self._kept_parts: np.ndarray | None = None
 
     @property
     def spacing_m(self) -> float:
@@ -217,6 +219,14 @@ class FeatureMap:
         length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
         yaw = None if goal_yaw is None else float(goal_yaw)
         return Plan(path, length, cp.planning_time_s, cp.method, list(cp.via), cp.corners, cp.fallback, list(cp.waypoints), yaw)
+
+    def _parts(self) -> np.ndarray:
+        """The connected parts of the planning grid's free cells, labelled (kept): a
+        robot steps to a diagonal cell only when both cells beside the step are free, so
+        two cells are joined exactly when 4-connected."""
+        if self._kept_parts is None:
+            self._kept_parts = np.asarray(_core.grid_parts(np.ascontiguousarray(self._blocked)))
+        return self._kept_parts
 
     def _no_cross(self) -> np.ndarray:
         """The cells a plan may not cross: blocked on the planning grid, or (neurons a
@@ -307,7 +317,7 @@ def landscape_parameters(resolution_m: float, clearance_m: float = 0.1, sigma: f
 def learn(
     grid: OccupancyMap,
     robot_radius_m: float = 0.3,
-    missions: int = 8,
+    missions: int | None = None,
     seed: int = 0,
     clearance_m: float = 0.1,
     rules: str = "flbbinn",
@@ -317,7 +327,9 @@ def learn(
     cancel: Any = None,
     spacing_m: float | None = None,
 ) -> FeatureMap:
-    """Learns a feature map on `grid` from `missions` seeded random BINN missions for a
+    """Learns a feature map on `grid` from `missions` seeded random BINN missions (unset:
+    `default_missions(rules)`, 2 under ours, whose plans through the free space's corners
+    do not depend on how much the missions covered, 8 under the paper's) for a
     robot of `robot_radius_m` (m), its safety ring `clearance_m` (m) beyond the radius
     (the same at every resolution; or the ring's threshold `sigma` itself), by our rules
     or (``rules="paper"``) the paper's. `progress(mission, missions, neurons, r_rep)`
@@ -336,7 +348,7 @@ def learn(
     whole, grid = grid, grid.known_part()
     if rules not in ("flbbinn", "paper", "printed"):
         raise ParameterError(f"learn: rules = {rules!r}: must be 'flbbinn', 'paper' or 'printed'")
-    missions = _whole("learn", "missions", missions, 1, MAX_MISSIONS)
+    missions = _whole("learn", "missions", default_missions(rules) if missions is None else missions, 1, MAX_MISSIONS)
     seed = _whole("learn", "seed", seed, 0, 2**64 - 1)
     robot_radius_m = _real("learn", "robot_radius_m", robot_radius_m, 0.0, 1e3)
     clearance_m = _real("learn", "clearance_m", clearance_m, 0.0, 1e3)
@@ -362,6 +374,13 @@ def learn(
         cancel=cancel,
     )
     return FeatureMap(core, grid, robot_radius_m, field, step, whole)
+
+
+def default_missions(rules: str = "flbbinn") -> int:
+    """Learning missions when none are asked for: 2 under our rules (with the corners in
+    the planning graph a plan's length no longer depends on the missions' coverage:
+    docs/benchmarks/query.md), 8 under the paper's, whose plans use the neurons alone."""
+    return 2 if rules == "flbbinn" else 8
 
 
 #: the most learning missions asked for at once

@@ -41,6 +41,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::auction_routes, m)?)?;
     m.add_function(wrap_pyfunction!(search::field_memory_estimate, m)?)?;
     m.add_function(wrap_pyfunction!(search::grid_distances, m)?)?;
+    m.add_function(wrap_pyfunction!(search::grid_parts, m)?)?;
     m.add_function(wrap_pyfunction!(search::anyangle_reference, m)?)?;
     m.add_function(wrap_pyfunction!(search::inflate, m)?)?;
     m.add_function(wrap_pyfunction!(bench::bench_field_update, m)?)?;

@@ -51,6 +51,15 @@ pub fn grid_distances<'py>(
     Ok(to_2d(py, &d, g.width()))
 }
 
+/// The connected parts of the free cells of `blocked` (height, width): 0 on a blocked
+/// cell, 1, 2, ... for each part (cells an 8-connected way without corner cutting joins).
+#[pyfunction]
+pub fn grid_parts<'py>(py: Python<'py>, blocked: PyReadonlyArray2<'_, bool>) -> PyResult<Bound<'py, PyArray2<u32>>> {
+    let g = grid_from(py, blocked, 1.0, (0.0, 0.0))?;
+    let label = py.detach(|| core::search::parts::parts(&g));
+    Ok(to_2d(py, &label, g.width()))
+}
+
 /// A path of cells and its length in cells.
 type Polyline = (Vec<(usize, usize)>, f64);
 

@@ -154,7 +154,7 @@ def _extent(grid) -> str:
 def _learn_map(
     grid,
     radius_m: float,
-    missions: int,
+    missions: int | None,
     seed: int,
     clearance_m: float,
     sigma: float | None,
@@ -166,6 +166,8 @@ def _learn_map(
     `clearance_m` wide (or at `sigma`), by `rules`, within `timeout_s` wall seconds, its
     neurons `spacing_m` apart (default: `flbbinn.spacing`'s)."""
     paper = rules in (Rules.paper, Rules.printed)
+    if missions is None:
+        missions = api.default_missions(rules.value if rules is not None else "flbbinn")
     step = spacing.neuron_step(grid.resolution_m, radius_m, spacing_m)
     sigma_here = sigma if sigma is not None else api.landscape_parameters(grid.resolution_m * step, clearance_m)["sigma"]
     console.print(

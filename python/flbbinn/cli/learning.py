@@ -56,7 +56,9 @@ def learn(
     out_file: Path = typer.Option(Path("feature-map.json"), "--out", "-o", help="Feature map file to write."),
     rules: Rules = typer.Option(None, "--rules", help=RULES_HELP),
     radius_m: float = typer.Option(0.3, "--radius", min=0.0, callback=finite, help="With a map: the robot's radius (m)."),
-    missions: int = typer.Option(8, min=1, help="With a map: random BINN missions to learn from."),
+    missions: int = typer.Option(
+        None, min=1, max=100_000, help="With a map: random BINN missions to learn from (default 2 under our rules, 8 under the paper's)."
+    ),
     seed: int = typer.Option(0, min=0, help="With a map: seed of the missions."),
     clearance_m: float = typer.Option(0.1, "--clearance", min=0.0, callback=finite, help="With a map: the safety ring's clearance (m), as for plan."),
     unknown: Unknown = typer.Option(Unknown.obstacle, help="With a ROS map: unknown cells are obstacle or free."),

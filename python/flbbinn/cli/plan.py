@@ -49,7 +49,7 @@ class Learning:
     not given)."""
 
     radius_m: float | None
-    missions: int
+    missions: int | None
     seed: int
     clearance_m: float | None
     sigma: float | None
@@ -178,7 +178,9 @@ def plan(
     ),
     unknown: Unknown = typer.Option(Unknown.obstacle, help="Unknown cells of a ROS map: obstacle or free."),
     seed: int = typer.Option(0, min=0, help="Seed of the random learning missions."),
-    missions: int = typer.Option(8, min=1, help="Random BINN missions to learn from when no feature map is given."),
+    missions: int = typer.Option(
+        None, min=1, max=100_000, help="Random BINN missions to learn from when no feature map is given (default 2 under our rules, 8 under the paper's)."
+    ),
     clearance_m: float = typer.Option(
         None,
         "--clearance",

@@ -5,6 +5,7 @@ pub mod dijkstra;
 pub mod generic;
 pub mod graph;
 pub mod local;
+pub mod parts;
 
 use std::cmp::Ordering;
 
