@@ -23,3 +23,19 @@ def test_every_picture_the_readme_shows_exists():
     text = (ROOT / "README.md").read_text()
     for path in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
         assert (ROOT / path).is_file(), path
+
+
+def test_the_readmes_python_type_checks_strictly(tmp_path):
+    """README's Python, as a user's script would use the API, passes `mypy --strict`."""
+    import subprocess
+    import sys
+
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert blocks, "the README has no Python"
+    script = tmp_path / "readme_example.py"
+    script.write_text("\n\n".join(blocks))
+    r = subprocess.run(
+        [sys.executable, "-m", "mypy", "--strict", "--no-incremental", "--follow-imports=silent", str(script)], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert r.returncode == 0, r.stdout + r.stderr

@@ -17,12 +17,14 @@ import math
 import numbers
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from types import SimpleNamespace
+from typing import Any, Literal, TypeVar, Union, cast, overload
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _core, featuremap, results, sim, spacing
 from .bench.validate import segment_hits
@@ -40,6 +42,11 @@ from .maps import OccupancyMap, planning_blocked
 from .scenario import Scenario, rules_of
 
 Point = tuple[float, float]
+#: a point as callers give one: a tuple, a list or an array of two numbers (x, y), m
+PointLike = Union[Sequence[float], "npt.NDArray[np.floating[Any]]"]
+#: how a plan was made: over the feature matrix, or BINN's climb where it had no way
+Method = Literal["flbbinn", "binn"]
+_Msg = TypeVar("_Msg")
 
 
 def poses_facing_next(path_m, goal_yaw: float | None = None) -> np.ndarray:
@@ -70,28 +77,31 @@ class Plan:
     ends at the requested points instead of their centres; `goal_yaw` the heading asked
     for at the goal (rad), None for none."""
 
-    path_m: np.ndarray
+    path_m: npt.NDArray[np.float64]
     length_m: float
     planning_time_s: float
-    method: str
+    method: Method
     feature_neurons: list[int]
     corners: int
     fallback: str | None
     path_cells: list[tuple[int, int]]
     goal_yaw: float | None = None
 
-    def poses(self) -> np.ndarray:
+    def poses(self) -> npt.NDArray[np.float64]:
         """The waypoints as poses in the map frame, an (n, 3) array of x (m), y (m) and
         yaw (rad): each pose faces the next waypoint, the last keeps the last heading or
         takes `goal_yaw` (as a Nav2 planner returns them)."""
         return poses_facing_next(self.path_m, self.goal_yaw)
 
-    def to_nav_path(self, msg=None, frame_id: str = "map"):
+    @overload
+    def to_nav_path(self, msg: None = None, frame_id: str = "map") -> SimpleNamespace: ...
+    @overload
+    def to_nav_path(self, msg: _Msg, frame_id: str = "map") -> _Msg: ...
+    def to_nav_path(self, msg: Any = None, frame_id: str = "map") -> Any:
         """The plan as a ``nav_msgs/Path``: fills `msg` (e.g. rclpy's ``Path()``, whose
         ``poses`` list takes namespaces with the PoseStamped fields) and returns it, or
         returns a namespace with its fields; orientations are yaw quaternions."""
-        from types import SimpleNamespace as NS
-
+        NS = SimpleNamespace
         if msg is None:
             msg = NS(header=NS(frame_id=frame_id), poses=[])
         msg.header.frame_id = frame_id
@@ -171,7 +181,7 @@ class FeatureMap:
         k = self.neuron_step
         return np.array([self.map.cell_center(*spacing.neuron_cell((i, j), k)) for _, i, j in self.core.neurons], dtype=float).reshape(-1, 2)
 
-    def plan(self, start_m: Point, goal_m: Point, corners: bool | None = None, goal_yaw: float | None = None) -> Plan:
+    def plan(self, start_m: PointLike, goal_m: PointLike, corners: bool | None = None, goal_yaw: float | None = None) -> Plan:
         """A path from `start_m` to `goal_m` (world metres), as the robots plan one: over
         the feature matrix, and where it has no way by BINN's climb. It starts exactly
         at `start_m` and ends exactly at `goal_m`: the first and last waypoints are the
@@ -218,7 +228,7 @@ class FeatureMap:
         path = self._exact_ends([self.map.cell_center(i, j) for i, j in cp.waypoints], points[0], points[1], ends)
         length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
         yaw = None if goal_yaw is None else float(goal_yaw)
-        return Plan(path, length, cp.planning_time_s, cp.method, list(cp.via), cp.corners, cp.fallback, list(cp.waypoints), yaw)
+        return Plan(path, length, cp.planning_time_s, cast(Method, cp.method), list(cp.via), cp.corners, cp.fallback, list(cp.waypoints), yaw)
 
     def _parts(self) -> np.ndarray:
         """The connected parts of the planning grid's free cells, labelled (kept): a
@@ -419,23 +429,43 @@ def _deadline(timeout_s: float | None) -> float | None:
 
 def plan(
     map_or_feature_map: OccupancyMap | FeatureMap,
-    start_m: Point,
-    goal_m: Point,
+    start_m: PointLike,
+    goal_m: PointLike,
     corners: bool | None = None,
     timeout_s: float | None = None,
     cancel: Any = None,
     goal_yaw: float | None = None,
-    **learn_options,
+    *,
+    robot_radius_m: float | None = None,
+    missions: int | None = None,
+    seed: int | None = None,
+    clearance_m: float | None = None,
+    rules: Literal["flbbinn", "paper", "printed"] | None = None,
+    sigma: float | None = None,
+    spacing_m: float | None = None,
+    progress: Callable[[int, int, int, float], None] | None = None,
 ) -> Plan:
     """A path from `start_m` to `goal_m` (world metres) on a `FeatureMap`, or on an
-    `OccupancyMap` after learning one (`learn`'s options apply; given with a
-    `FeatureMap`, which plans as it was learned, they are a `ParameterError`).
+    `OccupancyMap` after learning one (`learn`'s options, `robot_radius_m` to
+    `progress`, apply, unset ones taking `learn`'s defaults; given with a `FeatureMap`,
+    which plans as it was learned, they are a `ParameterError`).
     `timeout_s` (wall seconds) bounds the learning and the plan together:
     `PlanTimeoutError` (Nav2's TIMEOUT) when it runs out first; `cancel` (a
     `threading.Event`) stops it with `CancelledError`; `goal_yaw` (rad) is the last
     pose's heading."""
     deadline = _deadline(timeout_s)
     _check_cancel("plan", cancel)
+    given_options = {
+        "robot_radius_m": robot_radius_m,
+        "missions": missions,
+        "seed": seed,
+        "clearance_m": clearance_m,
+        "rules": rules,
+        "sigma": sigma,
+        "spacing_m": spacing_m,
+        "progress": progress,
+    }
+    learn_options: dict[str, Any] = {k: v for k, v in given_options.items() if v is not None}
     if isinstance(map_or_feature_map, FeatureMap):
         fm = map_or_feature_map
         if learn_options:
