@@ -109,3 +109,25 @@ def test_figures_draw_on_a_given_axes_and_leave_the_backend_alone(fell_back):
     names = {t.get_text() for ax in (left, right) for t in ax.get_legend().get_texts()}
     assert {"robot start", "target, rescued", "feature neuron (numbered)", "feature matrix edge", "safety ring (activity < 0)"} <= names
     assert matplotlib.get_backend() == before
+
+
+def test_a_real_maps_figures_keep_to_its_known_part_and_key_unknown_apart():
+    import matplotlib.pyplot as plt
+
+    sc = load_scenario("real-map")
+    m = sc.map
+    known = np.argwhere(m.occupancy != -1)
+    fig, ax = plt.subplots()
+    plots._draw_map(ax, sc)
+    x0, _, y0, _ = m.extent_m()
+    r = m.resolution_m
+    lo_x, hi_x = x0 + known[:, 1].min() * r, x0 + (known[:, 1].max() + 1) * r
+    lo_y, hi_y = y0 + known[:, 0].min() * r, y0 + (known[:, 0].max() + 1) * r
+    (ax0, ax1), (ay0, ay1) = ax.get_xlim(), ax.get_ylim()
+    # within a twentieth of the known span (and two cells) of the known part
+    span = max(hi_x - lo_x, hi_y - lo_y)
+    assert lo_x - 0.05 * span - 2 * r - 1e-9 <= ax0 <= lo_x and hi_x <= ax1 <= hi_x + 0.05 * span + 2 * r + 1e-9
+    assert lo_y - 0.05 * span - 2 * r - 1e-9 <= ay0 <= lo_y and hi_y <= ay1 <= hi_y + 0.05 * span + 2 * r + 1e-9
+    labels = ax.get_legend_handles_labels()[1]
+    assert "unknown" in labels and "obstacle" in labels
+    plt.close(fig)

@@ -11,7 +11,7 @@ import numpy as np
 
 from . import results as res
 from ._io import save_figure
-from .maps import OccupancyMap
+from .maps import UNKNOWN, OccupancyMap
 from .scenario import Scenario
 from .sim import ActivityLandscape, world_at
 
@@ -60,12 +60,40 @@ def _finish(fig: Figure, path: Path | None, dpi: int) -> Figure:
     return fig
 
 
+#: the grey of unknown cells (obstacles dark, free space white)
+UNKNOWN_GRAY = 0.62
+
+
+def _crop_to_known(ax, m: OccupancyMap) -> None:
+    """On a map with unknown cells (a ROS map round a building), the view keeps to the
+    known cells and a margin of a twentieth of their span (at least two cells), and
+    later drawing does not widen it; the map's keys (obstacle, unknown) join the
+    legend."""
+    from matplotlib.patches import Rectangle
+
+    unknown = m.occupancy == UNKNOWN
+    if not unknown.any() or unknown.all():
+        return
+    jj, ii = np.nonzero(~unknown)
+    x0, x1, y0, y1 = m.extent_m()
+    r = m.resolution_m
+    margin = max(2 * r, 0.05 * max(int(np.ptp(ii)) + 1, int(np.ptp(jj)) + 1) * r)
+    ax.set_xlim(max(x0, x0 + ii.min() * r - margin), min(x1, x0 + (ii.max() + 1) * r + margin))
+    ax.set_ylim(max(y0, y0 + jj.min() * r - margin), min(y1, y0 + (jj.max() + 1) * r + margin))
+    ax.set_autoscale_on(False)
+    # keys of the map for the legend (empty patches: they draw nothing on the map)
+    for color, label in ((0.15, "obstacle"), (UNKNOWN_GRAY, "unknown")):
+        ax.add_patch(Rectangle((x0, y0), 0, 0, facecolor=str(color), edgecolor="0.3", lw=0.5, label=label))
+
+
 def _draw_map(ax, scenario: Scenario, results: dict | None = None, t: float | None = None) -> None:
-    """The static obstacles (dark), and the changing ones (orange) as they were at time
-    `t` of the run (its end by default), with each moving disc's way (dashed)."""
+    """The static obstacles (dark), unknown cells (grey; the view cropped to the known
+    part), and the changing obstacles (orange) as they were at time `t` of the run (its
+    end by default), with each moving disc's way (dashed)."""
     m = scenario.map
+    unknown = m.occupancy == UNKNOWN
     ax.imshow(
-        np.where(m.blocked, 0.15, 1.0),
+        np.where(unknown, UNKNOWN_GRAY, np.where(m.blocked, 0.15, 1.0)),
         origin="lower",
         extent=m.extent_m(),
         cmap="gray",
@@ -73,6 +101,7 @@ def _draw_map(ax, scenario: Scenario, results: dict | None = None, t: float | No
         vmax=1,
         interpolation="nearest",
     )
+    _crop_to_known(ax, m)
     if scenario.dynamics is not None and results is not None:
         when = results["totals"]["end_time_s"] if t is None else t
         dyn = world_at(scenario, when, results["events"]) & ~m.blocked
