@@ -310,6 +310,11 @@ def test_small_things_a_user_trips_on(tmp_path):
 
     r = cli("--version")
     assert r.returncode == 0 and r.stdout.startswith("flbbinn ")
+    # the bench's database has one spelling for every subcommand: --db (or DB)
+    db = _bench_db(tmp_path / "b.sqlite")
+    assert cli("bench", "export", "--db", db, "--csv", tmp_path / "c").returncode == 0 and (tmp_path / "c" / "runs.csv").is_file()
+    r = cli("bench", "export", db, "--db", tmp_path / "other.sqlite", "--csv", tmp_path / "c")
+    assert r.returncode == 2 and "given twice" in _said(r)
     # a mistyped bundled name or key gets a suggestion
     with pytest.raises(ScenarioError, match=r"did you mean 'static'\?"):
         flbbinn.load_scenario("stattic")

@@ -82,9 +82,22 @@ def bench(
     out.print(f"experiment {exp} written to {db}; `flbbinn bench report {db} --out DIR` makes its report", highlight=False)
 
 
+#: the results database the bench commands read and write by default
+DEFAULT_DB = Path("bench.sqlite")
+
+
+def _the_db(positional: Path | None, option: Path | None) -> Path:
+    """The results database of a subcommand that reads one: given as `DB` or, as the
+    bench itself takes it, `--db` (one spelling or the other; both must agree)."""
+    if positional is not None and option is not None and positional != option:
+        _fail(typer.BadParameter(f"the database is given twice: {positional} and --db {option}"))
+    return positional or option or DEFAULT_DB
+
+
 @bench_app.command("export")
 def bench_export(
-    db: Path = typer.Argument(..., help="Results database."),
+    db_arg: Path = typer.Argument(None, metavar="[DB]", help="Results database (or --db; default bench.sqlite)."),
+    db_opt: Path = typer.Option(None, "--db", help="Results database, as `flbbinn bench --db` takes it."),
     csv_dir: Path = typer.Option(None, "--csv", help="Folder for one CSV per table."),
     ompl: Path = typer.Option(
         None, "--ompl", help="SQLite file in OMPL's benchmark format (experiments, plannerConfigs, enums, runs, progress) for Planner Arena."
@@ -92,6 +105,7 @@ def bench_export(
 ) -> None:
     """Write the results database as CSV (one file a table) or in OMPL's benchmark
     format, which Planner Arena loads (one OMPL experiment a map)."""
+    db = _the_db(db_arg, db_opt)
     if not db.is_file():
         _fail(FlbbinnError(f"{db}: no such results database"))
     if csv_dir is None and ompl is None:
@@ -114,12 +128,13 @@ def bench_export(
 
 @bench_app.command("report")
 def bench_report(
-    db: Path = typer.Argument(..., help="Results database."),
+    db_arg: Path = typer.Argument(None, metavar="[DB]", help="Results database (or --db; default bench.sqlite)."),
+    db_opt: Path = typer.Option(None, "--db", help="Results database, as `flbbinn bench --db` takes it."),
     out_dir: Path = typer.Option(Path("bench-report"), "--out", "-o", help="Folder for README.md and the plots."),
     experiment: int = typer.Option(None, "--experiment", help="Experiment id (default: the latest finished)."),
 ) -> None:
     """A markdown report with tables and plots of one experiment."""
-
+    db = _the_db(db_arg, db_opt)
     if not db.is_file():
         _fail(FlbbinnError(f"{db}: no such results database"))
     try:
