@@ -332,3 +332,25 @@ def test_small_things_a_user_trips_on(tmp_path):
         fm.plan((0.25, 0.25), (3.55, 1.05))
     with pytest.raises(GoalOccupiedError, match="inside an obstacle"):
         fm.plan((0.25, 0.25), (1.05, 1.05))
+
+
+def test_a_full_disk_or_a_long_name_is_a_typed_refusal_and_old_files_stay(tmp_path, monkeypatch):
+    import errno as errno_mod
+
+    from flbbinn import _io
+    from flbbinn.errors import OutputError
+
+    old = tmp_path / "results.json"
+    old.write_text("old")
+
+    def full(*a, **k):
+        raise OSError(errno_mod.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(_io.os, "replace", full)
+    with pytest.raises(OutputError, match="results.json: cannot write: the disk is full"):
+        _io.atomic_write_bytes(old, b"new")
+    monkeypatch.undo()
+    assert old.read_text() == "old" and [p.name for p in tmp_path.iterdir()] == ["results.json"]
+    # a name over the file system's limit, from the command line: exit 2, its place named
+    r = cli("run", STATIC, "--out", tmp_path / ("o" * 300), "--no-figures")
+    assert r.returncode == 2 and "Traceback" not in _said(r) and ("too long" in _said(r) or "name" in _said(r)), _said(r)

@@ -4,6 +4,7 @@ error lines), and writes that land whole or not at all."""
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import re
 import shutil
@@ -92,11 +93,26 @@ def available_memory_bytes() -> int:
     return have
 
 
+def cannot_write(path: str | os.PathLike, e: OSError) -> OutputError:
+    """The typed error of a failed write (a full disk, a file too large, a name too
+    long, no permission, a read-only file system), naming the place."""
+    why = {errno.ENOSPC: "the disk is full", errno.EFBIG: "the file would be too large", errno.ENAMETOOLONG: "the name is too long"}
+    return OutputError(f"{path}: cannot write: {why.get(e.errno or 0, e.strerror or str(e))}; what was there before is as it was")
+
+
 def atomic_write(path: str | os.PathLike, writer: Callable[[IO[bytes]], object]) -> Path:
     """Writes `path` whole or not at all: `writer` fills a temporary file beside it,
     which then replaces it. The file gets the mode any new file would (0666 less the
-    umask), not the private mode of a temporary file."""
+    umask), not the private mode of a temporary file. A failed write (`OSError`) is an
+    `OutputError` naming `path`, the old file left as it was."""
     path = Path(path)
+    try:
+        return _atomic_write(path, writer)
+    except OSError as e:
+        raise cannot_write(path, e) from e
+
+
+def _atomic_write(path: Path, writer: Callable[[IO[bytes]], object]) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -191,7 +207,7 @@ def _writable_dir(d: Path, what: str) -> None:
         raise OutputError(f"{what} {d}: {probe} is not writable")
 
 
-def check_new_dir(path: str | os.PathLike, what: str) -> Path:
+def _check_new_dir(path: str | os.PathLike, what: str) -> Path:
     """Before any work: `path` does not exist yet (not even as a dangling link) and its
     folder is one this process may write in (a bag is written as a new folder)."""
     p = Path(path)
@@ -201,13 +217,41 @@ def check_new_dir(path: str | os.PathLike, what: str) -> Path:
     return p
 
 
-def check_output_dir(path: str | os.PathLike, what: str = "--out") -> Path:
+def _check_output_dir(path: str | os.PathLike, what: str = "--out") -> Path:
     """Before any work: `path` is (or can be made) a folder this process may write in."""
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise OutputError(f"{what} {p}: exists and is not a folder")
     _writable_dir(p, what)
     return p
+
+
+def _place(what: str, path: str | os.PathLike, check: Callable[[], Path]) -> Path:
+    """Runs an output place's `check`; an `OSError` on the way (a name too long for the
+    file system, a folder that cannot be read) is an `OutputError` naming the place."""
+    try:
+        return check()
+    except OSError as e:
+        why = {errno.ENAMETOOLONG: "the name is too long for the file system"}.get(e.errno or 0, e.strerror or str(e))
+        raise OutputError(f"{what} {path}: cannot be written: {why}") from None
+
+
+def check_new_dir(path: str | os.PathLike, what: str) -> Path:
+    """Before any work: `path` does not exist yet (not even as a dangling link) and its
+    folder is one this process may write in (a bag is written as a new folder)."""
+    return _place(what, path, lambda: _check_new_dir(path, what))
+
+
+def check_output_dir(path: str | os.PathLike, what: str = "--out") -> Path:
+    """Before any work: `path` is (or can be made) a folder this process may write in."""
+    return _place(what, path, lambda: _check_output_dir(path, what))
+
+
+def check_output_file(path: str | os.PathLike, what: str = "--out", reads: Iterable[str | os.PathLike | None] = ()) -> Path:
+    """Before any work: `path` is a regular file (or none yet) in a folder this process
+    may write in; never a device, a FIFO or a folder, which a write would replace, and
+    none of the files the command `reads` (its own input is never written over)."""
+    return _place(what, path, lambda: _check_output_file(path, what, reads))
 
 
 def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
@@ -219,7 +263,7 @@ def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
         return Path(a).resolve() == Path(b).resolve()
 
 
-def check_output_file(path: str | os.PathLike, what: str = "--out", reads: Iterable[str | os.PathLike | None] = ()) -> Path:
+def _check_output_file(path: str | os.PathLike, what: str = "--out", reads: Iterable[str | os.PathLike | None] = ()) -> Path:
     """Before any work: `path` is a regular file (or none yet) in a folder this process
     may write in; never a device, a FIFO or a folder, which a write would replace, and
     none of the files the command `reads` (its own input is never written over)."""

@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from ._io import cannot_write
 from .api import poses_facing_next
 from .errors import FlbbinnError
 from .maps import OccupancyMap
@@ -224,8 +225,11 @@ def _write_bag(path: str | os.PathLike, fill: Callable[[_Sink], None]) -> Path:
     path = Path(path)
     if path.exists():
         raise FlbbinnError(f"{path}: already exists (a bag is written as a new folder)")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    scratch = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        scratch = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    except OSError as e:
+        raise cannot_write(path, e) from e
     try:
         bag = scratch / path.name
         with Writer(bag, version=8, storage_plugin=StoragePlugin.MCAP) as w:
@@ -233,6 +237,8 @@ def _write_bag(path: str | os.PathLike, fill: Callable[[_Sink], None]) -> Path:
             fill(sink)
             sink.flush()
         os.replace(bag, path)
+    except OSError as e:
+        raise cannot_write(path, e) from e
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     return path

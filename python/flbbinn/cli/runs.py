@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import typer
 
-from .._io import check_output_dir, check_output_file, scratch_dir
+from .._io import cannot_write, check_output_dir, check_output_file, scratch_dir
 from .._lazy import lazy_import
 from ..errors import FlbbinnError, ScenarioError
 from .common import RULES_HELP, Rules, _bar, _check_bag_path, _fail, _load, _write_bag, app, console, out
@@ -97,7 +97,27 @@ def run(
             console.print("cancelled; nothing written", style="yellow")
             raise typer.Exit(130) from None
         bar.update(task, completed=sc.spec.time.max_time_s)
-    # everything goes to a scratch folder first, then moves in: no half-written output
+    # everything goes to a scratch folder first, then moves in: no half-written output;
+    # a failed write (a full disk, a name too long) is refused with its place
+    try:
+        _write_run(out_dir, sc, doc, fmap, figures, animate, frames, mcap)
+    except OSError as e:
+        _fail(cannot_write(out_dir, e))
+    _summary(doc)
+    out.print(
+        f"wrote {out_dir / 'results.json'}"
+        + (" and figures" if figures else "")
+        + (" and run.gif" if animate else "")
+        + (f", and the bag {mcap}" if mcap else ""),
+        highlight=False,
+    )
+    raise typer.Exit(0 if doc["totals"]["success"] else 1)
+
+
+def _write_run(out_dir: Path, sc, doc: dict, fmap, figures: bool, animate: bool, frames: int, mcap: Path | None) -> None:
+    """`run`'s outputs: results.json, the figures and the animation written in a scratch
+    folder, the bag, then every file moved in once all are made and their places checked
+    again (a failure leaves the old outputs as they were)."""
     with scratch_dir(out_dir) as tmp:
         res.write(tmp / "results.json", doc)
         if figures:
@@ -123,15 +143,6 @@ def run(
             _fail(e)
         for f in made:
             f.replace(out_dir / f.name)
-    _summary(doc)
-    out.print(
-        f"wrote {out_dir / 'results.json'}"
-        + (" and figures" if figures else "")
-        + (" and run.gif" if animate else "")
-        + (f", and the bag {mcap}" if mcap else ""),
-        highlight=False,
-    )
-    raise typer.Exit(0 if doc["totals"]["success"] else 1)
 
 
 @app.command()
