@@ -377,7 +377,7 @@ class FeaturesSpec(_Strict):
     """Plans also route through the convex corners of the free space (our addition, on
     under ``rules: flbbinn``; off is the paper's rule: the learned neurons alone). With them no plan is longer than
     the 8-connected optimum through the same cells (property-tested), at the cost of a
-    larger planning graph (read from tables up to 2048 neurons and corners, searched per
+    larger planning graph (read from tables up to 2896 neurons and corners, searched per
     query beyond)."""
     join_visible: bool | None = None
     """A plan's ends join every feature neuron they see and the route is the best over

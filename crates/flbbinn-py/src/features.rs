@@ -262,7 +262,7 @@ impl FeatureMap {
     }
 
     /// Whether plans also route through the free space's convex corners (asked for by
-    /// the feature parameter `corners` and built: tabled up to 2048 neurons and corners,
+    /// the feature parameter `corners` and built: tabled up to 2896 neurons and corners,
     /// searched per query beyond, up to 2^26 edges).
     fn plans_use_corners(&self, py: Python<'_>) -> bool {
         self.read(py, |m| m.index.uses_corners(&m.set))

@@ -31,10 +31,14 @@ use crate::visibility::visible_from;
 pub const MAX_CORNER_EDGES: usize = 1 << 26;
 
 /// Up to this many vertices (neurons and corners) the corner graph gets all-pairs
-/// tables (12 bytes a pair: 200 MB at the limit). Larger than the feature graph's
-/// [`crate::features::MAX_TABLE_NEURONS`]: a building's map has a few thousand corners, and a query
-/// that reads tables is 5-20 times faster than one that searches the graph.
-pub const MAX_CORNER_TABLE_VERTICES: usize = 4096;
+/// tables (12 bytes a pair: 96 MiB at the limit). Larger than the feature graph's
+/// [`crate::features::MAX_TABLE_NEURONS`]: a building's map has a couple of thousand
+/// corners (hbrs-brsu-c069: 2 129 vertices), and there a query that reads tables is
+/// about ten times faster than one that searches the graph (0.048 against 0.46 ms);
+/// above it the tables' memory is what a large map's index would be made of (willow-garage
+/// at 3 cm, 3 529 vertices: 416 MB peak with tables, 176 MB without, the API's query
+/// median the same 2 ms: docs/benchmarks/bigmaps.md).
+pub const MAX_CORNER_TABLE_VERTICES: usize = 2896;
 
 /// Up to this many vertices with them, the corner graph also holds the two free cells
 /// beside the blocked one at every convex corner (the corner's *siblings*): with
