@@ -208,8 +208,7 @@ def _writable_dir(d: Path, what: str) -> None:
 
 
 def _check_new_dir(path: str | os.PathLike, what: str) -> Path:
-    """Before any work: `path` does not exist yet (not even as a dangling link) and its
-    folder is one this process may write in (a bag is written as a new folder)."""
+    """`check_new_dir`'s checks."""
     p = Path(path)
     if p.exists() or p.is_symlink():
         raise OutputError(f"{what} {p}: already exists (it is written as a new folder)")
@@ -218,7 +217,7 @@ def _check_new_dir(path: str | os.PathLike, what: str) -> Path:
 
 
 def _check_output_dir(path: str | os.PathLike, what: str = "--out") -> Path:
-    """Before any work: `path` is (or can be made) a folder this process may write in."""
+    """`check_output_dir`'s checks."""
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise OutputError(f"{what} {p}: exists and is not a folder")
@@ -264,9 +263,7 @@ def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
 
 
 def _check_output_file(path: str | os.PathLike, what: str = "--out", reads: Iterable[str | os.PathLike | None] = ()) -> Path:
-    """Before any work: `path` is a regular file (or none yet) in a folder this process
-    may write in; never a device, a FIFO or a folder, which a write would replace, and
-    none of the files the command `reads` (its own input is never written over)."""
+    """`check_output_file`'s checks."""
     p = Path(path)
     for r in reads:
         if r is not None and same_file(p, r):
