@@ -354,3 +354,19 @@ def test_a_full_disk_or_a_long_name_is_a_typed_refusal_and_old_files_stay(tmp_pa
     # a name over the file system's limit, from the command line: exit 2, its place named
     r = cli("run", STATIC, "--out", tmp_path / ("o" * 300), "--no-figures")
     assert r.returncode == 2 and "Traceback" not in _said(r) and ("too long" in _said(r) or "name" in _said(r)), _said(r)
+
+
+def test_a_locked_results_database_is_said_to_be_locked(tmp_path, monkeypatch):
+    from flbbinn.bench import db as bdb
+
+    path = _bench_db(tmp_path / "b.sqlite")
+    holder = sqlite3.connect(path)
+    holder.execute("BEGIN EXCLUSIVE")
+    monkeypatch.setattr(bdb, "LOCK_WAIT_S", 0.2)
+    t = time.perf_counter()
+    with pytest.raises(bdb.DatabaseLockedError, match="another process holds the database"):
+        bdb.connect(path, write=False)
+    assert time.perf_counter() - t < 5
+    holder.rollback()
+    holder.close()
+    bdb.connect(path, write=False).close()

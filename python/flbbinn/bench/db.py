@@ -209,13 +209,25 @@ class NotABenchDatabase(FlbbinnError):
     """A file given as the results database that is not one flbbinn bench wrote."""
 
 
+class DatabaseLockedError(FlbbinnError):
+    """The results database is held by another process past `LOCK_WAIT_S`."""
+
+
+#: how long a bench command waits for a database another process holds (s)
+LOCK_WAIT_S = 10.0
+
+
 def _open_ours(path: Path, mode: str) -> sqlite3.Connection:
     """An existing file opened in `mode` (``ro`` or ``rw``), refused unless it is a
     results database of flbbinn bench (its meta table names the schema version)."""
     try:
-        con = sqlite3.connect(f"{path.resolve().as_uri()}?mode={mode}", uri=True, timeout=60)
+        con = sqlite3.connect(f"{path.resolve().as_uri()}?mode={mode}", uri=True, timeout=LOCK_WAIT_S)
         tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
         row = con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone() if "meta" in tables else None
+    except sqlite3.OperationalError as e:
+        if "locked" in str(e) or "busy" in str(e):
+            raise DatabaseLockedError(f"{path}: another process holds the database (waited {LOCK_WAIT_S:g} s); try again when it is done") from None
+        raise NotABenchDatabase(f"{path}: not a flbbinn bench results database ({e})") from None
     except sqlite3.DatabaseError as e:
         raise NotABenchDatabase(f"{path}: not a flbbinn bench results database ({e})") from None
     if row is None or "experiments" not in tables:
