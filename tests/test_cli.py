@@ -7,7 +7,7 @@ import re
 import subprocess
 import sys
 
-from conftest import SCENARIOS
+from conftest import SCENARIOS, foreign_sqlite
 
 
 def cli(*args, cwd=None):
@@ -135,13 +135,7 @@ def test_a_killed_runs_scratch_folder_is_swept_by_the_next_write(tmp_path):
 
 
 def test_bench_reads_and_writes_only_its_own_databases(tmp_path):
-    import sqlite3
-
-    other = tmp_path / "other.sqlite"
-    con = sqlite3.connect(other)
-    con.execute("CREATE TABLE t (x)")
-    con.commit()
-    con.close()
+    other = foreign_sqlite(tmp_path / "other.sqlite")
     before = other.read_bytes()
     junk = tmp_path / "junk.sqlite"
     junk.write_text("not sqlite at all")

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import flbbinn
-from conftest import MAPS, SCENARIOS
+from conftest import MAPS, SCENARIOS, foreign_sqlite
 from flbbinn.errors import FlbbinnError, MapFormatError, ParameterError
 
 STATIC = SCENARIOS / "paper" / "static.yaml"
@@ -100,11 +100,7 @@ def test_export_replaces_only_its_own_files(tmp_path):
     before = db.read_bytes()
     r = cli("bench", "export", db, "--ompl", db)
     assert r.returncode == 2 and "is also an input" in _said(r) and db.read_bytes() == before
-    other = tmp_path / "other.sqlite"
-    con = sqlite3.connect(other)
-    con.execute("CREATE TABLE mine (x)")
-    con.commit()
-    con.close()
+    other = foreign_sqlite(tmp_path / "other.sqlite")
     mine = other.read_bytes()
     r = cli("bench", "export", db, "--ompl", other)
     assert r.returncode == 2 and "not an OMPL export" in _said(r) and other.read_bytes() == mine
@@ -115,11 +111,7 @@ def test_export_replaces_only_its_own_files(tmp_path):
 
 
 def test_sweep_adds_no_tables_to_a_database_that_is_not_one_of_its_own(tmp_path):
-    other = tmp_path / "other.sqlite"
-    con = sqlite3.connect(other)
-    con.execute("CREATE TABLE mine (x)")
-    con.commit()
-    con.close()
+    other = foreign_sqlite(tmp_path / "other.sqlite")
     before = other.read_bytes()
     sweep = tmp_path / "s.yaml"
     sweep.write_text(f"schema: flbbinn/sweep\nversion: 1\nbase: {STATIC}\nseeds: [0]\n")

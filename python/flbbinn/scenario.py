@@ -791,14 +791,14 @@ def _known_keys() -> list[str]:
     """Every key some part of a scenario file may have (its models' field names and
     aliases): what a mistyped key is matched against."""
     keys: set[str] = set()
+    seen: set[type[BaseModel]] = {ScenarioSpec}
     todo: list[type[BaseModel]] = [ScenarioSpec]
     while todo:
-        model = todo.pop()
-        for name, f in model.model_fields.items():
+        for name, f in todo.pop().model_fields.items():
             keys |= {name, f.alias or name}
-            for t in _models_in(f.annotation):
-                if t not in todo and t is not model:
-                    todo.append(t)
+            new = [t for t in _models_in(f.annotation) if t not in seen]
+            seen.update(new)
+            todo += new
     return sorted(keys)
 
 
@@ -811,9 +811,6 @@ def _models_in(annotation: Any, depth: int = 0) -> list[type[BaseModel]]:
     out: list[type[BaseModel]] = []
     for a in getattr(annotation, "__args__", ()) or ():
         out += _models_in(a, depth + 1)
-    meta = getattr(annotation, "__origin__", None)
-    if meta is not None and isinstance(meta, type) and issubclass(meta, BaseModel):
-        out.append(meta)
     return out
 
 

@@ -225,9 +225,10 @@ def assignment_instances(
             progress(None, None, f"assignment instances on {m.name}")
 
 
-def check_planners(planners: list[str] | None) -> None:
-    """Every name in `planners` is one of the bench's (`FlbbinnError` listing them)."""
-    names = [p.name for p in all_planners()]
+def check_planners(planners: list[str] | None, every: list[Planner] | None = None) -> None:
+    """Every name in `planners` is one of the bench's, `every` (default
+    `all_planners()`; `FlbbinnError` listing them)."""
+    names = [p.name for p in (every if every is not None else all_planners())]
     unknown = sorted(set(planners or ()) - set(names))
     if unknown:
         raise FlbbinnError(f"--planner {', '.join(unknown)}: no such planner (the bench has {', '.join(names)})")
@@ -255,7 +256,7 @@ def bench(
     missions = missions or (4 if quick else 8)
     instances = (1 if quick else 3) if instances is None else instances
     every = all_planners(missions)
-    check_planners(planners)
+    check_planners(planners, every)
     chosen = [p for p in every if planners is None or p.name in planners]
     config = {
         "quick": quick,
