@@ -110,7 +110,7 @@ pub fn sealed(a: f64) -> FieldParams {
 }
 
 /// A walled `n` x `n` map of seeded random rectangles (2-16 cells a side, about a
-/// third of it) and the free cell nearest its centre.
+/// third of it; never all of its free space) and the free cell nearest its centre.
 pub fn rectangles(n: usize, seed: u64) -> (Grid, Cell) {
     let mut g = walled_room(n);
     let mut s = seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
@@ -121,6 +121,15 @@ pub fn rectangles(n: usize, seed: u64) -> (Grid, Cell) {
     for _ in 0..(0.3 * (n * n) as f64 / 81.0) as usize {
         let (w, h) = (2 + rnd(15), 2 + rnd(15));
         let (x, y) = (rnd(n - w), rnd(n - h));
+        // a rectangle that would cover every free cell left is not placed (on a small
+        // map one can: n = 17 filled its whole room)
+        let covers_all = (0..g.len())
+            .map(|k| g.cell_of(k))
+            .filter(|&c| !g.is_blocked(c))
+            .all(|(i, j)| (x..x + w).contains(&i) && (y..y + h).contains(&j));
+        if covers_all {
+            continue;
+        }
         for j in y..y + h {
             for i in x..x + w {
                 g.set_blocked((i, j), true);
@@ -133,4 +142,12 @@ pub fn rectangles(n: usize, seed: u64) -> (Grid, Cell) {
         .min_by_key(|&(i, j)| i.abs_diff(n / 2) + j.abs_diff(n / 2))
         .unwrap();
     (g, centre)
+}
+
+#[test]
+fn a_small_map_of_rectangles_keeps_a_free_cell() {
+    // this seed's rectangles once covered the whole room of a 17 x 17 map (the passages
+    // property test then panicked looking for its centre)
+    let (g, centre) = rectangles(17, 13366226860747268322);
+    assert!(!g.is_blocked(centre));
 }
